@@ -1,0 +1,15 @@
+"""Numba kernels: every per-sample recursion of inscomp lives under this package.
+
+Conventions shared by all kernels:
+
+- compiled with ``@njit(cache=True)``; inputs are C-contiguous float64 arrays, time on axis 0;
+- outputs are written into preallocated arrays passed by the caller;
+- every kernel takes its state as arrays, updates them in place and leaves them ready for
+  the next call, so that calling a kernel on consecutive chunks gives exactly the numbers of
+  one call on the whole record (batch and streaming share the same code);
+- a state is "fresh" when its ``count`` entry is 0 (the first sample then initialises it).
+
+The public wrappers in :mod:`inscomp.kalman`, :mod:`inscomp.integrate`,
+:mod:`inscomp.compensate` and :mod:`inscomp.periodic` allocate states and outputs and
+document units; call those, not these.
+"""

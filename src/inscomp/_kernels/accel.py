@@ -1,0 +1,474 @@
+"""Per-sample kernels of the thesis pipeline: Kalman denoising, integration, drift compensation.
+
+All arrays are float64, C-contiguous, ``(n, k)`` with time on axis 0 and ``k`` axes on
+axis 1. States are updated in place (see the package docstring).
+
+State layouts
+-------------
+Kalman filter ``st_kf`` ``(k, 9)``:
+    ``[a, j, P00, P01, P11, count, steady, K0, K1]`` -- state (acceleration, jerk), its
+    covariance, samples seen, 1.0 once the covariance has reached its fixed point (then the
+    stored gains ``K0, K1`` are used), for the random-walk model (``model=0``, ``j`` unused)
+    and the constant-jerk model (``model=1``).
+Integrator ``st_int`` ``(k, 5)``:
+    ``[S, S_even, f1, f2, count]`` -- running integral, its value at the last even node,
+    the previous two samples of the integrand, samples seen.
+Velocity/position ``st_vx`` ``(k, 3)``:
+    ``[v, x, count]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+RECT, TRAP, SIMPSON = 0, 1, 2
+RW, CJ = 0, 1
+
+
+# --------------------------------------------------------------------------------------------
+# Kalman filter (one axis per call of the step functions)
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _kf_init(z, dt, model, r, st, j):
+    st[j, 0] = z
+    st[j, 1] = 0.0
+    st[j, 2] = r
+    st[j, 3] = 0.0
+    st[j, 4] = 2.0 * r / (dt * dt) if model == CJ else 0.0
+    st[j, 5] = 1.0
+    st[j, 6] = 0.0
+
+
+@njit(cache=True)
+def _kf_step(z, dt, model, q, r, st, j):
+    """One predict/update of axis ``j``; returns the filtered acceleration."""
+    if st[j, 5] == 0.0:
+        _kf_init(z, dt, model, r, st, j)
+        return z
+    st[j, 5] += 1.0
+    if st[j, 6] != 0.0:  # steady state: fixed gains
+        if model == RW:
+            a = st[j, 0] + st[j, 7] * (z - st[j, 0])
+            st[j, 0] = a
+            return a
+        a_pred = st[j, 0] + dt * st[j, 1]
+        y = z - a_pred
+        st[j, 0] = a_pred + st[j, 7] * y
+        st[j, 1] = st[j, 1] + st[j, 8] * y
+        return st[j, 0]
+    if model == RW:
+        p = st[j, 2] + q * dt
+        k0 = p / (p + r)
+        a = st[j, 0] + k0 * (z - st[j, 0])
+        p_new = (1.0 - k0) * p
+        if p_new == st[j, 2]:
+            st[j, 6] = 1.0
+            st[j, 7] = k0
+        st[j, 0] = a
+        st[j, 2] = p_new
+        return a
+    p00 = st[j, 2] + 2.0 * dt * st[j, 3] + dt * dt * st[j, 4] + q * dt * dt * dt / 3.0
+    p01 = st[j, 3] + dt * st[j, 4] + q * dt * dt / 2.0
+    p11 = st[j, 4] + q * dt
+    s = p00 + r
+    k0 = p00 / s
+    k1 = p01 / s
+    a_pred = st[j, 0] + dt * st[j, 1]
+    y = z - a_pred
+    n00 = (1.0 - k0) * p00
+    n01 = (1.0 - k0) * p01
+    n11 = p11 - k1 * p01
+    if n00 == st[j, 2] and n01 == st[j, 3] and n11 == st[j, 4]:
+        st[j, 6] = 1.0
+        st[j, 7] = k0
+        st[j, 8] = k1
+    st[j, 0] = a_pred + k0 * y
+    st[j, 1] = st[j, 1] + k1 * y
+    st[j, 2] = n00
+    st[j, 3] = n01
+    st[j, 4] = n11
+    return st[j, 0]
+
+
+@njit(cache=True)
+def kf_filter(z, dt, model, q, r, st, out):
+    """Filter ``z`` ``(n, k)`` into ``out``; ``q`` ``(k,)`` continuous process-noise PSD,
+    ``r`` ``(k,)`` measurement variance per sample."""
+    n, k = z.shape
+    for j in range(k):
+        i = 0
+        while i < n and st[j, 6] == 0.0:
+            out[i, j] = _kf_step(z[i, j], dt, model, q[j], r[j], st, j)
+            i += 1
+        if i == n:
+            continue
+        st[j, 5] += n - i
+        if model == RW:
+            g = st[j, 7]
+            a = st[j, 0]
+            for ii in range(i, n):
+                a = a + g * (z[ii, j] - a)
+                out[ii, j] = a
+            st[j, 0] = a
+        else:
+            g0 = st[j, 7]
+            g1 = st[j, 8]
+            a = st[j, 0]
+            jr = st[j, 1]
+            for ii in range(i, n):
+                ap = a + dt * jr
+                y = z[ii, j] - ap
+                a = ap + g0 * y
+                jr = jr + g1 * y
+                out[ii, j] = a
+            st[j, 0] = a
+            st[j, 1] = jr
+
+
+@njit(cache=True)
+def kf_smooth(z, dt, model, q, r, out):
+    """Offline Rauch-Tung-Striebel smoother of the same models (whole record at once)."""
+    n, k = z.shape
+    st = np.zeros((k, 9))
+    xf = np.empty((n, 2))
+    pf = np.empty((n, 3))
+    for j in range(k):
+        for i in range(n):
+            _kf_step(z[i, j], dt, model, q[j], r[j], st, j)
+            xf[i, 0] = st[j, 0]
+            xf[i, 1] = st[j, 1]
+            pf[i, 0] = st[j, 2]
+            pf[i, 1] = st[j, 3]
+            pf[i, 2] = st[j, 4]
+            if st[j, 6] != 0.0:
+                # keep the fixed-point covariance for the steady part
+                pf[i, 0] = st[j, 2]
+        s0 = xf[n - 1, 0]
+        s1 = xf[n - 1, 1]
+        out[n - 1, j] = s0
+        for i in range(n - 2, -1, -1):
+            p00, p01, p11 = pf[i, 0], pf[i, 1], pf[i, 2]
+            if model == RW:
+                pp = p00 + q[j] * dt
+                c = p00 / pp
+                s0 = xf[i, 0] + c * (s0 - xf[i, 0])
+            else:
+                # predicted covariance M = F P F' + Q, gain C = P F' M^-1
+                m00 = p00 + 2.0 * dt * p01 + dt * dt * p11 + q[j] * dt * dt * dt / 3.0
+                m01 = p01 + dt * p11 + q[j] * dt * dt / 2.0
+                m11 = p11 + q[j] * dt
+                det = m00 * m11 - m01 * m01
+                # P F' = [[p00 + dt p01, p01], [p01 + dt p11, p11]]
+                a00 = p00 + dt * p01
+                a01 = p01
+                a10 = p01 + dt * p11
+                a11 = p11
+                c00 = (a00 * m11 - a01 * m01) / det
+                c01 = (-a00 * m01 + a01 * m00) / det
+                c10 = (a10 * m11 - a11 * m01) / det
+                c11 = (-a10 * m01 + a11 * m00) / det
+                e0 = s0 - (xf[i, 0] + dt * xf[i, 1])
+                e1 = s1 - xf[i, 1]
+                s0 = xf[i, 0] + c00 * e0 + c01 * e1
+                s1 = xf[i, 1] + c10 * e0 + c11 * e1
+            out[i, j] = s0
+
+
+# --------------------------------------------------------------------------------------------
+# Integration rules
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _int_step(f, dt, rule, st, j):
+    """Feed sample ``f`` of axis ``j``; return the integral over the interval it closes.
+
+    Rules: 0 rectangular (right end point, ``S += f dt``), 1 trapezoidal, 2 Simpson
+    (composite Simpson at even nodes, the 3-point quadratic rule at odd nodes, the trapezoid
+    on the first interval only).
+    """
+    c = st[j, 4]
+    if c == 0.0:
+        st[j, 2] = f
+        st[j, 4] = 1.0
+        return 0.0
+    f1 = st[j, 2]
+    if rule == RECT:
+        inc = f * dt
+        st[j, 0] += inc
+    elif rule == TRAP or c == 1.0:
+        inc = 0.5 * (f1 + f) * dt
+        st[j, 0] += inc
+    else:
+        f2 = st[j, 3]
+        if int(c) % 2 == 0:
+            s_new = st[j, 1] + dt / 3.0 * (f2 + 4.0 * f1 + f)
+            inc = s_new - st[j, 0]
+            st[j, 1] = s_new
+            st[j, 0] = s_new
+        else:
+            inc = dt / 12.0 * (-f2 + 8.0 * f1 + 5.0 * f)
+            st[j, 0] += inc
+    st[j, 3] = f1
+    st[j, 2] = f
+    st[j, 4] = c + 1.0
+    return inc
+
+
+@njit(cache=True)
+def integrate(f, dt, rule, st, out):
+    """Cumulative integral of ``f`` ``(n, k)`` into ``out`` (starting from the state)."""
+    n, k = f.shape
+    for i in range(n):
+        for j in range(k):
+            _int_step(f[i, j], dt, rule, st, j)
+            out[i, j] = st[j, 0]
+
+
+# --------------------------------------------------------------------------------------------
+# Constant drift compensation, thesis eq. 10-14
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _drift_step(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, j):
+    """Eq. 11-14 for one sample of axis ``j``: returns nothing, leaves v, x in ``st_vx``."""
+    inc_a = _int_step(a, dt, rule, st_ia, j)
+    if st_vx[j, 2] == 0.0:
+        st_vx[j, 2] = 1.0
+        _int_step(st_vx[j, 0], dt, rule, st_iv, j)
+        return
+    st_vx[j, 2] += 1.0
+    v = st_vx[j, 0] + inc_a + d_v          # eq. 11 and 12
+    st_vx[j, 0] = v
+    inc_v = _int_step(v, dt, rule, st_iv, j)
+    st_vx[j, 1] = st_vx[j, 1] + inc_v + d_p  # eq. 13 and 14
+
+
+@njit(cache=True)
+def drift(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, v_out, x_out):
+    """Velocity and position of ``a`` ``(n, k)`` with per-step gains ``d_v``, ``d_p`` ``(k,)``."""
+    n, k = a.shape
+    for i in range(n):
+        for j in range(k):
+            _drift_step(a[i, j], dt, rule, d_v[j], d_p[j], st_ia, st_iv, st_vx, j)
+            v_out[i, j] = st_vx[j, 0]
+            x_out[i, j] = st_vx[j, 1]
+
+
+@njit(cache=True)
+def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
+                 a_out, v_out, x_out):
+    """Fused Kalman filter + eq. 11-14 in one pass (no intermediate arrays).
+
+    ``a_out`` may have 0 rows, then the filtered acceleration is not stored.
+    """
+    n, k = z.shape
+    keep_a = a_out.shape[0] == n
+    for i in range(n):
+        for j in range(k):
+            a = _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
+            if keep_a:
+                a_out[i, j] = a
+            _drift_step(a, dt, rule, d_v[j], d_p[j], st_ia, st_iv, st_vx, j)
+            v_out[i, j] = st_vx[j, 0]
+            x_out[i, j] = st_vx[j, 1]
+
+
+# --------------------------------------------------------------------------------------------
+# Periodic drift compensation, thesis eq. 15-16 (interpretation: see inscomp.periodic)
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _dq_push(dq, ht, which, ring, L, i, val, is_max):
+    """Monotonic deque of indices into ``ring`` for the sliding max (or min) of the last L."""
+    head = ht[which, 0]
+    tail = ht[which, 1]
+    # drop indices that left the window
+    while tail > head and dq[which, head % L] <= i - L:
+        head += 1
+    # drop dominated values at the back
+    while tail > head:
+        b = dq[which, (tail - 1) % L]
+        vb = ring[b % L]
+        if (is_max and vb <= val) or ((not is_max) and vb >= val):
+            tail -= 1
+        else:
+            break
+    dq[which, tail % L] = i
+    tail += 1
+    ht[which, 0] = head
+    ht[which, 1] = tail
+    return ring[dq[which, head % L] % L]
+
+
+@njit(cache=True)
+def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p,
+               st_ia, st_iv, st_vx, st_law, ring, dq, ht, v_out, x_out):
+    """Eq. 11-16 per sample with the periodic L data tables.
+
+    ``period`` L [samples]; ``st_law`` ``(k, 2)`` = ``[D_v, D_p]`` per-period gains;
+    ``ring`` ``(k, 2, L)`` tables of v-bar and x-bar; ``dq`` ``(k, 4, L)`` int64 deques
+    (max v, min v, max x, min x) with ``ht`` ``(k, 4, 2)`` heads and tails.
+    """
+    n, k = a.shape
+    L = period
+    for i in range(n):
+        for j in range(k):
+            inc_a = _int_step(a[i, j], dt, rule, st_ia, j)
+            c = int(st_vx[j, 2])
+            if c == 0:
+                vbar = st_vx[j, 0]
+            else:
+                vbar = st_vx[j, 0] + inc_a + d_v0[j]
+            # periodic table of v-bar: value one period ago leaves, the new one enters
+            old_v = ring[j, 0, c % L]
+            ring[j, 0, c % L] = vbar
+            vmax = _dq_push(dq[j], ht[j], 0, ring[j, 0], L, c, vbar, True)
+            vmin = _dq_push(dq[j], ht[j], 1, ring[j, 0], L, c, vbar, False)
+            if c >= L:
+                st_law[j, 0] = beta_v[j] * 0.5 * (vmax + vmin) + alpha_v[j] * (
+                    vbar - old_v - st_law[j, 0])                             # eq. 15
+                v = vbar - st_law[j, 0] / L
+            else:
+                v = vbar
+            st_vx[j, 0] = v
+            inc_v = _int_step(v, dt, rule, st_iv, j)
+            if c == 0:
+                xbar = st_vx[j, 1]
+            else:
+                xbar = st_vx[j, 1] + inc_v + d_p0[j]
+            old_x = ring[j, 1, c % L]
+            ring[j, 1, c % L] = xbar
+            xmax = _dq_push(dq[j], ht[j], 2, ring[j, 1], L, c, xbar, True)
+            xmin = _dq_push(dq[j], ht[j], 3, ring[j, 1], L, c, xbar, False)
+            if c >= L:
+                st_law[j, 1] = beta_p[j] * 0.5 * (xmax + xmin) + alpha_p[j] * (
+                    xbar - old_x - st_law[j, 1])                             # eq. 16
+                x = xbar - st_law[j, 1] / L
+            else:
+                x = xbar
+            st_vx[j, 1] = x
+            st_vx[j, 2] = c + 1.0
+            v_out[i, j] = v
+            x_out[i, j] = x
+
+
+# --------------------------------------------------------------------------------------------
+# Harmonic resonator Kalman filter (inscomp's periodic method)
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def harmonic_kf(z, cs, qd, r, X, P, K, flags, v_out, x_out, b_out, tol):
+    """Kalman filter on bias + H rotating harmonic oscillators, one axis at a time.
+
+    State per axis ``X`` ``(k, m)``, ``m = 1 + 2H``: ``[b, a_1, a1q, ..., a_H, a_Hq]``:
+    accelerometer bias and, per harmonic h, the acceleration component and its quadrature.
+    ``cs`` ``(H, 4)`` rows ``[cos(h w dt), sin(h w dt), 1/(h w), 1/(h w)^2]``; ``qd`` ``(k, m)``
+    process-noise variances per step; ``r`` ``(k,)`` measurement variance. ``P`` ``(k, m, m)``,
+    ``K`` ``(k, m)``, ``flags`` ``(k, 2)`` = ``[count, steady]``. Once the gain changes by
+    less than ``tol`` (relative) from one sample to the next, it is frozen (steady state).
+    Outputs: velocity, position (both from the harmonics only) and the bias estimate
+    (``b_out`` may have 0 rows: not stored).
+    """
+    n, k = z.shape
+    H = cs.shape[0]
+    m = 1 + 2 * H
+    pht = np.empty(m)
+    keep_b = b_out.shape[0] == n
+    for j in range(k):
+        x = X[j]
+        p = P[j]
+        g = K[j]
+        for i in range(n):
+            # predict: rotate each oscillator
+            for h in range(H):
+                c = cs[h, 0]
+                s = cs[h, 1]
+                i0 = 1 + 2 * h
+                x0 = x[i0]
+                x1 = x[i0 + 1]
+                x[i0] = c * x0 - s * x1
+                x[i0 + 1] = s * x0 + c * x1
+            if flags[j, 1] == 0.0:
+                if flags[j, 0] > 0.0:
+                    # P <- F P F' + Q, F block rotation: rows then columns
+                    for h in range(H):
+                        c = cs[h, 0]
+                        s = cs[h, 1]
+                        i0 = 1 + 2 * h
+                        for col in range(m):
+                            p0 = p[i0, col]
+                            p1 = p[i0 + 1, col]
+                            p[i0, col] = c * p0 - s * p1
+                            p[i0 + 1, col] = s * p0 + c * p1
+                    for h in range(H):
+                        c = cs[h, 0]
+                        s = cs[h, 1]
+                        i0 = 1 + 2 * h
+                        for row in range(m):
+                            p0 = p[row, i0]
+                            p1 = p[row, i0 + 1]
+                            p[row, i0] = c * p0 - s * p1
+                            p[row, i0 + 1] = s * p0 + c * p1
+                    for d in range(m):
+                        p[d, d] += qd[j, d]
+                # gain: H = [1, 1, 0, 1, 0, ...]
+                for row in range(m):
+                    acc = p[row, 0]
+                    for h in range(H):
+                        acc += p[row, 1 + 2 * h]
+                    pht[row] = acc
+                sv = pht[0]
+                for h in range(H):
+                    sv += pht[1 + 2 * h]
+                sv += r[j]
+                change = 0.0
+                scale = 0.0
+                for row in range(m):
+                    kn = pht[row] / sv
+                    change = max(change, abs(kn - g[row]))
+                    scale = max(scale, abs(kn))
+                    g[row] = kn
+                for row in range(m):
+                    for col in range(m):
+                        p[row, col] -= pht[row] * pht[col] / sv
+                if flags[j, 0] > 0.0 and change <= tol * scale:
+                    flags[j, 1] = 1.0
+            y = z[i, j] - x[0]
+            for h in range(H):
+                y -= x[1 + 2 * h]
+            for row in range(m):
+                x[row] += g[row] * y
+            vel = 0.0
+            pos = 0.0
+            for h in range(H):
+                vel += x[2 + 2 * h] * cs[h, 2]
+                pos -= x[1 + 2 * h] * cs[h, 3]
+            v_out[i, j] = vel
+            x_out[i, j] = pos
+            if keep_b:
+                b_out[i, j] = x[0]
+            flags[j, 0] += 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers for the spectrum
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def block_mean(x, dec, out):
+    """Means of consecutive blocks of ``dec`` rows of ``x`` ``(n, k)`` into ``out`` ``(k, m)``.
+
+    The output is transposed (axis-major) so that each axis is contiguous for the FFT.
+    """
+    m = out.shape[1]
+    k = x.shape[1]
+    inv = 1.0 / dec
+    for i in range(m):
+        for j in range(k):
+            acc = 0.0
+            base = i * dec
+            for d in range(dec):
+                acc += x[base + d, j]
+            out[j, i] = acc * inv

@@ -1,0 +1,208 @@
+"""Dominant frequency of an accelerometer record by FFT (thesis section 4.3, Fig. 15).
+
+Method (documented choices):
+
+1. each axis has its least-squares straight line removed (bias and slow drift are not the
+   periodic motion), then a Hann window applied;
+2. the single-sided amplitude spectrum is normalised so that a sinusoid of amplitude ``A``
+   shows a peak of height ``A`` (the thesis's "magnitude 3.03" has no stated normalisation
+   and cannot be compared);
+3. the peak is searched in the band ``[f_min, f_max]`` of the power summed over the axes,
+   so all axes share one dominant frequency (and one period ``L``), as in the thesis where
+   the period found on x serves every axis;
+4. the peak bin is refined by Grandke's interpolation for the Hann window (exact for a
+   single tone), then polished by maximising the windowed discrete-time Fourier transform
+   around it (Brent's method), which resolves a frequency to a small fraction of a bin:
+   the thesis's 0.199967 Hz from 60 s of data is 0.2 % of the 1/60 Hz bin spacing.
+
+Long records are first block-averaged down to a rate of at least ``4 f_max``, which keeps
+the FFT short without aliasing the band searched.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError, InputError
+
+__all__ = ["Spectrum", "amplitude_spectrum", "dominant_frequency"]
+
+_POLISH_MAX = 1 << 17
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """Result of :func:`dominant_frequency`.
+
+    Attributes
+    ----------
+    freq_hz : (m,) ndarray
+        FFT bin frequencies [Hz].
+    amplitude : (m, k) ndarray
+        Single-sided amplitude spectrum per axis (unit of the input).
+    f0_hz : float
+        Dominant frequency [Hz], refined between bins.
+    magnitude : (k,) ndarray
+        Amplitude of each axis at ``f0_hz`` (unit of the input).
+    fs_hz : float
+        Sample rate of the input [Hz].
+    band_hz : tuple of float
+        The band searched.
+    """
+
+    freq_hz: np.ndarray
+    amplitude: np.ndarray
+    f0_hz: float
+    magnitude: np.ndarray
+    fs_hz: float
+    band_hz: tuple
+
+    @property
+    def period_s(self) -> float:
+        """Period of the dominant frequency [s]."""
+        return 1.0 / self.f0_hz
+
+    @property
+    def period_samples(self) -> int:
+        """Period ``L`` in samples of the input, rounded to the nearest integer."""
+        return int(round(self.fs_hz / self.f0_hz))
+
+    def as_dict(self) -> dict:
+        """The scalar results, for JSON."""
+        return {"f0_hz": self.f0_hz, "period_s": self.period_s,
+                "period_samples": self.period_samples,
+                "magnitude": [float(m) for m in self.magnitude], "fs_hz": self.fs_hz,
+                "band_hz": list(self.band_hz)}
+
+
+def _prepare(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    n = x.shape[0]
+    t = np.linspace(-1.0, 1.0, n)
+    # straight line removed per axis: mean and slope (closed form, t has zero mean)
+    mean = x.mean(axis=0)
+    slope = (t @ x) / (t @ t)
+    return x - mean - np.outer(t, slope)
+
+
+def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hann-windowed single-sided amplitude spectrum of each detrended axis.
+
+    Parameters
+    ----------
+    x : (n,) or (n, k) ndarray
+        Samples.
+    fs : float
+        Sample rate [Hz].
+
+    Returns
+    -------
+    freq_hz : (m,) ndarray
+    amplitude : (m, k) ndarray
+        A sinusoid of amplitude ``A`` at a bin frequency reads ``A``.
+    """
+    y = _prepare(x)
+    return _spectrum(y, np.hanning(y.shape[0]), fs)
+
+
+def _spectrum(y, w, fs):
+    from scipy import fft
+
+    spec = fft.rfft(np.ascontiguousarray((y * w[:, None]).T), axis=1).T
+    amp = np.abs(spec) * (2.0 / w.sum())
+    return np.fft.rfftfreq(y.shape[0], 1.0 / fs), amp
+
+
+def _dtft_power(y: np.ndarray, w: np.ndarray, f: float, fs: float) -> float:
+    n = y.shape[0]
+    ph = np.exp(-2j * np.pi * f / fs * np.arange(n))
+    c = (w * ph) @ y
+    return float(np.sum(np.abs(c) ** 2))
+
+
+def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
+                       f_max: float | None = None) -> Spectrum:
+    """Dominant frequency shared by the axes of a record, refined between FFT bins.
+
+    Parameters
+    ----------
+    x : (n,) or (n, k) ndarray
+        Acceleration (any unit) sampled at ``fs``.
+    fs : float
+        Sample rate [Hz].
+    f_min : float, optional
+        Lowest frequency searched [Hz]; default two cycles over the record (``2 fs / n``),
+        which keeps leakage from the removed trend out.
+    f_max : float, optional
+        Highest frequency searched [Hz]; default the Nyquist frequency.
+
+    Returns
+    -------
+    Spectrum
+
+    Raises
+    ------
+    InputError
+        If the record holds fewer than 4 cycles' worth of samples of ``f_min`` or no peak
+        lies in the band.
+    ConfigError
+        If the band is empty.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    n = x.shape[0]
+    if n < 16:
+        raise InputError(f"Expected at least 16 samples for a spectrum, got {n}")
+    nyq = 0.5 * fs
+    lo = 2.0 * fs / n if f_min is None else float(f_min)
+    hi = nyq if f_max is None else min(float(f_max), nyq)
+    if not 0 < lo < hi:
+        raise ConfigError(f"Expected 0 < f_min < f_max <= {nyq:g} Hz, got band [{lo:g}, {hi:g}] Hz "
+                          f"(a record of {n / fs:g} s resolves frequencies from {2 * fs / n:g} Hz)")
+    # decimate long records by block means: rate stays >= 4 f_max
+    dec = max(1, int(fs // (4.0 * hi))) if n > (1 << 18) else 1
+    if dec > 1:
+        from ._kernels.accel import block_mean
+
+        xd = np.empty((x.shape[1], n // dec))
+        block_mean(np.ascontiguousarray(x), dec, xd)
+        x = xd.T
+    fs_d = fs / dec
+    y = _prepare(x)
+    w = np.hanning(y.shape[0])
+    freq, amp = _spectrum(y, w, fs_d)
+    band = (freq >= lo) & (freq <= hi)
+    if not band.any():
+        raise InputError(f"Expected FFT bins in [{lo:g}, {hi:g}] Hz, got none (record too short)")
+    power = (amp ** 2).sum(axis=1)
+    idx = np.flatnonzero(band)
+    kpk = int(idx[np.argmax(power[idx])])
+    df = freq[1] - freq[0]
+    # Grandke interpolation for the Hann window on the summed magnitude
+    mag = np.sqrt(power)
+    if 0 < kpk < mag.size - 1:
+        if mag[kpk + 1] >= mag[kpk - 1]:
+            a = mag[kpk + 1] / mag[kpk]
+            delta = (2.0 * a - 1.0) / (a + 1.0)
+        else:
+            a = mag[kpk - 1] / mag[kpk]
+            delta = -(2.0 * a - 1.0) / (a + 1.0)
+    else:
+        delta = 0.0
+    f_guess = freq[kpk] + delta * df
+    f0 = float(f_guess)
+    if y.shape[0] <= _POLISH_MAX:
+        from scipy.optimize import minimize_scalar
+
+        # polish on the windowed DTFT (long records have bins fine enough without it)
+        res = minimize_scalar(lambda f: -_dtft_power(y, w, f, fs_d),
+                              bounds=(max(lo, f_guess - 0.6 * df), min(hi, f_guess + 0.6 * df)),
+                              method="bounded", options={"xatol": df * 1e-6})
+        f0 = float(res.x)
+    ph = np.exp(-2j * np.pi * f0 / fs_d * np.arange(y.shape[0]))
+    magnitude = np.abs((w * ph) @ y) * (2.0 / w.sum())
+    return Spectrum(freq_hz=freq, amplitude=amp, f0_hz=f0, magnitude=magnitude, fs_hz=fs,
+                    band_hz=(lo, hi))
