@@ -1,0 +1,313 @@
+"""The ``inscomp`` command line: a thin layer over the library.
+
+Every command reads, validates, calls library functions and writes; errors about the input
+or the usage print one line ``inscomp: error: ...`` on stderr and exit with code 2, with no
+traceback and no output file left behind. Heavy modules are imported inside the commands so
+that ``inscomp --help`` answers at once.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from contextlib import contextmanager
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Low-cost inertial navigation: drift-compensated velocity and position, "
+                       "GNSS/INS fusion, reports. Units SI; frames NED (n) and FRD body (b).")
+
+EXIT_BAD_INPUT = 2
+
+
+class _Stages:
+    """Progress over named stages on stderr (silent with --quiet or when not a terminal)."""
+
+    def __init__(self, names, quiet: bool):
+        self.names = list(names)
+        self.quiet = quiet or not sys.stderr.isatty()
+        self._progress = None
+
+    def __enter__(self):
+        if not self.quiet:
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._progress = Progress(TextColumn("{task.description:<12}"), BarColumn(),
+                                      TextColumn("{task.completed}/{task.total}"),
+                                      TimeElapsedColumn(), console=Console(stderr=True),
+                                      transient=True)
+            self._progress.start()
+            self._task = self._progress.add_task(self.names[0], total=len(self.names))
+        return self
+
+    def next(self, name: str):
+        if self._progress is not None:
+            self._progress.update(self._task, advance=1, description=name)
+
+    def __exit__(self, *exc):
+        if self._progress is not None:
+            self._progress.stop()
+        return False
+
+
+@contextmanager
+def _stages(names, quiet):
+    with _Stages(names, quiet) as s:
+        yield s
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"inscomp: error: {message}", err=True)
+    raise SystemExit(EXIT_BAD_INPUT)
+
+
+# ---- common options ----------------------------------------------------------------------
+TimeCol = typer.Option("time", "--time-col", help="Name of the time column.")
+AccelCols = typer.Option(None, "--accel-cols",
+                         help="1 to 3 acceleration columns mapped to x, y, z in order "
+                              "(comma separated or repeated), or AXIS=NAME items such as z=acc_up. "
+                              "Default: whichever of ax, ay, az are present.")
+AccelUnit = typer.Option("m/s2", "--accel-unit", help="Unit of the accelerations: m/s2, g or mg.")
+TimeUnit = typer.Option("s", "--time-unit", help="Unit of the time column: s, ms, us or ns.")
+OnGap = typer.Option("error", "--on-gap",
+                     help="Gaps in the time base: error (default), interpolate (fill missing "
+                          "samples; output keeps only the input's rows) or split (process the "
+                          "pieces separately).")
+Quiet = typer.Option(False, "--quiet", "-q", help="No progress bar.")
+
+
+def _read(path: Path, time_col, accel_cols, accel_unit, time_unit, on_gap):
+    from .io import read_imu
+    from .validate import validate_record
+
+    rec = read_imu(path, time_col=time_col, accel_cols=accel_cols, accel_unit=accel_unit,
+                   time_unit=time_unit)
+    return validate_record(rec, on_gap=on_gap)
+
+
+def _check_out(path: Path) -> Path:
+    if path.exists() and path.is_dir():
+        _fail(f"{path}: is a folder; expected a file name")
+    if not path.parent.exists():
+        _fail(f"{path}: the folder {path.parent} does not exist")
+    return path
+
+
+# ---- simulate ----------------------------------------------------------------------------
+@app.command()
+def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis-oscillating, "
+                                                      "agv-terminal or ship-waves."),
+             out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
+                                                         "folder (navigation scenarios)."),
+             seed: Optional[int] = typer.Option(None, "--seed", help="Noise seed."),
+             config: Optional[Path] = typer.Option(None, "--config",
+                                                   help="TOML file overriding the scenario's values."),
+             quiet: bool = Quiet):
+    """Simulate a scenario with its truth columns."""
+    from . import simulate as sim
+
+    if scenario in sim.SCENARIOS:
+        from .io import write_table
+
+        _check_out(out)
+        s = sim.simulate(scenario, seed=seed, config=config)
+        write_table(out, s.columns)
+        if not quiet:
+            typer.echo(f"wrote {out} ({s.time.size} samples)", err=True)
+        return
+    try:
+        from . import navsim
+    except ImportError:
+        navsim = None
+    if navsim is not None and scenario in navsim.SCENARIOS:
+        navsim.simulate_to_dir(scenario, out, seed=seed, config=config, quiet=quiet)
+        return
+    names = list(sim.SCENARIOS) + (list(navsim.SCENARIOS) if navsim is not None else [])
+    _fail(f"unknown scenario {scenario!r}; expected one of {', '.join(names)}")
+
+
+# ---- calibrate ---------------------------------------------------------------------------
+@app.command()
+def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest."),
+              out: Path = typer.Option(..., "--out", help="Calibration JSON to write."),
+              segment: Optional[str] = typer.Option(None, "--segment",
+                                                    help="START:END in seconds from the first sample."),
+              kalman_model: str = typer.Option("random-walk", "--kalman-model",
+                                               help="random-walk or constant-jerk."),
+              cutoff_hz: Optional[float] = typer.Option(None, "--cutoff-hz",
+                                                        help="Denoising bandwidth [Hz] (default 5 % of the rate)."),
+              rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+              time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
+              accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap,
+              quiet: bool = Quiet):
+    """Constant drift gains d_v, d_p and the noise of a stationary record (thesis Table 1)."""
+    from .calibration import calibrate as _calibrate, parse_segment
+
+    _check_out(out)
+    seg = parse_segment(segment)
+    with _stages(["read", "calibrate", "write"], quiet) as st:
+        val = _read(stationary, time_col, accel_cols, accel_unit, time_unit, on_gap)
+        st.next("calibrate")
+        cal = _calibrate(val.record, segment=seg, model=kalman_model, cutoff_hz=cutoff_hz, rule=rule)
+        st.next("write")
+        cal.save(out)
+    if not quiet:
+        for a, dv, dp, b in zip(cal.axes, cal.d_v, cal.d_p, cal.bias):
+            typer.echo(f"{a}: d_v = {dv:+.7f} m/s per step, d_p = {dp:+.7f} m per step "
+                       f"(bias {b:+.5f} m/s^2)", err=True)
+
+
+# ---- spectrum ----------------------------------------------------------------------------
+@app.command()
+def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
+             as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
+             band: Optional[str] = typer.Option(None, "--band", help="F_MIN:F_MAX searched [Hz]."),
+             time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
+             accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap):
+    """Dominant frequency and period by FFT (thesis Fig. 15)."""
+    from .spectrum import dominant_frequency
+
+    val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
+    rec = val.record
+    lo, hi = _parse_band(band) if band else (None, None)
+    spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
+    d = spec.as_dict()
+    d["axes"] = list(rec.axes)
+    if as_json:
+        typer.echo(json.dumps(d))
+    else:
+        typer.echo(f"dominant frequency {spec.f0_hz:.6f} Hz, period {spec.period_s:.4f} s "
+                   f"= {spec.period_samples} samples at {spec.fs_hz:g} Hz")
+        for a, m in zip(rec.axes, spec.magnitude):
+            typer.echo(f"  {a}: amplitude {m:.6g} m/s^2 at f0")
+
+
+def _parse_band(text: str):
+    from .errors import ConfigError
+
+    try:
+        lo, hi = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise ConfigError(f"Expected --band F_MIN:F_MAX in Hz, got {text!r}") from None
+    return lo, hi
+
+
+# ---- process -----------------------------------------------------------------------------
+@app.command()
+def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
+            method: str = typer.Option(..., "--method",
+                                       help="none, constant, periodic-thesis or periodic."),
+            out: Path = typer.Option(..., "--out", help="Output CSV/Parquet: time, vx, px, ..."),
+            calibration: Optional[Path] = typer.Option(None, "--calibration",
+                                                       help="Calibration JSON from inscomp calibrate."),
+            report: Optional[Path] = typer.Option(None, "--report", help="Folder for an HTML report."),
+            rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+            f0_hz: Optional[float] = typer.Option(None, "--f0-hz",
+                                                  help="Dominant frequency [Hz] instead of the FFT's."),
+            band: Optional[str] = typer.Option(None, "--band",
+                                               help="F_MIN:F_MAX searched for the dominant frequency [Hz]."),
+            time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
+            accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap,
+            quiet: bool = Quiet):
+    """Velocity and position with no, constant or periodic drift compensation."""
+    from .calibration import Calibration
+    from .io import write_table
+    from .pipeline import METHODS, ProcessOptions, process as _process
+
+    if method not in METHODS:
+        _fail(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+    _check_out(out)
+    cal = Calibration.load(calibration) if calibration is not None else None
+    opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=_parse_band(band) if band else None,
+                          keep_filtered=report is not None)
+    with _stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
+        val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
+        st.next("process")
+        results = [_process(seg, method=method, dt=val.dt, calibration=cal, options=opts)
+                   for seg in val.segments]
+        st.next("write")
+        cols = _output_columns(val, results)
+        write_table(out, cols)
+        if report is not None:
+            st.next("report")
+            from .thesis_report import process_report
+
+            process_report(report, val, results, source=str(file))
+    if not quiet:
+        typer.echo(f"wrote {out} ({len(next(iter(cols.values())))} rows)", err=True)
+
+
+def _output_columns(val, results) -> dict:
+    import numpy as np
+
+    time_parts, v_parts, x_parts, seg_parts = [], [], [], []
+    for i, (seg, keep, res) in enumerate(zip(val.segments, val.keep, results)):
+        t = seg.time_raw if seg.time_raw is not None else seg.time
+        time_parts.append(np.asarray(t)[keep])
+        v_parts.append(res.v[keep])
+        x_parts.append(res.x[keep])
+        seg_parts.append(np.full(int(keep.sum()), i, dtype=np.int64))
+    cols = {"time": np.concatenate(time_parts)}
+    v = np.concatenate(v_parts)
+    x = np.concatenate(x_parts)
+    for j, a in enumerate(results[0].axes):
+        cols[f"v{a}"] = v[:, j]
+        cols[f"p{a}"] = x[:, j]
+    if len(val.segments) > 1:
+        cols["segment"] = np.concatenate(seg_parts)
+    return cols
+
+
+# ---- demo --------------------------------------------------------------------------------
+@app.command()
+def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder for the demo report."),
+         seed: int = typer.Option(0, "--seed", help="Seed of the simulated records."),
+         quiet: bool = Quiet):
+    """The thesis experiments on built-in simulated data: metrics.json, figures, index.html."""
+    from .demo import run_demo
+
+    if not out.parent.exists():
+        _fail(f"{out}: the folder {out.parent} does not exist")
+    metrics = run_demo(out, seed=seed, quiet=quiet)
+    typer.echo(f"wrote {out}/index.html and {out}/metrics.json")
+    for method, m in metrics["methods"].items():
+        worst = max(a["max_abs_m"] for a in m["position_error"].values())
+        typer.echo(f"  {method:<16} max position error {worst:.4f} m")
+
+
+def _register_optional():
+    """Commands of the other parts of inscomp (navigation, streaming, inspection)."""
+    import importlib
+    import importlib.util
+
+    for mod in ("cli_nav", "cli_io"):
+        if importlib.util.find_spec(f"inscomp.{mod}") is not None:
+            importlib.import_module(f"inscomp.{mod}").register(app)
+
+
+_register_optional()
+
+
+def main(argv=None) -> None:
+    """Entry point: run the app, turning inscomp's errors into one-line messages, exit 2."""
+    from .errors import InscompError
+
+    try:
+        app(args=argv, standalone_mode=True)
+    except InscompError as exc:
+        typer.echo(f"inscomp: error: {exc}", err=True)
+        raise SystemExit(EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        typer.echo("inscomp: interrupted", err=True)
+        raise SystemExit(130)
+    except (OSError, MemoryError) as exc:
+        typer.echo(f"inscomp: error: {exc}", err=True)
+        raise SystemExit(EXIT_BAD_INPUT if isinstance(exc, OSError) else 1)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
