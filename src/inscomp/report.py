@@ -56,6 +56,7 @@ class Report:
         self._parts: list[tuple[str, object]] = []
         self._figures: dict[str, object] = {}
         self._settings: dict = {}
+        self._files: list = []
 
     def figure(self, nrows: int = 1, ncols: int = 1, **kw):
         """Shortcut for :func:`figure`."""
@@ -77,6 +78,16 @@ class Report:
             raise InputError(f"figure {name!r} added twice")
         self._figures[name] = fig
         self._parts.append(("figure", (name, caption)))
+
+    def add_file(self, relpath: str, writer) -> None:
+        """Another file of the report: ``writer(path)`` writes it at ``folder/relpath``.
+
+        It is written into the temporary folder with the rest, so it appears only with a
+        complete report.
+        """
+        if relpath.startswith(("/", "..")) or ".." in relpath.split("/"):
+            raise InputError(f"Expected a path inside the report folder, got {relpath!r}")
+        self._files.append((relpath, writer))
 
     def add_settings(self, settings: dict) -> None:
         """Settings of the run, shown at the end of the page and saved as settings.json."""
@@ -137,6 +148,10 @@ class Report:
             for name, fig in self._figures.items():
                 fig.savefig(tmp / f"{name}.png", dpi=110, bbox_inches="tight")
                 plt.close(fig)
+            for relpath, writer in self._files:
+                target = tmp / relpath
+                target.parent.mkdir(parents=True, exist_ok=True)
+                writer(target)
             (tmp / "settings.json").write_text(json.dumps(self._settings, indent=2, default=str) + "\n")
             (tmp / "index.html").write_text(self._html())
             if folder.exists():
