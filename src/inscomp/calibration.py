@@ -44,6 +44,8 @@ __all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "DEFAU
 
 #: Default bandwidth of the denoising filter as a fraction of the sample rate (5 Hz at 100 Hz).
 DEFAULT_CUTOFF_RATIO = 0.05
+#: Smallest noise variance used by the filter [m^2/s^4].
+NOISE_FLOOR = 1e-12
 _VERSION = 1
 
 
@@ -62,7 +64,8 @@ def default_kalman(r: np.ndarray, dt: float, model: str = "random-walk",
         Bandwidth [Hz]; default ``DEFAULT_CUTOFF_RATIO / dt``.
     """
     fc = DEFAULT_CUTOFF_RATIO / dt if cutoff_hz is None else cutoff_hz
-    r = np.maximum(np.asarray(r, dtype=np.float64), 1e-30)
+    # noise-free (simulated) data: a floor of (1 um/s^2)^2 keeps the Riccati equation regular
+    r = np.maximum(np.asarray(r, dtype=np.float64), NOISE_FLOOR)
     q = [q_for_cutoff(fc, dt, float(ri), model) for ri in r]
     return KalmanModel(model=model, q=tuple(q), r=tuple(float(x) for x in r))
 

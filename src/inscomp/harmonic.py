@@ -39,7 +39,8 @@ from ._kernels import accel as _k
 
 __all__ = ["HarmonicModel", "HarmonicState", "model_for", "harmonic_periodic"]
 
-_STEADY_TOL = 1e-13
+#: Relative distance to the Riccati gain at which the filter switches to it.
+_STEADY_TOL = 1e-9
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -138,11 +139,13 @@ def model_for(f0_hz: float, r, dt: float, *, harmonics: int = 3,
 @dataclass
 class HarmonicState:
     """Filter state for ``k`` axes: ``X`` ``(k, m)``, ``P`` ``(k, m, m)``, gain ``K``
-    ``(k, m)`` and ``flags`` ``(k, 2)`` = ``[count, steady]``."""
+    ``(k, m)``, the steady-state gain ``K_inf`` ``(k, m)`` and ``flags`` ``(k, 2)`` =
+    ``[count, steady]``."""
 
     X: np.ndarray
     P: np.ndarray
     K: np.ndarray
+    K_inf: np.ndarray
     flags: np.ndarray
 
     @classmethod
@@ -156,7 +159,36 @@ class HarmonicState:
         d[0] = model.sigma_bias0 ** 2
         for j in range(k):
             P[j] = np.diag(d)
-        return cls(X, P, np.zeros((k, m)), np.zeros((k, 2)))
+        return cls(X, P, np.zeros((k, m)), steady_state_gain(model, dt), np.zeros((k, 2)))
+
+
+def steady_state_gain(model: HarmonicModel, dt: float) -> np.ndarray:
+    """Fixed-point gain per axis ``(k, m)`` from the discrete algebraic Riccati equation.
+
+    Axes whose equation has no stabilising solution get zeros (their filter stays
+    time-varying).
+    """
+    from scipy.linalg import solve_discrete_are
+
+    cs, qd = _tables(model, dt)
+    H = cs.shape[0]
+    m = 1 + 2 * H
+    F = np.zeros((m, m))
+    F[0, 0] = 1.0
+    for h in range(H):
+        i0 = 1 + 2 * h
+        F[i0:i0 + 2, i0:i0 + 2] = [[cs[h, 0], -cs[h, 1]], [cs[h, 1], cs[h, 0]]]
+    Hm = np.zeros((1, m))
+    Hm[0, 0] = 1.0
+    Hm[0, 1::2] = 1.0
+    out = np.zeros((len(model.r), m))
+    for j, r in enumerate(model.r):
+        try:
+            P = solve_discrete_are(F.T, Hm.T, np.diag(qd[j]), np.array([[r]]))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        out[j] = (P @ Hm.T).ravel() / (float((Hm @ P @ Hm.T)[0, 0]) + r)
+    return out
 
 
 def _tables(model: HarmonicModel, dt: float):
@@ -213,7 +245,7 @@ def harmonic_periodic(z: np.ndarray, dt: float, model: HarmonicModel, *,
     x = np.empty_like(z2)
     b = np.empty_like(z2) if keep_bias else np.empty((0, k))
     _k.harmonic_kf(z2, cs, qd, np.asarray(model.r, dtype=np.float64), st.X, st.P, st.K,
-                   st.flags, v, x, b, _STEADY_TOL)
+                   st.K_inf, st.flags, v, x, b, _STEADY_TOL)
     if not keep_bias:
         b = None
     if one:

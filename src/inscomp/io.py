@@ -143,13 +143,14 @@ def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequ
     if missing:
         raise InputError(f"{path}: expected column(s) {missing}, got columns {names}",
                          column=missing[0])
+    # all columns are parsed (not usecols) so that a line with extra fields is an error
     dtype = {c: (str if c in text_columns else np.float64) for c in want}
-    kw = dict(sep=sep, header=0, skiprows=header_line - 1, usecols=want, comment=None,
+    kw = dict(sep=sep, header=0, skiprows=header_line - 1, index_col=False, comment=None,
               skip_blank_lines=False, engine="c" if sep != r"\s+" else "python")
 
     def _read(dt):
         with _open_text(path) as fh:
-            return pd.read_csv(fh, dtype=dt, **kw)
+            return pd.read_csv(fh, dtype=dt, **kw)[want]
 
     try:
         df = _read(dtype)

@@ -77,15 +77,25 @@ class Spectrum:
                 "band_hz": list(self.band_hz)}
 
 
-def _prepare(x: np.ndarray) -> np.ndarray:
+def _windowed(x: np.ndarray, dec: int) -> np.ndarray:
+    """Block means of ``dec`` samples, line removed, Hann window: ``(k, m)`` axis-major."""
+    from ._kernels.accel import block_mean, detrend_window
+
     x = np.asarray(x, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
-    n = x.shape[0]
-    t = np.linspace(-1.0, 1.0, n)
-    # straight line removed per axis: mean and slope (closed form, t has zero mean)
-    mean = x.mean(axis=0)
-    slope = (t @ x) / (t @ t)
-    return x - mean - np.outer(t, slope)
+    m = x.shape[0] // dec
+    y = np.empty((x.shape[1], m))
+    block_mean(np.ascontiguousarray(x), dec, y)
+    w = np.hanning(m)
+    detrend_window(y, w)
+    return y, w
+
+
+def _amplitudes(y: np.ndarray, w: np.ndarray, fs: float):
+    from scipy import fft
+
+    freq = np.fft.rfftfreq(y.shape[1], 1.0 / fs)
+    return freq, (np.abs(fft.rfft(y, axis=1)) * (2.0 / w.sum())).T
 
 
 def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
@@ -104,22 +114,14 @@ def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray
     amplitude : (m, k) ndarray
         A sinusoid of amplitude ``A`` at a bin frequency reads ``A``.
     """
-    y = _prepare(x)
-    return _spectrum(y, np.hanning(y.shape[0]), fs)
+    y, w = _windowed(x, 1)
+    return _amplitudes(y, w, fs)
 
 
-def _spectrum(y, w, fs):
-    from scipy import fft
-
-    spec = fft.rfft(np.ascontiguousarray((y * w[:, None]).T), axis=1).T
-    amp = np.abs(spec) * (2.0 / w.sum())
-    return np.fft.rfftfreq(y.shape[0], 1.0 / fs), amp
-
-
-def _dtft_power(y: np.ndarray, w: np.ndarray, f: float, fs: float) -> float:
-    n = y.shape[0]
-    ph = np.exp(-2j * np.pi * f / fs * np.arange(n))
-    c = (w * ph) @ y
+def _dtft_power(yw: np.ndarray, f: float, fs: float) -> float:
+    """Summed power of the windowed axes ``yw`` ``(k, m)`` at frequency ``f``."""
+    m = yw.shape[1]
+    c = yw @ np.exp(-2j * np.pi * f / fs * np.arange(m))
     return float(np.sum(np.abs(c) ** 2))
 
 
@@ -164,16 +166,11 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
                           f"(a record of {n / fs:g} s resolves frequencies from {2 * fs / n:g} Hz)")
     # decimate long records by block means: rate stays >= 4 f_max
     dec = max(1, int(fs // (4.0 * hi))) if n > (1 << 18) else 1
-    if dec > 1:
-        from ._kernels.accel import block_mean
-
-        xd = np.empty((x.shape[1], n // dec))
-        block_mean(np.ascontiguousarray(x), dec, xd)
-        x = xd.T
+    y, w = _windowed(x, dec)
+    m = y.shape[1]
     fs_d = fs / dec
-    y = _prepare(x)
-    w = np.hanning(y.shape[0])
-    freq, amp = _spectrum(y, w, fs_d)
+    freq, amp = _amplitudes(y, w, fs_d)
+    norm = 2.0 / w.sum()
     band = (freq >= lo) & (freq <= hi)
     if not band.any():
         raise InputError(f"Expected FFT bins in [{lo:g}, {hi:g}] Hz, got none (record too short)")
@@ -192,17 +189,21 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
             delta = -(2.0 * a - 1.0) / (a + 1.0)
     else:
         delta = 0.0
-    f_guess = freq[kpk] + delta * df
-    f0 = float(f_guess)
-    if y.shape[0] <= _POLISH_MAX:
+    f0 = float(freq[kpk] + delta * df)
+    if m <= _POLISH_MAX:
         from scipy.optimize import minimize_scalar
 
         # polish on the windowed DTFT (long records have bins fine enough without it)
-        res = minimize_scalar(lambda f: -_dtft_power(y, w, f, fs_d),
-                              bounds=(max(lo, f_guess - 0.6 * df), min(hi, f_guess + 0.6 * df)),
+        res = minimize_scalar(lambda f: -_dtft_power(y, f, fs_d),
+                              bounds=(max(lo, f0 - 0.6 * df), min(hi, f0 + 0.6 * df)),
                               method="bounded", options={"xatol": df * 1e-6})
         f0 = float(res.x)
-    ph = np.exp(-2j * np.pi * f0 / fs_d * np.arange(y.shape[0]))
-    magnitude = np.abs((w * ph) @ y) * (2.0 / w.sum())
+        ph = np.exp(-2j * np.pi * f0 / fs_d * np.arange(m))
+        magnitude = np.abs(y @ ph) * norm
+    else:
+        # amplitude of the peak bin corrected for the Hann response at the offset delta
+        d = abs(delta)
+        gain = np.sinc(d) / (1.0 - d * d) if d > 1e-12 else 1.0
+        magnitude = amp[kpk] / gain
     return Spectrum(freq_hz=freq, amplitude=amp, f0_hz=f0, magnitude=magnitude, fs_hz=fs,
                     band_hz=(lo, hi))

@@ -122,19 +122,26 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
     if n < 2:
         raise InputError(f"column '{column}': expected at least 2 samples, got {n}", column=column)
     check_finite(time, [column], None, row_offset=row_offset)
-    head = np.diff(time[: min(n, 200_001)])
-    dt = float(np.median(head))
-    if not dt > 0:
-        i = int(np.argmax(head <= 0))
-        raise InputError(
-            f"column '{column}': expected strictly increasing time, got {time[i + 1]!r} at "
-            f"{_place(i + 1, row_offset)} after {time[i]!r}", column=column,
-            row=i + 1 + row_offset, time=float(time[i + 1]))
+    # order first: a decreasing or repeated time stamp is reported before anything else
+    for start in range(0, n - 1, _CHUNK):
+        d = np.diff(time[start: min(n, start + _CHUNK + 1)])
+        bad = np.flatnonzero(d <= 0)
+        if bad.size:
+            g = start + int(bad[0])
+            where = _place(g + 1, row_offset)
+            kw = dict(column=column, row=g + 1 + row_offset, time=float(time[g + 1]))
+            now, before = float(time[g + 1]), float(time[g])
+            if now < before:
+                raise InputError(f"column '{column}': expected strictly increasing time, got "
+                                 f"{now!r} at {where} after {before!r}", **kw)
+            raise InputError(f"column '{column}': expected strictly increasing time, got a "
+                             f"duplicate time stamp {now!r} at {where}", **kw)
+    dt = float(np.median(np.diff(time[: min(n, 200_001)])))
     gaps = []
     for start in range(0, n - 1, _CHUNK):
         seg = time[start: min(n, start + _CHUNK + 1)]
         d = np.diff(seg)
-        bad = (d <= 0) | (np.abs(d - dt) > jitter_rtol * dt)
+        bad = np.abs(d - dt) > jitter_rtol * dt
         if not bad.any():
             continue
         for i in np.flatnonzero(bad):
@@ -142,12 +149,6 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
             step = d[i]
             where = _place(g + 1, row_offset)
             kw = dict(column=column, row=g + 1 + row_offset, time=float(time[g + 1]))
-            if step < 0:
-                raise InputError(f"column '{column}': expected strictly increasing time, got "
-                                 f"{time[g + 1]!r} at {where} after {time[g]!r}", **kw)
-            if step == 0:
-                raise InputError(f"column '{column}': expected strictly increasing time, got a "
-                                 f"duplicate time stamp {time[g + 1]!r} at {where}", **kw)
             if step > max_gap_factor * dt:
                 gaps.append(g)
                 continue

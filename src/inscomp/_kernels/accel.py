@@ -50,7 +50,7 @@ def _kf_step(z, dt, model, q, r, st, j):
     st[j, 5] += 1.0
     if st[j, 6] != 0.0:  # steady state: fixed gains
         if model == RW:
-            a = st[j, 0] + st[j, 7] * (z - st[j, 0])
+            a = (1.0 - st[j, 7]) * st[j, 0] + st[j, 7] * z
             st[j, 0] = a
             return a
         a_pred = st[j, 0] + dt * st[j, 1]
@@ -97,34 +97,43 @@ def kf_filter(z, dt, model, q, r, st, out):
     """Filter ``z`` ``(n, k)`` into ``out``; ``q`` ``(k,)`` continuous process-noise PSD,
     ``r`` ``(k,)`` measurement variance per sample."""
     n, k = z.shape
-    for j in range(k):
-        i = 0
-        while i < n and st[j, 6] == 0.0:
+    i = 0
+    while i < n and not _kf_steady_all(st, k):
+        for j in range(k):
             out[i, j] = _kf_step(z[i, j], dt, model, q[j], r[j], st, j)
-            i += 1
-        if i == n:
-            continue
-        st[j, 5] += n - i
-        if model == RW:
-            g = st[j, 7]
-            a = st[j, 0]
-            for ii in range(i, n):
-                a = a + g * (z[ii, j] - a)
-                out[ii, j] = a
-            st[j, 0] = a
-        else:
-            g0 = st[j, 7]
-            g1 = st[j, 8]
-            a = st[j, 0]
-            jr = st[j, 1]
-            for ii in range(i, n):
-                ap = a + dt * jr
+        i += 1
+    if i == n:
+        return
+    a = st[:, 0].copy()
+    jr = st[:, 1].copy()
+    g0 = st[:, 7].copy()
+    g1 = st[:, 8].copy()
+    c0 = 1.0 - g0
+    if model == RW:
+        for ii in range(i, n):
+            for j in range(k):
+                a[j] = c0[j] * a[j] + g0[j] * z[ii, j]
+                out[ii, j] = a[j]
+    else:
+        for ii in range(i, n):
+            for j in range(k):
+                ap = a[j] + dt * jr[j]
                 y = z[ii, j] - ap
-                a = ap + g0 * y
-                jr = jr + g1 * y
-                out[ii, j] = a
-            st[j, 0] = a
-            st[j, 1] = jr
+                a[j] = ap + g0[j] * y
+                jr[j] = jr[j] + g1[j] * y
+                out[ii, j] = a[j]
+    for j in range(k):
+        st[j, 0] = a[j]
+        st[j, 1] = jr[j]
+        st[j, 5] += n - i
+
+
+@njit(cache=True)
+def _kf_steady_all(st, k):
+    for j in range(k):
+        if st[j, 6] == 0.0:
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -265,7 +274,10 @@ def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
     """
     n, k = z.shape
     keep_a = a_out.shape[0] == n
-    for i in range(n):
+    i = 0
+    # generic per-sample path until every filter is at its fixed point and every integrator
+    # is past its first interval; then the steady loop below (same formulas, state in locals)
+    while i < n and not _steady_all(st_kf, st_ia, st_iv, k):
         for j in range(k):
             a = _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
             if keep_a:
@@ -273,6 +285,113 @@ def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
             _drift_step(a, dt, rule, d_v[j], d_p[j], st_ia, st_iv, st_vx, j)
             v_out[i, j] = st_vx[j, 0]
             x_out[i, j] = st_vx[j, 1]
+        i += 1
+    if i < n:
+        _filter_drift_steady(z, i, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
+                             a_out, keep_a, v_out, x_out)
+
+
+@njit(cache=True)
+def _steady_all(st_kf, st_ia, st_iv, k):
+    for j in range(k):
+        if st_kf[j, 6] == 0.0 or st_ia[j, 4] < 2.0 or st_iv[j, 4] < 2.0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
+                         a_out, keep_a, v_out, x_out):
+    """Steady-state form of :func:`filter_drift` (fixed gains, integrators running)."""
+    n, k = z.shape
+    a = st_kf[:, 0].copy()
+    jr = st_kf[:, 1].copy()
+    g0 = st_kf[:, 7].copy()
+    g1 = st_kf[:, 8].copy()
+    c0 = 1.0 - g0
+    sa = st_ia[:, 0].copy()
+    sae = st_ia[:, 1].copy()
+    a1 = st_ia[:, 2].copy()
+    a2 = st_ia[:, 3].copy()
+    sv = st_iv[:, 0].copy()
+    sve = st_iv[:, 1].copy()
+    v1 = st_iv[:, 2].copy()
+    v2 = st_iv[:, 3].copy()
+    v = st_vx[:, 0].copy()
+    x = st_vx[:, 1].copy()
+    cnt = int(st_ia[0, 4])
+    h2 = 0.5 * dt
+    h3 = dt / 3.0
+    h12 = dt / 12.0
+    for i in range(i0, n):
+        even = cnt % 2 == 0
+        for j in range(k):
+            if model == RW:
+                aj = c0[j] * a[j] + g0[j] * z[i, j]
+            else:
+                ap = a[j] + dt * jr[j]
+                y = z[i, j] - ap
+                aj = ap + g0[j] * y
+                jr[j] = jr[j] + g1[j] * y
+            a[j] = aj
+            if keep_a:
+                a_out[i, j] = aj
+            if rule == RECT:
+                inc = aj * dt
+                sa[j] += inc
+            elif rule == TRAP:
+                inc = h2 * (a1[j] + aj)
+                sa[j] += inc
+            elif even:
+                s_new = sae[j] + h3 * (a2[j] + 4.0 * a1[j] + aj)
+                inc = s_new - sa[j]
+                sae[j] = s_new
+                sa[j] = s_new
+            else:
+                inc = h12 * (-a2[j] + 8.0 * a1[j] + 5.0 * aj)
+                sa[j] += inc
+            a2[j] = a1[j]
+            a1[j] = aj
+            vj = v[j] + inc + d_v[j]
+            v[j] = vj
+            if rule == RECT:
+                inc = vj * dt
+                sv[j] += inc
+            elif rule == TRAP:
+                inc = h2 * (v1[j] + vj)
+                sv[j] += inc
+            elif even:
+                s_new = sve[j] + h3 * (v2[j] + 4.0 * v1[j] + vj)
+                inc = s_new - sv[j]
+                sve[j] = s_new
+                sv[j] = s_new
+            else:
+                inc = h12 * (-v2[j] + 8.0 * v1[j] + 5.0 * vj)
+                sv[j] += inc
+            v2[j] = v1[j]
+            v1[j] = vj
+            x[j] = x[j] + inc + d_p[j]
+            v_out[i, j] = vj
+            x_out[i, j] = x[j]
+        cnt += 1
+    done = float(n - i0)
+    for j in range(k):
+        st_kf[j, 0] = a[j]
+        st_kf[j, 1] = jr[j]
+        st_kf[j, 5] += done
+        st_ia[j, 0] = sa[j]
+        st_ia[j, 1] = sae[j]
+        st_ia[j, 2] = a1[j]
+        st_ia[j, 3] = a2[j]
+        st_ia[j, 4] += done
+        st_iv[j, 0] = sv[j]
+        st_iv[j, 1] = sve[j]
+        st_iv[j, 2] = v1[j]
+        st_iv[j, 3] = v2[j]
+        st_iv[j, 4] += done
+        st_vx[j, 0] = v[j]
+        st_vx[j, 1] = x[j]
+        st_vx[j, 2] += done
 
 
 # --------------------------------------------------------------------------------------------
@@ -359,87 +478,99 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def harmonic_kf(z, cs, qd, r, X, P, K, flags, v_out, x_out, b_out, tol):
+def _harmonic_tv_step(zi, cs, qd_j, r_j, x, p, g, g_inf, flags, j, tol, pht):
+    """One time-varying predict/update of axis ``j`` (state ``x``, covariance ``p``)."""
+    H = cs.shape[0]
+    m = 1 + 2 * H
+    for h in range(H):
+        c = cs[h, 0]
+        s = cs[h, 1]
+        i0 = 1 + 2 * h
+        x0 = x[i0]
+        x1 = x[i0 + 1]
+        x[i0] = c * x0 - s * x1
+        x[i0 + 1] = s * x0 + c * x1
+    if flags[j, 0] > 0.0:
+        # P <- F P F' + Q, F block rotation: rows then columns
+        for h in range(H):
+            c = cs[h, 0]
+            s = cs[h, 1]
+            i0 = 1 + 2 * h
+            for col in range(m):
+                p0 = p[i0, col]
+                p1 = p[i0 + 1, col]
+                p[i0, col] = c * p0 - s * p1
+                p[i0 + 1, col] = s * p0 + c * p1
+        for h in range(H):
+            c = cs[h, 0]
+            s = cs[h, 1]
+            i0 = 1 + 2 * h
+            for row in range(m):
+                p0 = p[row, i0]
+                p1 = p[row, i0 + 1]
+                p[row, i0] = c * p0 - s * p1
+                p[row, i0 + 1] = s * p0 + c * p1
+        for d in range(m):
+            p[d, d] += qd_j[d]
+    # gain: H = [1, 1, 0, 1, 0, ...]
+    for row in range(m):
+        acc = p[row, 0]
+        for h in range(H):
+            acc += p[row, 1 + 2 * h]
+        pht[row] = acc
+    sv = pht[0]
+    for h in range(H):
+        sv += pht[1 + 2 * h]
+    sv += r_j
+    dist = 0.0
+    scale = 0.0
+    for row in range(m):
+        kn = pht[row] / sv
+        dist = max(dist, abs(kn - g_inf[row]))
+        scale = max(scale, abs(g_inf[row]))
+        g[row] = kn
+    for row in range(m):
+        for col in range(m):
+            p[row, col] -= pht[row] * pht[col] / sv
+    if dist <= tol * scale:
+        # within tol of the Riccati fixed point: use the fixed-point gain from now on
+        flags[j, 1] = 1.0
+        for row in range(m):
+            g[row] = g_inf[row]
+    y = zi - x[0]
+    for h in range(H):
+        y -= x[1 + 2 * h]
+    for row in range(m):
+        x[row] += g[row] * y
+
+
+@njit(cache=True)
+def harmonic_kf(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
     """Kalman filter on bias + H rotating harmonic oscillators, one axis at a time.
 
     State per axis ``X`` ``(k, m)``, ``m = 1 + 2H``: ``[b, a_1, a1q, ..., a_H, a_Hq]``:
     accelerometer bias and, per harmonic h, the acceleration component and its quadrature.
     ``cs`` ``(H, 4)`` rows ``[cos(h w dt), sin(h w dt), 1/(h w), 1/(h w)^2]``; ``qd`` ``(k, m)``
     process-noise variances per step; ``r`` ``(k,)`` measurement variance. ``P`` ``(k, m, m)``,
-    ``K`` ``(k, m)``, ``flags`` ``(k, 2)`` = ``[count, steady]``. Once the gain changes by
-    less than ``tol`` (relative) from one sample to the next, it is frozen (steady state).
+    ``K`` ``(k, m)``, ``flags`` ``(k, 2)`` = ``[count, steady]``. Once the gain is within
+    ``tol`` (relative) of ``K_inf`` ``(k, m)``, the steady-state gain of the discrete Riccati
+    equation, ``K_inf`` is used from then on (steady state). A ``K_inf`` of zeros never
+    matches: the filter then stays time-varying.
     Outputs: velocity, position (both from the harmonics only) and the bias estimate
     (``b_out`` may have 0 rows: not stored).
     """
     n, k = z.shape
     H = cs.shape[0]
-    m = 1 + 2 * H
-    pht = np.empty(m)
+    pht = np.empty(1 + 2 * H)
     keep_b = b_out.shape[0] == n
+    # time-varying start, axis by axis, until each axis reaches the fixed-point gain
+    first = np.empty(k, dtype=np.int64)
     for j in range(k):
         x = X[j]
-        p = P[j]
-        g = K[j]
-        for i in range(n):
-            # predict: rotate each oscillator
-            for h in range(H):
-                c = cs[h, 0]
-                s = cs[h, 1]
-                i0 = 1 + 2 * h
-                x0 = x[i0]
-                x1 = x[i0 + 1]
-                x[i0] = c * x0 - s * x1
-                x[i0 + 1] = s * x0 + c * x1
-            if flags[j, 1] == 0.0:
-                if flags[j, 0] > 0.0:
-                    # P <- F P F' + Q, F block rotation: rows then columns
-                    for h in range(H):
-                        c = cs[h, 0]
-                        s = cs[h, 1]
-                        i0 = 1 + 2 * h
-                        for col in range(m):
-                            p0 = p[i0, col]
-                            p1 = p[i0 + 1, col]
-                            p[i0, col] = c * p0 - s * p1
-                            p[i0 + 1, col] = s * p0 + c * p1
-                    for h in range(H):
-                        c = cs[h, 0]
-                        s = cs[h, 1]
-                        i0 = 1 + 2 * h
-                        for row in range(m):
-                            p0 = p[row, i0]
-                            p1 = p[row, i0 + 1]
-                            p[row, i0] = c * p0 - s * p1
-                            p[row, i0 + 1] = s * p0 + c * p1
-                    for d in range(m):
-                        p[d, d] += qd[j, d]
-                # gain: H = [1, 1, 0, 1, 0, ...]
-                for row in range(m):
-                    acc = p[row, 0]
-                    for h in range(H):
-                        acc += p[row, 1 + 2 * h]
-                    pht[row] = acc
-                sv = pht[0]
-                for h in range(H):
-                    sv += pht[1 + 2 * h]
-                sv += r[j]
-                change = 0.0
-                scale = 0.0
-                for row in range(m):
-                    kn = pht[row] / sv
-                    change = max(change, abs(kn - g[row]))
-                    scale = max(scale, abs(kn))
-                    g[row] = kn
-                for row in range(m):
-                    for col in range(m):
-                        p[row, col] -= pht[row] * pht[col] / sv
-                if flags[j, 0] > 0.0 and change <= tol * scale:
-                    flags[j, 1] = 1.0
-            y = z[i, j] - x[0]
-            for h in range(H):
-                y -= x[1 + 2 * h]
-            for row in range(m):
-                x[row] += g[row] * y
+        i = 0
+        while i < n and flags[j, 1] == 0.0:
+            _harmonic_tv_step(z[i, j], cs, qd[j], r[j], x, P[j], K[j], K_inf[j], flags, j, tol,
+                              pht)
             vel = 0.0
             pos = 0.0
             for h in range(H):
@@ -450,6 +581,68 @@ def harmonic_kf(z, cs, qd, r, X, P, K, flags, v_out, x_out, b_out, tol):
             if keep_b:
                 b_out[i, j] = x[0]
             flags[j, 0] += 1.0
+            i += 1
+        first[j] = i
+    # steady state: axes catch up one by one to the last one that became steady, then all
+    # axes run interleaved (the same formulas either way)
+    last = first.max()
+    for j in range(k):
+        if first[j] < last:
+            _harmonic_steady(z[:, j:j + 1], cs, X[j:j + 1], K[j:j + 1], v_out[:, j:j + 1],
+                             x_out[:, j:j + 1], b_out[:, j:j + 1] if keep_b else b_out, keep_b,
+                             first[j], last)
+    if last < n:
+        _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
+    for j in range(k):
+        flags[j, 0] += n - first[j]
+
+
+@njit(cache=True)
+def _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
+    """Fixed-gain harmonic filter over samples ``i_from:i_to``, axes interleaved."""
+    k = z.shape[1]
+    H = cs.shape[0]
+    m = 1 + 2 * H
+    xl = X.copy()
+    g = K.copy()
+    c = cs[:, 0].copy()
+    s = cs[:, 1].copy()
+    iw = cs[:, 2].copy()
+    iw2 = cs[:, 3].copy()
+    for ii in range(i_from, i_to):
+        for j in range(k):
+            # innovation against the rotated (predicted) phasors; two partial sums halve
+            # the dependency chain
+            y0 = z[ii, j] - xl[j, 0]
+            y1 = 0.0
+            for h in range(H):
+                i0 = 1 + 2 * h
+                x0 = xl[j, i0]
+                x1 = xl[j, i0 + 1]
+                r0 = c[h] * x0 - s[h] * x1
+                xl[j, i0] = r0
+                xl[j, i0 + 1] = s[h] * x0 + c[h] * x1
+                if h % 2 == 0:
+                    y1 += r0
+                else:
+                    y0 -= r0
+            y = y0 - y1
+            xl[j, 0] += g[j, 0] * y
+            vel = 0.0
+            pos = 0.0
+            for h in range(H):
+                i0 = 1 + 2 * h
+                xl[j, i0] += g[j, i0] * y
+                xl[j, i0 + 1] += g[j, i0 + 1] * y
+                vel += xl[j, i0 + 1] * iw[h]
+                pos -= xl[j, i0] * iw2[h]
+            v_out[ii, j] = vel
+            x_out[ii, j] = pos
+            if keep_b:
+                b_out[ii, j] = xl[j, 0]
+    for j in range(k):
+        for d in range(m):
+            X[j, d] = xl[j, d]
 
 
 # --------------------------------------------------------------------------------------------
@@ -472,3 +665,23 @@ def block_mean(x, dec, out):
             for d in range(dec):
                 acc += x[base + d, j]
             out[j, i] = acc * inv
+
+
+@njit(cache=True)
+def detrend_window(y, w):
+    """In place: remove the least-squares line of each row of ``y`` ``(k, m)``, times ``w``."""
+    k, m = y.shape
+    tc = 0.5 * (m - 1)
+    stt = 0.0
+    for i in range(m):
+        stt += (i - tc) * (i - tc)
+    for j in range(k):
+        sy = 0.0
+        sty = 0.0
+        for i in range(m):
+            sy += y[j, i]
+            sty += (i - tc) * y[j, i]
+        mean = sy / m
+        slope = sty / stt
+        for i in range(m):
+            y[j, i] = (y[j, i] - mean - slope * (i - tc)) * w[i]

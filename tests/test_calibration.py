@@ -1,0 +1,105 @@
+"""Constant drift calibration and compensation (thesis eq. 10-14, Table 1)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from inscomp.calibration import Calibration, calibrate, parse_segment
+from inscomp.compensate import constant
+from inscomp.errors import ConfigError, InputError
+from inscomp.record import ImuRecord
+from inscomp.simulate import simulate
+
+DT = 0.01  # s
+
+
+@pytest.mark.parametrize("rule", ["rectangular", "trapezoidal", "simpson"])
+def test_a_constant_bias_is_removed_exactly(rule):
+    bias = np.array([0.12955, -0.17321, 0.21636])  # m/s^2
+    n = 6000
+    rec = ImuRecord(time=np.arange(n) * DT, f_b=np.tile(bias, (n, 1)))
+    cal = calibrate(rec, rule=rule)
+    np.testing.assert_allclose(cal.bias, bias, rtol=1e-9)
+    np.testing.assert_allclose(cal.d_v, -bias * DT, rtol=1e-9)  # m/s per step
+    np.testing.assert_allclose(cal.d_p, 0.0, atol=1e-12)       # m per step
+    d_v, d_p = cal.gains(DT)
+    v, x, _ = constant(np.tile(bias, (n, 1)), DT, d_v=d_v, d_p=d_p, rule=rule)
+    assert np.abs(v).max() < 1e-12  # m/s
+    assert np.abs(x).max() < 1e-10  # m
+
+
+def test_table1_is_reproduced_from_the_thesis_stationary_scenario():
+    sim = simulate("thesis-stationary", seed=3)
+    c = sim.columns
+    rec = ImuRecord(time=c["time"], f_b=np.stack([c["ax"], c["ay"], c["az"]], axis=1))
+    cal = calibrate(rec)
+    # Table 1 velocity bias. The LS slope of a random-walk velocity scatters by
+    # sigma dt sqrt(1.2 / n) = 0.02 * 0.01 * sqrt(1.2 / 6000) = 2.8e-6 m/s per step: 4 sigma
+    np.testing.assert_allclose(cal.d_v, [-0.0012955, -0.0017321, -0.0021636], atol=1.2e-5)
+    # distance bias of Table 1's size (1e-5..1e-4 m per step) comes from the noise alone
+    assert np.all(np.abs(cal.d_p) < 5e-4)
+
+
+def test_gains_rescale_with_the_step():
+    cal = Calibration(axes=("x",), dt=0.01, d_v=(-0.0013,), d_p=(1e-5,), noise_var=(4e-4,))
+    d_v, d_p = cal.gains(0.005)
+    assert d_v[0] == pytest.approx(-0.00065)
+    assert d_p[0] == pytest.approx(5e-6)
+
+
+def test_json_round_trip(tmp_path):
+    rec = ImuRecord(time=np.arange(1000) * DT, f_b=np.full((1000, 2), 0.1), axes=("y", "z"))
+    cal = calibrate(rec, segment=(1.0, 8.0))
+    path = cal.save(tmp_path / "cal.json")
+    back = Calibration.load(path)
+    assert back == cal
+    assert back.segment_s[0] == pytest.approx(1.0, abs=DT)
+
+
+def test_segment_selects_the_stationary_part():
+    n = 4000
+    f = np.zeros((n, 1))
+    f[2000:] = 5.0  # moving after 20 s
+    rec = ImuRecord(time=np.arange(n) * DT, f_b=f)
+    cal = calibrate(rec, segment=(0.0, 19.0))
+    assert abs(cal.bias[0]) < 1e-12
+
+
+def test_for_axes_reorders_and_refuses_missing():
+    cal = Calibration(axes=("x", "z"), dt=0.01, d_v=(1e-3, 2e-3), d_p=(0, 0), noise_var=(1e-4, 2e-4))
+    assert cal.for_axes(("z",)).d_v == (2e-3,)
+    with pytest.raises(ConfigError, match="missing \\['y'\\]"):
+        cal.for_axes(("x", "y"))
+
+
+def test_bad_calibration_file_is_refused(tmp_path):
+    p = tmp_path / "cal.json"
+    p.write_text(json.dumps({"format": "something else"}))
+    with pytest.raises(ConfigError, match="expected an inscomp calibration"):
+        Calibration.load(p)
+
+
+def test_truncated_calibration_file_is_refused(tmp_path):
+    p = tmp_path / "cal.json"
+    p.write_text('{"format": "inscomp-calibration", "version": 1, "axes": ["x"')
+    with pytest.raises(ConfigError, match="not a calibration JSON file"):
+        Calibration.load(p)
+
+
+def test_short_segment_is_refused():
+    rec = ImuRecord(time=np.arange(1000) * DT, f_b=np.zeros(1000))
+    with pytest.raises(InputError, match="at least 5 s"):
+        calibrate(rec, segment=(0, 2))
+
+
+def test_segment_outside_the_record_is_refused():
+    rec = ImuRecord(time=np.arange(1000) * DT, f_b=np.zeros(1000))
+    with pytest.raises(InputError, match="the record spans 0 to 9.99 s"):
+        calibrate(rec, segment=(50, 60))
+
+
+def test_segment_syntax():
+    assert parse_segment("5:") == (5.0, float("inf"))
+    with pytest.raises(ConfigError, match="Expected 0 <= START < END"):
+        parse_segment("9:3")

@@ -1,0 +1,114 @@
+"""The command line: the demo, the end-to-end chain, and bad input (exit 2, one line)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from inscomp.cli import main
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "inscomp.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_demo_writes_metrics_figures_and_page(tmp_path):
+    out = tmp_path / "demo"
+    with pytest.raises(SystemExit) as e:
+        main(["demo", "--out", str(out)])
+    assert e.value.code in (0, None)
+    m = json.loads((out / "metrics.json").read_text())
+    for fig in ("fig08_measured", "fig10_no_compensation", "fig11_constant", "fig12_constant_x",
+                "fig15_fft", "fig16_periodic_x", "fig18_periodic_z"):
+        assert (out / f"{fig}.png").stat().st_size > 10_000
+    html = (out / "index.html").read_text()
+    assert "Table 1" in html and "Table 2" in html and "fig16_periodic_x.png" in html
+    assert set(m["methods"]) == {"none", "constant", "periodic-thesis", "periodic"}
+    assert m["targets"]["constant_leaves_metre_level"]["met"]
+    assert m["targets"]["best_method"]["met"]
+    worst = lambda k: max(a["max_abs_m"] for a in m["methods"][k]["position_error"].values())  # noqa: E731
+    assert worst("periodic") < worst("periodic-thesis") < worst("constant") < worst("none")
+    assert m["integration_rules"]["closed_form_cos"]["simpson"]["observed_order"] == pytest.approx(4, abs=0.2)
+
+
+def test_end_to_end_simulate_calibrate_spectrum_process(tmp_path):
+    st, osc, cal, out = (tmp_path / n for n in ("st.csv", "osc.csv", "cal.json", "out.csv"))
+    assert run("simulate", "thesis-stationary", "--seed", 5, "--out", st).returncode == 0
+    assert run("simulate", "thesis-oscillating", "--seed", 6, "--out", osc).returncode == 0
+    r = run("calibrate", st, "--out", cal)
+    assert r.returncode == 0, r.stderr
+    # 4 sigma of the slope estimate (see test_calibration)
+    assert json.loads(cal.read_text())["d_v"][0] == pytest.approx(-0.0012955, abs=1.2e-5)
+    r = run("spectrum", osc, "--json")
+    assert json.loads(r.stdout)["f0_hz"] == pytest.approx(0.2, abs=2e-4)
+    r = run("process", osc, "--method", "periodic", "--calibration", cal, "--out", out, "--report",
+            tmp_path / "rep")
+    assert r.returncode == 0, r.stderr
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["time", "vx", "px", "vy", "py", "vz", "pz"]
+    src = pd.read_csv(osc, dtype={"time": str})
+    assert (pd.read_csv(out, dtype={"time": str})["time"] == src["time"]).all()  # unchanged
+    late = df["time"] >= 10
+    assert np.abs(df["px"] - src["px_true"])[late].max() < 0.01  # m
+    assert (tmp_path / "rep" / "index.html").exists()
+
+
+def test_accel_column_subset_and_mapping(tmp_path):
+    osc = tmp_path / "osc.csv"
+    main_ok = run("simulate", "thesis-oscillating", "--out", osc)
+    assert main_ok.returncode == 0
+    out = tmp_path / "o.csv"
+    r = run("process", osc, "--method", "none", "--accel-cols", "z=az", "--out", out)
+    assert r.returncode == 0, r.stderr
+    assert list(pd.read_csv(out).columns) == ["time", "vz", "pz"]
+
+
+BAD = {
+    "non-monotonic": ("time,ax\n0,1\n0.01,1\n0.03,1\n0.02,1\n0.04,1\n",
+                      "column 'time': expected strictly increasing time, got 0.02 at line 5"),
+    "duplicate": ("time,ax\n0,1\n0.01,1\n0.01,1\n0.02,1\n", "duplicate time stamp 0.01 at line 4"),
+    "gap": ("time,ax\n" + "".join(f"{i / 100},1\n" for i in list(range(10)) + list(range(20, 30))),
+            "gap of 0.11 s (10 missing samples) at line 12"),
+    "nan": ("time,ax\n0,1\n0.01,nan\n0.02,1\n", "column 'ax': expected a finite number, got nan at line 3"),
+    "text": ("time,ax\n0,1\n0.01,one\n0.02,1\n", "column 'ax': expected a number, got 'one' at line 3"),
+    "missing-column": ("time,acc\n0,1\n0.01,1\n", "expected acceleration columns ax, ay and/or az"),
+    "empty": ("", "empty file"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, case):
+    text, message = BAD[case]
+    src = tmp_path / "in.csv"
+    src.write_text(text)
+    out = tmp_path / "out.csv"
+    r = run("process", src, "--method", "none", "--out", out)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and message in lines[0], r.stderr
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv"]
+
+
+def test_constant_without_calibration_is_bad_usage(tmp_path):
+    src = tmp_path / "in.csv"
+    src.write_text("time,ax\n" + "".join(f"{i / 100},1\n" for i in range(100)))
+    r = run("process", src, "--method", "constant", "--out", tmp_path / "o.csv")
+    assert r.returncode == 2 and "needs a calibration" in r.stderr
+
+
+def test_unknown_method_is_bad_usage(tmp_path):
+    r = run("process", tmp_path / "x.csv", "--method", "magic", "--out", tmp_path / "o.csv")
+    assert r.returncode == 2 and "unknown method 'magic'" in r.stderr
+
+
+def test_help_lists_the_commands():
+    r = run("--help")
+    assert r.returncode == 0
+    for cmd in ("simulate", "calibrate", "spectrum", "process", "demo"):
+        assert cmd in r.stdout

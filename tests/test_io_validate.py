@@ -1,0 +1,183 @@
+"""Readers, writers and validation at the edge: every bad input gets a clear error."""
+
+import gzip
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from inscomp.errors import InputError
+from inscomp.io import parse_accel_cols, read_imu, write_table
+from inscomp.record import ImuRecord
+from inscomp.validate import validate_record
+
+
+def _csv(tmp_path, text, name="in.csv"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _good(n=50, dt=0.01):
+    t = np.arange(n) * dt
+    return "time,ax,ay,az\n" + "".join(f"{ti:.2f},{0.1 * i},0.2,-9.8\n" for i, ti in enumerate(t))
+
+
+def test_reads_plain_gz_and_parquet_identically(tmp_path):
+    p = _csv(tmp_path, _good())
+    gz = tmp_path / "in.csv.gz"
+    gz.write_bytes(gzip.compress(p.read_bytes()))
+    df = pd.read_csv(p)
+    df.to_parquet(tmp_path / "in.parquet")
+    recs = [read_imu(x) for x in (p, gz, tmp_path / "in.parquet")]
+    for r in recs[1:]:
+        np.testing.assert_array_equal(r.f_b, recs[0].f_b)
+        np.testing.assert_array_equal(r.time, recs[0].time)
+    assert recs[0].axes == ("x", "y", "z")
+    assert recs[0].time_raw[3] == "0.03"  # the file's own text
+
+
+def test_units_and_mapping(tmp_path):
+    p = _csv(tmp_path, "t_ms;acc_up\n0;1.0\n10;1.0\n20;1.0\n")
+    r = read_imu(p, time_col="t_ms", accel_cols=["z=acc_up"], accel_unit="g", time_unit="ms")
+    assert r.axes == ("z",)
+    np.testing.assert_allclose(r.time, [0, 0.01, 0.02])
+    np.testing.assert_allclose(r.f_b[:, 0], 9.80665)
+
+
+def test_write_read_round_trip_keeps_every_bit(tmp_path, rng):
+    x = rng.normal(size=100)
+    write_table(tmp_path / "o.csv", {"time": np.arange(100) * 0.01, "ax": x})
+    back = pd.read_csv(tmp_path / "o.csv")
+    np.testing.assert_array_equal(back["ax"].to_numpy(), x)
+
+
+def test_failed_write_leaves_no_file(tmp_path):
+    with pytest.raises(InputError, match="column names"):
+        write_table(tmp_path / "o.csv", {"a,b": np.zeros(3)})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match="no such file"):
+        read_imu(tmp_path / "nope.csv")
+
+
+def test_empty_file(tmp_path):
+    with pytest.raises(InputError, match="empty file"):
+        read_imu(_csv(tmp_path, ""))
+
+
+def test_header_only(tmp_path):
+    with pytest.raises(InputError, match="expected data rows after the header"):
+        read_imu(_csv(tmp_path, "time,ax\n"))
+
+
+def test_missing_time_column(tmp_path):
+    with pytest.raises(InputError, match="expected time column 'time'"):
+        read_imu(_csv(tmp_path, "t,ax\n0,1\n"))
+
+
+def test_missing_accel_column(tmp_path):
+    with pytest.raises(InputError, match="expected acceleration column 'acc' for axis x"):
+        read_imu(_csv(tmp_path, "time,ax\n0,1\n"), accel_cols=["acc"])
+
+
+def test_no_accel_columns(tmp_path):
+    with pytest.raises(InputError, match="expected acceleration columns ax, ay and/or az"):
+        read_imu(_csv(tmp_path, "time,foo\n0,1\n"))
+
+
+def test_text_in_a_number_column_names_column_and_line(tmp_path):
+    text = _good().replace("0.05,0.5,", "0.05,oops,")
+    with pytest.raises(InputError, match=r"column 'ax': expected a number, got 'oops' at line 7"):
+        read_imu(_csv(tmp_path, text))
+
+
+def test_text_in_the_time_column(tmp_path):
+    text = _good().replace("0.05,0.5,", "noon,0.5,")
+    with pytest.raises(InputError, match=r"column 'time': expected a number, got 'noon' at line 7"):
+        read_imu(_csv(tmp_path, text))
+
+
+def test_ragged_line(tmp_path):
+    text = _good().replace("0.05,0.5,0.2,-9.8", "0.05,0.5,0.2,-9.8,7")
+    with pytest.raises(InputError, match="line 7: expected 4 fields, got 5"):
+        read_imu(_csv(tmp_path, text))
+
+
+def test_unknown_unit(tmp_path):
+    with pytest.raises(InputError, match="expected accel_unit in"):
+        read_imu(_csv(tmp_path, _good()), accel_unit="ft/s2")
+
+
+def _rec(t, f=None):
+    t = np.asarray(t, float)
+    return ImuRecord(time=t, f_b=np.zeros(t.size) if f is None else f, row_offset=2)
+
+
+def test_non_monotonic_time():
+    with pytest.raises(InputError, match=r"strictly increasing time, got 0.02 at line 5 after 0.03"):
+        validate_record(_rec([0, 0.01, 0.03, 0.02, 0.04]))
+
+
+def test_duplicate_time():
+    with pytest.raises(InputError, match=r"duplicate time stamp 0.02 at line 5"):
+        validate_record(_rec([0, 0.01, 0.02, 0.02, 0.03, 0.04]))
+
+
+def test_gap_is_an_error_by_default():
+    t = np.r_[np.arange(10), np.arange(15, 20)] * 0.01
+    with pytest.raises(InputError, match=r"gap of 0.06 s \(5 missing samples\) at line 12"):
+        validate_record(_rec(t))
+
+
+def test_gap_interpolate_fills_and_marks():
+    t = np.r_[np.arange(10), np.arange(15, 20)] * 0.01
+    f = t[:, None] * 2.0
+    val = validate_record(_rec(t, f), on_gap="interpolate")
+    rec = val.record
+    assert rec.n == 20 and val.keep[0].sum() == 15
+    np.testing.assert_allclose(rec.f_b[:, 0], rec.time * 2.0, atol=1e-12)
+    np.testing.assert_array_equal(rec.time[val.keep[0]], t)  # the user's rows untouched
+
+
+def test_gap_split_gives_segments():
+    t = np.r_[np.arange(10), np.arange(15, 20)] * 0.01
+    val = validate_record(_rec(t), on_gap="split")
+    assert [s.n for s in val.segments] == [10, 5]
+
+
+def test_irregular_sampling():
+    t = np.array([0, 0.01, 0.02, 0.0345, 0.045, 0.055])
+    with pytest.raises(InputError, match="irregular"):
+        validate_record(_rec(t))
+
+
+def test_nan_names_column_and_line():
+    f = np.zeros((5, 2))
+    f[3, 1] = np.nan
+    rec = ImuRecord(time=np.arange(5) * 0.01, f_b=f, columns=("acc_x", "acc_y"), row_offset=2)
+    with pytest.raises(InputError, match=r"column 'acc_y': expected a finite number, got nan at line 5"):
+        validate_record(rec)
+
+
+def test_inf():
+    f = np.zeros(5)
+    f[1] = np.inf
+    with pytest.raises(InputError, match="expected a finite number, got inf at index 1"):
+        validate_record(ImuRecord(time=np.arange(5) * 0.01, f_b=f))
+
+
+def test_truncated_last_line_reads_as_missing_value(tmp_path):
+    text = _good(5) + "0.05,0.5"
+    rec = read_imu(_csv(tmp_path, text))
+    with pytest.raises(InputError, match=r"column 'ay': expected a finite number, got nan at line 7"):
+        validate_record(rec)
+
+
+def test_accel_cols_parsing():
+    assert parse_accel_cols(["a1", "a2"], ["a1", "a2"]) == {"x": "a1", "y": "a2"}
+    assert parse_accel_cols("z=up,x=fwd", ["up", "fwd"]) == {"x": "fwd", "z": "up"}
+    with pytest.raises(InputError, match="mapped twice"):
+        parse_accel_cols(["x=a", "x=b"], ["a", "b"])

@@ -1,0 +1,49 @@
+"""Dominant frequency by FFT (thesis Fig. 15)."""
+
+import numpy as np
+import pytest
+
+from inscomp.errors import ConfigError, InputError
+from inscomp.spectrum import dominant_frequency
+
+FS = 100.0  # Hz
+
+
+def test_resolves_the_thesis_frequency_between_bins(rng):
+    t = np.arange(6000) / FS  # 60 s: bins every 0.0167 Hz
+    x = 0.47 * np.sin(2 * np.pi * 0.199967 * t + 0.4) + 0.13 + 1e-3 * t + 0.02 * rng.normal(size=t.size)
+    spec = dominant_frequency(x, FS)
+    assert spec.f0_hz == pytest.approx(0.199967, abs=3e-5)  # Hz, 0.2 % of a bin
+    assert spec.period_samples == 500
+    assert spec.magnitude[0] == pytest.approx(0.47, rel=0.01)  # m/s^2: amplitude normalisation
+
+
+def test_axes_share_the_frequency_of_the_strongest(rng):
+    t = np.arange(4000) / FS
+    x = np.stack([0.05 * np.sin(2 * np.pi * 1.3 * t), 0.5 * np.sin(2 * np.pi * 0.7 * t)], axis=1)
+    spec = dominant_frequency(x + 0.01 * rng.normal(size=x.shape), FS)
+    assert spec.f0_hz == pytest.approx(0.7, abs=1e-4)
+
+
+def test_band_limits_the_search(rng):
+    t = np.arange(4000) / FS
+    x = np.sin(2 * np.pi * 12.0 * t) + 0.2 * np.sin(2 * np.pi * 0.5 * t)
+    assert dominant_frequency(x, FS).f0_hz == pytest.approx(12.0, abs=1e-3)
+    assert dominant_frequency(x, FS, f_max=5.0).f0_hz == pytest.approx(0.5, abs=1e-3)
+
+
+def test_long_records_are_decimated_without_losing_the_peak(rng):
+    n = 600_000
+    t = np.arange(n) / FS
+    x = 0.3 * np.sin(2 * np.pi * 0.1234 * t) + 0.05 * rng.normal(size=n)
+    assert dominant_frequency(x, FS, f_max=2.0).f0_hz == pytest.approx(0.1234, abs=1e-5)
+
+
+def test_empty_band_is_refused():
+    with pytest.raises(ConfigError, match="Expected 0 < f_min < f_max"):
+        dominant_frequency(np.zeros(1000), FS, f_min=3.0, f_max=2.0)
+
+
+def test_too_short_is_refused():
+    with pytest.raises(InputError, match="at least 16 samples"):
+        dominant_frequency(np.zeros(8), FS)
