@@ -114,13 +114,15 @@ class ThesisLawState(DriftState):
     law: np.ndarray = field(default=None)
     ring: np.ndarray = field(default=None)
     dq: np.ndarray = field(default=None)
+    dqv: np.ndarray = field(default=None)
     ht: np.ndarray = field(default=None)
 
     @classmethod
     def new(cls, k: int, period: int) -> "ThesisLawState":
+        cap = 1 << int(np.ceil(np.log2(period)))
         return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), np.zeros((k, 2)),
-                   np.zeros((k, 2, period)), np.zeros((k, 4, period), dtype=np.int64),
-                   np.zeros((k, 4, 2), dtype=np.int64))
+                   np.zeros((k, 2, period)), np.zeros((k, 4, cap), dtype=np.int64),
+                   np.zeros((k, 4, cap)), np.zeros((k, 4, 2), dtype=np.int64))
 
 
 def _as2d(a):
@@ -213,5 +215,5 @@ def thesis_periodic(a: np.ndarray, dt: float, period: int, gains: ThesisGains, *
     v = np.empty_like(a2)
     x = np.empty_like(a2)
     _k.thesis_law(a2, float(dt), rule_code(rule), period, dv, dp, av, bv, ap, bp,
-                  st.int_a, st.int_v, st.vx, st.law, st.ring, st.dq, st.ht, v, x)
+                  st.int_a, st.int_v, st.vx, st.law, st.ring, st.dq, st.dqv, st.ht, v, x)
     return (v[:, 0], x[:, 0], st) if one else (v, x, st)

@@ -24,6 +24,7 @@ from numba import njit
 
 RECT, TRAP, SIMPSON = 0, 1, 2
 RW, CJ = 0, 1
+NOFILTER = -1  # filter_drift on acceleration that is already filtered
 
 
 # --------------------------------------------------------------------------------------------
@@ -189,6 +190,27 @@ def kf_smooth(z, dt, model, q, r, out):
 # Integration rules
 # --------------------------------------------------------------------------------------------
 
+@njit(cache=True, inline="always")
+def _int_scalar(f, dt, rule, even, S, Se, f1, f2):
+    """:func:`_int_step` past the first interval, on scalars: returns
+    ``(increment, S, S_even, f1, f2)`` updated (``even``: this sample's index is even)."""
+    if rule == RECT:
+        inc = f * dt
+        S += inc
+    elif rule == TRAP:
+        inc = 0.5 * (f1 + f) * dt
+        S += inc
+    elif even:
+        s_new = Se + dt / 3.0 * (f2 + 4.0 * f1 + f)
+        inc = s_new - S
+        Se = s_new
+        S = s_new
+    else:
+        inc = dt / 12.0 * (-f2 + 8.0 * f1 + 5.0 * f)
+        S += inc
+    return inc, S, Se, f, f1
+
+
 @njit(cache=True)
 def _int_step(f, dt, rule, st, j):
     """Feed sample ``f`` of axis ``j``; return the integral over the interval it closes.
@@ -202,25 +224,9 @@ def _int_step(f, dt, rule, st, j):
         st[j, 2] = f
         st[j, 4] = 1.0
         return 0.0
-    f1 = st[j, 2]
-    if rule == RECT:
-        inc = f * dt
-        st[j, 0] += inc
-    elif rule == TRAP or c == 1.0:
-        inc = 0.5 * (f1 + f) * dt
-        st[j, 0] += inc
-    else:
-        f2 = st[j, 3]
-        if int(c) % 2 == 0:
-            s_new = st[j, 1] + dt / 3.0 * (f2 + 4.0 * f1 + f)
-            inc = s_new - st[j, 0]
-            st[j, 1] = s_new
-            st[j, 0] = s_new
-        else:
-            inc = dt / 12.0 * (-f2 + 8.0 * f1 + 5.0 * f)
-            st[j, 0] += inc
-    st[j, 3] = f1
-    st[j, 2] = f
+    use = TRAP if (rule == SIMPSON and c == 1.0) else rule
+    inc, st[j, 0], st[j, 1], st[j, 2], st[j, 3] = _int_scalar(
+        f, dt, use, int(c) % 2 == 0, st[j, 0], st[j, 1], st[j, 2], st[j, 3])
     st[j, 4] = c + 1.0
     return inc
 
@@ -256,13 +262,12 @@ def _drift_step(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, j):
 
 @njit(cache=True)
 def drift(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, v_out, x_out):
-    """Velocity and position of ``a`` ``(n, k)`` with per-step gains ``d_v``, ``d_p`` ``(k,)``."""
-    n, k = a.shape
-    for i in range(n):
-        for j in range(k):
-            _drift_step(a[i, j], dt, rule, d_v[j], d_p[j], st_ia, st_iv, st_vx, j)
-            v_out[i, j] = st_vx[j, 0]
-            x_out[i, j] = st_vx[j, 1]
+    """Velocity and position of ``a`` ``(n, k)`` with per-step gains ``d_v``, ``d_p`` ``(k,)``
+    (:func:`filter_drift` without the filter)."""
+    k = a.shape[1]
+    dummy = np.zeros((k, 9))
+    filter_drift(a, dt, NOFILTER, dummy[:, 0], dummy[:, 0], dummy, rule, d_v, d_p, st_ia, st_iv,
+                 st_vx, np.empty((0, k)), v_out, x_out)
 
 
 @njit(cache=True)
@@ -277,9 +282,9 @@ def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
     i = 0
     # generic per-sample path until every filter is at its fixed point and every integrator
     # is past its first interval; then the steady loop below (same formulas, state in locals)
-    while i < n and not _steady_all(st_kf, st_ia, st_iv, k):
+    while i < n and not _steady_all(model, st_kf, st_ia, st_iv, k):
         for j in range(k):
-            a = _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
+            a = z[i, j] if model == NOFILTER else _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
             if keep_a:
                 a_out[i, j] = a
             _drift_step(a, dt, rule, d_v[j], d_p[j], st_ia, st_iv, st_vx, j)
@@ -292,9 +297,9 @@ def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
 
 
 @njit(cache=True)
-def _steady_all(st_kf, st_ia, st_iv, k):
+def _steady_all(model, st_kf, st_ia, st_iv, k):
     for j in range(k):
-        if st_kf[j, 6] == 0.0 or st_ia[j, 4] < 2.0 or st_iv[j, 4] < 2.0:
+        if (model != NOFILTER and st_kf[j, 6] == 0.0) or st_ia[j, 4] < 2.0 or st_iv[j, 4] < 2.0:
             return False
     return True
 
@@ -320,13 +325,12 @@ def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, 
     v = st_vx[:, 0].copy()
     x = st_vx[:, 1].copy()
     cnt = int(st_ia[0, 4])
-    h2 = 0.5 * dt
-    h3 = dt / 3.0
-    h12 = dt / 12.0
     for i in range(i0, n):
         even = cnt % 2 == 0
         for j in range(k):
-            if model == RW:
+            if model == NOFILTER:
+                aj = z[i, j]
+            elif model == RW:
                 aj = c0[j] * a[j] + g0[j] * z[i, j]
             else:
                 ap = a[j] + dt * jr[j]
@@ -336,40 +340,12 @@ def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, 
             a[j] = aj
             if keep_a:
                 a_out[i, j] = aj
-            if rule == RECT:
-                inc = aj * dt
-                sa[j] += inc
-            elif rule == TRAP:
-                inc = h2 * (a1[j] + aj)
-                sa[j] += inc
-            elif even:
-                s_new = sae[j] + h3 * (a2[j] + 4.0 * a1[j] + aj)
-                inc = s_new - sa[j]
-                sae[j] = s_new
-                sa[j] = s_new
-            else:
-                inc = h12 * (-a2[j] + 8.0 * a1[j] + 5.0 * aj)
-                sa[j] += inc
-            a2[j] = a1[j]
-            a1[j] = aj
+            inc, sa[j], sae[j], a1[j], a2[j] = _int_scalar(aj, dt, rule, even, sa[j], sae[j],
+                                                           a1[j], a2[j])
             vj = v[j] + inc + d_v[j]
             v[j] = vj
-            if rule == RECT:
-                inc = vj * dt
-                sv[j] += inc
-            elif rule == TRAP:
-                inc = h2 * (v1[j] + vj)
-                sv[j] += inc
-            elif even:
-                s_new = sve[j] + h3 * (v2[j] + 4.0 * v1[j] + vj)
-                inc = s_new - sv[j]
-                sve[j] = s_new
-                sv[j] = s_new
-            else:
-                inc = h12 * (-v2[j] + 8.0 * v1[j] + 5.0 * vj)
-                sv[j] += inc
-            v2[j] = v1[j]
-            v1[j] = vj
+            inc, sv[j], sve[j], v1[j], v2[j] = _int_scalar(vj, dt, rule, even, sv[j], sve[j],
+                                                           v1[j], v2[j])
             x[j] = x[j] + inc + d_p[j]
             v_out[i, j] = vj
             x_out[i, j] = x[j]
@@ -398,79 +374,103 @@ def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, 
 # Periodic drift compensation, thesis eq. 15-16 (interpretation: see inscomp.periodic)
 # --------------------------------------------------------------------------------------------
 
-@njit(cache=True)
-def _dq_push(dq, ht, which, ring, L, i, val, is_max):
-    """Monotonic deque of indices into ``ring`` for the sliding max (or min) of the last L."""
+@njit(cache=True, inline="always")
+def _dq_push(idx, val, ht, which, L, i, x, is_max):
+    """Monotonic deque for the sliding max (or min) of the last ``L`` values.
+
+    ``idx``/``val`` ``(4, cap)`` hold sample indices and values, ``cap`` a power of two
+    >= L (positions wrap with a mask); ``ht[which]`` = head, tail counters. Returns the
+    max (min) of the window ending at sample ``i`` after pushing ``x``.
+    """
+    mask = idx.shape[1] - 1
     head = ht[which, 0]
     tail = ht[which, 1]
-    # drop indices that left the window
-    while tail > head and dq[which, head % L] <= i - L:
+    while tail > head and idx[which, head & mask] <= i - L:
         head += 1
-    # drop dominated values at the back
-    while tail > head:
-        b = dq[which, (tail - 1) % L]
-        vb = ring[b % L]
-        if (is_max and vb <= val) or ((not is_max) and vb >= val):
+    if is_max:
+        while tail > head and val[which, (tail - 1) & mask] <= x:
             tail -= 1
-        else:
-            break
-    dq[which, tail % L] = i
+    else:
+        while tail > head and val[which, (tail - 1) & mask] >= x:
+            tail -= 1
+    idx[which, tail & mask] = i
+    val[which, tail & mask] = x
     tail += 1
     ht[which, 0] = head
     ht[which, 1] = tail
-    return ring[dq[which, head % L] % L]
+    return val[which, head & mask]
 
 
 @njit(cache=True)
 def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p,
-               st_ia, st_iv, st_vx, st_law, ring, dq, ht, v_out, x_out):
+               st_ia, st_iv, st_vx, st_law, ring, dq, dqv, ht, v_out, x_out):
     """Eq. 11-16 per sample with the periodic L data tables.
 
     ``period`` L [samples]; ``st_law`` ``(k, 2)`` = ``[D_v, D_p]`` per-period gains;
-    ``ring`` ``(k, 2, L)`` tables of v-bar and x-bar; ``dq`` ``(k, 4, L)`` int64 deques
-    (max v, min v, max x, min x) with ``ht`` ``(k, 4, 2)`` heads and tails.
+    ``ring`` ``(k, 2, L)`` tables of v-bar and x-bar; ``dq``/``dqv`` ``(k, 4, cap)`` int64
+    indices and float64 values of the monotonic deques (max v, min v, max x, min x), ``cap``
+    a power of two >= L, with ``ht`` ``(k, 4, 2)`` heads and tails.
     """
     n, k = a.shape
     L = period
-    for i in range(n):
-        for j in range(k):
-            inc_a = _int_step(a[i, j], dt, rule, st_ia, j)
-            c = int(st_vx[j, 2])
-            if c == 0:
-                vbar = st_vx[j, 0]
+    for j in range(k):
+        rj = ring[j]
+        qi = dq[j]
+        qv = dqv[j]
+        hj = ht[j]
+        av, bv, ap, bp = alpha_v[j], beta_v[j], alpha_p[j], beta_p[j]
+        Dv, Dp = st_law[j, 0], st_law[j, 1]
+        v, x = st_vx[j, 0], st_vx[j, 1]
+        c = int(st_vx[j, 2])
+        slot = c % L
+        for i in range(n):
+            if st_ia[j, 4] < 2.0:
+                # first two samples: the generic integrators initialise themselves
+                inc = _int_step(a[i, j], dt, rule, st_ia, j)
+                vbar = v if c == 0 else v + inc + d_v0[j]
             else:
-                vbar = st_vx[j, 0] + inc_a + d_v0[j]
-            # periodic table of v-bar: value one period ago leaves, the new one enters
-            old_v = ring[j, 0, c % L]
-            ring[j, 0, c % L] = vbar
-            vmax = _dq_push(dq[j], ht[j], 0, ring[j, 0], L, c, vbar, True)
-            vmin = _dq_push(dq[j], ht[j], 1, ring[j, 0], L, c, vbar, False)
+                inc, st_ia[j, 0], st_ia[j, 1], st_ia[j, 2], st_ia[j, 3] = _int_scalar(
+                    a[i, j], dt, rule, c % 2 == 0, st_ia[j, 0], st_ia[j, 1], st_ia[j, 2],
+                    st_ia[j, 3])
+                st_ia[j, 4] += 1.0
+                vbar = v + inc + d_v0[j]
+            # periodic L data table of v-bar, its peaks, eq. 15
+            old = rj[0, slot]
+            rj[0, slot] = vbar
+            vmax = _dq_push(qi, qv, hj, 0, L, c, vbar, True)
+            vmin = _dq_push(qi, qv, hj, 1, L, c, vbar, False)
             if c >= L:
-                st_law[j, 0] = beta_v[j] * 0.5 * (vmax + vmin) + alpha_v[j] * (
-                    vbar - old_v - st_law[j, 0])                             # eq. 15
-                v = vbar - st_law[j, 0] / L
+                Dv = bv * 0.5 * (vmax + vmin) + av * (vbar - old - Dv)
+                v = vbar - Dv / L
             else:
                 v = vbar
-            st_vx[j, 0] = v
-            inc_v = _int_step(v, dt, rule, st_iv, j)
-            if c == 0:
-                xbar = st_vx[j, 1]
+            if st_iv[j, 4] < 2.0:
+                inc = _int_step(v, dt, rule, st_iv, j)
+                xbar = x if c == 0 else x + inc + d_p0[j]
             else:
-                xbar = st_vx[j, 1] + inc_v + d_p0[j]
-            old_x = ring[j, 1, c % L]
-            ring[j, 1, c % L] = xbar
-            xmax = _dq_push(dq[j], ht[j], 2, ring[j, 1], L, c, xbar, True)
-            xmin = _dq_push(dq[j], ht[j], 3, ring[j, 1], L, c, xbar, False)
+                inc, st_iv[j, 0], st_iv[j, 1], st_iv[j, 2], st_iv[j, 3] = _int_scalar(
+                    v, dt, rule, c % 2 == 0, st_iv[j, 0], st_iv[j, 1], st_iv[j, 2],
+                    st_iv[j, 3])
+                st_iv[j, 4] += 1.0
+                xbar = x + inc + d_p0[j]
+            # periodic L data table of x-bar, its peaks, eq. 16
+            old = rj[1, slot]
+            rj[1, slot] = xbar
+            xmax = _dq_push(qi, qv, hj, 2, L, c, xbar, True)
+            xmin = _dq_push(qi, qv, hj, 3, L, c, xbar, False)
             if c >= L:
-                st_law[j, 1] = beta_p[j] * 0.5 * (xmax + xmin) + alpha_p[j] * (
-                    xbar - old_x - st_law[j, 1])                             # eq. 16
-                x = xbar - st_law[j, 1] / L
+                Dp = bp * 0.5 * (xmax + xmin) + ap * (xbar - old - Dp)
+                x = xbar - Dp / L
             else:
                 x = xbar
-            st_vx[j, 1] = x
-            st_vx[j, 2] = c + 1.0
             v_out[i, j] = v
             x_out[i, j] = x
+            c += 1
+            slot += 1
+            if slot == L:
+                slot = 0
+        st_law[j, 0], st_law[j, 1] = Dv, Dp
+        st_vx[j, 0], st_vx[j, 1], st_vx[j, 2] = v, x, float(c)
 
 
 # --------------------------------------------------------------------------------------------
