@@ -174,7 +174,7 @@ def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations
     val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
     rec = val.record
     lo, hi = _parse_band(band) if band else (None, None)
-    spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
+    spec = dominant_frequency(rec.f_b, 1.0 / rec.dt, f_min=lo, f_max=hi)
     d = spec.as_dict()
     d["axes"] = list(rec.axes)
     if as_json:
@@ -210,6 +210,10 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                                   help="Dominant frequency [Hz] instead of the FFT's."),
             band: Optional[str] = typer.Option(None, "--band",
                                                help="F_MIN:F_MAX searched for the dominant frequency [Hz]."),
+            online: bool = typer.Option(False, "--online",
+                                        help="Causal on-line form, as inscomp stream computes it "
+                                             "(frequency learned on a sliding window) instead of "
+                                             "the offline form (FFT of the whole record)."),
             time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
             accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap,
             quiet: bool = Quiet):
@@ -227,8 +231,11 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
     with _stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
         val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
         st.next("process")
-        results = [_process(seg, method=method, dt=val.dt, calibration=cal, options=opts)
-                   for seg in val.segments]
+        if online:
+            from .online import process_online as _run
+        else:
+            _run = _process
+        results = [_run(seg, method=method, calibration=cal, options=opts) for seg in val.segments]
         st.next("write")
         cols = _output_columns(val, results)
         write_table(out, cols)
@@ -284,7 +291,7 @@ def _register_optional():
     import importlib
     import importlib.util
 
-    for mod in ("cli_nav", "cli_io"):
+    for mod in ("cli_stream", "cli_nav", "cli_io"):
         if importlib.util.find_spec(f"inscomp.{mod}") is not None:
             importlib.import_module(f"inscomp.{mod}").register(app)
 

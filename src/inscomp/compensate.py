@@ -118,9 +118,19 @@ class ThesisLawState(DriftState):
     ht: np.ndarray = field(default=None)
 
     @classmethod
+    def after(cls, drift: DriftState, period: int) -> "ThesisLawState":
+        """A law that starts now, on an integration that has been running (``drift``):
+        its tables start empty and it acts once they hold a period."""
+        st = cls.new(drift.vx.shape[0], period)
+        st.int_a[:] = drift.int_a
+        st.int_v[:] = drift.int_v
+        st.vx[:] = drift.vx
+        return st
+
+    @classmethod
     def new(cls, k: int, period: int) -> "ThesisLawState":
         cap = 1 << int(np.ceil(np.log2(period)))
-        return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), np.zeros((k, 2)),
+        return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), np.zeros((k, 3)),
                    np.zeros((k, 2, period)), np.zeros((k, 4, cap), dtype=np.int64),
                    np.zeros((k, 4, cap)), np.zeros((k, 4, 2), dtype=np.int64))
 

@@ -162,6 +162,25 @@ class HarmonicState:
         return cls(X, P, np.zeros((k, m)), steady_state_gain(model, dt), np.zeros((k, 2)))
 
 
+    def retune(self, model: HarmonicModel, dt: float) -> None:
+        """Carry the state over to a new model (e.g. a new dominant frequency).
+
+        The phasors are physical acceleration components, so they stay; the gain returns to
+        its time-varying form until it reaches the new model's fixed point.
+
+        Raises
+        ------
+        ConfigError
+            If the new model has another number of harmonics or axes.
+        """
+        m = 1 + 2 * model.n_harmonics(dt)
+        if self.X.shape != (len(model.r), m):
+            raise ConfigError(f"Expected a model with state shape {self.X.shape}, got "
+                              f"{(len(model.r), m)}")
+        self.K_inf = steady_state_gain(model, dt)
+        self.flags[:, 1] = 0.0
+
+
 def steady_state_gain(model: HarmonicModel, dt: float) -> np.ndarray:
     """Fixed-point gain per axis ``(k, m)`` from the discrete algebraic Riccati equation.
 

@@ -188,8 +188,9 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
     if method == "periodic":
         r = np.asarray(cal.noise_var) if cal is not None else noise_variance_moving(z)
         f0, spec = _f0(z, dt, opts)
-        # without a calibration the first period's mean is the best bias guess
-        bias0 = cal.bias if cal is not None else z[: max(2, int(round(1 / (f0 * dt))))].mean(axis=0)
+        # without a calibration the first sample is the (causal) bias guess; its
+        # uncertainty (sigma_bias0 = 0.5 m/s^2) lets the filter correct it
+        bias0 = cal.bias if cal is not None else z[0]
         model = model_for(f0, r, dt, harmonics=opts.harmonics,
                           amp_bandwidth_hz=opts.amp_bandwidth_ratio * f0,
                           bias_bandwidth_hz=opts.bias_bandwidth_hz, bias0=bias0)

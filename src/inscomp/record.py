@@ -19,10 +19,19 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["ImuRecord", "AXES"]
+__all__ = ["ImuRecord", "AXES", "nominal_dt", "DT_STEPS"]
 
 #: Body-axis names in order (FRD): x forward, y right, z down.
 AXES = ("x", "y", "z")
+
+
+#: Time steps that define the nominal sample interval (see :func:`nominal_dt`).
+DT_STEPS = 100
+
+
+def nominal_dt(time: np.ndarray) -> float:
+    """Median of the first (up to) ``DT_STEPS`` steps of ``time`` [s]."""
+    return float(np.median(np.diff(np.asarray(time[: DT_STEPS + 1], dtype=np.float64))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,9 +117,12 @@ class ImuRecord:
 
     @property
     def dt(self) -> float:
-        """Nominal sample interval [s]: the median time step."""
-        return float(np.median(np.diff(self.time))) if self.n < 200_001 else \
-            float(np.median(np.diff(self.time[:200_001])))
+        """Nominal sample interval [s]: the median of the first (up to) 100 time steps.
+
+        Only the start of the record is used so that a stream, which knows nothing else
+        when it begins, finds the same step as batch processing of the same samples.
+        """
+        return nominal_dt(self.time)
 
     @property
     def fs(self) -> float:

@@ -406,7 +406,9 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
                st_ia, st_iv, st_vx, st_law, ring, dq, dqv, ht, v_out, x_out):
     """Eq. 11-16 per sample with the periodic L data tables.
 
-    ``period`` L [samples]; ``st_law`` ``(k, 2)`` = ``[D_v, D_p]`` per-period gains;
+    ``period`` L [samples]; ``st_law`` ``(k, 3)`` = ``[D_v, D_p, m]``: per-period gains and
+    the number of samples the tables have seen (the law starts when ``m >= L``; a law
+    started later than the integration, e.g. once a frequency has locked, has ``m = 0``);
     ``ring`` ``(k, 2, L)`` tables of v-bar and x-bar; ``dq``/``dqv`` ``(k, 4, cap)`` int64
     indices and float64 values of the monotonic deques (max v, min v, max x, min x), ``cap``
     a power of two >= L, with ``ht`` ``(k, 4, 2)`` heads and tails.
@@ -422,7 +424,8 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
         Dv, Dp = st_law[j, 0], st_law[j, 1]
         v, x = st_vx[j, 0], st_vx[j, 1]
         c = int(st_vx[j, 2])
-        slot = c % L
+        m = int(st_law[j, 2])
+        slot = m % L
         for i in range(n):
             if st_ia[j, 4] < 2.0:
                 # first two samples: the generic integrators initialise themselves
@@ -437,9 +440,9 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
             # periodic L data table of v-bar, its peaks, eq. 15
             old = rj[0, slot]
             rj[0, slot] = vbar
-            vmax = _dq_push(qi, qv, hj, 0, L, c, vbar, True)
-            vmin = _dq_push(qi, qv, hj, 1, L, c, vbar, False)
-            if c >= L:
+            vmax = _dq_push(qi, qv, hj, 0, L, m, vbar, True)
+            vmin = _dq_push(qi, qv, hj, 1, L, m, vbar, False)
+            if m >= L:
                 Dv = bv * 0.5 * (vmax + vmin) + av * (vbar - old - Dv)
                 v = vbar - Dv / L
             else:
@@ -456,9 +459,9 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
             # periodic L data table of x-bar, its peaks, eq. 16
             old = rj[1, slot]
             rj[1, slot] = xbar
-            xmax = _dq_push(qi, qv, hj, 2, L, c, xbar, True)
-            xmin = _dq_push(qi, qv, hj, 3, L, c, xbar, False)
-            if c >= L:
+            xmax = _dq_push(qi, qv, hj, 2, L, m, xbar, True)
+            xmin = _dq_push(qi, qv, hj, 3, L, m, xbar, False)
+            if m >= L:
                 Dp = bp * 0.5 * (xmax + xmin) + ap * (xbar - old - Dp)
                 x = xbar - Dp / L
             else:
@@ -466,10 +469,11 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
             v_out[i, j] = v
             x_out[i, j] = x
             c += 1
+            m += 1
             slot += 1
             if slot == L:
                 slot = 0
-        st_law[j, 0], st_law[j, 1] = Dv, Dp
+        st_law[j, 0], st_law[j, 1], st_law[j, 2] = Dv, Dp, float(m)
         st_vx[j, 0], st_vx[j, 1], st_vx[j, 2] = v, x, float(c)
 
 

@@ -1,0 +1,79 @@
+"""``inscomp stream``: live processing of a line stream (stdin, file, serial port).
+
+Registered on the main app by :func:`register`; everything heavy is imported inside the
+command so that ``inscomp --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``stream`` command to ``app``."""
+
+    @app.command()
+    def stream(
+        input: str = typer.Option("-", "--input", help="- (standard input), a file, or a serial "
+                                                       "device such as /dev/ttyUSB0."),
+        baud: int = typer.Option(115200, "--baud", help="Baud rate of a serial device."),
+        method: str = typer.Option("constant", "--method",
+                                   help="none, constant, periodic-thesis or periodic."),
+        calibration: Optional[Path] = typer.Option(None, "--calibration",
+                                                   help="Calibration JSON from inscomp calibrate."),
+        out: Optional[Path] = typer.Option(None, "--out",
+                                           help="Output CSV (default: standard output, no resume)."),
+        resume: bool = typer.Option(False, "--resume",
+                                    help="Continue from the state saved beside --out."),
+        columns: Optional[str] = typer.Option(None, "--columns",
+                                              help="Column names when the stream has no header "
+                                                   "line, comma separated (e.g. time,ax,ay,az)."),
+        delimiter: str = typer.Option(",", "--delimiter", help="Field separator of the lines."),
+        f0_hz: Optional[float] = typer.Option(None, "--f0-hz",
+                                              help="Dominant frequency [Hz] instead of learning it."),
+        rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+        window_s: float = typer.Option(60.0, "--window-s", help="Sliding FFT window [s]."),
+        state_every_s: float = typer.Option(10.0, "--state-every-s",
+                                            help="Save the state every so many seconds of data."),
+        time_col: str = typer.Option("time", "--time-col", help="Name of the time column."),
+        accel_cols: Optional[List[str]] = typer.Option(None, "--accel-cols",
+                                                       help="Acceleration columns as for process."),
+        accel_unit: str = typer.Option("m/s2", "--accel-unit", help="m/s2, g or mg."),
+        time_unit: str = typer.Option("s", "--time-unit", help="s, ms, us or ns."),
+        on_gap: str = typer.Option("error", "--on-gap", help="error or interpolate."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary."),
+    ):
+        """Process an unbounded stream of samples on-line; same numbers as batch --online.
+
+        Output columns as for process (time, vx, px, ...), written and flushed as the samples
+        come. Ctrl-C stops it with a summary; --resume continues after a crash or a kill.
+        """
+        import sys
+
+        from .calibration import Calibration
+        from .errors import ConfigError
+        from .online import OnlineOptions
+        from .pipeline import METHODS, ProcessOptions
+        from .stream import StreamConfig, open_source, run_stream
+
+        if method not in METHODS:
+            raise ConfigError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+        if resume and out is None:
+            raise ConfigError("--resume needs --out (the state is saved beside it)")
+        if out is not None and not out.parent.exists():
+            raise ConfigError(f"{out}: the folder {out.parent} does not exist")
+        cal = Calibration.load(calibration) if calibration is not None else None
+        cfg = StreamConfig(method=method, columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
+                           time_col=time_col, accel_cols=tuple(accel_cols) if accel_cols else None,
+                           accel_unit=accel_unit, time_unit=time_unit, delimiter=delimiter,
+                           on_gap=on_gap, state_every_s=state_every_s)
+        opts = ProcessOptions(rule=rule, f0_hz=f0_hz)
+        online = OnlineOptions(window_s=window_s, min_window_s=min(20.0, window_s))
+        source = open_source(input, baud)
+        summary = run_stream(source, cfg, out_path=out, calibration=cal, options=opts,
+                             online=online, resume=resume, out_fh=sys.stdout)
+        if not quiet:
+            typer.echo(summary.text(), err=True)
