@@ -183,8 +183,22 @@ class _Parser:
         self.acc_names = list(self.mapping.values())
 
     def parse(self, lines):
-        cfg = self.cfg
+        """Parse ``lines``; returns ``(times, t, f, error)``: the samples before the first bad
+        line, and that line's :class:`InputError` (or None)."""
         t_txt, rows = [], []
+        try:
+            self._parse(lines, t_txt, rows)
+            error = None
+        except InputError as exc:
+            error = exc
+        if not rows:
+            return [], np.zeros(0), np.zeros((0, 1)), error
+        arr = np.asarray(rows)
+        return (t_txt, arr[:, 0] * TIME_UNITS[self.cfg.time_unit],
+                arr[:, 1:] * ACCEL_UNITS[self.cfg.accel_unit], error)
+
+    def _parse(self, lines, t_txt, rows):
+        cfg = self.cfg
         for raw in lines:
             self.line_no += 1
             text = raw.strip()
@@ -195,6 +209,8 @@ class _Parser:
                 self.names = [f.strip('"') for f in fields]
                 self._setup()
                 continue
+            if fields == self.names:
+                continue            # the header again (a resumed file, or --columns and a header)
             if len(fields) != len(self.names):
                 raise InputError(f"line {self.line_no}: expected {len(self.names)} fields "
                                  f"({cfg.delimiter.join(self.names)}), got {len(fields)}",
@@ -212,12 +228,6 @@ class _Parser:
                 vals.append(v)
             t_txt.append((fields[self.i_time], self.line_no))
             rows.append(vals)
-        if not rows:
-            return [], np.zeros(0), np.zeros((0, len(getattr(self, "i_acc", [])) or 1))
-        arr = np.asarray(rows)
-        t = arr[:, 0] * TIME_UNITS[cfg.time_unit]
-        f = arr[:, 1:] * ACCEL_UNITS[cfg.accel_unit]
-        return t_txt, t, f
 
 
 def _fmt_rows(t_txt, v, x) -> str:
@@ -399,19 +409,23 @@ def run_stream(source: _Source, cfg: StreamConfig, *, out_path: Path | None,
             if not lines:
                 continue
             run.summary.lines += len(lines)
-            t_txt, t, f = run.parser.parse(lines)
+            t_txt, t, f, error = run.parser.parse(lines)
             samples = [(t_txt[i][0], float(t[i]), f[i], t_txt[i][1]) for i in range(len(t_txt))]
             if skip_until is not None:
                 samples = [s for s in samples if s[1] > skip_until]
-            if not samples:
-                continue
             if run.proc is None:
                 head.extend(samples)
-                if len(head) < DT_STEPS + 1:
-                    continue
-                run.start(head, write_header=True)
-                samples, head = head, []
-            run.feed(samples)
+                if len(head) >= DT_STEPS + 1 or (error is not None and len(head) >= 2):
+                    run.start(head, write_header=True)
+                    samples, head = head, []
+                else:
+                    samples = []
+            if samples:
+                run.feed(samples)       # the good samples before a bad line are kept
+            if error is not None:
+                if run.proc is not None:
+                    run.emit(*run.proc.finish())
+                raise error
         if run.proc is None and head:
             if len(head) < 2:
                 raise InputError(f"column '{cfg.time_col}': expected at least 2 samples, got "
