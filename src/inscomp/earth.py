@@ -338,7 +338,9 @@ def dlla_to_ned(dlat, dlon, dheight, lat, height):
         ``[(R_M+h) dlat, (R_N+h) cos(lat) dlon, -dh]`` [m].
     """
     R_M, R_N = principal_radii(lat)
-    dlon = (np.asarray(dlon, float) + np.pi) % (2 * np.pi) - np.pi
+    dlon = np.asarray(dlon, dtype=np.float64)
+    # wrap across the dateline without touching small values (wrapping costs precision)
+    dlon = np.where(np.abs(dlon) > np.pi, (dlon + np.pi) % (2 * np.pi) - np.pi, dlon)
     return np.stack(np.broadcast_arrays((R_M + height) * dlat,
                                         (R_N + height) * np.cos(lat) * dlon,
                                         -np.asarray(dheight, float)), axis=-1)

@@ -121,11 +121,16 @@ class Waves:
     roll_hz, pitch_hz, yaw_hz : float
         Frequencies [Hz] (> 0).
     heave_amp_m : float
-        Heave amplitude [m] (>= 0).
+        Heave amplitude [m] (>= 0), positive up.
     heave_hz : float
         Heave frequency [Hz] (> 0).
-    phase_deg : (4,) tuple of float
-        Phases of roll, pitch, yaw and heave [deg].
+    sway_amp_m : float
+        Sway amplitude [m] (>= 0): horizontal motion across the course, positive to
+        starboard.
+    sway_hz : float
+        Sway frequency [Hz] (> 0).
+    phase_deg : (4,) or (5,) tuple of float
+        Phases of roll, pitch, yaw, heave and (optionally) sway [deg].
     """
 
     roll_amp_deg: float = 0.0
@@ -136,21 +141,25 @@ class Waves:
     yaw_hz: float = 0.1
     heave_amp_m: float = 0.0
     heave_hz: float = 0.1
+    sway_amp_m: float = 0.0
+    sway_hz: float = 0.1
     phase_deg: tuple = (0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        for name in ("roll_amp_deg", "pitch_amp_deg", "yaw_amp_deg", "heave_amp_m"):
+        for name in ("roll_amp_deg", "pitch_amp_deg", "yaw_amp_deg", "heave_amp_m", "sway_amp_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and v >= 0 and np.isfinite(v)):
                 raise ConfigError(f"[waves] {name}: expected a number >= 0, got {v!r}")
-        for name in ("roll_hz", "pitch_hz", "yaw_hz", "heave_hz"):
+        for name in ("roll_hz", "pitch_hz", "yaw_hz", "heave_hz", "sway_hz"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and v > 0 and np.isfinite(v)):
                 raise ConfigError(f"[waves] {name}: expected a frequency > 0 Hz, got {v!r}")
         ph = tuple(float(p) for p in self.phase_deg)
-        if len(ph) != 4:
-            raise ConfigError(f"[waves] phase_deg: expected 4 numbers (roll, pitch, yaw, heave), "
-                              f"got {self.phase_deg!r}")
+        if len(ph) == 4:
+            ph = ph + (0.0,)
+        if len(ph) != 5:
+            raise ConfigError(f"[waves] phase_deg: expected 4 or 5 numbers (roll, pitch, yaw, "
+                              f"heave, sway), got {self.phase_deg!r}")
         object.__setattr__(self, "phase_deg", ph)
 
 
@@ -290,11 +299,13 @@ class TruthSignals:
 
 
 def _attitude_motion(route: Route, t, psi, psi_dot):
-    """Roll, pitch, yaw, their first derivatives, and heave d (down), d', d''."""
+    """Roll, pitch, yaw, their first derivatives, heave d (down), d', d'' and sway y, y',
+    y'' (starboard)."""
     n = t.shape[0]
     rpy = np.zeros((n, 3))
     rpy_dot = np.zeros((n, 3))
     d = np.zeros((3, n))
+    y = np.zeros((3, n))
     rpy[:, 2] = psi
     rpy_dot[:, 2] = psi_dot
     w = route.waves
@@ -307,10 +318,15 @@ def _attitude_motion(route: Route, t, psi, psi_dot):
             rpy[:, j] += a * np.sin(om * t + ph[j])
             rpy_dot[:, j] += a * om * np.cos(om * t + ph[j])
         om = 2.0 * np.pi * w.heave_hz
-        d[0] = w.heave_amp_m * np.sin(om * t + ph[3])
-        d[1] = w.heave_amp_m * om * np.cos(om * t + ph[3])
-        d[2] = -w.heave_amp_m * om * om * np.sin(om * t + ph[3])
-    return rpy, rpy_dot, d
+        # heave is positive up; d is the downward displacement
+        d[0] = -w.heave_amp_m * np.sin(om * t + ph[3])
+        d[1] = -w.heave_amp_m * om * np.cos(om * t + ph[3])
+        d[2] = w.heave_amp_m * om * om * np.sin(om * t + ph[3])
+        om = 2.0 * np.pi * w.sway_hz
+        y[0] = w.sway_amp_m * np.sin(om * t + ph[4])
+        y[1] = w.sway_amp_m * om * np.cos(om * t + ph[4])
+        y[2] = -w.sway_amp_m * om * om * np.sin(om * t + ph[4])
+    return rpy, rpy_dot, d, y
 
 
 def _euler_rates_to_body(rpy, rpy_dot):
@@ -372,11 +388,14 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
         b = min(n_int, a + chunk)
         tf = (a * m + np.arange((b - a) * m + 1)) * h_f
         u, u_dot, psi, psi_dot, psi_ddot = route.kinematics(tf)
-        rpy, rpy_dot, d = _attitude_motion(route, tf, psi, psi_dot)
+        rpy, rpy_dot, d, y = _attitude_motion(route, tf, psi, psi_dot)
         cps, sps = np.cos(psi), np.sin(psi)
-        v = np.stack([u * cps, u * sps, d[1]], axis=1)
-        a_n = np.stack([u_dot * cps - u * psi_dot * sps, u_dot * sps + u * psi_dot * cps, d[2]],
-                       axis=1)
+        # along the course u, across it (starboard) the sway y: v = u e + y' s, with
+        # e = [cos, sin], s = [-sin, cos], de/dt = psi' s, ds/dt = -psi' e
+        v = np.stack([u * cps - y[1] * sps, u * sps + y[1] * cps, d[1]], axis=1)
+        a_e = u_dot - y[1] * psi_dot
+        a_s = u * psi_dot + y[2]
+        a_n = np.stack([a_e * cps - a_s * sps, a_e * sps + a_s * cps, d[2]], axis=1)
         height = route.height0 - (d[0] - heave0)
         # latitude and longitude: trapezoidal on the fine grid, radii iterated once
         latf = np.full(tf.shape, lat)
@@ -699,7 +718,8 @@ def route_from_config(cfg: dict, where: str = "scenario") -> Route:
             raise ConfigError(f"{where}: route[{i}]: {exc}") from None
     waves = None
     if cfg.get("waves") and any(cfg["waves"].get(k, 0) for k in
-                                ("roll_amp_deg", "pitch_amp_deg", "yaw_amp_deg", "heave_amp_m")):
+                                ("roll_amp_deg", "pitch_amp_deg", "yaw_amp_deg", "heave_amp_m",
+                                 "sway_amp_m")):
         try:
             waves = Waves(**cfg["waves"])
         except TypeError as exc:

@@ -220,9 +220,11 @@ def propagate_cov(P, Fb, dd, T, C, prm, W1, W2, Phi, store_phi):
         q1 = prm[4 + 3 * blk]
         q2 = prm[5 + 3 * blk]
         for i in range(3):
-            for j in range(3):
-                P[o + i, o + j] += T * (C[i, 0] * q0 * C[j, 0] + C[i, 1] * q1 * C[j, 1]
-                                        + C[i, 2] * q2 * C[j, 2])
+            for j in range(i, 3):
+                q = T * (C[i, 0] * q0 * C[j, 0] + C[i, 1] * q1 * C[j, 1] + C[i, 2] * q2 * C[j, 2])
+                P[o + i, o + j] += q
+                if j != i:
+                    P[o + j, o + i] += q
     for i in range(3):
         P[9 + i, 9 + i] += T * prm[12 + i]
         P[12 + i, 12 + i] += T * prm[18 + i]

@@ -1,0 +1,291 @@
+"""Error-state Kalman filter: model against the mechanization, Monte Carlo consistency
+(NEES, NIS), honest covariance in outages, outlier rejection, lever arm, smoother."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+from scipy.spatial.transform import Rotation
+from scipy.stats import chi2
+
+from inscomp import earth, fusion, navsim
+from inscomp import strapdown as sd
+from inscomp.errors import ConfigError, InputError
+from inscomp.gnss import GnssRecord
+from inscomp.sensors import load_profile
+from inscomp._kernels import eskf as ke
+from inscomp._kernels import strapdown as ks
+
+
+# ---------------------------------------------------------------------------------------
+# the error model F against the nonlinear mechanization
+# ---------------------------------------------------------------------------------------
+
+def _propagate(nav0, f_b, w_b, T, n):
+    nav = nav0.copy()
+    C = np.empty((3, 3))
+    work = np.empty(32)
+    for _ in range(n):
+        ks.step(w_b * T / n, f_b * T / n, T / n, nav, True, True, C, work)
+    return nav
+
+
+def _perturb(nav, dx):
+    out = nav.copy()
+    R_M, R_N = earth.principal_radii(nav[0])
+    out[0] += dx[0] / (R_M + nav[2])
+    out[1] += dx[1] / ((R_N + nav[2]) * np.cos(nav[0]))
+    out[2] -= dx[2]
+    out[3:6] += dx[3:6]
+    out[6:10] = (Rotation.from_rotvec(-dx[6:9])
+                 * Rotation.from_quat(nav[6:10], scalar_first=True)).as_quat(scalar_first=True)
+    return out
+
+
+def _nav_error(est, ref):
+    R_M, R_N = earth.principal_radii(ref[0])
+    e = np.zeros(9)
+    e[0] = (est[0] - ref[0]) * (R_M + ref[2])
+    e[1] = (est[1] - ref[1]) * (R_N + ref[2]) * np.cos(ref[0])
+    e[2] = -(est[2] - ref[2])
+    e[3:6] = est[3:6] - ref[3:6]
+    dC = (Rotation.from_quat(est[6:10], scalar_first=True)
+          * Rotation.from_quat(ref[6:10], scalar_first=True).inv())
+    e[6:9] = -dC.as_rotvec()
+    return e
+
+
+def test_error_model_matches_the_mechanization():
+    # fast aircraft-like motion at 60 deg latitude exercises every block of F
+    lat, h = np.deg2rad(60.0), 500.0
+    nav0 = np.zeros(ks.NAV_SIZE)
+    nav0[0], nav0[1], nav0[2] = lat, 0.3, h
+    nav0[3:6] = [150.0, -200.0, 5.0]
+    rpy = np.deg2rad([10.0, -5.0, 40.0])
+    nav0[6:10] = sd.euler_to_quat(rpy)
+    C = sd.euler_to_dcm(rpy)
+    f_n = np.array([0.5, -0.3, -earth.normal_gravity(lat, h)])
+    f_b = C.T @ f_n
+    w_b = C.T @ (earth.omega_ie_n(lat) + earth.omega_en_n(lat, h, nav0[3:6]))
+    prm = np.zeros(ke.PRM_SIZE)
+    prm[9:12] = prm[15:18] = -1.0 / 300.0
+    Fb, dd = np.empty((9, 3, 3)), np.empty(6)
+    ke.build_F(nav0, f_n, C, prm, Fb, dd)
+    F = np.zeros((15, 15))
+    F[0:3, 0:3], F[0:3, 3:6] = Fb[0], np.eye(3)
+    F[3:6, 0:3], F[3:6, 3:6], F[3:6, 6:9], F[3:6, 9:12] = Fb[1], Fb[2], Fb[3], Fb[4]
+    F[6:9, 0:3], F[6:9, 3:6], F[6:9, 6:9], F[6:9, 12:15] = Fb[5], Fb[6], Fb[7], Fb[8]
+    F[9:15, 9:15] = np.diag(dd)
+    T = 1.0
+    Phi = expm(F * T)
+    ref = _propagate(nav0, f_b, w_b, T, 1000)
+    scale = [10.0] * 3 + [0.1] * 3 + [1e-3] * 3 + [1e-2] * 3 + [1e-4] * 3
+    for j in range(15):
+        dx = np.zeros(15)
+        dx[j] = scale[j]
+        est = _propagate(_perturb(nav0, dx), f_b - dx[9:12], w_b - dx[12:15], T, 1000)
+        got = _nav_error(est, ref)
+        pred = Phi[:9] @ dx
+        # columns of position and velocity are linear to 1e-6, attitude and biases to 1 %
+        tol = 1e-6 if j < 6 else 1e-2
+        assert np.max(np.abs(got - pred)) < tol * np.max(np.abs(pred)), fusion.STATE_NAMES[j]
+
+
+def test_propagation_uses_the_sparse_product_exactly():
+    rng = np.random.default_rng(2)
+    Fb = rng.normal(size=(9, 3, 3))
+    dd = rng.normal(size=6)
+    X = rng.normal(size=(15, 15))
+    F = np.zeros((15, 15))
+    F[0:3, 0:3], F[0:3, 3:6] = Fb[0], np.eye(3)
+    F[3:6, 0:3], F[3:6, 3:6], F[3:6, 6:9], F[3:6, 9:12] = Fb[1], Fb[2], Fb[3], Fb[4]
+    F[6:9, 0:3], F[6:9, 3:6], F[6:9, 6:9], F[6:9, 12:15] = Fb[5], Fb[6], Fb[7], Fb[8]
+    F[9:15, 9:15] = np.diag(dd)
+    out = np.empty((15, 15))
+    ke.phi_times(Fb, dd, 0.01, X, out)
+    assert np.allclose(out, (np.eye(15) + 0.01 * F) @ X, rtol=0, atol=1e-13)
+
+
+# ---------------------------------------------------------------------------------------
+# Monte Carlo consistency
+# ---------------------------------------------------------------------------------------
+
+_SEGS = (navsim.Segment(kind="wait", duration_s=5.0),
+         navsim.Segment(kind="speed", to_m_s=10.0, duration_s=10.0),
+         navsim.Segment(kind="straight", duration_s=15.0),
+         navsim.Segment(kind="turn", angle_deg=90.0, duration_s=10.0),
+         navsim.Segment(kind="straight", duration_s=15.0),
+         navsim.Segment(kind="turn", angle_deg=-120.0, duration_s=15.0),
+         navsim.Segment(kind="straight", duration_s=20.0))
+_ROUTE = navsim.Route(lat0=np.deg2rad(48.0), lon0=np.deg2rad(11.0), height0=500.0,
+                      heading0=np.deg2rad(20.0), segments=_SEGS)
+_LEVER = np.array([0.5, 0.2, -1.0])
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return navsim.simulate_truth(_ROUTE, rate_hz=100.0)
+
+
+def _mc_profile():
+    """A sensor whose errors are exactly what the filter models (white noise, GM biases)."""
+    p = load_profile("consumer-mems")
+    acc = replace(p.accel, turn_on_bias=0.0, scale_factor_error_ppm=0.0, misalignment_mrad=0.0,
+                  adc_bits=0, bias_instability=9.80665e-3 * 1.0, bias_corr_time_s=100.0)
+    gyr = replace(p.gyro, turn_on_bias=0.0, scale_factor_error_ppm=0.0, misalignment_mrad=0.0,
+                  adc_bits=0, bias_instability=np.deg2rad(50.0) / 3600, bias_corr_time_s=100.0)
+    return replace(p, accel=acc, gyro=gyr)
+
+
+def _gnss_record(g, *, outlier=None):
+    lat = g.lat.copy()
+    if outlier is not None:
+        R_M, _ = earth.principal_radii(lat[outlier])
+        lat[outlier] += 100.0 / (R_M + g.height[outlier])  # 100 m north
+    return GnssRecord(time=g.time, lat=lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                      sd_pos=g.sd_pos, sd_vel=g.sd_vel)
+
+
+def _one_run(truth, profile, seed, *, use=None, outlier=None, store=False, gnss_spec=None):
+    rng = np.random.default_rng(seed)
+    imu = navsim.apply_imu_errors(truth, profile, rng)
+    spec = gnss_spec or navsim.GnssSpec(rate_hz=1.0, sd_horizontal_m=0.5, sd_vertical_m=1.0,
+                                        sd_velocity_m_s=0.05)
+    g = navsim.simulate_gnss(truth, spec, _LEVER, rng)
+    gr = _gnss_record(g, outlier=outlier)
+    dt = np.diff(truth.time)
+    sd0 = np.concatenate([[1.0, 1.0, 2.0], [0.1] * 3, np.deg2rad([0.5, 0.5, 2.0]),
+                          profile.accel.bias_instability, profile.gyro.bias_instability])
+    dx0 = rng.normal(size=15) * sd0
+    nav0 = np.zeros(ks.NAV_SIZE)
+    nav0[0], nav0[1], nav0[2] = truth.lat[0], truth.lon[0], truth.height[0]
+    nav0[3:6] = truth.v_n[0]
+    nav0[6:10] = sd.euler_to_quat(truth.rpy[0])
+    est = _perturb(nav0, dx0)
+    init = fusion.InitialState(
+        nav=sd.NavState(lat=est[0], lon=est[1], height=est[2], v_n=est[3:6], q_nb=est[6:10]),
+        time=float(truth.time[0]), bias_accel=imu.bias_accel[0] + dx0[9:12],
+        bias_gyro=imu.bias_gyro[0] + dx0[12:15], sd=sd0)
+    cfg = fusion.FusionConfig(profile=profile, lever_arm_b=_LEVER, noise_scale=1.0,
+                              sd_pos_floor_m=1e-3, sd_vel_floor_m_s=1e-3)
+    res = fusion.fuse(time=imu.time, dtheta_b=imu.omega_ib_b * dt[:, None],
+                      dv_b=imu.f_b * dt[:, None], gnss=gr, initial=init, config=cfg, use=use,
+                      store=store)
+    return res, imu, g
+
+
+def _errors(res, truth, imu):
+    k = np.searchsorted(truth.time, res.time - 1e-9)
+    e = np.zeros((res.time.size, 15))
+    e[:, 0:3] = earth.dlla_to_ned(res.lat - truth.lat[k], res.lon - truth.lon[k],
+                                  res.height - truth.height[k], truth.lat[k], truth.height[k])
+    e[:, 3:6] = res.v_n - truth.v_n[k]
+    dC = (Rotation.from_quat(res.q_nb, scalar_first=True)
+          * Rotation.from_euler("ZYX", truth.rpy[k][:, ::-1]).inv())
+    e[:, 6:9] = -dC.as_rotvec()
+    e[:, 9:12] = res.bias[:, 0:3] - imu.bias_accel[k - 1]
+    e[:, 12:15] = res.bias[:, 3:6] - imu.bias_gyro[k - 1]
+    return e
+
+
+def test_monte_carlo_nees_and_nis_inside_the_chi2_band(truth):
+    profile = _mc_profile()
+    runs = 12
+    nees, nis = [], []
+    for seed in range(runs):
+        res, imu, g = _one_run(truth, profile, 100 + seed, store=True)
+        P = res._store[1]  # posterior covariances on every epoch
+        e = _errors(res, truth, imu)
+        nees.append(np.einsum("ki,kij,kj->k", e, np.linalg.inv(P), e))
+        nis.append(res.gnss_nis[:, 0])
+    nees = np.mean(nees, axis=0)
+    lo, hi = chi2.ppf([0.025, 0.975], 15 * runs) / runs
+    inside = (nees > lo) & (nees < hi)
+    assert inside.mean() > 0.80, (nees.mean(), lo, hi)
+    assert lo < nees.mean() < hi
+    nis = np.mean(nis, axis=0)
+    nis = nis[np.isfinite(nis)]
+    lo, hi = chi2.ppf([0.025, 0.975], 3 * runs) / runs
+    assert ((nis > lo) & (nis < hi)).mean() > 0.85, nis.mean()
+    m = len(nis)
+    lo_t, hi_t = chi2.ppf([0.025, 0.975], 3 * runs * m) / (runs * m)
+    assert lo_t < nis.mean() < hi_t
+
+
+def test_sigma_grows_through_an_outage_and_brackets_the_error(truth):
+    profile = _mc_profile()
+    spec = navsim.GnssSpec(rate_hz=1.0, sd_horizontal_m=0.5, sd_vertical_m=1.0,
+                           sd_velocity_m_s=0.05)
+    rng = np.random.default_rng(0)
+    g = navsim.simulate_gnss(truth, spec, _LEVER, rng)
+    use = ~((g.time >= 40.0) & (g.time < 70.0))
+    res, imu, _ = _one_run(truth, profile, 7, use=use, gnss_spec=spec)
+    inside = (res.time > 40.0) & (res.time < 70.0)
+    for j in range(6):
+        s = res.sd[inside, j]
+        assert np.all(np.diff(s) >= -1e-12 * s[1:])  # never decreases without fixes
+    h = np.hypot(res.sd[inside, 0], res.sd[inside, 1])
+    assert h[-1] > 3 * h[0]
+    e = _errors(res, truth, imu)
+    assert np.all(np.abs(e[inside, 0:2]) < 4 * res.sd[inside, 0:2])  # m, honest sigma
+
+
+def test_outlier_of_100_m_is_rejected(truth):
+    profile = _mc_profile()
+    clean, _, g = _one_run(truth, profile, 11)
+    k = int(np.argmin(np.abs(g.time - 60.0)))
+    bad, imu, _ = _one_run(truth, profile, 11, outlier=k)
+    assert bad.gnss_status[k, 0] == 2  # rejected by the NIS gate
+    assert bad.gnss_nis[k, 0] > 1000.0
+    assert bad.gnss_status[k, 1] == 1  # its velocity is fine and used
+    e_clean = _errors(clean, truth, imu)
+    e_bad = _errors(bad, truth, imu)
+    assert np.max(np.abs(e_bad[:, 0:3] - e_clean[:, 0:3])) < 0.5  # m: the fix did no harm
+
+
+def test_smoother_reduces_outage_errors_and_sigma(truth):
+    profile = _mc_profile()
+    spec = navsim.GnssSpec(rate_hz=1.0, sd_horizontal_m=0.5, sd_vertical_m=1.0,
+                           sd_velocity_m_s=0.05)
+    g = navsim.simulate_gnss(truth, spec, _LEVER, np.random.default_rng(0))
+    use = ~((g.time >= 40.0) & (g.time < 70.0))
+    res, imu, _ = _one_run(truth, profile, 21, use=use, gnss_spec=spec, store=True)
+    sm = fusion.smooth(res)
+    inside = (res.time > 40.0) & (res.time < 70.0)
+    ef = np.hypot(*_errors(res, truth, imu)[inside, 0:2].T)
+    es = np.hypot(*_errors(sm, truth, imu)[inside, 0:2].T)
+    assert np.max(es) < 0.5 * np.max(ef)
+    assert np.all(sm.sd[:, :9] <= res.sd[:, :9] * (1 + 1e-9) + 1e-12)
+    with pytest.raises(InputError, match="store=True"):
+        fusion.smooth(_one_run(truth, profile, 1)[0])
+
+
+def test_covariance_stays_symmetric_positive_definite(truth):
+    res, _, _ = _one_run(truth, _mc_profile(), 3, store=True)
+    P = res._store[1]
+    assert np.allclose(P, np.swapaxes(P, 1, 2), rtol=0, atol=0)
+    assert np.min(np.linalg.eigvalsh(P)) > 0
+
+
+def test_config_and_initial_state_are_validated():
+    p = load_profile("tactical")
+    with pytest.raises(ConfigError, match="bias_model"):
+        fusion.FusionConfig(profile=p, bias_model="constant")
+    with pytest.raises(ConfigError, match="gate_probability"):
+        fusion.FusionConfig(profile=p, gate_probability=1.0)
+    with pytest.raises(ConfigError, match="lever_arm_b"):
+        fusion.FusionConfig(profile=p, lever_arm_b=[1.0, 2.0])
+    with pytest.raises(ConfigError, match="accelerometer-only"):
+        fusion.FusionConfig(profile="cxl10lp3")
+    with pytest.raises(InputError, match="sd > 0"):
+        fusion.InitialState(nav=sd.NavState(lat=0.0, lon=0.0, height=0.0), time=0.0,
+                            sd=np.zeros(15))
+
+
+def test_euler_sigma_of_a_level_body_equals_the_attitude_sigma():
+    rpy = np.array([[0.0, 0.0, 0.7]])
+    s = fusion.euler_sd(rpy, np.array([[0.01, 0.02, 0.03]]))
+    # yaw 0.7 rad rotates roll/pitch into north/east: their quadrature sum is kept
+    assert abs(np.hypot(s[0, 0], s[0, 1]) - np.hypot(0.01, 0.02)) < 1e-12  # rad
+    assert abs(s[0, 2] - 0.03) < 1e-12  # rad
