@@ -263,7 +263,8 @@ def _field_counts(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarra
             n = np.searchsorted(tok, ends, side="left") - np.searchsorted(tok, starts, side="left")
         else:
             d = np.flatnonzero(a == ord(layout.delimiter))
-            n = np.searchsorted(d, ends) - np.searchsorted(d, starts) + 1
+            # no delimiter sits on a newline or CR: count the delimiters up to each newline
+            n = np.diff(np.concatenate(([0], np.searchsorted(d, nl)))) + 1
             n[ends == starts] = 0
         ln = base + 1 + np.arange(nl.size)
         keep = ln > skip
@@ -278,13 +279,19 @@ def _field_counts(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarra
                 chunk = fh.read(_CHUNK_BYTES)
                 if not chunk:
                     break
-                buf = carry + chunk
-                cut = buf.rfind(b"\n")
+                cut = chunk.rfind(b"\n")
                 if cut < 0:
-                    carry = buf
+                    carry += chunk
                     continue
-                carry = buf[cut + 1:]
-                count(buf[:cut + 1])
+                head = chunk.find(b"\n")
+                if carry:  # the line that spans the chunk boundary, counted on its own
+                    count(carry + chunk[:head + 1])
+                    view = memoryview(chunk)[head + 1:cut + 1]
+                else:
+                    view = memoryview(chunk)[:cut + 1]
+                if len(view):
+                    count(view)
+                carry = chunk[cut + 1:]
             if carry.strip(b"\r\n"):
                 count(carry + b"\n")
     except (OSError, EOFError, gzip.BadGzipFile) as exc:
