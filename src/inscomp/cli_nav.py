@@ -108,6 +108,9 @@ def navigate_command(
                                                help="IMU samples are interval means (mean, CSV "
                                                     "default) or instantaneous (point, raw "
                                                     "default)."),
+        imu_time_offset_s: float = typer.Option(0.0, "--imu-time-offset-s",
+                                                help="Added to the IMU time stamps (s): a known "
+                                                     "logging latency."),
         gnss_format: str = typer.Option("auto", "--gnss-format", help="auto, rtklib or csv."),
         gnss_cols: Optional[List[str]] = typer.Option(None, "--gnss-cols",
                                                       help="Column mapping NAME=COLUMN for time, "
@@ -140,7 +143,8 @@ def navigate_command(
                       lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
                       sampling=sampling or ("point" if fmt == "rtklib" else "mean"),
                       outages=tuple(windows), smooth=smooth, heading_deg=heading_deg,
-                      min_quality=min_quality, outage_compensation=outage_compensation)
+                      min_quality=min_quality, outage_compensation=outage_compensation,
+                      imu_time_offset_s=imu_time_offset_s)
     truth_cols = None
     if truth is not None:
         df = read_table(truth, columns=["time", "lat_deg", "lon_deg", "height_m"])

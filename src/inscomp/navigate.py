@@ -278,6 +278,8 @@ class NavOptions:
         :func:`_compensate_outages`).
     max_imu_gap_s : float
         Longest accepted IMU step [s].
+    imu_time_offset_s : float
+        Added to the IMU time stamps [s] (a known logging latency; 0 by default).
     fusion : dict
         Further :class:`~inscomp.fusion.FusionConfig` settings (keys checked there).
 
@@ -298,6 +300,7 @@ class NavOptions:
     min_quality: int | None = None
     outage_compensation: str = "none"
     max_imu_gap_s: float = 0.2
+    imu_time_offset_s: float = 0.0
     fusion: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -313,6 +316,8 @@ class NavOptions:
                               f"{self.outage_compensation!r}")
         if not self.course_min_speed_m_s > 0:
             raise ConfigError(f"Expected course_min_speed_m_s > 0, got {self.course_min_speed_m_s!r}")
+        if not np.isfinite(self.imu_time_offset_s):
+            raise ConfigError(f"Expected a finite imu_time_offset_s, got {self.imu_time_offset_s!r}")
         if not self.max_imu_gap_s > 0:
             raise ConfigError(f"Expected max_imu_gap_s > 0, got {self.max_imu_gap_s!r}")
         object.__setattr__(self, "outages", tuple((float(a), float(b)) for a, b in self.outages))
@@ -406,7 +411,7 @@ def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=()) -> N
     C_bs = euler_to_dcm(np.deg2rad(opts.imu_rpy_deg))
     f_b = imu.f_b @ C_bs.T
     w_b = imu.omega_ib_b @ C_bs.T
-    t_imu = imu.time
+    t_imu = imu.time + float(opts.imu_time_offset_s)
     t0 = float(t_imu[0])
     in_span = (gnss.time >= t_imu[0]) & (gnss.time <= t_imu[-1])
     if not in_span.any():
@@ -483,6 +488,7 @@ def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=()) -> N
         "outages_s": [list(w) for w in windows], "smooth": opts.smooth,
         "heading_deg": opts.heading_deg, "min_quality": opts.min_quality,
         "outage_compensation": opts.outage_compensation, "fusion": dict(opts.fusion),
+        "imu_time_offset_s": opts.imu_time_offset_s,
         "alignment": al.method, "imu_source": imu.source, "gnss_source": gnss.source,
     }
     return NavResult(forward=fwd, smoothed=sm, gnss=gnss, used=used, withheld=withheld,

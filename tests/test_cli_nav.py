@@ -1,0 +1,105 @@
+"""``inscomp simulate`` (navigation scenarios) and ``inscomp navigate`` end to end."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from inscomp import earth
+from inscomp.cli import main
+from inscomp.io import read_table
+
+_SHORT = """
+[gnss]
+outages_s = []
+[[route]]
+kind = "wait"
+duration_s = 20.0
+[[route]]
+kind = "speed"
+to_m_s = 5.0
+duration_s = 5.0
+[[route]]
+kind = "straight"
+duration_s = 20.0
+[[route]]
+kind = "turn"
+angle_deg = 90.0
+duration_s = 8.0
+[[route]]
+kind = "straight"
+duration_s = 25.0
+[[route]]
+kind = "stop"
+duration_s = 5.0
+"""
+
+
+@pytest.fixture(scope="module")
+def sim_dir(tmp_path_factory):
+    root = tmp_path_factory.mktemp("nav")
+    cfg = root / "short.toml"
+    cfg.write_text(_SHORT)
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate", "agv-terminal", "--seed", "4", "--config", str(cfg), "--out",
+              str(root / "sim"), "--quiet"])
+    assert exc.value.code in (0, None)
+    return root / "sim"
+
+
+def _run(argv):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    return exc.value.code
+
+
+def test_navigate_end_to_end(sim_dir, tmp_path, capsys):
+    out = tmp_path / "nav.csv"
+    code = _run(["navigate", "--imu", str(sim_dir / "imu.csv"), "--gnss", str(sim_dir / "gnss.csv"),
+                 "--lever-arm-m", "0.8,0,-2.2", "--outage", "50:65", "--smooth", "--out", str(out),
+                 "--report", str(tmp_path / "rep"), "--truth", str(sim_dir / "truth.csv")])
+    assert code in (0, None)
+    err = capsys.readouterr().err
+    assert "withheld" in err and "smoother" in err
+    nav = read_table(out)
+    for col in ("time", "lat_deg", "lon_deg", "height_m", "vn", "ve", "vd", "roll_deg",
+                "pitch_deg", "yaw_deg", "sd_n", "sd_e", "sd_d", "sd_yaw_deg", "gnss_outage"):
+        assert col in nav.columns
+    assert nav["gnss_outage"].sum() > 0
+    truth = read_table(sim_dir / "truth.csv")
+    t = nav["time"].to_numpy()
+    la = np.interp(t, truth["time"], np.deg2rad(truth["lat_deg"]))
+    lo = np.interp(t, truth["time"], np.deg2rad(truth["lon_deg"]))
+    e = earth.dlla_to_ned(np.deg2rad(nav["lat_deg"]) - la, np.deg2rad(nav["lon_deg"]) - lo,
+                          np.zeros(len(t)), la, 0.0)
+    assert np.max(np.hypot(e[t > 30, 0], e[t > 30, 1])) < 1.0  # m, smoothed through the outage
+    assert (tmp_path / "rep" / "index.html").exists()
+    assert (tmp_path / "rep" / "track.png").exists()
+
+
+def test_navigate_errors_are_one_line_and_leave_no_file(sim_dir, tmp_path, capsys):
+    out = tmp_path / "nav.csv"
+    base = ["navigate", "--imu", str(sim_dir / "imu.csv"), "--out", str(out)]
+    assert _run(base + ["--gnss", str(sim_dir / "gnss.csv"), "--outage", "10-20"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "START:END" in err[0] and "Traceback" not in err[0]
+    assert _run(base + ["--gnss", str(tmp_path / "absent.pos")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    shifted = tmp_path / "late.csv"
+    g = read_table(sim_dir / "gnss.csv")
+    g["time"] = g["time"] + 1e6
+    g.to_csv(shifted, index=False)
+    assert _run(base + ["--gnss", str(shifted)]) == 2
+    assert "time base" in capsys.readouterr().err
+    assert _run(base + ["--gnss", str(sim_dir / "gnss.csv"), "--profile", "cxl10lp3"]) == 2
+    assert "gyro" in capsys.readouterr().err
+    assert _run(base + ["--gnss", str(sim_dir / "gnss.csv"), "--lever-arm-m", "1,2"]) == 2
+    assert not out.exists()
+
+
+def test_cli_nav_imports_are_light():
+    code = ("import sys, inscomp.cli_nav; heavy = [m for m in ('numpy', 'scipy', 'numba', "
+            "'pandas', 'matplotlib') if m in sys.modules]; print(','.join(heavy))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == ""

@@ -1,0 +1,150 @@
+"""Navigation simulator and sensor profiles: scenarios, IMU error model, output files."""
+
+import numpy as np
+import pytest
+
+from inscomp import navsim
+from inscomp.errors import ConfigError
+from inscomp.io import read_table
+from inscomp.sensors import PROFILES, SensorSpec, load_profile
+
+
+# ---- sensor profiles ---------------------------------------------------------------------
+
+def test_builtin_profiles_load_with_their_units():
+    for name in PROFILES:
+        p = load_profile(name)
+        assert p.name == name
+        assert np.all(p.accel.range > 0)
+    icm = load_profile("icm45686")
+    assert np.allclose(icm.gyro.noise_density, np.deg2rad(0.0038), rtol=1e-12)  # rad/s/sqrt(Hz)
+    assert np.allclose(icm.accel.noise_density, 70e-6 * 9.80665, rtol=1e-12)  # m/s^2/sqrt(Hz)
+    adis = load_profile("adis16405")
+    assert np.allclose(adis.gyro.lsb, np.deg2rad(0.05), rtol=1e-12)  # rad/s per count
+    assert np.allclose(adis.gyro.noise_density, np.deg2rad(2.0) / 60.0, rtol=1e-12)
+    cxl = load_profile("cxl10lp3")
+    assert cxl.gyro is None
+    assert np.allclose(cxl.accel.counts_to_si([[512, 1024, 0]]),
+                       [[0.0, 512 * 20 * 9.80665 / 1024, -512 * 20 * 9.80665 / 1024]],
+                       rtol=1e-12)  # m/s^2
+    with pytest.raises(ConfigError, match="accelerometer-only"):
+        cxl.require_gyro()
+
+
+def test_user_profile_errors(tmp_path):
+    good = tmp_path / "p.toml"
+    good.write_text("[accel]\nrange_g = 8\nnoise_density_ug_rt_hz = 100\nbias_instability_mg = 0.1\n")
+    p = load_profile(good)
+    assert p.name == "p" and p.gyro is None
+    typo = tmp_path / "typo.toml"
+    typo.write_text("[accel]\nrange_g = 8\nnoise_density_ug_rt_hz = 100\nbias_instabilty_mg = 0.1\n")
+    with pytest.raises(ConfigError, match="unknown key 'bias_instabilty_mg'"):
+        load_profile(typo)
+    twice = tmp_path / "twice.toml"
+    twice.write_text("[accel]\nrange_g = 8\nrange_m_s2 = 80\nnoise_density_ug_rt_hz = 1\n"
+                     "bias_instability_mg = 0.1\n")
+    with pytest.raises(ConfigError, match="range given twice"):
+        load_profile(twice)
+    missing = tmp_path / "missing.toml"
+    missing.write_text("[accel]\nrange_g = 8\n")
+    with pytest.raises(ConfigError, match="expected noise_density, bias_instability"):
+        load_profile(missing)
+    with pytest.raises(ConfigError, match="no such profile file"):
+        load_profile(tmp_path / "absent.toml")
+    with pytest.raises(ConfigError, match="Expected a profile in"):
+        load_profile("no-such-sensor")
+    with pytest.raises(ConfigError, match="adc_bits"):
+        SensorSpec(kind="gyro", range=1.0, noise_density=0.0, bias_instability=0.0, adc_bits=1)
+
+
+# ---- IMU error model -------------------------------------------------------------------------
+
+def _still_truth(seconds=200.0, fs=100.0):
+    route = navsim.Route(lat0=0.7, lon0=0.1, segments=(navsim.Segment(kind="wait",
+                                                                       duration_s=seconds),))
+    return navsim.simulate_truth(route, rate_hz=fs)
+
+
+def test_imu_error_model_statistics():
+    truth = _still_truth()
+    prof = load_profile("adis16405")
+    imu = navsim.apply_imu_errors(truth, prof, np.random.default_rng(4))
+    ideal = navsim.apply_imu_errors(truth, None, None)
+    # white noise: interval means have sd = density / sqrt(dt), after removing the bias
+    res = imu.omega_ib_b - ideal.omega_ib_b - imu.bias_gyro
+    sd_expected = prof.gyro.noise_density[0] * np.sqrt(100.0)
+    assert np.allclose(res.std(axis=0), sd_expected, rtol=0.05)  # quantisation adds a little
+    # quantisation: every sample is a multiple of the LSB
+    k = imu.omega_ib_b / prof.gyro.lsb
+    assert np.allclose(k, np.round(k), atol=1e-6)
+    # bias: turn-on part constant, Gauss-Markov part of the right size
+    b = imu.bias_accel - imu.bias_accel.mean(axis=0)
+    assert np.all(b.std(axis=0) < 3 * prof.accel.bias_instability)
+    assert np.all(np.abs(ideal.f_b - navsim.apply_imu_errors(truth, prof, None,
+                                                             errors=False).f_b) == 0)
+
+
+def test_quiet_profile_without_gyros_is_refused():
+    with pytest.raises(ConfigError, match="accelerometer-only"):
+        navsim.apply_imu_errors(_still_truth(2.0), load_profile("cxl10lp3"),
+                                np.random.default_rng(0))
+
+
+# ---- scenarios -------------------------------------------------------------------------------
+
+def test_agv_scenario_speed_and_outages():
+    sim = navsim.simulate("agv-terminal", seed=1)
+    speed = np.hypot(sim.truth.v_n[:, 0], sim.truth.v_n[:, 1])
+    assert speed.max() <= 7.0  # m/s
+    assert speed[:100].max() == 0.0  # starts at rest (alignment)
+    gaps = np.diff(sim.gnss.time)
+    long_gaps = gaps[gaps > 5.0]
+    assert len(long_gaps) == 3
+    assert np.all((long_gaps >= 30.0) & (long_gaps <= 61.0))  # s, under the cranes
+    # stops under the cranes: the speed is zero in places after the start
+    assert np.any(speed[20000:] == 0.0)
+
+
+def test_ship_scenario_waves_and_speed():
+    sim = navsim.simulate("ship-waves", seed=2)
+    speed = np.hypot(sim.truth.v_n[:, 0], sim.truth.v_n[:, 1])
+    assert 7.0 < np.median(speed) < 9.0  # m/s, cruising
+    roll = sim.truth.rpy[:, 0] - sim.truth.rpy[:, 0].mean()
+    f = np.fft.rfftfreq(roll.size, 0.01)
+    for x in (roll, sim.truth.height - sim.truth.height.mean()):
+        peak = f[np.argmax(np.abs(np.fft.rfft(x)))]
+        assert 0.1 <= peak <= 0.2  # Hz
+
+
+def test_scenario_config_override_and_errors(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("imu_rate_hz = 50.0\n[gnss]\nrate_hz = 5.0\n")
+    sim = navsim.simulate("ship-waves", config=cfg, seed=0)
+    assert abs(np.median(np.diff(sim.imu.time)) - 0.02) < 1e-12  # s
+    assert abs(np.median(np.diff(sim.gnss.time)) - 0.2) < 1e-9  # s
+    bad = tmp_path / "bad.toml"
+    bad.write_text("imu_rate_hz = 50.0\n[gnss]\nrate_hzz = 5.0\n")
+    with pytest.raises(ConfigError, match="unknown key 'rate_hzz'"):
+        navsim.simulate("ship-waves", config=bad)
+    with pytest.raises(ConfigError, match="Expected a scenario"):
+        navsim.simulate("submarine")
+    with pytest.raises(ConfigError, match="duration_s > 0"):
+        navsim.Segment(kind="wait", duration_s=0.0)
+    with pytest.raises(ConfigError, match="angle_deg only applies"):
+        navsim.Segment(kind="straight", duration_s=1.0, angle_deg=5.0)
+
+
+def test_simulate_to_dir_writes_three_tables(tmp_path):
+    out = navsim.simulate_to_dir("ship-waves", tmp_path / "run", seed=5, quiet=True)
+    imu = read_table(out / "imu.csv")
+    gnss = read_table(out / "gnss.csv")
+    truth = read_table(out / "truth.csv")
+    assert list(imu.columns) == ["time", "ax", "ay", "az", "gx", "gy", "gz"]
+    assert list(gnss.columns)[:7] == ["time", "lat_deg", "lon_deg", "height_m", "vn", "ve", "vd"]
+    assert {"sd_n", "sd_e", "sd_d"} <= set(gnss.columns)
+    assert list(truth.columns)[:10] == ["time", "lat_deg", "lon_deg", "height_m", "vn", "ve",
+                                        "vd", "roll_deg", "pitch_deg", "yaw_deg"]
+    assert len(truth) == len(imu) + 1
+    # same seed, same numbers
+    again = navsim.simulate_to_dir("ship-waves", tmp_path / "run2", seed=5, quiet=True)
+    assert read_table(again / "imu.csv").equals(imu)

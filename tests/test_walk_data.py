@@ -1,0 +1,74 @@
+"""Real data: the rtklibexplorer handheld walk (ICM-45686 + u-blox RTK), GNSS withheld in
+15 s windows, horizontal error scored against the withheld RTK-fixed epochs.
+
+Skipped when ``../shared/data/gnss_imu/walk_0827`` is absent. The figures held here are the
+ones measured with the default settings (``docs/navigation.md``), with a margin; the filter
+is tuned from the ``icm45686`` profile, not from this recording.
+"""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+from inscomp import navigate as nv
+from inscomp.gnss import read_gnss
+
+WALK = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "gnss_imu" / "walk_0827"
+PATTERNS = ("30:15:40:-30", "30:15:55:-30")  # 15 s off / 15 s on, shifted by 15 s
+
+
+@pytest.fixture(scope="module")
+def walk():
+    if not (WALK / "imu_1730.csv").exists() or not (WALK / "gnss_1730_sf.pos").exists():
+        pytest.skip("walk_0827 data folder absent")
+    rec, notes, fmt = nv.read_nav_imu(WALK / "imu_1730.csv")
+    g = read_gnss(WALK / "gnss_1730_sf.pos")
+    return rec, notes, fmt, g
+
+
+def test_readers_on_the_walk(walk):
+    rec, notes, fmt, g = walk
+    assert fmt == "rtklib"
+    assert rec.n == 20455 - 6958  # complete lines minus repeated samples
+    assert any("truncated" in n for n in notes) and any("repeated" in n for n in notes)
+    assert g.m == 536 and int(np.sum(g.quality == 1)) == 349
+    assert rec.time[0] - g.time[0] == pytest.approx(1.212, abs=1e-3)  # s, one time base
+
+
+def test_fifteen_second_outages_against_withheld_rtk_fixes(walk):
+    rec, notes, _, g = walk
+    dur = float(rec.time[-1] - rec.time[0])
+    err = {False: [], True: []}
+    for pattern in PATTERNS:
+        opts = nv.NavOptions(profile="icm45686", imu_rpy_deg=(180.0, 0.0, -90.0),
+                             lever_arm_m=(0.0, 0.05, 0.0), sampling="point", smooth=True,
+                             outages=tuple(nv.outage_windows((), [pattern], duration_s=dur)))
+        res = nv.navigate(rec, g, opts, imu_notes=notes)
+        assert all(b - a == 15.0 for a, b in res.windows)
+        for smoothed in (False, True):
+            err[smoothed].append(nv.score_withheld(res, quality=1, smoothed=smoothed).errors_m)
+    filt = np.concatenate(err[False])
+    smooth = np.concatenate(err[True])
+    assert filt.size == 188  # withheld RTK-fixed epochs (the second half is mostly float)
+    # measured: filter RMS 1.06 m, 95 % 2.24 m, max 2.96 m; smoother 0.15 / 0.26 / 0.28 m
+    assert np.sqrt(np.mean(filt ** 2)) < 1.5  # m
+    assert np.percentile(filt, 95) < 3.2  # m
+    assert np.max(filt) < 4.0  # m
+    assert np.sqrt(np.mean(smooth ** 2)) < 0.25  # m
+    assert np.max(smooth) < 0.45  # m
+
+
+def test_cli_on_the_raw_formats(walk, tmp_path, capsys):
+    from inscomp.cli import main
+
+    out = tmp_path / "nav.csv"
+    with pytest.raises(SystemExit) as exc:
+        main(["navigate", "--imu", str(WALK / "imu_1730.csv"), "--gnss",
+              str(WALK / "gnss_1730_sf.pos"), "--profile", "icm45686", "--imu-rpy-deg",
+              "180,0,-90", "--lever-arm-m", "0,0.05,0", "--outage-every", "30:15:40:-30",
+              "--out", str(out)])
+    assert exc.value.code in (0, None)
+    err = capsys.readouterr().err
+    assert "120 withheld fixed epochs" in err
+    assert out.exists()
