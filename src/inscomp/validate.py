@@ -531,11 +531,16 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
                        f"expected about {G0:.4g}: check the profile's scale and zero offset")
         gravity = _unit_for(level_si / (factor or 1.0)) is not None
         if gravity and st.z_sign > 0 and st.level_fraction > 0.5:
-            z = record.columns[list(record.axes).index("z")]
-            out.append(f"at rest and level the z axis (column '{z}') reads +g (+{level_si:.4g} "
-                       f"m/s^2 as read): not FRD, where a level sensor at rest reads f_z = -g "
-                       f"(z down); the z axis points up (an FLU/ENU sensor, or mounted upside "
-                       f"down): negate y and z (e.g. --accel-cols x=ax,y=-ay,z=-az)")
+            col = dict(zip(record.axes, record.columns))
+
+            def neg(c):
+                return c[1:] if c.startswith("-") else f"-{c}"
+
+            fix = ",".join(f"{a}={col[a] if a == 'x' else neg(col[a])}" for a in record.axes)
+            out.append(f"at rest and level the z axis (column '{col['z']}') reads +g "
+                       f"(+{level_si:.4g} m/s^2 as read): not FRD, where a level sensor at rest "
+                       f"reads f_z = -g (z down); the z axis points up (an FLU/ENU sensor, or "
+                       f"mounted upside down): negate y and z (--accel-cols {fix})")
     if record.omega_ib_b is not None and gyro_unit != "deg/s":
         peak = float(np.max(np.abs(record.omega_ib_b)))
         if peak > _GYRO_MAX_RAD_S:

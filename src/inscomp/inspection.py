@@ -1,0 +1,759 @@
+"""What a file holds: ``inscomp inspect``.
+
+:func:`inspect_file` looks at an IMU table (CSV/TSV/.gz/Parquet, with or without a header),
+a GNSS log (NMEA, u-blox UBX, RTKLIB ``.pos``) or a ROS bag and reports, without raising on
+what validation would reject (it counts it instead):
+
+- IMU tables: rows, columns, which columns are time, accelerations and angular rates (as
+  given, or guessed from their names, or -- for a file without a header -- from the data:
+  the increasing column is time, the triple of columns reading gravity at rest is the
+  accelerometer), the units (given or guessed from the names, the gravity level at rest and
+  the step of the time column), nominal rate, duration, time-base problems (backward steps,
+  duplicates, gaps, jitter), NaN/Inf, malformed lines, saturation (with a sensor profile;
+  without one, plateaus at a column's extreme are reported as possible clipping), the
+  stationary segments found, the gravity level and the frame it suggests, and the
+  warnings of :func:`inscomp.validate.sanity_warnings`;
+- GNSS logs: epochs, rate, duration, start, solution quality counts, gaps;
+- bags: topics, types and counts, and the IMU and NavSatFix topics as above.
+
+The result is an :class:`Inspection`: ``summary`` is a JSON-ready dict (``inscomp inspect
+--json``), ``rows()`` the lines of the table.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["Inspection", "inspect_file", "FORMATS", "guess_time_unit", "guess_accel_unit",
+           "guess_gyro_unit"]
+
+#: Formats :func:`inspect_file` knows (``"auto"`` detects them).
+FORMATS = ("auto", "table", "nmea", "ubx", "pos", "rosbag")
+_G0 = 9.80665
+_ACCEL_FACTORS = {"m/s2": 1.0, "g": _G0, "mg": _G0 * 1e-3}
+_TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+_TIME_NAME = re.compile(r"^(t|time|timestamp|stamp|utc|gps_?time|epoch|date_?time)([\W_].*)?$", re.I)
+_ACC_NAME = re.compile(r"acc|^a[_ ]?[xyz]\b|^f[_ ]?[xyz]\b", re.I)
+_GYR_NAME = re.compile(r"gyr|omega|^g[_ ]?[xyz]\b|^w[_ ]?[xyz]\b|rate", re.I)
+_AXIS_NAME = re.compile(r"(?:^|[_\W])([xyz])(?:$|[_\W])|^[a-z]+([xyz])(?:$|[_\W])", re.I)
+_MAX_LISTED = 20
+
+
+@dataclass(frozen=True)
+class Inspection:
+    """What :func:`inspect_file` found.
+
+    Attributes
+    ----------
+    path : str
+        The file.
+    format : str
+        ``table``, ``nmea``, ``ubx``, ``pos`` or ``rosbag``.
+    summary : dict
+        JSON-ready findings (keys as in ``--json``).
+    warnings : tuple of str
+        What looks wrong, in words.
+    """
+
+    path: str
+    format: str
+    summary: dict
+    warnings: tuple = field(default_factory=tuple)
+
+    def as_dict(self) -> dict:
+        """Everything, JSON-ready."""
+        return {"file": self.path, "format": self.format, **self.summary,
+                "warnings": list(self.warnings)}
+
+    def rows(self) -> list[tuple[str, str]]:
+        """(item, value) lines for a table, nested dicts flattened with dots."""
+        out = []
+
+        def fmt(v):
+            if isinstance(v, float):
+                return f"{v:.6g}"
+            if isinstance(v, (list, tuple)):
+                if v and isinstance(v[0], (list, tuple)):
+                    shown = ", ".join("[" + ", ".join(fmt(x) for x in item) + "]"
+                                      for item in v[:8])
+                    return shown + (f", ... ({len(v)} in all)" if len(v) > 8 else "")
+                return ", ".join(fmt(x) for x in v) if v else "none"
+            if v is None:
+                return "-"
+            return str(v)
+
+        def walk(prefix, d):
+            for k, v in d.items():
+                key = f"{prefix}{k}"
+                if isinstance(v, dict) and v and k not in ("quality",):
+                    walk(key + ".", v)
+                elif isinstance(v, dict):
+                    out.append((key, ", ".join(f"{a}: {fmt(b)}" for a, b in v.items()) or "none"))
+                else:
+                    out.append((key, fmt(v)))
+
+        walk("", {"file": self.path, "format": self.format, **self.summary})
+        return out
+
+
+# ---- guesses ------------------------------------------------------------------------------
+
+def guess_time_unit(name: str | None, step_raw: float, *, iso: bool = False) -> tuple[str, str]:
+    """Unit of a time column, and why.
+
+    Parameters
+    ----------
+    name : str or None
+        Column name (``t_ms``, ``Time [s]``...).
+    step_raw : float
+        Median step in the column's own numbers.
+    iso : bool
+        The column holds ISO date-times.
+
+    Returns
+    -------
+    unit, reason : str
+    """
+    if iso:
+        return "iso", "ISO 8601 date-times"
+    if name:
+        low = name.lower()
+        for unit, pats in (("ms", (r"ms\b", r"msec", r"millis")), ("us", (r"us\b", "\u00b5s",
+                           r"usec", r"micros")), ("ns", (r"ns\b", r"nsec", r"nanos")),
+                           ("s", (r"\[s\]", r"\(s\)", r"_s$", r"\bsec", r"\bs$"))):
+            if any(re.search(p, low) for p in pats):
+                return unit, f"column name '{name}'"
+    if not np.isfinite(step_raw) or step_raw <= 0:
+        return "s", "default (no usable step)"
+    best, score = "s", np.inf
+    for unit, f in _TIME_FACTORS.items():
+        rate = 1.0 / (step_raw * f)
+        if 1.0 <= rate <= 20_000.0:
+            s = abs(np.log(rate / 100.0))
+            if s < score:
+                best, score = unit, s
+    return best, f"step {step_raw:.6g} gives {1.0 / (step_raw * _TIME_FACTORS[best]):.4g} Hz"
+
+
+def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
+    """Unit of accelerometer columns from their names, else from the level at rest.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names.
+    level_file : float or None
+        ``|f|`` at rest in the file's numbers (None: no rest found).
+
+    Returns
+    -------
+    unit or None, reason : str
+    """
+    for n in names:
+        low = n.lower()
+        if re.search(r"m/s\^?2|m/s\*\*2|ms-?2|mps2|m_s2|ms\^?2\b|\[m/s", low):
+            return "m/s2", f"column name '{n}'"
+        if re.search(r"(^|[_\W])mg($|[_\W])", low):
+            return "mg", f"column name '{n}'"
+        if re.search(r"(^|[_\W])g($|[_\W])|\[g\]|\(g\)", low):
+            return "g", f"column name '{n}'"
+    if level_file is not None and np.isfinite(level_file):
+        for unit, f in _ACCEL_FACTORS.items():
+            if abs(level_file * f / _G0 - 1.0) < 0.08:
+                return unit, f"|f| at rest = {level_file:.4g}"
+    return None, "no unit in the names and no gravity at rest"
+
+
+def guess_gyro_unit(names, rest_file: float | None, peak_file: float) -> tuple[str | None, str]:
+    """Unit of angular-rate columns from their names, else from their size.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names.
+    rest_file : float or None
+        ``|omega|`` at rest in the file's numbers.
+    peak_file : float
+        Largest ``|omega|`` component.
+
+    Returns
+    -------
+    unit or None, reason : str
+    """
+    for n in names:
+        low = n.lower()
+        if re.search(r"dps|deg/s|deg_s|degps|\[deg|deg\b", low):
+            return "deg/s", f"column name '{n}'"
+        if re.search(r"rad/s|rad_s|rads|\[rad|rad\b|rps", low):
+            return "rad/s", f"column name '{n}'"
+    if np.isfinite(peak_file) and peak_file > 35.0:
+        return "deg/s", f"rates reach {peak_file:.4g}: too large for rad/s"
+    if rest_file is not None and np.isfinite(rest_file) and rest_file > 0.2:
+        return "deg/s", f"|omega| at rest = {rest_file:.4g}: too large for rad/s"
+    return None, "no unit in the names; rates plausible in rad/s"
+
+
+# ---- format detection -----------------------------------------------------------------------
+
+def _detect(path: Path) -> str:
+    if path.is_dir():
+        if (path / "metadata.yaml").exists() or any(path.glob("*.db3")) or any(path.glob("*.mcap")):
+            return "rosbag"
+        raise InputError(f"{path}: is a folder but not a ROS 2 bag (no metadata.yaml)")
+    suf = path.name.lower()
+    suf = suf[:-3] if suf.endswith(".gz") else suf
+    for ext, fmt in ((".bag", "rosbag"), (".mcap", "rosbag"), (".db3", "rosbag"),
+                     (".ubx", "ubx"), (".nmea", "nmea"), (".nma", "nmea"), (".pos", "pos"),
+                     (".parquet", "table"), (".pq", "table")):
+        if suf.endswith(ext):
+            return fmt
+    import gzip
+
+    opener = gzip.open if path.name.lower().endswith(".gz") else open
+    try:
+        with opener(path, "rb") as fh:
+            head = fh.read(4096)
+    except (OSError, EOFError) as exc:
+        raise InputError(f"{path}: cannot read the file: {exc}") from None
+    if head.startswith(b"\xb5\x62") or (b"\xb5\x62" in head[:512] and not head[:1].isascii()):
+        return "ubx"
+    text = head.lstrip()
+    if text.startswith(b"$G") or text.startswith(b"$B") or text.startswith(b"$Q"):
+        return "nmea"
+    if text.startswith(b"%"):
+        return "pos"
+    return "table"
+
+
+# ---- tables -----------------------------------------------------------------------------------
+
+def _classify(path: Path, layout) -> dict:
+    """Column -> "number", "iso" or "text", from the first rows."""
+    import pandas as pd
+
+    from .io import _open_text
+
+    kw = dict(sep=layout.delimiter, header=0 if layout.has_header else None,
+              skiprows=(layout.header_line or layout.first_line) - 1, nrows=200, dtype=str,
+              index_col=False, engine="c", on_bad_lines="skip")
+    if not layout.has_header:
+        kw["names"] = list(layout.names)
+    with _open_text(path) as fh:
+        try:
+            df = pd.read_csv(fh, **kw)
+        except (pd.errors.ParserError, ValueError) as exc:
+            raise InputError(f"{path}: cannot parse the first rows: {exc}") from None
+    if layout.has_header:
+        df.columns = list(layout.names)[: len(df.columns)]
+    kinds = {}
+    for c in layout.names:
+        if c not in df:
+            kinds[c] = "number"
+            continue
+        s = df[c].dropna().astype(str).str.strip().str.strip('"')
+        num = pd.to_numeric(s, errors="coerce")
+        if num.notna().all():
+            kinds[c] = "number"
+        elif s.str.match(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}").all() and len(s):
+            kinds[c] = "iso"
+        else:
+            kinds[c] = "text"
+    return kinds
+
+
+def _load_table(path: Path, names, time_col):
+    """All columns of a table, numbers as float and the rest as text, lines skipped."""
+    from .io import _PARQUET, read_table, sniff_layout
+
+    info = {}
+    if path.suffix.lower() in _PARQUET:
+        import pyarrow.parquet as pq
+
+        try:
+            schema = pq.read_schema(path)
+        except Exception as exc:
+            raise InputError(f"{path}: not a readable Parquet file: {exc}") from None
+        import pyarrow as pa
+
+        kinds = {}
+        for f in schema:
+            if pa.types.is_timestamp(f.type) or pa.types.is_date(f.type):
+                kinds[f.name] = "iso"
+            elif pa.types.is_integer(f.type) or pa.types.is_floating(f.type) or \
+                    pa.types.is_boolean(f.type):
+                kinds[f.name] = "number"
+            else:
+                kinds[f.name] = "text"
+        info.update(container="parquet")
+    else:
+        layout = sniff_layout(path, names=names)
+        kinds = _classify(path, layout)
+        info.update(delimiter={",": "comma", ";": "semicolon", "\t": "tab", "|": "pipe",
+                               r"\s+": "white space"}[layout.delimiter],
+                    header=layout.has_header, fields=layout.n_fields,
+                    container="csv.gz" if path.name.lower().endswith(".gz") else "text")
+    text = [c for c, k in kinds.items() if k != "number"]
+    if time_col is not None and time_col in kinds and time_col not in text:
+        text.append(time_col)
+    df = read_table(path, text_columns=text, names=names,
+                    on_bad_line="error" if path.suffix.lower() in _PARQUET else "skip")
+    return df, kinds, info
+
+
+def _stationary_level(time, f):
+    from .validate import find_stationary
+
+    st = find_stationary(time, f, axes=(), max_windows=4096)
+    return st.magnitude if st.found else None
+
+
+def _axes_from_names(cols) -> tuple | None:
+    """x, y, z from names such as accel_x_g, ACC_Y, az (None if not all distinct axes)."""
+    axes = []
+    for c in cols:
+        m = re.search(r"(?:^|[_\W\d])([xyz])(?:$|[_\W])", c, re.I) or \
+            re.search(r"^[a-z]{1,5}([xyz])(?:$|[_\W])", c, re.I)
+        if not m:
+            return None
+        axes.append(m.group(1).lower())
+    if len(set(axes)) != len(axes):
+        return None
+    return tuple(axes)
+
+
+def _clipping(values: np.ndarray) -> int:
+    """Samples in plateaus (>= 3 equal in a row) at the column's extremes, for a column with
+    many distinct values (quantised static noise is not clipping)."""
+    v = values[np.isfinite(values)]
+    if v.size < 10:
+        return 0
+    sample = v[:: max(1, v.size // 100_000)]
+    if np.unique(sample).size < 20:
+        return 0
+    total = 0
+    for extreme in (v.max(), v.min()):
+        at = np.concatenate(([False], v == extreme, [False]))
+        d = np.diff(at.astype(np.int8))
+        runs = np.flatnonzero(d == -1) - np.flatnonzero(d == 1)
+        total += int(runs[runs >= 3].sum())
+    return total
+
+
+def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
+                   time_unit, names, profile):
+    from .io import ACCEL_UNITS, GYRO_UNITS, _signed_column, parse_accel_cols, parse_time
+    from .record import AXES, ImuRecord
+    from .validate import find_stationary, sanity_warnings, summarize_time
+
+    df, kinds, info = _load_table(path, names, time_col)
+    cols = list(df.columns)
+    numeric = [c for c in cols if kinds.get(c) == "number"]
+    warnings, guessed = [], {}
+    skipped = df.attrs.get("skipped_lines")
+    s: dict = {"rows": int(len(df)), "columns": cols, **info}
+    if skipped is not None and skipped.size:
+        s["malformed_lines"] = {"count": int(skipped.size),
+                                "lines": [int(x) for x in skipped[:_MAX_LISTED]]}
+        warnings.append(f"{skipped.size} line(s) without {df.attrs['n_fields']} fields (lines "
+                        f"{', '.join(map(str, skipped[:5]))}{', ...' if skipped.size > 5 else ''})"
+                        f": read with on_bad_line='skip' to drop them")
+    # time column
+    if time_col is None:
+        named = [c for c in cols if _TIME_NAME.match(c.strip())]
+        if named:
+            time_col, guessed["time_column"] = named[0], "by name"
+        else:
+            best, share = None, 0.0
+            for c in numeric:
+                v = df[c].to_numpy(np.float64)
+                d = np.diff(v[np.isfinite(v)])
+                if d.size and (d > 0).mean() > max(share, 0.95):
+                    best, share = c, float((d > 0).mean())
+            iso = [c for c in cols if kinds.get(c) == "iso"]
+            time_col = iso[0] if iso else best
+            if time_col is not None:
+                guessed["time_column"] = "ISO date-times" if iso else \
+                    f"increasing in {100 * share:.4g} % of the steps"
+    if time_col is None or time_col not in cols:
+        raise InputError(f"{path}: expected a time column (--time-col), got columns {cols}"
+                         if time_col is None else f"{path}: expected time column '{time_col}', "
+                         f"got columns {cols}", column=time_col)
+    raw_time = df[time_col].to_numpy()
+    is_iso = kinds.get(time_col) == "iso"
+    if not is_iso and raw_time.dtype.kind in "OUS":
+        import pandas as pd
+
+        numbers = pd.to_numeric(pd.Series(raw_time), errors="coerce").to_numpy(np.float64)
+    else:
+        numbers = None if is_iso else raw_time.astype(np.float64)
+    if numbers is not None:
+        fin = numbers[np.isfinite(numbers)]
+        dd = np.diff(fin)
+        step_raw = float(np.median(dd[dd > 0])) if np.any(dd > 0) else float("nan")
+    else:
+        step_raw = float("nan")
+    tu_guess, tu_reason = guess_time_unit(time_col, step_raw, iso=is_iso)
+    tu = time_unit or tu_guess
+    if is_iso:
+        time = parse_time(raw_time, "iso", column=time_col, first_line=df.attrs["first_line"],
+                          lines=df.attrs.get("lines"), source=str(path))
+    else:
+        time = numbers * _TIME_FACTORS.get(tu if tu != "\u00b5s" else "us", 1.0)
+    ts = summarize_time(time)
+    s["time"] = {"column": time_col, "unit": tu, "unit_guessed": f"{tu_guess} ({tu_reason})",
+                 "start": float(time[np.isfinite(time)][0]) if np.isfinite(time).any() else None,
+                 "rate_hz": ts.rate_hz, "dt_s": ts.dt, "duration_s": ts.duration_s,
+                 "non_finite": ts.non_finite, "non_monotonic": ts.non_monotonic,
+                 "duplicates": ts.duplicates, "gaps": ts.gaps,
+                 "missing_samples": ts.missing_samples, "largest_gap_s": ts.largest_gap_s,
+                 "irregular_steps": ts.irregular, "max_step_deviation": ts.max_deviation}
+    if time_unit and tu_guess != time_unit and not is_iso and "name" not in tu_reason:
+        warnings.append(f"time column '{time_col}' read in {time_unit}, but its step suggests "
+                        f"{tu_guess} ({tu_reason})")
+    for what, n_bad, first in (("backward step", ts.non_monotonic, ts.first_non_monotonic),
+                               ("duplicate time stamp", ts.duplicates, ts.first_duplicate),
+                               ("gap", ts.gaps, ts.first_gap)):
+        if n_bad:
+            warnings.append(f"{n_bad} {what}(s) in '{time_col}', the first at "
+                            f"{_line_of(df, first)}")
+    if ts.irregular:
+        warnings.append(f"{ts.irregular} irregular time step(s) (up to "
+                        f"{100 * ts.max_deviation:.3g} % off {ts.dt:.6g} s): validation needs "
+                        f"on_jitter='nominal'")
+    others = [c for c in numeric if c != time_col]
+    # accelerometer columns
+    a_axes = None
+    if accel_cols is not None:
+        mapping = parse_accel_cols(accel_cols, cols)
+        acc = list(mapping.values())
+        a_axes = tuple(mapping)
+    elif any(f"a{a}" in cols for a in AXES):
+        mapping = parse_accel_cols(None, cols)
+        acc, a_axes = list(mapping.values()), tuple(mapping)
+    else:
+        acc = [c for c in others if _ACC_NAME.search(c)][:3]
+        if acc:
+            guessed["accel_columns"] = "by name"
+            a_axes = _axes_from_names(acc)
+        elif not info.get("header", True):
+            for i in range(len(others) - 2):
+                trip = others[i:i + 3]
+                f = np.stack([df[c].to_numpy(np.float64) for c in trip], axis=1)
+                lvl = _stationary_level(time, f)
+                if lvl is not None and guess_accel_unit((), lvl)[0] is not None:
+                    acc, a_axes = trip, ("x", "y", "z")
+                    guessed["accel_columns"] = "the triple reading gravity at rest"
+                    break
+    signs = {}
+    for c in acc:
+        base, sign = _signed_column(c, cols)
+        signs[c] = (base, sign)
+        if base not in cols:
+            raise InputError(f"{path}: expected acceleration column '{c}', got columns {cols}",
+                             column=c)
+    f_file = None
+    if acc:
+        f_file = np.stack([df[signs[c][0]].to_numpy(np.float64) * signs[c][1] for c in acc],
+                          axis=1)
+    # gyro columns
+    g_cols = None
+    if gyro_cols is not None:
+        g_cols = list(gyro_cols)
+        if len(g_cols) == 1 and "," in g_cols[0]:
+            g_cols = [g.strip() for g in g_cols[0].split(",")]
+    elif all(f"g{a}" in cols for a in AXES):
+        g_cols = [f"g{a}" for a in AXES]
+    else:
+        named = [c for c in others if _GYR_NAME.search(c) and c not in acc]
+        if len(named) >= 3:
+            g_cols, guessed["gyro_columns"] = named[:3], "by name"
+        elif acc and not info.get("header", True):
+            rest = [c for c in others if c not in acc]
+            after = [c for c in rest if others.index(c) > others.index(acc[-1])]
+            if len(after) >= 3:
+                g_cols, guessed["gyro_columns"] = after[:3], "the triple after the accelerometers"
+    w_file = None
+    if g_cols is not None:
+        if len(g_cols) != 3:
+            raise InputError(f"expected 3 gyro columns, got {g_cols}")
+        gs = [_signed_column(c, cols) for c in g_cols]
+        for (base, _), c in zip(gs, g_cols):
+            if base not in cols:
+                raise InputError(f"{path}: expected gyro column '{c}', got columns {cols}",
+                                 column=c)
+        w_file = np.stack([df[b].to_numpy(np.float64) * sg for b, sg in gs], axis=1)
+    # stationary and units
+    finite_t = np.isfinite(time)
+    st_file = None
+    if f_file is not None:
+        st_file = find_stationary(np.where(finite_t, time, 0.0), f_file, axes=a_axes or (),
+                                  omega=None)
+    au_guess, au_reason = guess_accel_unit(acc, st_file.magnitude if st_file is not None
+                                           and st_file.found else None)
+    au = accel_unit or au_guess or "m/s2"
+    au_factor = ACCEL_UNITS.get(au)
+    if au == "counts":
+        from .adc import counts_to_si
+        from .io import _load_profile
+
+        prof = _load_profile(profile)
+    rest_w = None
+    if w_file is not None and st_file is not None and st_file.found and st_file.segments.size:
+        seg = st_file.segments
+        mask = np.zeros(len(df), bool)
+        for a, b in seg:
+            mask[a:b] = True
+        rest_w = float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
+    gu_guess, gu_reason = (None, "") if w_file is None else \
+        guess_gyro_unit(g_cols, rest_w, float(np.nanmax(np.abs(w_file))) if w_file.size else 0.0)
+    gu = gyro_unit or gu_guess or "rad/s"
+    s["accel"] = {"columns": acc, "axes": list(a_axes) if a_axes else None, "unit": au,
+                  "unit_guessed": f"{au_guess} ({au_reason})" if acc else None}
+    if "accel_columns" in guessed:
+        s["accel"]["columns_guessed"] = guessed["accel_columns"]
+    if g_cols is not None:
+        s["gyro"] = {"columns": g_cols, "unit": gu, "unit_guessed": f"{gu_guess} ({gu_reason})"}
+        if "gyro_columns" in guessed:
+            s["gyro"]["columns_guessed"] = guessed["gyro_columns"]
+    if "time_column" in guessed:
+        s["time"]["column_guessed"] = guessed["time_column"]
+    used = [time_col] + [signs[c][0] for c in acc] + \
+        ([_signed_column(c, cols)[0] for c in g_cols] if g_cols else [])
+    s["nan_or_inf"] = {c: int(np.count_nonzero(~np.isfinite(df[c].to_numpy(np.float64))))
+                       for c in used if kinds.get(c) == "number"}
+    for c, k in s["nan_or_inf"].items():
+        if k:
+            warnings.append(f"column '{c}': {k} NaN/Inf value(s)")
+    if f_file is None:
+        s["stationary"] = None
+        warnings.append("no accelerometer columns found (give --accel-cols)")
+        return s, warnings
+    # SI record for the physics
+    if au == "counts":
+        f_si = counts_to_si(f_file, prof.accel, axes=a_axes or AXES[: f_file.shape[1]])
+    else:
+        f_si = f_file * (au_factor if au_factor is not None else 1.0)
+    w_si = None
+    if w_file is not None:
+        w_si = w_file * GYRO_UNITS.get(gu, 1.0) if gu != "counts" else \
+            counts_to_si(w_file, prof.require_gyro(), axes=AXES)
+    st = find_stationary(np.where(finite_t, time, 0.0), f_si, axes=a_axes or (), omega=w_si)
+    t0 = float(time[finite_t][0]) if finite_t.any() else 0.0
+    segs = [[round(float(time[a] - t0), 3), round(float(time[min(b, len(df)) - 1] - t0), 3)]
+            for a, b in st.segments]
+    frame = None
+    if st.found and a_axes and "z" in a_axes and st.level_fraction > 0.5:
+        frame = "FRD (z down: f_z = -g at rest)" if st.z_sign < 0 else \
+            "z up: f_z = +g at rest (not FRD)"
+    s["stationary"] = {"segments_s": segs, "count": len(segs),
+                       "gravity_m_s2": st.magnitude if st.found else None,
+                       "frame": frame or ("unknown (no level rest found)" if a_axes else
+                                          "unknown (axes not known)")}
+    # saturation
+    if profile is not None:
+        from .adc import full_scale, saturation_mask
+        from .sensors import load_profile
+
+        prof = load_profile(profile)
+        lo, hi, lsb = full_scale(prof.accel, a_axes or AXES[: f_si.shape[1]])
+        sat = saturation_mask(np.nan_to_num(f_si), lo, hi, lsb)
+        s["saturation"] = {c: int(sat[:, j].sum()) for j, c in enumerate(acc)}
+        tol = np.where(lsb > 0, 2 * lsb, 0.01 * (hi - lo) / 2)
+        beyond = (f_si > hi + tol) | (f_si < lo - tol)
+        if beyond.any():
+            warnings.append(f"{int(beyond.sum())} accelerometer value(s) beyond the full scale "
+                            f"of profile {prof.name}: wrong unit or profile")
+        if w_si is not None and prof.gyro is not None:
+            lo, hi, lsb = full_scale(prof.gyro, AXES)
+            sat = saturation_mask(np.nan_to_num(w_si), lo, hi, lsb)
+            s["saturation"].update({c: int(sat[:, j].sum()) for j, c in enumerate(g_cols)})
+        for c, k in s["saturation"].items():
+            if k:
+                warnings.append(f"column '{c}': {k} sample(s) at full scale (profile "
+                                f"{prof.name}): the sensor saturated")
+    else:
+        clip = {c: _clipping(df[signs[c][0]].to_numpy(np.float64)) for c in acc}
+        if g_cols:
+            clip.update({c: _clipping(df[_signed_column(c, cols)[0]].to_numpy(np.float64))
+                         for c in g_cols})
+        s["saturation"] = "unknown without a profile (--profile)"
+        s["possible_clipping"] = {c: k for c, k in clip.items() if k}
+        for c, k in clip.items():
+            if k:
+                warnings.append(f"column '{c}': {k} sample(s) in plateaus at the column's "
+                                f"extreme: possible clipping (give --profile to check)")
+    if st.found and finite_t.all() and np.all(np.isfinite(f_si)):
+        try:
+            rec = ImuRecord(time=time, f_b=f_si, axes=a_axes or AXES[: f_si.shape[1]],
+                            omega_ib_b=w_si, columns=tuple(acc))
+        except InputError:
+            rec = None
+        if rec is not None:
+            sw = sanity_warnings(rec, accel_unit=au if au in ACCEL_UNITS or au == "counts"
+                                 else None, gyro_unit=gu, time_unit=tu, stationary=st)
+            if not a_axes:
+                sw = [w for w in sw if "z axis" not in w]
+            warnings.extend(sw)
+    return s, warnings
+
+
+def _line_of(df, i) -> str:
+    if i is None:
+        return "-"
+    lines = df.attrs.get("lines")
+    if lines is not None:
+        return f"line {int(lines[i])}"
+    first = df.attrs.get("first_line", 0)
+    return f"line {first + i}" if first else f"index {i}"
+
+
+# ---- GNSS and bags --------------------------------------------------------------------------
+
+def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
+    from .gnss import QUALITY_NAMES
+
+    t = rec.time
+    d = np.diff(t)
+    dt = float(np.median(d)) if d.size else float("nan")
+    gaps = int(np.count_nonzero(d > 1.5 * dt)) if d.size else 0
+    start = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=float(t[0]))
+    q = {}
+    if rec.quality is not None:
+        vals, counts = np.unique(rec.quality, return_counts=True)
+        q = {QUALITY_NAMES.get(int(v), str(int(v))): int(c) for v, c in zip(vals, counts)}
+    s = {"epochs": int(rec.m), "start_gpst": start.strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3],
+         "rate_hz": 1.0 / dt if dt > 0 else None, "dt_s": dt,
+         "duration_s": float(t[-1] - t[0]), "gaps": gaps,
+         "largest_gap_s": float(d.max()) if gaps else 0.0, "quality": q,
+         "velocity": rec.v_n is not None,
+         "sd_pos_median_m": [float(x) for x in np.nanmedian(rec.sd_pos, axis=0)]
+         if rec.sd_pos is not None and np.isfinite(rec.sd_pos).any() else None, **extra}
+    warnings = [f"{gaps} gap(s) in the GNSS epochs (largest {s['largest_gap_s']:.4g} s)"] \
+        if gaps else []
+    return s, warnings
+
+
+def _inspect_bag(path: Path, topic):
+    from .rosbag import IMU_TYPE, NAVSATFIX_TYPE, bag_topics, read_bag_imu, read_bag_navsatfix
+    from .validate import find_stationary, sanity_warnings, summarize_time
+
+    topics = bag_topics(path)
+    s = {"topics": {t.topic: {"type": t.msgtype, "messages": t.count} for t in topics}}
+    warnings = []
+    for t in topics:
+        if topic is not None and t.topic != topic:
+            continue
+        if t.msgtype == IMU_TYPE and t.count >= 2:
+            rec = read_bag_imu(path, topic=t.topic)
+            ts = summarize_time(rec.time)
+            st = find_stationary(rec.time, rec.f_b, omega=rec.omega_ib_b)
+            s["topics"][t.topic].update(
+                rate_hz=ts.rate_hz, duration_s=ts.duration_s, non_monotonic=ts.non_monotonic,
+                duplicates=ts.duplicates, gaps=ts.gaps, irregular_steps=ts.irregular,
+                stationary_segments=int(len(st.segments)),
+                gravity_m_s2=st.magnitude if st.found else None)
+            if ts.non_monotonic == 0 and ts.duplicates == 0 and np.isfinite(rec.f_b).all():
+                warnings += [f"{t.topic}: {w}" for w in
+                             sanity_warnings(rec, accel_unit="m/s2", gyro_unit="rad/s",
+                                             time_unit="s", stationary=st)]
+        elif t.msgtype == NAVSATFIX_TYPE:
+            try:
+                g = read_bag_navsatfix(path, topic=t.topic)
+            except InputError as exc:
+                warnings.append(f"{t.topic}: {exc}")
+                continue
+            gs, gw = _gnss_summary(g, {})
+            s["topics"][t.topic].update(gs)
+            warnings += [f"{t.topic}: {w}" for w in gw]
+    return s, warnings
+
+
+def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_cols=None,
+                 gyro_cols=None, accel_unit: str | None = None, gyro_unit: str | None = None,
+                 time_unit: str | None = None, names=None, profile=None,
+                 topic: str | None = None, date=None) -> Inspection:
+    """Describe a file: what it holds and what looks wrong (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        IMU table, GNSS log or ROS bag.
+    fmt : {"auto", "table", "nmea", "ubx", "pos", "rosbag"}
+        Format (``"auto"``: from the suffix and the first bytes).
+    time_col, accel_cols, gyro_cols : optional
+        Columns of a table, as for :func:`inscomp.io.read_imu` (guessed when omitted).
+    accel_unit, gyro_unit, time_unit : str, optional
+        Units of a table (guessed when omitted; the guesses are reported either way).
+    names : sequence of str, optional
+        Column names of a table without a header.
+    profile : str or Path, optional
+        Sensor profile: saturation is counted against its full scale.
+    topic : str, optional
+        Only this topic of a bag.
+    date : str, optional
+        UTC date of an NMEA log without RMC sentences.
+
+    Returns
+    -------
+    Inspection
+
+    Raises
+    ------
+    InputError
+        If the file cannot be read at all (missing, unreadable, not the format given).
+    """
+    path = Path(path)
+    if fmt not in FORMATS:
+        raise InputError(f"Expected a format in {FORMATS}, got {fmt!r}")
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if fmt == "auto":
+        fmt = _detect(path)
+    if fmt == "table":
+        s, w = _inspect_table(path, time_col=time_col, accel_cols=accel_cols,
+                              gyro_cols=gyro_cols, accel_unit=accel_unit, gyro_unit=gyro_unit,
+                              time_unit=time_unit, names=names, profile=profile)
+    elif fmt == "nmea":
+        from .nmea import read_nmea_log
+
+        log = read_nmea_log(path, date=date, on_error="skip")
+        s, w = _gnss_summary(log.record, {"notes": log.notes})
+        if log.skipped_lines:
+            w.append(f"{len(log.skipped_lines)} malformed line(s), the first line "
+                     f"{log.skipped_lines[0]}")
+    elif fmt == "ubx":
+        from .ubx import read_ubx_log
+
+        log = read_ubx_log(path, on_error="skip")
+        s, w = _gnss_summary(log.record, {"messages": log.messages, "notes": log.notes})
+        if log.skipped:
+            w.append(f"{len(log.skipped)} corrupt or truncated message(s), the first at byte "
+                     f"{log.skipped[0]}")
+    elif fmt == "pos":
+        from .gnss import read_rtklib_pos
+
+        s, w = _gnss_summary(read_rtklib_pos(path), {})
+    else:
+        s, w = _inspect_bag(path, topic)
+    return Inspection(path=str(path), format=fmt, summary=_jsonable(s), warnings=tuple(w))
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        return float(v) if np.isfinite(v) else None
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
