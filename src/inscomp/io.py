@@ -323,7 +323,31 @@ def _kept_lines(first_line: int, skipped: np.ndarray, n_rows: int) -> np.ndarray
     return (first_line + np.flatnonzero(keep))[:n_rows]
 
 
+class _TailTracker:
+    """A text handle that remembers the last character read (did the file end a line?)."""
+
+    def __init__(self, fh):
+        self.fh = fh
+        self.last = ""
+
+    def read(self, n=-1):
+        data = self.fh.read(n)
+        if data:
+            self.last = data[-1:]
+        return data
+
+    def __iter__(self):
+        return iter(self.fh)
+
+    def readline(self):
+        return self.fh.readline()
+
+    def close(self):
+        pass
+
+
 def _parquet_table(path: Path, columns, text_columns):
+    import pandas as pd
     import pyarrow.parquet as pq
 
     try:
@@ -344,7 +368,7 @@ def _parquet_table(path: Path, columns, text_columns):
         raise InputError(f"{path}: expected data rows, got an empty table")
     for c in want:
         if c in text_columns:
-            if np.issubdtype(df[c].dtype, np.datetime64) or "datetime" in str(df[c].dtype):
+            if pd.api.types.is_datetime64_any_dtype(df[c].dtype):
                 ts = df[c]
                 if getattr(ts.dt, "tz", None) is None:
                     ts = ts.dt.tz_localize("UTC")
@@ -439,9 +463,14 @@ def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequ
     if kw["names"] is None:
         del kw["names"]
 
+    tail = {"last": ""}
+
     def _read(dt):
         with _open_text(path) as fh:
-            return pd.read_csv(fh, dtype=dt, **kw)
+            tracked = _TailTracker(fh)
+            out = pd.read_csv(tracked, dtype=dt, **kw)
+            tail["last"] = tracked.last
+            return out
 
     def _line(i: int) -> int:
         if skipped.size:
@@ -509,6 +538,7 @@ def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequ
         first = int(lines[0])
         if lines[-1] - lines[0] == len(df) - 1:
             lines = None  # skipped lines only before or after the rows: still contiguous
+    df.attrs["ends_with_newline"] = tail["last"] in ("\n", "\r")
     df.attrs["first_line"] = first
     df.attrs["skipped_lines"] = skipped
     df.attrs["lines"] = lines
@@ -616,6 +646,9 @@ class ImuFileRecord(ImuRecord):
         The gyro columns' names in the file.
     read_notes : tuple of str
         What the reader repaired (e.g. dropped lines), in words.
+    read_warnings : tuple of str
+        What the reader saw but did not change (e.g. a last line without a line end,
+        which may be truncated), in words.
     lines : (n,) ndarray of int, optional
         File line of each sample when dropped lines interrupt the rows (else the rows are
         contiguous from ``row_offset``).
@@ -629,6 +662,7 @@ class ImuFileRecord(ImuRecord):
     time_col: str = "time"
     gyro_columns: tuple = ()
     read_notes: tuple = ()
+    read_warnings: tuple = ()
     lines: np.ndarray | None = field(default=None, repr=False)
     profile: object = field(default=None, repr=False)
 
@@ -800,6 +834,13 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
         shown = ", ".join(map(str, skipped[:5])) + (", ..." if skipped.size > 5 else "")
         notes.append(f"skipped {skipped.size} line(s) of {path.name} without "
                      f"{df.attrs['n_fields']} fields (lines {shown})")
+    warns = []
+    last = (int(lines[-1]) if lines is not None else first + len(df) - 1) if first else None
+    last_skipped = skipped is not None and skipped.size and last is not None and \
+        int(skipped.max()) > last
+    if df.attrs.get("ends_with_newline") is False and not last_skipped:
+        warns.append(f"{path.name} does not end with a line end: its last line"
+                     f"{f' (line {last})' if last else ''} may be truncated")
     return ImuFileRecord(time=time, f_b=f_b, axes=axes, omega_ib_b=omega,
                          columns=tuple(("-" if signs[a] < 0 else "") + c
                                        for a, c in mapping.items()),
@@ -808,7 +849,8 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
                          gyro_unit=gyro_unit if gyro is not None else None,
                          time_unit=time_unit, time_col=time_col,
                          gyro_columns=tuple(gyro_cols) if gyro is not None else (),
-                         read_notes=tuple(notes), lines=lines, profile=prof)
+                         read_notes=tuple(notes), read_warnings=tuple(warns), lines=lines,
+                         profile=prof)
 
 
 def load_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str = "m/s2",
@@ -819,7 +861,7 @@ def load_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
              on_gap: str = "error", max_gap_factor: float = 1.5, jitter_rtol: float = 0.25,
              max_gap_s: float | None = None, on_unsorted: str = "error",
              on_duplicate: str = "error", on_jitter: str = "error",
-             on_saturation: str = "flag", sanity: bool = True):
+             on_saturation: str = "flag", sanity: bool = True, on_repeat: str = "keep"):
     """Read (:func:`read_imu`) and validate (:func:`inscomp.validate.validate_record`).
 
     Parameters are those of the two functions, which see.
@@ -843,7 +885,7 @@ def load_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
     return validate_record(rec, on_gap=on_gap, max_gap_factor=max_gap_factor,
                            jitter_rtol=jitter_rtol, max_gap_s=max_gap_s, on_unsorted=on_unsorted,
                            on_duplicate=on_duplicate, on_jitter=on_jitter,
-                           on_saturation=on_saturation, sanity=sanity)
+                           on_saturation=on_saturation, sanity=sanity, on_repeat=on_repeat)
 
 
 def imu_columns(record: ImuRecord, *, raw_time: bool = True) -> dict:

@@ -17,6 +17,11 @@ the first problem raises :class:`~inscomp.errors.InputError` naming the column, 
     messages).
 ``on_duplicate="drop"``
     Of samples sharing a time stamp the first is kept, the others dropped.
+``on_repeat="drop"``
+    A sample whose every channel repeats the previous sample bit for bit (a logger polling
+    faster than the sensor updates) is dropped; the first of each run keeps its time. By
+    default repeats are kept and, for records with at least 4 channels (where independent
+    noisy channels cannot repeat by chance) and more than 1 % of them, warned about.
 ``on_jitter="nominal"``
     Irregular steps (see below) are accepted: the samples are processed as if uniformly
     spaced, which is what the kernels assume, at the *mean* of the steps that are not gaps
@@ -65,12 +70,13 @@ from .errors import InputError
 from .record import AXES, ImuRecord
 
 __all__ = ["GAP_POLICIES", "JITTER_POLICIES", "ORDER_POLICIES", "DUPLICATE_POLICIES",
-           "SATURATION_POLICIES", "Validated", "TimeBase", "TimeSummary", "Stationary",
+           "SATURATION_POLICIES", "REPEAT_POLICIES", "Validated", "TimeBase", "TimeSummary", "Stationary",
            "validate_record", "check_time", "check_finite", "summarize_time", "find_stationary",
            "sanity_warnings", "G0"]
 
 GAP_POLICIES = ("error", "interpolate", "split")
 JITTER_POLICIES = ("error", "nominal")
+REPEAT_POLICIES = ("keep", "drop")
 ORDER_POLICIES = ("error", "sort")
 DUPLICATE_POLICIES = ("error", "drop")
 SATURATION_POLICIES = ("flag", "error")
@@ -618,7 +624,7 @@ def _reindex(record: ImuRecord, index: np.ndarray) -> ImuRecord:
         meta = dict(accel_unit=record.accel_unit, gyro_unit=record.gyro_unit,
                     time_unit=record.time_unit, time_col=record.time_col,
                     gyro_columns=record.gyro_columns, read_notes=record.read_notes,
-                    profile=record.profile)
+                    read_warnings=record.read_warnings, profile=record.profile)
     return ImuFileRecord(
         time=record.time[index], f_b=record.f_b[index], axes=record.axes,
         omega_ib_b=None if record.omega_ib_b is None else record.omega_ib_b[index],
@@ -708,7 +714,7 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
                     on_unsorted: str = "error", on_duplicate: str = "error",
                     on_jitter: str = "error", profile=None, accel_range=None, gyro_range=None,
                     on_saturation: str = "flag", sanity: bool = True,
-                    accel_unit: str | None = None) -> Validated:
+                    accel_unit: str | None = None, on_repeat: str = "keep") -> Validated:
     """Validate a record and apply the policies.
 
     Parameters
@@ -742,6 +748,8 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
     accel_unit : str, optional
         The unit the file was read with, for the wording of the unit warning (default: the
         record's own when it came from :func:`inscomp.io.read_imu`).
+    on_repeat : {"keep", "drop"}
+        Samples repeating the previous one in every channel.
 
     Returns
     -------
@@ -758,7 +766,8 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
                                  ("on_unsorted", on_unsorted, ORDER_POLICIES),
                                  ("on_duplicate", on_duplicate, DUPLICATE_POLICIES),
                                  ("on_jitter", on_jitter, JITTER_POLICIES),
-                                 ("on_saturation", on_saturation, SATURATION_POLICIES)):
+                                 ("on_saturation", on_saturation, SATURATION_POLICIES),
+                                 ("on_repeat", on_repeat, REPEAT_POLICIES)):
         if value not in allowed:
             raise InputError(f"Expected {name} in {allowed}, got {value!r}")
     notes = list(getattr(record, "read_notes", ()))
@@ -789,6 +798,21 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
             record = _reindex(record, kept)
             extra = f" ({differ} with other values than the kept one)" if differ else ""
             notes.append(f"dropped {int(dup.sum())} sample(s) repeating a time stamp{extra}")
+    repeat_warning = None
+    if record.n > 1:
+        chans = record.f_b if record.omega_ib_b is None else \
+            np.concatenate([record.f_b, record.omega_ib_b], axis=1)
+        rep = np.concatenate(([False], np.all(chans[1:] == chans[:-1], axis=1)))
+        n_rep = int(np.count_nonzero(rep))
+        if n_rep and on_repeat == "drop":
+            record = _reindex(record, np.flatnonzero(~rep))
+            notes.append(f"dropped {n_rep} sample(s) repeating the previous sample in every "
+                         f"channel")
+        elif n_rep > 0.01 * record.n and chans.shape[1] >= 4:
+            repeat_warning = (f"{n_rep} sample(s) ({100 * n_rep / record.n:.3g} %) repeat the "
+                              f"previous sample exactly in all {chans.shape[1]} channels: a "
+                              f"logger polling faster than the sensor updates? (on_repeat="
+                              f"'drop' keeps the first of each run)")
     lines = _lines_of(record)
     tb = check_time(record.time, column=time_col, row_offset=record.row_offset,
                     max_gap_factor=max_gap_factor, jitter_rtol=jitter_rtol, on_jitter=on_jitter,
@@ -799,7 +823,9 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
         notes.append(f"treated {tb.irregular} irregular time step(s) (up to "
                      f"{100 * tb.max_deviation:.3g} % off the median step {tb.dt:.6g} s) as "
                      f"uniform at the mean step dt = {dt:.6g} s (on_jitter='nominal')")
-    warnings: list[str] = []
+    warnings: list[str] = list(getattr(record, "read_warnings", ()))
+    if repeat_warning:
+        warnings.append(repeat_warning)
     saturation: dict = {}
     sat_mask = None
     groups = _ranges(record, profile, accel_range, gyro_range)
