@@ -30,11 +30,12 @@ def _stamp(T, offset_ns, ros1):
 def _imu(T, k, ros1):
     hdr, ns = _stamp(T, 10_000_000 * k, ros1)          # 100 Hz
     v3, q = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
-    # FLU, level, at rest: +g on z; a small rate about each axis
+    # FLU, level, at rest: +g on z and a small rate about each axis, plus a little "noise"
+    e = 1e-4 * (k % 7)
     msg = T["sensor_msgs/msg/Imu"](
         header=hdr, orientation=q(x=0.0, y=0.0, z=0.0, w=1.0), orientation_covariance=np.zeros(9),
-        angular_velocity=v3(x=0.01, y=0.02, z=0.03), angular_velocity_covariance=np.zeros(9),
-        linear_acceleration=v3(x=0.1, y=0.2, z=G), linear_acceleration_covariance=np.zeros(9))
+        angular_velocity=v3(x=0.01, y=0.02, z=0.03 + e), angular_velocity_covariance=np.zeros(9),
+        linear_acceleration=v3(x=0.1 + e, y=0.2, z=G), linear_acceleration_covariance=np.zeros(9))
     return msg, ns
 
 
@@ -82,8 +83,11 @@ def bag(request, tmp_path):
 def test_imu_topic_in_frd(bag):
     rec = read_bag_imu(bag)
     assert rec.n == 300
-    np.testing.assert_allclose(rec.f_b, [[0.1, -0.2, -G]] * 300, rtol=0, atol=1e-12)  # m/s^2
-    np.testing.assert_allclose(rec.omega_ib_b, [[0.01, -0.02, -0.03]] * 300, atol=1e-12)
+    e = 1e-4 * (np.arange(300) % 7)
+    np.testing.assert_allclose(rec.f_b[:, 0], 0.1 + e, rtol=0, atol=1e-12)            # m/s^2
+    np.testing.assert_allclose(rec.f_b[:, 1:], [[-0.2, -G]] * 300, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rec.omega_ib_b[:, :2], [[0.01, -0.02]] * 300, atol=1e-12)
+    np.testing.assert_allclose(rec.omega_ib_b[:, 2], -0.03 - e, atol=1e-12)           # rad/s
     np.testing.assert_allclose(rec.time - T0, np.arange(300) * 0.01, atol=1e-6)       # s
     assert rec.time_raw[1] == T0 * 1_000_000_000 + 10_000_000
     val = validate_record(rec)
