@@ -61,7 +61,7 @@ _KS = 0.00193185265241
 _M = _OMEGA * _OMEGA * _A * _A * _B / _GM
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _radii(lat):
     s = math.sin(lat)
     w = 1.0 - _E2 * s * s
@@ -69,14 +69,14 @@ def _radii(lat):
     return _A * (1.0 - _E2) / (w * sw), _A / sw
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dgdh(lat, h):
     s2 = math.sin(lat) ** 2
     g0 = _GE * (1.0 + _KS * s2) / math.sqrt(1.0 - _E2 * s2)
     return g0 * (-2.0 / _A * (1.0 + _F + _M - 2.0 * _F * s2) + 6.0 * h / (_A * _A))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _skew(v0, v1, v2, M):
     M[0, 0] = 0.0
     M[0, 1] = -v2
@@ -155,18 +155,19 @@ def build_F(nav, f_n, C, prm, Fb, dd):
         dd[3 + j] = prm[15 + j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rows_add(out, r0, Fblk, X, c0, T):
     """out[r0:r0+3, :] += T * Fblk @ X[c0:c0+3, :]"""
-    n = X.shape[1]
-    for i in range(3):
-        a0 = T * Fblk[i, 0]
-        a1 = T * Fblk[i, 1]
-        a2 = T * Fblk[i, 2]
-        if a0 == 0.0 and a1 == 0.0 and a2 == 0.0:
-            continue
-        for j in range(n):
-            out[r0 + i, j] += a0 * X[c0, j] + a1 * X[c0 + 1, j] + a2 * X[c0 + 2, j]
+    a00, a01, a02 = T * Fblk[0, 0], T * Fblk[0, 1], T * Fblk[0, 2]
+    a10, a11, a12 = T * Fblk[1, 0], T * Fblk[1, 1], T * Fblk[1, 2]
+    a20, a21, a22 = T * Fblk[2, 0], T * Fblk[2, 1], T * Fblk[2, 2]
+    for j in range(X.shape[1]):
+        x0 = X[c0, j]
+        x1 = X[c0 + 1, j]
+        x2 = X[c0 + 2, j]
+        out[r0, j] += a00 * x0 + a01 * x1 + a02 * x2
+        out[r0 + 1, j] += a10 * x0 + a11 * x1 + a12 * x2
+        out[r0 + 2, j] += a20 * x0 + a21 * x1 + a22 * x2
 
 
 @njit(cache=True)
@@ -198,21 +199,41 @@ def phi_times(Fb, dd, T, X, out):
             out[9 + i, j] += a * X[9 + i, j]
 
 
+@njit(cache=True, inline="always")
+def _dot3(B, j, W, i, c0):
+    return B[j, 0] * W[i, c0] + B[j, 1] * W[i, c0 + 1] + B[j, 2] * W[i, c0 + 2]
+
+
+@njit(cache=True)
+def _times_phi_t_sym(Fb, dd, T, W, P):
+    """``P = W (I + F T)^T``, upper triangle computed and mirrored (the result of
+    ``Phi P Phi^T`` is symmetric)."""
+    for i in range(NS):
+        for j in range(i, NS):
+            if j < 3:
+                s = _dot3(Fb[0], j, W, i, 0) + W[i, 3 + j]
+            elif j < 6:
+                r = j - 3
+                s = (_dot3(Fb[1], r, W, i, 0) + _dot3(Fb[2], r, W, i, 3)
+                     + _dot3(Fb[3], r, W, i, 6) + _dot3(Fb[4], r, W, i, 9))
+            elif j < 9:
+                r = j - 6
+                s = (_dot3(Fb[5], r, W, i, 0) + _dot3(Fb[6], r, W, i, 3)
+                     + _dot3(Fb[7], r, W, i, 6) + _dot3(Fb[8], r, W, i, 12))
+            else:
+                s = dd[j - 9] * W[i, j]
+            v = W[i, j] + T * s
+            P[i, j] = v
+            P[j, i] = v
+
+
 @njit(cache=True)
 def propagate_cov(P, Fb, dd, T, C, prm, W1, W2, Phi, store_phi):
-    """``P <- Phi P Phi^T + Q_d`` over ``T`` seconds; ``W1``, ``W2`` (15, 15) scratch.
+    """``P <- Phi P Phi^T + Q_d`` over ``T`` seconds; ``W1`` (15, 15) scratch (``W2`` unused).
 
     If ``store_phi``, ``Phi`` (15, 15) receives ``I + F T`` (for the smoother)."""
     phi_times(Fb, dd, T, P, W1)          # W1 = Phi P
-    for i in range(NS):
-        for j in range(NS):
-            W2[i, j] = W1[j, i]          # W2 = (Phi P)^T = P Phi^T
-    phi_times(Fb, dd, T, W2, W1)         # W1 = Phi P Phi^T
-    for i in range(NS):
-        for j in range(i, NS):
-            s = 0.5 * (W1[i, j] + W1[j, i])
-            P[i, j] = s
-            P[j, i] = s
+    _times_phi_t_sym(Fb, dd, T, W1, P)   # P = W1 Phi^T, symmetric
     # Q_d = G Q G^T T: velocity and attitude noise rotated to n, biases diagonal
     for blk in range(2):
         o = 3 + 3 * blk

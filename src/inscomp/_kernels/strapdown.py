@@ -9,12 +9,15 @@ Inputs are *increments* over the interval ``(t[k-1], t[k]]`` ending at sample ``
 (integral of the specific force ``f_b``), both in the body frame, with the interval length
 ``dt[k]`` [s].
 
-Navigation state ``nav`` (``NAV_SIZE`` = 20 float64)::
+Navigation state ``nav`` (``NAV_SIZE`` = 23 float64)::
 
     0 lat [rad]   1 lon [rad]   2 h [m]   3..5 v_n [m/s]   6..9 q_nb [w, x, y, z]
     10..12 dtheta_b of the previous step [rad]   13..15 dv_b of the previous step [m/s]
     16..18 a_n, the n-frame acceleration of the previous step [m/s^2] (mid-epoch
            extrapolation)   19 count of steps taken (0: fresh, no previous increments)
+    20..22 a latitude and its sine and cosine: the Earth model at the mid-interval
+           latitude is evaluated from them by a Taylor series (exact to 1e-17 within
+           1e-4 rad, re-evaluated beyond), which saves two transcendental calls per step
 
 One step (two-sample algorithms; Savage's "previous-sample" forms):
 
@@ -42,7 +45,7 @@ import math
 import numpy as np
 from numba import njit
 
-NAV_SIZE = 20
+NAV_SIZE = 23
 I_LAT, I_LON, I_H, I_V, I_Q, I_DTH, I_DV, I_ACC, I_COUNT = 0, 1, 2, 3, 6, 10, 13, 16, 19
 
 # WGS84 (the same numbers as inscomp.earth; duplicated because numba needs literals)
@@ -84,7 +87,7 @@ def gravity_gradient(lat, h):
     return g0 * (-2.0 / _A * (1.0 + _F + _M - 2.0 * _F * s2) + 6.0 * h / (_A * _A))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_mul(p, q, out):
     """``out = p * q`` (Hamilton product, scalar first); ``out`` may not alias."""
     out[0] = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3]
@@ -93,7 +96,7 @@ def quat_mul(p, q, out):
     out[3] = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotvec_quat(x, y, z, out):
     """Quaternion of the rotation vector ``(x, y, z)`` [rad].
 
@@ -114,7 +117,7 @@ def rotvec_quat(x, y, z, out):
     out[3] = s * z
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_normalize(q):
     r = 1.0 / math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     q[0] *= r
@@ -123,7 +126,7 @@ def quat_normalize(q):
     q[3] *= r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quat_dcm(q, C):
     """``C`` (3, 3) of the unit quaternion ``q`` (maps b to n for ``q_nb``)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -150,7 +153,7 @@ def earth_rates(lat, h, vn, ve, w_ie, w_en):
     w_en[2] = -ve * math.tan(lat) / (R_N + h)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step(dth, dvb, dt, nav, coning, sculling, C, work):
     """Advance ``nav`` by one interval. ``C`` (3, 3) and ``work`` (>= 30,) are scratch;
     on return ``C`` holds ``C_nb`` at the start of the interval."""
@@ -178,8 +181,18 @@ def step(dth, dvb, dt, nav, coning, sculling, C, work):
     hm = h - 0.5 * vmd * dt
     # a mean radius is enough for the half-step latitude that only places the Earth model
     latm = lat + 0.5 * vmn * dt / (_R_MEAN + hm)
-    sl = math.sin(latm)
-    cl = math.cos(latm)
+    d = latm - nav[20]
+    if fresh or nav[22] == 0.0 or abs(d) > 1e-4:
+        nav[20] = latm
+        nav[21] = math.sin(latm)
+        nav[22] = math.cos(latm)
+        sl = nav[21]
+        cl = nav[22]
+    else:
+        d2 = 0.5 * d * d
+        d3 = d * (1.0 - d * d / 6.0)
+        sl = nav[21] * (1.0 - d2) + nav[22] * d3
+        cl = nav[22] * (1.0 - d2) - nav[21] * d3
     s2 = sl * sl
     w = 1.0 - _E2 * s2
     sw = math.sqrt(w)
