@@ -166,8 +166,15 @@ def test_serial_port_through_a_pseudo_terminal(files, tmp_path):
     time.sleep(1.5)
 
     def writer():
+        os.set_blocking(master, False)
+        deadline = time.monotonic() + 120
         for i in range(0, len(lines), 250):   # the sensor sends in bursts, like a UART
-            os.write(master, "".join(lines[i:i + 250]).encode())
+            data = "".join(lines[i:i + 250]).encode()
+            while data and time.monotonic() < deadline and p.poll() is None:
+                try:
+                    data = data[os.write(master, data):]
+                except BlockingIOError:
+                    time.sleep(0.01)
             time.sleep(0.01)
         time.sleep(1.0)
         os.close(master)                      # the device goes away: end of the stream
