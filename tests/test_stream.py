@@ -197,12 +197,24 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", fifo, "--method",
                           "periodic", "--calibration", files / "cal.json", "--out", out,
                           "--state-every-s", "5"], stderr=subprocess.PIPE, text=True)
-    with open(fifo, "w") as fh:
-        fh.write("".join(lines[:3700]))          # 37 s of data
-        fh.flush()
-        time.sleep(2.5)
-        p.send_signal(signal.SIGKILL)             # no chance to save anything more
-        p.wait(timeout=30)
+    deadline = time.monotonic() + 120
+    fd = None
+    while fd is None and time.monotonic() < deadline and p.poll() is None:
+        try:                                      # waits for the stream to open its end
+            fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        except OSError:
+            time.sleep(0.05)
+    assert fd is not None, p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
+    data = "".join(lines[:3700]).encode()         # 37 s of data
+    while data and time.monotonic() < deadline and p.poll() is None:
+        try:
+            data = data[os.write(fd, data):]
+        except BlockingIOError:
+            time.sleep(0.01)
+    time.sleep(2.5)
+    p.send_signal(signal.SIGKILL)                 # no chance to save anything more
+    p.wait(timeout=30)
+    os.close(fd)
     text = out.read_text()                        # a valid prefix: whole rows only
     rows = text.splitlines()
     assert text.endswith("\n") and all(r.count(",") == 6 for r in rows)
