@@ -211,7 +211,11 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path):
             data = data[os.write(fd, data):]
         except BlockingIOError:
             time.sleep(0.01)
-    time.sleep(2.5)
+    state = tmp_path / "k.csv.state"
+    while time.monotonic() < deadline and p.poll() is None and not (
+            state.exists() and out.exists() and out.stat().st_size > 100_000):
+        time.sleep(0.05)                          # (a cold numba cache compiles first)
+    time.sleep(0.3)
     p.send_signal(signal.SIGKILL)                 # no chance to save anything more
     p.wait(timeout=30)
     os.close(fd)
