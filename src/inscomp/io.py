@@ -249,6 +249,10 @@ def _field_counts(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarra
         nonlocal base
         a = np.frombuffer(buf, dtype=np.uint8)
         nl = np.flatnonzero(a == 10)
+        lone_cr = np.flatnonzero(a[:-1] == 13)
+        lone_cr = lone_cr[a[lone_cr + 1] != 10]
+        if lone_cr.size:  # a CR alone ends a line too (as pandas and Python read it)
+            nl = np.union1d(nl, lone_cr)
         starts = np.empty_like(nl)
         starts[0] = 0
         starts[1:] = nl[:-1] + 1
@@ -800,6 +804,8 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
                     delimiter=delimiter, on_bad_line=on_bad_line)
     first = df.attrs["first_line"]
     lines = df.attrs.get("lines")
+    if len(df) < 2:
+        raise InputError(f"{path}: expected at least 2 data rows, got {len(df)}", column=time_col)
     time_raw = df[time_col].to_numpy()
     time = parse_time(time_raw, time_unit, column=time_col, first_line=first, lines=lines,
                       source=str(path))
