@@ -210,6 +210,13 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                                   help="Dominant frequency [Hz] instead of the FFT's."),
             band: Optional[str] = typer.Option(None, "--band",
                                                help="F_MIN:F_MAX searched for the dominant frequency [Hz]."),
+            reference_cols: Optional[List[str]] = typer.Option(
+                None, "--reference-cols",
+                help="Reference position columns of the input for the report, AXIS=NAME (e.g. "
+                     "'z=Heave [m]'): plotted beside the estimate, with correlation and RMS error."),
+            tune_q: bool = typer.Option(False, "--tune-q",
+                                        help="Tune the denoising filter's process noise on this "
+                                             "record by maximum likelihood (offline)."),
             online: bool = typer.Option(False, "--online",
                                         help="Causal on-line form, as inscomp stream computes it "
                                              "(frequency learned on a sliding window) instead of "
@@ -227,7 +234,8 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
     _check_out(out)
     cal = Calibration.load(calibration) if calibration is not None else None
     opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=_parse_band(band) if band else None,
-                          keep_filtered=report is not None)
+                          keep_filtered=report is not None, tune_q=tune_q)
+    refs = _parse_refs(reference_cols)
     with _stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
         val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
         st.next("process")
@@ -243,9 +251,27 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
             st.next("report")
             from .thesis_report import process_report
 
-            process_report(report, val, results, source=str(file))
+            reference = None
+            if refs:
+                from .io import read_table
+
+                ref_df = read_table(file, columns=list(refs.values()))
+                reference = {a: ref_df[c].to_numpy(float) for a, c in refs.items()}
+            process_report(report, val, results, source=str(file), reference=reference)
     if not quiet:
         typer.echo(f"wrote {out} ({len(next(iter(cols.values())))} rows)", err=True)
+
+
+def _parse_refs(items) -> dict:
+    from .errors import ConfigError
+
+    refs = {}
+    for item in items or []:
+        if "=" not in item or item.split("=", 1)[0].strip() not in ("x", "y", "z"):
+            raise ConfigError(f"Expected --reference-cols AXIS=NAME with AXIS x, y or z, got {item!r}")
+        axis, name = (v.strip() for v in item.split("=", 1))
+        refs[axis] = name
+    return refs
 
 
 def _output_columns(val, results) -> dict:

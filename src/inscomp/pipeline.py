@@ -33,7 +33,7 @@ from .compensate import DriftState, ThesisGains, thesis_periodic
 from .errors import ConfigError
 from .harmonic import model_for, harmonic_periodic
 from .integrate import rule_code
-from .kalman import MODELS, KalmanModel, kalman_filter, new_state, noise_variance_moving
+from .kalman import MODELS, KalmanModel, kalman_filter, new_state, noise_variance_moving, tune_q
 from .record import ImuRecord
 from .spectrum import Spectrum, dominant_frequency
 from ._kernels import accel as _k
@@ -70,6 +70,9 @@ class ProcessOptions:
         Its bias tracking bandwidth [Hz].
     keep_filtered : bool
         Return the filtered acceleration (memory: 8 bytes per sample and axis).
+    tune_q : bool
+        Tune the denoising filter's process noise on the record by maximum likelihood
+        (:func:`inscomp.kalman.tune_q`, offline), keeping ``r`` from the calibration.
     """
 
     rule: str = "trapezoidal"
@@ -82,6 +85,7 @@ class ProcessOptions:
     amp_bandwidth_ratio: float = 1.0
     bias_bandwidth_hz: float = 0.005
     keep_filtered: bool = False
+    tune_q: bool = False
 
     def __post_init__(self):
         rule_code(self.rule)
@@ -131,9 +135,14 @@ class ProcessResult:
 def _kalman_for(record: ImuRecord, dt: float, cal: Calibration | None,
                 opts: ProcessOptions) -> KalmanModel:
     if cal is not None:
-        return cal.kalman()
-    r = noise_variance_moving(record.f_b)
-    return default_kalman(r, dt, opts.kalman_model, opts.cutoff_hz)
+        km = cal.kalman()
+    else:
+        km = default_kalman(noise_variance_moving(record.f_b), dt, opts.kalman_model, opts.cutoff_hz)
+    if opts.tune_q:
+        _, r = km.arrays(len(record.axes))
+        q = [tune_q(record.f_b[:, j], dt, float(r[j]), km.model) for j in range(len(record.axes))]
+        km = KalmanModel(model=km.model, q=tuple(q), r=tuple(float(v) for v in r))
+    return km
 
 
 def _f0(a: np.ndarray, dt: float, opts: ProcessOptions) -> tuple[float, Spectrum | None]:

@@ -74,8 +74,21 @@ def fig_spectrum(spec, axes, title="FFT of the filtered acceleration"):
     return fig
 
 
-def process_report(folder, val, results, *, source: str) -> None:
-    """Report of ``inscomp process``: inputs, figures, tables and settings."""
+def _reference_stats(x, ref):
+    ok = np.isfinite(x) & np.isfinite(ref)
+    if ok.sum() < 3:
+        return float("nan"), float("nan"), float("nan")
+    e = x[ok] - ref[ok]
+    return (float(np.corrcoef(x[ok], ref[ok])[0, 1]), float(np.sqrt(np.mean(e ** 2))),
+            float(np.sqrt(np.mean(ref[ok] ** 2))))
+
+
+def process_report(folder, val, results, *, source: str, reference: dict | None = None) -> None:
+    """Report of ``inscomp process``: inputs, figures, tables and settings.
+
+    ``reference`` maps an axis to a reference position per input row [m] (e.g. a camera's
+    heave); it is drawn beside the estimate and scored.
+    """
     rep = Report(f"inscomp process — {source}")
     first = results[0]
     rep.add_text("Run", f"Method {first.method!r} on {source}: {sum(s.n for s in val.segments)} "
@@ -99,6 +112,32 @@ def process_report(folder, val, results, *, source: str) -> None:
         if res.spectrum is not None:
             rep.add_figure(f"spectrum{i}", fig_spectrum(res.spectrum, seg.axes),
                            f"Dominant frequency{tag}")
+        if reference:
+            # the reference rows of this segment (segments are consecutive input rows)
+            start = sum(int(k.sum()) for k in val.keep[:i])
+            kept = val.keep[i]
+            ref_rows = {}
+            for a, r in reference.items():
+                if a in seg.axes:
+                    full = np.full(seg.n, np.nan)
+                    full[kept] = r[start:start + int(kept.sum())]
+                    ref_rows[a] = full
+            if ref_rows:
+                fig, ax = figure(len(ref_rows), 1)
+                stats = []
+                for row, (a, r) in enumerate(ref_rows.items()):
+                    j = seg.axes.index(a)
+                    ax[row, 0].plot(t, r, color="k", lw=1.0, label="reference")
+                    ax[row, 0].plot(t, res.x[:, j], color="C1", lw=0.9, label=res.method)
+                    ax[row, 0].set_ylabel(f"p{a} [m]")
+                    corr, rms, ref_rms = _reference_stats(res.x[:, j], r)
+                    stats.append([a, corr, rms, ref_rms])
+                ax[0, 0].legend(loc="upper left", fontsize=8)
+                ax[-1, 0].set_xlabel("time [s]")
+                rep.add_figure(f"reference{i}", fig, f"Estimate and reference position{tag}")
+                rep.add_table(f"Against the reference{tag}", ["axis", "correlation",
+                                                              "RMS error [m]", "reference RMS [m]"],
+                              stats, note="Over the samples where both are defined.")
         rows = [[a, float(np.ptp(res.x[:, j])), float(np.sqrt(np.mean(res.x[:, j] ** 2))),
                  float(res.x[-1, j])] for j, a in enumerate(seg.axes)]
         rep.add_table(f"Position statistics{tag}", ["axis", "peak-to-peak [m]", "RMS [m]",
