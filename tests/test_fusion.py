@@ -289,3 +289,64 @@ def test_euler_sigma_of_a_level_body_equals_the_attitude_sigma():
     # yaw 0.7 rad rotates roll/pitch into north/east: their quadrature sum is kept
     assert abs(np.hypot(s[0, 0], s[0, 1]) - np.hypot(0.01, 0.02)) < 1e-12  # rad
     assert abs(s[0, 2] - 0.03) < 1e-12  # rad
+
+
+# ---------------------------------------------------------------------------------------
+# drift compensation inside outages (thesis laws on the coasting solution)
+# ---------------------------------------------------------------------------------------
+
+def _navigate_sim(name, cfg_text, tmp_path, comp, seed=0):
+    from inscomp import navigate as nv
+    from inscomp.record import ImuRecord
+
+    cfg = tmp_path / f"{name}.toml"
+    cfg.write_text(cfg_text)
+    sim = navsim.simulate(name, seed=seed, config=cfg)
+    rec = ImuRecord(time=sim.imu.time, f_b=sim.imu.f_b, omega_ib_b=sim.imu.omega_ib_b)
+    g = sim.gnss
+    gr = GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                    sd_pos=g.sd_pos, sd_vel=g.sd_vel)
+    res = nv.navigate(rec, gr, nv.NavOptions(profile=sim.profile, outages=((60.0, 90.0),),
+                                             lever_arm_m=tuple(sim.lever_arm_b),
+                                             outage_compensation=comp))
+    f, tr = res.forward, sim.truth
+    k = np.searchsorted(tr.time, f.time - 1e-9)
+    e = earth.dlla_to_ned(f.lat - tr.lat[k], f.lon - tr.lon[k], f.height - tr.height[k],
+                          tr.lat[k], tr.height[k])
+    m = (f.time >= 60.0) & (f.time < 90.0)
+    return np.max(np.hypot(e[m, 0], e[m, 1]))
+
+
+_SHIP = """
+[gnss]
+outages_s = []
+[[route]]
+kind = "straight"
+duration_s = 100.0
+"""
+
+
+def test_periodic_compensation_bridges_a_ship_outage(tmp_path):
+    none = _navigate_sim("ship-waves", _SHIP, tmp_path, "none", seed=2)
+    periodic = _navigate_sim("ship-waves", _SHIP, tmp_path, "periodic", seed=2)
+    assert periodic < 0.6 * none  # m: the waves' period holds the mean velocity
+
+
+def test_periodic_compensation_leaves_a_platform_without_waves_alone(tmp_path):
+    agv = """
+[gnss]
+outages_s = []
+[[route]]
+kind = "wait"
+duration_s = 20.0
+[[route]]
+kind = "speed"
+to_m_s = 5.0
+duration_s = 5.0
+[[route]]
+kind = "straight"
+duration_s = 75.0
+"""
+    none = _navigate_sim("agv-terminal", agv, tmp_path, "none")
+    periodic = _navigate_sim("agv-terminal", agv, tmp_path, "periodic")
+    assert periodic == none

@@ -229,7 +229,8 @@ class FusionResult:
         Accelerometer [m/s^2] and gyro [rad/s] bias estimates.
     flags : (N,) ndarray of int
         Bits: 1 position update, 2 velocity update, 4 position rejected, 8 velocity
-        rejected, 16 heading set from the course, 32 smoother restart.
+        rejected, 16 heading set from the course, 32 smoother restart, 64 heading not yet
+        known (the smoother keeps the filter's solution there).
     gnss_innovation : (m, 6) ndarray
         Position [m] and velocity [m/s] innovations (NED) per GNSS epoch (NaN if unused).
     gnss_nis : (m, 2) ndarray

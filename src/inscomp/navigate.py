@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError, InputError, InscompError
+from .errors import ConfigError, InputError
 
 __all__ = ["IMU_FORMATS", "NavOptions", "NavResult", "Score", "read_nav_imu", "parse_window",
            "parse_pattern", "outage_windows", "withheld_mask", "navigate", "score_withheld",
@@ -504,15 +504,18 @@ def _compensate_outages(res, gnss, windows, t0: float, method: str):
         GNSS instead of a stationary calibration: over the window's length before the
         outage, the mean velocity innovation divided by the mean time between GNSS updates
         is the drift rate ``d_v`` [m/s^2] that the INS velocity shows between fixes (what
-        its bias states did not absorb). Inside the window the velocity is corrected by
-        ``-d_v (t - t_a)`` and the position by its integral.
+        its bias states did not absorb). An axis is compensated only where that mean is
+        significant (more than twice its standard error); inside the window the velocity
+        is corrected by ``-d_v (t - t_a)`` and the position by its integral.
     ``periodic``
         The thesis's periodic idea for oscillating platforms (ships): the mean velocity over
         one period of the dominant oscillation stays what it was over the last period before
         the outage, so the drift of the coasted velocity's one-period running mean is
         removed and the position follows from the compensated velocity. The period is the
         dominant one (:func:`inscomp.spectrum.dominant_frequency`, 0.05-1 Hz) of the
-        velocity before the outage.
+        velocity before the outage; the law acts only if that oscillation carries at least
+        half of the velocity's variance there (a platform that does not oscillate is left
+        alone).
 
     Velocities and positions inside the windows change; attitude and covariances do not.
     """
@@ -539,17 +542,21 @@ def _compensate_outages(res, gnss, windows, t0: float, method: str):
             if gsel.size < 3:
                 continue
             step = float(np.median(np.diff(gnss.time[gsel])))
-            rate = np.nanmean(res.gnss_innovation[gsel, 3:6], axis=0) / step
+            y = res.gnss_innovation[gsel, 3:6]
+            mean = np.nanmean(y, axis=0)
+            sem = np.nanstd(y, axis=0) / np.sqrt(gsel.size)
+            rate = np.where(np.abs(mean) > 2.0 * sem, mean / step, 0.0)
             corr_v = -rate[None, :] * tt[:, None]
         else:
             dtn = float(np.median(np.diff(t[before])))
             hv = v[before] - v[before].mean(axis=0)
             try:
                 spec = dominant_frequency(hv, 1.0 / dtn, f_min=0.05, f_max=1.0)
-            except InscompError:
+            except ValueError:  # no peak in the band, too short a window
                 continue
+            share = 0.5 * np.sum(spec.magnitude ** 2) / max(np.sum(hv.var(axis=0)), 1e-300)
             L = int(round(spec.period_s / dtn))
-            if not 2 <= L <= before.size:
+            if share < 0.5 or not 2 <= L <= before.size:
                 continue
             ref = v[before][-L:]
             mean_ref = ref.mean(axis=0)

@@ -48,7 +48,8 @@ from .strapdown import quat_mul, rotvec_quat, quat_normalize, quat_dcm, step as 
 PRM_SIZE = 32
 FST_SIZE = 16
 NS = 15
-FLAG_POS, FLAG_VEL, FLAG_POS_REJ, FLAG_VEL_REJ, FLAG_YAW, FLAG_CUT = 1, 2, 4, 8, 16, 32
+FLAG_POS, FLAG_VEL, FLAG_POS_REJ, FLAG_VEL_REJ, FLAG_YAW, FLAG_CUT, FLAG_PENDING = \
+    1, 2, 4, 8, 16, 32, 64
 
 _A = 6378137.0
 _F = 1.0 / 298.257223563
@@ -622,6 +623,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 g_status[g, 1] = 0
             g += 1
         # ---- node output
+        if fst[1] != 0.0:
+            flag |= FLAG_PENDING
         o_time[nodes] = t_k
         for j in range(10):
             o_nav[nodes, j] = nav[j]
@@ -648,7 +651,9 @@ def rts(s_Pprior, s_Ppost, s_Phi, s_dx, flags, e_out, sd_out):
     For node ``j`` the smoothed error of the filter's (corrected) state is
     ``e_j = A_j (e_{j+1} + dx_{j+1})`` with ``A_j = P+_j Phi_{j+1}^T (P-_{j+1})^-1`` and
     ``P^s_j = P+_j + A_j (P^s_{j+1} - P-_{j+1}) A_j^T``; the chain restarts at nodes flagged
-    ``FLAG_CUT`` (the heading reset from a course, which is not a linear update). Writes ``e_out`` (N, 15) and the
+    ``FLAG_CUT`` (the heading reset from a course, which is not a linear update), and nodes
+    flagged ``FLAG_PENDING`` (heading not yet known: the filter ran with consider states, a
+    suboptimal gain the RTS equations do not hold for) keep the filter's solution. Writes ``e_out`` (N, 15) and the
     smoothed 1-sigma ``sd_out`` (N, 15).
     """
     N = s_Ppost.shape[0]
@@ -658,7 +663,7 @@ def rts(s_Pprior, s_Ppost, s_Phi, s_dx, flags, e_out, sd_out):
     for i in range(NS):
         sd_out[N - 1, i] = math.sqrt(max(Ps[i, i], 0.0))
     for j in range(N - 2, -1, -1):
-        if flags[j + 1] & FLAG_CUT:
+        if flags[j + 1] & FLAG_CUT or flags[j] & FLAG_PENDING:
             Ps = s_Ppost[j].copy()
             e[:] = 0.0
         else:
