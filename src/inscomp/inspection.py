@@ -589,10 +589,13 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
             if k:
                 warnings.append(f"column '{c}': {k} sample(s) in plateaus at the column's "
                                 f"extreme: possible clipping (give --profile to check)")
-    if st.found and finite_t.all() and np.all(np.isfinite(f_si)):
-        try:
-            rec = ImuRecord(time=time, f_b=f_si, axes=a_axes or AXES[: f_si.shape[1]],
-                            omega_ib_b=w_si, columns=tuple(acc))
+    ok = finite_t & np.all(np.isfinite(f_si), axis=1)
+    if w_si is not None:
+        ok &= np.all(np.isfinite(w_si), axis=1)
+    if st.found and ok.sum() >= 2:
+        try:  # the sanity checks on the rows that hold numbers
+            rec = ImuRecord(time=time[ok], f_b=f_si[ok], axes=a_axes or AXES[: f_si.shape[1]],
+                            omega_ib_b=None if w_si is None else w_si[ok], columns=tuple(acc))
         except InputError:
             rec = None
         if rec is not None:

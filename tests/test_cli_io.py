@@ -1,0 +1,224 @@
+"""The command line on real-world input: inspect, convert, and one test per bad input.
+
+Every bad input exits with code 2 and one line on stderr that names the column and the row,
+and leaves no output file behind.
+"""
+
+import gzip
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from inscomp.cli import main
+
+
+def cli(capsys, *args):
+    """Run the CLI in this process; (exit code, stdout, stderr)."""
+    with pytest.raises(SystemExit) as e:
+        main([str(a) for a in args])
+    out = capsys.readouterr()
+    return (e.value.code or 0), out.out, out.err
+
+
+def _rows(n=50, dt=0.01, fmt="{t:.2f},{a}"):
+    return "".join(fmt.format(t=i * dt, a=0.1) + "\n" for i in range(n))
+
+
+def _only(tmp_path, *names):
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
+
+
+# (input text, process options, message naming column and line)
+BAD = {
+    "jittered time": ("time,ax\n" + "".join(f"{t},1\n" for t in
+                                             (0, 0.01, 0.02, 0.0345, 0.045, 0.055, 0.065)), (),
+                      "column 'time': expected a time step of 0.01 s (+/- 25 %), got 0.0145 s at line 5"),
+    "inf": ("time,ax,ay\n0,1,2\n0.01,1,inf\n0.02,1,2\n", (),
+            "column 'ay': expected a finite number, got inf at line 3"),
+    "bad iso time": ("time,ax\n2025-08-28T10:00:00.00Z,1\n2025-08-28T10:00:00.01Z,1\n"
+                     "2025-08-28T10:00:0x.02Z,1\n", (),
+                     "column 'time': expected an ISO 8601 date-time such as "
+                     "2025-08-28T10:00:00.123Z, got '2025-08-28T10:00:0x.02Z' at line 4"),
+    "truncated line": ("time,ax,temp\n0,1,20\n0.01,1\n0.02,1,20\n", ("--accel-cols", "ax"),
+                       "line 3: expected 3 fields, got 2 (a truncated line?"),
+    "extra field": ("time,ax\n0,1\n0.01,1,7\n0.02,1\n", (), "line 3: expected 2 fields, got 3"),
+    "ms time read as s then a gap": ("t_ms,ax\n" + "".join(f"{10 * i},1\n" for i in
+                                                            list(range(5)) + list(range(8, 12))),
+                                     ("--time-col", "t_ms", "--time-unit", "ms"),
+                                     "column 't_ms': expected a time step of 0.01 s, got a gap of "
+                                     "0.04 s (3 missing samples) at line 7"),
+    "headerless without columns": ("0,1\n0.01,1\n", (),
+                                   "expected time column 'time' (or --time-col), got columns "
+                                   "['col1', 'col2']"),
+    "unknown time unit": ("time,ax\n0,1\n0.01,1\n", ("--time-unit", "hours"),
+                          "expected time_unit in"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_process_bad_input_exits_2_naming_column_and_line(tmp_path, capsys, case):
+    text, opts, message = BAD[case]
+    src = tmp_path / "in.csv"
+    src.write_text(text)
+    code, _, err = cli(capsys, "process", src, "--method", "none", "--out", tmp_path / "o.csv",
+                       "--quiet", *opts)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and message in lines[0], err
+    _only(tmp_path, "in.csv")
+
+
+def test_process_reads_iso_time_mg_and_a_headerless_file(tmp_path, capsys):
+    iso = tmp_path / "iso.csv"
+    iso.write_text("time;az\n" + "".join(f"2025-08-28T10:00:{i / 100:05.2f}Z;-1000\n"
+                                         for i in range(300)))
+    code, _, err = cli(capsys, "process", iso, "--method", "none", "--accel-unit", "mg",
+                       "--out", tmp_path / "o.csv", "--quiet")
+    assert code == 0, err
+    out = pd.read_csv(tmp_path / "o.csv", dtype={"time": str})
+    assert out["time"][3] == "2025-08-28T10:00:00.03Z"                # written back unchanged
+    # m/s: 1 g for 2.99 s (to 1e-4: the start-up of the Kalman denoising)
+    assert out["vz"].iloc[-1] == pytest.approx(-9.80665 * 2.99, rel=1e-4)
+    bare = tmp_path / "bare.csv"
+    bare.write_text(_rows(300))
+    code, _, err = cli(capsys, "process", bare, "--method", "none", "--time-col", "col1",
+                       "--accel-cols", "col2", "--out", tmp_path / "b.csv", "--quiet")
+    assert code == 0, err
+
+
+# ---- convert ----------------------------------------------------------------------------------
+
+def test_convert_raw_counts_through_a_profile(tmp_path, capsys):
+    src = tmp_path / "adc.csv"
+    src.write_text("t_ms,cz\n" + "".join(f"{10 * i},{512 + (i % 3)}\n" for i in range(100)))
+    out = tmp_path / "si.csv"
+    code, _, err = cli(capsys, "convert", src, "--time-col", "t_ms", "--time-unit", "ms",
+                       "--accel-cols", "z=cz", "--accel-unit", "counts", "--profile", "cxl10lp3",
+                       "--out", out)
+    assert code == 0, err
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["time", "az"]
+    np.testing.assert_allclose(df["time"], np.arange(100) * 0.01, atol=1e-12)       # s
+    np.testing.assert_allclose(df["az"], (np.arange(100) % 3) * 19.53125e-3 * 9.80665, rtol=1e-12)
+    code, _, err = cli(capsys, "process", out, "--method", "none", "--accel-cols", "z=az",
+                       "--out", tmp_path / "p.csv", "--quiet")
+    assert code == 0, err
+
+
+def test_convert_beyond_full_scale_exits_2(tmp_path, capsys):
+    src = tmp_path / "in.csv"
+    src.write_text("time,ax\n" + "".join(f"{i / 100},{v}\n" for i, v in enumerate([1, 2, 150, 3])))
+    code, _, err = cli(capsys, "convert", src, "--accel-unit", "g", "--profile", "cxl10lp3",
+                       "--out", tmp_path / "o.csv")
+    assert code == 2
+    assert "column 'ax': expected values within -98.0665 .. 97.8750 m/s^2".replace(
+        "97.8750", "97.875") in err and "at line 4" in err, err
+    _only(tmp_path, "in.csv")
+
+
+def test_convert_counts_without_a_profile_exits_2(tmp_path, capsys):
+    src = tmp_path / "in.csv"
+    src.write_text("time,ax\n0,512\n0.01,512\n")
+    code, _, err = cli(capsys, "convert", src, "--accel-unit", "counts", "--out", tmp_path / "o.csv")
+    assert code == 2 and "expected a sensor profile (profile=, CLI --profile)" in err
+    _only(tmp_path, "in.csv")
+
+
+def test_convert_truncated_logger_lines(tmp_path, capsys):
+    src = tmp_path / "log.csv"
+    body = [f"0.01,-0.02,1.01,0.1,-0.1,0.2,{1000 + 10 * i}" for i in range(200)]
+    src.write_text("\n".join(["1.01,0.1,-0.1,0.2,990"] + body + ["0.01,-0.02,1.0"]) + "\n")
+    opts = ["--time-col", "col7", "--time-unit", "ms", "--accel-cols", "col1,col2,col3",
+            "--accel-unit", "g", "--gyro-cols", "col4,col5,col6", "--gyro-unit", "deg/s"]
+    code, _, err = cli(capsys, "convert", src, *opts, "--out", tmp_path / "o.csv")
+    assert code == 2 and "column 'col7': expected a value, got an empty field at line 1" in err
+    _only(tmp_path, "log.csv")
+    code, _, err = cli(capsys, "convert", src, *opts, "--on-bad-line", "skip",
+                       "--out", tmp_path / "o.parquet")
+    assert code == 0 and "skipped 2 line(s) of log.csv without 7 fields (lines 1, 202)" in err
+    assert len(pd.read_parquet(tmp_path / "o.parquet")) == 200
+
+
+def test_convert_gnss_logs_and_bad_ones(tmp_path, capsys):
+    pytest.importorskip("pynmeagps")
+    from test_nmea_ubx import _nmea_log, _pvt, _ubx
+
+    good = _nmea_log(tmp_path, n=4)
+    code, _, err = cli(capsys, "convert", good, "--out", tmp_path / "g.csv")
+    assert code == 0, err
+    from inscomp.gnss import read_gnss_csv
+
+    back = read_gnss_csv(tmp_path / "g.csv")
+    assert back.m == 4 and back.quality.tolist() == [1] * 4
+    raw = good.read_bytes().replace(b"*", b"1*", 1)                 # line 1 no longer sums
+    bad = tmp_path / "bad.nmea"
+    bad.write_bytes(raw.replace(b"$GPGSV", b"$GNGGA", 0))
+    lines = bad.read_bytes().splitlines(keepends=True)
+    lines[1] = lines[1].replace(b"*", b"9*", 1)
+    bad.write_bytes(b"".join(lines))
+    code, _, err = cli(capsys, "convert", bad, "--out", tmp_path / "b.csv")
+    assert code == 2 and "line 2: expected a valid GGA sentence" in err, err
+    assert not (tmp_path / "b.csv").exists()
+    ubx = bytearray(b"".join(_pvt(k) for k in range(3)))
+    ubx[130] ^= 0xFF
+    (tmp_path / "bad.ubx").write_bytes(bytes(ubx))
+    code, _, err = cli(capsys, "convert", tmp_path / "bad.ubx", "--out", tmp_path / "u.csv")
+    assert code == 2 and "message 2 (at or after byte 100)" in err
+    assert not (tmp_path / "u.csv").exists()
+
+
+# ---- inspect ----------------------------------------------------------------------------------
+
+def _gravity_file(tmp_path, *, z, unit_scale, name="rest.csv"):
+    rng = np.random.default_rng(1)
+    n = 600
+    f = rng.normal(0, 0.002, (n, 3)) + [0, 0, z]
+    rows = "".join(f"{i / 100:.2f},{a * unit_scale:.6f},{b * unit_scale:.6f},{c * unit_scale:.6f}\n"
+                   for i, (a, b, c) in enumerate(f))
+    p = tmp_path / name
+    p.write_text("time,ax,ay,az\n" + rows)
+    return p
+
+
+def test_inspect_unit_sanity_message(tmp_path, capsys):
+    p = _gravity_file(tmp_path, z=-1.0, unit_scale=1.0)              # g, read as m/s^2
+    code, out, _ = cli(capsys, "inspect", p, "--accel-unit", "m/s2")
+    assert code == 0 and "the data look like g: use --accel-unit g" in out
+    code, out, _ = cli(capsys, "inspect", p, "--json")
+    d = json.loads(out)
+    assert d["accel"]["unit"] == "g" and d["warnings"] == []
+
+
+def test_inspect_frame_sanity_message(tmp_path, capsys):
+    p = _gravity_file(tmp_path, z=+1.0, unit_scale=9.80665)          # m/s^2, z up
+    code, out, _ = cli(capsys, "inspect", p)
+    assert code == 0 and "not FRD" in out and "--accel-cols x=ax,y=-ay,z=-az" in out
+    code, out, _ = cli(capsys, "inspect", p, "--accel-cols", "x=ax,y=-ay,z=-az", "--json")
+    assert json.loads(out)["stationary"]["frame"].startswith("FRD")
+
+
+def test_inspect_gz_table_and_exit_2_on_unreadable(tmp_path, capsys):
+    p = _gravity_file(tmp_path, z=-1.0, unit_scale=1000.0)
+    gz = tmp_path / "rest.csv.gz"
+    gz.write_bytes(gzip.compress(p.read_bytes()))
+    code, out, _ = cli(capsys, "inspect", gz, "--json")
+    d = json.loads(out)
+    assert code == 0 and d["container"] == "csv.gz" and d["accel"]["unit"] == "mg"
+    assert d["stationary"]["count"] == 1 and d["time"]["rate_hz"] == pytest.approx(100.0)
+    (tmp_path / "broken.csv.gz").write_bytes(b"\x1f\x8b not really gzip")
+    code, _, err = cli(capsys, "inspect", tmp_path / "broken.csv.gz")
+    assert code == 2 and err.startswith("inscomp: error:") and "cannot read the file" in err
+
+
+def test_inspect_as_a_subprocess_prints_a_table(tmp_path):
+    p = _gravity_file(tmp_path, z=-1.0, unit_scale=9.80665)
+    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "inspect", str(p)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "time.rate_hz" in r.stdout and "stationary.frame" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "inspect", str(tmp_path / "no.csv")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr and "no such file" in r.stderr
