@@ -153,11 +153,9 @@ def test_convert_gnss_logs_and_bad_ones(tmp_path, capsys):
 
     back = read_gnss_csv(tmp_path / "g.csv")
     assert back.m == 4 and back.quality.tolist() == [1] * 4
-    raw = good.read_bytes().replace(b"*", b"1*", 1)                 # line 1 no longer sums
+    lines = good.read_bytes().splitlines(keepends=True)
+    lines[1] = lines[1].replace(b"*", b"9*", 1)                     # line 2 no longer sums
     bad = tmp_path / "bad.nmea"
-    bad.write_bytes(raw.replace(b"$GPGSV", b"$GNGGA", 0))
-    lines = bad.read_bytes().splitlines(keepends=True)
-    lines[1] = lines[1].replace(b"*", b"9*", 1)
     bad.write_bytes(b"".join(lines))
     code, _, err = cli(capsys, "convert", bad, "--out", tmp_path / "b.csv")
     assert code == 2 and "line 2: expected a valid GGA sentence" in err, err
