@@ -377,7 +377,6 @@ def fuse(*, time, dtheta_b, dv_b, gnss, initial: InitialState, config: FusionCon
     if crs.shape != (m,):
         raise InputError(f"Expected course of shape ({m},), got shape {crs.shape}")
     prm = config.params()
-    prm[26] = 0.0 if initial.yaw_known else 1.0
     nav = np.zeros(_ks.NAV_SIZE)
     s0 = initial.nav
     nav[0], nav[1], nav[2] = s0.lat, s0.lon, s0.height

@@ -19,8 +19,7 @@ Parameters ``prm`` (``PRM_SIZE`` float64)::
     [(rad/s)^2/Hz]   9..11 accel bias F diagonal (-1/tau) [1/s]   12..14 accel bias PSD
     15..17 gyro bias F diagonal   18..20 gyro bias PSD   21 NIS gate of position (0: none)
     22 NIS gate of velocity   23 covariance interval [s]   24 coning   25 sculling
-    26 yaw pending at start (1.0: heading unknown until a course is given)
-    27 1-sigma of the yaw set from a course [rad]   28 gate reset time [s]
+    26 (unused)   27 1-sigma of the yaw set from a course [rad]   28 gate reset time [s]
     29 use GNSS velocity (1.0)
 
 Filter state ``fst`` (``FST_SIZE`` float64)::
