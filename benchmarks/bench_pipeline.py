@@ -144,7 +144,7 @@ def main(argv=None):
     hm = model_for(0.2, r, dt)
     s_h, _ = best(lambda: harmonic_periodic(f, dt, hm, keep_bias=False))
     row("harmonic resonator filter", n, s_h)
-    del a_f
+    a_f = None  # free it before the whole-pipeline runs
 
     print("\nWhole process() per method (filter + spectrum + integrate + compensate)")
     rates = {}

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from inscomp.calibration import calibrate
-from inscomp.online import OnlineOptions, OnlineProcessor, process_online
+from inscomp.online import OnlineProcessor, process_online
 from inscomp.pipeline import ProcessOptions, process
 from inscomp.record import ImuRecord
 from inscomp.simulate import simulate

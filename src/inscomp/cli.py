@@ -333,13 +333,13 @@ def main(argv=None) -> None:
         app(args=argv, standalone_mode=True)
     except InscompError as exc:
         typer.echo(f"inscomp: error: {exc}", err=True)
-        raise SystemExit(EXIT_BAD_INPUT)
+        raise SystemExit(EXIT_BAD_INPUT) from None
     except KeyboardInterrupt:
         typer.echo("inscomp: interrupted", err=True)
-        raise SystemExit(130)
+        raise SystemExit(130) from None
     except (OSError, MemoryError) as exc:
         typer.echo(f"inscomp: error: {exc}", err=True)
-        raise SystemExit(EXIT_BAD_INPUT if isinstance(exc, OSError) else 1)
+        raise SystemExit(EXIT_BAD_INPUT if isinstance(exc, OSError) else 1) from None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .calibration import calibrate
-from .compensate import TABLE2, ThesisGains
+from .compensate import ThesisGains
 from .integrate import RULES, cumulative
 from .kalman import KalmanModel, kalman_filter, kalman_smooth, q_for_cutoff
 from .pipeline import METHODS, ProcessOptions, process
