@@ -36,7 +36,8 @@ def _only(tmp_path, *names):
 BAD = {
     "jittered time": ("time,ax\n" + "".join(f"{t},1\n" for t in
                                              (0, 0.01, 0.02, 0.0345, 0.045, 0.055, 0.065)), (),
-                      "column 'time': expected a time step of 0.01 s (+/- 25 %), got 0.0145 s at line 5"),
+                      "column 'time': expected a time step of 0.01 s (+/- 25 %), got 0.0145 s at "
+                      "line 5"),
     "inf": ("time,ax,ay\n0,1,2\n0.01,1,inf\n0.02,1,2\n", (),
             "column 'ay': expected a finite number, got inf at line 3"),
     "bad iso time": ("time,ax\n2025-08-28T10:00:00.00Z,1\n2025-08-28T10:00:00.01Z,1\n"
@@ -114,15 +115,16 @@ def test_convert_beyond_full_scale_exits_2(tmp_path, capsys):
     code, _, err = cli(capsys, "convert", src, "--accel-unit", "g", "--profile", "cxl10lp3",
                        "--out", tmp_path / "o.csv")
     assert code == 2
-    assert "column 'ax': expected values within -98.0665 .. 97.8750 m/s^2".replace(
-        "97.8750", "97.875") in err and "at line 4" in err, err
+    assert "column 'ax': expected values within -98.0665 .. 97.875 m/s^2" in err
+    assert "at line 4" in err, err
     _only(tmp_path, "in.csv")
 
 
 def test_convert_counts_without_a_profile_exits_2(tmp_path, capsys):
     src = tmp_path / "in.csv"
     src.write_text("time,ax\n0,512\n0.01,512\n")
-    code, _, err = cli(capsys, "convert", src, "--accel-unit", "counts", "--out", tmp_path / "o.csv")
+    code, _, err = cli(capsys, "convert", src, "--accel-unit", "counts",
+                       "--out", tmp_path / "o.csv")
     assert code == 2 and "expected a sensor profile (profile=, CLI --profile)" in err
     _only(tmp_path, "in.csv")
 
@@ -144,7 +146,7 @@ def test_convert_truncated_logger_lines(tmp_path, capsys):
 
 def test_convert_gnss_logs_and_bad_ones(tmp_path, capsys):
     pytest.importorskip("pynmeagps")
-    from test_nmea_ubx import _nmea_log, _pvt, _ubx
+    from test_nmea_ubx import _nmea_log, _pvt
 
     good = _nmea_log(tmp_path, n=4)
     code, _, err = cli(capsys, "convert", good, "--out", tmp_path / "g.csv")

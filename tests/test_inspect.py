@@ -84,8 +84,10 @@ def test_named_columns_iso_time_and_time_problems(tmp_path):
     s = inspect_file(tmp_path / "a.csv").summary
     assert s["time"]["column"] == "stamp" and s["time"]["unit"] == "iso"
     # the swap makes one backward step and two double steps beside the 0.11 s gap
-    assert (s["time"]["non_monotonic"], s["time"]["gaps"], s["time"]["missing_samples"]) == (1, 3, 12)
-    assert s["accel"]["columns"] == ["acc_x", "acc_y", "acc_z"] and s["accel"]["axes"] == ["x", "y", "z"]
+    tm = s["time"]
+    assert (tm["non_monotonic"], tm["gaps"], tm["missing_samples"]) == (1, 3, 12)
+    assert s["accel"]["columns"] == ["acc_x", "acc_y", "acc_z"]
+    assert s["accel"]["axes"] == ["x", "y", "z"]
 
 
 def test_gnss_logs(tmp_path):
@@ -96,7 +98,8 @@ def test_gnss_logs(tmp_path):
     assert r.format == "nmea" and r.summary["epochs"] == 5
     assert r.summary["rate_hz"] == pytest.approx(1.0) and r.summary["quality"] == {"fix": 5}
     r = inspect_file(_ubx(tmp_path, [_pvt(k) for k in range(8)]))
-    assert r.format == "ubx" and r.summary["epochs"] == 8 and r.summary["rate_hz"] == pytest.approx(4.0)
+    assert r.format == "ubx" and r.summary["epochs"] == 8
+    assert r.summary["rate_hz"] == pytest.approx(4.0)
     assert r.summary["start_gpst"] == "2025-08-28T16:30:00.250"
 
 

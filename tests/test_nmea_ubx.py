@@ -112,7 +112,8 @@ def test_epochs_without_a_fix_are_dropped_and_counted(tmp_path):
     log = read_nmea_log(p)
     assert log.record.m == 1 and log.notes == ["dropped 2 GGA sentence(s) without a GNSS fix"]
     p.write_bytes(b"".join(_nmea_epoch(3600.0, 40.0, -105.0, q=0)))
-    with pytest.raises(InputError, match=r"expected GGA sentences with a fix, got none \(1 without"):
+    with pytest.raises(InputError, match=r"expected GGA sentences with a fix, got none "
+                                         r"\(1 without"):
         read_nmea(p)
 
 

@@ -10,7 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.adc import AnalogFrontEnd, counts_to_si, full_scale, saturation_mask, spec_with_front_end
+from inscomp.adc import (AnalogFrontEnd, counts_to_si, full_scale, saturation_mask,
+                         spec_with_front_end)
 from inscomp.errors import ConfigError, InputError
 from inscomp.io import (G0, ImuFileRecord, imu_columns, load_imu, parse_time, read_imu, read_table,
                         sniff_layout, write_table)
@@ -65,7 +66,8 @@ def test_names_for_a_headerless_file(tmp_path):
     p = _write(tmp_path, _rows(5))
     rec = read_imu(p, names=["t", "a1", "a2", "a3"], time_col="t", accel_cols="a1,a2,a3")
     assert rec.columns == ("a1", "a2", "a3")
-    with pytest.raises(InputError, match=r"expected 4 column names for the 4 fields of each row, got 3"):
+    with pytest.raises(InputError, match=r"expected 4 column names for the 4 fields of each row, "
+                                         r"got 3"):
         read_imu(p, names=["t", "a1", "a2"], time_col="t", accel_cols="a1")
 
 
@@ -96,7 +98,8 @@ def test_gz_and_parquet_read_as_the_plain_file(tmp_path):
 
 # ---- time -------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("unit,factor", [("ms", 1e-3), ("us", 1e-6), ("\u00b5s", 1e-6), ("ns", 1e-9)])
+@pytest.mark.parametrize("unit,factor", [("ms", 1e-3), ("us", 1e-6), ("\u00b5s", 1e-6),
+                                         ("ns", 1e-9)])
 def test_time_units(tmp_path, unit, factor):
     step = round(0.01 / factor)
     text = "t,ax\n" + "".join(f"{i * step},1\n" for i in range(5))
@@ -106,7 +109,8 @@ def test_time_units(tmp_path, unit, factor):
 
 
 def test_iso_datetimes_become_utc_seconds_and_keep_their_text(tmp_path):
-    stamps = ["2025-08-28T10:00:00.000Z", "2025-08-28T10:00:00.010Z", "2025-08-28T12:00:00.020+02:00"]
+    stamps = ["2025-08-28T10:00:00.000Z", "2025-08-28T10:00:00.010Z",
+              "2025-08-28T12:00:00.020+02:00"]
     text = "time,ax\n" + "".join(f"{s},1\n" for s in stamps)
     p = _write(tmp_path, text)
     t0 = pd.Timestamp("2025-08-28T10:00:00Z").timestamp()
@@ -219,7 +223,8 @@ def test_full_scale_of_a_signed_converter_is_the_range():
 
 def _walk_like(n=30):
     """Headerless logger lines ax,ay,az [g], gx,gy,gz [deg/s], t_ms, first and last cut."""
-    lines = [f"{0.01 * (i % 3):.3f},-0.007,1.011,0.038,-0.160,0.160,{1000 + 6 * i}" for i in range(n)]
+    lines = [f"{0.01 * (i % 3):.3f},-0.007,1.011,0.038,-0.160,0.160,{1000 + 6 * i}"
+             for i in range(n)]
     lines[0] = lines[0].split(",", 1)[1]          # the logger started mid-line
     lines[-1] = lines[-1].rsplit(",", 1)[0]       # and stopped mid-line
     return "\n".join(lines) + "\n"

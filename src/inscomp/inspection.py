@@ -39,7 +39,8 @@ FORMATS = ("auto", "table", "nmea", "ubx", "pos", "rosbag")
 _G0 = 9.80665
 _ACCEL_FACTORS = {"m/s2": 1.0, "g": _G0, "mg": _G0 * 1e-3}
 _TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
-_TIME_NAME = re.compile(r"^(t|time|timestamp|stamp|utc|gps_?time|epoch|date_?time)([\W_].*)?$", re.I)
+_TIME_NAME = re.compile(r"^(t|time|timestamp|stamp|utc|gps_?time|epoch|date_?time)([\W_].*)?$",
+                        re.I)
 _ACC_NAME = re.compile(r"acc|^a[_ ]?[xyz]\b|^f[_ ]?[xyz]\b", re.I)
 _GYR_NAME = re.compile(r"gyr|omega|^g[_ ]?[xyz]\b|^w[_ ]?[xyz]\b|rate", re.I)
 _AXIS_NAME = re.compile(r"(?:^|[_\W])([xyz])(?:$|[_\W])|^[a-z]+([xyz])(?:$|[_\W])", re.I)

@@ -35,7 +35,6 @@ and rename it into place when complete.
 from __future__ import annotations
 
 import gzip
-import io as _io
 import os
 import re
 from collections.abc import Mapping, Sequence

@@ -70,7 +70,8 @@ from .errors import InputError
 from .record import AXES, ImuRecord
 
 __all__ = ["GAP_POLICIES", "JITTER_POLICIES", "ORDER_POLICIES", "DUPLICATE_POLICIES",
-           "SATURATION_POLICIES", "REPEAT_POLICIES", "Validated", "TimeBase", "TimeSummary", "Stationary",
+           "SATURATION_POLICIES", "REPEAT_POLICIES", "Validated", "TimeBase", "TimeSummary",
+           "Stationary",
            "validate_record", "check_time", "check_finite", "summarize_time", "find_stationary",
            "sanity_warnings", "G0"]
 
