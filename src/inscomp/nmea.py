@@ -151,8 +151,12 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
         Missing or empty file, a malformed line (``on_error="error"``), no date, no epoch
         with a fix, or epochs whose times go backwards, naming the line.
     """
-    from pynmeagps import NMEAReader
-    from pynmeagps.exceptions import NMEAMessageError, NMEAParseError, NMEATypeError
+    try:
+        from pynmeagps import NMEAReader
+        from pynmeagps.exceptions import NMEAMessageError, NMEAParseError, NMEATypeError
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise InputError("reading NMEA needs the package pynmeagps: pip install pynmeagps") \
+            from None
 
     from .gnss import GnssRecord
 

@@ -105,9 +105,12 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
         Missing or empty file, a corrupt or truncated message (``on_error="error"``), no
         ``NAV-PVT`` with a fix, or time going backwards, naming the message.
     """
-    from pyubx2 import ERR_RAISE, UBX_PROTOCOL, VALCKSUM, UBXReader
-    from pyubx2.exceptions import (UBXMessageError, UBXParseError, UBXStreamError,
-                                   UBXTypeError)
+    try:
+        from pyubx2 import ERR_RAISE, UBX_PROTOCOL, VALCKSUM, UBXReader
+        from pyubx2.exceptions import (UBXMessageError, UBXParseError, UBXStreamError,
+                                       UBXTypeError)
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise InputError("reading UBX needs the package pyubx2: pip install pyubx2") from None
 
     from .gnss import GnssRecord, gps_week_to_time
     from .nmea import utc_to_gps_seconds
