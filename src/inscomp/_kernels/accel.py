@@ -401,6 +401,33 @@ def _dq_push(idx, val, ht, which, L, i, x, is_max):
     return val[which, head & mask]
 
 
+@njit(cache=True, inline="always")
+def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
+    """Eq. 11 (13): integrate ``f`` over the step from the compensated ``prev``, add the
+    constant gain of eq. 12 (14); the first two samples initialise the integrator ``st``."""
+    if st[j, 4] < 2.0:
+        inc = _int_step(f, dt, rule, st, j)
+        return prev if c == 0 else prev + inc + gain
+    inc, st[j, 0], st[j, 1], st[j, 2], st[j, 3] = _int_scalar(
+        f, dt, rule, c % 2 == 0, st[j, 0], st[j, 1], st[j, 2], st[j, 3])
+    st[j, 4] += 1.0
+    return prev + inc + gain
+
+
+@njit(cache=True, inline="always")
+def _law_step(bar, table, slot, m, L, qi, qv, hj, which, D, alpha, beta):
+    """Eq. 15 (16) at table sample ``m``: the periodic L data table, its peaks (deques
+    ``which`` and ``which + 1``), the per-period gain ``D`` and the compensated value."""
+    old = table[slot]
+    table[slot] = bar
+    top = _dq_push(qi, qv, hj, which, L, m, bar, True)
+    low = _dq_push(qi, qv, hj, which + 1, L, m, bar, False)
+    if m < L:
+        return D, bar
+    D = beta * 0.5 * (top + low) + alpha * (bar - old - D)
+    return D, bar - D / L
+
+
 @njit(cache=True)
 def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p,
                st_ia, st_iv, st_vx, st_law, ring, dq, dqv, ht, v_out, x_out):
@@ -427,45 +454,10 @@ def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p
         m = int(st_law[j, 2])
         slot = m % L
         for i in range(n):
-            if st_ia[j, 4] < 2.0:
-                # first two samples: the generic integrators initialise themselves
-                inc = _int_step(a[i, j], dt, rule, st_ia, j)
-                vbar = v if c == 0 else v + inc + d_v0[j]
-            else:
-                inc, st_ia[j, 0], st_ia[j, 1], st_ia[j, 2], st_ia[j, 3] = _int_scalar(
-                    a[i, j], dt, rule, c % 2 == 0, st_ia[j, 0], st_ia[j, 1], st_ia[j, 2],
-                    st_ia[j, 3])
-                st_ia[j, 4] += 1.0
-                vbar = v + inc + d_v0[j]
-            # periodic L data table of v-bar, its peaks, eq. 15
-            old = rj[0, slot]
-            rj[0, slot] = vbar
-            vmax = _dq_push(qi, qv, hj, 0, L, m, vbar, True)
-            vmin = _dq_push(qi, qv, hj, 1, L, m, vbar, False)
-            if m >= L:
-                Dv = bv * 0.5 * (vmax + vmin) + av * (vbar - old - Dv)
-                v = vbar - Dv / L
-            else:
-                v = vbar
-            if st_iv[j, 4] < 2.0:
-                inc = _int_step(v, dt, rule, st_iv, j)
-                xbar = x if c == 0 else x + inc + d_p0[j]
-            else:
-                inc, st_iv[j, 0], st_iv[j, 1], st_iv[j, 2], st_iv[j, 3] = _int_scalar(
-                    v, dt, rule, c % 2 == 0, st_iv[j, 0], st_iv[j, 1], st_iv[j, 2],
-                    st_iv[j, 3])
-                st_iv[j, 4] += 1.0
-                xbar = x + inc + d_p0[j]
-            # periodic L data table of x-bar, its peaks, eq. 16
-            old = rj[1, slot]
-            rj[1, slot] = xbar
-            xmax = _dq_push(qi, qv, hj, 2, L, m, xbar, True)
-            xmin = _dq_push(qi, qv, hj, 3, L, m, xbar, False)
-            if m >= L:
-                Dp = bp * 0.5 * (xmax + xmin) + ap * (xbar - old - Dp)
-                x = xbar - Dp / L
-            else:
-                x = xbar
+            vbar = _closed_loop_step(a[i, j], v, c, d_v0[j], dt, rule, st_ia, j)
+            Dv, v = _law_step(vbar, rj[0], slot, m, L, qi, qv, hj, 0, Dv, av, bv)     # eq. 15
+            xbar = _closed_loop_step(v, x, c, d_p0[j], dt, rule, st_iv, j)
+            Dp, x = _law_step(xbar, rj[1], slot, m, L, qi, qv, hj, 2, Dp, ap, bp)     # eq. 16
             v_out[i, j] = v
             x_out[i, j] = x
             c += 1
@@ -596,9 +588,61 @@ def harmonic_kf(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
                              x_out[:, j:j + 1], b_out[:, j:j + 1] if keep_b else b_out, keep_b,
                              first[j], last)
     if last < n:
-        _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
+        if k == 3 and H == 3 and not keep_b:
+            _harmonic_steady_3x3(z, cs, X, K, v_out, x_out, last, n)
+        else:
+            _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
     for j in range(k):
         flags[j, 0] += n - first[j]
+
+
+@njit(cache=True, inline="always")
+def _h3_step(zz, b, a1, q1, a2, q2, a3, q3, g, c1, s1, c2, s2, c3, s3):
+    """One fixed-gain step of a 3-harmonic axis on scalars (the arithmetic of
+    :func:`_harmonic_steady`, unrolled)."""
+    r = c1 * a1 - s1 * q1
+    q1 = s1 * a1 + c1 * q1
+    a1 = r
+    r = c2 * a2 - s2 * q2
+    q2 = s2 * a2 + c2 * q2
+    a2 = r
+    r = c3 * a3 - s3 * q3
+    q3 = s3 * a3 + c3 * q3
+    a3 = r
+    y = (zz - b - a2) - (a1 + a3)
+    return (b + g[0] * y, a1 + g[1] * y, q1 + g[2] * y, a2 + g[3] * y, q2 + g[4] * y,
+            a3 + g[5] * y, q3 + g[6] * y)
+
+
+@njit(cache=True)
+def _harmonic_steady_3x3(z, cs, X, K, v_out, x_out, i_from, i_to):
+    """:func:`_harmonic_steady` for 3 axes and 3 harmonics, unrolled (the common case)."""
+    c1, c2, c3 = cs[0, 0], cs[1, 0], cs[2, 0]
+    s1, s2, s3 = cs[0, 1], cs[1, 1], cs[2, 1]
+    w1, w2, w3 = cs[0, 2], cs[1, 2], cs[2, 2]
+    u1, u2, u3 = cs[0, 3], cs[1, 3], cs[2, 3]
+    g0 = K[0].copy()
+    g1 = K[1].copy()
+    g2 = K[2].copy()
+    xb, xa1, xq1, xa2, xq2, xa3, xq3 = X[0, 0], X[0, 1], X[0, 2], X[0, 3], X[0, 4], X[0, 5], X[0, 6]
+    yb, ya1, yq1, ya2, yq2, ya3, yq3 = X[1, 0], X[1, 1], X[1, 2], X[1, 3], X[1, 4], X[1, 5], X[1, 6]
+    zb, za1, zq1, za2, zq2, za3, zq3 = X[2, 0], X[2, 1], X[2, 2], X[2, 3], X[2, 4], X[2, 5], X[2, 6]
+    for i in range(i_from, i_to):
+        xb, xa1, xq1, xa2, xq2, xa3, xq3 = _h3_step(z[i, 0], xb, xa1, xq1, xa2, xq2, xa3, xq3, g0,
+                                                    c1, s1, c2, s2, c3, s3)
+        yb, ya1, yq1, ya2, yq2, ya3, yq3 = _h3_step(z[i, 1], yb, ya1, yq1, ya2, yq2, ya3, yq3, g1,
+                                                    c1, s1, c2, s2, c3, s3)
+        zb, za1, zq1, za2, zq2, za3, zq3 = _h3_step(z[i, 2], zb, za1, zq1, za2, zq2, za3, zq3, g2,
+                                                    c1, s1, c2, s2, c3, s3)
+        v_out[i, 0] = xq1 * w1 + xq2 * w2 + xq3 * w3
+        v_out[i, 1] = yq1 * w1 + yq2 * w2 + yq3 * w3
+        v_out[i, 2] = zq1 * w1 + zq2 * w2 + zq3 * w3
+        x_out[i, 0] = -(xa1 * u1) - xa2 * u2 - xa3 * u3
+        x_out[i, 1] = -(ya1 * u1) - ya2 * u2 - ya3 * u3
+        x_out[i, 2] = -(za1 * u1) - za2 * u2 - za3 * u3
+    X[0, 0], X[0, 1], X[0, 2], X[0, 3], X[0, 4], X[0, 5], X[0, 6] = xb, xa1, xq1, xa2, xq2, xa3, xq3
+    X[1, 0], X[1, 1], X[1, 2], X[1, 3], X[1, 4], X[1, 5], X[1, 6] = yb, ya1, yq1, ya2, yq2, ya3, yq3
+    X[2, 0], X[2, 1], X[2, 2], X[2, 3], X[2, 4], X[2, 5], X[2, 6] = zb, za1, zq1, za2, zq2, za3, zq3
 
 
 @njit(cache=True)
