@@ -169,7 +169,7 @@ def parse_window(text: str) -> tuple[float, float]:
 
 def parse_pattern(text: str) -> tuple[float, float, float, float | None]:
     """``"PERIOD:LENGTH[:FIRST[:LAST]]"`` [s]: an outage of LENGTH at the start of every
-    PERIOD, the first at FIRST (default PERIOD), none starting after LAST (default: the end;
+    PERIOD, the first at FIRST (default PERIOD), none ending after LAST (default: the end;
     negative: seconds before the end). Also accepted: ``"LENGTH every PERIOD"``.
 
     Raises

@@ -30,6 +30,10 @@ Filter state ``fst`` (``FST_SIZE`` float64)::
     last covariance epoch   9..11 last bias-corrected angular rate [rad/s]
     12 time of the last IMU sample   13 nodes written in total
 
+The mechanization step of :mod:`inscomp._kernels.strapdown` is inlined into :func:`run`;
+numba's cache does not follow that dependency, so after editing ``strapdown.py`` remove the
+cached ``eskf.*`` files under ``__pycache__`` (a fresh checkout compiles both).
+
 GNSS epoch status codes: 0 not used (withheld, before the IMU, or no data), 1 accepted,
 2 rejected by the NIS gate, 3 accepted after a run of rejections longer than the reset
 time (re-acquisition), 4 used to set the heading.
