@@ -57,6 +57,15 @@ BAD = {
                                    "['col1', 'col2']"),
     "unknown time unit": ("time,ax\n0,1\n0.01,1\n", ("--time-unit", "hours"),
                           "expected time_unit in"),
+    "duplicate ms stamp": ("t_ms;ax\n0;1\n10;1\n10;1\n20;1\n", ("--time-col", "t_ms",
+                                                              "--time-unit", "ms"),
+                           "column 't_ms': expected strictly increasing time, got a duplicate "
+                           "time stamp 0.01 at line 4"),
+    "iso time backwards": ("time,ax\n2025-08-28T10:00:00.00Z,1\n2025-08-28T10:00:00.02Z,1\n"
+                           "2025-08-28T10:00:00.01Z,1\n", (),
+                           "column 'time': expected strictly increasing time, got "),
+    "nan in a tab file": ("time\tax\tay\n0\t1\t2\n0.01\tnan\t2\n0.02\t1\t2\n", (),
+                          "column 'ax': expected a finite number, got nan at line 3"),
 }
 
 
@@ -155,6 +164,9 @@ def test_convert_gnss_logs_and_bad_ones(tmp_path, capsys):
 
     back = read_gnss_csv(tmp_path / "g.csv")
     assert back.m == 4 and back.quality.tolist() == [1] * 4
+    code, out, _ = cli(capsys, "inspect", tmp_path / "g.csv", "--json")
+    d = json.loads(out)
+    assert (d["format"], d["epochs"], d["quality"]) == ("gnss-table", 4, {"fix": 4})
     lines = good.read_bytes().splitlines(keepends=True)
     lines[1] = lines[1].replace(b"*", b"9*", 1)                     # line 2 no longer sums
     bad = tmp_path / "bad.nmea"

@@ -120,6 +120,7 @@ def test_guesses():
     assert guess_time_unit(None, 6.0)[0] == "ms"
     assert guess_time_unit(None, 6000.0)[0] == "us"
     assert guess_time_unit(None, 0.01)[0] == "s"
+    assert guess_time_unit("time", 1.0)[0] == "s"                 # 1 Hz is plausible: seconds
     assert guess_accel_unit(["accel_x_g"], None)[0] == "g"
     assert guess_accel_unit(["ACC [m/s2]"], None)[0] == "m/s2"
     assert guess_accel_unit(["a"], 1003.0)[0] == "mg"

@@ -13,7 +13,8 @@ what validation would reject (it counts it instead):
   without one, plateaus at a column's extreme are reported as possible clipping), the
   stationary segments found, the gravity level and the frame it suggests, and the
   warnings of :func:`inscomp.validate.sanity_warnings`;
-- GNSS logs: epochs, rate, duration, start, solution quality counts, gaps;
+- GNSS logs and GNSS tables (``time, lat_deg, lon_deg, height_m, ...``): epochs, rate,
+  duration, start, solution quality counts, gaps;
 - bags: topics, types and counts, and the IMU and NavSatFix topics as above.
 
 The result is an :class:`Inspection`: ``summary`` is a JSON-ready dict (``inscomp inspect
@@ -56,7 +57,8 @@ class Inspection:
     path : str
         The file.
     format : str
-        ``table``, ``nmea``, ``ubx``, ``pos`` or ``rosbag``.
+        ``table``, ``gnss-table`` (the columns of :func:`inscomp.gnss.read_gnss_csv`),
+        ``nmea``, ``ubx``, ``pos`` or ``rosbag``.
     summary : dict
         JSON-ready findings (keys as in ``--json``).
     warnings : tuple of str
@@ -133,14 +135,12 @@ def guess_time_unit(name: str | None, step_raw: float, *, iso: bool = False) -> 
                 return unit, f"column name '{name}'"
     if not np.isfinite(step_raw) or step_raw <= 0:
         return "s", "default (no usable step)"
-    best, score = "s", np.inf
+    # seconds unless they give an implausible rate; then the first unit that fits
     for unit, f in _TIME_FACTORS.items():
         rate = 1.0 / (step_raw * f)
-        if 1.0 <= rate <= 20_000.0:
-            s = abs(np.log(rate / 100.0))
-            if s < score:
-                best, score = unit, s
-    return best, f"step {step_raw:.6g} gives {1.0 / (step_raw * _TIME_FACTORS[best]):.4g} Hz"
+        if 0.5 <= rate <= 20_000.0:
+            return unit, f"step {step_raw:.6g} gives {rate:.4g} Hz"
+    return "s", f"default (step {step_raw:.6g} fits no unit)"
 
 
 def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
@@ -644,6 +644,14 @@ def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
     return s, warnings
 
 
+def _is_gnss_table(path: Path, names) -> bool:
+    """A table in the layout of :func:`inscomp.gnss.read_gnss_csv` (lat_deg, lon_deg...)."""
+    from .io import _columns_of
+
+    cols = set(_columns_of(path, names=names))
+    return {"time", "lat_deg", "lon_deg", "height_m"} <= cols
+
+
 def _inspect_bag(path: Path, topic):
     from .rosbag import IMU_TYPE, NAVSATFIX_TYPE, bag_topics, read_bag_imu, read_bag_navsatfix
     from .validate import find_stationary, sanity_warnings, summarize_time
@@ -720,7 +728,12 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
         raise InputError(f"{path}: no such file")
     if fmt == "auto":
         fmt = _detect(path)
-    if fmt == "table":
+    if fmt == "table" and _is_gnss_table(path, names):
+        from .gnss import read_gnss_csv
+
+        fmt = "gnss-table"
+        s, w = _gnss_summary(read_gnss_csv(path), {})
+    elif fmt == "table":
         s, w = _inspect_table(path, time_col=time_col, accel_cols=accel_cols,
                               gyro_cols=gyro_cols, accel_unit=accel_unit, gyro_unit=gyro_unit,
                               time_unit=time_unit, names=names, profile=profile)
