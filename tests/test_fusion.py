@@ -350,3 +350,48 @@ duration_s = 75.0
     none = _navigate_sim("agv-terminal", agv, tmp_path, "none")
     periodic = _navigate_sim("agv-terminal", agv, tmp_path, "periodic")
     assert periodic == none
+
+
+def test_kernel_in_chunks_equals_one_call(truth):
+    """The same kernel serves batch and streaming: its state arrays carry everything."""
+    profile = _mc_profile()
+    rng = np.random.default_rng(9)
+    imu = navsim.apply_imu_errors(truth, profile, rng)
+    g = navsim.simulate_gnss(truth, navsim.GnssSpec(rate_hz=1.0), _LEVER, rng)
+    gr = _gnss_record(g)
+    cfg = fusion.FusionConfig(profile=profile, lever_arm_b=_LEVER)
+    lla, vel, rp, rv, u = fusion._gnss_arrays(gr, cfg, None)
+    crs = np.full(gr.m, np.nan)
+    dt = np.diff(truth.time)
+    dth = np.ascontiguousarray(imu.omega_ib_b * dt[:, None])
+    dv = np.ascontiguousarray(imu.f_b * dt[:, None])
+
+    def fresh():
+        nav = np.zeros(ks.NAV_SIZE)
+        nav[0], nav[1], nav[2] = truth.lat[0], truth.lon[0], truth.height[0]
+        nav[6:10] = sd.euler_to_quat(truth.rpy[0])
+        fst = np.zeros(ke.FST_SIZE)
+        fst[2] = fst[3] = -1.0
+        return nav, np.zeros(6), np.diag(np.full(15, 1e-2)), fst
+
+    def run(a, b, state):
+        nav, bias, P, fst = state
+        cap = b - a
+        out = [np.empty(cap), np.empty((cap, 10)), np.empty((cap, 15)), np.empty((cap, 6)),
+               np.zeros(cap, dtype=np.int64)]
+        gout = [np.full((gr.m, 6), np.nan), np.full((gr.m, 2), np.nan),
+                np.zeros((gr.m, 2), dtype=np.int64), np.full((gr.m, 6), np.nan)]
+        s = [np.empty((1, 15, 15))] * 3 + [np.empty((1, 15))]
+        k = ke.run(imu.time[a:b], dt[a:b], dth[a:b], dv[a:b], gr.time, lla, vel, rp, rv, u, crs,
+                   nav, bias, P, fst, cfg.params(), *out, *gout, False, *s)
+        return [o[:k] for o in out], gout
+
+    one, g_one = run(0, dt.size, fresh())
+    state = fresh()
+    first, g1 = run(0, 3333, state)
+    second, g2 = run(3333, dt.size, state)
+    for x, y0, y1 in zip(one, first, second):
+        assert np.array_equal(x, np.concatenate([y0, y1]))
+    done = g1[2][:, 0] != 0
+    assert np.array_equal(g_one[1][done], g1[1][done])
+    assert np.array_equal(g_one[1][~done], g2[1][~done])
