@@ -22,7 +22,8 @@ def test_somigliana_reference_values():
     gp, ge = 9.8321849378, 9.7803253359
     for phi in np.deg2rad([15.0, 45.0, 72.0]):
         c2, s2 = np.cos(phi) ** 2, np.sin(phi) ** 2
-        ref = (earth.A * ge * c2 + earth.B * gp * s2) / np.sqrt(earth.A ** 2 * c2 + earth.B ** 2 * s2)
+        ref = ((earth.A * ge * c2 + earth.B * gp * s2)
+               / np.sqrt(earth.A ** 2 * c2 + earth.B ** 2 * s2))
         assert abs(earth.normal_gravity(phi, 0.0) - ref) < 1e-9  # m/s^2
     # free-air gradient about -3.086e-6 1/s^2, and consistent with the formula
     grad = earth.normal_gravity_gradient(np.deg2rad(45.0), 100.0)

@@ -33,11 +33,13 @@ def test_builtin_profiles_load_with_their_units():
 
 def test_user_profile_errors(tmp_path):
     good = tmp_path / "p.toml"
-    good.write_text("[accel]\nrange_g = 8\nnoise_density_ug_rt_hz = 100\nbias_instability_mg = 0.1\n")
+    good.write_text("[accel]\nrange_g = 8\nnoise_density_ug_rt_hz = 100\n"
+                    "bias_instability_mg = 0.1\n")
     p = load_profile(good)
     assert p.name == "p" and p.gyro is None
     typo = tmp_path / "typo.toml"
-    typo.write_text("[accel]\nrange_g = 8\nnoise_density_ug_rt_hz = 100\nbias_instabilty_mg = 0.1\n")
+    typo.write_text("[accel]\nrange_g = 8\nnoise_density_ug_rt_hz = 100\n"
+                    "bias_instabilty_mg = 0.1\n")
     with pytest.raises(ConfigError, match="unknown key 'bias_instabilty_mg'"):
         load_profile(typo)
     twice = tmp_path / "twice.toml"

@@ -326,6 +326,7 @@ def static_alignment(time, f_b, omega_ib_b, *, lat: float, profile: SensorProfil
         sd_bg = np.full(3, float(np.sqrt(np.max(gyro.noise_density) ** 2 / T
                                          + np.max(gyro.bias_instability) ** 2 + extra ** 2)))
         method += "+static-bias"
-    return Alignment(rpy=np.array([roll, pitch, yaw]), sd_rpy=np.array([sd_level, sd_level, sd_yaw]),
+    return Alignment(rpy=np.array([roll, pitch, yaw]),
+                     sd_rpy=np.array([sd_level, sd_level, sd_yaw]),
                      yaw_known=known, gyro_bias=bias, sd_gyro_bias=sd_bg,
                      static_samples=int(n_static), method=method)

@@ -145,7 +145,8 @@ class GnssRecord:
         d = np.diff(time)
         if np.any(d <= 0):
             i = int(np.argmax(d <= 0)) + 1
-            what = "a duplicate time stamp" if d[i - 1] == 0 else f"{time[i]!r} after {time[i - 1]!r}"
+            what = ("a duplicate time stamp" if d[i - 1] == 0
+                    else f"{time[i]!r} after {time[i - 1]!r}")
             raise InputError(f"{self.source}: column 'time': expected strictly increasing GNSS "
                              f"time, got {what} at {self.where(i)}", column="time",
                              row=self._row(i), time=float(time[i]))

@@ -110,7 +110,8 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         if k not in _IMU_DEFAULT:
             raise InputError(f"Expected IMU column names from {list(_IMU_DEFAULT)}, got {k!r}")
         mapping[k] = v
-    rec = read_imu(path, time_col=mapping["time"], accel_cols=[mapping[a] for a in ("ax", "ay", "az")],
+    rec = read_imu(path, time_col=mapping["time"],
+                   accel_cols=[mapping[a] for a in ("ax", "ay", "az")],
                    accel_unit=accel_unit or "m/s2", time_unit=time_unit,
                    gyro_cols=[mapping[g] for g in ("gx", "gy", "gz")],
                    gyro_unit=gyro_unit or "rad/s")
@@ -138,7 +139,8 @@ def _check_imu(rec, *, max_gap_s: float) -> float:
     d = np.diff(rec.time)
     if np.any(d <= 0):
         i = int(np.argmax(d <= 0)) + 1
-        what = "a duplicate time stamp" if d[i - 1] == 0 else f"{rec.time[i]!r} after {rec.time[i - 1]!r}"
+        what = ("a duplicate time stamp" if d[i - 1] == 0
+                else f"{rec.time[i]!r} after {rec.time[i - 1]!r}")
         raise InputError(f"{rec.source}: column 'time': expected strictly increasing time, got "
                          f"{what} at {rec.where(i)}", column="time",
                          row=i + rec.row_offset if rec.row_offset else i, time=float(rec.time[i]))
@@ -307,7 +309,8 @@ class NavOptions:
         for name in ("imu_rpy_deg", "lever_arm_m"):
             v = tuple(float(x) for x in getattr(self, name))
             if len(v) != 3 or not all(np.isfinite(v)):
-                raise ConfigError(f"Expected {name} as 3 finite numbers, got {getattr(self, name)!r}")
+                raise ConfigError(f"Expected {name} as 3 finite numbers, got "
+                                  f"{getattr(self, name)!r}")
             object.__setattr__(self, name, v)
         if self.sampling not in (None, "mean", "point"):
             raise ConfigError(f"Expected sampling 'mean' or 'point', got {self.sampling!r}")
@@ -315,9 +318,11 @@ class NavOptions:
             raise ConfigError(f"Expected outage_compensation in {OUTAGE_COMPENSATIONS}, got "
                               f"{self.outage_compensation!r}")
         if not self.course_min_speed_m_s > 0:
-            raise ConfigError(f"Expected course_min_speed_m_s > 0, got {self.course_min_speed_m_s!r}")
+            raise ConfigError(f"Expected course_min_speed_m_s > 0, got "
+                              f"{self.course_min_speed_m_s!r}")
         if not np.isfinite(self.imu_time_offset_s):
-            raise ConfigError(f"Expected a finite imu_time_offset_s, got {self.imu_time_offset_s!r}")
+            raise ConfigError(f"Expected a finite imu_time_offset_s, got "
+                              f"{self.imu_time_offset_s!r}")
         if not self.max_imu_gap_s > 0:
             raise ConfigError(f"Expected max_imu_gap_s > 0, got {self.max_imu_gap_s!r}")
         object.__setattr__(self, "outages", tuple((float(a), float(b)) for a, b in self.outages))
@@ -719,7 +724,8 @@ def navigation_report(result: NavResult, folder, *, truth=None, title="inscomp n
     r_g = earth.dlla_to_ned(g.lat - lat0, g.lon - lon0, g.height - h0, lat0, h0)
     rel = lambda t: t - result.t0  # noqa: E731
     lines = [f"{len(result.windows)} withheld window(s); {int(result.used.sum())} of {g.m} GNSS "
-             f"epochs used; solution: {'smoothed (RTS)' if result.smoothed is not None else 'filter'}"]
+             f"epochs used; solution: "
+             f"{'smoothed (RTS)' if result.smoothed is not None else 'filter'}"]
     rep.add_text("Summary", "\n\n".join(lines + list(result.notes)))
     # scores
     rows = []
@@ -787,7 +793,8 @@ def navigation_report(result: NavResult, folder, *, truth=None, title="inscomp n
                    "+/-3 sigma")
     for j in range(3):
         s = 3 * sol.sd[:, j]
-        ax[j, 0].fill_between(rel(sol.time), -s, s, color="tab:blue", alpha=0.15, label="+/-3 sigma")
+        ax[j, 0].fill_between(rel(sol.time), -s, s, color="tab:blue", alpha=0.15,
+                              label="+/-3 sigma")
         ax[j, 0].set_ylabel(names[j])
         ax[j, 0].grid(True, alpha=0.3)
         for w0, w1 in result.windows:

@@ -203,7 +203,8 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
                 try:
                     float(v)
                 except ValueError:
-                    raise InputError(f"{path}: field '{name}': expected a number, got {v.strip()!r} "
+                    raise InputError(f"{path}: field '{name}': expected a number, got "
+                                     f"{v.strip()!r} "
                                      f"at line {lines[i]}", column=name, row=lines[i]) from None
     lines = np.asarray(lines)
     t_ms = vals[:, 6]

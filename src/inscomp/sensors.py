@@ -357,7 +357,8 @@ def load_profile(name_or_path) -> SensorProfile:
         return name_or_path
     text_name = str(name_or_path)
     if text_name in PROFILES:
-        text = resources.files("inscomp").joinpath("data", "sensors", f"{text_name}.toml").read_text()
+        text = resources.files("inscomp").joinpath("data", "sensors",
+                                                   f"{text_name}.toml").read_text()
         where = f"profile {text_name}"
     else:
         path = Path(name_or_path)

@@ -656,8 +656,8 @@ def rts(s_Pprior, s_Ppost, s_Phi, s_dx, flags, e_out, sd_out):
     ``P^s_j = P+_j + A_j (P^s_{j+1} - P-_{j+1}) A_j^T``; the chain restarts at nodes flagged
     ``FLAG_CUT`` (the heading reset from a course, which is not a linear update), and nodes
     flagged ``FLAG_PENDING`` (heading not yet known: the filter ran with consider states, a
-    suboptimal gain the RTS equations do not hold for) keep the filter's solution. Writes ``e_out`` (N, 15) and the
-    smoothed 1-sigma ``sd_out`` (N, 15).
+    suboptimal gain the RTS equations do not hold for) keep the filter's solution. Writes
+    ``e_out`` (N, 15) and the smoothed 1-sigma ``sd_out`` (N, 15).
     """
     N = s_Ppost.shape[0]
     Ps = s_Ppost[N - 1].copy()
