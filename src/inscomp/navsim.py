@@ -39,15 +39,12 @@ Built-in scenarios (``inscomp/data/navsim/*.toml``, commented there):
 
 from __future__ import annotations
 
-import copy
-import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from . import earth
+from . import _toml, earth
 from .errors import ConfigError
 from .sensors import SensorProfile, SensorSpec, load_profile
 
@@ -635,27 +632,6 @@ def simulate_gnss(truth: TruthSignals, spec: GnssSpec, lever_arm_b, rng) -> Gnss
 # Scenarios
 # ---------------------------------------------------------------------------------------
 
-def _builtin(name: str) -> dict:
-    if name not in SCENARIOS:
-        raise ConfigError(f"Expected a scenario in {SCENARIOS}, got {name!r}")
-    text = resources.files("inscomp").joinpath("data", "navsim", f"{name}.toml").read_text()
-    return tomllib.loads(text)
-
-
-def _merge(base: dict, over: dict, where: str) -> dict:
-    out = copy.deepcopy(base)
-    for key, val in over.items():
-        if key not in base:
-            raise ConfigError(f"{where}: unknown key '{key}' (expected one of {sorted(base)})")
-        if isinstance(base[key], dict):
-            if not isinstance(val, dict):
-                raise ConfigError(f"{where}: expected a table [{key}], got {type(val).__name__}")
-            out[key] = _merge(base[key], val, f"{where} [{key}]")
-        else:
-            out[key] = copy.deepcopy(val)
-    return out
-
-
 def load_scenario(name: str, config=None) -> dict:
     """A scenario's settings, a user TOML file's values over the built-in ones.
 
@@ -675,17 +651,9 @@ def load_scenario(name: str, config=None) -> dict:
     ConfigError
         Unknown scenario, unreadable file or unknown key.
     """
-    cfg = _builtin(name)
-    if config is not None:
-        path = Path(config)
-        try:
-            user = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"{path}: no such scenario file") from None
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise ConfigError(f"{path}: not a valid TOML file: {exc}") from None
-        cfg = _merge(cfg, user, str(path))
-    return cfg
+    if name not in SCENARIOS:
+        raise ConfigError(f"Expected a scenario in {SCENARIOS}, got {name!r}")
+    return _toml.with_overrides(_toml.builtin("data", "navsim", f"{name}.toml"), config)
 
 
 _TOP = {"description", "seed", "imu_rate_hz", "profile", "lat0_deg", "lon0_deg", "height0_m",

@@ -21,14 +21,12 @@ error (a typo never silently falls back on a default).
 
 from __future__ import annotations
 
-import copy
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from . import _toml
 from .errors import ConfigError
 from .io import G0
 
@@ -36,27 +34,6 @@ __all__ = ["SCENARIOS", "load_scenario", "simulate", "Simulated"]
 
 SCENARIOS = ("thesis-stationary", "thesis-oscillating")
 _AXES = ("x", "y", "z")
-
-
-def _builtin(name: str) -> dict:
-    if name not in SCENARIOS:
-        raise ConfigError(f"Expected a scenario in {SCENARIOS}, got {name!r}")
-    text = resources.files("inscomp").joinpath("scenarios").joinpath(f"{name}.toml").read_text()
-    return tomllib.loads(text)
-
-
-def _merge(base: dict, over: dict, where: str) -> dict:
-    out = copy.deepcopy(base)
-    for key, val in over.items():
-        if key not in base:
-            raise ConfigError(f"{where}: unknown key '{key}' (expected one of {sorted(base)})")
-        if isinstance(base[key], dict):
-            if not isinstance(val, dict):
-                raise ConfigError(f"{where}: expected a table [{key}], got {type(val).__name__}")
-            out[key] = _merge(base[key], val, f"{where} [{key}]")
-        else:
-            out[key] = val
-    return out
 
 
 def load_scenario(name: str, config: str | Path | None = None) -> dict:
@@ -67,16 +44,9 @@ def load_scenario(name: str, config: str | Path | None = None) -> dict:
     ConfigError
         Unknown scenario, unreadable file, unknown key or a value of the wrong shape.
     """
-    cfg = _builtin(name)
-    if config is not None:
-        path = Path(config)
-        try:
-            user = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(f"{path}: no such scenario file") from None
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise ConfigError(f"{path}: not a valid TOML file: {exc}") from None
-        cfg = _merge(cfg, user, str(path))
+    if name not in SCENARIOS:
+        raise ConfigError(f"Expected a scenario in {SCENARIOS}, got {name!r}")
+    cfg = _toml.with_overrides(_toml.builtin("scenarios", f"{name}.toml"), config)
     _check(cfg, name if config is None else str(config))
     return cfg
 
