@@ -17,6 +17,7 @@ from typing import List, Optional
 import typer
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  rich_markup_mode=None,
                   help="Low-cost inertial navigation: drift-compensated velocity and position, "
                        "GNSS/INS fusion, reports. Units SI; frames NED (n) and FRD body (b).")
 
@@ -65,28 +66,88 @@ def _fail(message: str) -> None:
     raise SystemExit(EXIT_BAD_INPUT)
 
 
-# ---- common options ----------------------------------------------------------------------
-TimeCol = typer.Option("time", "--time-col", help="Name of the time column.")
-AccelCols = typer.Option(None, "--accel-cols",
-                         help="1 to 3 acceleration columns mapped to x, y, z in order "
-                              "(comma separated or repeated), or AXIS=NAME items such as z=acc_up. "
-                              "Default: whichever of ax, ay, az are present.")
-AccelUnit = typer.Option("m/s2", "--accel-unit", help="Unit of the accelerations: m/s2, g or mg.")
-TimeUnit = typer.Option("s", "--time-unit", help="Unit of the time column: s, ms, us or ns.")
-OnGap = typer.Option("error", "--on-gap",
-                     help="Gaps in the time base: error (default), interpolate (fill missing "
-                          "samples; output keeps only the input's rows) or split (process the "
-                          "pieces separately).")
-Quiet = typer.Option(False, "--quiet", "-q", help="No progress bar.")
+# ---- common input options ----------------------------------------------------------------
+# One definition, added to every command that reads an IMU table (see ``_input_options``).
+_INPUT = [
+    ("time_col", str, typer.Option("time", "--time-col",
+                                   help="Name of the time column (colN without a header).")),
+    ("accel_cols", Optional[List[str]], typer.Option(
+        None, "--accel-cols", help="1 to 3 acceleration columns mapped to x, y, z in order (comma "
+                                   "separated or repeated), or AXIS=NAME items such as z=acc_up; "
+                                   "-NAME negates. Default: whichever of ax, ay, az are present.")),
+    ("accel_unit", str, typer.Option("m/s2", "--accel-unit",
+                                     help="Unit of the accelerations: m/s2, g, mg or counts "
+                                          "(with --profile).")),
+    ("time_unit", str, typer.Option("s", "--time-unit", help="Unit of the time column: s, ms, "
+                                                             "us, ns or iso.")),
+    ("columns", Optional[str], typer.Option(None, "--columns",
+                                            help="Column names of a file without a header, comma "
+                                                 "separated.")),
+    ("profile", Optional[str], typer.Option(None, "--profile",
+                                            help="Sensor profile (built-in name or TOML file) for "
+                                                 "raw counts and saturation.")),
+    ("on_gap", str, typer.Option("error", "--on-gap",
+                                 help="Gaps: error (default), interpolate (fill missing samples; the "
+                                      "output keeps only the input's rows) or split.")),
+    ("on_jitter", str, typer.Option("error", "--on-jitter",
+                                    help="Irregular steps: error (default) or nominal (treated as "
+                                         "uniform at the mean step).")),
+    ("on_unsorted", str, typer.Option("error", "--on-unsorted", help="Time going back: error or sort.")),
+    ("on_duplicate", str, typer.Option("error", "--on-duplicate",
+                                       help="Repeated time stamps: error or drop.")),
+    ("on_repeat", str, typer.Option("keep", "--on-repeat",
+                                    help="Samples repeating the previous one bit for bit: keep or "
+                                         "drop.")),
+    ("on_bad_line", str, typer.Option("error", "--on-bad-line",
+                                      help="Lines with the wrong number of fields: error or skip.")),
+    ("on_saturation", str, typer.Option("flag", "--on-saturation",
+                                        help="Samples at full scale (with --profile): flag or error.")),
+    ("time_offset_s", float, typer.Option(0.0, "--time-offset-s",
+                                          help="Added to the time column [s] (e.g. 18 for ISO UTC "
+                                               "times on GPS time).")),
+]
+_INPUT_NAMES = [name for name, _, _ in _INPUT]
+Quiet = typer.Option(False, "--quiet", "-q", help="No progress bar, no notes.")
 
 
-def _read(path: Path, time_col, accel_cols, accel_unit, time_unit, on_gap):
-    from .io import read_imu
-    from .validate import validate_record
+def _input_options(fn):
+    """Give command ``fn`` the common input options; it receives them as ``inp`` (a dict)."""
+    import functools
+    import inspect
 
-    rec = read_imu(path, time_col=time_col, accel_cols=accel_cols, accel_unit=accel_unit,
-                   time_unit=time_unit)
-    return validate_record(rec, on_gap=on_gap)
+    sig = inspect.signature(fn)
+    extra = [inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=opt, annotation=ann)
+             for name, ann, opt in _INPUT]
+    params = [p for p in sig.parameters.values() if p.name != "inp"]
+    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) if p.kind == p.POSITIONAL_OR_KEYWORD
+              and p.default is not inspect.Parameter.empty else p for p in params]
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kw):
+        inp = {name: kw.pop(name) for name in _INPUT_NAMES}
+        return fn(*args, inp=inp, **kw)
+
+    wrapper.__signature__ = sig.replace(parameters=params + extra)
+    return wrapper
+
+
+def _read(path: Path, inp: dict, quiet: bool):
+    """Read and validate an IMU table with the common input options; notes go to stderr."""
+    from .io import load_imu
+
+    names = [c.strip() for c in inp["columns"].split(",")] if inp["columns"] else None
+    val = load_imu(path, time_col=inp["time_col"], accel_cols=inp["accel_cols"],
+                   accel_unit=inp["accel_unit"], time_unit=inp["time_unit"], names=names,
+                   profile=inp["profile"], on_gap=inp["on_gap"], on_jitter=inp["on_jitter"],
+                   on_unsorted=inp["on_unsorted"], on_duplicate=inp["on_duplicate"],
+                   on_repeat=inp["on_repeat"], on_bad_line=inp["on_bad_line"],
+                   on_saturation=inp["on_saturation"], time_offset_s=inp["time_offset_s"])
+    if not quiet:
+        for note in val.notes:
+            typer.echo(f"inscomp: note: {note}", err=True)
+        for warning in val.warnings:
+            typer.echo(f"inscomp: warning: {warning}", err=True)
+    return val
 
 
 def _check_out(path: Path) -> Path:
@@ -132,6 +193,7 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
 
 # ---- calibrate ---------------------------------------------------------------------------
 @app.command()
+@_input_options
 def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest."),
               out: Path = typer.Option(..., "--out", help="Calibration JSON to write."),
               segment: Optional[str] = typer.Option(None, "--segment",
@@ -141,16 +203,14 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
               cutoff_hz: Optional[float] = typer.Option(None, "--cutoff-hz",
                                                         help="Denoising bandwidth [Hz] (default 5 % of the rate)."),
               rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
-              time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
-              accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap,
-              quiet: bool = Quiet):
+              quiet: bool = Quiet, inp: dict = None):
     """Constant drift gains d_v, d_p and the noise of a stationary record (thesis Table 1)."""
     from .calibration import calibrate as _calibrate, parse_segment
 
     _check_out(out)
     seg = parse_segment(segment)
     with _stages(["read", "calibrate", "write"], quiet) as st:
-        val = _read(stationary, time_col, accel_cols, accel_unit, time_unit, on_gap)
+        val = _read(stationary, inp, quiet)
         st.next("calibrate")
         cal = _calibrate(val.record, segment=seg, model=kalman_model, cutoff_hz=cutoff_hz, rule=rule)
         st.next("write")
@@ -163,18 +223,18 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
 
 # ---- spectrum ----------------------------------------------------------------------------
 @app.command()
+@_input_options
 def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
              as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
              band: Optional[str] = typer.Option(None, "--band", help="F_MIN:F_MAX searched [Hz]."),
-             time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
-             accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap):
+             quiet: bool = Quiet, inp: dict = None):
     """Dominant frequency and period by FFT (thesis Fig. 15)."""
     from .spectrum import dominant_frequency
 
-    val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
+    val = _read(file, inp, quiet or as_json)
     rec = val.record
     lo, hi = _parse_band(band) if band else (None, None)
-    spec = dominant_frequency(rec.f_b, 1.0 / rec.dt, f_min=lo, f_max=hi)
+    spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
     d = spec.as_dict()
     d["axes"] = list(rec.axes)
     if as_json:
@@ -198,6 +258,7 @@ def _parse_band(text: str):
 
 # ---- process -----------------------------------------------------------------------------
 @app.command()
+@_input_options
 def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
             method: str = typer.Option(..., "--method",
                                        help="none, constant, periodic-thesis or periodic."),
@@ -221,9 +282,7 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                         help="Causal on-line form, as inscomp stream computes it "
                                              "(frequency learned on a sliding window) instead of "
                                              "the offline form (FFT of the whole record)."),
-            time_col: str = TimeCol, accel_cols: Optional[List[str]] = AccelCols,
-            accel_unit: str = AccelUnit, time_unit: str = TimeUnit, on_gap: str = OnGap,
-            quiet: bool = Quiet):
+            quiet: bool = Quiet, inp: dict = None):
     """Velocity and position with no, constant or periodic drift compensation."""
     from .calibration import Calibration
     from .io import write_table
@@ -237,13 +296,14 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                           keep_filtered=report is not None, tune_q=tune_q)
     refs = _parse_refs(reference_cols)
     with _stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
-        val = _read(file, time_col, accel_cols, accel_unit, time_unit, on_gap)
+        val = _read(file, inp, quiet)
         st.next("process")
         if online:
             from .online import process_online as _run
         else:
             _run = _process
-        results = [_run(seg, method=method, calibration=cal, options=opts) for seg in val.segments]
+        results = [_run(seg, method=method, dt=val.dt, calibration=cal, options=opts)
+                   for seg in val.segments]
         st.next("write")
         cols = _output_columns(val, results)
         write_table(out, cols)

@@ -488,15 +488,16 @@ class OnlineProcessor:
         return p, meta.get("extra", {})
 
 
-def process_online(record, *, method: str = "periodic", calibration: Calibration | None = None,
-                   options: ProcessOptions | None = None, online: OnlineOptions | None = None):
+def process_online(record, *, method: str = "periodic", dt: float | None = None,
+                   calibration: Calibration | None = None, options: ProcessOptions | None = None,
+                   online: OnlineOptions | None = None):
     """Batch processing in the on-line form: what a stream of the same samples computes.
 
     Parameters
     ----------
     record : ImuRecord
         Validated samples.
-    method, calibration, options
+    method, dt, calibration, options
         As for :func:`inscomp.pipeline.process`.
     online : OnlineOptions, optional
 
@@ -507,7 +508,7 @@ def process_online(record, *, method: str = "periodic", calibration: Calibration
     """
     from .pipeline import ProcessResult
 
-    proc = OnlineProcessor(method, record.axes, record.dt, calibration=calibration,
+    proc = OnlineProcessor(method, record.axes, record.dt if dt is None else dt, calibration=calibration,
                            options=options, online=online)
     v1, x1 = proc.push(record.f_b)
     v2, x2 = proc.finish()

@@ -818,7 +818,9 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
     tb = check_time(record.time, column=time_col, row_offset=record.row_offset,
                     max_gap_factor=max_gap_factor, jitter_rtol=jitter_rtol, on_jitter=on_jitter,
                     lines=lines)
-    dt = tb.dt
+    # the step the kernels use: the record's nominal step (the start of the record, as a
+    # stream sees it), or the mean step when irregular steps are accepted as uniform
+    dt = record.dt
     if tb.irregular:
         dt = tb.mean_dt
         notes.append(f"treated {tb.irregular} irregular time step(s) (up to "
