@@ -39,6 +39,16 @@ def test_long_records_are_decimated_without_losing_the_peak(rng):
     assert dominant_frequency(x, FS, f_max=2.0).f0_hz == pytest.approx(0.1234, abs=1e-5)
 
 
+def test_a_strong_vibration_above_the_band_does_not_alias_into_it(rng):
+    """Decimation of long records low-passes first: 17 Hz at 2 m/s^2 must not fold to 3 Hz."""
+    n = 600_000
+    t = np.arange(n) / FS
+    x = 0.1 * np.sin(2 * np.pi * 0.3 * t) + 2.0 * np.sin(2 * np.pi * 17.0 * t)
+    spec = dominant_frequency(x + 0.01 * rng.normal(size=n), FS, f_max=5.0)
+    assert spec.f0_hz == pytest.approx(0.3, abs=1e-4)
+    assert spec.magnitude[0] == pytest.approx(0.1, rel=0.02)  # m/s^2
+
+
 def test_empty_band_is_refused():
     with pytest.raises(ConfigError, match="Expected 0 < f_min < f_max"):
         dominant_frequency(np.zeros(1000), FS, f_min=3.0, f_max=2.0)

@@ -15,8 +15,10 @@ Method (documented choices):
    around it (Brent's method), which resolves a frequency to a small fraction of a bin:
    the thesis's 0.199967 Hz from 60 s of data is 0.2 % of the 1/60 Hz bin spacing.
 
-Long records are first block-averaged down to a rate of at least ``4 f_max``, which keeps
-the FFT short without aliasing the band searched.
+Long records are first low-passed and decimated to a rate of at least ``4 f_max`` (a
+third-order CIC filter: three cascaded block means), which keeps the FFT short; what lies
+above the new Nyquist frequency, a machine's vibration for instance, is attenuated by
+``sinc^3`` before it could fold into the band searched (30 dB at 3/4 of the decimated rate).
 """
 
 from __future__ import annotations
@@ -78,14 +80,16 @@ class Spectrum:
 
 
 def _windowed(x: np.ndarray, dec: int) -> np.ndarray:
-    """Block means of ``dec`` samples, line removed, Hann window: ``(k, m)`` axis-major."""
-    from ._kernels.accel import block_mean, detrend_window
+    """Low-passed and decimated by ``dec`` (third-order CIC), line removed, Hann window:
+    ``(k, m)`` axis-major."""
+    from ._kernels.accel import decimate_cic3, detrend_window
 
-    x = np.asarray(x, dtype=np.float64)
+    x = np.ascontiguousarray(x, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
     m = x.shape[0] // dec
     y = np.empty((x.shape[1], m))
-    block_mean(np.ascontiguousarray(x), dec, y)
+    box = np.full(dec, 1.0 / dec)
+    decimate_cic3(x, dec, np.convolve(np.convolve(box, box), box), y)
     w = np.hanning(m)
     detrend_window(y, w)
     return y, w
@@ -164,7 +168,7 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
     if not 0 < lo < hi:
         raise ConfigError(f"Expected 0 < f_min < f_max <= {nyq:g} Hz, got band [{lo:g}, {hi:g}] Hz "
                           f"(a record of {n / fs:g} s resolves frequencies from {2 * fs / n:g} Hz)")
-    # decimate long records by block means: rate stays >= 4 f_max
+    # decimate long records: rate stays >= 4 f_max
     dec = max(1, int(fs // (4.0 * hi))) if n > (1 << 18) else 1
     y, w = _windowed(x, dec)
     m = y.shape[1]

@@ -698,21 +698,39 @@ def _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def block_mean(x, dec, out):
-    """Means of consecutive blocks of ``dec`` rows of ``x`` ``(n, k)`` into ``out`` ``(k, m)``.
+def decimate_cic3(x, dec, w, out):
+    """Low-pass and decimate each axis of ``x`` ``(n, k)`` by ``dec`` into ``out`` ``(k, m)``.
 
-    The output is transposed (axis-major) so that each axis is contiguous for the FFT.
+    Output ``i`` is the weighted sum of the ``len(w) = 3 dec - 2`` input samples centred on
+    input ``i dec``: ``w`` are the weights of three cascaded ``dec``-sample means (a
+    third-order CIC filter, gain ``sinc^3``), which attenuates what would alias into the
+    decimated band far better than a single block mean. The ends use the available samples
+    with the weights renormalised. The output is axis-major for the FFT.
     """
+    n, k = x.shape
     m = out.shape[1]
-    k = x.shape[1]
-    inv = 1.0 / dec
+    L = w.shape[0]
+    half = (L - 1) // 2
     for i in range(m):
-        for j in range(k):
-            acc = 0.0
-            base = i * dec
-            for d in range(dec):
-                acc += x[base + d, j]
-            out[j, i] = acc * inv
+        c = i * dec
+        lo = c - half
+        hi = lo + L
+        if lo >= 0 and hi <= n:
+            for j in range(k):
+                acc = 0.0
+                for q in range(L):
+                    acc += w[q] * x[lo + q, j]
+                out[j, i] = acc
+        else:
+            for j in range(k):
+                acc = 0.0
+                ws = 0.0
+                for q in range(L):
+                    t = lo + q
+                    if 0 <= t < n:
+                        acc += w[q] * x[t, j]
+                        ws += w[q]
+                out[j, i] = acc / ws
 
 
 @njit(cache=True)
