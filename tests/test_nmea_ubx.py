@@ -244,3 +244,15 @@ def test_ubx_without_messages(tmp_path):
         read_ubx(_ubx(tmp_path, [b""]))
     with pytest.raises(InputError, match="expected UBX messages, got none"):
         read_ubx(_ubx(tmp_path, [b"$GPGGA,no ubx here\r\n"], "n.ubx"))
+
+
+def test_read_gnss_recognises_nmea_and_ubx(tmp_path):
+    """navigate's GNSS reader dispatches on the content, whatever the file is called."""
+    from inscomp.gnss import read_gnss
+
+    nmea = _nmea_log(tmp_path, n=6, name="receiver.log")
+    assert read_gnss(nmea).time.size == read_nmea(nmea).time.size == 6
+    ubx = _ubx(tmp_path, [_pvt(k) for k in range(5)], name="receiver.bin")
+    assert read_gnss(ubx).time.size == 5
+    with pytest.raises(InputError, match="Expected a GNSS format in"):
+        read_gnss(ubx, fmt="sbf")

@@ -134,3 +134,13 @@ def test_not_a_bag(tmp_path):
         read_bag_imu(tmp_path / "nope.bag")
     with pytest.raises(InputError, match="Expected frame 'flu' or 'frd'"):
         read_bag_imu(p, frame="enu")
+
+
+def test_navigate_readers_take_a_bag(bag):
+    """IMU and GNSS of navigate read straight from a bag (format detected)."""
+    from inscomp.gnss import read_gnss
+    from inscomp.navigate import read_nav_imu
+
+    rec, _, fmt = read_nav_imu(bag)
+    assert fmt == "rosbag" and rec.omega_ib_b is not None
+    assert read_gnss(bag).time.size == read_bag_navsatfix(bag).time.size > 0

@@ -94,7 +94,7 @@ def navigate_command(
         outage_compensation: str = typer.Option("none", "--outage-compensation",
                                                 help="none, constant or periodic drift "
                                                      "compensation inside outages."),
-        imu_format: str = typer.Option("auto", "--imu-format", help="auto, csv or rtklib."),
+        imu_format: str = typer.Option("auto", "--imu-format", help="auto, csv, rtklib (raw log + .tag) or rosbag (sensor_msgs/Imu)."),
         imu_tag: Optional[Path] = typer.Option(None, "--imu-tag", help="RTKLIB .tag of a raw log."),
         imu_cols: Optional[List[str]] = typer.Option(None, "--imu-cols",
                                                      help="Column mapping NAME=COLUMN for time, "
@@ -111,7 +111,7 @@ def navigate_command(
         imu_time_offset_s: float = typer.Option(0.0, "--imu-time-offset-s",
                                                 help="Added to the IMU time stamps (s): a known "
                                                      "logging latency."),
-        gnss_format: str = typer.Option("auto", "--gnss-format", help="auto, rtklib or csv."),
+        gnss_format: str = typer.Option("auto", "--gnss-format", help="auto, rtklib (.pos), nmea, ubx, rosbag (NavSatFix) or csv."),
         gnss_cols: Optional[List[str]] = typer.Option(None, "--gnss-cols",
                                                       help="Column mapping NAME=COLUMN for time, "
                                                            "lat_deg, lon_deg, height_m, vn, ve, "

@@ -198,7 +198,9 @@ class GnssRecord:
 # RTKLIB .pos
 # ---------------------------------------------------------------------------------------
 
-def _utc_to_gpst(t_utc: np.ndarray, path) -> np.ndarray:
+def utc_to_gpst(t_utc: np.ndarray, path="<time>") -> np.ndarray:
+    """UTC seconds (Unix count) to GPS seconds in the same count: adds the leap seconds
+    in force at each time (table since 2006; earlier times raise InputError)."""
     dates = np.array([np.datetime64(d, "s").astype(np.int64) for d, _ in _LEAPS], float)
     if t_utc.min() < dates[0]:
         raise InputError(f"{path}: UTC time stamps before 2006 are not supported; write the "
@@ -295,7 +297,7 @@ def read_rtklib_pos(path) -> GnssRecord:
         time = gps_week_to_time(wk, tow)
         utc = False  # week/tow is GPS time by definition
     if utc:
-        time = _utc_to_gpst(time, path)
+        time = utc_to_gpst(time, path)
     j = ntime
     if dms:
         def sexa(a, b, c, name):
@@ -466,9 +468,12 @@ def read_gnss(path, *, fmt: str = "auto", columns: Mapping[str, str] | None = No
     Parameters
     ----------
     path : str or Path
-        RTKLIB ``.pos`` or a CSV/Parquet table.
-    fmt : {"auto", "rtklib", "csv"}
-        ``"auto"``: RTKLIB for ``.pos`` files (or files starting with ``%``), else CSV.
+        RTKLIB ``.pos``, NMEA 0183 log, u-blox UBX log, ROS bag, or a CSV/Parquet table.
+    fmt : {"auto", "rtklib", "nmea", "ubx", "rosbag", "csv"}
+        ``"auto"``: RTKLIB for ``.pos`` files (or files starting with ``%``), NMEA for
+        ``.nmea``/``.nma`` files (or starting with ``$``), UBX for ``.ubx`` files (or
+        starting with the UBX sync bytes), a bag for ``.bag``/``.mcap``/``.db3`` files or a
+        folder, else CSV.
     columns, time_unit, angle_unit
         For CSV, see :func:`read_gnss_csv`.
 
@@ -481,17 +486,43 @@ def read_gnss(path, *, fmt: str = "auto", columns: Mapping[str, str] | None = No
     InputError
         Unknown format or any reader error.
     """
-    if fmt not in ("auto", "rtklib", "csv"):
-        raise InputError(f"Expected a GNSS format in ('auto', 'rtklib', 'csv'), got {fmt!r}")
+    formats = ("auto", "rtklib", "nmea", "ubx", "rosbag", "csv")
+    if fmt not in formats:
+        raise InputError(f"Expected a GNSS format in {formats}, got {fmt!r}")
     path = Path(path)
     if fmt == "auto":
-        fmt = "csv"
-        if path.suffix.lower() == ".pos":
-            fmt = "rtklib"
-        elif path.exists() and path.suffix.lower() not in (".parquet", ".pq", ".gz"):
-            with open(path, "r", encoding="utf-8", errors="replace") as fh:
-                if fh.read(1) == "%":
-                    fmt = "rtklib"
+        fmt = _sniff_gnss(path)
     if fmt == "rtklib":
         return read_rtklib_pos(path)
+    if fmt == "nmea":
+        from .nmea import read_nmea
+
+        return read_nmea(path)
+    if fmt == "ubx":
+        from .ubx import read_ubx
+
+        return read_ubx(path)
+    if fmt == "rosbag":
+        from .rosbag import read_bag_navsatfix
+
+        return read_bag_navsatfix(path)
     return read_gnss_csv(path, columns=columns, time_unit=time_unit, angle_unit=angle_unit)
+
+
+def _sniff_gnss(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if path.is_dir() or suffix in (".bag", ".mcap", ".db3"):
+        return "rosbag"
+    by_suffix = {".pos": "rtklib", ".nmea": "nmea", ".nma": "nmea", ".ubx": "ubx"}
+    if suffix in by_suffix:
+        return by_suffix[suffix]
+    if path.exists() and suffix not in (".parquet", ".pq", ".gz"):
+        with open(path, "rb") as fh:
+            head = fh.read(2)
+        if head[:1] == b"%":
+            return "rtklib"
+        if head[:1] == b"$":
+            return "nmea"
+        if head == b"\xb5\x62":
+            return "ubx"
+    return "csv"

@@ -25,7 +25,7 @@ __all__ = ["IMU_FORMATS", "NavOptions", "NavResult", "Score", "read_nav_imu", "p
            "parse_pattern", "outage_windows", "withheld_mask", "navigate", "score_withheld",
            "nav_columns", "navigation_report", "OUTAGE_COMPENSATIONS"]
 
-IMU_FORMATS = ("auto", "csv", "rtklib")
+IMU_FORMATS = ("auto", "csv", "rtklib", "rosbag")
 OUTAGE_COMPENSATIONS = ("none", "constant", "periodic")
 _IMU_DEFAULT = {"time": "time", "ax": "ax", "ay": "ay", "az": "az", "gx": "gx", "gy": "gy",
                 "gz": "gz"}
@@ -44,9 +44,10 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
     path : str or Path
         Plain CSV/Parquet with a header (columns ``time, ax, ay, az, gx, gy, gz`` unless
         mapped) or a raw RTKLIB-tagged log (:func:`inscomp.rtklib.read_raw_imu`).
-    fmt : {"auto", "csv", "rtklib"}
-        ``"auto"``: ``rtklib`` when a ``.tag`` file lies beside the log or the first line
-        is 7 numbers without a header, else ``csv``.
+    fmt : {"auto", "csv", "rtklib", "rosbag"}
+        ``"auto"``: ``rosbag`` for a ``.bag``/``.mcap``/``.db3`` file or a bag folder
+        (``sensor_msgs/Imu``, FLU converted to FRD), ``rtklib`` when a ``.tag`` file lies
+        beside the log or the first line is 7 numbers without a header, else ``csv``.
     tag : str or Path, optional
         The ``.tag`` file of a raw log.
     columns : mapping of str to str, optional
@@ -64,7 +65,7 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         Sensor-frame samples with ``omega_ib_b``.
     notes : list of str
         What the reader did (dropped lines).
-    fmt : {"csv", "rtklib"}
+    fmt : {"csv", "rtklib", "rosbag"}
         The format read.
 
     Raises
@@ -81,7 +82,9 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         raise InputError(f"{path}: no such file")
     if fmt == "auto":
         fmt = "csv"
-        if tag is not None or path.with_name(path.name + ".tag").exists():
+        if path.is_dir() or path.suffix.lower() in (".bag", ".mcap", ".db3"):
+            fmt = "rosbag"
+        elif tag is not None or path.with_name(path.name + ".tag").exists():
             fmt = "rtklib"
         elif path.suffix.lower() not in (".parquet", ".pq", ".gz"):
             with open(path, "r", encoding="utf-8", errors="replace") as fh:
@@ -89,6 +92,10 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
             parts = first.split(",")
             if len(parts) == 7 and all(_is_number(p) for p in parts):
                 fmt = "rtklib"
+    if fmt == "rosbag":
+        from .rosbag import read_bag_imu
+
+        return read_bag_imu(path), [], "rosbag"
     if fmt == "rtklib":
         from .rtklib import read_raw_imu
 

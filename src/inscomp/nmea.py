@@ -70,9 +70,9 @@ def utc_to_gps_seconds(t_utc_s, source: str = "") -> np.ndarray:
     InputError
         Before 2006 (the leap-second table starts there).
     """
-    from .gnss import _utc_to_gpst  # one leap-second table in the package
+    from .gnss import utc_to_gpst  # one leap-second table in the package
 
-    return _utc_to_gpst(np.asarray(t_utc_s, np.float64), source or "<nmea>")
+    return utc_to_gpst(np.asarray(t_utc_s, np.float64), source or "<nmea>")
 
 
 @dataclass(frozen=True, eq=False)
