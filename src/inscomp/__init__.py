@@ -29,11 +29,17 @@ Thesis pipeline
     part of the calibrated bias. Positions from the periodic methods are relative to the
     mean position of the oscillation; from the other methods, relative to the first sample.
 
-Layout: read (:mod:`inscomp.io`) -> validate (:mod:`inscomp.validate`) -> calibrate
-(:mod:`inscomp.calibration`) -> filter (:mod:`inscomp.kalman`) -> integrate
-(:mod:`inscomp.integrate`) -> compensate (:mod:`inscomp.compensate`,
-:mod:`inscomp.harmonic`, with :mod:`inscomp.spectrum`) -> report (:mod:`inscomp.report`);
-:func:`inscomp.pipeline.process` chains them. Hot loops live in ``inscomp._kernels``.
+Layout: read (:mod:`inscomp.io`, :mod:`inscomp.gnss`, :mod:`inscomp.rtklib`,
+:mod:`inscomp.nmea`, :mod:`inscomp.ubx`, :mod:`inscomp.rosbag`, raw counts through
+:mod:`inscomp.sensors` and :mod:`inscomp.adc`) -> validate (:mod:`inscomp.validate`,
+:mod:`inscomp.inspection`) -> calibrate (:mod:`inscomp.calibration`) -> filter
+(:mod:`inscomp.kalman`) -> integrate (:mod:`inscomp.integrate`) -> compensate
+(:mod:`inscomp.compensate`, :mod:`inscomp.harmonic`, with :mod:`inscomp.spectrum`) ->
+navigate (:mod:`inscomp.earth`, :mod:`inscomp.strapdown`, :mod:`inscomp.align`,
+:mod:`inscomp.fusion`) -> report (:mod:`inscomp.report`). :func:`inscomp.pipeline.process`,
+:class:`inscomp.online.OnlineProcessor` (chunk by chunk, for ``stream``) and
+:func:`inscomp.navigate.navigate` chain them; simulators in :mod:`inscomp.simulate` and
+:mod:`inscomp.navsim`. Hot loops live in ``inscomp._kernels``.
 """
 
 from __future__ import annotations
@@ -65,6 +71,23 @@ _EXPORTS = {
     "harmonic_periodic": "harmonic",
     "process": "pipeline",
     "ProcessOptions": "pipeline",
+    "OnlineProcessor": "online",
+    "process_online": "online",
+    "load_imu": "io",
+    "read_gnss": "gnss",
+    "GnssRecord": "gnss",
+    "read_nmea": "nmea",
+    "read_ubx": "ubx",
+    "read_bag_imu": "rosbag",
+    "read_bag_navsatfix": "rosbag",
+    "inspect_file": "inspection",
+    "load_profile": "sensors",
+    "SensorProfile": "sensors",
+    "mechanize": "strapdown",
+    "static_alignment": "align",
+    "fuse": "fusion",
+    "smooth": "fusion",
+    "NavOptions": "navigate",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

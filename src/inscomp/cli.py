@@ -228,7 +228,7 @@ def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations
              as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
              band: Optional[str] = typer.Option(None, "--band", help="F_MIN:F_MAX searched [Hz]."),
              quiet: bool = Quiet, inp: dict = None):
-    """Dominant frequency and period by FFT (thesis Fig. 15)."""
+    """Dominant frequency and period by FFT (the thesis's figure 15)."""
     from .spectrum import dominant_frequency
 
     val = _read(file, inp, quiet or as_json)

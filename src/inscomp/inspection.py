@@ -31,13 +31,13 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
+from .io import G0 as _G0
 
 __all__ = ["Inspection", "inspect_file", "FORMATS", "guess_time_unit", "guess_accel_unit",
            "guess_gyro_unit"]
 
 #: Formats :func:`inspect_file` knows (``"auto"`` detects them).
 FORMATS = ("auto", "table", "nmea", "ubx", "pos", "rosbag")
-_G0 = 9.80665
 _ACCEL_FACTORS = {"m/s2": 1.0, "g": _G0, "mg": _G0 * 1e-3}
 _TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 _TIME_NAME = re.compile(r"^(t|time|timestamp|stamp|utc|gps_?time|epoch|date_?time)([\W_].*)?$",

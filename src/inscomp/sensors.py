@@ -51,11 +51,10 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError
+from .io import G0  # standard gravity, for the g, mg and ug aliases
 
 __all__ = ["SensorSpec", "SensorProfile", "load_profile", "PROFILES", "G0"]
 
-#: Standard gravity [m/s^2], used by the ``g``, ``mg`` and ``ug`` aliases.
-G0 = 9.80665
 _DEG = np.pi / 180.0
 
 #: Built-in profile names.
