@@ -388,7 +388,9 @@ _register_optional()
 def main(argv=None) -> None:
     """Entry point: run the app, turning inscomp's errors into one-line messages, exit 2."""
     from .errors import InscompError
+    from .report import set_command_line
 
+    set_command_line(sys.argv[1:] if argv is None else argv)
     try:
         app(args=argv, standalone_mode=True)
     except InscompError as exc:

@@ -291,7 +291,7 @@ def euler_sd(rpy, sd_phi):
     (N, 3) ndarray
         [rad] (large near pitch +/-90 deg).
     """
-    r, p, y = rpy[:, 0], rpy[:, 1], rpy[:, 2]
+    p, y = rpy[:, 1], rpy[:, 2]          # roll does not enter the mapping
     cp, sp, cy, sy = np.cos(p), np.sin(p), np.cos(y), np.sin(y)
     M = np.zeros((rpy.shape[0], 3, 3))
     M[:, :, 0] = np.stack([cy * cp, sy * cp, -sp], axis=1)

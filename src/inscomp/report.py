@@ -26,7 +26,14 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["Report", "figure"]
+__all__ = ["Report", "figure", "set_command_line"]
+
+_COMMAND_LINE: list = []
+
+
+def set_command_line(argv) -> None:
+    """Remember the command line of this run; every report written records it."""
+    _COMMAND_LINE[:] = ["inscomp", *map(str, argv)]
 
 
 def figure(nrows: int = 1, ncols: int = 1, *, width_in: float = 9.0, height_in: float | None = None,
@@ -90,7 +97,8 @@ class Report:
         self._files.append((relpath, writer))
 
     def add_settings(self, settings: dict) -> None:
-        """Settings of the run, shown at the end of the page and saved as settings.json."""
+        """Settings of the run, shown at the end of the page and saved as settings.json
+        (with the command line of the run, when it came from the CLI)."""
         self._settings.update(settings)
 
     def _html(self) -> str:
@@ -136,6 +144,10 @@ class Report:
         """
         import matplotlib.pyplot as plt
 
+        import shlex
+
+        if _COMMAND_LINE and "command_line" not in self._settings:
+            self._settings = {"command_line": shlex.join(_COMMAND_LINE), **self._settings}
         folder = Path(folder)
         parent = folder.parent if str(folder.parent) else Path(".")
         if not parent.exists():
