@@ -254,3 +254,32 @@ def test_time_going_backwards_in_a_stream(files, tmp_path):
     r = _cli("stream", "--input", src, "--method", "none", "--out", tmp_path / "o.csv")
     assert r.returncode == 2
     assert "expected strictly increasing time" in r.stderr and "line 302" in r.stderr
+
+
+def test_ctrl_c_prints_a_summary_and_keeps_the_output(files, tmp_path):
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    out = tmp_path / "c.csv"
+    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", fifo, "--method",
+                          "constant", "--calibration", files / "cal.json", "--out", out],
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    fd = None
+    while fd is None and time.monotonic() < deadline and p.poll() is None:
+        try:
+            fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        except OSError:
+            time.sleep(0.05)
+    assert fd is not None
+    lines = (files / "in.csv").read_text().splitlines(keepends=True)
+    os.set_blocking(fd, True)
+    os.write(fd, "".join(lines[:1001]).encode())    # the header and 10 s of data
+    while time.monotonic() < deadline and not (out.exists() and out.read_text().count("\n") >= 1001):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)                     # Ctrl-C, the stream still open
+    _, err = p.communicate(timeout=60)
+    os.close(fd)
+    assert p.returncode == 0, err
+    assert "inscomp stream: interrupted; 1000 samples" in err
+    assert "x: v =" in err
+    assert len(pd.read_csv(out)) == 1000
