@@ -151,11 +151,9 @@ def _read(path: Path, inp: dict, quiet: bool):
 
 
 def _check_out(path: Path) -> Path:
-    if path.exists() and path.is_dir():
-        _fail(f"{path}: is a folder; expected a file name")
-    if not path.parent.exists():
-        _fail(f"{path}: the folder {path.parent} does not exist")
-    return path
+    from .io import check_output_path
+
+    return check_output_path(path)
 
 
 # ---- simulate ----------------------------------------------------------------------------

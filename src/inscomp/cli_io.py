@@ -34,12 +34,9 @@ def _split(text: str | None):
 
 
 def _check_out_file(path: Path) -> None:
-    from .errors import InputError
+    from .io import check_output_path
 
-    if path.exists() and path.is_dir():
-        raise InputError(f"{path}: is a folder; expected a file name")
-    if not path.parent.exists():
-        raise InputError(f"{path}: the folder {path.parent} does not exist")
+    check_output_path(path)
 
 
 def inspect_command(

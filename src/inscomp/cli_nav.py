@@ -52,21 +52,20 @@ def parse_mapping(items, name: str) -> dict:
 
 
 def _check_out_file(path: Path) -> None:
-    from .errors import InputError
+    from .io import check_output_path
 
-    if path.exists() and path.is_dir():
-        raise InputError(f"{path}: is a folder; expected a file name")
-    if not path.parent.exists():
-        raise InputError(f"{path}: the folder {path.parent} does not exist")
+    check_output_path(path)
 
 
 def navigate_command(
         imu: Path = typer.Option(..., "--imu", help="IMU log: CSV (time, ax, ay, az, gx, gy, gz "
-                                                    "in s, m/s^2, rad/s, body FRD) or a raw "
-                                                    "RTKLIB-tagged log (with its .tag)."),
-        gnss: Path = typer.Option(..., "--gnss", help="GNSS solution: RTKLIB .pos or CSV (time, "
-                                                      "lat_deg, lon_deg, height_m, optionally vn, "
-                                                      "ve, vd and sd_n, sd_e, sd_d)."),
+                                                    "in s, m/s^2, rad/s, body FRD), a raw "
+                                                    "RTKLIB-tagged log (with its .tag) or a ROS "
+                                                    "bag (sensor_msgs/Imu)."),
+        gnss: Path = typer.Option(..., "--gnss", help="GNSS solution: RTKLIB .pos, NMEA 0183, "
+                                                      "u-blox UBX, ROS bag (NavSatFix) or CSV "
+                                                      "(time, lat_deg, lon_deg, height_m, "
+                                                      "optionally vn, ve, vd and sd_n, sd_e, sd_d)."),
         out: Path = typer.Option(..., "--out", help="Output NAV.csv (or .parquet)."),
         outage: Optional[List[str]] = typer.Option(None, "--outage",
                                                    help="Withhold GNSS in START:END (seconds from "

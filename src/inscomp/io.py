@@ -50,7 +50,8 @@ from .record import AXES, ImuRecord
 __all__ = [
     "G0", "ACCEL_UNITS", "TIME_UNITS", "GYRO_UNITS", "TIME_FORMATS", "RAW_UNIT",
     "BAD_LINE_POLICIES", "TextLayout", "ImuFileRecord", "sniff_layout", "read_table",
-    "read_imu", "load_imu", "imu_columns", "write_table", "atomic_path", "parse_accel_cols",
+    "read_imu", "load_imu", "imu_columns", "write_table", "atomic_path", "check_output_path",
+    "parse_accel_cols",
     "parse_time",
 ]
 
@@ -982,6 +983,22 @@ def parse_accel_cols(spec: Sequence[str] | str | None, available: Sequence[str])
             raise InputError(f"axis {axis} mapped twice in {items}")
         mapping[axis] = name
     return {a: mapping[a] for a in AXES if a in mapping}
+
+
+def check_output_path(path) -> Path:
+    """An output file name that can be written: not a folder, in a folder that exists.
+
+    Raises
+    ------
+    InputError
+        Naming the path and what is wrong with it.
+    """
+    path = Path(path)
+    if path.exists() and path.is_dir():
+        raise InputError(f"{path}: is a folder; expected a file name")
+    if not (path.parent if str(path.parent) else Path(".")).exists():
+        raise InputError(f"{path}: the folder {path.parent} does not exist")
+    return path
 
 
 @contextmanager
