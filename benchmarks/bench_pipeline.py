@@ -77,8 +77,9 @@ def main(argv=None):
 
     print("\nKalman filter (random-walk model, steady state after convergence)")
     out = np.empty_like(f)
-    s_rw, _ = best(lambda: K.kf_filter(f, dt, 0, q, rr, kalman.new_state(3), out))
-    s_cj, _ = best(lambda: K.kf_filter(f, dt, 1, q * 0 + 1.0, rr, kalman.new_state(3), out))
+    s_rw, _ = best(lambda: K.kf_filter(f, dt, 0, q, rr, kalman.new_state(3, km, dt), out))
+    cj = kalman.KalmanModel(model="constant-jerk", q=1.0, r=tuple(rr))
+    s_cj, _ = best(lambda: K.kf_filter(f, dt, 1, q * 0 + 1.0, rr, kalman.new_state(3, cj, dt), out))
     s_wrap, _ = best(lambda: kalman.kalman_filter(f, dt, km))
 
     # references: filterpy KalmanFilter, and a plain Python loop over numpy scalars

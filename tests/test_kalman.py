@@ -61,7 +61,7 @@ def test_chunked_filter_equals_one_call(rng):
     z = rng.normal(size=(2000, 3))
     p = K.KalmanModel(model="constant-jerk", q=3.0, r=0.5)
     whole, _ = K.kalman_filter(z, DT, p)
-    st = K.new_state(3)
+    st = K.new_state(3, p, DT)
     parts = [K.kalman_filter(z[a:b], DT, p, state=st)[0] for a, b in [(0, 1), (1, 57), (57, 1500), (1500, 2000)]]
     np.testing.assert_array_equal(np.vstack(parts), whole)
 

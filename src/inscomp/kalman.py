@@ -264,9 +264,23 @@ def tune_q(z: np.ndarray, dt: float, r: float, model: str = "random-walk") -> fl
     return float(10 ** res.x)
 
 
-def new_state(k: int) -> np.ndarray:
-    """A fresh filter state for ``k`` axes (initialised by the first sample)."""
-    return np.zeros((k, 9))
+def new_state(k: int, params: KalmanModel | None = None, dt: float | None = None) -> np.ndarray:
+    """A fresh filter state for ``k`` axes (initialised by the first sample).
+
+    With ``params`` and ``dt`` it holds the steady-state (Riccati) gain, which the filter
+    switches to as soon as its own gain is within a relative 1e-9 of it; without, it turns
+    steady only if its covariance stops changing bit for bit.
+    """
+    st = np.zeros((k, 11))
+    if params is not None:
+        q, r = params.arrays(k)
+        for j in range(k):
+            try:
+                gain, _ = steady_state_gain(float(dt), float(q[j]), float(r[j]), params.model)
+            except (np.linalg.LinAlgError, ValueError):
+                continue
+            st[j, 9:9 + gain.size] = gain
+    return st
 
 
 def kalman_filter(f_b: np.ndarray, dt: float, params: KalmanModel, *,
@@ -280,14 +294,14 @@ def kalman_filter(f_b: np.ndarray, dt: float, params: KalmanModel, *,
     dt : float
         Sample interval [s].
     params : KalmanModel
-    state : (k, 9) ndarray, optional
+    state : (k, 11) ndarray, optional
         State from a previous call (continued in place); a fresh one when omitted.
 
     Returns
     -------
     a : ndarray, same shape as ``f_b``
         Filtered acceleration [m/s^2].
-    state : (k, 9) ndarray
+    state : (k, 11) ndarray
         The state after the last sample (pass it to the next call to continue).
     """
     z = np.ascontiguousarray(f_b, dtype=np.float64)
@@ -295,7 +309,7 @@ def kalman_filter(f_b: np.ndarray, dt: float, params: KalmanModel, *,
     z2 = z[:, None] if one else z
     k = z2.shape[1]
     q, r = params.arrays(k)
-    st = new_state(k) if state is None else state
+    st = new_state(k, params, dt) if state is None else state
     out = np.empty_like(z2)
     _k.kf_filter(z2, float(dt), MODELS[params.model], q, r, st, out)
     return (out[:, 0] if one else out), st
@@ -322,5 +336,5 @@ def kalman_smooth(f_b: np.ndarray, dt: float, params: KalmanModel) -> np.ndarray
     z2 = z[:, None] if one else z
     q, r = params.arrays(z2.shape[1])
     out = np.empty_like(z2)
-    _k.kf_smooth(z2, float(dt), MODELS[params.model], q, r, out)
+    _k.kf_smooth(z2, float(dt), MODELS[params.model], q, r, new_state(z2.shape[1], params, dt), out)
     return out[:, 0] if one else out

@@ -227,6 +227,7 @@ class OnlineProcessor:
             self.bias0 = first[0].copy()
         self.kf = self.cal.kalman() if self.cal is not None else default_kalman(
             self.r, self.dt, self.opts.kalman_model, self.opts.cutoff_hz)
+        self.kf_state = new_state(self.k, self.kf, self.dt)
         if self.fixed_f0 is not None:
             if self.method == "periodic-thesis":
                 self._start_thesis(self.fixed_f0)

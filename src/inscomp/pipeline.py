@@ -227,7 +227,7 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
         gv, gp = (d_v, d_p) if method == "constant" else (np.zeros(k), np.zeros(k))
         a_out = np.empty_like(z) if opts.keep_filtered else np.empty((0, k))
         st = DriftState.new(k)
-        _k.filter_drift(z, dt, MODELS[params.model], q, r, new_state(k), code,
+        _k.filter_drift(z, dt, MODELS[params.model], q, r, new_state(k, params, dt), code,
                         np.ascontiguousarray(gv), np.ascontiguousarray(gp),
                         st.int_a, st.int_v, st.vx, a_out, v, x)
         return ProcessResult(method, record.axes, dt, v, x,

@@ -5,11 +5,13 @@ axis 1. States are updated in place (see the package docstring).
 
 State layouts
 -------------
-Kalman filter ``st_kf`` ``(k, 9)``:
-    ``[a, j, P00, P01, P11, count, steady, K0, K1]`` -- state (acceleration, jerk), its
-    covariance, samples seen, 1.0 once the covariance has reached its fixed point (then the
-    stored gains ``K0, K1`` are used), for the random-walk model (``model=0``, ``j`` unused)
-    and the constant-jerk model (``model=1``).
+Kalman filter ``st_kf`` ``(k, 11)``:
+    ``[a, j, P00, P01, P11, count, steady, K0, K1, Kinf0, Kinf1]`` -- state (acceleration,
+    jerk), its covariance, samples seen, 1.0 once steady (then the stored gains ``K0, K1``
+    are used), and the steady-state gain of the discrete Riccati equation. The filter turns
+    steady when its gain comes within ``KF_STEADY_RTOL`` of ``Kinf`` (it then uses ``Kinf``)
+    or when its covariance stops changing bit for bit (``Kinf`` unknown: zeros). Random-walk
+    model ``model=0`` (``j`` unused), constant-jerk model ``model=1``.
 Integrator ``st_int`` ``(k, 5)``:
     ``[S, S_even, f1, f2, count]`` -- running integral, its value at the last even node,
     the previous two samples of the integrand, samples seen.
@@ -24,6 +26,8 @@ from numba import njit
 
 RECT, TRAP, SIMPSON = 0, 1, 2
 RW, CJ = 0, 1
+#: Relative distance to the Riccati gain at which the Kalman filter becomes steady.
+KF_STEADY_RTOL = 1e-9
 NOFILTER = -1  # filter_drift on acceleration that is already filtered
 
 
@@ -64,9 +68,9 @@ def _kf_step(z, dt, model, q, r, st, j):
         k0 = p / (p + r)
         a = st[j, 0] + k0 * (z - st[j, 0])
         p_new = (1.0 - k0) * p
-        if p_new == st[j, 2]:
+        if p_new == st[j, 2] or abs(k0 - st[j, 9]) <= KF_STEADY_RTOL * st[j, 9]:
             st[j, 6] = 1.0
-            st[j, 7] = k0
+            st[j, 7] = k0 if st[j, 9] == 0.0 else st[j, 9]
         st[j, 0] = a
         st[j, 2] = p_new
         return a
@@ -81,10 +85,12 @@ def _kf_step(z, dt, model, q, r, st, j):
     n00 = (1.0 - k0) * p00
     n01 = (1.0 - k0) * p01
     n11 = p11 - k1 * p01
-    if n00 == st[j, 2] and n01 == st[j, 3] and n11 == st[j, 4]:
+    near = (abs(k0 - st[j, 9]) <= KF_STEADY_RTOL * abs(st[j, 9])
+            and abs(k1 - st[j, 10]) <= KF_STEADY_RTOL * abs(st[j, 10]) and st[j, 9] != 0.0)
+    if near or (n00 == st[j, 2] and n01 == st[j, 3] and n11 == st[j, 4]):
         st[j, 6] = 1.0
-        st[j, 7] = k0
-        st[j, 8] = k1
+        st[j, 7] = st[j, 9] if near else k0
+        st[j, 8] = st[j, 10] if near else k1
     st[j, 0] = a_pred + k0 * y
     st[j, 1] = st[j, 1] + k1 * y
     st[j, 2] = n00
@@ -138,10 +144,10 @@ def _kf_steady_all(st, k):
 
 
 @njit(cache=True)
-def kf_smooth(z, dt, model, q, r, out):
-    """Offline Rauch-Tung-Striebel smoother of the same models (whole record at once)."""
+def kf_smooth(z, dt, model, q, r, st, out):
+    """Offline Rauch-Tung-Striebel smoother of the same models (whole record at once);
+    ``st`` a fresh filter state (with its ``Kinf``)."""
     n, k = z.shape
-    st = np.zeros((k, 9))
     xf = np.empty((n, 2))
     pf = np.empty((n, 3))
     for j in range(k):
@@ -265,7 +271,7 @@ def drift(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, v_out, x_out):
     """Velocity and position of ``a`` ``(n, k)`` with per-step gains ``d_v``, ``d_p`` ``(k,)``
     (:func:`filter_drift` without the filter)."""
     k = a.shape[1]
-    dummy = np.zeros((k, 9))
+    dummy = np.zeros((k, 11))
     filter_drift(a, dt, NOFILTER, dummy[:, 0], dummy[:, 0], dummy, rule, d_v, d_p, st_ia, st_iv,
                  st_vx, np.empty((0, k)), v_out, x_out)
 
