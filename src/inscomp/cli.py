@@ -131,12 +131,13 @@ def _input_options(fn):
     return wrapper
 
 
-def _read(path: Path, inp: dict, quiet: bool):
-    """Read and validate an IMU table with the common input options; notes go to stderr."""
+def _read(path: Path, inp: dict, quiet: bool, **gyro):
+    """Read and validate an IMU table with the common input options (and ``gyro_cols``,
+    ``gyro_unit`` where a command has them); notes go to stderr."""
     from .io import load_imu
 
     names = [c.strip() for c in inp["columns"].split(",")] if inp["columns"] else None
-    val = load_imu(path, time_col=inp["time_col"], accel_cols=inp["accel_cols"],
+    val = load_imu(path, **gyro, time_col=inp["time_col"], accel_cols=inp["accel_cols"],
                    accel_unit=inp["accel_unit"], time_unit=inp["time_unit"], names=names,
                    profile=inp["profile"], on_gap=inp["on_gap"], on_jitter=inp["on_jitter"],
                    on_unsorted=inp["on_unsorted"], on_duplicate=inp["on_duplicate"],
@@ -368,6 +369,115 @@ def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder fo
     for method, m in metrics["methods"].items():
         worst = max(a["max_abs_m"] for a in m["position_error"].values())
         typer.echo(f"  {method:<16} max position error {worst:.4f} m")
+
+
+# ---- allan -------------------------------------------------------------------------------
+@app.command()
+@_input_options
+def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest (an hour or more)."),
+          gyro_cols: Optional[str] = typer.Option(None, "--gyro-cols",
+                                                  help="Three angular-rate columns X,Y,Z."),
+          gyro_unit: str = typer.Option("rad/s", "--gyro-unit", help="rad/s, deg/s or mdeg/s."),
+          as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
+          profile_out: Optional[Path] = typer.Option(
+              None, "--profile-out", help="Write a sensor profile TOML: the measured noise terms "
+                                          "over the --profile given as template (range, ADC and "
+                                          "the terms a rest record cannot show come from it)."),
+          report: Optional[Path] = typer.Option(None, "--report", help="Folder for an HTML report."),
+          quiet: bool = Quiet, inp: dict = None):
+    """Allan deviation of a record at rest: noise density, bias instability, rate random walk."""
+    import numpy as np
+
+    from .allan import allan as _allan, profile_values
+
+    if profile_out is not None:
+        _check_out(profile_out)
+        if inp["profile"] is None:
+            from .errors import ConfigError
+
+            raise ConfigError("--profile-out needs --profile NAME|FILE as the template (range, ADC "
+                              "bits, scale factor and the terms a record at rest cannot show)")
+    gcols = [c.strip() for c in gyro_cols.split(",")] if gyro_cols else None
+    if gcols is not None and len(gcols) != 3:
+        from .errors import ConfigError
+
+        raise ConfigError(f"Expected --gyro-cols with 3 names X,Y,Z, got {gyro_cols!r}")
+    val = _read(file, inp, quiet or as_json, gyro_cols=gcols, gyro_unit=gyro_unit)
+    rec = val.record
+    chans = [rec.f_b] + ([rec.omega_ib_b] if rec.omega_ib_b is not None else [])
+    names = [f"a{a}" for a in rec.axes] + (["gx", "gy", "gz"] if rec.omega_ib_b is not None else [])
+    kinds = ["accel"] * len(rec.axes) + (["gyro"] * 3 if rec.omega_ib_b is not None else [])
+    results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
+    if as_json:
+        typer.echo(json.dumps({"fs_hz": 1.0 / val.dt, "duration_s": float(rec.time[-1] - rec.time[0]),
+                               "channels": [r.as_dict() for r in results]}))
+    else:
+        for r in results:
+            if r.kind == "accel":
+                typer.echo(f"{r.name}: N = {r.noise_density / 9.80665e-6:8.1f} ug/sqrt(Hz) "
+                           f"({r.noise_density * 60:.4f} m/s/sqrt(h)), B = "
+                           f"{r.bias_instability / 9.80665e-3:.4f} mg at {r.tau_min_s:g} s, "
+                           f"K = {r.rate_random_walk:.3g} m/s^3/sqrt(Hz)")
+            else:
+                typer.echo(f"{r.name}: N = {np.rad2deg(r.noise_density) * 60:8.3f} deg/sqrt(h), "
+                           f"B = {np.rad2deg(r.bias_instability) * 3600:.2f} deg/h at "
+                           f"{r.tau_min_s:g} s, K = {r.rate_random_walk:.3g} rad/s^2/sqrt(Hz)")
+    if profile_out is not None:
+        _write_profile(profile_out, inp["profile"], profile_values(results), str(file))
+    if report is not None:
+        from .report import Report, figure
+
+        rep = Report(f"inscomp allan — {file}")
+        fig, ax = figure(1, 2, width_in=11, height_in=4.2, sharex=False)
+        for r in results:
+            axis = ax[0, 0] if r.kind == "accel" else ax[0, 1]
+            axis.loglog(r.taus_s, r.adev, marker=".", label=r.name)
+        ax[0, 0].set_ylabel("Allan deviation [m/s²]")
+        ax[0, 1].set_ylabel("Allan deviation [rad/s]")
+        for a in ax[0]:
+            a.set_xlabel("averaging time τ [s]")
+            a.grid(True, which="both", alpha=0.3)
+            a.legend(fontsize=8)
+        rep.add_figure("allan", fig, "Overlapping Allan deviation per channel")
+        rep.add_table("Noise terms (SI)", ["channel", "N [unit/√Hz]", "B [unit]", "τ at B [s]",
+                                           "K [unit·√Hz]"],
+                      [[r.name, r.noise_density, r.bias_instability, r.tau_min_s, r.rate_random_walk]
+                       for r in results])
+        rep.add_settings({"source": str(file), "fs_hz": 1.0 / val.dt, "n": rec.n})
+        rep.write(report)
+
+
+def _write_profile(path: Path, template: str, measured: dict, source: str) -> None:
+    """The template profile's TOML with the measured noise terms in place of its own."""
+    import tomllib
+    from importlib import resources
+
+    from .io import atomic_path
+    from .sensors import PROFILES, load_profile
+
+    load_profile(template)   # validates the name or file
+    text = (resources.files("inscomp").joinpath("data").joinpath("sensors").joinpath(f"{template}.toml")
+            .read_text() if template in PROFILES else Path(template).read_text())
+    base = tomllib.loads(text)
+    replaced = {"accel": ("noise_density", "bias_instability", "bias_random_walk"),
+                "gyro": ("noise_density", "arw", "bias_instability", "bias_random_walk")}
+    lines = [f"# Sensor profile: the noise terms measured by inscomp allan on {source},",
+             f"# everything else from the template profile '{template}'.",
+             f"name = {json.dumps(str(base.get('name', template)) + '-measured')}",
+             f"description = {json.dumps('measured from ' + Path(source).name + ' over ' + template)}"]
+    for kind in ("accel", "gyro"):
+        if kind not in base:
+            continue
+        lines.append(f"\n[{kind}]")
+        for key, val in base[kind].items():
+            if any(key.startswith(p) for p in replaced[kind]) and kind in measured:
+                continue
+            lines.append(f"{key} = {json.dumps(val)}")
+        for key, val in measured.get(kind, {}).items():
+            lines.append(f"{key} = {json.dumps(val)}")
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    load_profile(path)       # what was written loads
 
 
 def _register_optional():
