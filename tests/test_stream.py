@@ -283,3 +283,37 @@ def test_ctrl_c_prints_a_summary_and_keeps_the_output(files, tmp_path):
     assert "inscomp stream: interrupted; 1000 samples" in err
     assert "x: v =" in err
     assert len(pd.read_csv(out)) == 1000
+
+
+def test_raw_counts_without_time_like_the_thesis_uart(tmp_path):
+    """ADC counts of a CXL10LP3 on a 10-bit ADC, no time column, 100 Hz: same numbers as
+    batch processing of the same counts with their times."""
+    from inscomp.sensors import load_profile
+
+    lsb = load_profile("cxl10lp3").accel.lsb[0]
+    rng = np.random.default_rng(5)
+    n = 1500
+    t = np.arange(n) / 100.0
+    a = np.stack([0.47 * np.sin(2 * np.pi * 0.2 * t), 0.1 + 0 * t, 0.2 + 0 * t], axis=1)
+    counts = np.round((a + 0.05 * rng.normal(size=(n, 3))) / lsb + 512).astype(int)
+    uart = tmp_path / "uart.txt"
+    uart.write_text("".join(f"{c[0]},{c[1]},{c[2]}\n" for c in counts))   # no header either
+    timed = tmp_path / "timed.csv"
+    timed.write_text("time,ax,ay,az\n" + "".join(f"{float(ti)!r},{c[0]},{c[1]},{c[2]}\n"
+                                                 for ti, c in zip(t, counts)))
+    out = tmp_path / "s.csv"
+    r = _cli("stream", "--input", uart, "--columns", "ax,ay,az", "--rate-hz", 100,
+             "--accel-unit", "counts", "--profile", "cxl10lp3", "--method", "none", "--out", out)
+    assert r.returncode == 0, r.stderr
+    r = _cli("process", timed, "--accel-unit", "counts", "--profile", "cxl10lp3", "--method",
+             "none", "--online", "--out", tmp_path / "b.csv")
+    assert r.returncode == 0, r.stderr
+    s, b = pd.read_csv(out), pd.read_csv(tmp_path / "b.csv")
+    np.testing.assert_allclose(s.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
+
+
+def test_counts_without_a_profile_is_bad_usage(tmp_path):
+    src = tmp_path / "u.txt"
+    src.write_text("ax\n512\n513\n")
+    r = _cli("stream", "--input", src, "--rate-hz", 100, "--accel-unit", "counts", "--method", "none")
+    assert r.returncode == 2 and "needs a sensor profile" in r.stderr

@@ -41,9 +41,16 @@ def register(app: typer.Typer) -> None:
         time_col: str = typer.Option("time", "--time-col", help="Name of the time column."),
         accel_cols: Optional[List[str]] = typer.Option(None, "--accel-cols",
                                                        help="Acceleration columns as for process."),
-        accel_unit: str = typer.Option("m/s2", "--accel-unit", help="m/s2, g or mg."),
+        accel_unit: str = typer.Option("m/s2", "--accel-unit", help="m/s2, g, mg or counts "
+                                                                    "(with --profile)."),
         time_unit: str = typer.Option("s", "--time-unit", help="s, ms, us or ns."),
         on_gap: str = typer.Option("error", "--on-gap", help="error or interpolate."),
+        rate_hz: Optional[float] = typer.Option(None, "--rate-hz",
+                                                help="Sample rate of lines without a time column "
+                                                     "(times are then i / rate, from 0 s)."),
+        profile: Optional[str] = typer.Option(None, "--profile",
+                                              help="Sensor profile for --accel-unit counts (raw ADC "
+                                                   "readings, e.g. cxl10lp3 for the thesis's rig)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary."),
     ):
         """Process an unbounded stream of samples on-line; same numbers as batch --online.
@@ -69,7 +76,8 @@ def register(app: typer.Typer) -> None:
         cfg = StreamConfig(method=method, columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
                            time_col=time_col, accel_cols=tuple(accel_cols) if accel_cols else None,
                            accel_unit=accel_unit, time_unit=time_unit, delimiter=delimiter,
-                           on_gap=on_gap, state_every_s=state_every_s)
+                           on_gap=on_gap, state_every_s=state_every_s, rate_hz=rate_hz,
+                           profile=profile)
         opts = ProcessOptions(rule=rule, f0_hz=f0_hz)
         online = OnlineOptions(window_s=window_s, min_window_s=min(20.0, window_s))
         source = open_source(input, baud)

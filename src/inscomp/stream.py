@@ -50,10 +50,18 @@ class StreamConfig:
     max_gap_factor: float = 1.5
     jitter_rtol: float = 0.25
     state_every_s: float = 10.0
+    rate_hz: float | None = None
+    profile: str | None = None
 
     def __post_init__(self):
-        if self.accel_unit not in ACCEL_UNITS:
-            raise ConfigError(f"Expected accel_unit in {sorted(ACCEL_UNITS)}, got {self.accel_unit!r}")
+        if self.accel_unit not in ACCEL_UNITS and self.accel_unit != "counts":
+            raise ConfigError(f"Expected accel_unit in {sorted(ACCEL_UNITS) + ['counts']}, got "
+                              f"{self.accel_unit!r}")
+        if self.accel_unit == "counts" and self.profile is None:
+            raise ConfigError("accel_unit 'counts' needs a sensor profile (--profile) to convert "
+                              "the raw readings")
+        if self.rate_hz is not None and not self.rate_hz > 0:
+            raise ConfigError(f"Expected rate_hz > 0, got {self.rate_hz}")
         if self.time_unit not in TIME_UNITS:
             raise ConfigError(f"Expected time_unit in {sorted(TIME_UNITS)}, got {self.time_unit!r}")
         if self.on_gap not in ("error", "interpolate"):
@@ -98,10 +106,12 @@ class _Source:
     processed as its lines arrive.
     """
 
-    def __init__(self, fd: int | None = None, serial=None, close_fd: bool = False):
+    def __init__(self, fd: int | None = None, serial=None, close_fd: bool = False,
+                 replay: bool = False):
         self.fd = fd
         self.serial = serial
         self.close_fd = close_fd
+        self.replay = replay          # a regular file: read again from the start on resume
         self._rest = b""
 
     def lines(self):
@@ -150,7 +160,8 @@ def open_source(spec: str, baud: int = 115200) -> _Source:
         except (serial.SerialException, OSError) as exc:
             raise InputError(f"{spec}: cannot open the serial port: {exc}") from None
     try:
-        return _Source(fd=os.open(spec, os.O_RDONLY), close_fd=True)
+        return _Source(fd=os.open(spec, os.O_RDONLY), close_fd=True,
+                       replay=stat.S_ISREG(os.stat(spec).st_mode))
     except OSError as exc:
         raise InputError(f"{spec}: cannot read: {exc}") from None
 
@@ -162,6 +173,12 @@ class _Parser:
         self.cfg = cfg
         self.names: list | None = list(cfg.columns) if cfg.columns else None
         self.line_no = 0
+        self.count = 0           # samples parsed (the clock of a stream without a time column)
+        self.spec = None
+        if cfg.accel_unit == "counts":
+            from .sensors import load_profile
+
+            self.spec = load_profile(cfg.profile).accel
         self._setup()
 
     def _setup(self):
@@ -169,15 +186,15 @@ class _Parser:
             return
         names = self.names
         cfg = self.cfg
-        if cfg.time_col not in names:
-            raise InputError(f"expected time column '{cfg.time_col}' (or --time-col), got columns "
-                             f"{names}", column=cfg.time_col)
+        if cfg.rate_hz is None and cfg.time_col not in names:
+            raise InputError(f"expected time column '{cfg.time_col}' (or --time-col, or --rate-hz "
+                             f"for lines without time), got columns {names}", column=cfg.time_col)
         self.mapping = parse_accel_cols(list(cfg.accel_cols) if cfg.accel_cols else None, names)
         for axis, name in self.mapping.items():
             if name not in names:
                 raise InputError(f"expected acceleration column '{name}' for axis {axis}, got "
                                  f"columns {names}", column=name)
-        self.i_time = names.index(cfg.time_col)
+        self.i_time = None if cfg.rate_hz is not None else names.index(cfg.time_col)
         self.i_acc = [names.index(c) for c in self.mapping.values()]
         self.axes = tuple(self.mapping)
         self.acc_names = list(self.mapping.values())
@@ -194,8 +211,14 @@ class _Parser:
         if not rows:
             return [], np.zeros(0), np.zeros((0, 1)), error
         arr = np.asarray(rows)
-        return (t_txt, arr[:, 0] * TIME_UNITS[self.cfg.time_unit],
-                arr[:, 1:] * ACCEL_UNITS[self.cfg.accel_unit], error)
+        if self.spec is not None:
+            from .adc import counts_to_si
+
+            f = counts_to_si(arr[:, 1:], self.spec, axes=self.axes)
+        else:
+            f = arr[:, 1:] * ACCEL_UNITS[self.cfg.accel_unit]
+        t = arr[:, 0] if self.cfg.rate_hz is not None else arr[:, 0] * TIME_UNITS[self.cfg.time_unit]
+        return t_txt, t, f, error
 
     def _parse(self, lines, t_txt, rows):
         cfg = self.cfg
@@ -216,7 +239,13 @@ class _Parser:
                                  f"({cfg.delimiter.join(self.names)}), got {len(fields)}",
                                  row=self.line_no)
             vals = []
-            for i, name in zip([self.i_time] + self.i_acc, [cfg.time_col] + self.acc_names):
+            if self.i_time is None:        # no time column: the sample clock of --rate-hz
+                t = self.count / cfg.rate_hz
+                vals.append(t)
+                t_txt.append((repr(t), self.line_no))
+            idx = self.i_acc if self.i_time is None else [self.i_time] + self.i_acc
+            col = self.acc_names if self.i_time is None else [cfg.time_col] + self.acc_names
+            for i, name in zip(idx, col):
                 try:
                     v = float(fields[i])
                 except ValueError:
@@ -226,7 +255,9 @@ class _Parser:
                     raise InputError(f"column '{name}': expected a finite number, got {fields[i]} "
                                      f"at line {self.line_no}", column=name, row=self.line_no)
                 vals.append(v)
-            t_txt.append((fields[self.i_time], self.line_no))
+            if self.i_time is not None:
+                t_txt.append((fields[self.i_time], self.line_no))
+            self.count += 1
             rows.append(vals)
 
 
@@ -245,8 +276,9 @@ def _fmt_rows(t_txt, v, x) -> str:
 class _Runner:
     """The state of one ``run_stream`` call."""
 
-    def __init__(self, cfg, out, out_path, calibration, options, online):
+    def __init__(self, cfg, out, out_path, calibration, options, online, replay=True):
         self.cfg = cfg
+        self.replay = replay          # the source starts again from its beginning on resume
         self.out = out
         self.out_path = out_path
         self.state_path = None if out_path is None else out_path.with_name(out_path.name + ".state")
@@ -335,7 +367,7 @@ class _Runner:
             "out_bytes": os.path.getsize(self.out_path), "pending": self.pending,
             "last_t": self.last_t, "last_f": None if self.last_f is None else list(map(float, self.last_f)),
             "first_t": s.first_time, "samples": s.samples, "filled": s.filled,
-            "names": self.parser.names})
+            "names": self.parser.names, "count": self.parser.count})
 
     def restore(self) -> float:
         """Continue from the saved state; returns the last time processed [s]."""
@@ -356,6 +388,9 @@ class _Runner:
                                                           float(extra["first_t"]), self.last_t)
         self.parser.names = extra["names"]
         self.parser._setup()
+        if not self.replay:
+            # a live source goes on from where it was: its sample clock too
+            self.parser.count = int(extra["count"])
         return self.last_t
 
 
@@ -391,7 +426,7 @@ def run_stream(source: _Source, cfg: StreamConfig, *, out_path: Path | None,
         out = open(out_path, mode, encoding="utf-8", newline="")
     else:
         out = out_fh
-    run = _Runner(cfg, out, out_path, calibration, options, online)
+    run = _Runner(cfg, out, out_path, calibration, options, online, replay=source.replay)
     skip_until = run.restore() if resume else None
     head: list = []
     why = {"stop": None}
