@@ -225,14 +225,19 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
 @_input_options
 def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
              as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
-             band: Optional[str] = typer.Option(None, "--band", help="F_MIN:F_MAX searched [Hz]."),
+             band: Optional[str] = typer.Option(None, "--band",
+                                                help="F_MIN:F_MAX searched [Hz] (default: two cycles "
+                                                     "of the record up to 2 Hz, the wave band)."),
              quiet: bool = Quiet, inp: dict = None):
     """Dominant frequency and period by FFT (the thesis's figure 15)."""
     from .spectrum import dominant_frequency
 
     val = _read(file, inp, quiet or as_json)
     rec = val.record
-    lo, hi = _parse_band(band) if band else (None, None)
+    from .spectrum import DEFAULT_F_MAX_HZ
+
+    # the band process --method periodic* searches, unless told
+    lo, hi = _parse_band(band) if band else (None, min(DEFAULT_F_MAX_HZ, 0.5 / val.dt))
     spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
     d = spec.as_dict()
     d["axes"] = list(rec.axes)

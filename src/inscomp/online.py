@@ -44,7 +44,7 @@ from .harmonic import HarmonicState, harmonic_periodic, model_for
 from .integrate import rule_code
 from .kalman import MODELS, KalmanModel, new_state, noise_variance_moving
 from .pipeline import METHODS, ProcessOptions
-from .spectrum import dominant_frequency
+from .spectrum import DEFAULT_F_MAX_HZ, dominant_frequency
 from ._kernels import accel as _k
 
 __all__ = ["OnlineOptions", "FrequencyTracker", "OnlineProcessor", "process_online"]
@@ -70,7 +70,7 @@ class OnlineOptions:
         Two consecutive estimates within this relative difference lock the frequency.
     band_hz : (float, float), optional
         Band searched [Hz]; default two cycles over the current window up to
-        ``min(5 Hz, Nyquist)``.
+        ``min(DEFAULT_F_MAX_HZ, Nyquist)`` (see :mod:`inscomp.spectrum`).
     warmup_s : float
         Without a calibration: samples [s] used to estimate the noise before processing.
     """
@@ -134,7 +134,7 @@ class FrequencyTracker:
         """Estimate from the window; returns ``"lock"``, ``"relock"`` or ``""``."""
         w = self.window()
         lo, hi = self.opts.band_hz if self.opts.band_hz is not None else (
-            2.0 / (w.shape[0] * self.dt), min(5.0, 0.5 / self.dt))
+            2.0 / (w.shape[0] * self.dt), min(DEFAULT_F_MAX_HZ, 0.5 / self.dt))
         try:
             f = dominant_frequency(w, 1.0 / self.dt, f_min=lo, f_max=hi).f0_hz
         except ValueError:

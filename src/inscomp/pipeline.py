@@ -35,7 +35,7 @@ from .harmonic import model_for, harmonic_periodic
 from .integrate import rule_code
 from .kalman import MODELS, KalmanModel, kalman_filter, new_state, noise_variance_moving, tune_q
 from .record import ImuRecord
-from .spectrum import Spectrum, dominant_frequency
+from .spectrum import DEFAULT_F_MAX_HZ, Spectrum, dominant_frequency
 from ._kernels import accel as _k
 
 __all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process"]
@@ -59,7 +59,8 @@ class ProcessOptions:
         Dominant frequency [Hz] for the periodic methods; default: found by FFT.
     band_hz : (float, float), optional
         Band searched for the dominant frequency [Hz]; default two cycles over the record
-        up to ``min(5 Hz, Nyquist)``.
+        up to ``min(DEFAULT_F_MAX_HZ, Nyquist)`` (2 Hz: the wave band, see
+        :data:`inscomp.spectrum.DEFAULT_F_MAX_HZ`).
     gains : ThesisGains, optional
         Thesis law gains; default Table 2.
     harmonics : int
@@ -149,7 +150,7 @@ def _f0(a: np.ndarray, dt: float, opts: ProcessOptions) -> tuple[float, Spectrum
     if opts.f0_hz is not None:
         return float(opts.f0_hz), None
     fs = 1.0 / dt
-    lo, hi = (None, min(5.0, 0.5 * fs)) if opts.band_hz is None else opts.band_hz
+    lo, hi = (None, min(DEFAULT_F_MAX_HZ, 0.5 * fs)) if opts.band_hz is None else opts.band_hz
     spec = dominant_frequency(a, fs, f_min=lo, f_max=hi)
     return spec.f0_hz, spec
 

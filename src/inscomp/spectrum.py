@@ -29,9 +29,17 @@ import numpy as np
 
 from .errors import ConfigError, InputError
 
-__all__ = ["Spectrum", "amplitude_spectrum", "dominant_frequency"]
+__all__ = ["Spectrum", "amplitude_spectrum", "dominant_frequency", "DEFAULT_F_MAX_HZ"]
 
 _POLISH_MAX = 1 << 17
+
+#: Upper edge [Hz] of the band in which the periodic methods look for the dominant frequency
+#: unless told otherwise: the band of the periodic disturbances the thesis has in mind --
+#: waves and swell (0.05-0.5 Hz at sea, up to about 1.6 Hz in model-scale flumes), tides,
+#: day and night. Acceleration spectra weight high frequencies by omega^2, so a machine's
+#: vibration above it would otherwise win although it moves nothing; give a band to look
+#: elsewhere.
+DEFAULT_F_MAX_HZ = 2.0
 
 
 @dataclass(frozen=True)
