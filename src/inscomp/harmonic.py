@@ -39,8 +39,10 @@ from ._kernels import accel as _k
 
 __all__ = ["HarmonicModel", "HarmonicState", "model_for", "harmonic_periodic"]
 
-#: Relative distance to the Riccati gain at which the filter switches to it.
-_STEADY_TOL = 1e-9
+#: Relative distance to the Riccati gain at which the filter switches to it. The switch moves
+#: the gain by at most this fraction, far below what the estimates could show, and saves the
+#: slow tail of the convergence (set by the bias bandwidth: some 80 000 samples at 1e-9).
+_STEADY_TOL = 1e-6
 
 
 @dataclass(frozen=True, kw_only=True)
