@@ -53,7 +53,8 @@ from .errors import ConfigError
 from .integrate import rule_code
 from ._kernels import accel as _k
 
-__all__ = ["TABLE2", "ThesisGains", "DriftState", "ThesisLawState", "constant", "thesis_periodic"]
+__all__ = ["TABLE2", "ThesisGains", "DriftState", "ThesisLawState", "constant", "thesis_periodic",
+           "run_law"]
 
 #: Thesis Table 2: per axis, (alpha_v, alpha_p, beta_v, beta_p).
 TABLE2 = {"x": (0.5, 0.5, 6.0, 2.0), "y": (0.5, 0.1, 5.0, 1.0), "z": (0.5, 0.1, 5.0, 4.0)}
@@ -113,9 +114,8 @@ class ThesisLawState(DriftState):
 
     law: np.ndarray = field(default=None)
     ring: np.ndarray = field(default=None)
-    dq: np.ndarray = field(default=None)
-    dqv: np.ndarray = field(default=None)
-    ht: np.ndarray = field(default=None)
+    suf: np.ndarray = field(default=None)
+    pre: np.ndarray = field(default=None)
 
     @classmethod
     def after(cls, drift: DriftState, period: int) -> "ThesisLawState":
@@ -129,10 +129,8 @@ class ThesisLawState(DriftState):
 
     @classmethod
     def new(cls, k: int, period: int) -> "ThesisLawState":
-        cap = 1 << int(np.ceil(np.log2(period)))
         return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), np.zeros((k, 3)),
-                   np.zeros((k, 2, period)), np.zeros((k, 4, cap), dtype=np.int64),
-                   np.zeros((k, 4, cap)), np.zeros((k, 4, 2), dtype=np.int64))
+                   np.zeros((k, 2, period)), np.zeros((k, 4, period)), np.zeros((k, 4)))
 
 
 def _as2d(a):
@@ -221,9 +219,26 @@ def thesis_periodic(a: np.ndarray, dt: float, period: int, gains: ThesisGains, *
     st = ThesisLawState.new(k, period) if state is None else state
     if st.ring.shape[2] != period:
         raise ConfigError(f"Expected a state for period {period}, got {st.ring.shape[2]}")
-    av, bv, ap, bp = gains.arrays()
     v = np.empty_like(a2)
     x = np.empty_like(a2)
-    _k.thesis_law(a2, float(dt), rule_code(rule), period, dv, dp, av, bv, ap, bp,
-                  st.int_a, st.int_v, st.vx, st.law, st.ring, st.dq, st.dqv, st.ht, v, x)
+    run_law(a2, float(dt), None, None, rule, period, gains, dv, dp, st, v, x)
     return (v[:, 0], x[:, 0], st) if one else (v, x, st)
+
+
+def run_law(z, dt, kalman, kf_state, rule, period, gains, d_v, d_p, st, v, x) -> None:
+    """The law's kernel on ``z`` ``(n, k)``: measured acceleration filtered on the way by
+    ``kalman`` (a :class:`~inscomp.kalman.KalmanModel` with state ``kf_state``), or already
+    filtered acceleration when ``kalman`` is None. Writes ``v``, ``x``; updates the states."""
+    from .kalman import MODELS
+
+    k = z.shape[1]
+    if kalman is None:
+        model, q, r, kf_state = _k.NOFILTER, np.zeros(k), np.zeros(k), np.zeros((k, 11))
+    else:
+        model = MODELS[kalman.model]
+        q, r = kalman.arrays(k)
+    av, bv, ap, bp = gains.arrays()
+    _k.thesis_law(z, dt, model, q, r, kf_state, rule_code(rule), int(period),
+                  np.ascontiguousarray(d_v, dtype=np.float64),
+                  np.ascontiguousarray(d_p, dtype=np.float64), av, bv, ap, bp, st.int_a, st.int_v,
+                  st.vx, st.law, st.ring, st.suf, st.pre, v, x)

@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .calibration import Calibration, default_kalman
-from .compensate import DriftState, ThesisGains, ThesisLawState
+from .compensate import DriftState, ThesisGains, ThesisLawState, run_law
 from .errors import ConfigError
 from .harmonic import HarmonicState, harmonic_periodic, model_for
 from .integrate import rule_code
@@ -331,14 +331,10 @@ class OnlineProcessor:
                             self.drift.int_v, self.drift.vx, np.empty((0, self.k)), v, x)
             return
         if self.method == "periodic-thesis":
-            a = np.empty_like(f)
-            _k.kf_filter(f, self.dt, MODELS[self.kf.model], q, r, self.kf_state, a)
             gains = self.opts.gains if self.opts.gains is not None else ThesisGains.table2(self.axes)
-            av, bv, ap, bp = gains.arrays()
             st = self.law
-            _k.thesis_law(a, self.dt, self.code, self.period, np.ascontiguousarray(self.d_v),
-                          np.ascontiguousarray(self.d_p), av, bv, ap, bp, st.int_a, st.int_v,
-                          st.vx, st.law, st.ring, st.dq, st.dqv, st.ht, v, x)
+            run_law(f, self.dt, self.kf, self.kf_state, self.opts.rule, self.period, gains,
+                    self.d_v, self.d_p, st, v, x)
             # keep the drift state in step, for a later relock
             self.drift.int_a[:], self.drift.int_v[:], self.drift.vx[:] = st.int_a, st.int_v, st.vx
             return

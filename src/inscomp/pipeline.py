@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .calibration import Calibration, default_kalman
-from .compensate import DriftState, ThesisGains, thesis_periodic
+from .compensate import DriftState, ThesisGains, ThesisLawState, run_law
 from .errors import ConfigError
 from .harmonic import model_for, harmonic_periodic
 from .integrate import rule_code
@@ -233,14 +233,17 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
                         st.int_a, st.int_v, st.vx, a_out, v, x)
         return ProcessResult(method, record.axes, dt, v, x,
                              a_out if opts.keep_filtered else None, None, settings)
-    # periodic-thesis
-    a_f, _ = kalman_filter(z, dt, params)
-    f0, spec = _f0(a_f, dt, opts)
+    # periodic-thesis: the FFT of the measured acceleration (the denoising filter leaves the
+    # band searched untouched), then the filter and the law in one pass
+    f0, spec = _f0(z, dt, opts)
     period = int(round(1.0 / (f0 * dt)))
     gains = opts.gains if opts.gains is not None else ThesisGains.table2(record.axes)
     settings["f0_hz"] = f0
     settings["period_samples"] = period
     settings["gains"] = asdict(gains)
-    v, x, _ = thesis_periodic(a_f, dt, period, gains, d_v=d_v, d_p=d_p, rule=opts.rule)
-    return ProcessResult(method, record.axes, dt, v, x, a_f if opts.keep_filtered else None,
-                         spec, settings)
+    v = np.empty_like(z)
+    x = np.empty_like(z)
+    run_law(z, dt, params, new_state(k, params, dt), opts.rule, period, gains, d_v, d_p,
+            ThesisLawState.new(k, period), v, x)
+    a_f = kalman_filter(z, dt, params)[0] if opts.keep_filtered else None
+    return ProcessResult(method, record.axes, dt, v, x, a_f, spec, settings)

@@ -381,33 +381,6 @@ def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, 
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
-def _dq_push(idx, val, ht, which, L, i, x, is_max):
-    """Monotonic deque for the sliding max (or min) of the last ``L`` values.
-
-    ``idx``/``val`` ``(4, cap)`` hold sample indices and values, ``cap`` a power of two
-    >= L (positions wrap with a mask); ``ht[which]`` = head, tail counters. Returns the
-    max (min) of the window ending at sample ``i`` after pushing ``x``.
-    """
-    mask = idx.shape[1] - 1
-    head = ht[which, 0]
-    tail = ht[which, 1]
-    while tail > head and idx[which, head & mask] <= i - L:
-        head += 1
-    if is_max:
-        while tail > head and val[which, (tail - 1) & mask] <= x:
-            tail -= 1
-    else:
-        while tail > head and val[which, (tail - 1) & mask] >= x:
-            tail -= 1
-    idx[which, tail & mask] = i
-    val[which, tail & mask] = x
-    tail += 1
-    ht[which, 0] = head
-    ht[which, 1] = tail
-    return val[which, head & mask]
-
-
-@njit(cache=True, inline="always")
 def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
     """Eq. 11 (13): integrate ``f`` over the step from the compensated ``prev``, add the
     constant gain of eq. 12 (14); the first two samples initialise the integrator ``st``."""
@@ -420,59 +393,208 @@ def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
     return prev + inc + gain
 
 
+@njit(cache=True)
+def _block_suffixes(table, suf, row):
+    """Suffix maxima (``suf[row]``) and minima (``suf[row + 1]``) of a complete table."""
+    L = table.shape[0]
+    hi = table[L - 1]
+    lo = hi
+    suf[row, L - 1] = hi
+    suf[row + 1, L - 1] = lo
+    for s in range(L - 2, -1, -1):
+        t = table[s]
+        if t > hi:
+            hi = t
+        if t < lo:
+            lo = t
+        suf[row, s] = hi
+        suf[row + 1, s] = lo
+
+
 @njit(cache=True, inline="always")
-def _law_step(bar, table, slot, m, L, qi, qv, hj, which, D, alpha, beta):
-    """Eq. 15 (16) at table sample ``m``: the periodic L data table, its peaks (deques
-    ``which`` and ``which + 1``), the per-period gain ``D`` and the compensated value."""
-    old = table[slot]
-    table[slot] = bar
-    top = _dq_push(qi, qv, hj, which, L, m, bar, True)
-    low = _dq_push(qi, qv, hj, which + 1, L, m, bar, False)
+def _law_step(bar, old, top, low, m, L, D, alpha, beta):
+    """Eq. 15 (16): the per-period gain from the table's peaks ``top``, ``low`` and the value
+    one period ago ``old``; returns ``(D, compensated value)`` (the law acts once ``m >= L``).
+    ``D`` is applied per sample as ``D / L``, computed as ``D * (1 / L)``: a division would
+    sit on the loop-carried dependency chain."""
     if m < L:
         return D, bar
     D = beta * 0.5 * (top + low) + alpha * (bar - old - D)
-    return D, bar - D / L
+    return D, bar - D * (1.0 / L)
 
 
 @njit(cache=True)
-def thesis_law(a, dt, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p,
-               st_ia, st_iv, st_vx, st_law, ring, dq, dqv, ht, v_out, x_out):
-    """Eq. 11-16 per sample with the periodic L data tables.
+def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p,
+               beta_p, st_ia, st_iv, st_vx, st_law, ring, suf, pre, v_out, x_out):
+    """Kalman filter and eq. 11-16 per sample with the periodic L data tables.
 
-    ``period`` L [samples]; ``st_law`` ``(k, 3)`` = ``[D_v, D_p, m]``: per-period gains and
-    the number of samples the tables have seen (the law starts when ``m >= L``; a law
-    started later than the integration, e.g. once a frequency has locked, has ``m = 0``);
-    ``ring`` ``(k, 2, L)`` tables of v-bar and x-bar; ``dq``/``dqv`` ``(k, 4, cap)`` int64
-    indices and float64 values of the monotonic deques (max v, min v, max x, min x), ``cap``
-    a power of two >= L, with ``ht`` ``(k, 4, 2)`` heads and tails.
+    ``model`` as for :func:`kf_filter` (``NOFILTER``: ``z`` is already filtered); ``period``
+    L [samples]; ``st_law`` ``(k, 3)`` = ``[D_v, D_p, m]``: per-period gains and the number of
+    samples the tables have seen (the law starts when ``m >= L``; a law started later than the
+    integration, e.g. once a frequency has locked, has ``m = 0``); ``ring`` ``(k, 2, L)``: the
+    tables of v-bar and x-bar, one block of ``L`` samples; ``suf`` ``(k, 4, L)``: suffix
+    maxima and minima of the last complete block (max v, min v, max x, min x); ``pre``
+    ``(k, 4)``: the running ones of the current block.
+
+    The peaks over the last ``L`` values are van Herk's sliding maximum made causal: when a
+    block is complete its suffix extremes are taken once; the running extremes of the current
+    block complete the window ``[m - L + 1, m]`` -- O(1) per sample, exactly the extremes of
+    the last ``L`` values. All axes advance together: a generic per-sample path until the
+    filter is steady and the integrators are past their first interval, then the same
+    formulas with the state in locals.
     """
-    n, k = a.shape
+    n, k = z.shape
     L = period
-    for j in range(k):
-        rj = ring[j]
-        qi = dq[j]
-        qv = dqv[j]
-        hj = ht[j]
-        av, bv, ap, bp = alpha_v[j], beta_v[j], alpha_p[j], beta_p[j]
-        Dv, Dp = st_law[j, 0], st_law[j, 1]
-        v, x = st_vx[j, 0], st_vx[j, 1]
-        c = int(st_vx[j, 2])
-        m = int(st_law[j, 2])
-        slot = m % L
-        for i in range(n):
-            vbar = _closed_loop_step(a[i, j], v, c, d_v0[j], dt, rule, st_ia, j)
-            Dv, v = _law_step(vbar, rj[0], slot, m, L, qi, qv, hj, 0, Dv, av, bv)     # eq. 15
-            xbar = _closed_loop_step(v, x, c, d_p0[j], dt, rule, st_iv, j)
-            Dp, x = _law_step(xbar, rj[1], slot, m, L, qi, qv, hj, 2, Dp, ap, bp)     # eq. 16
+    c = int(st_vx[0, 2])
+    m = int(st_law[0, 2])
+    slot = m % L
+    i = 0
+    # generic path
+    while i < n and not _steady_all(model, st_kf, st_ia, st_iv, k):
+        if slot == 0 and m > 0:
+            for j in range(k):
+                _block_suffixes(ring[j, 0], suf[j], 0)
+                _block_suffixes(ring[j, 1], suf[j], 2)
+        for j in range(k):
+            a = z[i, j] if model == NOFILTER else _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
+            vbar = _closed_loop_step(a, st_vx[j, 0], c, d_v0[j], dt, rule, st_ia, j)
+            st_law[j, 0], v = _thesis_peaks_and_law(vbar, ring[j, 0], suf[j], pre[j], 0, slot, m, L,
+                                                    st_law[j, 0], alpha_v[j], beta_v[j])
+            st_vx[j, 0] = v
+            xbar = _closed_loop_step(v, st_vx[j, 1], c, d_p0[j], dt, rule, st_iv, j)
+            st_law[j, 1], x = _thesis_peaks_and_law(xbar, ring[j, 1], suf[j], pre[j], 2, slot, m, L,
+                                                    st_law[j, 1], alpha_p[j], beta_p[j])
+            st_vx[j, 1] = x
             v_out[i, j] = v
             x_out[i, j] = x
-            c += 1
-            m += 1
-            slot += 1
-            if slot == L:
-                slot = 0
-        st_law[j, 0], st_law[j, 1], st_law[j, 2] = Dv, Dp, float(m)
-        st_vx[j, 0], st_vx[j, 1], st_vx[j, 2] = v, x, float(c)
+        c += 1
+        m += 1
+        slot = slot + 1 if slot + 1 < L else 0
+        i += 1
+    if i < n:
+        c, m, slot = _thesis_law_steady(z, i, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v,
+                                        beta_v, alpha_p, beta_p, st_ia, st_iv, st_vx, st_law,
+                                        ring, suf, pre, v_out, x_out, c, m, slot)
+    for j in range(k):
+        st_vx[j, 2] = float(c)
+        st_law[j, 2] = float(m)
+
+
+@njit(cache=True, inline="always")
+def _thesis_peaks_and_law(bar, table, sufj, prej, row, slot, m, L, D, alpha, beta):
+    """Table, running extremes and eq. 15/16 for one value (generic path)."""
+    if slot == 0:
+        prej[row] = bar
+        prej[row + 1] = bar
+    else:
+        prej[row] = max(prej[row], bar)
+        prej[row + 1] = min(prej[row + 1], bar)
+    old = table[slot]
+    table[slot] = bar
+    top = prej[row]
+    low = prej[row + 1]
+    if slot + 1 < L and m >= L:
+        top = max(top, sufj[row, slot + 1])
+        low = min(low, sufj[row + 1, slot + 1])
+    return _law_step(bar, old, top, low, m, L, D, alpha, beta)
+
+
+@njit(cache=True)
+def _thesis_law_steady(z, i0, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v, alpha_p,
+                       beta_p, st_ia, st_iv, st_vx, st_law, ring, suf, pre, v_out, x_out,
+                       c, m, slot):
+    """Steady form of :func:`thesis_law`: fixed filter gains, state in locals, axes
+    interleaved. Returns the counters ``(c, m, slot)``."""
+    n, k = z.shape
+    a = st_kf[:, 0].copy()
+    jr = st_kf[:, 1].copy()
+    g0 = st_kf[:, 7].copy()
+    g1 = st_kf[:, 8].copy()
+    c0 = 1.0 - g0
+    sa = st_ia[:, 0].copy()
+    sae = st_ia[:, 1].copy()
+    a1 = st_ia[:, 2].copy()
+    a2 = st_ia[:, 3].copy()
+    sv = st_iv[:, 0].copy()
+    sve = st_iv[:, 1].copy()
+    v1 = st_iv[:, 2].copy()
+    v2 = st_iv[:, 3].copy()
+    v = st_vx[:, 0].copy()
+    x = st_vx[:, 1].copy()
+    Dv = st_law[:, 0].copy()
+    Dp = st_law[:, 1].copy()
+    hv = pre[:, 0].copy()
+    lv = pre[:, 1].copy()
+    hx = pre[:, 2].copy()
+    lx = pre[:, 3].copy()
+    for i in range(i0, n):
+        even = c % 2 == 0
+        if slot == 0 and m > 0:
+            for j in range(k):
+                _block_suffixes(ring[j, 0], suf[j], 0)
+                _block_suffixes(ring[j, 1], suf[j], 2)
+        full = m >= L and slot + 1 < L
+        for j in range(k):
+            if model == NOFILTER:
+                aj = z[i, j]
+            elif model == RW:
+                aj = c0[j] * a[j] + g0[j] * z[i, j]
+            else:
+                ap = a[j] + dt * jr[j]
+                y = z[i, j] - ap
+                aj = ap + g0[j] * y
+                jr[j] = jr[j] + g1[j] * y
+            a[j] = aj
+            inc, sa[j], sae[j], a1[j], a2[j] = _int_scalar(aj, dt, rule, even, sa[j], sae[j],
+                                                           a1[j], a2[j])
+            vbar = v[j] + inc + d_v0[j]
+            if slot == 0:
+                hv[j] = vbar
+                lv[j] = vbar
+            else:
+                hv[j] = max(hv[j], vbar)
+                lv[j] = min(lv[j], vbar)
+            old = ring[j, 0, slot]
+            ring[j, 0, slot] = vbar
+            top = max(hv[j], suf[j, 0, slot + 1]) if full else hv[j]
+            low = min(lv[j], suf[j, 1, slot + 1]) if full else lv[j]
+            Dv[j], vj = _law_step(vbar, old, top, low, m, L, Dv[j], alpha_v[j], beta_v[j])
+            v[j] = vj
+            inc, sv[j], sve[j], v1[j], v2[j] = _int_scalar(vj, dt, rule, even, sv[j], sve[j],
+                                                           v1[j], v2[j])
+            xbar = x[j] + inc + d_p0[j]
+            if slot == 0:
+                hx[j] = xbar
+                lx[j] = xbar
+            else:
+                hx[j] = max(hx[j], xbar)
+                lx[j] = min(lx[j], xbar)
+            old = ring[j, 1, slot]
+            ring[j, 1, slot] = xbar
+            top = max(hx[j], suf[j, 2, slot + 1]) if full else hx[j]
+            low = min(lx[j], suf[j, 3, slot + 1]) if full else lx[j]
+            Dp[j], xj = _law_step(xbar, old, top, low, m, L, Dp[j], alpha_p[j], beta_p[j])
+            x[j] = xj
+            v_out[i, j] = vj
+            x_out[i, j] = xj
+        c += 1
+        m += 1
+        slot = slot + 1 if slot + 1 < L else 0
+    done = float(n - i0)
+    for j in range(k):
+        st_kf[j, 0] = a[j]
+        st_kf[j, 1] = jr[j]
+        st_kf[j, 5] += done
+        st_ia[j, 0], st_ia[j, 1], st_ia[j, 2], st_ia[j, 3] = sa[j], sae[j], a1[j], a2[j]
+        st_iv[j, 0], st_iv[j, 1], st_iv[j, 2], st_iv[j, 3] = sv[j], sve[j], v1[j], v2[j]
+        st_ia[j, 4] += done
+        st_iv[j, 4] += done
+        st_vx[j, 0] = v[j]
+        st_vx[j, 1] = x[j]
+        st_law[j, 0] = Dv[j]
+        st_law[j, 1] = Dp[j]
+        pre[j, 0], pre[j, 1], pre[j, 2], pre[j, 3] = hv[j], lv[j], hx[j], lx[j]
+    return c, m, slot
 
 
 # --------------------------------------------------------------------------------------------
