@@ -310,70 +310,70 @@ def _steady_all(model, st_kf, st_ia, st_iv, k):
     return True
 
 
+@njit(cache=True, inline="always")
+def _kf_fixed(z, dt, model, kf, j):
+    """The filter at its fixed gain (steady state), on a local copy ``kf`` of its state:
+    the arithmetic of :func:`_kf_step`'s steady branch, without its bookkeeping."""
+    if model == NOFILTER:
+        return z
+    if model == RW:
+        a = (1.0 - kf[j, 7]) * kf[j, 0] + kf[j, 7] * z
+        kf[j, 0] = a
+        return a
+    a_pred = kf[j, 0] + dt * kf[j, 1]
+    y = z - a_pred
+    kf[j, 0] = a_pred + kf[j, 7] * y
+    kf[j, 1] = kf[j, 1] + kf[j, 8] * y
+    return kf[j, 0]
+
+
+@njit(cache=True, inline="always")
+def _int_fixed(f, dt, rule, even, it, j):
+    """:func:`_int_scalar` on a local copy ``it`` of an integrator state (past its start)."""
+    inc, it[j, 0], it[j, 1], it[j, 2], it[j, 3] = _int_scalar(
+        f, dt, rule, even, it[j, 0], it[j, 1], it[j, 2], it[j, 3])
+    return inc
+
+
+@njit(cache=True)
+def _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, done):
+    """Write the local copies back into the states after ``done`` steady samples."""
+    for j in range(st_kf.shape[0]):
+        for d in range(4):
+            st_ia[j, d] = ia[j, d]
+            st_iv[j, d] = iv[j, d]
+        st_ia[j, 4] += done
+        st_iv[j, 4] += done
+        st_kf[j, 0] = kf[j, 0]
+        st_kf[j, 1] = kf[j, 1]
+        st_kf[j, 5] += done
+        st_vx[j, 0] = vx[j, 0]
+        st_vx[j, 1] = vx[j, 1]
+        st_vx[j, 2] += done
+
+
 @njit(cache=True)
 def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
                          a_out, keep_a, v_out, x_out):
-    """Steady-state form of :func:`filter_drift` (fixed gains, integrators running)."""
+    """Steady-state form of :func:`filter_drift` (fixed gains, integrators running), on
+    local copies of the states."""
     n, k = z.shape
-    a = st_kf[:, 0].copy()
-    jr = st_kf[:, 1].copy()
-    g0 = st_kf[:, 7].copy()
-    g1 = st_kf[:, 8].copy()
-    c0 = 1.0 - g0
-    sa = st_ia[:, 0].copy()
-    sae = st_ia[:, 1].copy()
-    a1 = st_ia[:, 2].copy()
-    a2 = st_ia[:, 3].copy()
-    sv = st_iv[:, 0].copy()
-    sve = st_iv[:, 1].copy()
-    v1 = st_iv[:, 2].copy()
-    v2 = st_iv[:, 3].copy()
-    v = st_vx[:, 0].copy()
-    x = st_vx[:, 1].copy()
+    kf, ia, iv, vx = st_kf.copy(), st_ia.copy(), st_iv.copy(), st_vx.copy()
     cnt = int(st_ia[0, 4])
     for i in range(i0, n):
         even = cnt % 2 == 0
         for j in range(k):
-            if model == NOFILTER:
-                aj = z[i, j]
-            elif model == RW:
-                aj = c0[j] * a[j] + g0[j] * z[i, j]
-            else:
-                ap = a[j] + dt * jr[j]
-                y = z[i, j] - ap
-                aj = ap + g0[j] * y
-                jr[j] = jr[j] + g1[j] * y
-            a[j] = aj
+            aj = _kf_fixed(z[i, j], dt, model, kf, j)
             if keep_a:
                 a_out[i, j] = aj
-            inc, sa[j], sae[j], a1[j], a2[j] = _int_scalar(aj, dt, rule, even, sa[j], sae[j],
-                                                           a1[j], a2[j])
-            vj = v[j] + inc + d_v[j]
-            v[j] = vj
-            inc, sv[j], sve[j], v1[j], v2[j] = _int_scalar(vj, dt, rule, even, sv[j], sve[j],
-                                                           v1[j], v2[j])
-            x[j] = x[j] + inc + d_p[j]
+            vj = vx[j, 0] + _int_fixed(aj, dt, rule, even, ia, j) + d_v[j]
+            vx[j, 0] = vj
+            xj = vx[j, 1] + _int_fixed(vj, dt, rule, even, iv, j) + d_p[j]
+            vx[j, 1] = xj
             v_out[i, j] = vj
-            x_out[i, j] = x[j]
+            x_out[i, j] = xj
         cnt += 1
-    done = float(n - i0)
-    for j in range(k):
-        st_kf[j, 0] = a[j]
-        st_kf[j, 1] = jr[j]
-        st_kf[j, 5] += done
-        st_ia[j, 0] = sa[j]
-        st_ia[j, 1] = sae[j]
-        st_ia[j, 2] = a1[j]
-        st_ia[j, 3] = a2[j]
-        st_ia[j, 4] += done
-        st_iv[j, 0] = sv[j]
-        st_iv[j, 1] = sve[j]
-        st_iv[j, 2] = v1[j]
-        st_iv[j, 3] = v2[j]
-        st_iv[j, 4] += done
-        st_vx[j, 0] = v[j]
-        st_vx[j, 1] = x[j]
-        st_vx[j, 2] += done
+    _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, float(n - i0))
 
 
 # --------------------------------------------------------------------------------------------
@@ -457,13 +457,14 @@ def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, bet
                 _block_suffixes(ring[j, 1], suf[j], 2)
         for j in range(k):
             a = z[i, j] if model == NOFILTER else _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
+            full = m >= L and slot + 1 < L
             vbar = _closed_loop_step(a, st_vx[j, 0], c, d_v0[j], dt, rule, st_ia, j)
-            st_law[j, 0], v = _thesis_peaks_and_law(vbar, ring[j, 0], suf[j], pre[j], 0, slot, m, L,
-                                                    st_law[j, 0], alpha_v[j], beta_v[j])
+            top, low, old = _extremes(vbar, ring[j, 0], suf[j], pre, j, 0, slot, full)
+            st_law[j, 0], v = _law_step(vbar, old, top, low, m, L, st_law[j, 0], alpha_v[j], beta_v[j])
             st_vx[j, 0] = v
             xbar = _closed_loop_step(v, st_vx[j, 1], c, d_p0[j], dt, rule, st_iv, j)
-            st_law[j, 1], x = _thesis_peaks_and_law(xbar, ring[j, 1], suf[j], pre[j], 2, slot, m, L,
-                                                    st_law[j, 1], alpha_p[j], beta_p[j])
+            top, low, old = _extremes(xbar, ring[j, 1], suf[j], pre, j, 2, slot, full)
+            st_law[j, 1], x = _law_step(xbar, old, top, low, m, L, st_law[j, 1], alpha_p[j], beta_p[j])
             st_vx[j, 1] = x
             v_out[i, j] = v
             x_out[i, j] = x
@@ -480,53 +481,16 @@ def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, bet
         st_law[j, 2] = float(m)
 
 
-@njit(cache=True, inline="always")
-def _thesis_peaks_and_law(bar, table, sufj, prej, row, slot, m, L, D, alpha, beta):
-    """Table, running extremes and eq. 15/16 for one value (generic path)."""
-    if slot == 0:
-        prej[row] = bar
-        prej[row + 1] = bar
-    else:
-        prej[row] = max(prej[row], bar)
-        prej[row + 1] = min(prej[row + 1], bar)
-    old = table[slot]
-    table[slot] = bar
-    top = prej[row]
-    low = prej[row + 1]
-    if slot + 1 < L and m >= L:
-        top = max(top, sufj[row, slot + 1])
-        low = min(low, sufj[row + 1, slot + 1])
-    return _law_step(bar, old, top, low, m, L, D, alpha, beta)
-
-
 @njit(cache=True)
 def _thesis_law_steady(z, i0, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v, alpha_p,
                        beta_p, st_ia, st_iv, st_vx, st_law, ring, suf, pre, v_out, x_out,
                        c, m, slot):
-    """Steady form of :func:`thesis_law`: fixed filter gains, state in locals, axes
+    """Steady form of :func:`thesis_law`: fixed filter gains, local copies of the states, axes
     interleaved. Returns the counters ``(c, m, slot)``."""
     n, k = z.shape
-    a = st_kf[:, 0].copy()
-    jr = st_kf[:, 1].copy()
-    g0 = st_kf[:, 7].copy()
-    g1 = st_kf[:, 8].copy()
-    c0 = 1.0 - g0
-    sa = st_ia[:, 0].copy()
-    sae = st_ia[:, 1].copy()
-    a1 = st_ia[:, 2].copy()
-    a2 = st_ia[:, 3].copy()
-    sv = st_iv[:, 0].copy()
-    sve = st_iv[:, 1].copy()
-    v1 = st_iv[:, 2].copy()
-    v2 = st_iv[:, 3].copy()
-    v = st_vx[:, 0].copy()
-    x = st_vx[:, 1].copy()
-    Dv = st_law[:, 0].copy()
-    Dp = st_law[:, 1].copy()
-    hv = pre[:, 0].copy()
-    lv = pre[:, 1].copy()
-    hx = pre[:, 2].copy()
-    lx = pre[:, 3].copy()
+    kf, ia, iv, vx = st_kf.copy(), st_ia.copy(), st_iv.copy(), st_vx.copy()
+    law = st_law.copy()
+    ext = pre.copy()                      # running extremes of the current block
     for i in range(i0, n):
         even = c % 2 == 0
         if slot == 0 and m > 0:
@@ -535,66 +499,44 @@ def _thesis_law_steady(z, i0, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, be
                 _block_suffixes(ring[j, 1], suf[j], 2)
         full = m >= L and slot + 1 < L
         for j in range(k):
-            if model == NOFILTER:
-                aj = z[i, j]
-            elif model == RW:
-                aj = c0[j] * a[j] + g0[j] * z[i, j]
-            else:
-                ap = a[j] + dt * jr[j]
-                y = z[i, j] - ap
-                aj = ap + g0[j] * y
-                jr[j] = jr[j] + g1[j] * y
-            a[j] = aj
-            inc, sa[j], sae[j], a1[j], a2[j] = _int_scalar(aj, dt, rule, even, sa[j], sae[j],
-                                                           a1[j], a2[j])
-            vbar = v[j] + inc + d_v0[j]
-            if slot == 0:
-                hv[j] = vbar
-                lv[j] = vbar
-            else:
-                hv[j] = max(hv[j], vbar)
-                lv[j] = min(lv[j], vbar)
-            old = ring[j, 0, slot]
-            ring[j, 0, slot] = vbar
-            top = max(hv[j], suf[j, 0, slot + 1]) if full else hv[j]
-            low = min(lv[j], suf[j, 1, slot + 1]) if full else lv[j]
-            Dv[j], vj = _law_step(vbar, old, top, low, m, L, Dv[j], alpha_v[j], beta_v[j])
-            v[j] = vj
-            inc, sv[j], sve[j], v1[j], v2[j] = _int_scalar(vj, dt, rule, even, sv[j], sve[j],
-                                                           v1[j], v2[j])
-            xbar = x[j] + inc + d_p0[j]
-            if slot == 0:
-                hx[j] = xbar
-                lx[j] = xbar
-            else:
-                hx[j] = max(hx[j], xbar)
-                lx[j] = min(lx[j], xbar)
-            old = ring[j, 1, slot]
-            ring[j, 1, slot] = xbar
-            top = max(hx[j], suf[j, 2, slot + 1]) if full else hx[j]
-            low = min(lx[j], suf[j, 3, slot + 1]) if full else lx[j]
-            Dp[j], xj = _law_step(xbar, old, top, low, m, L, Dp[j], alpha_p[j], beta_p[j])
-            x[j] = xj
+            aj = _kf_fixed(z[i, j], dt, model, kf, j)
+            vbar = vx[j, 0] + _int_fixed(aj, dt, rule, even, ia, j) + d_v0[j]
+            top, low, old = _extremes(vbar, ring[j, 0], suf[j], ext, j, 0, slot, full)
+            law[j, 0], vj = _law_step(vbar, old, top, low, m, L, law[j, 0], alpha_v[j], beta_v[j])
+            vx[j, 0] = vj
+            xbar = vx[j, 1] + _int_fixed(vj, dt, rule, even, iv, j) + d_p0[j]
+            top, low, old = _extremes(xbar, ring[j, 1], suf[j], ext, j, 2, slot, full)
+            law[j, 1], xj = _law_step(xbar, old, top, low, m, L, law[j, 1], alpha_p[j], beta_p[j])
+            vx[j, 1] = xj
             v_out[i, j] = vj
             x_out[i, j] = xj
         c += 1
         m += 1
         slot = slot + 1 if slot + 1 < L else 0
-    done = float(n - i0)
+    _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, float(n - i0))
     for j in range(k):
-        st_kf[j, 0] = a[j]
-        st_kf[j, 1] = jr[j]
-        st_kf[j, 5] += done
-        st_ia[j, 0], st_ia[j, 1], st_ia[j, 2], st_ia[j, 3] = sa[j], sae[j], a1[j], a2[j]
-        st_iv[j, 0], st_iv[j, 1], st_iv[j, 2], st_iv[j, 3] = sv[j], sve[j], v1[j], v2[j]
-        st_ia[j, 4] += done
-        st_iv[j, 4] += done
-        st_vx[j, 0] = v[j]
-        st_vx[j, 1] = x[j]
-        st_law[j, 0] = Dv[j]
-        st_law[j, 1] = Dp[j]
-        pre[j, 0], pre[j, 1], pre[j, 2], pre[j, 3] = hv[j], lv[j], hx[j], lx[j]
+        st_law[j, 0] = law[j, 0]
+        st_law[j, 1] = law[j, 1]
+        for d in range(4):
+            pre[j, d] = ext[j, d]
     return c, m, slot
+
+
+@njit(cache=True, inline="always")
+def _extremes(bar, table, sufj, ext, j, row, slot, full):
+    """Enter ``bar`` in the table; return the extremes of the last ``L`` values and the value
+    one period ago (``full``: a complete block precedes this one)."""
+    if slot == 0:
+        ext[j, row] = bar
+        ext[j, row + 1] = bar
+    else:
+        ext[j, row] = max(ext[j, row], bar)
+        ext[j, row + 1] = min(ext[j, row + 1], bar)
+    old = table[slot]
+    table[slot] = bar
+    if full:
+        return max(ext[j, row], sufj[row, slot + 1]), min(ext[j, row + 1], sufj[row + 1, slot + 1]), old
+    return ext[j, row], ext[j, row + 1], old
 
 
 # --------------------------------------------------------------------------------------------
