@@ -46,6 +46,23 @@ def _kf_init(z, dt, model, r, st, j):
     st[j, 6] = 0.0
 
 
+@njit(cache=True, inline="always")
+def _kf_fixed(z, dt, model, kf, j):
+    """The filter at its fixed gain (steady state), on a local copy ``kf`` of its state:
+    the arithmetic of :func:`_kf_step`'s steady branch, without its bookkeeping."""
+    if model == NOFILTER:
+        return z
+    if model == RW:
+        a = (1.0 - kf[j, 7]) * kf[j, 0] + kf[j, 7] * z
+        kf[j, 0] = a
+        return a
+    a_pred = kf[j, 0] + dt * kf[j, 1]
+    y = z - a_pred
+    kf[j, 0] = a_pred + kf[j, 7] * y
+    kf[j, 1] = kf[j, 1] + kf[j, 8] * y
+    return kf[j, 0]
+
+
 @njit(cache=True)
 def _kf_step(z, dt, model, q, r, st, j):
     """One predict/update of axis ``j``; returns the filtered acceleration."""
@@ -54,15 +71,7 @@ def _kf_step(z, dt, model, q, r, st, j):
         return z
     st[j, 5] += 1.0
     if st[j, 6] != 0.0:  # steady state: fixed gains
-        if model == RW:
-            a = (1.0 - st[j, 7]) * st[j, 0] + st[j, 7] * z
-            st[j, 0] = a
-            return a
-        a_pred = st[j, 0] + dt * st[j, 1]
-        y = z - a_pred
-        st[j, 0] = a_pred + st[j, 7] * y
-        st[j, 1] = st[j, 1] + st[j, 8] * y
-        return st[j, 0]
+        return _kf_fixed(z, dt, model, st, j)
     if model == RW:
         p = st[j, 2] + q * dt
         k0 = p / (p + r)
@@ -308,23 +317,6 @@ def _steady_all(model, st_kf, st_ia, st_iv, k):
         if (model != NOFILTER and st_kf[j, 6] == 0.0) or st_ia[j, 4] < 2.0 or st_iv[j, 4] < 2.0:
             return False
     return True
-
-
-@njit(cache=True, inline="always")
-def _kf_fixed(z, dt, model, kf, j):
-    """The filter at its fixed gain (steady state), on a local copy ``kf`` of its state:
-    the arithmetic of :func:`_kf_step`'s steady branch, without its bookkeeping."""
-    if model == NOFILTER:
-        return z
-    if model == RW:
-        a = (1.0 - kf[j, 7]) * kf[j, 0] + kf[j, 7] * z
-        kf[j, 0] = a
-        return a
-    a_pred = kf[j, 0] + dt * kf[j, 1]
-    y = z - a_pred
-    kf[j, 0] = a_pred + kf[j, 7] * y
-    kf[j, 1] = kf[j, 1] + kf[j, 8] * y
-    return kf[j, 0]
 
 
 @njit(cache=True, inline="always")
