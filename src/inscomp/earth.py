@@ -83,6 +83,13 @@ def principal_radii(lat):
     return R_M, R_N
 
 
+def _somigliana(lat):
+    """Surface normal gravity (Somigliana) and the first-order height coefficient [1/m]."""
+    s2 = np.sin(lat) ** 2
+    g0 = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / np.sqrt(1.0 - E2 * s2)
+    return g0, 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2)
+
+
 def normal_gravity(lat, height):
     """Magnitude of WGS84 normal gravity at a latitude and ellipsoidal height.
 
@@ -98,10 +105,9 @@ def normal_gravity(lat, height):
     float or (n,) ndarray
         Normal gravity ``gamma`` [m/s^2] (gravitation plus centrifugal acceleration).
     """
-    s2 = np.sin(lat) ** 2
-    g0 = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / np.sqrt(1.0 - E2 * s2)
+    g0, c1 = _somigliana(lat)
     h = np.asarray(height, dtype=np.float64)
-    return g0 * (1.0 - 2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) * h + 3.0 * h * h / A ** 2)
+    return g0 * (1.0 - c1 * h + 3.0 * h * h / A ** 2)
 
 
 def normal_gravity_gradient(lat, height):
@@ -119,9 +125,8 @@ def normal_gravity_gradient(lat, height):
     float or (n,) ndarray
         Derivative of :func:`normal_gravity` with respect to height [m/s^2 per m].
     """
-    s2 = np.sin(lat) ** 2
-    g0 = GAMMA_E * (1.0 + K_SOMIGLIANA * s2) / np.sqrt(1.0 - E2 * s2)
-    return g0 * (-2.0 / A * (1.0 + F + M_RATIO - 2.0 * F * s2) + 6.0 * np.asarray(height) / A ** 2)
+    g0, c1 = _somigliana(lat)
+    return g0 * (-c1 + 6.0 * np.asarray(height) / A ** 2)
 
 
 def gravity_n(lat, height):

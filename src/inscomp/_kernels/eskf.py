@@ -366,6 +366,24 @@ def _feedback(nav, bias, dx):
 
 
 @njit(cache=True)
+def _after_update(ok, forced, g, col, t, fst, fi, nav, bias, dx, dx_tot, g_status, flag,
+                  f_ok, f_rej):
+    """Bookkeeping of one GNSS update (column ``col``: 0 position, 1 velocity): feed an
+    accepted correction back, or start the rejection clock ``fst[fi]``; returns ``flag``."""
+    if ok:
+        _feedback(nav, bias, dx)
+        for i in range(NS):
+            dx_tot[i] += dx[i]
+        g_status[g, col] = 3 if forced else 1
+        fst[fi] = -1.0
+        return flag | f_ok
+    g_status[g, col] = 2
+    if fst[fi] < 0.0:
+        fst[fi] = t
+    return flag | f_rej
+
+
+@njit(cache=True)
 def _set_yaw(nav, yaw):
     q = nav[6:10]
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -543,18 +561,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 g_nis[g, 0] = nis
                 for j in range(3):
                     g_sdiag[g, j] = S[j, j]
-                if ok:
-                    _feedback(nav, bias, dx)
-                    for i in range(NS):
-                        dx_tot[i] += dx[i]
-                    g_status[g, 0] = 3 if forced else 1
-                    fst[2] = -1.0
-                    flag |= FLAG_POS
-                else:
-                    g_status[g, 0] = 2
-                    if fst[2] < 0.0:
-                        fst[2] = g_time[g]
-                    flag |= FLAG_POS_REJ
+                flag = _after_update(ok, forced, g, 0, g_time[g], fst, 2, nav, bias, dx, dx_tot,
+                                     g_status, flag, FLAG_POS, FLAG_POS_REJ)
             else:
                 g_status[g, 0] = 0
             # velocity: antenna velocity
@@ -610,18 +618,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 g_nis[g, 1] = nis
                 for j in range(3):
                     g_sdiag[g, 3 + j] = S[j, j]
-                if ok:
-                    _feedback(nav, bias, dx)
-                    for i in range(NS):
-                        dx_tot[i] += dx[i]
-                    g_status[g, 1] = 3 if forced else 1
-                    fst[3] = -1.0
-                    flag |= FLAG_VEL
-                else:
-                    g_status[g, 1] = 2
-                    if fst[3] < 0.0:
-                        fst[3] = g_time[g]
-                    flag |= FLAG_VEL_REJ
+                flag = _after_update(ok, forced, g, 1, g_time[g], fst, 3, nav, bias, dx, dx_tot,
+                                     g_status, flag, FLAG_VEL, FLAG_VEL_REJ)
             else:
                 g_status[g, 1] = 0
             g += 1
