@@ -109,6 +109,48 @@ def test_sliding_peaks_match_a_brute_force_window(rng):
     np.testing.assert_allclose(v[:, 0], vbar, atol=1e-14)
 
 
+def _law_reference(a, L, g, d_v, d_p):
+    """Eq. 11-16 for one axis as the thesis writes them, sample by sample in plain Python:
+    trapezoidal increments, the law from the first sample with a full table on, the peaks
+    over the last L table values, D applied as D / L."""
+    av, bv, ap, bp = g
+    v = np.zeros(len(a))
+    x = np.zeros(len(a))
+    vbar, xbar = [], []
+    D_v = D_p = 0.0
+    for i in range(len(a)):
+        vb = 0.0 if i == 0 else v[i - 1] + (0.5 * (a[i - 1] + a[i]) * DT + d_v)
+        vbar.append(vb)
+        if i >= L:
+            win = vbar[-L:]
+            D_v = bv * 0.5 * (max(win) + min(win)) + av * (vb - vbar[-L - 1] - D_v)
+            vb = vb - D_v / L
+        v[i] = vb
+        xb = 0.0 if i == 0 else x[i - 1] + (0.5 * (v[i - 1] + v[i]) * DT + d_p)
+        xbar.append(xb)
+        if i >= L:
+            win = xbar[-L:]
+            D_p = bp * 0.5 * (max(win) + min(win)) + ap * (xb - xbar[-L - 1] - D_p)
+            xb = xb - D_p / L
+        x[i] = xb
+    return v, x
+
+
+def test_thesis_law_matches_a_literal_per_sample_reference(rng):
+    """The kernel (generic path, then the steady tiles, several blocks and tiles) against
+    the equations written out: equal to rounding."""
+    n, L = 5000, 37
+    a = np.cumsum(rng.normal(scale=0.05, size=(n, 2)), axis=0)
+    g = ThesisGains(alpha_v=[0.5, 0.3], alpha_p=[0.5, 0.2], beta_v=[6.0, 1.0], beta_p=[2.0, 0.5])
+    d_v, d_p = [-1e-4, 2e-4], [1e-6, 0.0]
+    v, x, _ = thesis_periodic(a, DT, L, g, d_v=d_v, d_p=d_p)
+    for j in range(2):
+        v_ref, x_ref = _law_reference(a[:, j], L, (g.alpha_v[j], g.beta_v[j], g.alpha_p[j],
+                                                   g.beta_p[j]), d_v[j], d_p[j])
+        np.testing.assert_allclose(v[:, j], v_ref, rtol=0, atol=1e-12 * np.abs(v_ref).max())  # m/s
+        np.testing.assert_allclose(x[:, j], x_ref, rtol=0, atol=1e-12 * np.abs(x_ref).max())  # m
+
+
 def test_table2_preset_is_the_thesis_table():
     g = ThesisGains.table2()
     assert (g.alpha_v, g.alpha_p, g.beta_v, g.beta_p) == ((0.5, 0.5, 0.5), (0.5, 0.1, 0.1),

@@ -110,12 +110,11 @@ class DriftState:
 
 @dataclass
 class ThesisLawState(DriftState):
-    """State of the periodic law: :class:`DriftState` plus the L data tables."""
+    """State of the periodic law: :class:`DriftState` plus the per-period gains and the L data
+    tables (layouts in :func:`inscomp._kernels.accel.thesis_law`)."""
 
     law: np.ndarray = field(default=None)
-    ring: np.ndarray = field(default=None)
-    suf: np.ndarray = field(default=None)
-    pre: np.ndarray = field(default=None)
+    tab: np.ndarray = field(default=None)
 
     @classmethod
     def after(cls, drift: DriftState, period: int) -> "ThesisLawState":
@@ -129,8 +128,15 @@ class ThesisLawState(DriftState):
 
     @classmethod
     def new(cls, k: int, period: int) -> "ThesisLawState":
-        return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), np.zeros((k, 3)),
-                   np.zeros((k, 2, period)), np.zeros((k, 4, period)), np.zeros((k, 4)))
+        law = np.zeros((k, 7))
+        law[:, 3:] = (-np.inf, np.inf, -np.inf, np.inf)   # running extremes: none yet
+        tab = np.zeros((k, period + 1, 6))
+        tab[:, period, 2:] = (-np.inf, np.inf, -np.inf, np.inf)  # the neutral row
+        return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), law, tab)
+
+    @property
+    def period(self) -> int:
+        return self.tab.shape[1] - 1
 
 
 def _as2d(a):
@@ -217,8 +223,8 @@ def thesis_periodic(a: np.ndarray, dt: float, period: int, gains: ThesisGains, *
     dv = np.ascontiguousarray(np.broadcast_to(np.asarray(d_v, float), (k,)))
     dp = np.ascontiguousarray(np.broadcast_to(np.asarray(d_p, float), (k,)))
     st = ThesisLawState.new(k, period) if state is None else state
-    if st.ring.shape[2] != period:
-        raise ConfigError(f"Expected a state for period {period}, got {st.ring.shape[2]}")
+    if st.period != period:
+        raise ConfigError(f"Expected a state for period {period}, got {st.period}")
     v = np.empty_like(a2)
     x = np.empty_like(a2)
     run_law(a2, float(dt), None, None, rule, period, gains, dv, dp, st, v, x)
@@ -241,4 +247,4 @@ def run_law(z, dt, kalman, kf_state, rule, period, gains, d_v, d_p, st, v, x) ->
     _k.thesis_law(z, dt, model, q, r, kf_state, rule_code(rule), int(period),
                   np.ascontiguousarray(d_v, dtype=np.float64),
                   np.ascontiguousarray(d_p, dtype=np.float64), av, bv, ap, bp, st.int_a, st.int_v,
-                  st.vx, st.law, st.ring, st.suf, st.pre, v, x)
+                  st.vx, st.law, st.tab, v, x)

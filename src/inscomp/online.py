@@ -50,7 +50,7 @@ from ._kernels import accel as _k
 __all__ = ["OnlineOptions", "FrequencyTracker", "OnlineProcessor", "process_online"]
 
 _STATE_FORMAT = "inscomp-online-state"
-_STATE_VERSION = 1
+_STATE_VERSION = 2  # 2: the law's tables in one array (k, L + 1, 6)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -473,7 +473,7 @@ class OnlineProcessor:
                 if key in arrays:
                     setattr(obj, name, arrays[key].copy())
         get("drift", p.drift)
-        if "law.ring" in arrays:
+        if "law.tab" in arrays:
             p.law = ThesisLawState.new(p.k, p.period)
             get("law", p.law)
         if "harm.X" in arrays:

@@ -47,20 +47,27 @@ def _kf_init(z, dt, model, r, st, j):
 
 
 @njit(cache=True, inline="always")
+def _kf_gain_step(z, dt, model, a, jerk, g0, g1):
+    """One step of the filter at the fixed gains ``g0, g1`` on scalars: returns the new
+    ``(a, jerk)`` (``NOFILTER``: ``z`` is already filtered)."""
+    if model == NOFILTER:
+        return z, jerk
+    if model == RW:
+        return (1.0 - g0) * a + g0 * z, jerk
+    a_pred = a + dt * jerk
+    y = z - a_pred
+    return a_pred + g0 * y, jerk + g1 * y
+
+
+@njit(cache=True, inline="always")
 def _kf_fixed(z, dt, model, kf, j):
     """The filter at its fixed gain (steady state), on a local copy ``kf`` of its state:
     the arithmetic of :func:`_kf_step`'s steady branch, without its bookkeeping."""
-    if model == NOFILTER:
-        return z
-    if model == RW:
-        a = (1.0 - kf[j, 7]) * kf[j, 0] + kf[j, 7] * z
+    a, jerk = _kf_gain_step(z, dt, model, kf[j, 0], kf[j, 1], kf[j, 7], kf[j, 8])
+    if model != NOFILTER:
         kf[j, 0] = a
-        return a
-    a_pred = kf[j, 0] + dt * kf[j, 1]
-    y = z - a_pred
-    kf[j, 0] = a_pred + kf[j, 7] * y
-    kf[j, 1] = kf[j, 1] + kf[j, 8] * y
-    return kf[j, 0]
+        kf[j, 1] = jerk
+    return a
 
 
 @njit(cache=True)
@@ -213,7 +220,7 @@ def _int_scalar(f, dt, rule, even, S, Se, f1, f2):
         inc = f * dt
         S += inc
     elif rule == TRAP:
-        inc = 0.5 * (f1 + f) * dt
+        inc = (f1 + f) * (0.5 * dt)   # = 0.5 (f1 + f) dt exactly (halving is exact)
         S += inc
     elif even:
         s_new = Se + dt / 3.0 * (f2 + 4.0 * f1 + f)
@@ -378,85 +385,117 @@ def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
     constant gain of eq. 12 (14); the first two samples initialise the integrator ``st``."""
     if st[j, 4] < 2.0:
         inc = _int_step(f, dt, rule, st, j)
-        return prev if c == 0 else prev + inc + gain
+        return prev if c == 0 else prev + (inc + gain)
     inc, st[j, 0], st[j, 1], st[j, 2], st[j, 3] = _int_scalar(
         f, dt, rule, c % 2 == 0, st[j, 0], st[j, 1], st[j, 2], st[j, 3])
     st[j, 4] += 1.0
-    return prev + inc + gain
+    return prev + (inc + gain)
+
+
+#: Columns of the law's tables ``tab`` ``(k, L + 1, 6)``: the values of the current block
+#: (v-bar, x-bar) and the suffix maxima and minima of the last complete block.
+T_V, T_X, T_VMAX, T_VMIN, T_XMAX, T_XMIN = 0, 1, 2, 3, 4, 5
 
 
 @njit(cache=True)
-def _block_suffixes(table, suf, row):
-    """Suffix maxima (``suf[row]``) and minima (``suf[row + 1]``) of a complete table."""
-    L = table.shape[0]
-    hi = table[L - 1]
-    lo = hi
-    suf[row, L - 1] = hi
-    suf[row + 1, L - 1] = lo
-    for s in range(L - 2, -1, -1):
-        t = table[s]
-        if t > hi:
-            hi = t
-        if t < lo:
-            lo = t
-        suf[row, s] = hi
-        suf[row + 1, s] = lo
+def _block_suffixes(tab):
+    """Suffix maxima and minima of a complete block of one axis's table (rows ``0..L-1``;
+    row ``L`` holds the neutral -inf/+inf and is left as it is). The four running extremes
+    advance together: four independent chains of ``max``/``min`` instead of one after the
+    other."""
+    L = tab.shape[0] - 1
+    vh = vl = tab[L - 1, T_V]
+    xh = xl = tab[L - 1, T_X]
+    for s in range(L - 1, -1, -1):
+        vh = max(vh, tab[s, T_V])
+        vl = min(vl, tab[s, T_V])
+        xh = max(xh, tab[s, T_X])
+        xl = min(xl, tab[s, T_X])
+        tab[s, T_VMAX] = vh
+        tab[s, T_VMIN] = vl
+        tab[s, T_XMAX] = xh
+        tab[s, T_XMIN] = xl
 
 
 @njit(cache=True, inline="always")
-def _law_step(bar, old, top, low, m, L, D, alpha, beta):
-    """Eq. 15 (16): the per-period gain from the table's peaks ``top``, ``low`` and the value
-    one period ago ``old``; returns ``(D, compensated value)`` (the law acts once ``m >= L``).
-    ``D`` is applied per sample as ``D / L``, computed as ``D * (1 / L)``: a division would
-    sit on the loop-carried dependency chain."""
-    if m < L:
-        return D, bar
-    D = beta * 0.5 * (top + low) + alpha * (bar - old - D)
-    return D, bar - D * (1.0 / L)
+def _law_step(bar, old, hi, lo, suf_hi, suf_lo, w, D, alpha, beta):
+    """Eq. 15 (16) once the tables hold a period.
+
+    ``bar``: this sample's value before the law; ``old``: the value one period ago; ``hi,
+    lo``: the running extremes of the current block before ``bar``; ``suf_hi, suf_lo``: those
+    of the previous block from this slot on (neutral at the last slot): the peaks of the last
+    ``L`` values are ``max(hi, suf_hi, bar)`` and ``min(lo, suf_lo, bar)``; ``w = 1 / L``.
+    Returns ``(D, bar - D / L)``.
+
+    The law is serial (each compensated value feeds the next sample), so its speed is the
+    chain from one sample's ``bar`` to the next: the peaks take ``bar`` last, and
+    ``bar - D / L`` is evaluated as ``bar (1 - alpha/L) + (alpha/L)(old + D_prev) -
+    (beta/2L)(top + low)`` -- the same quantity with two operations after the peaks instead
+    of five (it differs from the literal order by rounding only).
+    """
+    s = max(max(hi, suf_hi), bar) + min(min(lo, suf_lo), bar)
+    D_new = beta * 0.5 * s + alpha * (bar - old - D)
+    return D_new, (bar * (1.0 - alpha * w) + alpha * w * (old + D)) - beta * 0.5 * w * s
+
+
+#: Samples per tile of the steady law: one axis runs a tile at a time (its state in
+#: registers), the tile's input and output stay in cache for the next axis.
+LAW_TILE = 2048
 
 
 @njit(cache=True)
 def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p,
-               beta_p, st_ia, st_iv, st_vx, st_law, ring, suf, pre, v_out, x_out):
+               beta_p, st_ia, st_iv, st_vx, st_law, tab, v_out, x_out):
     """Kalman filter and eq. 11-16 per sample with the periodic L data tables.
 
     ``model`` as for :func:`kf_filter` (``NOFILTER``: ``z`` is already filtered); ``period``
-    L [samples]; ``st_law`` ``(k, 3)`` = ``[D_v, D_p, m]``: per-period gains and the number of
-    samples the tables have seen (the law starts when ``m >= L``; a law started later than the
-    integration, e.g. once a frequency has locked, has ``m = 0``); ``ring`` ``(k, 2, L)``: the
-    tables of v-bar and x-bar, one block of ``L`` samples; ``suf`` ``(k, 4, L)``: suffix
-    maxima and minima of the last complete block (max v, min v, max x, min x); ``pre``
-    ``(k, 4)``: the running ones of the current block.
+    L [samples]; ``st_law`` ``(k, 7)`` = ``[D_v, D_p, m, max v, min v, max x, min x]``: the
+    per-period gains, the number of samples the tables have seen (the law starts when
+    ``m >= L``; a law started later than the integration, e.g. once a frequency has locked,
+    has ``m = 0``) and the running extremes of the current block; ``tab`` ``(k, L + 1, 6)``:
+    per slot the values of the current block and the suffix extremes of the last complete
+    block (columns ``T_*``), row ``L`` the neutral ``-inf, +inf``.
 
     The peaks over the last ``L`` values are van Herk's sliding maximum made causal: when a
     block is complete its suffix extremes are taken once; the running extremes of the current
     block complete the window ``[m - L + 1, m]`` -- O(1) per sample, exactly the extremes of
-    the last ``L`` values. All axes advance together: a generic per-sample path until the
-    filter is steady and the integrators are past their first interval, then the same
-    formulas with the state in locals.
+    the last ``L`` values. A generic per-sample path runs until the filter is steady and the
+    integrators are past their first interval, then :func:`_law_tile` on the same formulas.
     """
     n, k = z.shape
     L = period
+    w = 1.0 / L
     c = int(st_vx[0, 2])
     m = int(st_law[0, 2])
     slot = m % L
     i = 0
     # generic path
     while i < n and not _steady_all(model, st_kf, st_ia, st_iv, k):
-        if slot == 0 and m > 0:
-            for j in range(k):
-                _block_suffixes(ring[j, 0], suf[j], 0)
-                _block_suffixes(ring[j, 1], suf[j], 2)
         for j in range(k):
+            if slot == 0:
+                if m > 0:
+                    _block_suffixes(tab[j])
+                st_law[j, 3], st_law[j, 4], st_law[j, 5], st_law[j, 6] = -np.inf, np.inf, -np.inf, np.inf
+            lw = st_law[j]
+            tj = tab[j]
             a = z[i, j] if model == NOFILTER else _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
-            full = m >= L and slot + 1 < L
-            vbar = _closed_loop_step(a, st_vx[j, 0], c, d_v0[j], dt, rule, st_ia, j)
-            top, low, old = _extremes(vbar, ring[j, 0], suf[j], pre, j, 0, slot, full)
-            st_law[j, 0], v = _law_step(vbar, old, top, low, m, L, st_law[j, 0], alpha_v[j], beta_v[j])
+            v = _closed_loop_step(a, st_vx[j, 0], c, d_v0[j], dt, rule, st_ia, j)
+            old = tj[slot, T_V]
+            tj[slot, T_V] = v
+            if m >= L:
+                lw[0], v = _law_step(v, old, lw[3], lw[4], tj[slot + 1, T_VMAX],
+                                     tj[slot + 1, T_VMIN], w, lw[0], alpha_v[j], beta_v[j])
+            lw[3] = max(lw[3], tj[slot, T_V])
+            lw[4] = min(lw[4], tj[slot, T_V])
             st_vx[j, 0] = v
-            xbar = _closed_loop_step(v, st_vx[j, 1], c, d_p0[j], dt, rule, st_iv, j)
-            top, low, old = _extremes(xbar, ring[j, 1], suf[j], pre, j, 2, slot, full)
-            st_law[j, 1], x = _law_step(xbar, old, top, low, m, L, st_law[j, 1], alpha_p[j], beta_p[j])
+            x = _closed_loop_step(v, st_vx[j, 1], c, d_p0[j], dt, rule, st_iv, j)
+            old = tj[slot, T_X]
+            tj[slot, T_X] = x
+            if m >= L:
+                lw[1], x = _law_step(x, old, lw[5], lw[6], tj[slot + 1, T_XMAX],
+                                     tj[slot + 1, T_XMIN], w, lw[1], alpha_p[j], beta_p[j])
+            lw[5] = max(lw[5], tj[slot, T_X])
+            lw[6] = min(lw[6], tj[slot, T_X])
             st_vx[j, 1] = x
             v_out[i, j] = v
             x_out[i, j] = x
@@ -465,70 +504,82 @@ def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, bet
         slot = slot + 1 if slot + 1 < L else 0
         i += 1
     if i < n:
-        c, m, slot = _thesis_law_steady(z, i, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v,
-                                        beta_v, alpha_p, beta_p, st_ia, st_iv, st_vx, st_law,
-                                        ring, suf, pre, v_out, x_out, c, m, slot)
+        # steady: tile by tile, axis by axis (the law's chain is serial per axis; a tile keeps
+        # one axis's state in registers and the data in cache)
+        kf, ia, iv, vx = st_kf.copy(), st_ia.copy(), st_iv.copy(), st_vx.copy()
+        i0 = i
+        while i < n:
+            i1 = min(n, i + LAW_TILE)
+            for j in range(k):
+                _law_tile(z, j, i, i1, dt, model, kf, rule, L, d_v0[j], d_p0[j], alpha_v[j],
+                          beta_v[j], alpha_p[j], beta_p[j], ia, iv, vx, st_law[j], tab[j],
+                          v_out, x_out, c, m, slot)
+            c += i1 - i
+            m += i1 - i
+            slot = (slot + i1 - i) % L
+            i = i1
+        _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, float(n - i0))
     for j in range(k):
         st_vx[j, 2] = float(c)
         st_law[j, 2] = float(m)
 
 
 @njit(cache=True)
-def _thesis_law_steady(z, i0, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v, alpha_p,
-                       beta_p, st_ia, st_iv, st_vx, st_law, ring, suf, pre, v_out, x_out,
-                       c, m, slot):
-    """Steady form of :func:`thesis_law`: fixed filter gains, local copies of the states, axes
-    interleaved. Returns the counters ``(c, m, slot)``."""
-    n, k = z.shape
-    kf, ia, iv, vx = st_kf.copy(), st_ia.copy(), st_iv.copy(), st_vx.copy()
-    law = st_law.copy()
-    ext = pre.copy()                      # running extremes of the current block
-    for i in range(i0, n):
-        even = c % 2 == 0
-        if slot == 0 and m > 0:
-            for j in range(k):
-                _block_suffixes(ring[j, 0], suf[j], 0)
-                _block_suffixes(ring[j, 1], suf[j], 2)
-        full = m >= L and slot + 1 < L
-        for j in range(k):
-            aj = _kf_fixed(z[i, j], dt, model, kf, j)
-            vbar = vx[j, 0] + _int_fixed(aj, dt, rule, even, ia, j) + d_v0[j]
-            top, low, old = _extremes(vbar, ring[j, 0], suf[j], ext, j, 0, slot, full)
-            law[j, 0], vj = _law_step(vbar, old, top, low, m, L, law[j, 0], alpha_v[j], beta_v[j])
-            vx[j, 0] = vj
-            xbar = vx[j, 1] + _int_fixed(vj, dt, rule, even, iv, j) + d_p0[j]
-            top, low, old = _extremes(xbar, ring[j, 1], suf[j], ext, j, 2, slot, full)
-            law[j, 1], xj = _law_step(xbar, old, top, low, m, L, law[j, 1], alpha_p[j], beta_p[j])
-            vx[j, 1] = xj
-            v_out[i, j] = vj
-            x_out[i, j] = xj
-        c += 1
-        m += 1
-        slot = slot + 1 if slot + 1 < L else 0
-    _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, float(n - i0))
-    for j in range(k):
-        st_law[j, 0] = law[j, 0]
-        st_law[j, 1] = law[j, 1]
-        for d in range(4):
-            pre[j, d] = ext[j, d]
-    return c, m, slot
-
-
-@njit(cache=True, inline="always")
-def _extremes(bar, table, sufj, ext, j, row, slot, full):
-    """Enter ``bar`` in the table; return the extremes of the last ``L`` values and the value
-    one period ago (``full``: a complete block precedes this one)."""
-    if slot == 0:
-        ext[j, row] = bar
-        ext[j, row + 1] = bar
-    else:
-        ext[j, row] = max(ext[j, row], bar)
-        ext[j, row + 1] = min(ext[j, row + 1], bar)
-    old = table[slot]
-    table[slot] = bar
-    if full:
-        return max(ext[j, row], sufj[row, slot + 1]), min(ext[j, row + 1], sufj[row + 1, slot + 1]), old
-    return ext[j, row], ext[j, row + 1], old
+def _law_tile(z, j, i0, i1, dt, model, kf, rule, L, d_v, d_p, alpha_v, beta_v, alpha_p, beta_p,
+              ia, iv, vx, lw, tab, v_out, x_out, c, m, slot):
+    """Steady :func:`thesis_law` of axis ``j`` over samples ``[i0, i1)`` with its state in
+    locals: fixed filter gains, integrators running, block by block of the table (the
+    suffix peaks are taken at a block's start, the inner loop has no branches)."""
+    a, jerk, g0, g1 = kf[j, 0], kf[j, 1], kf[j, 7], kf[j, 8]
+    sa, sae, a1, a2 = ia[j, 0], ia[j, 1], ia[j, 2], ia[j, 3]
+    sv, sve, v1, v2 = iv[j, 0], iv[j, 1], iv[j, 2], iv[j, 3]
+    v, x, D_v, D_p = vx[j, 0], vx[j, 1], lw[0], lw[1]
+    hv, lv, hx, lx = lw[3], lw[4], lw[5], lw[6]
+    w = 1.0 / L
+    even = c % 2 == 0
+    i = i0
+    while i < i1:
+        if slot == 0:
+            if m > 0:
+                _block_suffixes(tab)
+            hv, lv, hx, lx = -np.inf, np.inf, -np.inf, np.inf
+        seg = min(L - slot, i1 - i)
+        active = m >= L
+        for s in range(slot, slot + seg):
+            a, jerk = _kf_gain_step(z[i, j], dt, model, a, jerk, g0, g1)
+            inc, sa, sae, a1, a2 = _int_scalar(a, dt, rule, even, sa, sae, a1, a2)
+            vb = v + (inc + d_v)
+            old = tab[s, T_V]
+            tab[s, T_V] = vb
+            if active:
+                D_v, v = _law_step(vb, old, hv, lv, tab[s + 1, T_VMAX], tab[s + 1, T_VMIN], w,
+                                   D_v, alpha_v, beta_v)
+            else:
+                v = vb
+            hv = max(hv, vb)
+            lv = min(lv, vb)
+            inc, sv, sve, v1, v2 = _int_scalar(v, dt, rule, even, sv, sve, v1, v2)
+            xb = x + (inc + d_p)
+            old = tab[s, T_X]
+            tab[s, T_X] = xb
+            if active:
+                D_p, x = _law_step(xb, old, hx, lx, tab[s + 1, T_XMAX], tab[s + 1, T_XMIN], w,
+                                   D_p, alpha_p, beta_p)
+            else:
+                x = xb
+            hx = max(hx, xb)
+            lx = min(lx, xb)
+            v_out[i, j] = v
+            x_out[i, j] = x
+            even = not even
+            i += 1
+        m += seg
+        slot = slot + seg if slot + seg < L else 0
+    kf[j, 0], kf[j, 1] = a, jerk
+    ia[j, 0], ia[j, 1], ia[j, 2], ia[j, 3] = sa, sae, a1, a2
+    iv[j, 0], iv[j, 1], iv[j, 2], iv[j, 3] = sv, sve, v1, v2
+    vx[j, 0], vx[j, 1], lw[0], lw[1] = v, x, D_v, D_p
+    lw[3], lw[4], lw[5], lw[6] = hv, lv, hx, lx
 
 
 # --------------------------------------------------------------------------------------------
