@@ -130,8 +130,8 @@ class ThesisLawState(DriftState):
     def new(cls, k: int, period: int) -> "ThesisLawState":
         law = np.zeros((k, 7))
         law[:, 3:] = (-np.inf, np.inf, -np.inf, np.inf)   # running extremes: none yet
-        tab = np.zeros((k, period + 1, 6))
-        tab[:, period, 2:] = (-np.inf, np.inf, -np.inf, np.inf)  # the neutral row
+        tab = np.zeros((-(-k // 4), period + 1, 6, 4))   # groups of four axes in lanes
+        tab[:, period, 2:] = np.array([-np.inf, np.inf, -np.inf, np.inf])[:, None]  # neutral row
         return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), law, tab)
 
     @property

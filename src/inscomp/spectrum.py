@@ -87,10 +87,10 @@ class Spectrum:
                 "band_hz": list(self.band_hz)}
 
 
-def _windowed(x: np.ndarray, dec: int) -> np.ndarray:
+def _windowed(x: np.ndarray, dec: int) -> tuple[np.ndarray, float]:
     """Low-passed and decimated by ``dec`` (third-order CIC), line removed, Hann window:
-    ``(k, m)`` axis-major."""
-    from ._kernels.accel import decimate_cic3, detrend_window
+    ``(k, m)`` axis-major, and the sum of the window, ``(m - 1) / 2``."""
+    from ._kernels.accel import decimate_cic3, detrend_hann
 
     x = np.ascontiguousarray(x, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
@@ -98,16 +98,17 @@ def _windowed(x: np.ndarray, dec: int) -> np.ndarray:
     y = np.empty((x.shape[1], m))
     box = np.full(dec, 1.0 / dec)
     decimate_cic3(x, dec, np.convolve(np.convolve(box, box), box), y)
-    w = np.hanning(m)
-    detrend_window(y, w)
-    return y, w
+    detrend_hann(y)
+    return y, (0.5 * (m - 1) if m > 1 else 1.0)
 
 
-def _amplitudes(y: np.ndarray, w: np.ndarray, fs: float):
+def _amplitudes(y: np.ndarray, w_sum: float, fs: float):
     from scipy import fft
 
     freq = np.fft.rfftfreq(y.shape[1], 1.0 / fs)
-    return freq, (np.abs(fft.rfft(y, axis=1)) * (2.0 / w.sum())).T
+    amp = np.abs(fft.rfft(y, axis=1))
+    amp *= 2.0 / w_sum
+    return freq, amp.T
 
 
 def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
@@ -126,8 +127,8 @@ def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray
     amplitude : (m, k) ndarray
         A sinusoid of amplitude ``A`` at a bin frequency reads ``A``.
     """
-    y, w = _windowed(x, 1)
-    return _amplitudes(y, w, fs)
+    y, w_sum = _windowed(x, 1)
+    return _amplitudes(y, w_sum, fs)
 
 
 def _dtft_power(yw: np.ndarray, f: float, fs: float) -> float:
@@ -178,15 +179,15 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
                           f"(a record of {n / fs:g} s resolves frequencies from {2 * fs / n:g} Hz)")
     # decimate long records: rate stays >= 4 f_max
     dec = max(1, int(fs // (4.0 * hi))) if n > (1 << 18) else 1
-    y, w = _windowed(x, dec)
+    y, w_sum = _windowed(x, dec)
     m = y.shape[1]
     fs_d = fs / dec
-    freq, amp = _amplitudes(y, w, fs_d)
-    norm = 2.0 / w.sum()
+    freq, amp = _amplitudes(y, w_sum, fs_d)
+    norm = 2.0 / w_sum
     band = (freq >= lo) & (freq <= hi)
     if not band.any():
         raise InputError(f"Expected FFT bins in [{lo:g}, {hi:g}] Hz, got none (record too short)")
-    power = (amp ** 2).sum(axis=1)
+    power = np.einsum("ij,ij->i", amp, amp)
     idx = np.flatnonzero(band)
     kpk = int(idx[np.argmax(power[idx])])
     df = freq[1] - freq[0]

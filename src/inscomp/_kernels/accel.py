@@ -24,6 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .lanes import LANES, gather, gather1, gather_col, lane, scatter, scatter_col, splat, vec4
+
 RECT, TRAP, SIMPSON = 0, 1, 2
 RW, CJ = 0, 1
 #: Relative distance to the Riccati gain at which the Kalman filter becomes steady.
@@ -63,10 +65,16 @@ def _kf_gain_step(z, dt, model, a, jerk, g0, g1):
 def _kf_fixed(z, dt, model, kf, j):
     """The filter at its fixed gain (steady state), on a local copy ``kf`` of its state:
     the arithmetic of :func:`_kf_step`'s steady branch, without its bookkeeping."""
-    a, jerk = _kf_gain_step(z, dt, model, kf[j, 0], kf[j, 1], kf[j, 7], kf[j, 8])
-    if model != NOFILTER:
+    if model == NOFILTER:
+        return z
+    if model == RW:
+        # written out: through _kf_gain_step (which reads the unused jerk entries too) the
+        # fused loops of filter_drift measured three times slower
+        a = (1.0 - kf[j, 7]) * kf[j, 0] + kf[j, 7] * z
         kf[j, 0] = a
-        kf[j, 1] = jerk
+        return a
+    a, kf[j, 1] = _kf_gain_step(z, dt, model, kf[j, 0], kf[j, 1], kf[j, 7], kf[j, 8])
+    kf[j, 0] = a
     return a
 
 
@@ -392,34 +400,49 @@ def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
     return prev + (inc + gain)
 
 
-#: Columns of the law's tables ``tab`` ``(k, L + 1, 6)``: the values of the current block
-#: (v-bar, x-bar) and the suffix maxima and minima of the last complete block.
+#: Columns of the law's tables: the values of the current block (v-bar, x-bar) and the
+#: suffix maxima and minima of the last complete block.
 T_V, T_X, T_VMAX, T_VMIN, T_XMAX, T_XMIN = 0, 1, 2, 3, 4, 5
+
+
+@njit(cache=True, inline="always")
+def _row(tab, s, col):
+    """Row ``s``, column ``col`` of a group's table, all lanes."""
+    return vec4((tab[s, col, 0], tab[s, col, 1], tab[s, col, 2], tab[s, col, 3]))
+
+
+@njit(cache=True, inline="always")
+def _put(tab, s, col, v):
+    tab[s, col, 0] = lane(v, 0)
+    tab[s, col, 1] = lane(v, 1)
+    tab[s, col, 2] = lane(v, 2)
+    tab[s, col, 3] = lane(v, 3)
 
 
 @njit(cache=True)
 def _block_suffixes(tab):
-    """Suffix maxima and minima of a complete block of one axis's table (rows ``0..L-1``;
-    row ``L`` holds the neutral -inf/+inf and is left as it is). The four running extremes
-    advance together: four independent chains of ``max``/``min`` instead of one after the
-    other."""
+    """Suffix maxima and minima of a complete block of a group's table ``(L + 1, 6, 4)``
+    (rows ``0..L-1``; row ``L`` holds the neutral -inf/+inf and is left as it is), every
+    lane at once."""
     L = tab.shape[0] - 1
-    vh = vl = tab[L - 1, T_V]
-    xh = xl = tab[L - 1, T_X]
+    vh = vl = _row(tab, L - 1, T_V)
+    xh = xl = _row(tab, L - 1, T_X)
     for s in range(L - 1, -1, -1):
-        vh = max(vh, tab[s, T_V])
-        vl = min(vl, tab[s, T_V])
-        xh = max(xh, tab[s, T_X])
-        xl = min(xl, tab[s, T_X])
-        tab[s, T_VMAX] = vh
-        tab[s, T_VMIN] = vl
-        tab[s, T_XMAX] = xh
-        tab[s, T_XMIN] = xl
+        tv = _row(tab, s, T_V)
+        tx = _row(tab, s, T_X)
+        vh = max(vh, tv)
+        vl = min(vl, tv)
+        xh = max(xh, tx)
+        xl = min(xl, tx)
+        _put(tab, s, T_VMAX, vh)
+        _put(tab, s, T_VMIN, vl)
+        _put(tab, s, T_XMAX, xh)
+        _put(tab, s, T_XMIN, xl)
 
 
 @njit(cache=True, inline="always")
 def _law_step(bar, old, hi, lo, suf_hi, suf_lo, w, D, alpha, beta):
-    """Eq. 15 (16) once the tables hold a period.
+    """Eq. 15 (16) once the tables hold a period (floats, or :mod:`.lanes` vectors).
 
     ``bar``: this sample's value before the law; ``old``: the value one period ago; ``hi,
     lo``: the running extremes of the current block before ``bar``; ``suf_hi, suf_lo``: those
@@ -438,9 +461,9 @@ def _law_step(bar, old, hi, lo, suf_hi, suf_lo, w, D, alpha, beta):
     return D_new, (bar * (1.0 - alpha * w) + alpha * w * (old + D)) - beta * 0.5 * w * s
 
 
-#: Samples per tile of the steady law: one axis runs a tile at a time (its state in
-#: registers), the tile's input and output stay in cache for the next axis.
-LAW_TILE = 2048
+#: Samples per tile of the steady law: each group of axes runs a tile at a time, so that
+#: the tile's input and output stay in cache for the next group (more than four axes).
+LAW_TILE = 4096
 
 
 @njit(cache=True)
@@ -452,15 +475,18 @@ def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, bet
     L [samples]; ``st_law`` ``(k, 7)`` = ``[D_v, D_p, m, max v, min v, max x, min x]``: the
     per-period gains, the number of samples the tables have seen (the law starts when
     ``m >= L``; a law started later than the integration, e.g. once a frequency has locked,
-    has ``m = 0``) and the running extremes of the current block; ``tab`` ``(k, L + 1, 6)``:
-    per slot the values of the current block and the suffix extremes of the last complete
-    block (columns ``T_*``), row ``L`` the neutral ``-inf, +inf``.
+    has ``m = 0``) and the running extremes of the current block; ``tab``
+    ``(ceil(k / 4), L + 1, 6, 4)``: the tables of groups of four axes, axis ``j`` in lane
+    ``j % 4`` of group ``j // 4``: per slot the values of the current block and the suffix
+    extremes of the last complete block (columns ``T_*``), row ``L`` the neutral
+    ``-inf, +inf``.
 
     The peaks over the last ``L`` values are van Herk's sliding maximum made causal: when a
     block is complete its suffix extremes are taken once; the running extremes of the current
     block complete the window ``[m - L + 1, m]`` -- O(1) per sample, exactly the extremes of
     the last ``L`` values. A generic per-sample path runs until the filter is steady and the
-    integrators are past their first interval, then :func:`_law_tile` on the same formulas.
+    integrators are past their first interval, then :func:`_law_lanes` on the same formulas,
+    four axes per vector.
     """
     n, k = z.shape
     L = period
@@ -471,31 +497,33 @@ def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, bet
     i = 0
     # generic path
     while i < n and not _steady_all(model, st_kf, st_ia, st_iv, k):
+        if slot == 0 and m > 0:
+            for g in range(tab.shape[0]):
+                _block_suffixes(tab[g])
         for j in range(k):
-            if slot == 0:
-                if m > 0:
-                    _block_suffixes(tab[j])
-                st_law[j, 3], st_law[j, 4], st_law[j, 5], st_law[j, 6] = -np.inf, np.inf, -np.inf, np.inf
+            tj = tab[j // LANES]
+            ln = j % LANES
             lw = st_law[j]
-            tj = tab[j]
+            if slot == 0:
+                lw[3], lw[4], lw[5], lw[6] = -np.inf, np.inf, -np.inf, np.inf
             a = z[i, j] if model == NOFILTER else _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
             v = _closed_loop_step(a, st_vx[j, 0], c, d_v0[j], dt, rule, st_ia, j)
-            old = tj[slot, T_V]
-            tj[slot, T_V] = v
+            old = tj[slot, T_V, ln]
+            tj[slot, T_V, ln] = v
             if m >= L:
-                lw[0], v = _law_step(v, old, lw[3], lw[4], tj[slot + 1, T_VMAX],
-                                     tj[slot + 1, T_VMIN], w, lw[0], alpha_v[j], beta_v[j])
-            lw[3] = max(lw[3], tj[slot, T_V])
-            lw[4] = min(lw[4], tj[slot, T_V])
+                lw[0], v = _law_step(v, old, lw[3], lw[4], tj[slot + 1, T_VMAX, ln],
+                                     tj[slot + 1, T_VMIN, ln], w, lw[0], alpha_v[j], beta_v[j])
+            lw[3] = max(lw[3], tj[slot, T_V, ln])
+            lw[4] = min(lw[4], tj[slot, T_V, ln])
             st_vx[j, 0] = v
             x = _closed_loop_step(v, st_vx[j, 1], c, d_p0[j], dt, rule, st_iv, j)
-            old = tj[slot, T_X]
-            tj[slot, T_X] = x
+            old = tj[slot, T_X, ln]
+            tj[slot, T_X, ln] = x
             if m >= L:
-                lw[1], x = _law_step(x, old, lw[5], lw[6], tj[slot + 1, T_XMAX],
-                                     tj[slot + 1, T_XMIN], w, lw[1], alpha_p[j], beta_p[j])
-            lw[5] = max(lw[5], tj[slot, T_X])
-            lw[6] = min(lw[6], tj[slot, T_X])
+                lw[1], x = _law_step(x, old, lw[5], lw[6], tj[slot + 1, T_XMAX, ln],
+                                     tj[slot + 1, T_XMIN, ln], w, lw[1], alpha_p[j], beta_p[j])
+            lw[5] = max(lw[5], tj[slot, T_X, ln])
+            lw[6] = min(lw[6], tj[slot, T_X, ln])
             st_vx[j, 1] = x
             v_out[i, j] = v
             x_out[i, j] = x
@@ -504,37 +532,50 @@ def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, bet
         slot = slot + 1 if slot + 1 < L else 0
         i += 1
     if i < n:
-        # steady: tile by tile, axis by axis (the law's chain is serial per axis; a tile keeps
-        # one axis's state in registers and the data in cache)
-        kf, ia, iv, vx = st_kf.copy(), st_ia.copy(), st_iv.copy(), st_vx.copy()
         i0 = i
         while i < n:
             i1 = min(n, i + LAW_TILE)
-            for j in range(k):
-                _law_tile(z, j, i, i1, dt, model, kf, rule, L, d_v0[j], d_p0[j], alpha_v[j],
-                          beta_v[j], alpha_p[j], beta_p[j], ia, iv, vx, st_law[j], tab[j],
-                          v_out, x_out, c, m, slot)
+            for g in range(tab.shape[0]):
+                _law_lanes(z, g, i, i1, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v,
+                           alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab[g], v_out, x_out,
+                           c, m, slot)
             c += i1 - i
             m += i1 - i
             slot = (slot + i1 - i) % L
             i = i1
-        _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, float(n - i0))
+        done = float(n - i0)
+        for j in range(k):
+            st_kf[j, 5] += done
+            st_ia[j, 4] += done
+            st_iv[j, 4] += done
     for j in range(k):
         st_vx[j, 2] = float(c)
         st_law[j, 2] = float(m)
 
 
 @njit(cache=True)
-def _law_tile(z, j, i0, i1, dt, model, kf, rule, L, d_v, d_p, alpha_v, beta_v, alpha_p, beta_p,
-              ia, iv, vx, lw, tab, v_out, x_out, c, m, slot):
-    """Steady :func:`thesis_law` of axis ``j`` over samples ``[i0, i1)`` with its state in
-    locals: fixed filter gains, integrators running, block by block of the table (the
-    suffix peaks are taken at a block's start, the inner loop has no branches)."""
-    a, jerk, g0, g1 = kf[j, 0], kf[j, 1], kf[j, 7], kf[j, 8]
-    sa, sae, a1, a2 = ia[j, 0], ia[j, 1], ia[j, 2], ia[j, 3]
-    sv, sve, v1, v2 = iv[j, 0], iv[j, 1], iv[j, 2], iv[j, 3]
-    v, x, D_v, D_p = vx[j, 0], vx[j, 1], lw[0], lw[1]
-    hv, lv, hx, lx = lw[3], lw[4], lw[5], lw[6]
+def _law_lanes(z, g, i0, i1, dt, model, kf, rule, L, d_v0, d_p0, alpha_v, beta_v, alpha_p,
+               beta_p, ia, iv, vx, law, tab, v_out, x_out, c, m, slot):
+    """Steady :func:`thesis_law` over samples ``[i0, i1)`` for the axes of group ``g``, one
+    axis per lane of :mod:`.lanes` vectors (fixed filter gains, integrators running): the
+    states in registers, block by block of the table ``tab`` ``(L + 1, 6, 4)`` (the suffix
+    peaks are taken at a block's start; the inner loop does not look at the block
+    position). The counters (samples seen) are left to the caller."""
+    j0 = LANES * g
+    nl = min(LANES, z.shape[1] - j0)
+    a, jerk = gather_col(kf, 0, j0, nl), gather_col(kf, 1, j0, nl)
+    g0, g1 = gather_col(kf, 7, j0, nl), gather_col(kf, 8, j0, nl)
+    sa, sae, a1, a2 = (gather_col(ia, 0, j0, nl), gather_col(ia, 1, j0, nl),
+                       gather_col(ia, 2, j0, nl), gather_col(ia, 3, j0, nl))
+    sv, sve, v1, v2 = (gather_col(iv, 0, j0, nl), gather_col(iv, 1, j0, nl),
+                       gather_col(iv, 2, j0, nl), gather_col(iv, 3, j0, nl))
+    v, x = gather_col(vx, 0, j0, nl), gather_col(vx, 1, j0, nl)
+    D_v, D_p = gather_col(law, 0, j0, nl), gather_col(law, 1, j0, nl)
+    hv, lv = gather_col(law, 3, j0, nl), gather_col(law, 4, j0, nl)
+    hx, lx = gather_col(law, 5, j0, nl), gather_col(law, 6, j0, nl)
+    d_v, d_p = gather1(d_v0, j0, nl), gather1(d_p0, j0, nl)
+    av, bv = gather1(alpha_v, j0, nl), gather1(beta_v, j0, nl)
+    ap, bp = gather1(alpha_p, j0, nl), gather1(beta_p, j0, nl)
     w = 1.0 / L
     even = c % 2 == 0
     i = i0
@@ -542,44 +583,50 @@ def _law_tile(z, j, i0, i1, dt, model, kf, rule, L, d_v, d_p, alpha_v, beta_v, a
         if slot == 0:
             if m > 0:
                 _block_suffixes(tab)
-            hv, lv, hx, lx = -np.inf, np.inf, -np.inf, np.inf
+            hv = hx = splat(-np.inf)
+            lv = lx = splat(np.inf)
         seg = min(L - slot, i1 - i)
         active = m >= L
         for s in range(slot, slot + seg):
-            a, jerk = _kf_gain_step(z[i, j], dt, model, a, jerk, g0, g1)
+            a, jerk = _kf_gain_step(gather(z, i, j0, nl), dt, model, a, jerk, g0, g1)
             inc, sa, sae, a1, a2 = _int_scalar(a, dt, rule, even, sa, sae, a1, a2)
             vb = v + (inc + d_v)
-            old = tab[s, T_V]
-            tab[s, T_V] = vb
+            old = _row(tab, s, T_V)
+            _put(tab, s, T_V, vb)
             if active:
-                D_v, v = _law_step(vb, old, hv, lv, tab[s + 1, T_VMAX], tab[s + 1, T_VMIN], w,
-                                   D_v, alpha_v, beta_v)
+                D_v, v = _law_step(vb, old, hv, lv, _row(tab, s + 1, T_VMAX),
+                                   _row(tab, s + 1, T_VMIN), w, D_v, av, bv)
             else:
                 v = vb
             hv = max(hv, vb)
             lv = min(lv, vb)
             inc, sv, sve, v1, v2 = _int_scalar(v, dt, rule, even, sv, sve, v1, v2)
             xb = x + (inc + d_p)
-            old = tab[s, T_X]
-            tab[s, T_X] = xb
+            old = _row(tab, s, T_X)
+            _put(tab, s, T_X, xb)
             if active:
-                D_p, x = _law_step(xb, old, hx, lx, tab[s + 1, T_XMAX], tab[s + 1, T_XMIN], w,
-                                   D_p, alpha_p, beta_p)
+                D_p, x = _law_step(xb, old, hx, lx, _row(tab, s + 1, T_XMAX),
+                                   _row(tab, s + 1, T_XMIN), w, D_p, ap, bp)
             else:
                 x = xb
             hx = max(hx, xb)
             lx = min(lx, xb)
-            v_out[i, j] = v
-            x_out[i, j] = x
+            scatter(v_out, i, j0, nl, v)
+            scatter(x_out, i, j0, nl, x)
             even = not even
             i += 1
         m += seg
         slot = slot + seg if slot + seg < L else 0
-    kf[j, 0], kf[j, 1] = a, jerk
-    ia[j, 0], ia[j, 1], ia[j, 2], ia[j, 3] = sa, sae, a1, a2
-    iv[j, 0], iv[j, 1], iv[j, 2], iv[j, 3] = sv, sve, v1, v2
-    vx[j, 0], vx[j, 1], lw[0], lw[1] = v, x, D_v, D_p
-    lw[3], lw[4], lw[5], lw[6] = hv, lv, hx, lx
+    for col, val in ((0, a), (1, jerk)):
+        scatter_col(kf, col, j0, nl, val)
+    for col, val in ((0, sa), (1, sae), (2, a1), (3, a2)):
+        scatter_col(ia, col, j0, nl, val)
+    for col, val in ((0, sv), (1, sve), (2, v1), (3, v2)):
+        scatter_col(iv, col, j0, nl, val)
+    for col, val in ((0, v), (1, x)):
+        scatter_col(vx, col, j0, nl, val)
+    for col, val in ((0, D_v), (1, D_p), (3, hv), (4, lv), (5, hx), (6, lx)):
+        scatter_col(law, col, j0, nl, val)
 
 
 # --------------------------------------------------------------------------------------------
@@ -847,20 +894,30 @@ def decimate_cic3(x, dec, w, out):
 
 
 @njit(cache=True)
-def detrend_window(y, w):
-    """In place: remove the least-squares line of each row of ``y`` ``(k, m)``, times ``w``."""
+def detrend_hann(y):
+    """In place: remove the least-squares line of each row of ``y`` ``(k, m)``, then apply
+    the Hann window ``0.5 - 0.5 cos(2 pi i / (m - 1))`` (``numpy.hanning``), computed here
+    with one cosine per symmetric pair of samples."""
     k, m = y.shape
     tc = 0.5 * (m - 1)
     stt = 0.0
     for i in range(m):
         stt += (i - tc) * (i - tc)
+    mean = np.empty(k)
+    slope = np.empty(k)
     for j in range(k):
         sy = 0.0
         sty = 0.0
         for i in range(m):
             sy += y[j, i]
             sty += (i - tc) * y[j, i]
-        mean = sy / m
-        slope = sty / stt
-        for i in range(m):
-            y[j, i] = (y[j, i] - mean - slope * (i - tc)) * w[i]
+        mean[j] = sy / m
+        slope[j] = sty / stt if stt > 0.0 else 0.0
+    step = 2.0 * np.pi / (m - 1) if m > 1 else 0.0
+    for i in range((m + 1) // 2):
+        w = 0.5 - 0.5 * np.cos(step * i) if m > 1 else 1.0
+        i2 = m - 1 - i
+        for j in range(k):
+            y[j, i] = (y[j, i] - mean[j] - slope[j] * (i - tc)) * w
+            if i2 != i:
+                y[j, i2] = (y[j, i2] - mean[j] - slope[j] * (i2 - tc)) * w

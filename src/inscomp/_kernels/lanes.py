@@ -1,0 +1,218 @@
+"""Four float64 lanes in one LLVM vector, for kernels that advance several axes at once.
+
+The per-sample recursions of inscomp are serial in time (each sample feeds the next) but
+independent across axes. A scalar loop runs each axis's chain of dependent operations one
+after the other; with the axes in the lanes of one ``<4 x double>`` vector every operation
+advances all of them in one instruction. numba has no vector type of its own (and keeps
+LLVM's straight-line vectoriser off), so this module gives it one:
+
+``Vec4`` (numba type ``vec4_t``)
+    A value in registers, made by :func:`vec4` from a 4-tuple of floats or by :func:`splat`,
+    read back one lane at a time by :func:`lane`. ``+``, ``-``, ``*`` and unary ``-`` work
+    lane by lane, a number on either side standing for itself in every lane; ``max`` and
+    ``min`` are Python's per lane. These are IEEE operations with no fused multiply-add, so
+    a scalar helper written with them computes in each lane exactly what it computes on
+    floats: the same function serves both (the vector kernels call the scalar kernels'
+    helpers).
+:func:`gather`, :func:`scatter`, :func:`gather1`, :func:`gather_col`, :func:`scatter_col`
+    Lanes ``0..nl-1`` from or into ``nl`` consecutive axes: of a row of an ``(n, k)`` array,
+    of a 1-d array, of a column of per-axis state rows (unused lanes are not written).
+
+Only kernels use this module; nothing here is public.
+"""
+
+from __future__ import annotations
+
+import operator
+
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic, models, overload, register_model
+
+__all__ = ["vec4_t", "vec4", "splat", "lane", "vmax", "vmin", "gather", "gather1", "scatter",
+           "gather_col", "scatter_col", "LANES"]
+
+#: Lanes per vector.
+LANES = 4
+
+_VEC = ir.VectorType(ir.DoubleType(), LANES)
+_I32 = ir.IntType(32)
+
+
+class Vec4Type(types.Type):
+    """numba type of four float64 lanes held as one LLVM vector."""
+
+    def __init__(self):
+        super().__init__(name="Vec4")
+
+
+vec4_t = Vec4Type()
+
+
+@register_model(Vec4Type)
+class _Vec4Model(models.PrimitiveModel):
+    def __init__(self, dmm, fe_type):
+        super().__init__(dmm, fe_type, _VEC)
+
+
+def _is_number(t) -> bool:
+    return isinstance(t, (types.Float, types.Integer))
+
+
+@intrinsic
+def vec4(typingctx, values):
+    """The vector of a 4-tuple of numbers (lane ``i`` = ``values[i]`` as float64)."""
+    if not isinstance(values, types.BaseTuple) or len(values) != LANES \
+            or not all(_is_number(t) for t in values):
+        return None
+
+    def codegen(context, builder, sig, args):
+        vec = ir.Constant(_VEC, ir.Undefined)
+        for i, t in enumerate(values):
+            x = context.cast(builder, builder.extract_value(args[0], i), t, types.float64)
+            vec = builder.insert_element(vec, x, ir.Constant(_I32, i))
+        return vec
+
+    return vec4_t(values), codegen
+
+
+@intrinsic
+def splat(typingctx, x):
+    """The vector with ``x`` in every lane."""
+    if not _is_number(x):
+        return None
+
+    def codegen(context, builder, sig, args):
+        value = context.cast(builder, args[0], x, types.float64)
+        vec = ir.Constant(_VEC, ir.Undefined)
+        for i in range(LANES):
+            vec = builder.insert_element(vec, value, ir.Constant(_I32, i))
+        return vec
+
+    return vec4_t(x), codegen
+
+
+@intrinsic
+def lane(typingctx, v, i):
+    """Lane ``i`` (0..3) of ``v``."""
+    if v != vec4_t or not isinstance(i, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.extract_element(args[0], builder.trunc(args[1], _I32)
+                                       if args[1].type.width > 32 else args[1])
+
+    return types.float64(v, i), codegen
+
+
+def _lanewise(build):
+    @intrinsic
+    def op(typingctx, a, b):
+        if a != vec4_t or b != vec4_t:
+            return None
+
+        def codegen(context, builder, sig, args):
+            return build(builder, args[0], args[1])
+
+        return vec4_t(a, b), codegen
+
+    return op
+
+
+_vadd = _lanewise(lambda b, x, y: b.fadd(x, y))
+_vsub = _lanewise(lambda b, x, y: b.fsub(x, y))
+_vmul = _lanewise(lambda b, x, y: b.fmul(x, y))
+#: ``max(a, b)`` per lane with Python's rule: ``b`` where ``b > a``, else ``a``.
+vmax = _lanewise(lambda b, x, y: b.select(b.fcmp_ordered(">", y, x), y, x))
+#: ``min(a, b)`` per lane with Python's rule: ``b`` where ``b < a``, else ``a``.
+vmin = _lanewise(lambda b, x, y: b.select(b.fcmp_ordered("<", y, x), y, x))
+
+
+def _operator(impl):
+    """Overload of a binary operator on vectors; a number on either side is splat."""
+    def typer(a, b):
+        if a == vec4_t and b == vec4_t:
+            return lambda a, b: impl(a, b)
+        if a == vec4_t and _is_number(b):
+            return lambda a, b: impl(a, splat(b))
+        if _is_number(a) and b == vec4_t:
+            return lambda a, b: impl(splat(a), b)
+    return typer
+
+
+@intrinsic
+def _vneg(typingctx, a):
+    if a != vec4_t:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.fneg(args[0])
+
+    return vec4_t(a), codegen
+
+
+@overload(operator.neg)
+def _neg(a):
+    if a == vec4_t:
+        return lambda a: _vneg(a)
+
+
+def _extreme(impl):
+    def typer(a, b):
+        if a == vec4_t and b == vec4_t:
+            return lambda a, b: impl(a, b)
+    return typer
+
+
+for _op, _impl in ((operator.add, _vadd), (operator.iadd, _vadd), (operator.sub, _vsub),
+                   (operator.isub, _vsub), (operator.mul, _vmul), (operator.imul, _vmul)):
+    overload(_op)(_operator(_impl))
+overload(max)(_extreme(vmax))
+overload(min)(_extreme(vmin))
+
+
+@njit(cache=True, inline="always")
+def gather(a, i, j0, nl):
+    """``a[i, j0:j0 + nl]`` in lanes ``0..nl-1`` (``nl`` 1..4); the other lanes repeat the
+    last axis (no branch per sample: a kernel's unused lanes compute on it and are never
+    written back)."""
+    last = j0 + nl - 1
+    return vec4((a[i, j0], a[i, min(j0 + 1, last)], a[i, min(j0 + 2, last)],
+                 a[i, min(j0 + 3, last)]))
+
+
+@njit(cache=True, inline="always")
+def scatter(a, i, j0, nl, v):
+    """Write lanes ``0..nl-1`` of ``v`` into ``a[i, j0:j0 + nl]``."""
+    a[i, j0] = lane(v, 0)
+    if nl > 1:
+        a[i, j0 + 1] = lane(v, 1)
+    if nl > 2:
+        a[i, j0 + 2] = lane(v, 2)
+    if nl > 3:
+        a[i, j0 + 3] = lane(v, 3)
+
+
+@njit(cache=True, inline="always")
+def gather1(a, j0, nl):
+    """``a[j0:j0 + nl]`` of a 1-d array in lanes ``0..nl-1``, 0.0 in the others."""
+    return vec4((a[j0],
+                 a[j0 + 1] if nl > 1 else 0.0,
+                 a[j0 + 2] if nl > 2 else 0.0,
+                 a[j0 + 3] if nl > 3 else 0.0))
+
+
+@njit(cache=True, inline="always")
+def gather_col(st, c, j0, nl):
+    """Column ``c`` of the per-axis state rows ``st[j0:j0 + nl]`` in the lanes."""
+    return vec4((st[j0, c],
+                 st[j0 + 1, c] if nl > 1 else 0.0,
+                 st[j0 + 2, c] if nl > 2 else 0.0,
+                 st[j0 + 3, c] if nl > 3 else 0.0))
+
+
+@njit(cache=True, inline="always")
+def scatter_col(st, c, j0, nl, v):
+    """Write lanes ``0..nl-1`` of ``v`` into column ``c`` of ``st[j0:j0 + nl]``."""
+    for q in range(nl):
+        st[j0 + q, c] = lane(v, q)
