@@ -748,8 +748,8 @@ def harmonic_kf(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
                              x_out[:, j:j + 1], b_out[:, j:j + 1] if keep_b else b_out, keep_b,
                              first[j], last)
     if last < n:
-        if k == 3 and H == 3 and not keep_b:
-            _harmonic_steady_3x3(z, cs, X, K, v_out, x_out, last, n)
+        if H == 3:
+            _harmonic_steady_h3(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
         else:
             _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
     for j in range(k):
@@ -758,8 +758,8 @@ def harmonic_kf(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
 
 @njit(cache=True, inline="always")
 def _h3_step(zz, b, a1, q1, a2, q2, a3, q3, g, c1, s1, c2, s2, c3, s3):
-    """One fixed-gain step of a 3-harmonic axis on scalars (the arithmetic of
-    :func:`_harmonic_steady`, unrolled)."""
+    """One fixed-gain step of a 3-harmonic axis (the arithmetic of :func:`_harmonic_steady`,
+    unrolled), on floats or on :mod:`.lanes` vectors."""
     r = c1 * a1 - s1 * q1
     q1 = s1 * a1 + c1 * q1
     a1 = r
@@ -775,34 +775,31 @@ def _h3_step(zz, b, a1, q1, a2, q2, a3, q3, g, c1, s1, c2, s2, c3, s3):
 
 
 @njit(cache=True)
-def _harmonic_steady_3x3(z, cs, X, K, v_out, x_out, i_from, i_to):
-    """:func:`_harmonic_steady` for 3 axes and 3 harmonics, unrolled (the common case)."""
+def _harmonic_steady_h3(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
+    """:func:`_harmonic_steady` for 3 harmonics (the default), four axes per :mod:`.lanes`
+    vector: the same arithmetic (:func:`_h3_step`) in every lane, the states in registers."""
+    k = z.shape[1]
     c1, c2, c3 = cs[0, 0], cs[1, 0], cs[2, 0]
     s1, s2, s3 = cs[0, 1], cs[1, 1], cs[2, 1]
     w1, w2, w3 = cs[0, 2], cs[1, 2], cs[2, 2]
     u1, u2, u3 = cs[0, 3], cs[1, 3], cs[2, 3]
-    g0 = K[0].copy()
-    g1 = K[1].copy()
-    g2 = K[2].copy()
-    xb, xa1, xq1, xa2, xq2, xa3, xq3 = X[0, 0], X[0, 1], X[0, 2], X[0, 3], X[0, 4], X[0, 5], X[0, 6]
-    yb, ya1, yq1, ya2, yq2, ya3, yq3 = X[1, 0], X[1, 1], X[1, 2], X[1, 3], X[1, 4], X[1, 5], X[1, 6]
-    zb, za1, zq1, za2, zq2, za3, zq3 = X[2, 0], X[2, 1], X[2, 2], X[2, 3], X[2, 4], X[2, 5], X[2, 6]
-    for i in range(i_from, i_to):
-        xb, xa1, xq1, xa2, xq2, xa3, xq3 = _h3_step(z[i, 0], xb, xa1, xq1, xa2, xq2, xa3, xq3, g0,
-                                                    c1, s1, c2, s2, c3, s3)
-        yb, ya1, yq1, ya2, yq2, ya3, yq3 = _h3_step(z[i, 1], yb, ya1, yq1, ya2, yq2, ya3, yq3, g1,
-                                                    c1, s1, c2, s2, c3, s3)
-        zb, za1, zq1, za2, zq2, za3, zq3 = _h3_step(z[i, 2], zb, za1, zq1, za2, zq2, za3, zq3, g2,
-                                                    c1, s1, c2, s2, c3, s3)
-        v_out[i, 0] = xq1 * w1 + xq2 * w2 + xq3 * w3
-        v_out[i, 1] = yq1 * w1 + yq2 * w2 + yq3 * w3
-        v_out[i, 2] = zq1 * w1 + zq2 * w2 + zq3 * w3
-        x_out[i, 0] = -(xa1 * u1) - xa2 * u2 - xa3 * u3
-        x_out[i, 1] = -(ya1 * u1) - ya2 * u2 - ya3 * u3
-        x_out[i, 2] = -(za1 * u1) - za2 * u2 - za3 * u3
-    X[0, 0], X[0, 1], X[0, 2], X[0, 3], X[0, 4], X[0, 5], X[0, 6] = xb, xa1, xq1, xa2, xq2, xa3, xq3
-    X[1, 0], X[1, 1], X[1, 2], X[1, 3], X[1, 4], X[1, 5], X[1, 6] = yb, ya1, yq1, ya2, yq2, ya3, yq3
-    X[2, 0], X[2, 1], X[2, 2], X[2, 3], X[2, 4], X[2, 5], X[2, 6] = zb, za1, zq1, za2, zq2, za3, zq3
+    for j0 in range(0, k, LANES):
+        nl = min(LANES, k - j0)
+        g = (gather_col(K, 0, j0, nl), gather_col(K, 1, j0, nl), gather_col(K, 2, j0, nl),
+             gather_col(K, 3, j0, nl), gather_col(K, 4, j0, nl), gather_col(K, 5, j0, nl),
+             gather_col(K, 6, j0, nl))
+        b, a1, q1 = gather_col(X, 0, j0, nl), gather_col(X, 1, j0, nl), gather_col(X, 2, j0, nl)
+        a2, q2 = gather_col(X, 3, j0, nl), gather_col(X, 4, j0, nl)
+        a3, q3 = gather_col(X, 5, j0, nl), gather_col(X, 6, j0, nl)
+        for i in range(i_from, i_to):
+            b, a1, q1, a2, q2, a3, q3 = _h3_step(gather(z, i, j0, nl), b, a1, q1, a2, q2, a3, q3,
+                                                 g, c1, s1, c2, s2, c3, s3)
+            scatter(v_out, i, j0, nl, q1 * w1 + q2 * w2 + q3 * w3)
+            scatter(x_out, i, j0, nl, -(a1 * u1) - a2 * u2 - a3 * u3)
+            if keep_b:
+                scatter(b_out, i, j0, nl, b)
+        for col, val in ((0, b), (1, a1), (2, q1), (3, a2), (4, q2), (5, a3), (6, q3)):
+            scatter_col(X, col, j0, nl, val)
 
 
 @njit(cache=True)
@@ -876,11 +873,19 @@ def decimate_cic3(x, dec, w, out):
         lo = c - half
         hi = lo + L
         if lo >= 0 and hi <= n:
-            for j in range(k):
-                acc = 0.0
-                for q in range(L):
-                    acc += w[q] * x[lo + q, j]
-                out[j, i] = acc
+            # four axes per vector, two partial sums (two chains of additions, not one)
+            for j0 in range(0, k, LANES):
+                nl = min(LANES, k - j0)
+                acc0 = splat(0.0)
+                acc1 = splat(0.0)
+                q = 0
+                while q + 1 < L:
+                    acc0 += w[q] * gather(x, lo + q, j0, nl)
+                    acc1 += w[q + 1] * gather(x, lo + q + 1, j0, nl)
+                    q += 2
+                if q < L:
+                    acc0 += w[q] * gather(x, lo + q, j0, nl)
+                scatter_col(out, i, j0, nl, acc0 + acc1)
         else:
             for j in range(k):
                 acc = 0.0

@@ -27,6 +27,7 @@ import operator
 
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic, models, overload, register_model
 
 __all__ = ["vec4_t", "vec4", "splat", "lane", "vmax", "vmin", "gather", "gather1", "scatter",
@@ -171,26 +172,106 @@ overload(max)(_extreme(vmax))
 overload(min)(_extreme(vmin))
 
 
-@njit(cache=True, inline="always")
+def _lane_mask(builder, nl):
+    """``<i1 x 4>``: lane < nl."""
+    idx = ir.Constant(ir.VectorType(ir.IntType(64), LANES), list(range(LANES)))
+    n = builder.insert_element(ir.Constant(ir.VectorType(ir.IntType(64), LANES), ir.Undefined),
+                               nl, ir.Constant(_I32, 0))
+    n = builder.shuffle_vector(n, n, ir.Constant(ir.VectorType(_I32, LANES), [0] * LANES))
+    return builder.icmp_signed("<", idx, n)
+
+
+def _element_pointer(context, builder, aryty, ary, offset):
+    """Pointer to element ``offset`` of the data of a C-contiguous array, as ``<4 x double>*``."""
+    arr = context.make_array(aryty)(context, builder, ary)
+    ptr = builder.gep(arr.data, [offset])
+    return builder.bitcast(ptr, _VEC.as_pointer())
+
+
+def _masked(name, builder, module_args, types_):
+    fnty = ir.FunctionType(*types_)
+    fn = cgutils.get_or_insert_function(builder.module, fnty, name)
+    return builder.call(fn, module_args)
+
+
+@intrinsic
+def load_flat(typingctx, a, offset, nl):
+    """Lanes ``0..nl-1`` from the ``nl`` consecutive elements of a C-contiguous float64
+    array starting at flat index ``offset`` (a masked load: nothing beyond is read); the
+    other lanes are 0.0."""
+    if not (isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C"
+            and isinstance(offset, types.Integer) and isinstance(nl, types.Integer)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ptr = _element_pointer(context, builder, sig.args[0], args[0], args[1])
+        mask = _lane_mask(builder, context.cast(builder, args[2], sig.args[2], types.int64))
+        return _masked("llvm.masked.load.v4f64.p0v4f64", builder,
+                       [ptr, ir.Constant(_I32, 8), mask, ir.Constant(_VEC, [0.0] * LANES)],
+                       (_VEC, [_VEC.as_pointer(), _I32, mask.type, _VEC]))
+
+    return vec4_t(a, offset, nl), codegen
+
+
+@intrinsic
+def store_flat(typingctx, a, offset, nl, v):
+    """Write lanes ``0..nl-1`` of ``v`` to the ``nl`` consecutive elements of a C-contiguous
+    float64 array starting at flat index ``offset`` (a masked store)."""
+    if not (isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C"
+            and isinstance(offset, types.Integer) and isinstance(nl, types.Integer) and v == vec4_t):
+        return None
+
+    def codegen(context, builder, sig, args):
+        ptr = _element_pointer(context, builder, sig.args[0], args[0], args[1])
+        mask = _lane_mask(builder, context.cast(builder, args[2], sig.args[2], types.int64))
+        _masked("llvm.masked.store.v4f64.p0v4f64", builder,
+                [args[3], ptr, ir.Constant(_I32, 8), mask],
+                (ir.VoidType(), [_VEC, _VEC.as_pointer(), _I32, mask.type]))
+        return context.get_dummy_value()
+
+    return types.none(a, offset, nl, v), codegen
+
+
 def gather(a, i, j0, nl):
-    """``a[i, j0:j0 + nl]`` in lanes ``0..nl-1`` (``nl`` 1..4); the other lanes repeat the
-    last axis (no branch per sample: a kernel's unused lanes compute on it and are never
-    written back)."""
-    last = j0 + nl - 1
-    return vec4((a[i, j0], a[i, min(j0 + 1, last)], a[i, min(j0 + 2, last)],
-                 a[i, min(j0 + 3, last)]))
+    """``a[i, j0:j0 + nl]`` of an ``(n, k)`` array in lanes ``0..nl-1`` (``nl`` 1..4), for
+    kernels: one masked vector load where ``a`` is C-contiguous; otherwise element by
+    element, the other lanes repeating the last axis. A kernel's unused lanes compute on
+    whatever they hold and are never written back."""
+    raise NotImplementedError("for numba kernels")
 
 
-@njit(cache=True, inline="always")
+@overload(gather, inline="always")
+def _gather(a, i, j0, nl):
+    if isinstance(a, types.Array) and a.layout == "C" and a.dtype == types.float64:
+        return lambda a, i, j0, nl: load_flat(a, i * a.shape[1] + j0, nl)
+
+    def by_element(a, i, j0, nl):
+        last = j0 + nl - 1
+        return vec4((a[i, j0], a[i, min(j0 + 1, last)], a[i, min(j0 + 2, last)],
+                     a[i, min(j0 + 3, last)]))
+    return by_element
+
+
 def scatter(a, i, j0, nl, v):
-    """Write lanes ``0..nl-1`` of ``v`` into ``a[i, j0:j0 + nl]``."""
-    a[i, j0] = lane(v, 0)
-    if nl > 1:
-        a[i, j0 + 1] = lane(v, 1)
-    if nl > 2:
-        a[i, j0 + 2] = lane(v, 2)
-    if nl > 3:
-        a[i, j0 + 3] = lane(v, 3)
+    """Write lanes ``0..nl-1`` of ``v`` into ``a[i, j0:j0 + nl]``, for kernels (one masked
+    vector store where ``a`` is C-contiguous)."""
+    raise NotImplementedError("for numba kernels")
+
+
+@overload(scatter, inline="always")
+def _scatter(a, i, j0, nl, v):
+    if isinstance(a, types.Array) and a.layout == "C" and a.dtype == types.float64:
+        return lambda a, i, j0, nl, v: store_flat(a, i * a.shape[1] + j0, nl, v)
+
+    def by_element(a, i, j0, nl, v):
+        a[i, j0] = lane(v, 0)
+        if nl > 1:
+            a[i, j0 + 1] = lane(v, 1)
+        if nl > 2:
+            a[i, j0 + 2] = lane(v, 2)
+        if nl > 3:
+            a[i, j0 + 3] = lane(v, 3)
+    return by_element
 
 
 @njit(cache=True, inline="always")
