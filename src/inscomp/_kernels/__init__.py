@@ -7,9 +7,13 @@ Conventions shared by all kernels:
 - every kernel takes its state as arrays, updates them in place and leaves them ready for
   the next call, so that calling a kernel on consecutive chunks gives exactly the numbers of
   one call on the whole record (batch and streaming share the same code);
-- a state is "fresh" when its ``count`` entry is 0 (the first sample then initialises it).
+- a state is "fresh" when its ``count`` entry is 0 (the first sample then initialises it);
+- the recursions are serial in time but independent across axes: the steady loops of the
+  thesis law, the harmonic filter and the spectrum's decimation advance four axes at once
+  in the lanes of one vector (:mod:`.lanes`), with the same scalar helpers, so that each
+  lane computes exactly what the per-axis code computes.
 
 The public wrappers in :mod:`inscomp.kalman`, :mod:`inscomp.integrate`,
-:mod:`inscomp.compensate` and :mod:`inscomp.periodic` allocate states and outputs and
+:mod:`inscomp.compensate`, :mod:`inscomp.harmonic` and :mod:`inscomp.spectrum` allocate states and outputs and
 document units; call those, not these.
 """

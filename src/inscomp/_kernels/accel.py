@@ -401,7 +401,8 @@ def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
 
 
 #: Columns of the law's tables: the values of the current block (v-bar, x-bar) and the
-#: suffix maxima and minima of the last complete block.
+#: suffix maxima and minima of the last complete block (those of column ``c`` in
+#: ``2 + 2c`` and ``3 + 2c``).
 T_V, T_X, T_VMAX, T_VMIN, T_XMAX, T_XMIN = 0, 1, 2, 3, 4, 5
 
 
@@ -588,6 +589,8 @@ def _law_lanes(z, g, i0, i1, dt, model, kf, rule, L, d_v0, d_p0, alpha_v, beta_v
         seg = min(L - slot, i1 - i)
         active = m >= L
         for s in range(slot, slot + seg):
+            # eq. 11 and 15 on the velocity, then eq. 13 and 16 on the position, written out:
+            # through a shared inline helper this loop measured four times slower
             a, jerk = _kf_gain_step(gather(z, i, j0, nl), dt, model, a, jerk, g0, g1)
             inc, sa, sae, a1, a2 = _int_scalar(a, dt, rule, even, sa, sae, a1, a2)
             vb = v + (inc + d_v)
