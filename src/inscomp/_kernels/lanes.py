@@ -30,8 +30,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic, models, overload, register_model
 
-__all__ = ["vec4_t", "vec4", "splat", "lane", "vmax", "vmin", "gather", "gather1", "scatter",
-           "gather_col", "scatter_col", "LANES"]
+__all__ = ["vec4_t", "vec4", "splat", "lane", "vmax", "vmin", "load_flat", "store_flat", "gather",
+           "gather1", "scatter", "gather_col", "scatter_col", "LANES"]
 
 #: Lanes per vector.
 LANES = 4
