@@ -24,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .lanes import LANES, gather, gather1, gather_col, lane, scatter, scatter_col, splat, vec4
+from .lanes import (LANES, gather, gather1, gather_col, load_flat, scatter, scatter_col, splat,
+                    store_flat)
 
 RECT, TRAP, SIMPSON = 0, 1, 2
 RW, CJ = 0, 1
@@ -50,8 +51,8 @@ def _kf_init(z, dt, model, r, st, j):
 
 @njit(cache=True, inline="always")
 def _kf_gain_step(z, dt, model, a, jerk, g0, g1):
-    """One step of the filter at the fixed gains ``g0, g1`` on scalars: returns the new
-    ``(a, jerk)`` (``NOFILTER``: ``z`` is already filtered)."""
+    """One step of the filter at the fixed gains ``g0, g1`` on floats or :mod:`.lanes`
+    vectors: returns the new ``(a, jerk)`` (``NOFILTER``: ``z`` is already filtered)."""
     if model == NOFILTER:
         return z, jerk
     if model == RW:
@@ -408,16 +409,13 @@ T_V, T_X, T_VMAX, T_VMIN, T_XMAX, T_XMIN = 0, 1, 2, 3, 4, 5
 
 @njit(cache=True, inline="always")
 def _row(tab, s, col):
-    """Row ``s``, column ``col`` of a group's table, all lanes."""
-    return vec4((tab[s, col, 0], tab[s, col, 1], tab[s, col, 2], tab[s, col, 3]))
+    """Row ``s``, column ``col`` of a group's table ``(L + 1, 6, 4)``, all lanes."""
+    return load_flat(tab, (6 * s + col) * LANES, LANES)
 
 
 @njit(cache=True, inline="always")
 def _put(tab, s, col, v):
-    tab[s, col, 0] = lane(v, 0)
-    tab[s, col, 1] = lane(v, 1)
-    tab[s, col, 2] = lane(v, 2)
-    tab[s, col, 3] = lane(v, 3)
+    store_flat(tab, (6 * s + col) * LANES, LANES, v)
 
 
 @njit(cache=True)
