@@ -35,16 +35,15 @@ and rename it into place when complete.
 from __future__ import annotations
 
 import gzip
-import os
 import re
 from collections.abc import Mapping, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError
+from .outputs import atomic_path, check_output_path
 from .record import AXES, ImuRecord
 
 __all__ = [
@@ -983,40 +982,6 @@ def parse_accel_cols(spec: Sequence[str] | str | None, available: Sequence[str])
             raise InputError(f"axis {axis} mapped twice in {items}")
         mapping[axis] = name
     return {a: mapping[a] for a in AXES if a in mapping}
-
-
-def check_output_path(path) -> Path:
-    """An output file name that can be written: not a folder, in a folder that exists.
-
-    Raises
-    ------
-    InputError
-        Naming the path and what is wrong with it.
-    """
-    path = Path(path)
-    if path.exists() and path.is_dir():
-        raise InputError(f"{path}: is a folder; expected a file name")
-    if not (path.parent if str(path.parent) else Path(".")).exists():
-        raise InputError(f"{path}: the folder {path.parent} does not exist")
-    return path
-
-
-@contextmanager
-def atomic_path(path):
-    """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
-
-    On an exception the temporary file is removed and ``path`` is left as it was.
-    """
-    path = Path(path)
-    if path.parent and not path.parent.exists():
-        raise InputError(f"{path}: the folder {path.parent} does not exist")
-    tmp = path.with_name(f".{path.name}.part-{os.getpid()}")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:

@@ -762,7 +762,8 @@ def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=N
     ----------
     scenario : {"agv-terminal", "ship-waves"}
     out_dir : str or Path
-        Folder to create (its parent must exist); existing files are replaced atomically.
+        Folder to create (its parent must exist), or one inscomp made (see
+        :mod:`inscomp.outputs`); written whole, atomically.
     seed : int, optional
         Seed of all random numbers.
     config : str or Path, optional
@@ -789,16 +790,24 @@ def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=N
     """
     import sys
 
-    from .errors import InputError
-    from .io import write_table
+    from .outputs import check_outputs, output_folder
 
     out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: exists and is not a folder")
-    if not out.parent.exists():
-        raise InputError(f"{out}: the folder {out.parent} does not exist")
+    check_outputs(folders=[out])
     sim = simulate(scenario, seed=seed, config=config)
-    out.mkdir(exist_ok=True)
+    with output_folder(out, command=f"inscomp simulate {scenario}") as tmp:
+        _write_sim(sim, tmp)
+    if not quiet:
+        imu, g = sim.imu, sim.gnss
+        print(f"wrote {out}/imu.csv ({imu.time.size} samples), gnss.csv ({g.time.size} epochs), "
+              f"truth.csv", file=sys.stderr)
+    return out
+
+
+def _write_sim(sim, out: Path) -> None:
+    """The three tables of a simulated navigation data set into folder ``out``."""
+    from .io import write_table
+
     imu, tr, g = sim.imu, sim.truth, sim.gnss
     write_table(out / "imu.csv", {
         "time": imu.time, "ax": imu.f_b[:, 0], "ay": imu.f_b[:, 1], "az": imu.f_b[:, 2],
@@ -819,7 +828,3 @@ def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=N
     for j, a in enumerate("xyz"):
         cols[f"bg{a}"] = bias_g[:, j]
     write_table(out / "truth.csv", cols)
-    if not quiet:
-        print(f"wrote {out}/imu.csv ({imu.time.size} samples), gnss.csv ({g.time.size} epochs), "
-              f"truth.csv", file=sys.stderr)
-    return out

@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import html
 import json
-import os
-import shutil
 from pathlib import Path
 
 from .errors import InputError
+from .outputs import output_folder
 
 __all__ = ["Report", "figure", "set_command_line"]
 
@@ -140,7 +139,8 @@ class Report:
     def write(self, folder) -> Path:
         """Write ``index.html``, the PNG figures and ``settings.json`` into ``folder``.
 
-        An existing folder is replaced only once the new one is complete.
+        The folder is assembled under a temporary name and put in place when complete; it
+        must be new or a folder inscomp made (see :mod:`inscomp.outputs`).
         """
         import matplotlib.pyplot as plt
 
@@ -149,14 +149,8 @@ class Report:
         if _COMMAND_LINE and "command_line" not in self._settings:
             self._settings = {"command_line": shlex.join(_COMMAND_LINE), **self._settings}
         folder = Path(folder)
-        parent = folder.parent if str(folder.parent) else Path(".")
-        if not parent.exists():
-            raise InputError(f"{folder}: the folder {parent} does not exist")
-        tmp = parent / f".{folder.name}.part-{os.getpid()}"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        tmp.mkdir()
-        try:
+        command = shlex.join(_COMMAND_LINE) if _COMMAND_LINE else None
+        with output_folder(folder, command=command) as tmp:
             for name, fig in self._figures.items():
                 fig.savefig(tmp / f"{name}.png", dpi=110, bbox_inches="tight")
                 plt.close(fig)
@@ -166,14 +160,4 @@ class Report:
                 writer(target)
             (tmp / "settings.json").write_text(json.dumps(self._settings, indent=2, default=str) + "\n")
             (tmp / "index.html").write_text(self._html())
-            if folder.exists():
-                old = parent / f".{folder.name}.old-{os.getpid()}"
-                os.replace(folder, old)
-                os.replace(tmp, folder)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(tmp, folder)
-        finally:
-            if tmp.exists():
-                shutil.rmtree(tmp, ignore_errors=True)
         return folder

@@ -1,0 +1,307 @@
+"""Writing outputs without ever destroying what the user gave: one place for every command.
+
+Three rules, each enforced here and nowhere else:
+
+1. **An output never resolves to an input.** :func:`check_outputs` compares every output
+   path with every input path after resolving symbolic links (and, where both exist, by
+   device and inode, so hard links count too); an output folder may not contain an input.
+   Two outputs of one run may not be the same path either.
+2. **Files are written atomically.** :func:`atomic_path` yields a temporary name in the
+   target's folder; the target is replaced by a rename only once the writer has finished,
+   so a failed or killed run leaves the previous file (or none) under the target name.
+3. **inscomp writes only into folders it made.** A folder output (``--report DIR``, the
+   demo, a simulated data set) is created new, or must be a folder that inscomp made: one
+   holding the manifest :data:`MANIFEST` with the list of the files it wrote, and no other
+   files. Anything else -- an existing file, a user's folder, a folder of inscomp's in
+   which the user left files of their own -- is refused with a clear error; nothing is
+   deleted. :func:`output_folder` assembles the folder under a temporary name and renames
+   it into place when complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable
+from contextlib import contextmanager
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["MANIFEST", "check_outputs", "check_output_path", "atomic_path", "output_folder",
+           "is_inscomp_folder"]
+
+#: The file that marks a folder as made by inscomp; it lists the files inscomp wrote there.
+MANIFEST = ".inscomp-manifest.json"
+
+
+def _real(path) -> Path:
+    return Path(os.path.realpath(os.path.expanduser(str(path))))
+
+
+def _same(a, b) -> bool:
+    """Whether two paths name the same file, through symbolic and hard links."""
+    if _real(a) == _real(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _inside(path, folder) -> bool:
+    """Whether ``path`` lies inside ``folder`` (after resolving links)."""
+    try:
+        _real(path).relative_to(_real(folder))
+        return True
+    except ValueError:
+        return False
+
+
+def _parent(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
+
+
+def _manifest_files(folder: Path) -> list[str] | None:
+    """The files listed by ``folder``'s manifest, or None when it has no valid manifest."""
+    try:
+        data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("made_by") != "inscomp":
+        return None
+    files = data.get("files")
+    if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+        return None
+    return files
+
+
+def is_inscomp_folder(folder) -> bool:
+    """Whether ``folder`` is a folder inscomp made (it holds a valid manifest)."""
+    folder = Path(folder)
+    return folder.is_dir() and _manifest_files(folder) is not None
+
+
+def _foreign_files(folder: Path, listed: Iterable[str]) -> list[str]:
+    """Files under ``folder`` that its manifest does not list (the user's own)."""
+    listed = set(listed) | {MANIFEST}
+    foreign = []
+    for root, dirs, files in os.walk(folder):
+        for name in files:
+            rel = Path(root, name).relative_to(folder).as_posix()
+            if rel not in listed:
+                foreign.append(rel)
+    return sorted(foreign)
+
+
+def _check_folder(folder: Path) -> None:
+    """A folder output can be (re)written: new, or made by inscomp and holding only its files."""
+    parent = _parent(folder)
+    if not parent.is_dir():
+        raise InputError(f"{folder}: the folder {parent} does not exist", path=folder)
+    if not folder.exists() and not folder.is_symlink():
+        return
+    if folder.is_symlink() or not folder.is_dir():
+        raise InputError(f"{folder}: exists and is not a folder inscomp made; expected a new "
+                         f"folder name (nothing was written)", path=folder)
+    listed = _manifest_files(folder)
+    if listed is None:
+        raise InputError(f"{folder}: is an existing folder that inscomp did not make (no "
+                         f"{MANIFEST}); expected a new folder name, so that none of your files "
+                         f"can be replaced (nothing was written)", path=folder)
+    foreign = _foreign_files(folder, listed)
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise InputError(f"{folder}: holds files inscomp did not write ({shown}); move them or "
+                         f"choose a new folder name (nothing was written)", path=folder)
+
+
+def check_output_path(path) -> Path:
+    """An output file name that can be written: not a folder, in a folder that exists.
+
+    Raises
+    ------
+    InputError
+        Naming the path and what is wrong with it.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder; expected a file name", path=path)
+    if not _parent(path).is_dir():
+        raise InputError(f"{path}: the folder {path.parent} does not exist", path=path)
+    return path
+
+
+def check_outputs(*, inputs: Iterable = (), files: Iterable = (), folders: Iterable = ()) -> None:
+    """Refuse, before anything is read or written, outputs that could destroy a user's data.
+
+    Parameters
+    ----------
+    inputs : iterable of str or Path
+        Every file the run reads (``None`` and ``"-"`` for standard input are ignored).
+    files : iterable of str or Path
+        Every file the run writes, side files (such as a stream's state) included.
+    folders : iterable of str or Path
+        Every folder the run writes.
+
+    Raises
+    ------
+    InputError
+        An output that resolves to an input (symbolic or hard links included), a folder
+        output that contains an input, two outputs with the same path, a file output that is
+        a folder or lies in a folder that does not exist, a folder output that exists and was
+        not made by inscomp (see :data:`MANIFEST`).
+    """
+    inputs = [Path(p) for p in inputs if p is not None and str(p) != "-"]
+    files = [Path(p) for p in files if p is not None and str(p) != "-"]
+    folders = [Path(p) for p in folders if p is not None]
+    outs = files + folders
+    for i, out in enumerate(outs):
+        for inp in inputs:
+            if _same(out, inp):
+                raise InputError(f"{out}: is the input {inp}; an output never replaces an input, "
+                                 f"choose another name (nothing was written)", path=out)
+        for other in outs[:i]:
+            if _same(out, other):
+                raise InputError(f"{out}: given for two outputs of this run; choose two names",
+                                 path=out)
+    for folder in folders:
+        for inp in inputs:
+            if _inside(inp, folder):
+                raise InputError(f"{folder}: contains the input {inp}; choose a new folder for "
+                                 f"the output (nothing was written)", path=folder)
+        for f in files:
+            if _inside(f, folder):
+                raise InputError(f"{f}: lies in the output folder {folder}, which is written "
+                                 f"whole; choose a file outside it", path=f)
+        _check_folder(folder)
+    for f in files:
+        check_output_path(f)
+
+
+@contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
+
+    On an exception the temporary file is removed and ``path`` is left as it was. Errors of
+    the file system name ``path``, never the temporary name.
+    """
+    path = Path(path)
+    parent = _parent(path)
+    if not parent.is_dir():
+        raise InputError(f"{path}: the folder {path.parent} does not exist", path=path)
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=parent)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write here: {exc.strerror}", path=path) from None
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        try:
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise InputError(f"{path}: cannot write: {exc.strerror}", path=path) from None
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+@contextmanager
+def output_folder(folder, *, command: str | None = None):
+    """Assemble a folder output under a temporary name; put it in place when complete.
+
+    Yields the temporary folder to write into. On success a manifest listing every file
+    written is added and the folder replaces ``folder`` (which must be new or a folder of
+    inscomp's holding only its own files, see :func:`check_outputs`); on an exception
+    nothing changes under ``folder``.
+
+    Raises
+    ------
+    InputError
+        As :func:`check_outputs` for a folder that is not inscomp's to write.
+    """
+    folder = Path(folder)
+    _check_folder(folder)
+    parent = _parent(folder)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part", dir=parent))
+    except OSError as exc:
+        raise InputError(f"{folder}: cannot write here: {exc.strerror}", path=folder) from None
+    try:
+        yield tmp
+        written = _foreign_files(tmp, ())
+        manifest = {"made_by": "inscomp", "command": command, "files": written}
+        (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
+        os.chmod(tmp, 0o777 & ~_umask())
+        if folder.exists():
+            _check_folder(folder)          # again: nothing may have changed in the meantime
+            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".old", dir=parent))
+            os.replace(folder, old / folder.name)
+            os.replace(tmp, folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, folder)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def writes(*, files: Iterable[str] = (), folders: Iterable[str] = (), side=None):
+    """Declare a command's outputs; the command then checks them with :func:`check_outputs`
+    before it runs.
+
+    Parameters
+    ----------
+    files, folders : iterable of str
+        Names of the command's parameters that are output files and output folders.
+    side : callable, optional
+        ``side(params) -> list of paths``: further files the command writes (a stream's
+        state beside its output), from the command's parameters.
+
+    Every other parameter whose value names an existing file or folder (a path, a string
+    such as a profile's TOML file, or a list of them) counts as an input, so that an option
+    added later is protected without being listed here.
+    """
+    import functools
+    import inspect
+
+    files, folders = tuple(files), tuple(folders)
+
+    def decorate(fn):
+        sig = inspect.signature(fn)
+
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            bound = sig.bind_partial(*args, **kwargs)
+            params = dict(bound.arguments)
+            outs_f = [params.get(n) for n in files]
+            outs_d = [params.get(n) for n in folders]
+            if side is not None:
+                outs_f += list(side(params))
+            inputs = []
+            for name, value in params.items():
+                if name in files or name in folders:
+                    continue
+                for v in value if isinstance(value, (list, tuple)) else [value]:
+                    if isinstance(v, (str, os.PathLike)) and str(v) and str(v) != "-":
+                        try:
+                            exists = os.path.exists(v)
+                        except (OSError, ValueError):
+                            exists = False
+                        if exists:
+                            inputs.append(v)
+            check_outputs(inputs=inputs, files=outs_f, folders=outs_d)
+            return fn(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
