@@ -19,11 +19,16 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["ImuRecord", "AXES", "nominal_dt", "DT_STEPS"]
+__all__ = ["ImuRecord", "AXES", "nominal_dt", "DT_STEPS", "MAX_FILL_S"]
 
 #: Body-axis names in order (FRD): x forward, y right, z down.
 AXES = ("x", "y", "z")
 
+
+#: The longest gap [s] that ``on_gap="interpolate"`` fills unless told otherwise: a longer
+#: gap would be filled with made-up samples (a straight line through seconds of motion),
+#: and an absurd one (a clock jump of days) with more samples than memory holds.
+MAX_FILL_S = 10.0
 
 #: Time steps that define the nominal sample interval (see :func:`nominal_dt`).
 DT_STEPS = 100
