@@ -16,6 +16,8 @@ from typing import List, Optional
 
 import typer
 
+from .outputs import writes
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   rich_markup_mode=None,
                   help="Low-cost inertial navigation: drift-compensated velocity and position, "
@@ -151,14 +153,9 @@ def _read(path: Path, inp: dict, quiet: bool, **gyro):
     return val
 
 
-def _check_out(path: Path) -> Path:
-    from .io import check_output_path
-
-    return check_output_path(path)
-
-
 # ---- simulate ----------------------------------------------------------------------------
 @app.command()
+@writes(together=True)
 def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis-oscillating, "
                                                       "agv-terminal or ship-waves."),
              out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
@@ -170,10 +167,13 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
     """Simulate a scenario with its truth columns."""
     from . import simulate as sim
 
+    from .outputs import check_outputs
+
+    inputs = [config] if config is not None else []
     if scenario in sim.SCENARIOS:
         from .io import write_table
 
-        _check_out(out)
+        check_outputs(inputs=inputs, files=[out])
         s = sim.simulate(scenario, seed=seed, config=config)
         write_table(out, s.columns)
         if not quiet:
@@ -184,6 +184,7 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
     except ImportError:
         navsim = None
     if navsim is not None and scenario in navsim.SCENARIOS:
+        check_outputs(inputs=inputs, folders=[out])
         navsim.simulate_to_dir(scenario, out, seed=seed, config=config, quiet=quiet)
         return
     names = list(sim.SCENARIOS) + (list(navsim.SCENARIOS) if navsim is not None else [])
@@ -192,6 +193,7 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
 
 # ---- calibrate ---------------------------------------------------------------------------
 @app.command()
+@writes(files=("out",), together=True)
 @_input_options
 def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest."),
               out: Path = typer.Option(..., "--out", help="Calibration JSON to write."),
@@ -206,7 +208,6 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
     """Constant drift gains d_v, d_p and the noise of a stationary record (thesis Table 1)."""
     from .calibration import calibrate as _calibrate, parse_segment
 
-    _check_out(out)
     seg = parse_segment(segment)
     with _stages(["read", "calibrate", "write"], quiet) as st:
         val = _read(stationary, inp, quiet)
@@ -262,6 +263,7 @@ def _parse_band(text: str):
 
 # ---- process -----------------------------------------------------------------------------
 @app.command()
+@writes(files=("out",), folders=("report",), together=True)
 @_input_options
 def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
             method: str = typer.Option(..., "--method",
@@ -294,7 +296,6 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
 
     if method not in METHODS:
         _fail(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
-    _check_out(out)
     cal = Calibration.load(calibration) if calibration is not None else None
     opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=_parse_band(band) if band else None,
                           keep_filtered=report is not None, tune_q=tune_q)
@@ -361,14 +362,13 @@ def _output_columns(val, results) -> dict:
 
 # ---- demo --------------------------------------------------------------------------------
 @app.command()
+@writes(folders=("out",), together=True)
 def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder for the demo report."),
          seed: int = typer.Option(0, "--seed", help="Seed of the simulated records."),
          quiet: bool = Quiet):
     """The thesis experiments on built-in simulated data: metrics.json, figures, index.html."""
     from .demo import run_demo
 
-    if not out.parent.exists():
-        _fail(f"{out}: the folder {out.parent} does not exist")
     metrics = run_demo(out, seed=seed, quiet=quiet)
     typer.echo(f"wrote {out}/index.html and {out}/metrics.json")
     for method, m in metrics["methods"].items():
@@ -378,6 +378,7 @@ def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder fo
 
 # ---- allan -------------------------------------------------------------------------------
 @app.command()
+@writes(files=("profile_out",), folders=("report",), together=True)
 @_input_options
 def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest (an hour or more)."),
           gyro_cols: Optional[str] = typer.Option(None, "--gyro-cols",
@@ -396,7 +397,6 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     from .allan import allan as _allan, profile_values
 
     if profile_out is not None:
-        _check_out(profile_out)
         if inp["profile"] is None:
             from .errors import ConfigError
 
@@ -482,7 +482,7 @@ def _write_profile(path: Path, template: str, measured: dict, source: str) -> No
             lines.append(f"{key} = {json.dumps(val)}")
     with atomic_path(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
-    load_profile(path)       # what was written loads
+        load_profile(tmp)    # what is written loads
 
 
 def _register_optional():
@@ -498,23 +498,108 @@ def _register_optional():
 _register_optional()
 
 
+EXIT_INTERNAL = 1
+EXIT_INTERRUPTED = 130
+
+
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A Python warning as one line of inscomp's, without the source file and line."""
+    typer.echo(f"inscomp: warning: {message}", err=True)
+
+
+def _os_error_text(exc: OSError) -> str:
+    where = exc.filename if exc.filename is not None else None
+    what = exc.strerror or str(exc)
+    return f"{where}: {what}" if where is not None else what
+
+
+def _click_exceptions():
+    """The exception types of the click that typer runs on (vendored in recent typer)."""
+    try:
+        from typer._click import exceptions as ce
+    except ImportError:  # typer releases that use click itself
+        from click import exceptions as ce
+    return ce.ClickException, ce.UsageError, typer.Abort
+
+
 def main(argv=None) -> None:
-    """Entry point: run the app, turning inscomp's errors into one-line messages, exit 2."""
+    """Entry point: run the app and exit (``SystemExit``) with its code; every error becomes
+    one line on stderr.
+
+    Exit codes: 0 success; 2 bad usage or bad input (``inscomp: error: ...``, naming the
+    file, the column, the line or time, and what was expected); 130 interrupted; 1 an
+    internal error (a bug: one line asking to report it; ``--debug`` anywhere on the command
+    line, or ``INSCOMP_DEBUG=1``, shows the traceback instead). Python warnings that reach
+    the boundary are printed as ``inscomp: warning: ...`` lines.
+    """
+    import os
+    import warnings
+
     from .errors import InscompError
     from .report import set_command_line
 
-    set_command_line(sys.argv[1:] if argv is None else argv)
-    try:
-        app(args=argv, standalone_mode=True)
-    except InscompError as exc:
-        typer.echo(f"inscomp: error: {exc}", err=True)
-        raise SystemExit(EXIT_BAD_INPUT) from None
-    except KeyboardInterrupt:
-        typer.echo("inscomp: interrupted", err=True)
-        raise SystemExit(130) from None
-    except (OSError, MemoryError) as exc:
-        typer.echo(f"inscomp: error: {exc}", err=True)
-        raise SystemExit(EXIT_BAD_INPUT if isinstance(exc, OSError) else 1) from None
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = os.environ.get("INSCOMP_DEBUG", "") not in ("", "0")
+    if "--debug" in args[: args.index("--") if "--" in args else len(args)]:
+        debug = True
+        args.remove("--debug")
+    set_command_line(args)
+    ClickException, UsageError, Abort = _click_exceptions()
+
+    code = 0
+    with warnings.catch_warnings():
+        if not debug:
+            warnings.showwarning = _warning_line
+        try:
+            rv = app(args=args, standalone_mode=False, prog_name="inscomp")
+            code = rv if isinstance(rv, int) else 0
+        except InscompError as exc:
+            typer.echo(f"inscomp: error: {exc}", err=True)
+            code = EXIT_BAD_INPUT
+        except UsageError as exc:
+            exc.show()
+            code = EXIT_BAD_INPUT
+        except ClickException as exc:
+            exc.show()
+            code = exc.exit_code
+        except Abort as exc:
+            cause = exc.__cause__ or exc.__context__
+            if isinstance(cause, EOFError) and not debug:
+                typer.echo(f"inscomp: error: an input ended early (truncated file?): {cause}",
+                           err=True)
+                code = EXIT_BAD_INPUT
+            elif debug and cause is not None and not isinstance(cause, KeyboardInterrupt):
+                raise
+            else:
+                typer.echo("inscomp: interrupted", err=True)
+                code = EXIT_INTERRUPTED
+        except KeyboardInterrupt:
+            typer.echo("inscomp: interrupted", err=True)
+            code = EXIT_INTERRUPTED
+        except BrokenPipeError:
+            # the reader of our standard output went away (``inscomp ... | head``)
+            sys.stderr.close()
+            code = EXIT_INTERNAL
+        except (OSError, MemoryError) as exc:
+            if debug:
+                raise
+            if isinstance(exc, MemoryError):
+                typer.echo("inscomp: error: out of memory (a record too long for this machine, "
+                           "or a setting that asks for too many samples)", err=True)
+                code = EXIT_INTERNAL
+            else:
+                typer.echo(f"inscomp: error: {_os_error_text(exc)}", err=True)
+                code = EXIT_BAD_INPUT
+        except Exception as exc:  # a bug: say so in one line, keep the traceback for --debug
+            if debug:
+                raise
+            text = str(exc).splitlines()[0] if str(exc) else ""
+            typer.echo(f"inscomp: internal error: {type(exc).__name__}"
+                       + (f": {text}" if text else "")
+                       + ". This is a bug in inscomp; please report it with the command line "
+                         "(run again with --debug for the traceback)", err=True)
+            code = EXIT_INTERNAL
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

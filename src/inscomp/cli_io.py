@@ -33,12 +33,6 @@ def _split(text: str | None):
     return [t.strip() for t in text.split(",") if t.strip()]
 
 
-def _check_out_file(path: Path) -> None:
-    from .io import check_output_path
-
-    check_output_path(path)
-
-
 def inspect_command(
         file: Path = typer.Argument(..., help="IMU table (CSV/TSV/.gz/Parquet), NMEA, UBX, RTKLIB "
                                               ".pos or ROS bag."),
@@ -133,7 +127,6 @@ def convert_command(
         raise InputError(f"Expected --format in {FORMATS}, got {fmt!r}")
     if kind not in (None, "imu", "gnss"):
         raise InputError(f"Expected --kind imu or gnss, got {kind!r}")
-    _check_out_file(out)
     if not file.exists():
         raise InputError(f"{file}: no such file")
     if fmt == "auto":
@@ -212,5 +205,7 @@ def gnss_columns(g) -> dict:
 
 def register(app) -> None:
     """Add the ``inspect`` and ``convert`` commands to a typer app."""
+    from .outputs import writes
+
     app.command("inspect")(inspect_command)
-    app.command("convert")(convert_command)
+    app.command("convert")(writes(files=("out",), together=True)(convert_command))

@@ -51,12 +51,6 @@ def parse_mapping(items, name: str) -> dict:
     return out
 
 
-def _check_out_file(path: Path) -> None:
-    from .io import check_output_path
-
-    check_output_path(path)
-
-
 def navigate_command(
         imu: Path = typer.Option(..., "--imu", help="IMU log: CSV (time, ax, ay, az, gx, gy, gz "
                                                     "in s, m/s^2, rad/s, body FRD), a raw "
@@ -128,9 +122,6 @@ def navigate_command(
                            outage_windows, read_nav_imu, score_withheld)
     from .errors import InputError
 
-    _check_out_file(out)
-    if report is not None and not (report.parent if str(report.parent) else Path(".")).exists():
-        raise InputError(f"{report}: the folder {report.parent} does not exist")
     rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
                               columns=parse_mapping(imu_cols, "--imu-cols"),
                               time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
@@ -176,4 +167,7 @@ def navigate_command(
 
 def register(app) -> None:
     """Add the ``navigate`` command to a typer app."""
-    app.command("navigate")(navigate_command)
+    from .outputs import writes
+
+    app.command("navigate")(writes(files=("out",), folders=("report",), together=True)(
+        navigate_command))

@@ -26,15 +26,21 @@ import shutil
 import tempfile
 from collections.abc import Iterable
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 
 from .errors import InputError
 
 __all__ = ["MANIFEST", "check_outputs", "check_output_path", "atomic_path", "output_folder",
-           "is_inscomp_folder"]
+           "all_or_nothing", "is_inscomp_folder", "writes"]
 
 #: The file that marks a folder as made by inscomp; it lists the files inscomp wrote there.
 MANIFEST = ".inscomp-manifest.json"
+
+# outputs waiting for the end of an ``all_or_nothing`` block, and whether a staging folder
+# is being written (whose files need no deferral: the folder's rename protects them)
+_PENDING: ContextVar[list | None] = ContextVar("inscomp_pending_outputs", default=None)
+_STAGING: ContextVar[bool] = ContextVar("inscomp_staging_folder", default=False)
 
 
 def _real(path) -> Path:
@@ -186,7 +192,8 @@ def atomic_path(path):
     """Yield a temporary path beside ``path``; rename it to ``path`` only on success.
 
     On an exception the temporary file is removed and ``path`` is left as it was. Errors of
-    the file system name ``path``, never the temporary name.
+    the file system name ``path``, never the temporary name. Inside :func:`all_or_nothing`
+    the rename waits until the whole block has succeeded.
     """
     path = Path(path)
     parent = _parent(path)
@@ -200,13 +207,22 @@ def atomic_path(path):
     tmp = Path(name)
     try:
         yield tmp
-        try:
-            os.replace(tmp, path)
-        except OSError as exc:
-            raise InputError(f"{path}: cannot write: {exc.strerror}", path=path) from None
+        pending = _PENDING.get()
+        if pending is not None and not _STAGING.get():
+            pending.append((_commit_file, tmp, path))
+            tmp = None
+        else:
+            _commit_file(tmp, path)
     finally:
-        if tmp.exists():
+        if tmp is not None and tmp.exists():
             tmp.unlink()
+
+
+def _commit_file(tmp: Path, path: Path) -> None:
+    try:
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write: {exc.strerror}", path=path) from None
 
 
 @contextmanager
@@ -216,7 +232,8 @@ def output_folder(folder, *, command: str | None = None):
     Yields the temporary folder to write into. On success a manifest listing every file
     written is added and the folder replaces ``folder`` (which must be new or a folder of
     inscomp's holding only its own files, see :func:`check_outputs`); on an exception
-    nothing changes under ``folder``.
+    nothing changes under ``folder``. Inside :func:`all_or_nothing` the folder is put in
+    place when the whole block has succeeded.
 
     Raises
     ------
@@ -230,23 +247,69 @@ def output_folder(folder, *, command: str | None = None):
         tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part", dir=parent))
     except OSError as exc:
         raise InputError(f"{folder}: cannot write here: {exc.strerror}", path=folder) from None
+    token = _STAGING.set(True)     # files written inside are protected by the folder's rename
     try:
         yield tmp
+        _STAGING.reset(token)
+        token = None
         written = _foreign_files(tmp, ())
         manifest = {"made_by": "inscomp", "command": command, "files": written}
         (tmp / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
         os.chmod(tmp, 0o777 & ~_umask())
-        if folder.exists():
-            _check_folder(folder)          # again: nothing may have changed in the meantime
-            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".old", dir=parent))
-            os.replace(folder, old / folder.name)
-            os.replace(tmp, folder)
-            shutil.rmtree(old, ignore_errors=True)
+        pending = _PENDING.get()
+        if pending is not None and not _STAGING.get():
+            pending.append((_commit_folder, tmp, folder))
+            tmp = None
         else:
-            os.replace(tmp, folder)
+            _commit_folder(tmp, folder)
     finally:
-        if tmp.exists():
+        if token is not None:
+            _STAGING.reset(token)
+        if tmp is not None and tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _commit_folder(tmp: Path, folder: Path) -> None:
+    parent = _parent(folder)
+    if folder.exists() or folder.is_symlink():
+        _check_folder(folder)          # again: nothing may have changed in the meantime
+        old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".old", dir=parent))
+        os.replace(folder, old / folder.name)
+        os.replace(tmp, folder)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, folder)
+
+
+@contextmanager
+def all_or_nothing():
+    """Outputs written inside the block appear together when it ends without an exception.
+
+    Every :func:`atomic_path` and :func:`output_folder` inside keeps its result under its
+    temporary name until the block ends; then all are renamed into place, in the order they
+    were written. On an exception none is, and the temporary files are removed: a command
+    that fails after writing its CSV but before its report leaves neither.
+    """
+    pending: list = []
+    token = _PENDING.set(pending)
+    ok = False
+    try:
+        yield
+        ok = True
+    finally:
+        _PENDING.reset(token)
+        if ok:
+            try:
+                while pending:
+                    commit, tmp, target = pending.pop(0)
+                    commit(tmp, target)
+            finally:
+                ok = not pending
+        for _, tmp, _target in pending:
+            if tmp.is_dir():
+                shutil.rmtree(tmp, ignore_errors=True)
+            elif tmp.exists():
+                tmp.unlink()
 
 
 def _umask() -> int:
@@ -255,7 +318,8 @@ def _umask() -> int:
     return mask
 
 
-def writes(*, files: Iterable[str] = (), folders: Iterable[str] = (), side=None):
+def writes(*, files: Iterable[str] = (), folders: Iterable[str] = (), side=None,
+           together: bool = False):
     """Declare a command's outputs; the command then checks them with :func:`check_outputs`
     before it runs.
 
@@ -266,6 +330,9 @@ def writes(*, files: Iterable[str] = (), folders: Iterable[str] = (), side=None)
     side : callable, optional
         ``side(params) -> list of paths``: further files the command writes (a stream's
         state beside its output), from the command's parameters.
+    together : bool
+        Run the command inside :func:`all_or_nothing`: its outputs appear together when it
+        succeeds, none when it fails (not for a command that writes as it goes).
 
     Every other parameter whose value names an existing file or folder (a path, a string
     such as a profile's TOML file, or a list of them) counts as an input, so that an option
@@ -300,7 +367,10 @@ def writes(*, files: Iterable[str] = (), folders: Iterable[str] = (), side=None)
                         if exists:
                             inputs.append(v)
             check_outputs(inputs=inputs, files=outs_f, folders=outs_d)
-            return fn(*args, **kwargs)
+            if not together:
+                return fn(*args, **kwargs)
+            with all_or_nothing():
+                return fn(*args, **kwargs)
 
         return wrapper
 
