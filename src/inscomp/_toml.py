@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .errors import ConfigError
 
-__all__ = ["builtin", "read", "merge", "with_overrides"]
+__all__ = ["builtin", "read", "merge", "with_overrides", "rng"]
 
 
 def builtin(*parts: str) -> dict:
@@ -68,3 +68,20 @@ def with_overrides(base: dict, config=None, what: str = "scenario") -> dict:
     if config is None:
         return copy.deepcopy(base)
     return merge(base, read(config, what), str(config))
+
+
+def rng(seed, cfg: dict, where: str = "scenario"):
+    """The random generator of a simulation: ``seed`` if given, else the scenario's own.
+
+    Raises
+    ------
+    ConfigError
+        If the seed is not a non-negative integer.
+    """
+    import numpy as np
+
+    value = cfg.get("seed") if seed is None else seed
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        source = "--seed" if seed is not None else f"the {where}'s seed"
+        raise ConfigError(f"Expected {source} as an integer >= 0, got {value!r}")
+    return np.random.default_rng(int(value))

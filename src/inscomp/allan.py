@@ -118,6 +118,11 @@ def allan(values: np.ndarray, fs: float, *, names=None, kinds=None) -> list[Alla
     if not np.all(np.isfinite(x)):
         raise InputError("Expected finite samples for an Allan deviation")
     names = list(names) if names is not None else [f"ch{j}" for j in range(c)]
+    flat = [names[j] for j in range(c) if np.ptp(x[:, j]) == 0]
+    if flat:
+        raise InputError(f"channel(s) {', '.join(flat)}: expected a sensor's noise, got the same "
+                         f"value in all {n} samples (a disconnected, saturated or simulated "
+                         f"noise-free channel has no Allan deviation)", column=flat[0])
     kinds = list(kinds) if kinds is not None else ["accel"] * c
     # octave-spaced averaging times from one sample up to a sixteenth of the record (longer
     # ones average too few periods: their scatter would pull the floor down)
@@ -128,6 +133,10 @@ def allan(values: np.ndarray, fs: float, *, names=None, kinds=None) -> list[Alla
         t, ad, _, _ = allantools.oadev(x[:, j] - x[:, j].mean(), rate=fs, data_type="freq", taus=taus)
         ok = ad > 0
         t, ad = np.asarray(t)[ok], np.asarray(ad)[ok]
+        if t.size < 3:
+            raise InputError(f"channel {names[j]}: expected an Allan deviation at 3 or more "
+                             f"averaging times, got {t.size} (the record of {n} samples is too "
+                             f"short or too coarsely quantised)", column=names[j])
         N, B, tmin, K = _terms(t, ad)
         out.append(AllanResult(names[j], kinds[j], t, ad, N, B, tmin, K))
     return out

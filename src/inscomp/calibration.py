@@ -40,7 +40,20 @@ from .kalman import KalmanModel, kalman_filter, noise_variance, q_for_cutoff
 from .record import ImuRecord
 from ._kernels import accel as _k
 
-__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "DEFAULT_CUTOFF_RATIO"]
+__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "rest_warnings",
+           "DEFAULT_CUTOFF_RATIO", "MAX_BIAS_M_S2"]
+
+#: Largest accelerometer bias [m/s^2] a calibration may hold (16 g: the widest full scale of
+#: common MEMS accelerometers; gravity on an axis is part of the bias in the thesis pipeline).
+MAX_BIAS_M_S2 = 16 * 9.80665
+#: Largest residual velocity [m/s] at rest that ``d_p`` may remove.
+MAX_VELOCITY_OFFSET_M_S = 10.0
+
+# rest test (see rest_warnings): window length [s], and how many times the spread of the
+# window means may exceed what white noise gives, and by how much at least [unit]
+_REST_WINDOW_S = 0.2
+_REST_RATIO = 5.0
+_REST_FLOOR = {"accel": 1e-3, "gyro": 1e-4}
 
 #: Default bandwidth of the denoising filter as a fraction of the sample rate (5 Hz at 100 Hz).
 DEFAULT_CUTOFF_RATIO = 0.05
@@ -122,8 +135,24 @@ class Calibration:
             if len(vals) != k or not all(math.isfinite(float(v)) for v in vals):
                 raise ConfigError(f"Expected {k} finite values in {name}, got {vals}")
             object.__setattr__(self, name, tuple(float(v) for v in vals))
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ConfigError(f"Expected dt > 0, got {self.dt}")
+        if not (math.isfinite(self.dt) and 1e-6 <= self.dt <= 10.0):
+            raise ConfigError(f"Expected dt between 1e-6 and 10 s, got {self.dt:g}")
+        bias = [-v / self.dt for v in self.d_v]
+        if any(abs(b) > MAX_BIAS_M_S2 for b in bias):
+            raise ConfigError(f"Expected d_v giving an accelerometer bias within +/- "
+                              f"{MAX_BIAS_M_S2:.1f} m/s^2 (16 g), got d_v = {list(self.d_v)} "
+                              f"({', '.join(f'{b:.4g}' for b in bias)} m/s^2 at dt = {self.dt:g} s)")
+        vel = [-p / self.dt for p in self.d_p]
+        if any(abs(v) > MAX_VELOCITY_OFFSET_M_S for v in vel):
+            raise ConfigError(f"Expected d_p giving a velocity offset within +/- "
+                              f"{MAX_VELOCITY_OFFSET_M_S:g} m/s at rest, got d_p = "
+                              f"{list(self.d_p)} ({', '.join(f'{v:.4g}' for v in vel)} m/s)")
+        if any(not 0 <= v <= MAX_BIAS_M_S2 ** 2 for v in self.noise_var):
+            raise ConfigError(f"Expected noise_var between 0 and {MAX_BIAS_M_S2 ** 2:.4g} "
+                              f"(m/s^2)^2, got {list(self.noise_var)}")
+        from .kalman import model_code
+
+        model_code(self.kalman_model)
         rule_code(self.rule)
         object.__setattr__(self, "axes", tuple(self.axes))
         object.__setattr__(self, "kalman_q", tuple(float(v) for v in self.kalman_q))
@@ -279,6 +308,12 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
         start, end = 0.0, math.inf
     else:
         start, end = segment
+    span = float(rel[-1])
+    step = float(np.median(np.diff(rel[: 101]))) if rel.size > 1 else 0.0
+    if start > span or (math.isfinite(end) and end > span + step):
+        raise InputError(f"Expected --segment {start:g}:{end:g} s within the record, which spans "
+                         f"0 to {span:.6g} s from its first sample (leave END empty for the "
+                         f"end of the record)", column="time")
     sel = (rel >= start) & (rel <= end)
     n = int(sel.sum())
     if n < 2:
@@ -306,8 +341,64 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
     _k.drift(a, dt, code, d_v, zeros, np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), v, x)
     d_p = -_slope_per_step(x)
     q_arr, r_arr = params.arrays(k)
+    columns = rec.columns or tuple(f"a{a}" for a in rec.axes)
     return Calibration(axes=rec.axes, dt=dt, d_v=tuple(d_v), d_p=tuple(d_p),
                        noise_var=tuple(r_arr), kalman_model=params.model, kalman_q=tuple(q_arr),
                        rule=rule, duration_s=float(duration),
                        segment_s=(float(rec.time[0] - t0), float(rec.time[-1] - t0)),
-                       source=rec.source)
+                       source=rec.source, notes=tuple(rest_warnings(f, dt, columns)))
+
+
+def rest_warnings(values: np.ndarray, dt: float, columns, kind: str = "accel") -> list[str]:
+    """Warnings for the channels of a record that was meant to be at rest but moves.
+
+    A sensor at rest shows noise around a steady (or slowly drifting) level. The test is
+    made per channel and needs no gravity (the thesis's records have none): the record is
+    cut into windows of 0.2 s (shorter than wave, vehicle and body motions), a straight line
+    through the window means is removed (a slowly drifting bias is not motion), and the
+    spread of what is left is compared with the spread white noise of the measured
+    within-window scatter would give (``std / sqrt(w)``). At rest the ratio is near 1 (1-2
+    on the 2.8 h ADIS16405 record, 0.7 on the flume's still water); moving records give
+    tens (the thesis's oscillation 48, the flume's waves 47). A channel is reported when
+    the ratio exceeds 5 and the spread exceeds 1e-3 m/s^2 (accelerometers) or 1e-4 rad/s
+    (gyros).
+
+    Parameters
+    ----------
+    values : (n, c) ndarray
+        Samples [m/s^2 or rad/s].
+    dt : float
+        Sample interval [s].
+    columns : sequence of c str
+        Channel names as the user's file spells them, for the message.
+    kind : {"accel", "gyro"}
+
+    Returns
+    -------
+    list of str
+        One warning naming the moving channels, or none.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    n, c = x.shape
+    w = max(4, int(round(_REST_WINDOW_S / dt)))
+    m = n // w
+    if m < 8:
+        return []
+    blocks = x[: m * w].reshape(m, w, c)
+    means = blocks.mean(axis=1)
+    i = np.arange(m) - 0.5 * (m - 1)
+    centred = means - means.mean(axis=0)
+    resid = centred - np.outer(i, (i @ centred) / (i @ i))
+    spread = resid.std(axis=0)
+    noise = np.median(blocks.std(axis=1), axis=0) / np.sqrt(w)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(noise > 0, spread / noise, np.inf)
+    moving = (ratio > _REST_RATIO) & (spread > _REST_FLOOR[kind])
+    if not moving.any():
+        return []
+    unit = "m/s^2" if kind == "accel" else "rad/s"
+    what = ", ".join(f"{columns[j]} ({spread[j]:.2g} {unit}, {ratio[j]:.0f}x noise)"
+                     for j in np.flatnonzero(moving))
+    return [f"the record does not look at rest: its 0.2 s means wander more than noise in "
+            f"{what}; a stationary record is needed here (choose a still part with --segment)"]

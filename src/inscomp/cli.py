@@ -91,6 +91,9 @@ _INPUT = [
     ("on_gap", str, typer.Option("error", "--on-gap",
                                  help="Gaps: error (default), interpolate (fill missing samples; the "
                                       "output keeps only the input's rows) or split.")),
+    ("max_fill_s", Optional[float], typer.Option(
+        None, "--max-fill-s", help="With --on-gap interpolate: the longest gap filled [s] "
+                                   "(default 10; longer gaps raise).")),
     ("on_jitter", str, typer.Option("error", "--on-jitter",
                                     help="Irregular steps: error (default) or nominal (treated as "
                                          "uniform at the mean step).")),
@@ -144,7 +147,8 @@ def _read(path: Path, inp: dict, quiet: bool, **gyro):
                    profile=inp["profile"], on_gap=inp["on_gap"], on_jitter=inp["on_jitter"],
                    on_unsorted=inp["on_unsorted"], on_duplicate=inp["on_duplicate"],
                    on_repeat=inp["on_repeat"], on_bad_line=inp["on_bad_line"],
-                   on_saturation=inp["on_saturation"], time_offset_s=inp["time_offset_s"])
+                   on_saturation=inp["on_saturation"], time_offset_s=inp["time_offset_s"],
+                   **({} if inp["max_fill_s"] is None else {"max_gap_s": inp["max_fill_s"]}))
     if not quiet:
         for note in val.notes:
             typer.echo(f"inscomp: note: {note}", err=True)
@@ -160,7 +164,7 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
                                                       "agv-terminal or ship-waves."),
              out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
                                                          "folder (navigation scenarios)."),
-             seed: Optional[int] = typer.Option(None, "--seed", help="Noise seed."),
+             seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Noise seed."),
              config: Optional[Path] = typer.Option(None, "--config",
                                                    help="TOML file overriding the scenario's values."),
              quiet: bool = Quiet):
@@ -216,6 +220,8 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
         st.next("write")
         cal.save(out)
     if not quiet:
+        for warning in cal.notes:
+            typer.echo(f"inscomp: warning: {warning}", err=True)
         for a, dv, dp, b in zip(cal.axes, cal.d_v, cal.d_p, cal.bias):
             typer.echo(f"{a}: d_v = {dv:+.7f} m/s per step, d_p = {dp:+.7f} m per step "
                        f"(bias {b:+.5f} m/s^2)", err=True)
@@ -364,7 +370,7 @@ def _output_columns(val, results) -> dict:
 @app.command()
 @writes(folders=("out",), together=True)
 def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder for the demo report."),
-         seed: int = typer.Option(0, "--seed", help="Seed of the simulated records."),
+         seed: int = typer.Option(0, "--seed", min=0, help="Seed of the simulated records."),
          quiet: bool = Quiet):
     """The thesis experiments on built-in simulated data: metrics.json, figures, index.html."""
     from .demo import run_demo
@@ -412,6 +418,16 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     chans = [rec.f_b] + ([rec.omega_ib_b] if rec.omega_ib_b is not None else [])
     names = [f"a{a}" for a in rec.axes] + (["gx", "gy", "gz"] if rec.omega_ib_b is not None else [])
     kinds = ["accel"] * len(rec.axes) + (["gyro"] * 3 if rec.omega_ib_b is not None else [])
+    if not (quiet or as_json):
+        from .calibration import rest_warnings
+
+        warnings = rest_warnings(rec.f_b, val.dt, rec.columns or names[:len(rec.axes)])
+        if rec.omega_ib_b is not None:
+            warnings += rest_warnings(rec.omega_ib_b, val.dt, gcols or names[len(rec.axes):],
+                                      kind="gyro")
+        for warning in warnings:
+            typer.echo(f"inscomp: warning: {warning} (an Allan deviation is defined at rest)",
+                       err=True)
     results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
     if as_json:
         typer.echo(json.dumps({"fs_hz": 1.0 / val.dt, "duration_s": float(rec.time[-1] - rec.time[0]),

@@ -125,6 +125,14 @@ def navigate_command(
     rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
                               columns=parse_mapping(imu_cols, "--imu-cols"),
                               time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
+    if not quiet:
+        from .validate import sanity_warnings
+
+        units = dict(accel_unit=accel_unit or ("g" if fmt == "rtklib" else "m/s2"),
+                     gyro_unit=gyro_unit or ("deg/s" if fmt == "rtklib" else "rad/s"),
+                     time_unit=imu_time_unit if fmt == "csv" else "s")
+        for warning in sanity_warnings(rec, **units):
+            typer.echo(f"inscomp: warning: {imu}: {warning}", err=True)
     g = read_gnss(gnss, fmt=gnss_format, columns=parse_mapping(gnss_cols, "--gnss-cols"),
                   time_unit=gnss_time_unit, angle_unit=gnss_angle_unit)
     windows = outage_windows(outage or (), outage_every or (),

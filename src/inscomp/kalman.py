@@ -31,11 +31,20 @@ from .errors import ConfigError
 from ._kernels import accel as _k
 
 __all__ = [
-    "MODELS", "KalmanModel", "noise_variance", "noise_variance_moving", "steady_state_gain", "q_for_cutoff", "tune_q",
+    "MODELS", "model_code", "KalmanModel", "noise_variance", "noise_variance_moving", "steady_state_gain", "q_for_cutoff", "tune_q",
     "new_state", "kalman_filter", "kalman_smooth",
 ]
 
 MODELS = {"random-walk": _k.RW, "constant-jerk": _k.CJ}
+
+
+def model_code(model: str) -> int:
+    """The kernel code of a model name; raises ConfigError naming the accepted ones."""
+    try:
+        return MODELS[model]
+    except (KeyError, TypeError):
+        raise ConfigError(f"Expected a Kalman model {' or '.join(MODELS)} (--kalman-model), "
+                          f"got {model!r}") from None
 
 
 def _per_axis(value, k: int, name: str) -> np.ndarray:
@@ -68,8 +77,7 @@ class KalmanModel:
     r: float | tuple = 1e-4
 
     def __post_init__(self):
-        if self.model not in MODELS:
-            raise ConfigError(f"Expected model in {sorted(MODELS)}, got {self.model!r}")
+        model_code(self.model)
         for name in ("q", "r"):
             val = getattr(self, name)
             arr = np.atleast_1d(np.asarray(val, dtype=np.float64))
@@ -162,7 +170,7 @@ def steady_state_gain(dt: float, q: float, r: float, model: str = "random-walk")
     """
     from scipy.linalg import solve_discrete_are
 
-    F, Q, H = _matrices(MODELS[model], dt, q)
+    F, Q, H = _matrices(model_code(model), dt, q)
     P = solve_discrete_are(F.T, H.T, Q, np.array([[r]]))
     S = float((H @ P @ H.T)[0, 0]) + r
     K = (P @ H.T).ravel() / S
@@ -170,7 +178,7 @@ def steady_state_gain(dt: float, q: float, r: float, model: str = "random-walk")
 
 
 def _response(dt, q, r, model, f_hz):
-    F, Q, H = _matrices(MODELS[model], dt, q)
+    F, Q, H = _matrices(model_code(model), dt, q)
     K, _ = steady_state_gain(dt, q, r, model)
     A = (np.eye(F.shape[0]) - np.outer(K, H)) @ F
     zz = np.exp(1j * 2 * np.pi * f_hz * dt)
@@ -201,8 +209,10 @@ def q_for_cutoff(cutoff_hz: float, dt: float, r: float, model: str = "random-wal
     ConfigError
         If the cutoff is not inside (0, Nyquist).
     """
+    model_code(model)
     if not 0 < cutoff_hz < 0.5 / dt:
-        raise ConfigError(f"Expected 0 < cutoff_hz < {0.5 / dt:g} Hz (Nyquist), got {cutoff_hz}")
+        raise ConfigError(f"Expected 0 < --cutoff-hz < {0.5 / dt:g} Hz (the Nyquist frequency), "
+                          f"got {float(cutoff_hz):g}")
     lo, hi = -40.0, 40.0
     base = np.log10(r)
     target = 1.0 / np.sqrt(2.0)
@@ -220,7 +230,7 @@ def q_for_cutoff(cutoff_hz: float, dt: float, r: float, model: str = "random-wal
 def _innovations_nll(z: np.ndarray, dt: float, q: float, r: float, model: str) -> float:
     from scipy.signal import lfilter, ss2tf
 
-    F, _, H = _matrices(MODELS[model], dt, q)
+    F, _, H = _matrices(model_code(model), dt, q)
     K, P = steady_state_gain(dt, q, r, model)
     S = float((H @ P @ H.T)[0, 0]) + r
     s = F.shape[0]
@@ -256,6 +266,7 @@ def tune_q(z: np.ndarray, dt: float, r: float, model: str = "random-walk") -> fl
     """
     from scipy.optimize import minimize_scalar
 
+    model_code(model)
     z = np.asarray(z, dtype=np.float64)[: 1 << 20]
     base = np.log10(r) + (np.log10(1.0 / dt) if model == "random-walk" else 3 * np.log10(1.0 / dt))
     res = minimize_scalar(lambda lq: _innovations_nll(z, dt, 10 ** lq, r, model),

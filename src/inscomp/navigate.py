@@ -225,13 +225,28 @@ def outage_windows(windows=(), patterns=(), *, duration_s: float) -> list[tuple[
     list of (float, float)
     """
     out = [parse_window(w) if isinstance(w, str) else (float(w[0]), float(w[1])) for w in windows]
+    for (a, b), w in zip(out, windows):
+        if a < 0 or a >= duration_s:
+            raise ConfigError(f"Expected --outage START:END with START within the record (0 to "
+                              f"{duration_s:.6g} s from the first IMU sample), got "
+                              f"{w if isinstance(w, str) else f'{a:g}:{b:g}'}")
     for p in patterns:
         period, length, first, last = parse_pattern(p)
         stop = duration_s if last is None else (duration_s + last if last < 0 else last)
+        if (stop - first) / period > 100_000:
+            raise ConfigError(f"Expected --outage-every {p} to give at most 100000 outages over "
+                              f"the {duration_s:.6g} s of the record, got "
+                              f"{(stop - first) / period:.3g}")
         t = first
+        found = False
         while t + length <= stop + 1e-9:
             out.append((t, t + length))
             t += period
+            found = True
+        if not found:
+            raise ConfigError(f"Expected --outage-every {p} to withhold at least one window "
+                              f"within the record (0 to {duration_s:.6g} s from the first IMU "
+                              f"sample), got none")
     out.sort()
     merged: list[tuple[float, float]] = []
     for a, b in out:

@@ -735,7 +735,7 @@ def simulate(name: str, *, seed: int | None = None, config=None,
     cfg = load_scenario(name, config)
     where = name if config is None else str(config)
     route = route_from_config(cfg, where)
-    rng = np.random.default_rng(cfg["seed"] if seed is None else seed)
+    rng = _toml.rng(seed, cfg)
     profile = load_profile(cfg["profile"])
     truth = simulate_truth(route, rate_hz=float(cfg["imu_rate_hz"]))
     imu = apply_imu_errors(truth, profile, rng,

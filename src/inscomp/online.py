@@ -43,7 +43,7 @@ from .errors import ConfigError
 from .harmonic import HarmonicState, harmonic_periodic, model_for
 from .integrate import rule_code
 from .kalman import MODELS, KalmanModel, new_state, noise_variance_moving
-from .pipeline import METHODS, ProcessOptions
+from .pipeline import METHODS, ProcessOptions, check_f0
 from .spectrum import DEFAULT_F_MAX_HZ, dominant_frequency
 from ._kernels import accel as _k
 
@@ -229,6 +229,7 @@ class OnlineProcessor:
             self.r, self.dt, self.opts.kalman_model, self.opts.cutoff_hz)
         self.kf_state = new_state(self.k, self.kf, self.dt)
         if self.fixed_f0 is not None:
+            check_f0(self.fixed_f0, self.dt)
             if self.method == "periodic-thesis":
                 self._start_thesis(self.fixed_f0)
             elif self.method == "periodic":

@@ -38,9 +38,12 @@ from .record import ImuRecord
 from .spectrum import DEFAULT_F_MAX_HZ, Spectrum, dominant_frequency
 from ._kernels import accel as _k
 
-__all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process"]
+__all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process", "check_f0"]
 
 METHODS = ("none", "constant", "periodic-thesis", "periodic")
+#: Longest period [samples] of the periodic methods (their data table holds one period: a
+#: day at 100 Hz is 8.6e6).
+MAX_PERIOD_SAMPLES = 10 ** 7
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -146,9 +149,34 @@ def _kalman_for(record: ImuRecord, dt: float, cal: Calibration | None,
     return km
 
 
+def check_f0(f0_hz: float, dt: float, duration_s: float | None = None) -> float:
+    """A given dominant frequency that the periodic methods can use at interval ``dt``.
+
+    Raises
+    ------
+    ConfigError
+        If ``f0_hz`` is not below the Nyquist frequency ``0.5 / dt`` (a period of fewer than
+        two samples: the thesis law's table would have one row and blow up), or gives a
+        period longer than the record (``duration_s``), whose data table could never fill.
+    """
+    f0 = float(f0_hz)
+    nyq = 0.5 / dt
+    if not (np.isfinite(f0) and 0 < f0 < nyq):
+        raise ConfigError(f"Expected --f0-hz between 0 and the Nyquist frequency {nyq:g} Hz of "
+                          f"the record (sampled at {1.0 / dt:g} Hz), got {f0:g}")
+    if duration_s is not None and 1.0 / f0 > duration_s:
+        raise ConfigError(f"Expected --f0-hz of at least {1.0 / duration_s:.4g} Hz (one period "
+                          f"within the {duration_s:g} s of the record), got {f0:g}")
+    if 1.0 / (f0 * dt) > MAX_PERIOD_SAMPLES:
+        raise ConfigError(f"Expected --f0-hz of at least {1.0 / (MAX_PERIOD_SAMPLES * dt):.4g} Hz "
+                          f"(a period of at most {MAX_PERIOD_SAMPLES:.0e} samples, the size of "
+                          f"the periodic data table), got {f0:g}")
+    return f0
+
+
 def _f0(a: np.ndarray, dt: float, opts: ProcessOptions) -> tuple[float, Spectrum | None]:
     if opts.f0_hz is not None:
-        return float(opts.f0_hz), None
+        return check_f0(opts.f0_hz, dt, a.shape[0] * dt), None
     fs = 1.0 / dt
     lo, hi = (None, min(DEFAULT_F_MAX_HZ, 0.5 * fs)) if opts.band_hz is None else opts.band_hz
     spec = dominant_frequency(a, fs, f_min=lo, f_max=hi)

@@ -136,7 +136,7 @@ def simulate(name: str, *, seed: int | None = None, config: str | Path | None = 
         drift [m/s^2]) per axis.
     """
     cfg = load_scenario(name, config)
-    rng = np.random.default_rng(cfg["seed"] if seed is None else seed)
+    rng = _toml.rng(seed, cfg)
     fs = float(cfg["rate_hz"])
     n = int(round(cfg["duration_s"] * fs))
     t = np.arange(n) / fs

@@ -190,6 +190,11 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
     power = np.einsum("ij,ij->i", amp, amp)
     idx = np.flatnonzero(band)
     kpk = int(idx[np.argmax(power[idx])])
+    scale = float(np.max(np.abs(x))) if x.size else 0.0
+    if not np.sqrt(power[kpk]) > 1e-12 * max(scale, 1e-300):
+        raise InputError(f"Expected a record that varies, got one that is flat in [{lo:g}, "
+                         f"{hi:g}] Hz once its straight line is removed (constant values: no "
+                         f"dominant frequency to find)")
     df = freq[1] - freq[0]
     # Grandke interpolation for the Hann window on the summed magnitude
     mag = np.sqrt(power)
@@ -202,7 +207,7 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
             delta = -(2.0 * a - 1.0) / (a + 1.0)
     else:
         delta = 0.0
-    f0 = float(freq[kpk] + delta * df)
+    f0 = min(max(float(freq[kpk] + delta * df), lo), hi)
     if m <= _POLISH_MAX:
         from scipy.optimize import minimize_scalar
 
