@@ -95,8 +95,42 @@ def test_short_segment_is_refused():
 
 def test_segment_outside_the_record_is_refused():
     rec = ImuRecord(time=np.arange(1000) * DT, f_b=np.zeros(1000))
-    with pytest.raises(InputError, match="the record spans 0 to 9.99 s"):
+    with pytest.raises(InputError, match="which spans 0 to 9.99 s"):
         calibrate(rec, segment=(50, 60))
+
+
+def test_segment_ending_beyond_the_record_is_refused_not_clipped():
+    """Issue 8: --segment 0:100 on a 10 s record used to be clipped silently to 0:9.99."""
+    rec = ImuRecord(time=np.arange(1000) * DT, f_b=np.zeros(1000))
+    with pytest.raises(InputError, match=r"Expected --segment 0:100 s within the record"):
+        calibrate(rec, segment=(0, 100))
+    cal = calibrate(rec, segment=(0, 9.99))           # the last sample is inside
+    assert cal.segment_s[1] == pytest.approx(9.99, abs=1e-9)  # s
+
+
+def test_rest_warning_on_a_moving_record_and_none_at_rest():
+    """Issue 8: calibrate on a moving record gave numbers without a word."""
+    rng = np.random.default_rng(3)
+    t = np.arange(6000) * DT
+    noise = 0.02 * rng.standard_normal((6000, 3))                    # 2 mg
+    still = ImuRecord(time=t, f_b=0.15 + noise)
+    assert calibrate(still).notes == ()
+    wave = 0.3 * (2 * np.pi * 0.2) ** 2 * np.sin(2 * np.pi * 0.2 * t)  # 0.3 m at 0.2 Hz
+    moving = ImuRecord(time=t, f_b=0.15 + noise + wave[:, None] * [1, 0, 0])
+    notes = calibrate(moving).notes
+    assert len(notes) == 1 and "does not look at rest" in notes[0]
+    assert "ax (" in notes[0] and "ay (" not in notes[0]       # names the moving channel only
+
+
+def test_absurd_calibration_gains_are_refused(tmp_path):
+    """Issue 8: a calibration JSON with absurd gains was applied as it was."""
+    good = calibrate(ImuRecord(time=np.arange(1000) * DT, f_b=np.full(1000, 0.1)))
+    d = good.to_dict()
+    d["d_v"] = [1e6]                                  # a bias of 1e8 m/s^2 at 100 Hz
+    path = tmp_path / "cal.json"
+    path.write_text(json.dumps(d))
+    with pytest.raises(ConfigError, match=r"cal.json: Expected d_v giving an accelerometer bias"):
+        Calibration.load(path)
 
 
 def test_segment_syntax():

@@ -75,8 +75,17 @@ def test_noise_variance_ignores_a_drifting_bias(rng):
 
 
 def test_bad_model_is_refused():
-    with pytest.raises(ConfigError, match="Expected model in"):
+    with pytest.raises(ConfigError, match="Expected a Kalman model random-walk or constant-jerk"):
         K.KalmanModel(model="ewma")
+
+
+@pytest.mark.parametrize("call", [lambda: K.q_for_cutoff(5.0, 0.01, 1e-4, model="foo"),
+                                  lambda: K.steady_state_gain(0.01, 1.0, 1e-4, model="foo"),
+                                  lambda: K.tune_q(np.zeros(100), 0.01, 1e-4, model="foo")])
+def test_bad_model_is_refused_by_every_function(call):
+    """Issue 8: calibrate --kalman-model foo ended in a KeyError traceback."""
+    with pytest.raises(ConfigError, match="got 'foo'"):
+        call()
 
 
 def test_negative_noise_is_refused():

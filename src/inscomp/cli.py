@@ -16,6 +16,7 @@ from typing import List, Optional
 
 import typer
 
+from .errors import about_file
 from .outputs import writes
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -142,13 +143,14 @@ def _read(path: Path, inp: dict, quiet: bool, **gyro):
     from .io import load_imu
 
     names = [c.strip() for c in inp["columns"].split(",")] if inp["columns"] else None
-    val = load_imu(path, **gyro, time_col=inp["time_col"], accel_cols=inp["accel_cols"],
-                   accel_unit=inp["accel_unit"], time_unit=inp["time_unit"], names=names,
-                   profile=inp["profile"], on_gap=inp["on_gap"], on_jitter=inp["on_jitter"],
-                   on_unsorted=inp["on_unsorted"], on_duplicate=inp["on_duplicate"],
-                   on_repeat=inp["on_repeat"], on_bad_line=inp["on_bad_line"],
-                   on_saturation=inp["on_saturation"], time_offset_s=inp["time_offset_s"],
-                   **({} if inp["max_fill_s"] is None else {"max_gap_s": inp["max_fill_s"]}))
+    with about_file(path, "a CSV or Parquet table"):
+        val = load_imu(path, **gyro, time_col=inp["time_col"], accel_cols=inp["accel_cols"],
+                       accel_unit=inp["accel_unit"], time_unit=inp["time_unit"], names=names,
+                       profile=inp["profile"], on_gap=inp["on_gap"], on_jitter=inp["on_jitter"],
+                       on_unsorted=inp["on_unsorted"], on_duplicate=inp["on_duplicate"],
+                       on_repeat=inp["on_repeat"], on_bad_line=inp["on_bad_line"],
+                       on_saturation=inp["on_saturation"], time_offset_s=inp["time_offset_s"],
+                       **({} if inp["max_fill_s"] is None else {"max_gap_s": inp["max_fill_s"]}))
     if not quiet:
         for note in val.notes:
             typer.echo(f"inscomp: note: {note}", err=True)
@@ -216,7 +218,9 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
     with _stages(["read", "calibrate", "write"], quiet) as st:
         val = _read(stationary, inp, quiet)
         st.next("calibrate")
-        cal = _calibrate(val.record, segment=seg, model=kalman_model, cutoff_hz=cutoff_hz, rule=rule)
+        with about_file(stationary):
+            cal = _calibrate(val.record, segment=seg, model=kalman_model, cutoff_hz=cutoff_hz,
+                             rule=rule)
         st.next("write")
         cal.save(out)
     if not quiet:
@@ -245,7 +249,8 @@ def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations
 
     # the band process --method periodic* searches, unless told
     lo, hi = _parse_band(band) if band else (None, min(DEFAULT_F_MAX_HZ, 0.5 / val.dt))
-    spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
+    with about_file(file):
+        spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
     d = spec.as_dict()
     d["axes"] = list(rec.axes)
     if as_json:
@@ -313,8 +318,9 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
             from .online import process_online as _run
         else:
             _run = _process
-        results = [_run(seg, method=method, dt=val.dt, calibration=cal, options=opts)
-                   for seg in val.segments]
+        with about_file(file):
+            results = [_run(seg, method=method, dt=val.dt, calibration=cal, options=opts)
+                       for seg in val.segments]
         st.next("write")
         cols = _output_columns(val, results)
         write_table(out, cols)
@@ -428,7 +434,8 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
         for warning in warnings:
             typer.echo(f"inscomp: warning: {warning} (an Allan deviation is defined at rest)",
                        err=True)
-    results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
+    with about_file(file):
+        results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
     if as_json:
         typer.echo(json.dumps({"fs_hz": 1.0 / val.dt, "duration_s": float(rec.time[-1] - rec.time[0]),
                                "channels": [r.as_dict() for r in results]}))
@@ -520,12 +527,22 @@ EXIT_INTERRUPTED = 130
 
 def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
     """A Python warning as one line of inscomp's, without the source file and line."""
-    typer.echo(f"inscomp: warning: {message}", err=True)
+    typer.echo(f"inscomp: warning: {_plain(message)}", err=True)
+
+
+def _plain(text: str) -> str:
+    """A message without Python internals: numpy scalar reprs as plain numbers, object reprs
+    as their type's name, one line."""
+    import re
+
+    text = re.sub(r"np\.(?:float|int|uint|bool|str)_?\d*\(([^()]*)\)", r"\1", str(text))
+    text = re.sub(r"<(?:[\w.]+\.)?(\w+) object at 0x[0-9a-fA-F]+>", r"\1", text)
+    return " ".join(text.split())
 
 
 def _os_error_text(exc: OSError) -> str:
     where = exc.filename if exc.filename is not None else None
-    what = exc.strerror or str(exc)
+    what = exc.strerror or _plain(exc)
     return f"{where}: {what}" if where is not None else what
 
 
@@ -570,7 +587,7 @@ def main(argv=None) -> None:
             rv = app(args=args, standalone_mode=False, prog_name="inscomp")
             code = rv if isinstance(rv, int) else 0
         except InscompError as exc:
-            typer.echo(f"inscomp: error: {exc}", err=True)
+            typer.echo(f"inscomp: error: {_plain(exc)}", err=True)
             code = EXIT_BAD_INPUT
         except UsageError as exc:
             exc.show()
@@ -609,7 +626,7 @@ def main(argv=None) -> None:
         except Exception as exc:  # a bug: say so in one line, keep the traceback for --debug
             if debug:
                 raise
-            text = str(exc).splitlines()[0] if str(exc) else ""
+            text = _plain(str(exc).splitlines()[0]) if str(exc).strip() else ""
             typer.echo(f"inscomp: internal error: {type(exc).__name__}"
                        + (f": {text}" if text else "")
                        + ". This is a bug in inscomp; please report it with the command line "
