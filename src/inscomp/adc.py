@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, shown
 from .record import AXES
 
 __all__ = ["AnalogFrontEnd", "counts_to_volts", "counts_to_si", "full_scale", "saturation_mask",
@@ -71,10 +71,10 @@ def counts_to_volts(counts, *, vref_v: float, adc_bits: int) -> np.ndarray:
         If ``vref_v`` or ``adc_bits`` is out of its domain.
     """
     if not (np.isfinite(vref_v) and vref_v > 0):
-        raise ConfigError(f"Expected vref_v > 0 V, got {vref_v!r}")
+        raise ConfigError(f"Expected vref_v > 0 V, got {shown(vref_v)}")
     if isinstance(adc_bits, bool) or not isinstance(adc_bits, (int, np.integer)) or \
             not 2 <= adc_bits <= 32:
-        raise ConfigError(f"Expected adc_bits in 2..32, got {adc_bits!r}")
+        raise ConfigError(f"Expected adc_bits in 2..32, got {shown(adc_bits)}")
     return np.asarray(counts, dtype=np.float64) * (vref_v / 2.0 ** adc_bits)
 
 
@@ -110,13 +110,13 @@ class AnalogFrontEnd:
     def __post_init__(self):
         counts_to_volts(0, vref_v=self.vref_v, adc_bits=self.adc_bits)  # validates both
         if self.unit not in _UNITS:
-            raise ConfigError(f"Expected unit in {sorted(_UNITS)}, got {self.unit!r}")
+            raise ConfigError(f"Expected unit in {sorted(_UNITS)}, got {shown(self.unit)}")
         for name in ("zero_v", "sensitivity_v_per_unit"):
             try:
                 arr = np.broadcast_to(np.asarray(getattr(self, name), np.float64), (3,)).copy()
             except (TypeError, ValueError):
                 raise ConfigError(f"Expected {name} as a number or 3 numbers, got "
-                                  f"{getattr(self, name)!r}") from None
+                                  f"{shown(getattr(self, name))}") from None
             if not np.all(np.isfinite(arr)):
                 raise ConfigError(f"Expected finite {name}, got {arr}")
             if name == "sensitivity_v_per_unit" and np.any(arr <= 0):

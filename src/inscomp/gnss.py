@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, shown
 
 __all__ = ["GnssRecord", "read_gnss", "read_rtklib_pos", "read_gnss_csv", "GNSS_COLUMNS",
            "GPS_UNIX_OFFSET_S", "gps_week_to_time", "QUALITY_NAMES"]
@@ -146,7 +146,7 @@ class GnssRecord:
         if np.any(d <= 0):
             i = int(np.argmax(d <= 0)) + 1
             what = ("a duplicate time stamp" if d[i - 1] == 0
-                    else f"{time[i]!r} after {time[i - 1]!r}")
+                    else f"{shown(time[i])} after {shown(time[i - 1])}")
             raise InputError(f"{self.source}: column 'time': expected strictly increasing GNSS "
                              f"time, got {what} at {self.where(i)}", column="time",
                              row=self._row(i), time=float(time[i]))
@@ -234,15 +234,16 @@ def read_rtklib_pos(path) -> GnssRecord:
     InputError
         Missing or empty file, an unsupported layout (ENU baselines), a malformed line
         (wrong number of fields, text where numbers belong), or invalid values, naming the
-        column and the line.
+        file, the column and the line.
     """
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the file: {exc}") from None
+    from .io import _reading
+
+    with _reading(path, "an RTKLIB .pos solution"):
+        return _read_rtklib_pos(Path(path), str(path))
+
+
+def _read_rtklib_pos(path: Path, name: str) -> GnssRecord:
+    text = path.read_text(encoding="utf-8", errors="replace").splitlines()
     header = None
     rows, lines = [], []
     for lineno, line in enumerate(text, start=1):
@@ -257,13 +258,13 @@ def read_rtklib_pos(path) -> GnssRecord:
         rows.append(s.split())
         lines.append(lineno)
     if header is None:
-        raise InputError(f"{path}: expected an RTKLIB header line naming the columns "
-                         f"('%  GPST  latitude(deg) ...'), got none")
+        raise InputError("expected an RTKLIB header line naming the columns "
+                         "('%  GPST  latitude(deg) ...'), got none")
     if not rows:
-        raise InputError(f"{path}: expected solution lines after the header, got none")
+        raise InputError("expected solution lines after the header, got none")
     if "e-baseline" in header:
-        raise InputError(f"{path}: expected a geodetic or ECEF solution, got an ENU baseline "
-                         f"(set RTKLIB's output to lat/lon/height)")
+        raise InputError("expected a geodetic or ECEF solution, got an ENU baseline "
+                         "(set RTKLIB's output to lat/lon/height)")
     utc = " utc " in f" {header} " or header.split()[1:2] == ["utc"]
     ecef = "x-ecef" in header
     dms = "latitude(d'\")" in header or "latitude(d" in header and "(deg)" not in header
@@ -271,12 +272,12 @@ def read_rtklib_pos(path) -> GnssRecord:
     npos = 9 if dms else 3
     tail = len(rows[0]) - ntime - npos
     if tail not in (10, 19):
-        raise InputError(f"{path}: line {lines[0]}: expected {ntime + npos + 10} or "
+        raise InputError(f"line {lines[0]}: expected {ntime + npos + 10} or "
                          f"{ntime + npos + 19} fields, got {len(rows[0])}", row=lines[0])
     nf = len(rows[0])
     for r, ln in zip(rows, lines):
         if len(r) != nf:
-            raise InputError(f"{path}: line {ln}: expected {nf} fields, got {len(r)}", row=ln)
+            raise InputError(f"line {ln}: expected {nf} fields, got {len(r)}", row=ln)
     lines = np.asarray(lines)
     tok = np.array(rows, dtype=object)
     # time
@@ -287,7 +288,7 @@ def read_rtklib_pos(path) -> GnssRecord:
             t64 = iso.astype("datetime64[ns]")
         except ValueError:
             bad = next(i for i, v in enumerate(iso) if not _is_datetime(v))
-            raise InputError(f"{path}: line {lines[bad]}: expected a date and time "
+            raise InputError(f"line {lines[bad]}: expected a date and time "
                              f"'YYYY/MM/DD HH:MM:SS.sss', got {tok[bad, 0]} {tok[bad, 1]}",
                              column="time", row=int(lines[bad])) from None
         time = t64.astype(np.int64) * 1e-9
@@ -297,7 +298,7 @@ def read_rtklib_pos(path) -> GnssRecord:
         time = gps_week_to_time(wk, tow)
         utc = False  # week/tow is GPS time by definition
     if utc:
-        time = utc_to_gpst(time, path)
+        time = utc_to_gpst(time, name)
     j = ntime
     if dms:
         def sexa(a, b, c, name):
@@ -345,7 +346,7 @@ def read_rtklib_pos(path) -> GnssRecord:
     if sdv is not None:
         sdv = np.where(sdv > 0, sdv, np.nan)
     return GnssRecord(time=time, lat=lat, lon=lon, height=height, v_n=vel, sd_pos=sd,
-                      sd_vel=sdv, quality=quality, lines=lines, source=str(path))
+                      sd_vel=sdv, quality=quality, lines=lines, source=name)
 
 
 def _is_datetime(v) -> bool:
@@ -376,7 +377,7 @@ def _numbers(tokens, path, lines, column) -> np.ndarray:
             try:
                 float(v)
             except ValueError:
-                raise InputError(f"{path}: column '{column}': expected a number, got {v!r} at "
+                raise InputError(f"column '{column}': expected a number, got {shown(v)} at "
                                  f"line {lines[i]}", column=column, row=int(lines[i])) from None
         raise
 
@@ -418,33 +419,44 @@ def read_gnss_csv(path, *, columns: Mapping[str, str] | None = None, time_unit: 
         Unknown canonical names or units, missing required columns, partial velocity or
         standard-deviation triples, or bad values (naming the column and the line).
     """
-    from .io import TIME_UNITS, read_table
+    from .io import TIME_UNITS
 
     mapping = dict(columns or {})
     unknown = [k for k in mapping if k not in GNSS_COLUMNS]
     if unknown:
         raise InputError(f"Expected GNSS column names from {list(GNSS_COLUMNS)}, got {unknown}")
     if time_unit not in TIME_UNITS:
-        raise InputError(f"Expected time_unit in {sorted(TIME_UNITS)}, got {time_unit!r}")
+        raise InputError(f"Expected time_unit in {sorted(TIME_UNITS)}, got {shown(time_unit)}")
     if angle_unit not in _ANGLE_UNITS:
-        raise InputError(f"Expected angle_unit in {sorted(_ANGLE_UNITS)}, got {angle_unit!r}")
-    path = Path(path)
-    df = read_table(path)
+        raise InputError(f"Expected angle_unit in {sorted(_ANGLE_UNITS)}, got {shown(angle_unit)}")
+    from .io import _reading
+
+    with _reading(path, "a GNSS table"):
+        return _read_gnss_csv(Path(path), str(path), mapping, time_unit, angle_unit,
+                              time_offset_s)
+
+
+def _read_gnss_csv(path: Path, name: str, mapping, time_unit, angle_unit, time_offset_s):
+    from .io import TIME_UNITS, _read_table
+
+    tab = _read_table(path)
+    df = tab.df
     available = list(df.columns)
     names = {k: mapping.get(k, k) for k in GNSS_COLUMNS}
     for k, req in GNSS_COLUMNS.items():
         if req and names[k] not in available:
-            raise InputError(f"{path}: expected GNSS column '{names[k]}' (for {k}), got columns "
+            raise InputError(f"expected GNSS column '{names[k]}' (for {k}), got columns "
                              f"{available}", column=names[k])
     present = {k for k in GNSS_COLUMNS if names[k] in available}
     for group in (("vn", "ve", "vd"), ("sd_n", "sd_e", "sd_d"), ("sd_vn", "sd_ve", "sd_vd")):
         got = [g for g in group if g in present]
         if got and len(got) != 3:
             missing = [names[g] for g in group if g not in present]
-            raise InputError(f"{path}: expected all of {[names[g] for g in group]} or none, got "
+            raise InputError(f"expected all of {[names[g] for g in group]} or none, got "
                              f"{[names[g] for g in got]}", column=missing[0])
-    first = df.attrs.get("first_line", 0)
-    lines = first + np.arange(len(df)) if first else None
+    first = tab.first_line
+    lines = tab.lines if tab.lines is not None else \
+        (first + np.arange(len(df)) if first else None)
 
     def col(k):
         return df[names[k]].to_numpy(np.float64)
@@ -458,7 +470,7 @@ def read_gnss_csv(path, *, columns: Mapping[str, str] | None = None, time_unit: 
     q = col("q").astype(np.int64) if "q" in present else None
     return GnssRecord(time=time, lat=col("lat_deg") * f, lon=col("lon_deg") * f,
                       height=col("height_m"), v_n=v, sd_pos=sd, sd_vel=sdv, quality=q,
-                      lines=lines, source=str(path))
+                      lines=lines, source=name)
 
 
 def read_gnss(path, *, fmt: str = "auto", columns: Mapping[str, str] | None = None,
@@ -488,10 +500,13 @@ def read_gnss(path, *, fmt: str = "auto", columns: Mapping[str, str] | None = No
     """
     formats = ("auto", "rtklib", "nmea", "ubx", "rosbag", "csv")
     if fmt not in formats:
-        raise InputError(f"Expected a GNSS format in {formats}, got {fmt!r}")
-    path = Path(path)
+        raise InputError(f"Expected a GNSS format in {formats}, got {shown(fmt)}")
     if fmt == "auto":
-        fmt = _sniff_gnss(path)
+        from .io import _reading
+
+        with _reading(path, "a GNSS solution"):
+            fmt = _sniff_gnss(Path(path))
+    # each reader names the file as the user gave it
     if fmt == "rtklib":
         return read_rtklib_pos(path)
     if fmt == "nmea":

@@ -30,16 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .io import G0 as _G0
+from .errors import InputError, shown
+from .io import ACCEL_UNITS, TIME_UNITS
 
 __all__ = ["Inspection", "inspect_file", "FORMATS", "guess_time_unit", "guess_accel_unit",
            "guess_gyro_unit"]
 
 #: Formats :func:`inspect_file` knows (``"auto"`` detects them).
 FORMATS = ("auto", "table", "nmea", "ubx", "pos", "rosbag")
-_ACCEL_FACTORS = {"m/s2": 1.0, "g": _G0, "mg": _G0 * 1e-3}
-_TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+_ACCEL_FACTORS = {u: ACCEL_UNITS[u] for u in ("m/s2", "g", "mg")}
+_TIME_FACTORS = {u: TIME_UNITS[u] for u in ("s", "ms", "us", "ns")}
+_WHAT = "an IMU table, a GNSS log or a ROS bag"
 _TIME_NAME = re.compile(r"^(t|time|timestamp|stamp|utc|gps_?time|epoch|date_?time)([\W_].*)?$",
                         re.I)
 _ACC_NAME = re.compile(r"acc|^a[_ ]?[xyz]\b|^f[_ ]?[xyz]\b", re.I)
@@ -166,9 +167,11 @@ def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
         if re.search(r"(^|[_\W])g($|[_\W])|\[g\]|\(g\)", low):
             return "g", f"column name '{n}'"
     if level_file is not None and np.isfinite(level_file):
-        for unit, f in _ACCEL_FACTORS.items():
-            if abs(level_file * f / _G0 - 1.0) < 0.08:
-                return unit, f"|f| at rest = {level_file:.4g}"
+        from .validate import _unit_for
+
+        unit = _unit_for(level_file)  # the sanity checks' own rule
+        if unit is not None:
+            return ("m/s2" if unit == "m/s^2" else unit), f"|f| at rest = {level_file:.4g}"
     return None, "no unit in the names and no gravity at rest"
 
 
@@ -194,9 +197,11 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float) -> tuple[s
             return "deg/s", f"column name '{n}'"
         if re.search(r"rad/s|rad_s|rads|\[rad|rad\b|rps", low):
             return "rad/s", f"column name '{n}'"
-    if np.isfinite(peak_file) and peak_file > 35.0:
+    from .validate import _GYRO_MAX_RAD_S, _GYRO_REST_RAD_S  # the sanity checks' thresholds
+
+    if np.isfinite(peak_file) and peak_file > _GYRO_MAX_RAD_S:
         return "deg/s", f"rates reach {peak_file:.4g}: too large for rad/s"
-    if rest_file is not None and np.isfinite(rest_file) and rest_file > 0.2:
+    if rest_file is not None and np.isfinite(rest_file) and rest_file > _GYRO_REST_RAD_S:
         return "deg/s", f"|omega| at rest = {rest_file:.4g}: too large for rad/s"
     return None, "no unit in the names; rates plausible in rad/s"
 
@@ -207,7 +212,7 @@ def _detect(path: Path) -> str:
     if path.is_dir():
         if (path / "metadata.yaml").exists() or any(path.glob("*.db3")) or any(path.glob("*.mcap")):
             return "rosbag"
-        raise InputError(f"{path}: is a folder but not a ROS 2 bag (no metadata.yaml)")
+        raise InputError("is a folder but not a ROS 2 bag (no metadata.yaml)")
     suf = path.name.lower()
     suf = suf[:-3] if suf.endswith(".gz") else suf
     for ext, fmt in ((".bag", "rosbag"), (".mcap", "rosbag"), (".db3", "rosbag"),
@@ -218,11 +223,8 @@ def _detect(path: Path) -> str:
     import gzip
 
     opener = gzip.open if path.name.lower().endswith(".gz") else open
-    try:
-        with opener(path, "rb") as fh:
-            head = fh.read(4096)
-    except (OSError, EOFError) as exc:
-        raise InputError(f"{path}: cannot read the file: {exc}") from None
+    with opener(path, "rb") as fh:  # errors of a damaged file: about_file's
+        head = fh.read(4096)
     if head.startswith(b"\xb5\x62") or (b"\xb5\x62" in head[:512] and not head[:1].isascii()):
         return "ubx"
     text = head.lstrip()
@@ -237,22 +239,23 @@ def _detect(path: Path) -> str:
 
 def _classify(path: Path, layout) -> dict:
     """Column -> "number", "iso" or "text", from the first rows."""
+    import warnings
+
     import pandas as pd
 
-    from .io import _open_text
+    from .io import _WS, _first_line, _open_text
 
-    kw = dict(sep=layout.delimiter, header=0 if layout.has_header else None,
-              skiprows=(layout.header_line or layout.first_line) - 1, nrows=200, dtype=str,
-              index_col=False, engine="c", on_bad_lines="skip")
-    if not layout.has_header:
-        kw["names"] = list(layout.names)
-    with _open_text(path) as fh:
+    kw = dict(sep=layout.delimiter, header=None, names=layout.fields,
+              skiprows=layout.first_line - 1, nrows=200, dtype=str, index_col=False,
+              engine="c", on_bad_lines="skip")
+    if layout.delimiter != _WS:
+        kw["skipinitialspace"] = True
+    with _open_text(path) as fh, warnings.catch_warnings():
+        warnings.simplefilter("ignore", pd.errors.ParserWarning)
         try:
             df = pd.read_csv(fh, **kw)
         except (pd.errors.ParserError, ValueError) as exc:
-            raise InputError(f"{path}: cannot parse the first rows: {exc}") from None
-    if layout.has_header:
-        df.columns = list(layout.names)[: len(df.columns)]
+            raise InputError(f"cannot parse the first rows: {_first_line(exc)}") from None
     kinds = {}
     for c in layout.names:
         if c not in df:
@@ -270,31 +273,32 @@ def _classify(path: Path, layout) -> dict:
 
 
 def _load_table(path: Path, names, time_col):
-    """All columns of a table, numbers as float and the rest as text, lines skipped."""
-    from .io import _PARQUET, read_table, sniff_layout
+    """The columns of a table, numbers as float and the rest as text, lines skipped
+    (Parquet columns of other types -- booleans, nested values -- are listed, not read)."""
+    from .io import _check_distinct, _is_parquet, _read_table, _sniff_layout
 
     info = {}
-    if path.suffix.lower() in _PARQUET:
+    columns = None
+    if _is_parquet(path):
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
-        try:
-            schema = pq.read_schema(path)
-        except Exception as exc:
-            raise InputError(f"{path}: not a readable Parquet file: {exc}") from None
-        import pyarrow as pa
-
+        schema = pq.read_schema(path)
+        _check_distinct(schema.names, "Parquet schema")
         kinds = {}
         for f in schema:
-            if pa.types.is_timestamp(f.type) or pa.types.is_date(f.type):
+            t = f.type.value_type if pa.types.is_dictionary(f.type) else f.type
+            if pa.types.is_timestamp(t) or pa.types.is_date(t):
                 kinds[f.name] = "iso"
-            elif pa.types.is_integer(f.type) or pa.types.is_floating(f.type) or \
-                    pa.types.is_boolean(f.type):
+            elif pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_decimal(t):
                 kinds[f.name] = "number"
-            else:
+            elif pa.types.is_string(t) or pa.types.is_large_string(t):
                 kinds[f.name] = "text"
-        info.update(container="parquet")
+        info.update(container="parquet", columns_not_read=[n for n in schema.names
+                                                           if n not in kinds])
+        columns = [n for n in schema.names if n in kinds]
     else:
-        layout = sniff_layout(path, names=names)
+        layout = _sniff_layout(path, names=names)
         kinds = _classify(path, layout)
         info.update(delimiter={",": "comma", ";": "semicolon", "\t": "tab", "|": "pipe",
                                r"\s+": "white space"}[layout.delimiter],
@@ -303,9 +307,12 @@ def _load_table(path: Path, names, time_col):
     text = [c for c, k in kinds.items() if k != "number"]
     if time_col is not None and time_col in kinds and time_col not in text:
         text.append(time_col)
-    df = read_table(path, text_columns=text, names=names,
-                    on_bad_line="error" if path.suffix.lower() in _PARQUET else "skip")
-    return df, kinds, info
+    tab = _read_table(path, columns=columns, text_columns=text, names=names,
+                      on_bad_line="error" if _is_parquet(path) else "skip")
+    df = tab.df
+    df.attrs.update(first_line=tab.first_line, skipped_lines=tab.skipped, lines=tab.lines,
+                    n_fields=tab.n_fields)
+    return df, kinds, info, tab
 
 
 def _stationary_level(time, f):
@@ -349,11 +356,12 @@ def _clipping(values: np.ndarray) -> int:
 
 def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
                    time_unit, names, profile):
-    from .io import ACCEL_UNITS, GYRO_UNITS, _signed_column, parse_accel_cols, parse_time
+    from .io import GYRO_UNITS, _gyro_columns, _listed, _parse_time, _signed_column, \
+        parse_accel_cols
     from .record import AXES, ImuRecord
     from .validate import find_stationary, sanity_warnings, summarize_time
 
-    df, kinds, info = _load_table(path, names, time_col)
+    df, kinds, info, tab = _load_table(path, names, time_col)
     cols = list(df.columns)
     numeric = [c for c in cols if kinds.get(c) == "number"]
     warnings, guessed = [], {}
@@ -383,9 +391,9 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
                 guessed["time_column"] = "ISO date-times" if iso else \
                     f"increasing in {100 * share:.4g} % of the steps"
     if time_col is None or time_col not in cols:
-        raise InputError(f"{path}: expected a time column (--time-col), got columns {cols}"
-                         if time_col is None else f"{path}: expected time column '{time_col}', "
-                         f"got columns {cols}", column=time_col)
+        raise InputError("expected a time column (--time-col), got columns " + _listed(cols)
+                         if time_col is None else f"expected time column {shown(time_col)}, "
+                         f"got columns {_listed(cols)}", column=time_col)
     raw_time = df[time_col].to_numpy()
     is_iso = kinds.get(time_col) == "iso"
     if not is_iso and raw_time.dtype.kind in "OUS":
@@ -402,9 +410,12 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
         step_raw = float("nan")
     tu_guess, tu_reason = guess_time_unit(time_col, step_raw, iso=is_iso)
     tu = time_unit or tu_guess
-    if is_iso:
-        time = parse_time(raw_time, "iso", column=time_col, first_line=df.attrs["first_line"],
-                          lines=df.attrs.get("lines"), source=str(path))
+    if is_iso and time_col in tab.seconds:
+        time, zone_note = tab.seconds[time_col], tab.notes.get(time_col)
+    elif is_iso:
+        time, zone_note = _parse_time(raw_time, "iso", column=time_col,
+                                      first_line=df.attrs["first_line"],
+                                      lines=df.attrs.get("lines"))
     else:
         time = numbers * _TIME_FACTORS.get(tu if tu != "\u00b5s" else "us", 1.0)
     ts = summarize_time(time)
@@ -415,6 +426,8 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
                  "duplicates": ts.duplicates, "gaps": ts.gaps,
                  "missing_samples": ts.missing_samples, "largest_gap_s": ts.largest_gap_s,
                  "irregular_steps": ts.irregular, "max_step_deviation": ts.max_deviation}
+    if is_iso and zone_note:
+        s["time"]["note"] = zone_note
     if time_unit and tu_guess != time_unit and not is_iso and "name" not in tu_reason:
         warnings.append(f"time column '{time_col}' read in {time_unit}, but its step suggests "
                         f"{tu_guess} ({tu_reason})")
@@ -432,7 +445,7 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
     # accelerometer columns
     a_axes = None
     if accel_cols is not None:
-        mapping = parse_accel_cols(accel_cols, cols)
+        mapping = parse_accel_cols(accel_cols, cols, time_col=time_col)
         acc = list(mapping.values())
         a_axes = tuple(mapping)
     elif any(f"a{a}" in cols for a in AXES):
@@ -457,8 +470,8 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
         base, sign = _signed_column(c, cols)
         signs[c] = (base, sign)
         if base not in cols:
-            raise InputError(f"{path}: expected acceleration column '{c}', got columns {cols}",
-                             column=c)
+            raise InputError(f"expected acceleration column {shown(c)}, got columns "
+                             f"{_listed(cols)}", column=c)
     f_file = None
     if acc:
         f_file = np.stack([df[signs[c][0]].to_numpy(np.float64) * signs[c][1] for c in acc],
@@ -466,9 +479,7 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
     # gyro columns
     g_cols = None
     if gyro_cols is not None:
-        g_cols = list(gyro_cols)
-        if len(g_cols) == 1 and "," in g_cols[0]:
-            g_cols = [g.strip() for g in g_cols[0].split(",")]
+        g_cols = _gyro_columns(gyro_cols, cols, time_col, [signs[c][0] for c in acc])[1]
     elif all(f"g{a}" in cols for a in AXES):
         g_cols = [f"g{a}" for a in AXES]
     else:
@@ -482,13 +493,7 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
                 g_cols, guessed["gyro_columns"] = after[:3], "the triple after the accelerometers"
     w_file = None
     if g_cols is not None:
-        if len(g_cols) != 3:
-            raise InputError(f"expected 3 gyro columns, got {g_cols}")
         gs = [_signed_column(c, cols) for c in g_cols]
-        for (base, _), c in zip(gs, g_cols):
-            if base not in cols:
-                raise InputError(f"{path}: expected gyro column '{c}', got columns {cols}",
-                                 column=c)
         w_file = np.stack([df[b].to_numpy(np.float64) * sg for b, sg in gs], axis=1)
     # stationary and units
     finite_t = np.isfinite(time)
@@ -721,18 +726,31 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
     InputError
         If the file cannot be read at all (missing, unreadable, not the format given).
     """
-    path = Path(path)
     if fmt not in FORMATS:
-        raise InputError(f"Expected a format in {FORMATS}, got {fmt!r}")
+        raise InputError(f"Expected a format in {FORMATS}, got {shown(fmt)}")
+    from .io import _reading
+
+    with _reading(path, _WHAT):
+        fmt, s, w = _inspect(path, Path(path), fmt=fmt, time_col=time_col,
+                             accel_cols=accel_cols, gyro_cols=gyro_cols, accel_unit=accel_unit,
+                             gyro_unit=gyro_unit, time_unit=time_unit, names=names,
+                             profile=profile, topic=topic, date=date)
+    return Inspection(path=str(path), format=fmt, summary=_jsonable(s), warnings=tuple(w))
+
+
+def _inspect(name, path: Path, *, fmt, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
+             time_unit, names, profile, topic, date):
+    """:func:`inspect_file`'s work; ``name`` is the file as the user gave it (the readers
+    called here name it so, once)."""
     if not path.exists():
-        raise InputError(f"{path}: no such file")
+        raise FileNotFoundError(str(path))
     if fmt == "auto":
         fmt = _detect(path)
     if fmt == "table" and _is_gnss_table(path, names):
         from .gnss import read_gnss_csv
 
         fmt = "gnss-table"
-        s, w = _gnss_summary(read_gnss_csv(path), {})
+        s, w = _gnss_summary(read_gnss_csv(name), {})
     elif fmt == "table":
         s, w = _inspect_table(path, time_col=time_col, accel_cols=accel_cols,
                               gyro_cols=gyro_cols, accel_unit=accel_unit, gyro_unit=gyro_unit,
@@ -740,7 +758,7 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
     elif fmt == "nmea":
         from .nmea import read_nmea_log
 
-        log = read_nmea_log(path, date=date, on_error="skip")
+        log = read_nmea_log(name, date=date, on_error="skip")
         s, w = _gnss_summary(log.record, {"notes": log.notes})
         if log.skipped_lines:
             w.append(f"{len(log.skipped_lines)} malformed line(s), the first line "
@@ -748,7 +766,7 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
     elif fmt == "ubx":
         from .ubx import read_ubx_log
 
-        log = read_ubx_log(path, on_error="skip")
+        log = read_ubx_log(name, on_error="skip")
         s, w = _gnss_summary(log.record, {"messages": log.messages, "notes": log.notes})
         if log.skipped:
             w.append(f"{len(log.skipped)} corrupt or truncated message(s), the first at byte "
@@ -756,10 +774,10 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
     elif fmt == "pos":
         from .gnss import read_rtklib_pos
 
-        s, w = _gnss_summary(read_rtklib_pos(path), {})
+        s, w = _gnss_summary(read_rtklib_pos(name), {})
     else:
-        s, w = _inspect_bag(path, topic)
-    return Inspection(path=str(path), format=fmt, summary=_jsonable(s), warnings=tuple(w))
+        s, w = _inspect_bag(name, topic)
+    return fmt, s, w
 
 
 def _jsonable(v):

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, shown
 
 __all__ = ["NmeaLog", "read_nmea", "read_nmea_log", "GGA_QUALITY_TO_Q", "ERROR_POLICIES",
            "utc_to_gps_seconds"]
@@ -111,11 +111,8 @@ class NmeaLog:
 
 def _open_lines(path: Path):
     opener = gzip.open if path.name.lower().endswith(".gz") else open
-    try:
-        with opener(path, "rb") as fh:
-            return fh.read().splitlines()
-    except (OSError, EOFError, gzip.BadGzipFile) as exc:
-        raise InputError(f"{path}: cannot read the file: {exc}") from None
+    with opener(path, "rb") as fh:  # a damaged file: the caller's about_file says so
+        return fh.read().splitlines()
 
 
 def _tod(t) -> float | None:
@@ -152,24 +149,32 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
         with a fix, or epochs whose times go backwards, naming the line.
     """
     try:
-        from pynmeagps import NMEAReader
-        from pynmeagps.exceptions import NMEAMessageError, NMEAParseError, NMEATypeError
+        import pynmeagps  # noqa: F401
     except ImportError:  # pragma: no cover - depends on the environment
         raise InputError("reading NMEA needs the package pynmeagps: pip install pynmeagps") \
             from None
 
-    from .gnss import GnssRecord
-
     if on_error not in ERROR_POLICIES:
-        raise InputError(f"Expected on_error in {ERROR_POLICIES}, got {on_error!r}")
+        raise InputError(f"Expected on_error in {ERROR_POLICIES}, got {shown(on_error)}")
     if date is not None and not isinstance(date, _dt.date):
         try:
             date = _dt.date.fromisoformat(str(date))
         except ValueError:
-            raise InputError(f"Expected date as YYYY-MM-DD, got {date!r}") from None
-    path = Path(path)
+            raise InputError(f"Expected date as YYYY-MM-DD, got {shown(date)}") from None
+    from .io import _reading
+
+    with _reading(path, "an NMEA 0183 log"):
+        return _read_nmea_log(Path(path), str(path), date=date, on_error=on_error)
+
+
+def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
+    from pynmeagps import NMEAReader
+    from pynmeagps.exceptions import NMEAMessageError, NMEAParseError, NMEATypeError
+
+    from .gnss import GnssRecord
+
     if not path.exists():
-        raise InputError(f"{path}: no such file")
+        raise FileNotFoundError(name)
     raw_lines = _open_lines(path)
     epochs: dict = {}     # (day, tod) -> dict of fields
     order: list = []
@@ -182,7 +187,7 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
         if on_error == "skip":
             skipped.append(lineno)
             return
-        raise InputError(f"{path}: line {lineno}: {why} (on_error='skip' drops such lines)",
+        raise InputError(f"line {lineno}: {why} (on_error='skip' drops such lines)",
                          row=lineno)
 
     for lineno, raw in enumerate(raw_lines, start=1):
@@ -190,8 +195,7 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
         if not line:
             continue
         if not line.startswith(b"$"):
-            shown = line[:40].decode("ascii", "replace")
-            bad(lineno, f"expected an NMEA sentence starting with '$', got {shown!r}")
+            bad(lineno, f"expected an NMEA sentence starting with '$', got {shown(line[:40])}")
             continue
         seen_any = True
         kind = line[3:6].decode("ascii", "replace") if len(line) > 6 else ""
@@ -259,10 +263,10 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
             ep["sd"] = (_num(getattr(msg, "stdLat", "")), _num(getattr(msg, "stdLong", "")),
                         _num(getattr(msg, "stdAlt", "")))
     if not seen_any and not skipped:
-        raise InputError(f"{path}: expected NMEA sentences ('$GPGGA,...'), got none")
+        raise InputError("expected NMEA sentences ('$GPGGA,...'), got none")
     fixes = [epochs[k] for k in order if "lat" in epochs[k]]
     if not fixes:
-        raise InputError(f"{path}: expected GGA sentences with a fix, got none"
+        raise InputError("expected GGA sentences with a fix, got none"
                          + (f" ({dropped_nofix} without a fix)" if dropped_nofix else ""))
     # date of day 0: from any RMC, else the argument
     base = None
@@ -274,11 +278,11 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
     if base is None:
         base = date
     if base is None:
-        raise InputError(f"{path}: expected an RMC sentence (the only one with a date) or "
-                         f"date='YYYY-MM-DD' (CLI --date), got neither", column="date")
+        raise InputError("expected an RMC sentence (the only one with a date) or "
+                         "date='YYYY-MM-DD' (CLI --date), got neither", column="date")
     epoch0 = _dt.datetime(base.year, base.month, base.day, tzinfo=_dt.timezone.utc).timestamp()
     t_utc = np.array([epoch0 + 86400.0 * e["day"] + e["tod"] for e in fixes])
-    time = utc_to_gps_seconds(t_utc, str(path))
+    time = utc_to_gps_seconds(t_utc, name)
     lat = np.deg2rad([e["lat"] for e in fixes])
     lon = np.deg2rad([e["lon"] for e in fixes])
     height = np.array([e["h"] for e in fixes])
@@ -290,13 +294,13 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
     quality = np.array([GGA_QUALITY_TO_Q[q] for q in gq], np.int64)
     lines = np.array([e["line"] for e in fixes], np.int64)
     rec = GnssRecord(time=time, lat=lat, lon=lon, height=height, sd_pos=sd, quality=quality,
-                     lines=lines, source=str(path))
+                     lines=lines, source=name)
     notes = []
     if dropped_nofix:
         notes.append(f"dropped {dropped_nofix} GGA sentence(s) without a GNSS fix")
     if skipped:
-        shown = ", ".join(map(str, skipped[:5])) + (", ..." if len(skipped) > 5 else "")
-        notes.append(f"skipped {len(skipped)} malformed line(s) (lines {shown})")
+        listed = ", ".join(map(str, skipped[:5])) + (", ..." if len(skipped) > 5 else "")
+        notes.append(f"skipped {len(skipped)} malformed line(s) (lines {listed})")
     return NmeaLog(record=rec,
                    speed_m_s=np.array([e.get("spd", np.nan) for e in fixes], np.float64),
                    course_rad=np.deg2rad(np.array([e.get("cog", np.nan) for e in fixes],

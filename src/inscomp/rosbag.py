@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, shown
 from .record import ImuRecord
 
 __all__ = ["BagTopic", "bag_topics", "read_bag_imu", "read_bag_navsatfix", "IMU_TYPE",
@@ -40,6 +40,13 @@ IMU_TYPE = "sensor_msgs/msg/Imu"
 NAVSATFIX_TYPE = "sensor_msgs/msg/NavSatFix"
 _FLU_TO_FRD = np.array([1.0, -1.0, -1.0])
 _STATUS_TO_Q = {0: 5, 1: 3, 2: 4}
+_WHAT = "a ROS 1 bag or ROS 2 bag folder"
+
+
+def _first_line(exc) -> str:
+    from .io import _first_line as first
+
+    return first(exc)
 
 
 @dataclass(frozen=True)
@@ -77,7 +84,7 @@ class _Bag:
     def __init__(self, path):
         self.path = Path(path)
         if not self.path.exists():
-            raise InputError(f"{self.path}: no such file or bag folder")
+            raise InputError("no such file or bag folder")
 
     def __enter__(self):
         AnyReader, store = _rosbags()
@@ -85,7 +92,7 @@ class _Bag:
             self.reader = AnyReader([self.path], default_typestore=store)
             self.reader.open()
         except Exception as exc:  # rosbags raises several types for a bad bag
-            raise InputError(f"{self.path}: not a readable ROS 1 or ROS 2 bag: {exc}") from None
+            raise InputError(f"not a readable ROS 1 or ROS 2 bag ({_first_line(exc)})") from None
         return self.reader
 
     def __exit__(self, *exc):
@@ -113,7 +120,9 @@ def bag_topics(path) -> list[BagTopic]:
     InputError
         If the bag cannot be opened.
     """
-    with _Bag(path) as reader:
+    from .io import _reading
+
+    with _reading(path, _WHAT), _Bag(path) as reader:
         return [BagTopic(c.topic, c.msgtype, int(c.msgcount)) for c in reader.connections]
 
 
@@ -123,15 +132,15 @@ def _connections(reader, path, msgtype, topic):
         conns = [c for c in conns if c.topic == topic]
         if not conns:
             have = sorted({c.topic for c in reader.connections if c.msgtype == msgtype})
-            raise InputError(f"{path}: expected topic '{topic}' of type {msgtype}, got "
+            raise InputError(f"expected topic '{topic}' of type {msgtype}, got "
                              f"{have or 'no topic of that type'}", column=topic)
     else:
         topics = sorted({c.topic for c in conns})
         if not topics:
-            raise InputError(f"{path}: expected a topic of type {msgtype}, got none (topics: "
+            raise InputError(f"expected a topic of type {msgtype}, got none (topics: "
                              f"{sorted({c.topic for c in reader.connections})})")
         if len(topics) > 1:
-            raise InputError(f"{path}: expected one topic of type {msgtype}, got {topics}: "
+            raise InputError(f"expected one topic of type {msgtype}, got {topics}: "
                              f"pass topic=")
     return conns
 
@@ -143,7 +152,8 @@ def _messages(reader, conns, path):
     except InputError:
         raise
     except Exception as exc:
-        raise InputError(f"{path}: cannot read a message of {conns[0].topic}: {exc}") from None
+        raise InputError(f"cannot read a message of {conns[0].topic} "
+                         f"({_first_line(exc)})") from None
 
 
 def _time_of(msg, stamp_ns, time_source):
@@ -155,11 +165,11 @@ def _time_of(msg, stamp_ns, time_source):
 
 def _check_options(frame, time_source, time_offset_s):
     if frame not in ("flu", "frd"):
-        raise InputError(f"Expected frame 'flu' or 'frd', got {frame!r}")
+        raise InputError(f"Expected frame 'flu' or 'frd', got {shown(frame)}")
     if time_source not in ("header", "bag"):
-        raise InputError(f"Expected time_source 'header' or 'bag', got {time_source!r}")
+        raise InputError(f"Expected time_source 'header' or 'bag', got {shown(time_source)}")
     if not np.isfinite(time_offset_s):
-        raise InputError(f"Expected a finite time_offset_s, got {time_offset_s!r}")
+        raise InputError(f"Expected a finite time_offset_s, got {shown(time_offset_s)}")
 
 
 def read_bag_imu(path, *, topic: str | None = None, frame: str = "flu",
@@ -191,7 +201,13 @@ def read_bag_imu(path, *, topic: str | None = None, frame: str = "flu",
         Missing or unreadable bag, no (or an ambiguous) IMU topic, fewer than 2 messages.
     """
     _check_options(frame, time_source, time_offset_s)
-    path = Path(path)
+    from .io import _reading
+
+    with _reading(path, _WHAT):
+        return _read_bag_imu(Path(path), str(path), topic, frame, time_source, time_offset_s)
+
+
+def _read_bag_imu(path, source, topic, frame, time_source, time_offset_s):
     with _Bag(path) as reader:
         conns = _connections(reader, path, IMU_TYPE, topic)
         t, f, w, ns = [], [], [], []
@@ -205,7 +221,7 @@ def read_bag_imu(path, *, topic: str | None = None, frame: str = "flu",
             w.append((g.x, g.y, g.z))
     name = conns[0].topic
     if len(t) < 2:
-        raise InputError(f"{path}: topic {name}: expected at least 2 IMU messages, got {len(t)}",
+        raise InputError(f"topic {name}: expected at least 2 IMU messages, got {len(t)}",
                          column=name)
     sign = _FLU_TO_FRD if frame == "flu" else np.ones(3)
     f_b = np.asarray(f, np.float64) * sign
@@ -213,7 +229,7 @@ def read_bag_imu(path, *, topic: str | None = None, frame: str = "flu",
     cols = tuple(f"{name}.linear_acceleration.{a}" for a in "xyz")
     return ImuRecord(time=np.asarray(t, np.float64) + float(time_offset_s), f_b=f_b,
                      axes=("x", "y", "z"), omega_ib_b=omega, columns=cols,
-                     time_raw=np.asarray(ns, dtype=np.int64), source=f"{path}:{name}")
+                     time_raw=np.asarray(ns, dtype=np.int64), source=f"{source}:{name}")
 
 
 def read_bag_navsatfix(path, *, topic: str | None = None, time_source: str = "header",
@@ -242,10 +258,16 @@ def read_bag_navsatfix(path, *, topic: str | None = None, time_source: str = "he
         Missing or unreadable bag, no (or an ambiguous) topic, no fix, or invalid values
         (naming the 0-based message index).
     """
+    _check_options("flu", time_source, time_offset_s)
+    from .io import _reading
+
+    with _reading(path, _WHAT):
+        return _read_bag_navsatfix(Path(path), str(path), topic, time_source, time_offset_s)
+
+
+def _read_bag_navsatfix(path, source, topic, time_source, time_offset_s):
     from .gnss import GnssRecord
 
-    _check_options("flu", time_source, time_offset_s)
-    path = Path(path)
     with _Bag(path) as reader:
         conns = _connections(reader, path, NAVSATFIX_TYPE, topic)
         rows, dropped = [], 0
@@ -263,11 +285,11 @@ def read_bag_navsatfix(path, *, topic: str | None = None, time_source: str = "he
                          msg.altitude, *sd, _STATUS_TO_Q.get(status, 5)))
     name = conns[0].topic
     if not rows:
-        raise InputError(f"{path}: topic {name}: expected NavSatFix messages with a fix, got "
+        raise InputError(f"topic {name}: expected NavSatFix messages with a fix, got "
                          f"none ({dropped} without a fix)", column=name)
     a = np.asarray(rows, np.float64)
     sd = np.where(a[:, 4:7] > 0, a[:, 4:7], np.nan)
     return GnssRecord(time=a[:, 0] + float(time_offset_s), lat=np.deg2rad(a[:, 1]),
                       lon=np.deg2rad(a[:, 2]), height=a[:, 3],
                       sd_pos=None if np.all(np.isnan(sd)) else sd,
-                      quality=a[:, 7].astype(np.int64), source=f"{path}:{name}")
+                      quality=a[:, 7].astype(np.int64), source=f"{source}:{name}")

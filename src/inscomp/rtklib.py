@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, shown
 from .record import ImuRecord
 
 __all__ = ["TimeTag", "RawImu", "read_tag", "read_raw_imu", "RAW_FIELDS"]
@@ -96,22 +96,26 @@ def read_tag(path) -> TimeTag:
         Missing file, a file shorter than its 76-byte header, a header that is not
         RTKLIB's, or no records.
     """
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
+    from .io import _reading
+
+    with _reading(path, "an RTKLIB time-tag file"):
+        return _read_tag(Path(path))
+
+
+def _read_tag(path: Path) -> TimeTag:
     data = path.read_bytes()
     if len(data) < 76:
-        raise InputError(f"{path}: expected an RTKLIB time-tag file of at least 76 bytes, got "
+        raise InputError(f"expected an RTKLIB time-tag file of at least 76 bytes, got "
                          f"{len(data)}")
     header = data[:60].split(b"\0", 1)[0].decode("ascii", errors="replace")
     if not header.startswith("TIMETAG"):
-        raise InputError(f"{path}: expected an RTKLIB time-tag header 'TIMETAG ...', got "
-                         f"{header[:20]!r}")
+        raise InputError(f"expected an RTKLIB time-tag header 'TIMETAG ...', got "
+                         f"{shown(header[:20])}")
     sec = struct.unpack("<I", data[64:68])[0]
     frac = struct.unpack("<d", data[68:76])[0]
     nrec = (len(data) - 76) // 8
     if nrec < 1:
-        raise InputError(f"{path}: expected time-tag records after the header, got none")
+        raise InputError("expected time-tag records after the header, got none")
     rec = np.frombuffer(data[76:76 + 8 * nrec], dtype="<u4").reshape(-1, 2)
     return TimeTag(header=header, start_time=float(sec) + float(frac),
                    ticks_ms=rec[:, 0].astype(np.int64), offsets=rec[:, 1].astype(np.int64))
@@ -169,15 +173,21 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
         Missing file, a non-numeric field in a complete line, a counter that does not
         increase, or fewer than 2 complete lines.
     """
-    from .io import ACCEL_UNITS, GYRO_UNITS
+    from .io import GYRO_UNITS
 
     if accel_unit not in ("g", "m/s2"):
-        raise InputError(f"Expected accel_unit 'g' or 'm/s2', got {accel_unit!r}")
+        raise InputError(f"Expected accel_unit 'g' or 'm/s2', got {shown(accel_unit)}")
     if gyro_unit not in GYRO_UNITS:
-        raise InputError(f"Expected gyro_unit in {sorted(GYRO_UNITS)}, got {gyro_unit!r}")
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
+        raise InputError(f"Expected gyro_unit in {sorted(GYRO_UNITS)}, got {shown(gyro_unit)}")
+    from .io import _reading
+
+    with _reading(path, "a raw IMU log"):
+        return _read_raw_imu(Path(path), str(path), tag, accel_unit, gyro_unit, drop_repeats)
+
+
+def _read_raw_imu(path: Path, source, tag, accel_unit, gyro_unit, drop_repeats) -> RawImu:
+    from .io import ACCEL_UNITS, GYRO_UNITS
+
     rows, lines, dropped = [], [], []
     with open(path, "r", encoding="utf-8", errors="replace") as fh:
         for lineno, line in enumerate(fh, start=1):
@@ -191,7 +201,7 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
             rows.append(parts)
             lines.append(lineno)
     if len(rows) < 2:
-        raise InputError(f"{path}: expected at least 2 complete lines of {len(RAW_FIELDS)} "
+        raise InputError(f"expected at least 2 complete lines of {len(RAW_FIELDS)} "
                          f"fields ({', '.join(RAW_FIELDS)}), got {len(rows)}")
     arr = np.array(rows, dtype=object)
     vals = np.empty(arr.shape)
@@ -203,15 +213,15 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
                 try:
                     float(v)
                 except ValueError:
-                    raise InputError(f"{path}: field '{name}': expected a number, got "
-                                     f"{v.strip()!r} "
+                    raise InputError(f"field '{name}': expected a number, got "
+                                     f"{shown(v.strip())} "
                                      f"at line {lines[i]}", column=name, row=lines[i]) from None
     lines = np.asarray(lines)
     t_ms = vals[:, 6]
     step = np.diff(t_ms)
     if np.any(step <= 0):
         i = int(np.argmax(step <= 0)) + 1
-        raise InputError(f"{path}: field 't_ms': expected an increasing counter, got "
+        raise InputError(f"field 't_ms': expected an increasing counter, got "
                          f"{t_ms[i]:.0f} after {t_ms[i - 1]:.0f} at line {lines[i]}",
                          column="t_ms", row=int(lines[i]))
     if tag is None:
@@ -229,11 +239,11 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
         repeats = int((~keep).sum())
         vals, time, t_ms, lines = vals[keep], time[keep], t_ms[keep], lines[keep]
         if vals.shape[0] < 2:
-            raise InputError(f"{path}: expected at least 2 distinct samples, got {vals.shape[0]}")
+            raise InputError(f"expected at least 2 distinct samples, got {vals.shape[0]}")
     f_b = vals[:, 0:3] * ACCEL_UNITS[accel_unit]
     omega = vals[:, 3:6] * GYRO_UNITS[gyro_unit]
     rec = ImuRecord(time=time, f_b=f_b, omega_ib_b=omega, columns=("ax", "ay", "az"),
                     row_offset=int(lines[0]) if np.all(np.diff(lines) == 1) else 0,
-                    time_raw=t_ms.astype(np.int64).astype(str).astype(object), source=str(path))
+                    time_raw=t_ms.astype(np.int64).astype(str).astype(object), source=source)
     return RawImu(record=rec, dropped_lines=tuple(int(x) for x in dropped), repeated_lines=repeats,
                   tag=tt)

@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, shown
 from .io import G0  # standard gravity, for the g, mg and ug aliases
 
 __all__ = ["SensorSpec", "SensorProfile", "load_profile", "PROFILES", "G0"]
@@ -154,7 +154,7 @@ class SensorSpec:
 
     def __post_init__(self):
         if self.kind not in ("accel", "gyro"):
-            raise ConfigError(f"Expected kind 'accel' or 'gyro', got {self.kind!r}")
+            raise ConfigError(f"Expected kind 'accel' or 'gyro', got {shown(self.kind)}")
         for name in ("range", "noise_density", "bias_instability", "bias_random_walk",
                      "turn_on_bias", "scale_factor_error_ppm", "misalignment_mrad",
                      "zero_offset"):
@@ -162,7 +162,7 @@ class SensorSpec:
                 arr = _axes3(getattr(self, name), name)
             except (ValueError, TypeError):
                 raise ConfigError(f"[{self.kind}] {name}: expected a number or 3 numbers, got "
-                                  f"{getattr(self, name)!r}") from None
+                                  f"{shown(getattr(self, name))}") from None
             if not np.all(np.isfinite(arr)):
                 raise ConfigError(f"[{self.kind}] {name}: expected finite numbers, got {arr}")
             if name != "zero_offset" and np.any(arr < 0):
@@ -173,20 +173,20 @@ class SensorSpec:
         tau = float(self.bias_corr_time_s)
         if not tau > 0:
             raise ConfigError(f"[{self.kind}] bias_corr_time_s: expected a time > 0 s (inf: "
-                              f"constant), got {self.bias_corr_time_s!r}")
+                              f"constant), got {shown(self.bias_corr_time_s)}")
         object.__setattr__(self, "bias_corr_time_s", tau)
         bits = self.adc_bits
         if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)) or \
                 not (bits == 0 or 2 <= bits <= 32):
             raise ConfigError(f"[{self.kind}] adc_bits: expected 0 (not quantised) or 2..32, "
-                              f"got {bits!r}")
+                              f"got {shown(bits)}")
         object.__setattr__(self, "adc_bits", int(bits))
         if self.scale is not None:
             try:
                 sc = _axes3(self.scale, "scale")
             except (ValueError, TypeError):
                 raise ConfigError(f"[{self.kind}] scale: expected a number or 3 numbers, got "
-                                  f"{self.scale!r}") from None
+                                  f"{shown(self.scale)}") from None
             if not np.all(np.isfinite(sc)) or np.any(sc <= 0):
                 raise ConfigError(f"[{self.kind}] scale: expected values > 0, got {sc}")
             object.__setattr__(self, "scale", sc)
@@ -273,7 +273,7 @@ class SensorProfile:
     def require_gyro(self) -> SensorSpec:
         """The gyro spec; raises :class:`ConfigError` for an accelerometer-only profile."""
         if self.gyro is None:
-            raise ConfigError(f"profile {self.name!r}: expected a [gyro] table (navigation needs "
+            raise ConfigError(f"profile {shown(self.name)}: expected a [gyro] table (navigation needs "
                               f"gyros), got an accelerometer-only sensor")
         return self.gyro
 
@@ -299,10 +299,10 @@ def _spec_from_table(kind: str, table: dict, where: str) -> SensorSpec:
             arr = np.asarray(val, dtype=np.float64)
         except (TypeError, ValueError):
             raise ConfigError(f"{where}: [{kind}] {key}: expected a number or 3 numbers, got "
-                              f"{val!r}") from None
+                              f"{shown(val)}") from None
         if arr.shape not in ((), (3,)):
             raise ConfigError(f"{where}: [{kind}] {key}: expected a number or 3 numbers, got "
-                              f"{val!r}")
+                              f"{shown(val)}")
         values[quantity] = (key, arr * factor)
     missing = [q for q in _REQUIRED if q not in values]
     if missing:
@@ -326,7 +326,7 @@ def _profile_from_dict(data: dict, where: str) -> SensorProfile:
         raise ConfigError(f"{where}: expected an [accel] table")
     name = data.get("name", Path(where).stem)
     if not isinstance(name, str):
-        raise ConfigError(f"{where}: name: expected text, got {name!r}")
+        raise ConfigError(f"{where}: name: expected text, got {shown(name)}")
     accel = _spec_from_table("accel", data["accel"], where)
     gyro = _spec_from_table("gyro", data["gyro"], where) if "gyro" in data else None
     return SensorProfile(name=name, description=str(data.get("description", "")), accel=accel,
@@ -363,7 +363,7 @@ def load_profile(name_or_path) -> SensorProfile:
         path = Path(name_or_path)
         if path.suffix.lower() != ".toml" and not path.exists():
             raise ConfigError(f"Expected a profile in {', '.join(PROFILES)} or a .toml file, got "
-                              f"{text_name!r}")
+                              f"{shown(text_name)}")
         try:
             text = path.read_text()
         except FileNotFoundError:

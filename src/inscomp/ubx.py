@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, shown
 
 __all__ = ["UbxLog", "read_ubx", "read_ubx_log", "ERROR_POLICIES"]
 
@@ -76,11 +76,8 @@ class UbxLog:
 
 def _read_bytes(path: Path) -> bytes:
     opener = gzip.open if path.name.lower().endswith(".gz") else open
-    try:
-        with opener(path, "rb") as fh:
-            return fh.read()
-    except (OSError, EOFError, gzip.BadGzipFile) as exc:
-        raise InputError(f"{path}: cannot read the file: {exc}") from None
+    with opener(path, "rb") as fh:  # a damaged file: the caller's about_file says so
+        return fh.read()
 
 
 def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") -> UbxLog:
@@ -106,23 +103,30 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
         ``NAV-PVT`` with a fix, or time going backwards, naming the message.
     """
     try:
-        from pyubx2 import ERR_RAISE, UBX_PROTOCOL, VALCKSUM, UBXReader
-        from pyubx2.exceptions import (UBXMessageError, UBXParseError, UBXStreamError,
-                                       UBXTypeError)
+        import pyubx2  # noqa: F401
     except ImportError:  # pragma: no cover - depends on the environment
         raise InputError("reading UBX needs the package pyubx2: pip install pyubx2") from None
+
+    if on_error not in ERROR_POLICIES:
+        raise InputError(f"Expected on_error in {ERROR_POLICIES}, got {shown(on_error)}")
+    from .io import _reading
+
+    with _reading(path, "a u-blox UBX log"):
+        return _read_ubx_log(Path(path), str(path), gps_week=gps_week, on_error=on_error)
+
+
+def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
+    from pyubx2 import ERR_RAISE, UBX_PROTOCOL, VALCKSUM, UBXReader
+    from pyubx2.exceptions import UBXMessageError, UBXParseError, UBXStreamError, UBXTypeError
 
     from .gnss import GnssRecord, gps_week_to_time
     from .nmea import utc_to_gps_seconds
 
-    if on_error not in ERROR_POLICIES:
-        raise InputError(f"Expected on_error in {ERROR_POLICIES}, got {on_error!r}")
-    path = Path(path)
     if not path.exists():
-        raise InputError(f"{path}: no such file")
+        raise FileNotFoundError(name)
     data = _read_bytes(path)
     if not data:
-        raise InputError(f"{path}: expected UBX messages, got an empty file")
+        raise InputError("expected UBX messages, got an empty file")
     stream = io.BytesIO(data)
     reader = UBXReader(stream, protfilter=UBX_PROTOCOL, quitonerror=ERR_RAISE, validate=VALCKSUM)
     rows, skipped = [], []
@@ -139,7 +143,7 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
                 if isinstance(exc, UBXStreamError):
                     break
                 continue
-            raise InputError(f"{path}: {where}: expected a valid UBX message, got {exc} "
+            raise InputError(f"{where}: expected a valid UBX message, got {exc} "
                              f"(on_error='skip' drops it)", row=count + 1) from None
         if raw is None:
             break
@@ -154,7 +158,7 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
         if msg.validDate and msg.validTime:
             utc = _dt.datetime(msg.year, msg.month, msg.day, msg.hour, msg.min,
                                min(msg.second, 59), tzinfo=_dt.timezone.utc).timestamp()
-            approx = float(utc_to_gps_seconds([utc + msg.nano * 1e-9], str(path))[0])
+            approx = float(utc_to_gps_seconds([utc + msg.nano * 1e-9], name)[0])
             week = int((approx - gps_week_to_time(0, 0.0)) // 604800.0)
             t = float(gps_week_to_time(week, msg.iTOW * 1e-3))
             # the UTC date and iTOW may sit either side of a week boundary
@@ -172,14 +176,14 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
                      msg.velD * 1e-3, msg.hAcc * 1e-3, msg.vAcc * 1e-3, msg.sAcc * 1e-3, q,
                      msg.numSV, msg.pDOP, msg.fixType, count))
     if count == 0 and not skipped:
-        raise InputError(f"{path}: expected UBX messages, got none")
+        raise InputError("expected UBX messages, got none")
     if not rows:
         why = []
         if dropped:
             why.append(f"{dropped} without a fix")
         if undated:
             why.append(f"{undated} without a valid date (give gps_week=)")
-        raise InputError(f"{path}: expected NAV-PVT messages with a fix, got none"
+        raise InputError("expected NAV-PVT messages with a fix, got none"
                          + (f" ({', '.join(why)})" if why else ""))
     a = np.array(rows, dtype=np.float64)
     sd_h = a[:, 7] / np.sqrt(2.0)
@@ -189,7 +193,7 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
                      height=a[:, 3], v_n=a[:, 4:7], sd_pos=np.where(sd_pos > 0, sd_pos, np.nan),
                      sd_vel=np.where(sd_vel > 0, sd_vel, np.nan),
                      quality=a[:, 10].astype(np.int64),
-                     source=str(path))
+                     source=name)
     notes = []
     if dropped:
         notes.append(f"dropped {dropped} NAV-PVT message(s) without a valid GNSS fix")

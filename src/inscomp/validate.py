@@ -66,7 +66,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, shown
 from .record import AXES, ImuRecord
 
 __all__ = ["GAP_POLICIES", "JITTER_POLICIES", "ORDER_POLICIES", "DUPLICATE_POLICIES",
@@ -207,7 +207,7 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
         irregular time stamp.
     """
     if on_jitter not in JITTER_POLICIES:
-        raise InputError(f"Expected on_jitter in {JITTER_POLICIES}, got {on_jitter!r}")
+        raise InputError(f"Expected on_jitter in {JITTER_POLICIES}, got {shown(on_jitter)}")
     n = time.shape[0]
     if n < 2:
         raise InputError(f"column '{column}': expected at least 2 samples, got {n}", column=column)
@@ -223,9 +223,9 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
             now, before = float(time[g + 1]), float(time[g])
             if now < before:
                 raise InputError(f"column '{column}': expected strictly increasing time, got "
-                                 f"{now!r} at {where} after {before!r}", **kw)
+                                 f"{shown(now)} at {where} after {shown(before)}", **kw)
             raise InputError(f"column '{column}': expected strictly increasing time, got a "
-                             f"duplicate time stamp {now!r} at {where}", **kw)
+                             f"duplicate time stamp {shown(now)} at {where}", **kw)
     dt = _nominal_dt(time)
     gaps, irregular, worst = [], 0, 0.0
     total, steps = 0.0, 0
@@ -648,7 +648,7 @@ def _ranges(record, profile, accel_range, gyro_range):
         r = np.broadcast_to(np.asarray(accel_range, np.float64), (3,))
         r = r[[AXES.index(a) for a in record.axes]] if np.ndim(accel_range) else r[:k]
         if not np.all(np.isfinite(r)) or np.any(r <= 0):
-            raise InputError(f"Expected accel_range > 0 m/s^2, got {accel_range!r}")
+            raise InputError(f"Expected accel_range > 0 m/s^2, got {shown(accel_range)}")
         out.append(("accel", record.f_b, record.columns, -r, r, np.zeros(k),
                     "accel_range", "m/s^2"))
     elif prof is not None:
@@ -660,7 +660,7 @@ def _ranges(record, profile, accel_range, gyro_range):
         if gyro_range is not None:
             r = np.broadcast_to(np.asarray(gyro_range, np.float64), (3,)).copy()
             if not np.all(np.isfinite(r)) or np.any(r <= 0):
-                raise InputError(f"Expected gyro_range > 0 rad/s, got {gyro_range!r}")
+                raise InputError(f"Expected gyro_range > 0 rad/s, got {shown(gyro_range)}")
             out.append(("gyro", record.omega_ib_b, names, -r, r, np.zeros(3), "gyro_range",
                         "rad/s"))
         elif prof is not None and prof.gyro is not None:
@@ -770,7 +770,7 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
                                  ("on_saturation", on_saturation, SATURATION_POLICIES),
                                  ("on_repeat", on_repeat, REPEAT_POLICIES)):
         if value not in allowed:
-            raise InputError(f"Expected {name} in {allowed}, got {value!r}")
+            raise InputError(f"Expected {name} in {allowed}, got {shown(value)}")
     notes = list(getattr(record, "read_notes", ()))
     time_col = getattr(record, "time_col", "time")
     lines = _lines_of(record)
