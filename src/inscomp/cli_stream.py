@@ -11,11 +11,20 @@ from typing import List, Optional
 
 import typer
 
+from .outputs import writes
+
+
+def _state_of(params) -> list:
+    """The state file beside ``--out`` (a side output of the command)."""
+    out = params.get("out")
+    return [] if out is None else [Path(out).with_name(Path(out).name + ".state")]
+
 
 def register(app: typer.Typer) -> None:
     """Add the ``stream`` command to ``app``."""
 
     @app.command()
+    @writes(files=("out",), side=_state_of)
     def stream(
         input: str = typer.Option("-", "--input", help="- (standard input), a file, or a serial "
                                                        "device such as /dev/ttyUSB0."),
@@ -45,6 +54,9 @@ def register(app: typer.Typer) -> None:
                                                                     "(with --profile)."),
         time_unit: str = typer.Option("s", "--time-unit", help="s, ms, us or ns."),
         on_gap: str = typer.Option("error", "--on-gap", help="error or interpolate."),
+        max_fill_s: Optional[float] = typer.Option(
+            None, "--max-fill-s", help="Longest gap [s] --on-gap interpolate fills; a longer one "
+                                       "stops the stream (default 10 s, as for process)."),
         rate_hz: Optional[float] = typer.Option(None, "--rate-hz",
                                                 help="Sample rate of lines without a time column "
                                                      "(times are then i / rate, from 0 s)."),
@@ -57,31 +69,46 @@ def register(app: typer.Typer) -> None:
 
         Output columns as for process (time, vx, px, ...), written and flushed as the samples
         come. Ctrl-C stops it with a summary; --resume continues after a crash or a kill.
+        The output is always a valid prefix of an uninterrupted run: a bad line stops the
+        stream with exit 2 after every good row before it; --resume checks the output and the
+        input against the saved state (OUT.state) and refuses, changing nothing, when they
+        do not match.
         """
+        import math
         import sys
 
         from .calibration import Calibration
-        from .errors import ConfigError
+        from .errors import ConfigError, shown
         from .online import OnlineOptions
         from .pipeline import METHODS, ProcessOptions
+        from .record import MAX_FILL_S
         from .stream import StreamConfig, open_source, run_stream
 
         if method not in METHODS:
-            raise ConfigError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+            raise ConfigError(f"Expected --method in {', '.join(METHODS)}, got {shown(method)}")
         if resume and out is None:
             raise ConfigError("--resume needs --out (the state is saved beside it)")
-        if out is not None and not out.parent.exists():
-            raise ConfigError(f"{out}: the folder {out.parent} does not exist")
+        if not baud > 0:
+            raise ConfigError(f"Expected --baud > 0, got {baud}")
+        if not (math.isfinite(window_s) and window_s > 0):
+            raise ConfigError(f"Expected --window-s > 0 s, got {window_s:g}")
+        if f0_hz is not None and not (math.isfinite(f0_hz) and f0_hz > 0):
+            raise ConfigError(f"Expected --f0-hz > 0 Hz (below the Nyquist frequency, half the "
+                              f"sample rate), got {f0_hz:g}")
         cal = Calibration.load(calibration) if calibration is not None else None
         cfg = StreamConfig(method=method, columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
                            time_col=time_col, accel_cols=tuple(accel_cols) if accel_cols else None,
                            accel_unit=accel_unit, time_unit=time_unit, delimiter=delimiter,
                            on_gap=on_gap, state_every_s=state_every_s, rate_hz=rate_hz,
-                           profile=profile)
+                           profile=profile, max_fill_s=MAX_FILL_S if max_fill_s is None else max_fill_s)
         opts = ProcessOptions(rule=rule, f0_hz=f0_hz)
         online = OnlineOptions(window_s=window_s, min_window_s=min(20.0, window_s))
         source = open_source(input, baud)
+
+        def warn(text):
+            typer.echo(f"inscomp: warning: {text}", err=True)
+
         summary = run_stream(source, cfg, out_path=out, calibration=cal, options=opts,
-                             online=online, resume=resume, out_fh=sys.stdout)
+                             online=online, resume=resume, out_fh=sys.stdout, warn=warn)
         if not quiet:
             typer.echo(summary.text(), err=True)

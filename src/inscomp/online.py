@@ -32,6 +32,7 @@ everything, the noise of the whole record, smoothers); a stream cannot reproduce
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -39,7 +40,7 @@ import numpy as np
 
 from .calibration import Calibration, default_kalman
 from .compensate import DriftState, ThesisGains, ThesisLawState, run_law
-from .errors import ConfigError
+from .errors import ConfigError, shown
 from .harmonic import HarmonicState, harmonic_periodic, model_for
 from .integrate import rule_code
 from .kalman import MODELS, KalmanModel, new_state, noise_variance_moving
@@ -47,10 +48,11 @@ from .pipeline import METHODS, ProcessOptions, check_f0
 from .spectrum import DEFAULT_F_MAX_HZ, dominant_frequency
 from ._kernels import accel as _k
 
-__all__ = ["OnlineOptions", "FrequencyTracker", "OnlineProcessor", "process_online"]
+__all__ = ["OnlineOptions", "FrequencyTracker", "OnlineProcessor", "process_online", "save_state",
+           "load_state"]
 
 _STATE_FORMAT = "inscomp-online-state"
-_STATE_VERSION = 2  # 2: the law's tables in one array (k, L + 1, 6)
+_STATE_VERSION = 3  # 2: the law's tables in one array (k, L + 1, 6); 3: processor optional
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -380,17 +382,17 @@ class OnlineProcessor:
                 "online": asdict(self.online),
                 "calibration": None if self.cal is None else self.cal.to_dict()}
 
-    def save(self, path, extra: dict | None = None) -> Path:
-        """Write the whole state (atomically) so that :meth:`load` continues exactly."""
-        from .io import atomic_path
-
+    def snapshot(self) -> dict:
+        """The whole state as copies of its arrays plus a JSON-able ``"meta"`` entry, so that
+        :func:`save_state` can write the state of this moment after the processor has moved
+        on (``inscomp stream`` saves a state, then finishes the processor early)."""
         arrays: dict = {}
 
         def put(prefix, obj):
             for name, val in vars(obj).items():
                 if isinstance(val, np.ndarray):
-                    arrays[f"{prefix}.{name}"] = val
-        arrays["kf_state"] = self.kf_state
+                    arrays[f"{prefix}.{name}"] = val.copy()
+        arrays["kf_state"] = self.kf_state.copy()
         put("drift", self.drift)
         if self.law is not None:
             put("law", self.law)
@@ -398,20 +400,68 @@ class OnlineProcessor:
             put("harm", self.harm)
         if self.tracker is not None:
             for name, val in self.tracker.arrays().items():
-                arrays[f"tracker.{name}"] = val
-        arrays["held"] = self._held
-        meta = {"format": _STATE_FORMAT, "version": _STATE_VERSION, "settings": self.settings(),
-                "n": self.n, "n_in": self.n_in, "period": self.period, "harm_f0": self.harm_f0,
-                "r": None if self.r is None else self.r.tolist(),
-                "bias0": None if self.bias0 is None else self.bias0.tolist(),
-                "kf": None if self.kf is None else {"model": self.kf.model, "q": self.kf.q, "r": self.kf.r},
-                "events": self.events, "extra": extra or {}}
-        arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
-        path = Path(path)
-        with atomic_path(path) as tmp:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, **arrays)
-        return path
+                arrays[f"tracker.{name}"] = np.array(val, copy=True)
+        arrays["held"] = self._held.copy()
+        arrays["meta"] = {"settings": self.settings(), "n": self.n, "n_in": self.n_in,
+                          "period": self.period, "harm_f0": self.harm_f0,
+                          "r": None if self.r is None else self.r.tolist(),
+                          "bias0": None if self.bias0 is None else self.bias0.tolist(),
+                          "kf": None if self.kf is None else {"model": self.kf.model, "q": self.kf.q,
+                                                              "r": self.kf.r},
+                          "events": [list(e) for e in self.events]}
+        return arrays
+
+    def save(self, path, extra: dict | None = None) -> Path:
+        """Write the whole state (atomically) so that :meth:`load` continues exactly."""
+        return save_state(path, self.snapshot(), extra)
+
+    @classmethod
+    def _from_snapshot(cls, meta: dict, arrays: dict) -> OnlineProcessor:
+        s = meta["settings"]
+        cal = Calibration(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in s["calibration"].items()
+                             if k in Calibration.__dataclass_fields__}) if s["calibration"] else None
+        o = dict(s["options"])
+        if o.get("gains"):
+            o["gains"] = ThesisGains(**o["gains"])
+        if o.get("band_hz") is not None:
+            o["band_hz"] = tuple(o["band_hz"])
+        on = dict(s["online"])
+        if on.get("band_hz") is not None:
+            on["band_hz"] = tuple(on["band_hz"])
+        p = cls(s["method"], tuple(s["axes"]), s["dt"], calibration=cal,
+                options=ProcessOptions(**o), online=OnlineOptions(**on))
+        p.n, p.n_in, p.period, p.harm_f0 = (int(meta["n"]), int(meta["n_in"]), int(meta["period"]),
+                                            float(meta["harm_f0"]))
+        p.r = None if meta["r"] is None else np.asarray(meta["r"], float)
+        p.bias0 = None if meta["bias0"] is None else np.asarray(meta["bias0"], float)
+        if meta["kf"] is not None:
+            kf = meta["kf"]
+            p.kf = KalmanModel(model=kf["model"], q=tuple(kf["q"]) if isinstance(kf["q"], list) else kf["q"],
+                               r=tuple(kf["r"]) if isinstance(kf["r"], list) else kf["r"])
+        p.events = [tuple(e) for e in meta["events"]]
+        _fill(p.kf_state, arrays["kf_state"])
+        p._held = np.asarray(arrays["held"], float).reshape(-1, p.k)
+
+        def get(prefix, obj):
+            for name, old in list(vars(obj).items()):
+                key = f"{prefix}.{name}"
+                if key in arrays:
+                    new = arrays[key].copy()
+                    if isinstance(old, np.ndarray) and (new.shape != old.shape or new.dtype != old.dtype):
+                        raise ValueError(f"{key}: expected shape {old.shape}, got {new.shape}")
+                    setattr(obj, name, new)
+        get("drift", p.drift)
+        if "law.tab" in arrays:
+            p.law = ThesisLawState.new(p.k, p.period)
+            get("law", p.law)
+        if "harm.X" in arrays:
+            p.harm = HarmonicState(arrays["harm.X"].copy(), arrays["harm.P"].copy(),
+                                   arrays["harm.K"].copy(), arrays["harm.K_inf"].copy(),
+                                   arrays["harm.flags"].copy())
+        if p.tracker is not None:
+            _fill(p.tracker.buf, arrays["tracker.buf"])
+            p.tracker.restore({"buf": arrays["tracker.buf"], "scalars": arrays["tracker.scalars"]})
+        return p
 
     @classmethod
     def load(cls, path, *, expect: dict | None = None) -> tuple["OnlineProcessor", dict]:
@@ -428,62 +478,112 @@ class OnlineProcessor:
         -------
         processor, extra
             ``extra`` is what the caller stored with :meth:`save`.
-        """
-        path = Path(path)
-        try:
-            with np.load(path) as z:
-                arrays = {k: z[k] for k in z.files}
-            meta = json.loads(arrays.pop("meta").tobytes().decode())
-        except (OSError, ValueError, KeyError) as exc:
-            raise ConfigError(f"{path}: not a readable stream state: {exc}") from None
-        if meta.get("format") != _STATE_FORMAT or meta.get("version") != _STATE_VERSION:
-            raise ConfigError(f"{path}: expected an inscomp stream state version {_STATE_VERSION}")
-        s = meta["settings"]
-        if expect is not None:
-            for key in ("method", "axes", "dt", "calibration", "options"):
-                if json.dumps(expect.get(key), sort_keys=True, default=str) != json.dumps(
-                        s.get(key), sort_keys=True, default=str):
-                    raise ConfigError(f"{path}: the saved stream used {key} = {s.get(key)!r}, this "
-                                      f"run {expect.get(key)!r}; resume with the same settings")
-        cal = Calibration(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in s["calibration"].items()
-                             if k in Calibration.__dataclass_fields__}) if s["calibration"] else None
-        o = dict(s["options"])
-        if o.get("gains"):
-            o["gains"] = ThesisGains(**o["gains"])
-        if o.get("band_hz") is not None:
-            o["band_hz"] = tuple(o["band_hz"])
-        on = dict(s["online"])
-        if on.get("band_hz") is not None:
-            on["band_hz"] = tuple(on["band_hz"])
-        p = cls(s["method"], tuple(s["axes"]), s["dt"], calibration=cal,
-                options=ProcessOptions(**o), online=OnlineOptions(**on))
-        p.n, p.n_in, p.period, p.harm_f0 = meta["n"], meta["n_in"], meta["period"], meta["harm_f0"]
-        p.r = None if meta["r"] is None else np.asarray(meta["r"])
-        p.bias0 = None if meta["bias0"] is None else np.asarray(meta["bias0"])
-        if meta["kf"] is not None:
-            kf = meta["kf"]
-            p.kf = KalmanModel(model=kf["model"], q=tuple(kf["q"]) if isinstance(kf["q"], list) else kf["q"],
-                               r=tuple(kf["r"]) if isinstance(kf["r"], list) else kf["r"])
-        p.events = [tuple(e) for e in meta["events"]]
-        p.kf_state[:] = arrays["kf_state"]
-        p._held = arrays["held"]
 
-        def get(prefix, obj):
-            for name in list(vars(obj)):
-                key = f"{prefix}.{name}"
-                if key in arrays:
-                    setattr(obj, name, arrays[key].copy())
-        get("drift", p.drift)
-        if "law.tab" in arrays:
-            p.law = ThesisLawState.new(p.k, p.period)
-            get("law", p.law)
-        if "harm.X" in arrays:
-            p.harm = HarmonicState(arrays["harm.X"].copy(), arrays["harm.P"].copy(),
-                                   arrays["harm.K"].copy(), arrays["harm.K_inf"].copy(),
-                                   arrays["harm.flags"].copy())
-        if p.tracker is not None:
-            p.tracker.restore({"buf": arrays["tracker.buf"], "scalars": arrays["tracker.scalars"]})
-        return p, meta.get("extra", {})
+        Raises
+        ------
+        ConfigError
+            A file that is not a readable state (empty, truncated, damaged, another
+            version), one without a processor, or settings that differ from ``expect``.
+        """
+        p, extra = load_state(path)
+        if p is None:
+            raise ConfigError(f"{path}: the saved state holds no processor (the stream had not "
+                              f"started)", path=path)
+        if expect is not None:
+            s = p.settings()
+            for key in ("method", "axes", "dt", "calibration", "options"):
+                if _canon(expect.get(key)) != _canon(s.get(key)):
+                    raise ConfigError(f"{path}: the saved stream used {key} = {s.get(key)!r}, this "
+                                      f"run {expect.get(key)!r}; resume with the same settings",
+                                      path=path)
+        return p, extra
+
+
+def _canon(value) -> str:
+    """``value`` as JSON text after a JSON round trip (tuples and lists compare equal)."""
+    return json.dumps(json.loads(json.dumps(value, default=str)), sort_keys=True)
+
+
+def _fill(target: np.ndarray, source) -> None:
+    """Copy ``source`` into ``target``, refusing another shape (a damaged state)."""
+    source = np.asarray(source)
+    if source.shape != target.shape:
+        raise ValueError(f"expected an array of shape {target.shape}, got {source.shape}")
+    target[...] = source
+
+
+def save_state(path, snapshot: dict | None, extra: dict | None = None) -> Path:
+    """Write a state file atomically: a processor's :meth:`OnlineProcessor.snapshot` (or
+    none, for a stream that has not started) and the caller's ``extra`` (JSON-able).
+
+    The file is a NumPy ``.npz`` archive without pickled objects; it is written under a
+    temporary name, synced to disk and renamed, so that a reader (or a crash at any moment)
+    finds the previous complete state or the new one, never a mixture.
+    """
+    from .outputs import atomic_path
+
+    arrays = {} if snapshot is None else {k: v for k, v in snapshot.items() if k != "meta"}
+    meta = {"format": _STATE_FORMAT, "version": _STATE_VERSION,
+            "processor": None if snapshot is None else snapshot["meta"], "extra": extra or {}}
+    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    path = Path(path)
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+        fh.flush()
+        os.fsync(fh.fileno())
+    return path
+
+
+def load_state(path) -> tuple[OnlineProcessor | None, dict]:
+    """Read a file written by :func:`save_state`: ``(processor or None, extra)``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, for one that is missing, empty, truncated, damaged or of another
+        version: never a traceback, a pickle or a NumPy warning.
+    """
+    import warnings
+    import zipfile
+    import zlib
+
+    path = Path(path)
+    damaged = (f"{path}: not a stream state inscomp can read (an empty, truncated or damaged "
+               f"file); start again without --resume")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with np.load(path, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        meta = json.loads(arrays.pop("meta").tobytes().decode("utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such state file", path=path) from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a folder, not a stream state", path=path) from None
+    except PermissionError:
+        raise ConfigError(f"{path}: permission denied", path=path) from None
+    except (OSError, ValueError, KeyError, TypeError, EOFError, AttributeError,
+            zipfile.BadZipFile, zlib.error):
+        raise ConfigError(damaged, path=path) from None
+    if not isinstance(meta, dict) or meta.get("format") != _STATE_FORMAT:
+        raise ConfigError(damaged, path=path)
+    if meta.get("version") != _STATE_VERSION:
+        raise ConfigError(f"{path}: a stream state of version {shown(meta.get('version'))}, "
+                          f"expected version {_STATE_VERSION} (written by another inscomp); start "
+                          f"again without --resume", path=path)
+    extra = meta.get("extra")
+    if not isinstance(extra, dict):
+        raise ConfigError(damaged, path=path)
+    if meta.get("processor") is None:
+        return None, extra
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            p = OnlineProcessor._from_snapshot(meta["processor"], arrays)
+    except (ValueError, KeyError, TypeError, IndexError, AttributeError):
+        # ConfigError too (a ValueError): settings no processor accepts mean a damaged file
+        raise ConfigError(damaged, path=path) from None
+    return p, extra
 
 
 def process_online(record, *, method: str = "periodic", dt: float | None = None,
