@@ -487,8 +487,10 @@ def _write_profile(path: Path, template: str, measured: dict, source: str) -> No
     text = (resources.files("inscomp").joinpath("data").joinpath("sensors").joinpath(f"{template}.toml")
             .read_text() if template in PROFILES else Path(template).read_text())
     base = tomllib.loads(text)
-    replaced = {"accel": ("noise_density", "bias_instability", "bias_random_walk"),
-                "gyro": ("noise_density", "arw", "bias_instability", "bias_random_walk")}
+    # the names a profile may give each measured quantity (the gyro's white noise is also
+    # written as an angle random walk)
+    quantities = {"accel": (("noise_density",), ("bias_instability",), ("bias_random_walk",)),
+                  "gyro": (("noise_density", "arw"), ("bias_instability",), ("bias_random_walk",))}
     lines = [f"# Sensor profile: the noise terms measured by inscomp allan on {source},",
              f"# everything else from the template profile '{template}'.",
              f"name = {json.dumps(str(base.get('name', template)) + '-measured')}",
@@ -497,8 +499,11 @@ def _write_profile(path: Path, template: str, measured: dict, source: str) -> No
         if kind not in base:
             continue
         lines.append(f"\n[{kind}]")
+        mine = measured.get(kind, {})
         for key, val in base[kind].items():
-            if any(key.startswith(p) for p in replaced[kind]) and kind in measured:
+            # a template term gives way to the measured term of the same quantity only
+            if any(key.startswith(names) and any(m.startswith(names) for m in mine)
+                   for names in quantities[kind]):
                 continue
             lines.append(f"{key} = {json.dumps(val)}")
         for key, val in measured.get(kind, {}).items():

@@ -307,6 +307,8 @@ def _gnss_arrays(gnss, config: FusionConfig, use):
     m = gnss.m
     lla = np.stack([gnss.lat, gnss.lon, gnss.height], axis=1)
     vel = gnss.v_n if (gnss.v_n is not None and config.use_velocity) else np.full((m, 3), np.nan)
+    # an epoch's velocity is used whole or not at all (the kernel tests its first component)
+    vel = np.where(np.isfinite(vel).all(axis=1, keepdims=True), vel, np.nan)
     vel = np.ascontiguousarray(vel)
     sdp = gnss.sd_pos if gnss.sd_pos is not None else np.full((m, 3), 10 * config.sd_pos_floor_m)
     sdp = np.where(np.isfinite(sdp), sdp, 10 * config.sd_pos_floor_m)

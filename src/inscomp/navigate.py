@@ -397,6 +397,19 @@ class NavResult:
         return self.smoothed if self.smoothed is not None else self.forward
 
 
+def _check_finite_solution(sol, source: str) -> None:
+    """A solution that became NaN or infinite is an error, never an output."""
+    ok = (np.isfinite(sol.lat) & np.isfinite(sol.lon) & np.isfinite(sol.height)
+          & np.isfinite(sol.v_n).all(axis=1) & np.isfinite(sol.q_nb).all(axis=1)
+          & (np.abs(sol.q_nb).sum(axis=1) > 0))
+    if not ok.all():
+        i = int(np.argmin(ok))
+        raise InputError(f"{source}: expected a navigation solution that stays finite, got NaN or "
+                         f"infinite values from t = {sol.time[i] - sol.time[0]:.6g} s after the "
+                         f"start (the inputs near that time are not usable: check them with "
+                         f"inscomp inspect)", time=float(sol.time[i]))
+
+
 def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=()) -> NavResult:
     """Navigate: align, fuse IMU and GNSS (some epochs withheld), optionally smooth.
 
@@ -501,6 +514,7 @@ def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=()) -> N
     if course is not None and not np.any(fwd.gnss_status == 4):
         notes.append(f"no GNSS course reached {opts.course_min_speed_m_s:g} m/s: the heading "
                      f"was never set (the solution's attitude is unreliable)")
+    _check_finite_solution(fwd, imu.source)
     sm = fusion.smooth(fwd) if opts.smooth else None
     if opts.outage_compensation != "none" and windows:
         fwd = _compensate_outages(fwd, gnss, windows, t0, opts.outage_compensation)

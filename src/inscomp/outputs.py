@@ -29,7 +29,7 @@ from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, InscompError
 
 __all__ = ["MANIFEST", "check_outputs", "check_output_path", "atomic_path", "output_folder",
            "all_or_nothing", "is_inscomp_folder", "writes"]
@@ -206,7 +206,11 @@ def atomic_path(path):
     os.close(fd)
     tmp = Path(name)
     try:
-        yield tmp
+        try:
+            yield tmp
+        except InscompError as exc:        # a writer's check names the file, not its draft
+            exc.args = tuple(str(a).replace(str(tmp), str(path)) for a in exc.args)
+            raise
         pending = _PENDING.get()
         if pending is not None and not _STAGING.get():
             pending.append((_commit_file, tmp, path))
