@@ -289,7 +289,7 @@ def _read_rtklib_pos(path: Path, name: str) -> GnssRecord:
         except ValueError:
             bad = next(i for i, v in enumerate(iso) if not _is_datetime(v))
             raise InputError(f"line {lines[bad]}: expected a date and time "
-                             f"'YYYY/MM/DD HH:MM:SS.sss', got {tok[bad, 0]} {tok[bad, 1]}",
+                             f"'YYYY/MM/DD HH:MM:SS.sss', got {shown(f'{tok[bad, 0]} {tok[bad, 1]}')}",
                              column="time", row=int(lines[bad])) from None
         time = t64.astype(np.int64) * 1e-9
     else:

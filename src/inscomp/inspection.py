@@ -465,6 +465,27 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
                     acc, a_axes = trip, ("x", "y", "z")
                     guessed["accel_columns"] = "the triple reading gravity at rest"
                     break
+    number_cache: dict = {}
+
+    def num(c):
+        """Column ``c`` as float; a column holding text is counted, not refused."""
+        if c not in number_cache:
+            v = df[c]
+            if kinds.get(c) == "number":
+                number_cache[c] = v.to_numpy(np.float64)
+            else:
+                import pandas as pd
+
+                x = pd.to_numeric(v, errors="coerce").to_numpy(np.float64)
+                bad = np.isnan(x) & v.notna().to_numpy()
+                if bad.any():
+                    i = int(np.argmax(bad))
+                    warnings.append(f"column {shown(c)}: {int(bad.sum())} value(s) that are not "
+                                    f"numbers, the first {shown(str(v.iloc[i]))} at "
+                                    f"{_line_of(df, i)}")
+                number_cache[c] = x
+        return number_cache[c]
+
     signs = {}
     for c in acc:
         base, sign = _signed_column(c, cols)
@@ -474,7 +495,7 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
                              f"{_listed(cols)}", column=c)
     f_file = None
     if acc:
-        f_file = np.stack([df[signs[c][0]].to_numpy(np.float64) * signs[c][1] for c in acc],
+        f_file = np.stack([num(signs[c][0]) * signs[c][1] for c in acc],
                           axis=1)
     # gyro columns
     g_cols = None
@@ -494,7 +515,7 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
     w_file = None
     if g_cols is not None:
         gs = [_signed_column(c, cols) for c in g_cols]
-        w_file = np.stack([df[b].to_numpy(np.float64) * sg for b, sg in gs], axis=1)
+        w_file = np.stack([num(b) * sg for b, sg in gs], axis=1)
     # stationary and units
     finite_t = np.isfinite(time)
     st_file = None
@@ -585,9 +606,9 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
                 warnings.append(f"column '{c}': {k} sample(s) at full scale (profile "
                                 f"{prof.name}): the sensor saturated")
     else:
-        clip = {c: _clipping(df[signs[c][0]].to_numpy(np.float64)) for c in acc}
+        clip = {c: _clipping(num(signs[c][0])) for c in acc}
         if g_cols:
-            clip.update({c: _clipping(df[_signed_column(c, cols)[0]].to_numpy(np.float64))
+            clip.update({c: _clipping(num(_signed_column(c, cols)[0]))
                          for c in g_cols})
         s["saturation"] = "unknown without a profile (--profile)"
         s["possible_clipping"] = {c: k for c, k in clip.items() if k}

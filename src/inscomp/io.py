@@ -230,7 +230,7 @@ def _head(path: Path) -> tuple[list[str], bool]:
         # many are binary data
         sample = text[:65536]
         odd = sum(1 for ch in sample if ch == "\ufffd" or (ch < " " and ch not in "\t\r\n\f"))
-        if odd > 0.05 * len(sample):
+        if odd > max(8, 0.05 * len(sample)):
             nul = data.find(b"\x00")
             line = data.count(b"\n", 0, nul) + 1
             where = f"; NUL bytes from byte {nul}, line {line}" if nul >= 0 else ""

@@ -115,6 +115,13 @@ def _open_lines(path: Path):
         return fh.read().splitlines()
 
 
+def _why(exc: BaseException) -> str:
+    """A parser's complaint, one line, without its internals."""
+    from .io import _first_line
+
+    return _first_line(exc)
+
+
 def _tod(t) -> float | None:
     if not isinstance(t, _dt.time):
         return None
@@ -208,7 +215,7 @@ def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
             msg = NMEAReader.parse(line, validate=1)
         except (NMEAParseError, NMEAMessageError, NMEATypeError, ValueError, TypeError,
                 IndexError, AttributeError) as exc:
-            bad(lineno, f"expected a valid {kind} sentence, got {exc}")
+            bad(lineno, f"expected a valid {kind} sentence, got {shown(_why(exc))}")
             continue
         if msg is None:
             bad(lineno, f"expected a valid {kind} sentence, got an unparsable one")

@@ -74,6 +74,13 @@ class UbxLog:
     notes: list = field(default_factory=list)
 
 
+def _why(exc: BaseException) -> str:
+    """A parser's complaint, one line, without its internals."""
+    from .io import _first_line
+
+    return _first_line(exc)
+
+
 def _read_bytes(path: Path) -> bytes:
     opener = gzip.open if path.name.lower().endswith(".gz") else open
     with opener(path, "rb") as fh:  # a damaged file: the caller's about_file says so
@@ -143,7 +150,7 @@ def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
                 if isinstance(exc, UBXStreamError):
                     break
                 continue
-            raise InputError(f"{where}: expected a valid UBX message, got {exc} "
+            raise InputError(f"{where}: expected a valid UBX message, got {_why(exc)} "
                              f"(on_error='skip' drops it)", row=count + 1) from None
         if raw is None:
             break

@@ -9,7 +9,10 @@ the first problem raises :class:`~inscomp.errors.InputError` naming the column, 
     A gap raises.
 ``on_gap="interpolate"``
     Missing samples are filled on the uniform grid by linear interpolation; the result says
-    which samples are original (``keep``) so that outputs hold only the user's rows.
+    which samples are original (``keep``) so that outputs hold only the user's rows. A gap
+    longer than ``max_gap_s`` (default :data:`inscomp.record.MAX_FILL_S`, 10 s; CLI
+    ``--max-fill-s``) raises: a longer one would be filled with made-up motion, and a clock
+    jump of days with more samples than memory holds. ``max_gap_s=<seconds>`` allows more.
 ``on_gap="split"``
     The record is cut at each gap into segments processed independently.
 ``on_unsorted="sort"``
@@ -53,9 +56,13 @@ magnitude), where an accelerometer reads gravity only:
   units while the file was read as m/s^2 means the data are in g (or mg): the warning
   names the unit to use. A level that matches no unit is not reported: data from which
   gravity was removed (the flume accelerometers, the simulated thesis records) read ~0 at
-  rest and are left alone. Angular rates above 35 rad/s, or a rate at rest above
-  0.2 rad/s, look like deg/s read as rad/s. A nominal rate below 2 Hz or above 10 kHz
-  suggests the time unit.
+  rest and are left alone. Angular rates above 35 rad/s, rates above 5 rad/s held for 2 s
+  (a turn of more than 1.5 revolutions: a vehicle or a person turning at tens of deg/s,
+  read as rad/s), or a rate at rest above 0.2 rad/s, look like deg/s read as rad/s. A
+  nominal rate below 2 Hz or above 10 kHz suggests the time unit.
+
+  :func:`sanity_warnings` is the one implementation of these checks: validation, inspection,
+  navigation and the stream call it on any :class:`~inscomp.record.ImuRecord`.
 - *frame*: a level sensor at rest reads ``f_z = -g`` in FRD (z down). Reading ``+g`` on z
   means the z axis points up (FLU/ENU sensor, or mounted upside down): not FRD.
 """
@@ -67,7 +74,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InputError, shown
-from .record import AXES, ImuRecord
+from .io import ACCEL_UNITS, G0, TIME_UNITS
+from .record import AXES, MAX_FILL_S, ImuRecord
 
 __all__ = ["GAP_POLICIES", "JITTER_POLICIES", "ORDER_POLICIES", "DUPLICATE_POLICIES",
            "SATURATION_POLICIES", "REPEAT_POLICIES", "Validated", "TimeBase", "TimeSummary",
@@ -81,16 +89,18 @@ REPEAT_POLICIES = ("keep", "drop")
 ORDER_POLICIES = ("error", "sort")
 DUPLICATE_POLICIES = ("error", "drop")
 SATURATION_POLICIES = ("flag", "error")
-#: Standard gravity [m/s^2].
-G0 = 9.80665
 _CHUNK = 1 << 20
 _G_TOL = 0.08            # |f| at rest within 8 % of g counts as gravity
 _LEVEL = 0.95            # |f_z| > 0.95 |f|: level
 _GYRO_MAX_RAD_S = 35.0   # about 2000 deg/s, the largest MEMS range
 _GYRO_REST_RAD_S = 0.2   # about 11 deg/s at rest: no working gyro has such a bias
+_GYRO_SPIN_RAD_S = 5.0   # about 290 deg/s ...
+_GYRO_SPIN_S = 2.0       # ... held this long: 1.6 revolutions, a spinning sensor or deg/s
 _RATE_HZ = (2.0, 10_000.0)
-_ACCEL_FACTORS = {"m/s2": 1.0, "g": G0, "mg": G0 * 1e-3, "m/s^2": 1.0}
-_TIME_FACTORS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9, "\u00b5s": 1e-6}
+_ACCEL_FACTORS = ACCEL_UNITS
+_TIME_FACTORS = TIME_UNITS
+#: Most samples ``on_gap="interpolate"`` makes up in one record, whatever ``max_gap_s``.
+_MAX_FILLED = 50_000_000
 
 
 def _place(i: int, row_offset: int, lines=None) -> str:
@@ -373,7 +383,9 @@ class Stationary:
     z_sign : float
         Median sign of ``f_z`` over the level windows (0 without a z axis or level window).
     rate_at_rest : float
-        Median over the stationary windows of ``|mean omega|`` (NaN without rates).
+        Lower quartile over the stationary windows of ``|mean omega|`` (NaN without rates):
+        the rate of the quietest stretches, so that a steady turn -- which an accelerometer
+        cannot tell from rest -- in a minority of them does not count.
     windows_checked : int
         Windows looked at.
     """
@@ -473,7 +485,8 @@ def find_stationary(time: np.ndarray, f: np.ndarray, *, axes=AXES, omega: np.nda
     rate = float("nan")
     if om is not None:
         with np.errstate(invalid="ignore"):
-            rate = float(np.median(np.sqrt(np.sum(om[still].mean(axis=1) ** 2, axis=1))))
+            rate = float(np.quantile(np.sqrt(np.sum(om[still].mean(axis=1) ** 2, axis=1)),
+                                     0.25))
     segments = np.zeros((0, 2), np.int64)
     if max_windows is None or n_win <= max_windows:
         edges = np.diff(np.concatenate(([0], still.astype(np.int8), [0])))
@@ -548,15 +561,25 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
                        f"(+{level_si:.4g} m/s^2 as read): not FRD, where a level sensor at rest "
                        f"reads f_z = -g (z down); the z axis points up (an FLU/ENU sensor, or "
                        f"mounted upside down): negate y and z (--accel-cols {fix})")
-    if record.omega_ib_b is not None and gyro_unit != "deg/s":
-        peak = float(np.max(np.abs(record.omega_ib_b)))
+    if record.omega_ib_b is not None and gyro_unit not in ("deg/s", "mdeg/s"):
+        omega = record.omega_ib_b
+        finite = np.isfinite(omega)
+        peak = float(np.max(np.abs(np.where(finite, omega, 0.0)))) if omega.size else 0.0
+        spin, spin_t0 = _longest_spin(record.time, omega)
+        fix = "use --gyro-unit deg/s (gyro_unit='deg/s')"
         if peak > _GYRO_MAX_RAD_S:
             out.append(f"angular rates reach {peak:.4g} rad/s, beyond any MEMS gyro's range: the "
-                       f"data look like deg/s: use gyro_unit='deg/s'")
+                       f"data look like deg/s: {fix}")
+        elif spin >= _GYRO_SPIN_S:
+            turns = spin * _GYRO_SPIN_RAD_S / (2 * np.pi)
+            out.append(f"angular rates stay above {_GYRO_SPIN_RAD_S:g} rad/s "
+                       f"({np.rad2deg(_GYRO_SPIN_RAD_S):.0f} deg/s) for {spin:.3g} s from "
+                       f"t = {spin_t0:.6g} s, more than {turns:.2g} turns: unless the sensor "
+                       f"spins, the data look like deg/s: {fix}")
         elif np.isfinite(st.rate_at_rest) and st.rate_at_rest > _GYRO_REST_RAD_S:
             out.append(f"at rest the gyros read {st.rate_at_rest:.4g} rad/s "
                        f"({np.rad2deg(st.rate_at_rest):.3g} deg/s), more than any gyro bias: "
-                       f"the data look like deg/s: use gyro_unit='deg/s'")
+                       f"the data look like deg/s: {fix}")
     if time_unit in _TIME_FACTORS and record.n > 2:
         dt = record.dt
         rate = 1.0 / dt if dt > 0 else float("inf")
@@ -568,6 +591,26 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
             out.append(f"nominal rate {rate:.4g} Hz (step {raw_dt:.4g} {time_unit}) is outside "
                        f"the {_RATE_HZ[0]:g} Hz .. {_RATE_HZ[1] / 1e3:g} kHz of an IMU{hint}")
     return out
+
+
+def _longest_spin(time: np.ndarray, omega: np.ndarray) -> tuple[float, float]:
+    """Longest stretch [s] in which ``|omega|`` stays above ``_GYRO_SPIN_RAD_S``, and its
+    start [s] (0 and NaN when there is none)."""
+    n = omega.shape[0]
+    fast = np.zeros(n, bool)
+    for start in range(0, n, _CHUNK):
+        block = omega[start:start + _CHUNK]
+        with np.errstate(invalid="ignore"):
+            fast[start:start + _CHUNK] = np.einsum("ij,ij->i", block, block) > _GYRO_SPIN_RAD_S ** 2
+    if not fast.any():
+        return 0.0, float("nan")
+    edges = np.diff(np.concatenate(([0], fast.astype(np.int8), [0])))
+    a = np.flatnonzero(edges == 1)
+    b = np.flatnonzero(edges == -1) - 1
+    with np.errstate(invalid="ignore"):
+        span = np.nan_to_num(time[b] - time[a], nan=0.0)
+    i = int(np.argmax(span))
+    return float(span[i]), float(time[a[i]])
 
 
 @dataclass(frozen=True)
@@ -711,7 +754,7 @@ def _check_saturation(record, groups, on_saturation):
 
 
 def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor: float = 1.5,
-                    jitter_rtol: float = 0.25, max_gap_s: float | None = None,
+                    jitter_rtol: float = 0.25, max_gap_s: float | None = MAX_FILL_S,
                     on_unsorted: str = "error", on_duplicate: str = "error",
                     on_jitter: str = "error", profile=None, accel_range=None, gyro_range=None,
                     on_saturation: str = "flag", sanity: bool = True,
@@ -730,6 +773,8 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
         Largest accepted relative deviation of a time step from the nominal one.
     max_gap_s : float, optional
         With ``"interpolate"``: the longest gap [s] that may be filled; longer ones raise.
+        Default (and None) :data:`inscomp.record.MAX_FILL_S` = 10 s; give a larger number of
+        seconds to fill longer gaps (CLI ``--max-fill-s``).
     on_unsorted : {"error", "sort"}
         Samples out of time order.
     on_duplicate : {"error", "drop"}
@@ -771,6 +816,16 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
                                  ("on_repeat", on_repeat, REPEAT_POLICIES)):
         if value not in allowed:
             raise InputError(f"Expected {name} in {allowed}, got {shown(value)}")
+    if max_gap_s is None:
+        max_gap_s = MAX_FILL_S
+    try:
+        max_gap_s = float(max_gap_s)
+    except (TypeError, ValueError):
+        raise InputError(f"Expected max_gap_s (--max-fill-s) as a number of seconds >= 0, got "
+                         f"{shown(max_gap_s)}") from None
+    if not (np.isfinite(max_gap_s) and max_gap_s >= 0):
+        raise InputError(f"Expected max_gap_s (--max-fill-s) as a finite number of seconds >= 0, "
+                         f"got {shown(max_gap_s)}")
     notes = list(getattr(record, "read_notes", ()))
     time_col = getattr(record, "time_col", "time")
     lines = _lines_of(record)
@@ -868,16 +923,29 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
         return Validated(segs, [np.ones(s.n, bool) for s in segs], dt, notes, saturated=masks,
                          **extra)
     # interpolate: rebuild a uniform grid through the original samples
+    spans = t[tb.gaps + 1] - t[tb.gaps]
+    too_long = spans > max_gap_s
+    if too_long.any():
+        k = int(np.argmax(too_long))
+        gi = int(tb.gaps[k])
+        span = float(spans[k])
+        raise InputError(
+            f"column '{time_col}': expected gaps of at most {max_gap_s:g} s to fill (max_gap_s, "
+            f"CLI --max-fill-s), got a gap of {span:.6g} s ({span / dt:.4g} samples at "
+            f"{dt:.6g} s) at {record.where(gi + 1)}: filling it would make up the motion; give a "
+            f"larger max_gap_s (--max-fill-s SECONDS) to fill it anyway, or on_gap='split' to "
+            f"process the parts apart", column=time_col,
+            row=_row(gi + 1, record.row_offset, lines), time=float(t[gi + 1]))
+    filling = int(np.sum(np.rint(spans / dt))) - spans.size
+    if filling > _MAX_FILLED:
+        raise InputError(f"column '{time_col}': filling the {spans.size} gap(s) would make up "
+                         f"{filling} samples, more than the {_MAX_FILLED} inscomp fills in one "
+                         f"record; use on_gap='split' (CLI --on-gap split)", column=time_col)
     pieces_t, keep = [], []
     prev = 0
     for gi in tb.gaps:
         gi = int(gi)
         span = t[gi + 1] - t[gi]
-        if max_gap_s is not None and span > max_gap_s:
-            raise InputError(f"column '{time_col}': gap of {span:.6g} s at "
-                             f"{record.where(gi + 1)} is longer than max_gap_s = {max_gap_s:g} s",
-                             column=time_col, row=_row(gi + 1, record.row_offset, lines),
-                             time=float(t[gi + 1]))
         m = int(round(span / dt)) - 1
         pieces_t.append(t[prev:gi + 1])
         keep.append(np.ones(gi + 1 - prev, bool))
@@ -898,9 +966,15 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
     notes.append(f"interpolated {filled} missing sample(s) in {tb.gaps.size} gap(s)")
     time_raw = None
     if record.time_raw is not None:
-        time_raw = np.empty(t_new.size, dtype=object)
-        time_raw[keep_mask] = record.time_raw
-        time_raw[~keep_mask] = None
+        raw = np.asarray(record.time_raw)
+        if raw.dtype.kind in "Mm":   # date-times keep their type; made-up samples are NaT
+            time_raw = np.full(t_new.size, np.array("NaT", dtype=raw.dtype))
+        elif raw.dtype.kind == "f":
+            time_raw = np.full(t_new.size, np.nan, dtype=raw.dtype)
+        else:
+            time_raw = np.empty(t_new.size, dtype=object)
+            time_raw[~keep_mask] = None
+        time_raw[keep_mask] = raw
     rec = ImuRecord(time=t_new, f_b=f_new, axes=record.axes, omega_ib_b=omega,
                     columns=record.columns, row_offset=0, time_raw=time_raw, source=record.source)
     saturated = []
