@@ -589,17 +589,23 @@ class _Runner:
                 break
             if p is not None:
                 parsed.append(p)
+        if self.replay_left or self.decide_replay:
+            return None                   # the whole batch was read again and checked
         upto = self.parser.line_no - (1 if error is not None else 0)
         samples = self.parser.samples(parsed)
         if self.proc is None:
             self.head.extend(samples)
             if len(self.head) <= DT_STEPS:
                 return error              # still learning the step; a stop handles the head
+            n, _, err = self._good_head(self.head)
+            if n <= DT_STEPS:
+                # a bad step among the first samples: too few good ones to fix the nominal
+                # step for good, so their start stays provisional (done by the stop)
+                self.head = self.head[:n]
+                return err
             samples, self.head = self.head, []
             _, err = self._start(samples, upto, self.parser.count, provisional=False)
-            if err is not None:
-                return err
-            return error
+            return err if err is not None else error
         err = self.feed(samples, upto, self.parser.count)
         return err if err is not None else error
 
