@@ -488,12 +488,17 @@ class _Table:
 def _reading(path, what: str = _WHAT):
     """:func:`~inscomp.errors.about_file`, and the rest of the operating system's and the
     parsers' errors as one :class:`InputError` naming the file."""
+    from .errors import _low_level_text
+
     with about_file(path, what):
         try:
             yield
-        except (InscompError, FileNotFoundError, IsADirectoryError, PermissionError, EOFError,
-                gzip.BadGzipFile, zlib.error, UnicodeDecodeError):
+        except (InscompError, FileNotFoundError, IsADirectoryError, PermissionError):
             raise
+        except (EOFError, gzip.BadGzipFile, zlib.error, UnicodeDecodeError) as exc:
+            # errors.about_file's words for a damaged file, after the words users know
+            raise InputError(f"cannot read the file: expected {what}, got "
+                             f"{_low_level_text(exc)}") from None
         except OSError as exc:
             raise InputError(f"cannot read the file ({exc.strerror or exc})") from None
         except MemoryError:
@@ -752,13 +757,15 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
     first = layout.first_line
     # all columns are parsed (not usecols) so that a line with extra fields is an error
     dtype = {c: (str if c in text_columns else np.float64) for c in want}
-    skip_before = layout.first_line - 1
+    # the header row is parsed (and its names replaced by the layout's): faster than skipping it
+    skip_before = (layout.header_line or layout.first_line) - 1
     if skipped.size:
         skiprows = set(range(skip_before)) | set((skipped - 1).tolist())
     else:
         skiprows = skip_before
-    kw = dict(sep=layout.delimiter, header=None, names=layout.fields, skiprows=skiprows,
-              index_col=False, comment=None, skip_blank_lines=False, engine="c")
+    kw = dict(sep=layout.delimiter, header=0 if layout.has_header else None,
+              names=layout.fields, skiprows=skiprows, index_col=False, comment=None,
+              skip_blank_lines=False, engine="c")
     if layout.delimiter != _WS:
         kw["skipinitialspace"] = True
 
