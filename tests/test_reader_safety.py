@@ -10,6 +10,7 @@ never another exception. Tolerances are written in the units they bound.
 import gzip
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -100,6 +101,7 @@ def test_csv_quirks_read_the_numbers_of_the_clean_file(tmp_path, quirk, suffix):
     rec = read_imu(p, **kw)
     np.testing.assert_array_equal(rec.time, clean.time)     # bit for bit
     np.testing.assert_array_equal(rec.f_b, clean.f_b)
+    np.testing.assert_array_equal(load_imu(p, **kw).record.f_b, clean.f_b)
     s = inspect_file(p).summary
     assert s["rows"] == N and len(s["columns"]) == 4, s["columns"]
     assert s["time"]["rate_hz"] == pytest.approx(1 / DT, rel=1e-9)
@@ -467,13 +469,14 @@ def test_a_gyro_in_deg_s_read_as_rad_s_is_warned_about(tmp_path):
     assert len(w) == 1 and "angular rates stay above 5 rad/s" in w[0] and \
         "the data look like deg/s: use --gyro-unit deg/s" in w[0]
     write_table(tmp_path / "turn.csv", imu_columns(_turning(True)))        # inspect: the same
-    found = inspect_file(tmp_path / "turn.csv", gyro_unit="rad/s").warnings
-    assert w[0] in found
+    found = inspect_file(tmp_path / "turn.csv", gyro_unit="rad/s")
+    assert w[0] in found.warnings
+    assert found.summary["gyro"]["unit_guessed"].startswith("deg/s (rates stay above 5")
 
 
 # ---- 9. property tests: corrupted CSV and Parquet -------------------------------------------
 
-SETTINGS = settings(max_examples=70, deadline=None,
+SETTINGS = settings(max_examples=100, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,
                                            HealthCheck.too_slow])
 LENIENT = dict(on_bad_line="skip", on_gap="interpolate", on_unsorted="sort",
@@ -481,9 +484,12 @@ LENIENT = dict(on_bad_line="skip", on_gap="interpolate", on_unsorted="sort",
 
 
 def _outcome(read, path):
-    """``read(path)``: a result, or an InscompError with a clear message (else the test fails)."""
+    """``read(path)``: a result, or an InscompError with a clear message (else the test fails);
+    a raw numpy warning is a failure too."""
     try:
-        return read(path)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            return read(path)
     except InscompError as exc:
         _clear(exc, path)
         return None

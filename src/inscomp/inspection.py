@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -175,8 +176,10 @@ def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
     return None, "no unit in the names and no gravity at rest"
 
 
-def guess_gyro_unit(names, rest_file: float | None, peak_file: float) -> tuple[str | None, str]:
-    """Unit of angular-rate columns from their names, else from their size.
+def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
+                    sustained_s: float = 0.0) -> tuple[str | None, str]:
+    """Unit of angular-rate columns from their names, else from their size (by the
+    thresholds of :func:`inscomp.validate.sanity_warnings`).
 
     Parameters
     ----------
@@ -186,6 +189,8 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float) -> tuple[s
         ``|omega|`` at rest in the file's numbers.
     peak_file : float
         Largest ``|omega|`` component.
+    sustained_s : float
+        Longest stretch [s] in which ``|omega|`` stays above 5 in the file's numbers.
 
     Returns
     -------
@@ -197,10 +202,14 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float) -> tuple[s
             return "deg/s", f"column name '{n}'"
         if re.search(r"rad/s|rad_s|rads|\[rad|rad\b|rps", low):
             return "rad/s", f"column name '{n}'"
-    from .validate import _GYRO_MAX_RAD_S, _GYRO_REST_RAD_S  # the sanity checks' thresholds
+    from .validate import (_GYRO_MAX_RAD_S, _GYRO_REST_RAD_S, _GYRO_SPIN_RAD_S,  # the sanity
+                           _GYRO_SPIN_S)                                          # checks'
 
     if np.isfinite(peak_file) and peak_file > _GYRO_MAX_RAD_S:
         return "deg/s", f"rates reach {peak_file:.4g}: too large for rad/s"
+    if sustained_s >= _GYRO_SPIN_S:
+        return "deg/s", (f"rates stay above {_GYRO_SPIN_RAD_S:g} for {sustained_s:.3g} s: too "
+                         f"large for rad/s")
     if rest_file is not None and np.isfinite(rest_file) and rest_file > _GYRO_REST_RAD_S:
         return "deg/s", f"|omega| at rest = {rest_file:.4g}: too large for rad/s"
     return None, "no unit in the names; rates plausible in rad/s"
@@ -313,6 +322,16 @@ def _load_table(path: Path, names, time_col):
     df.attrs.update(first_line=tab.first_line, skipped_lines=tab.skipped, lines=tab.lines,
                     n_fields=tab.n_fields)
     return df, kinds, info, tab
+
+
+@contextmanager
+def _quiet():
+    """numpy's warnings about all-NaN slices, silenced (NaN is counted and reported)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
 
 
 def _stationary_level(time, f):
@@ -537,9 +556,17 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
         mask = np.zeros(len(df), bool)
         for a, b in seg:
             mask[a:b] = True
-        rest_w = float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
-    gu_guess, gu_reason = (None, "") if w_file is None else \
-        guess_gyro_unit(g_cols, rest_w, float(np.nanmax(np.abs(w_file))) if w_file.size else 0.0)
+        with np.errstate(invalid="ignore"), _quiet():
+            rest_w = float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
+    gu_guess, gu_reason = None, ""
+    if w_file is not None:
+        from .validate import _longest_spin
+
+        finite_w = np.isfinite(w_file)
+        peak = float(np.max(np.abs(w_file[finite_w]))) if finite_w.any() else 0.0
+        gu_guess, gu_reason = guess_gyro_unit(
+            g_cols, rest_w, peak, sustained_s=_longest_spin(np.where(finite_t, time, np.nan),
+                                                            w_file)[0])
     gu = gyro_unit or gu_guess or "rad/s"
     s["accel"] = {"columns": acc, "axes": list(a_axes) if a_axes else None, "unit": au,
                   "unit_guessed": f"{au_guess} ({au_reason})" if acc else None}
@@ -658,13 +685,16 @@ def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
     if rec.quality is not None:
         vals, counts = np.unique(rec.quality, return_counts=True)
         q = {QUALITY_NAMES.get(int(v), str(int(v))): int(c) for v, c in zip(vals, counts)}
+    sd_median = None
+    if rec.sd_pos is not None and np.isfinite(rec.sd_pos).any():
+        with _quiet():   # an axis without any standard deviation is NaN (JSON: null)
+            sd_median = [float(x) for x in np.nanmedian(rec.sd_pos, axis=0)]
     s = {"epochs": int(rec.m), "start_gpst": start.strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3],
          "rate_hz": 1.0 / dt if dt > 0 else None, "dt_s": dt,
          "duration_s": float(t[-1] - t[0]), "gaps": gaps,
          "largest_gap_s": float(d.max()) if gaps else 0.0, "quality": q,
          "velocity": rec.v_n is not None,
-         "sd_pos_median_m": [float(x) for x in np.nanmedian(rec.sd_pos, axis=0)]
-         if rec.sd_pos is not None and np.isfinite(rec.sd_pos).any() else None, **extra}
+         "sd_pos_median_m": sd_median, **extra}
     warnings = [f"{gaps} gap(s) in the GNSS epochs (largest {s['largest_gap_s']:.4g} s)"] \
         if gaps else []
     return s, warnings
