@@ -8,7 +8,6 @@ possible; in a subprocess where a kill or standard input is needed).
 """
 
 import hashlib
-import os
 import signal
 import subprocess
 import sys
@@ -16,7 +15,8 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from inscomp.calibration import calibrate
 from inscomp.cli import main
@@ -200,7 +200,7 @@ def test_a_bad_line_in_the_warm_up_writes_provisional_rows_a_resume_replaces(tmp
 
 
 def test_resume_refuses_an_input_changed_before_the_stop(data, tmp_path, capsys):
-    d, lines = data
+    _, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 3000, "text")
     out = tmp_path / "o.csv"
     args = ["--out", out, "--method", "none"]
@@ -222,7 +222,7 @@ def test_resume_refuses_an_input_changed_before_the_stop(data, tmp_path, capsys)
 
 @pytest.mark.parametrize("change", ["truncated", "emptied", "tail edited", "replaced, longer"])
 def test_resume_refuses_an_output_that_no_longer_matches(data, tmp_path, capsys, change):
-    d, lines = data
+    _, lines = data
     src = _write(tmp_path / "in.csv", lines[:3000])
     out = tmp_path / "o.csv"
     args = ["--input", src, "--out", out, "--method", "none"]
@@ -250,7 +250,7 @@ def test_resume_refuses_an_output_that_no_longer_matches(data, tmp_path, capsys,
 
 @pytest.mark.parametrize("damage", ["empty", "truncated", "garbage", "pickle", "json"])
 def test_a_damaged_state_is_one_clear_line(data, tmp_path, capsys, damage):
-    d, lines = data
+    _, lines = data
     src = _write(tmp_path / "in.csv", lines[:2000])
     out = tmp_path / "o.csv"
     args = ["--input", src, "--out", out, "--method", "none"]
@@ -288,7 +288,7 @@ def test_a_damaged_state_is_one_clear_line(data, tmp_path, capsys, damage):
 ])
 def test_impossible_settings_are_refused_naming_option_and_value(data, tmp_path, capsys, option,
                                                                   value, shown):
-    d, lines = data
+    _, lines = data
     src = _write(tmp_path / "in.csv", lines[:1000])
     out = tmp_path / "o.csv"
     code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "periodic",
@@ -311,7 +311,7 @@ def test_max_fill_default_is_the_record_bound(capsys):
 # ---- 7. a huge gap with --on-gap interpolate --------------------------------------------------
 
 def test_interpolating_a_huge_gap_is_bounded(data, tmp_path):
-    d, lines = data
+    _, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 2000, "huge-gap")   # a clock jump of 1e6 s
     out = tmp_path / "o.csv"
     t0 = time.monotonic()
@@ -326,7 +326,7 @@ def test_interpolating_a_huge_gap_is_bounded(data, tmp_path):
 
 
 def test_gaps_up_to_max_fill_are_filled_longer_ones_refused(data, tmp_path, capsys):
-    d, lines = data
+    _, lines = data
     gap = lines[:1001] + [f"{float(x.split(',', 1)[0]) + 5.0!r},{x.split(',', 1)[1]}"
                           for x in lines[1001:2001]]      # 5 s missing after line 1001
     src = _write(tmp_path / "in.csv", gap)
@@ -375,7 +375,7 @@ def test_wrong_units_are_warned_about_once(tmp_path, capsys, case, hint):
 # ---- 9. messages name the input, never internals ------------------------------------------------
 
 def test_standard_input_is_named_in_errors(data, tmp_path):
-    d, lines = data
+    _, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 300, "garbage")
     with open(src, "rb") as fh:
         r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--method", "none",

@@ -334,14 +334,18 @@ class _Parser:
         except UnicodeDecodeError:
             raise self.error(f"line {self.line_no}: expected text (UTF-8), got the bytes "
                              f"{shown(raw)}", row=self.line_no, text=shown(raw)) from None
+        if self.line_no == 1:
+            text = text.lstrip("\ufeff")        # a byte-order mark
         if not text or text.startswith("#"):
             return None
         fields = [s.strip() for s in text.split(cfg.delimiter)]
         if self.names is None:
-            self.names = [f.strip('"') for f in fields]
-            if len(set(self.names)) != len(self.names) or not all(self.names):
+            names = [f.strip('"') for f in fields]
+            named = [n for n in names if n]
+            if len(set(named)) != len(named):
                 raise self.error(f"line {self.line_no}: expected a header of distinct column "
                                  f"names, got {shown(text)}", row=self.line_no, text=text)
+            self.names = names
             self.setup()
             return None
         if fields == self.names:
