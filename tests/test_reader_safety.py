@@ -107,6 +107,22 @@ def test_csv_quirks_read_the_numbers_of_the_clean_file(tmp_path, quirk, suffix):
     assert s["time"]["rate_hz"] == pytest.approx(1 / DT, rel=1e-9)
 
 
+@pytest.mark.parametrize("policy", ["error", "skip"])
+def test_a_delimiter_ending_the_header_or_the_rows_alone_is_no_column(tmp_path, policy):
+    t, f = _samples(20)
+    text = _csv_text(t, f)
+    head, _, body = text.partition("\n")
+    for variant in (head + ",\n" + body, head + "\n" + body.replace("\n", ",\n")):
+        rec = read_imu(_write(tmp_path / "v.csv", variant), on_bad_line=policy)
+        np.testing.assert_array_equal(rec.f_b, f)            # all 20 rows, bit for bit
+    lines = text.replace("\n", ",\n").splitlines(keepends=True)
+    lines[6] = lines[6].replace(",\n", ",7\n")                     # line 7
+    p = _write(tmp_path / "junk.csv", "".join(lines))
+    with pytest.raises(InputError) as e:   # a value in the unnamed field is not dropped
+        read_imu(p)
+    assert "line 7: expected an empty field after the last column" in _clear(e.value, p)
+
+
 def test_a_quoted_name_holding_a_comma_can_be_given_quoted_or_as_it_is(tmp_path):
     t, f = _samples(20)
     p = _write(tmp_path / "q.csv", _csv_text(t, f, header=("t", "ACC, heave", "ay", "az"),

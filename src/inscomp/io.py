@@ -229,7 +229,9 @@ def _head(path: Path) -> tuple[list[str], bool]:
         # a few odd bytes are a damaged field, reported by column and line when read;
         # many are binary data
         sample = text[:65536]
-        odd = sum(1 for ch in sample if ch == "\ufffd" or (ch < " " and ch not in "\t\r\n\f"))
+        codes = np.frombuffer(sample.encode("utf-8", errors="replace"), np.uint8)
+        control = (codes < 32) & (codes != 9) & (codes != 10) & (codes != 12) & (codes != 13)
+        odd = int(np.count_nonzero(control)) + sample.count("\ufffd")
         if odd > max(8, 0.05 * len(sample)):
             nul = data.find(b"\x00")
             line = data.count(b"\n", 0, nul) + 1
@@ -313,12 +315,18 @@ def _sniff_layout(path: Path, *, names=None, header="auto", delimiter=None) -> T
     trailing = 0
     if has_header:
         k = len(first)
-        # empty names at the end, where the rows are empty too: lines ending with a delimiter
+        # empty names at the end, where the rows are empty too (a value there then raises):
+        # lines ending with a delimiter. Where most rows hold values, it is an unnamed column.
+        def empty_there(j):
+            return sum(len(r) <= j or r[j] == "" for r in data) >= 0.9 * len(data)
+
         while trailing < k - 1 and first[k - 1 - trailing] == "" and \
-                all(len(r) < k - trailing or r[k - 1 - trailing] == "" for r in data):
+                empty_there(k - 1 - trailing):
             trailing += 1
         found = [f if f else f"col{i}" for i, f in enumerate(first[:k - trailing], start=1)]
         n_named = len(found)
+        if trailing and data and all(len(r) == n_named for r in data):
+            trailing = 0  # only the header ends with a delimiter
         if trailing == 0 and data and all(len(r) == n_named + 1 and r[-1] == "" for r in data):
             trailing = 1  # the rows end with a delimiter, the header does not
     else:
