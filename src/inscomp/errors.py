@@ -79,12 +79,17 @@ def shown(value, limit: int = 60) -> str:
     except ImportError:  # pragma: no cover - numpy is a dependency
         pass
     if isinstance(value, (bytes, bytearray)):
-        value = bytes(value).decode("utf-8", errors="backslashreplace")
+        raw = bytes(value)[:limit]
+        try:
+            value = raw.decode("utf-8") + ("..." if len(value) > limit else "")
+        except UnicodeDecodeError:
+            return repr(raw)[1:] + ("..." if len(value) > limit else "")
     if isinstance(value, str):
-        text = value if value.isprintable() else value.encode("unicode_escape").decode("ascii")
-        if len(text) > limit:
-            text = text[:limit] + "..."
-        return repr(text)
+        if len(value) > limit:
+            value = value[:limit] + "..."
+        if value.isprintable():
+            return repr(value)
+        return "'" + value.encode("unicode_escape").decode("ascii").replace("'", "\\'") + "'"
     return str(value)
 
 
