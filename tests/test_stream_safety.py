@@ -386,6 +386,35 @@ def test_standard_input_is_named_in_errors(data, tmp_path):
     assert len(rows) == 301 and rows[0] == "time,vx,px,vy,py,vz,pz"
 
 
+def _stdin_stream(lines, out, *extra):
+    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--out", str(out), "--method",
+                        "none", "-q", *extra], input="".join(lines), capture_output=True, text=True,
+                       timeout=120)
+    return r.returncode, r.stderr
+
+
+def test_a_live_source_is_read_again_or_continued_never_skipped(data, tmp_path, capsys):
+    """Standard input on --resume: the whole input again (its first sample on the same line)
+    is checked and goes on after the stop; a continuation (another first sample, a header
+    sent again is skipped) must continue the time; one overlapping the processed part is a
+    time going back, refused, never skipped."""
+    _, lines = data
+    ref = tmp_path / "ref.csv"
+    assert _cli(capsys, "stream", "--input", _write(tmp_path / "in.csv", lines), "--out", ref,
+                "--method", "none")[0] == 0
+    out = tmp_path / "o.csv"
+    assert _stdin_stream(lines[:3001], out)[0] == 0
+    assert _stdin_stream(lines, out, "--resume") == (0, "")                # read again
+    assert out.read_bytes() == ref.read_bytes()
+    out.unlink()
+    assert _stdin_stream(lines[:3001], out)[0] == 0
+    code, err = _stdin_stream(lines[:1] + lines[2991:], out, "--resume")  # overlaps 10 samples
+    assert code == 2
+    _one_line(err, "standard input", "expected strictly increasing time", "line 3003")  # counted on
+    assert _stdin_stream(lines[:1] + lines[3001:], out, "--resume") == (0, "")   # continues
+    assert out.read_bytes() == ref.read_bytes()
+
+
 # ---- 10. property: corrupt inputs ------------------------------------------------------------------
 
 _RATE_HZ = 200.0            # warm-up of 200 samples: head, held and live regions all occur

@@ -54,15 +54,15 @@ A resume refuses a non-matching output
     wrote. A resume may then cut the output back to the committed length (removing
     provisional rows, and rows a kill left after the last saved state).
 A resume never skips input
-    A replayable input (a regular file, or a pipe whose first line is the first line read
-    before) must start with exactly the lines read before -- the same bytes -- and the
+    A replayable input (a regular file, or a pipe whose first sample is on the same line
+    and in the same bytes as the first sample read before) must start with exactly the lines read before -- the same bytes -- and the
     stream goes on at the next line: a bad line fails again at the same line, a fixed
     input (lines changed only after the stop) continues, and the output equals an
     uninterrupted run over the fixed input, bit for bit for every method (all are
-    causal on-line). A live source that does not start with the same line (a serial port
-    after a crash) continues the stream: its first sample must continue the time of the
-    last committed one (a step back is an error, a gap is a gap), and a source without a
-    time column keeps its sample clock. A resume must use the same settings, except the
+    causal on-line). A live source that does not start with the same first sample (a serial
+    port after a crash; a header sent again is skipped) continues the stream: its first
+    sample must continue the time of the last committed one (a step back is an error, a
+    gap is a gap), and a source without a time column keeps its sample clock. A resume must use the same settings, except the
     policies for what comes next (``on_gap``, ``max_fill_s``, ``max_gap_factor``,
     ``jitter_rtol``, ``state_every_s``). Without a state and without an output, a resume
     starts from the beginning.
@@ -528,7 +528,7 @@ class _Runner:
         self.in_lines = 0
         self.in_bytes = 0
         self.in_hash = hashlib.sha256()
-        self.in_first = None      # SHA-256 of line 1
+        self.in_first = None      # [SHA-256, line number] of the first line with a sample
         self.replayable = True
         self.uncommitted: deque = deque()   # (line number, raw) read after the committed point
         self.count = 0            # the sample clock at the committed point
@@ -536,6 +536,7 @@ class _Runner:
         self.resumed = None       # the saved state's extra
         self.replay_left = 0
         self.decide_replay = False
+        self.deciding: list = []  # lines of a resumed live source before its first sample
 
     # -- output ------------------------------------------------------------------------------
     def header(self) -> str:
@@ -576,15 +577,13 @@ class _Runner:
         samples before it processed and committed) or None."""
         parsed = []
         error = None
+        if self.decide_replay:
+            raws = self._decide(raws)
         for raw in raws:
-            if self.decide_replay:
-                self._decide(raw)
             if self.replay_left:
                 self._replay(raw)
                 continue
             line_no = self.parser.line_no + 1
-            if line_no == 1:
-                self.in_first = _sha(raw)
             self.uncommitted.append((line_no, raw))
             try:
                 p = self.parser.line(raw)
@@ -593,6 +592,8 @@ class _Runner:
                 break
             if p is not None:
                 parsed.append(p)
+                if self.in_first is None:
+                    self.in_first = [_sha(raw), line_no]
         if self.replay_left or self.decide_replay:
             return None                   # the whole batch was read again and checked
         upto = self.parser.line_no - (1 if error is not None else 0)
@@ -613,16 +614,36 @@ class _Runner:
         err = self.feed(samples, upto, self.parser.count)
         return err if err is not None else error
 
-    def _decide(self, raw: bytes) -> None:
-        """A resumed live source: replayed from its start when it begins with the first line
-        read before, otherwise continuing."""
-        self.decide_replay = False
-        if self.cfg.rate_hz is None and self.replayable and _sha(raw) == self.in_first:
-            self.replay_left = self.in_lines
-            self.in_lines, self.in_bytes, self.in_hash = 0, 0, hashlib.sha256()
-        else:
-            self.replayable = False
-            self.begin()
+    def _decide(self, raws) -> list:
+        """A resumed live source: read again from its start when its first sample is the
+        first sample read before (the same line at the same line number), otherwise
+        continuing (a header sent again is skipped). Returns the lines to go on with (none
+        while only header, comment and blank lines came)."""
+        for i, raw in enumerate(raws):
+            self.deciding.append(raw)
+            if not self._has_sample(raw):
+                continue
+            lines, self.deciding = self.deciding, []
+            self.decide_replay = False
+            if (self.cfg.rate_hz is None and self.replayable and self.in_first is not None
+                    and [_sha(raw), len(lines)] == list(self.in_first)):
+                self.replay_left = self.in_lines
+                self.in_lines, self.in_bytes, self.in_hash = 0, 0, hashlib.sha256()
+            else:
+                self.replayable = False
+                self.begin()
+            return lines + list(raws[i + 1:])
+        return []
+
+    def _has_sample(self, raw: bytes) -> bool:
+        """Whether a line is more than a blank, comment or header line (undecodable: yes)."""
+        try:
+            text = raw.decode("utf-8").strip().lstrip("\ufeff")
+        except UnicodeDecodeError:
+            return True
+        if not text or text.startswith("#"):
+            return False
+        return [f.strip() for f in text.split(self.cfg.delimiter)] != self.parser.names
 
     def _replay(self, raw: bytes) -> None:
         self.in_hash.update(raw + b"\n")
@@ -812,7 +833,7 @@ class _Runner:
             "kind": _KIND, "version": _VERSION,
             "config": _config(self.cfg),
             "input": {"lines": self.in_lines, "bytes": self.in_bytes,
-                      "sha256": self.in_hash.hexdigest(), "first_sha256": self.in_first,
+                      "sha256": self.in_hash.hexdigest(), "first_sample": self.in_first,
                       "replayable": self.replayable},
             "parser": {"names": self.parser.names if started else
                        (list(self.cfg.columns) if self.cfg.columns else None),
@@ -907,7 +928,7 @@ class _Runner:
         self._resumed_snapshot = None if proc is None else proc.snapshot()
         inp = extra["input"]
         self.in_lines, self.in_bytes = int(inp["lines"]), int(inp["bytes"])
-        self.in_first, self.replayable = inp["first_sha256"], bool(inp["replayable"])
+        self.in_first, self.replayable = inp["first_sample"], bool(inp["replayable"])
         names = extra["parser"]["names"]
         self.parser.names = None if names is None else list(names)
         self.parser.setup()
