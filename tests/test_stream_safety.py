@@ -410,7 +410,8 @@ def test_a_live_source_is_read_again_or_continued_never_skipped(data, tmp_path, 
     assert _stdin_stream(lines[:3001], out)[0] == 0
     code, err = _stdin_stream(lines[:1] + lines[2991:], out, "--resume")  # overlaps 10 samples
     assert code == 2
-    _one_line(err, "standard input", "expected strictly increasing time", "line 3003")  # counted on
+    # lines of a live source are counted on: 3001 read before, the header again, the sample
+    _one_line(err, "standard input", "expected strictly increasing time", "line 3003")
     assert _stdin_stream(lines[:1] + lines[3001:], out, "--resume") == (0, "")   # continues
     assert out.read_bytes() == ref.read_bytes()
 

@@ -17,9 +17,9 @@ Guarantees
 ==========
 
 The output is always a valid prefix
-    At any moment the output holds whole lines of what an uninterrupted run over the same
-    input gives: the header, then one row per input sample, with the time text as the
-    input gave it. When the stream stops -- at the end of the input, on Ctrl-C or SIGTERM,
+    While it runs, the output is a prefix, in whole lines, of what an uninterrupted run
+    over the input read so far gives: the header, then one row per input sample, with the
+    time text as the input gave it. When the stream stops -- at the end of the input, on Ctrl-C or SIGTERM,
     or at a bad line -- it writes every row of the good samples read so far, so that its
     output equals that of an uninterrupted run over the input up to the stop (the input
     before the bad line). Only a SIGKILL or a crash can leave more (rows after the last
@@ -55,17 +55,18 @@ A resume refuses a non-matching output
     provisional rows, and rows a kill left after the last saved state).
 A resume never skips input
     A replayable input (a regular file, or a pipe whose first sample is on the same line
-    and in the same bytes as the first sample read before) must start with exactly the lines read before -- the same bytes -- and the
-    stream goes on at the next line: a bad line fails again at the same line, a fixed
-    input (lines changed only after the stop) continues, and the output equals an
-    uninterrupted run over the fixed input, bit for bit for every method (all are
-    causal on-line). A live source that does not start with the same first sample (a serial
-    port after a crash; a header sent again is skipped) continues the stream: its first
-    sample must continue the time of the last committed one (a step back is an error, a
-    gap is a gap), and a source without a time column keeps its sample clock. A resume must use the same settings, except the
-    policies for what comes next (``on_gap``, ``max_fill_s``, ``max_gap_factor``,
-    ``jitter_rtol``, ``state_every_s``). Without a state and without an output, a resume
-    starts from the beginning.
+    and in the same bytes as the first sample read before) must start with exactly the
+    lines read before -- the same bytes -- and the stream goes on at the next line: a bad
+    line fails again at the same line, a fixed input (lines changed only after the stop)
+    continues, and the output equals an uninterrupted run over the fixed input, bit for
+    bit for every method (all are causal on-line). A live source that does not start with
+    the same first sample (a serial port after a crash; a header sent again is skipped)
+    continues the stream: its first sample must continue the time of the last committed
+    one (a step back is an error, a gap is a gap), its lines are counted on, and a source
+    without a time column keeps its sample clock. A resume must use the same settings,
+    except the policies for what comes next (``on_gap``, ``max_fill_s``,
+    ``max_gap_factor``, ``jitter_rtol``, ``state_every_s``). Without a state and without
+    an output, a resume starts from the beginning.
 """
 
 from __future__ import annotations
