@@ -565,3 +565,11 @@ def test_an_unexpected_error_is_one_line_asking_for_a_report_and_debug_shows_it(
     assert "internal error: ZeroDivisionError: float division by zero" in err and "please report" in err
     with pytest.raises(ZeroDivisionError):
         main(["process", str(work / "rec.csv"), "--method", "none", "--out", str(work / "o.csv"), "--debug"])
+
+
+def test_a_report_of_an_online_run_that_never_locked(work):
+    """Found by the property test: --online --report with no locked frequency raised."""
+    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "none", "--online",
+                                      "--out", work / "out.csv", "--report", work / "rep"])
+    assert code == 0, err
+    assert "never locked" in (work / "rep" / "index.html").read_text()

@@ -148,10 +148,14 @@ def process_report(folder, val, results, *, source: str, reference: dict | None 
                                       "bias [m/s²]", "noise σ [m/s²]"],
                       [[a, dv, dp, b, float(np.sqrt(r))] for a, dv, dp, b, r in
                        zip(cal["axes"], cal["d_v"], cal["d_p"], cal["bias_m_s2"], cal["noise_var"])])
-    if "f0_hz" in first.settings:
+    f0 = first.settings.get("f0_hz")
+    if f0 is not None and np.isfinite(f0) and f0 > 0:
         rep.add_table("Dominant frequency", ["f0 [Hz]", "period [s]", "L [samples]"],
-                      [[first.settings["f0_hz"], 1 / first.settings["f0_hz"],
-                        first.settings.get("period_samples", int(round(1 / (first.settings["f0_hz"] * first.dt))))]])
+                      [[f0, 1 / f0, first.settings.get("period_samples",
+                                                       int(round(1 / (f0 * first.dt))))]])
+    elif f0 is not None:
+        rep.add_text("Dominant frequency", "None: the on-line estimate never locked on this "
+                                           "record (two estimates within the tolerance).")
     rep.add_settings({"source": source, "segments": [r.settings for r in results],
                       "repairs": list(val.notes)})
     rep.write(folder)
