@@ -5,7 +5,7 @@
 1. Strapdown mechanization with coning and sculling corrections
    (:func:`inscomp._kernels.strapdown.mechanize`) against the same equations written with
    numpy arrays in a Python loop.
-2. The 15-state error-state Kalman filter (:func:`inscomp.fusion.fuse`) with the covariance
+2. The 15-state error-state Kalman filter (:func:`inscomp.nav.fusion.fuse`) with the covariance
    propagated at 100 Hz and GNSS position/velocity updates at 1 Hz, at IMU rates of 100,
    400 and 1000 Hz, against a numpy reference (dense 15 x 15 products, Joseph update).
 
@@ -21,10 +21,11 @@ import time
 
 import numpy as np
 
-from inscomp import earth, fusion
-from inscomp import strapdown as sd
-from inscomp.gnss import GnssRecord
-from inscomp.sensors import load_profile
+from inscomp.nav import earth
+from inscomp.nav import fusion
+from inscomp.nav import strapdown as sd
+from inscomp.io.gnss import GnssRecord
+from inscomp.sensors.profiles import load_profile
 from inscomp._kernels import strapdown as ks
 
 
@@ -121,7 +122,7 @@ def ref_F(lat, h, v, f_n, C, prm):
 
 
 def ref_eskf(time_, dth_b, dv_b, gnss, initial, prm, cov_dt):
-    """Numpy ESKF over the same inputs as :func:`inscomp.fusion.fuse` (no gating, no lever
+    """Numpy ESKF over the same inputs as :func:`inscomp.nav.fusion.fuse` (no gating, no lever
     arm, heading known): returns the final nominal state and covariance."""
     s0 = initial.nav
     st = [s0.lat, s0.lon, s0.height, s0.v_n.copy(), s0.q_nb.copy(), None, None, None, 0]

@@ -46,13 +46,13 @@ def main(argv=None):
     ap.add_argument("--hours", type=float, default=24.0, help="record length [h] (default 24)")
     args = ap.parse_args(argv)
 
-    from inscomp import kalman
-    from inscomp.calibration import Calibration, default_kalman
-    from inscomp.compensate import ThesisGains, constant, thesis_periodic
-    from inscomp.harmonic import harmonic_periodic, model_for
-    from inscomp.integrate import cumulative
-    from inscomp.pipeline import METHODS, process
-    from inscomp.record import ImuRecord
+    from inscomp.thesis import kalman
+    from inscomp.thesis.calibration import Calibration, default_kalman
+    from inscomp.thesis.compensate import ThesisGains, constant, thesis_periodic
+    from inscomp.thesis.harmonic import harmonic_periodic, model_for
+    from inscomp.thesis.integrate import cumulative
+    from inscomp.thesis.pipeline import METHODS, process
+    from inscomp.records import ImuRecord
     from inscomp._kernels import accel as K
 
     fs, dt = 100.0, 0.01

@@ -23,11 +23,11 @@ import argparse
 
 import numpy as np
 
-from inscomp.calibration import calibrate
-from inscomp.compensate import TABLE2
-from inscomp.kalman import kalman_filter
-from inscomp.record import ImuRecord
-from inscomp.simulate import simulate
+from inscomp.thesis.calibration import calibrate
+from inscomp.thesis.compensate import TABLE2
+from inscomp.thesis.kalman import kalman_filter
+from inscomp.records import ImuRecord
+from inscomp.sim.thesis import simulate
 
 READINGS = "ABCDE"
 

@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from inscomp import align, earth
-from inscomp import strapdown as sd
+from inscomp.nav import align
+from inscomp.nav import earth
+from inscomp.nav import strapdown as sd
 from inscomp.errors import InputError
-from inscomp.sensors import load_profile
+from inscomp.sensors.profiles import load_profile
 
 
 def _static(lat, h, rpy, n=1000, fs=100.0, rng=None, profile=None):

@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from inscomp.allan import allan, profile_values
+from inscomp.sensors.allan import allan, profile_values
 from inscomp.errors import InputError
-from inscomp.sensors import load_profile
+from inscomp.sensors.profiles import load_profile
 
 FS = 100.0  # Hz
 

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from inscomp.calibration import Calibration, calibrate, parse_segment
-from inscomp.compensate import constant
+from inscomp.thesis.calibration import Calibration, calibrate, parse_segment
+from inscomp.thesis.compensate import constant
 from inscomp.errors import ConfigError, InputError
-from inscomp.record import ImuRecord
-from inscomp.simulate import simulate
+from inscomp.records import ImuRecord
+from inscomp.sim.thesis import simulate
 
 DT = 0.01  # s
 

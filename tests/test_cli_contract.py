@@ -488,7 +488,7 @@ def test_simulate_into_a_users_folder_is_refused(work):
 
 def test_a_failed_report_leaves_no_output_file(work, monkeypatch):
     """All outputs of a run appear together: a report that fails takes the CSV with it."""
-    import inscomp.thesis_report as tr
+    import inscomp.report.thesis as tr
 
     def broken(*a, **k):
         raise OSError(28, "No space left on device")
@@ -554,7 +554,7 @@ def test_navigate_warns_on_gyros_in_deg_s_and_accelerometers_in_g(work):
 
 
 def test_an_unexpected_error_is_one_line_asking_for_a_report_and_debug_shows_it(work, monkeypatch):
-    import inscomp.pipeline as pl
+    import inscomp.thesis.pipeline as pl
 
     def bug(*a, **k):
         raise ZeroDivisionError("float division by zero")

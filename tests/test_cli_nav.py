@@ -6,9 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from inscomp import earth
+from inscomp.nav import earth
 from inscomp.cli import main
-from inscomp.io import read_table
+from inscomp.io.table import read_table
 
 _SHORT = """
 [gnss]
@@ -99,16 +99,16 @@ def test_navigate_errors_are_one_line_and_leave_no_file(sim_dir, tmp_path, capsy
 
 
 def test_cli_nav_imports_are_light():
-    code = ("import sys, inscomp.cli_nav; heavy = [m for m in ('numpy', 'scipy', 'numba', "
+    code = ("import sys, inscomp.cli.nav; heavy = [m for m in ('numpy', 'scipy', 'numba', "
             "'pandas', 'matplotlib') if m in sys.modules]; print(','.join(heavy))")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert res.stdout.strip() == ""
 
 
 def test_outage_windows_and_option_parsers():
-    from inscomp.cli_nav import parse_mapping, parse_triple
+    from inscomp.cli.nav import parse_mapping, parse_triple
     from inscomp.errors import ConfigError
-    from inscomp.navigate import outage_windows, parse_pattern, withheld_mask
+    from inscomp.nav.chain import outage_windows, parse_pattern, withheld_mask
 
     assert parse_pattern("15 every 60") == (60.0, 15.0, 60.0, None)
     assert parse_pattern("30:15:40:-30") == (30.0, 15.0, 40.0, -30.0)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from inscomp import earth
+from inscomp.nav import earth
 
 
 def test_radii_at_equator_and_pole():

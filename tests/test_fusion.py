@@ -9,11 +9,13 @@ from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 from scipy.stats import chi2
 
-from inscomp import earth, fusion, navsim
-from inscomp import strapdown as sd
+from inscomp.nav import earth
+from inscomp.nav import fusion
+from inscomp.sim import navsim
+from inscomp.nav import strapdown as sd
 from inscomp.errors import ConfigError, InputError
-from inscomp.gnss import GnssRecord
-from inscomp.sensors import load_profile
+from inscomp.io.gnss import GnssRecord
+from inscomp.sensors.profiles import load_profile
 from inscomp._kernels import eskf as ke
 from inscomp._kernels import strapdown as ks
 
@@ -296,8 +298,8 @@ def test_euler_sigma_of_a_level_body_equals_the_attitude_sigma():
 # ---------------------------------------------------------------------------------------
 
 def _navigate_sim(name, cfg_text, tmp_path, comp, seed=0):
-    from inscomp import navigate as nv
-    from inscomp.record import ImuRecord
+    from inscomp.nav import chain as nv
+    from inscomp.records import ImuRecord
 
     cfg = tmp_path / f"{name}.toml"
     cfg.write_text(cfg_text)

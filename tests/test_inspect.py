@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from inscomp.errors import InputError
-from inscomp.inspection import guess_accel_unit, guess_gyro_unit, guess_time_unit, inspect_file
-from inscomp.io import G0
+from inscomp.validate.inspect import guess_accel_unit, guess_gyro_unit, guess_time_unit, inspect_file
+from inscomp.io.table import G0
 
 DEG = np.pi / 180.0
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from inscomp.errors import ConfigError
-from inscomp.integrate import RULES, cumulative
+from inscomp.thesis.integrate import RULES, cumulative
 
 
 @pytest.mark.parametrize("rule", ["trapezoidal", "simpson"])
@@ -55,7 +55,7 @@ def test_order_of_accuracy(rule, order, f, F):
 def test_chunked_calls_equal_one_call(rule, rng):
     f = rng.normal(size=(1001, 3))
     whole = cumulative(f, 0.01, rule)
-    from inscomp.integrate import new_state
+    from inscomp.thesis.integrate import new_state
 
     st = new_state(3)
     parts = [cumulative(f[a:b], 0.01, rule, state=st) for a, b in [(0, 1), (1, 2), (2, 333), (333, 1001)]]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_are
 
-from inscomp import kalman as K
+from inscomp.thesis import kalman as K
 from inscomp.errors import ConfigError
 
 DT = 0.01  # s

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from inscomp import navsim
+from inscomp.sim import navsim
 from inscomp.errors import ConfigError
-from inscomp.io import read_table
-from inscomp.sensors import PROFILES, SensorSpec, load_profile
+from inscomp.io.table import read_table
+from inscomp.sensors.profiles import PROFILES, SensorSpec, load_profile
 
 
 # ---- sensor profiles ---------------------------------------------------------------------

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from inscomp.compensate import TABLE2, ThesisGains, ThesisLawState, thesis_periodic
+from inscomp.thesis.compensate import TABLE2, ThesisGains, ThesisLawState, thesis_periodic
 from inscomp.errors import ConfigError
-from inscomp.harmonic import HarmonicState, harmonic_periodic, model_for
-from inscomp.kalman import KalmanModel, kalman_filter
+from inscomp.thesis.harmonic import HarmonicState, harmonic_periodic, model_for
+from inscomp.thesis.kalman import KalmanModel, kalman_filter
 
 DT = 0.01  # s
 F0 = 0.2   # Hz

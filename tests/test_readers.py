@@ -10,14 +10,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.adc import (AnalogFrontEnd, counts_to_si, full_scale, saturation_mask,
+from inscomp.sensors.adc import (AnalogFrontEnd, counts_to_si, full_scale, saturation_mask,
                          spec_with_front_end)
 from inscomp.errors import ConfigError, InputError
-from inscomp.io import (G0, ImuFileRecord, imu_columns, load_imu, parse_time, read_imu, read_table,
+from inscomp.io.table import (G0, ImuFileRecord, imu_columns, load_imu, parse_time, read_imu, read_table,
                         sniff_layout, write_table)
-from inscomp.record import ImuRecord
-from inscomp.sensors import load_profile
-from inscomp.validate import find_stationary, sanity_warnings, summarize_time, validate_record
+from inscomp.records import ImuRecord
+from inscomp.sensors.profiles import load_profile
+from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time, validate_record
 
 DEG = np.pi / 180.0
 
@@ -390,7 +390,7 @@ def test_gyro_and_time_unit_sanity():
 
 
 def test_sanity_is_silent_where_gravity_is_absent_by_design(tmp_path):
-    from inscomp.simulate import simulate
+    from inscomp.sim.thesis import simulate
 
     for scenario in ("thesis-stationary", "thesis-oscillating"):
         s = simulate(scenario, seed=1)
@@ -443,7 +443,7 @@ def test_real_adis16405_static_gz(shared_data):
 
 
 def test_real_walk_raw_imu_csv(shared_data):
-    from inscomp.rtklib import read_raw_imu
+    from inscomp.io.rtklib import read_raw_imu
 
     path = shared_data / "gnss_imu" / "walk_0827" / "imu_1730.csv"
     val = load_imu(path, time_col="col7", time_unit="ms", accel_cols="col1,col2,col3",

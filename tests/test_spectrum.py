@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from inscomp.errors import ConfigError, InputError
-from inscomp.spectrum import dominant_frequency
+from inscomp.thesis.spectrum import dominant_frequency
 
 FS = 100.0  # Hz
 

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from inscomp import earth, navsim
-from inscomp import strapdown as sd
+from inscomp.nav import earth
+from inscomp.sim import navsim
+from inscomp.nav import strapdown as sd
 from inscomp.errors import InputError
 
 

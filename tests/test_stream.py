@@ -12,11 +12,11 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from inscomp.calibration import calibrate
-from inscomp.online import OnlineProcessor, process_online
-from inscomp.pipeline import ProcessOptions, process
-from inscomp.record import ImuRecord
-from inscomp.simulate import simulate
+from inscomp.thesis.calibration import calibrate
+from inscomp.thesis.online import OnlineProcessor, process_online
+from inscomp.thesis.pipeline import ProcessOptions, process
+from inscomp.records import ImuRecord
+from inscomp.sim.thesis import simulate
 
 
 def _rec(sim):
@@ -288,7 +288,7 @@ def test_ctrl_c_prints_a_summary_and_keeps_the_output(files, tmp_path):
 def test_raw_counts_without_time_like_the_thesis_uart(tmp_path):
     """ADC counts of a CXL10LP3 on a 10-bit ADC, no time column, 100 Hz: same numbers as
     batch processing of the same counts with their times."""
-    from inscomp.sensors import load_profile
+    from inscomp.sensors.profiles import load_profile
 
     lsb = load_profile("cxl10lp3").accel.lsb[0]
     rng = np.random.default_rng(5)

@@ -1,6 +1,6 @@
 """TOML files of inscomp: built-in defaults and user overrides, with clear errors.
 
-Scenarios (:mod:`inscomp.simulate`, :mod:`inscomp.navsim`) are a built-in TOML file that a
+Scenarios (:mod:`inscomp.sim.thesis`, :mod:`inscomp.sim.navsim`) are a built-in TOML file that a
 user file may override key by key; a key the built-in file does not have is an error, so a
 typo never falls back silently on a default.
 """
@@ -12,13 +12,13 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from .errors import ConfigError
+from inscomp.errors import ConfigError
 
 __all__ = ["builtin", "read", "merge", "with_overrides", "rng"]
 
 
 def builtin(*parts: str) -> dict:
-    """A TOML file shipped in the package, e.g. ``builtin("data", "navsim", "x.toml")``."""
+    """A TOML file shipped in the package, e.g. ``builtin("sim", "scenarios", "x.toml")``."""
     node = resources.files("inscomp")
     for p in parts:
         node = node.joinpath(p)

@@ -29,7 +29,7 @@ from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
 
-from .errors import InputError, InscompError
+from inscomp.errors import InputError, InscompError
 
 __all__ = ["MANIFEST", "check_outputs", "check_output_path", "atomic_path", "output_folder",
            "all_or_nothing", "is_inscomp_folder", "writes"]

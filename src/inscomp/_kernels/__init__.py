@@ -13,7 +13,7 @@ Conventions shared by all kernels:
   in the lanes of one vector (:mod:`.lanes`), with the same scalar helpers, so that each
   lane computes exactly what the per-axis code computes.
 
-The public wrappers in :mod:`inscomp.kalman`, :mod:`inscomp.integrate`,
-:mod:`inscomp.compensate`, :mod:`inscomp.harmonic` and :mod:`inscomp.spectrum` allocate states and outputs and
+The public wrappers in :mod:`inscomp.thesis.kalman`, :mod:`inscomp.thesis.integrate`,
+:mod:`inscomp.thesis.compensate`, :mod:`inscomp.thesis.harmonic` and :mod:`inscomp.thesis.spectrum` allocate states and outputs and
 document units; call those, not these.
 """

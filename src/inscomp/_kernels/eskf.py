@@ -46,7 +46,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .strapdown import quat_mul, rotvec_quat, quat_normalize, quat_dcm, step as _mech_step
+from inscomp._kernels.strapdown import quat_mul, rotvec_quat, quat_normalize, quat_dcm, step as _mech_step
 
 PRM_SIZE = 32
 FST_SIZE = 16

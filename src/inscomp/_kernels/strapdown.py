@@ -48,7 +48,7 @@ from numba import njit
 NAV_SIZE = 23
 I_LAT, I_LON, I_H, I_V, I_Q, I_DTH, I_DV, I_ACC, I_COUNT = 0, 1, 2, 3, 6, 10, 13, 16, 19
 
-# WGS84 (the same numbers as inscomp.earth; duplicated because numba needs literals)
+# WGS84 (the same numbers as inscomp.nav.earth; duplicated because numba needs literals)
 _A = 6378137.0
 _F = 1.0 / 298.257223563
 _B = _A * (1.0 - _F)

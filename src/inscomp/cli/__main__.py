@@ -1,0 +1,5 @@
+"""``python -m inscomp.cli``: the command line."""
+
+from inscomp.cli.app import main
+
+main()

@@ -1,0 +1,181 @@
+"""The ``inscomp navigate`` command: GNSS/INS fusion from IMU and GNSS logs.
+
+Registered on the main app by :func:`register` (see :mod:`inscomp.cli`). Only typer and the
+standard library are imported here; the navigation modules are imported inside the command
+so that ``inscomp --help`` stays fast. Errors about the input raise
+:class:`~inscomp.errors.InscompError` subclasses, which the CLI turns into one line and exit
+code 2; outputs are written only once everything is computed, each atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+__all__ = ["register", "parse_triple", "parse_mapping"]
+
+
+def parse_triple(text: str | None, name: str, default=(0.0, 0.0, 0.0)) -> tuple:
+    """``"X,Y,Z"`` to three floats; raises ConfigError naming the option."""
+    from inscomp.errors import ConfigError
+
+    if text is None:
+        return tuple(default)
+    try:
+        vals = tuple(float(v) for v in text.replace(" ", "").split(","))
+    except ValueError:
+        raise ConfigError(f"Expected {name} as three numbers X,Y,Z, got {text!r}") from None
+    if len(vals) != 3:
+        raise ConfigError(f"Expected {name} as three numbers X,Y,Z, got {text!r}")
+    return vals
+
+
+def parse_mapping(items, name: str) -> dict:
+    """``["a=b,c=d", "e=f"]`` to ``{"a": "b", "c": "d", "e": "f"}``."""
+    from inscomp.errors import ConfigError
+
+    out: dict = {}
+    for item in items or ():
+        for part in str(item).split(","):
+            part = part.strip()
+            if not part:
+                continue
+            if "=" not in part:
+                raise ConfigError(f"Expected {name} items NAME=COLUMN, got {part!r}")
+            k, v = (s.strip() for s in part.split("=", 1))
+            if not k or not v:
+                raise ConfigError(f"Expected {name} items NAME=COLUMN, got {part!r}")
+            out[k] = v
+    return out
+
+
+def navigate_command(
+        imu: Path = typer.Option(..., "--imu", help="IMU log: CSV (time, ax, ay, az, gx, gy, gz "
+                                                    "in s, m/s^2, rad/s, body FRD), a raw "
+                                                    "RTKLIB-tagged log (with its .tag) or a ROS "
+                                                    "bag (sensor_msgs/Imu)."),
+        gnss: Path = typer.Option(..., "--gnss", help="GNSS solution: RTKLIB .pos, NMEA 0183, "
+                                                      "u-blox UBX, ROS bag (NavSatFix) or CSV "
+                                                      "(time, lat_deg, lon_deg, height_m, "
+                                                      "optionally vn, ve, vd and sd_n, sd_e, sd_d)."),
+        out: Path = typer.Option(..., "--out", help="Output NAV.csv (or .parquet)."),
+        outage: Optional[List[str]] = typer.Option(None, "--outage",
+                                                   help="Withhold GNSS in START:END (seconds from "
+                                                        "the first IMU sample); repeatable."),
+        outage_every: Optional[List[str]] = typer.Option(
+            None, "--outage-every", help="Withhold GNSS periodically: PERIOD:LENGTH[:FIRST"
+                                         "[:LAST]] in seconds (LAST < 0: before the end), or "
+                                         "'15 every 60'; repeatable."),
+        smooth: bool = typer.Option(False, "--smooth", help="Run the RTS smoother (offline)."),
+        profile: str = typer.Option("consumer-mems", "--profile",
+                                    help="Sensor profile: consumer-mems, tactical, icm45686, "
+                                         "adis16405, or a TOML file."),
+        report: Optional[Path] = typer.Option(None, "--report", help="Folder for an HTML report."),
+        imu_rpy_deg: Optional[str] = typer.Option(None, "--imu-rpy-deg",
+                                                  help="Mounting R,P,Y (deg) of the IMU axes "
+                                                       "relative to the body."),
+        lever_arm_m: Optional[str] = typer.Option(None, "--lever-arm-m",
+                                                  help="GNSS antenna X,Y,Z (m) from the IMU, body "
+                                                       "frame."),
+        heading_deg: Optional[float] = typer.Option(None, "--heading-deg",
+                                                    help="Known initial heading (deg)."),
+        min_quality: Optional[int] = typer.Option(None, "--min-quality",
+                                                  help="Use GNSS epochs of quality <= this "
+                                                       "(RTKLIB Q: 1 fix, 2 float, 5 single)."),
+        outage_compensation: str = typer.Option("none", "--outage-compensation",
+                                                help="none, constant or periodic drift "
+                                                     "compensation inside outages."),
+        imu_format: str = typer.Option("auto", "--imu-format", help="auto, csv, rtklib (raw log + .tag) or rosbag (sensor_msgs/Imu)."),
+        imu_tag: Optional[Path] = typer.Option(None, "--imu-tag", help="RTKLIB .tag of a raw log."),
+        imu_cols: Optional[List[str]] = typer.Option(None, "--imu-cols",
+                                                     help="Column mapping NAME=COLUMN for time, "
+                                                          "ax, ay, az, gx, gy, gz."),
+        imu_time_unit: str = typer.Option("s", "--imu-time-unit", help="s, ms, us or ns (CSV)."),
+        accel_unit: Optional[str] = typer.Option(None, "--accel-unit",
+                                                 help="m/s2, g or mg (default m/s2; g for raw)."),
+        gyro_unit: Optional[str] = typer.Option(None, "--gyro-unit",
+                                                help="rad/s or deg/s (default rad/s; deg/s raw)."),
+        sampling: Optional[str] = typer.Option(None, "--sampling",
+                                               help="IMU samples are interval means (mean, CSV "
+                                                    "default) or instantaneous (point, raw "
+                                                    "default)."),
+        imu_time_offset_s: float = typer.Option(0.0, "--imu-time-offset-s",
+                                                help="Added to the IMU time stamps (s): a known "
+                                                     "logging latency."),
+        gnss_format: str = typer.Option("auto", "--gnss-format", help="auto, rtklib (.pos), nmea, ubx, rosbag (NavSatFix) or csv."),
+        gnss_cols: Optional[List[str]] = typer.Option(None, "--gnss-cols",
+                                                      help="Column mapping NAME=COLUMN for time, "
+                                                           "lat_deg, lon_deg, height_m, vn, ve, "
+                                                           "vd, sd_n, sd_e, sd_d, q."),
+        gnss_time_unit: str = typer.Option("s", "--gnss-time-unit", help="s, ms, us or ns (CSV)."),
+        gnss_angle_unit: str = typer.Option("deg", "--gnss-angle-unit", help="deg or rad (CSV)."),
+        truth: Optional[Path] = typer.Option(None, "--truth",
+                                             help="Truth CSV (time, lat_deg, lon_deg, height_m) "
+                                                  "to plot errors against in the report."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
+    """Loosely coupled GNSS/INS: align, fuse (15-state ESKF), smooth, score, report."""
+    from inscomp.io.gnss import read_gnss
+    from inscomp.io.table import read_table, write_table
+    from inscomp.nav.chain import (NavOptions, nav_columns, navigate, navigation_report,
+                           outage_windows, read_nav_imu, score_withheld)
+    from inscomp.errors import InputError
+
+    rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
+                              columns=parse_mapping(imu_cols, "--imu-cols"),
+                              time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
+    if not quiet:
+        from inscomp.validate.checks import sanity_warnings
+
+        units = dict(accel_unit=accel_unit or ("g" if fmt == "rtklib" else "m/s2"),
+                     gyro_unit=gyro_unit or ("deg/s" if fmt == "rtklib" else "rad/s"),
+                     time_unit=imu_time_unit if fmt == "csv" else "s")
+        for warning in sanity_warnings(rec, **units):
+            typer.echo(f"inscomp: warning: {imu}: {warning}", err=True)
+    g = read_gnss(gnss, fmt=gnss_format, columns=parse_mapping(gnss_cols, "--gnss-cols"),
+                  time_unit=gnss_time_unit, angle_unit=gnss_angle_unit)
+    windows = outage_windows(outage or (), outage_every or (),
+                             duration_s=float(rec.time[-1] - rec.time[0]))
+    opts = NavOptions(profile=profile, imu_rpy_deg=parse_triple(imu_rpy_deg, "--imu-rpy-deg"),
+                      lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
+                      sampling=sampling or ("point" if fmt == "rtklib" else "mean"),
+                      outages=tuple(windows), smooth=smooth, heading_deg=heading_deg,
+                      min_quality=min_quality, outage_compensation=outage_compensation,
+                      imu_time_offset_s=imu_time_offset_s)
+    truth_cols = None
+    if truth is not None:
+        df = read_table(truth, columns=["time", "lat_deg", "lon_deg", "height_m"])
+        truth_cols = {c: df[c].to_numpy() for c in df.columns}
+    res = navigate(rec, g, opts, imu_notes=notes)
+    write_table(out, nav_columns(res))
+    if report is not None:
+        navigation_report(res, report, truth=truth_cols)
+    if not quiet:
+        sol = res.solution
+        typer.echo(f"wrote {out} ({sol.time.size} epochs" +
+                   (", smoothed" if res.smoothed is not None else "") + ")", err=True)
+        for note in res.notes:
+            typer.echo(f"  {note}", err=True)
+        if res.withheld.any():
+            for label, sm in (("filter", False), ("smoother", True)):
+                if sm and res.smoothed is None:
+                    continue
+                for q, qn in ((1, "fixed"), (None, "all")):
+                    try:
+                        s = score_withheld(res, quality=q, smoothed=sm)
+                    except InputError:
+                        continue
+                    typer.echo(f"  {label}: horizontal error at {s.n} withheld {qn} epochs: RMS "
+                               f"{s.rms_m:.3f} m, 95 % {s.p95_m:.3f} m, max {s.max_m:.3f} m",
+                               err=True)
+        if report is not None:
+            typer.echo(f"wrote {report}/index.html", err=True)
+
+
+def register(app) -> None:
+    """Add the ``navigate`` command to a typer app."""
+    from inscomp.outputs import writes
+
+    app.command("navigate")(writes(files=("out",), folders=("report",), together=True)(
+        navigate_command))

@@ -1,0 +1,1518 @@
+"""Reading IMU tables and writing results.
+
+Readers take a column mapping and the units of the file, convert to SI at the edge, keep the
+time column as the file gave it (so outputs can carry it back, see *Time* below) and check
+what they read: missing columns, text where numbers belong, ragged lines and empty files raise
+:class:`~inscomp.errors.InputError` naming the file, the column and the line. Policies on the
+time base (gaps, jitter, order, duplicates), saturation and the unit and frame sanity checks
+are applied afterwards by :func:`inscomp.validate.checks.validate_record`; :func:`load_imu` does both
+steps. Every error of a public reader names the file once; a damaged file (a truncated or
+corrupt ``.gz``, binary data, an unreadable Parquet file) is one :class:`InputError`, never
+a traceback.
+
+Text tables
+    CSV, TSV or any delimited text, plain or ``.gz``, UTF-8 with or without a byte-order
+    mark. The delimiter (``,`` ``;`` tab ``|`` or white space) is the one that splits the
+    first lines into the same number of fields; spaces after a delimiter are ignored
+    (``time, ax, ay``). Lines starting with ``#`` before the first row are comments. A header
+    may quote its names (``"Time [s]","ACC, heave [m/s2]"``); two columns of one name are
+    refused. A delimiter at the end of every line (an empty last field) is not a column. A
+    first row made only of numbers (or ISO date-times) means the file has no header: its
+    columns are then called ``col1 .. colN`` (1-based field numbers, as ``cut -f`` counts)
+    unless ``names=`` names them. A line with more fields than the header raises; a line
+    with fewer reads its missing fields as NaN, which validation rejects (naming the column
+    and the line), unless the short line leaves only unread columns empty, which raises at
+    once. ``on_bad_line="skip"`` drops every line whose number of fields differs (a truncated
+    first or last line of a logger) and says so in the notes. A file whose first MiB is
+    binary data (NUL and other control bytes, bytes that are not UTF-8) is refused.
+Parquet
+    ``.parquet`` / ``.pq``. Number columns (integers, floats, decimals, dictionary-encoded
+    numbers; a null reads as NaN, which validation rejects naming the column and the row);
+    a time column of numbers, text or timestamps. Text, booleans, dates or nested values
+    where numbers belong are refused naming the column and its Parquet type: numbers stored
+    as text are not guessed at.
+Time
+    Made UTC at the edge: seconds since 1970-01-01 UTC for date-times. ISO 8601 text with an
+    offset (``+02:00``, ``Z``) and Parquet timestamps with a time zone (any zone, any unit
+    s/ms/us/ns) give their true instant. Date-times without a zone (naive) are taken as UTC,
+    and a note says so. ``time_raw`` keeps the column for outputs: a text column as its
+    text; a naive Parquet timestamp as numpy ``datetime64`` of its unit (written back as the
+    same Parquet type); a zone-aware Parquet timestamp as ISO 8601 text in the zone's wall
+    clock with its UTC offset (``2025-06-01T12:00:00.010+02:00``), so that whatever
+    :func:`write_table` writes denotes the same instants.
+Units at the edge
+    time in ``s``, ``ms``, ``us`` (``µs``), ``ns`` or ``iso`` (ISO 8601 date-times such as
+    ``2025-08-28T10:00:00.123Z``; a time column of ISO text is recognised whatever
+    ``time_unit`` says); accelerations in ``m/s2``, ``g``, ``mg`` or raw ``counts`` (with a
+    sensor profile, see :mod:`inscomp.sensors.adc`); angular rates in ``rad/s``, ``deg/s``,
+    ``mdeg/s`` or ``counts``.
+
+Writers never leave a half-written file: they write to a temporary name in the same folder
+and rename it into place when complete.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import re
+import zlib
+from collections.abc import Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from inscomp.errors import InputError, InscompError, about_file, shown
+from inscomp.outputs import atomic_path, check_output_path
+from inscomp.records import AXES, MAX_FILL_S, ImuRecord
+
+__all__ = [
+    "G0", "ACCEL_UNITS", "TIME_UNITS", "GYRO_UNITS", "TIME_FORMATS", "RAW_UNIT",
+    "BAD_LINE_POLICIES", "TextLayout", "ImuFileRecord", "sniff_layout", "read_table",
+    "read_imu", "load_imu", "imu_columns", "write_table", "atomic_path", "check_output_path",
+    "parse_accel_cols",
+    "parse_time",
+]
+
+#: Standard gravity [m/s^2] (CGPM 1901), used to convert accelerations given in g.
+G0 = 9.80665
+#: Accepted acceleration units and their factor to m/s^2 (``"counts"`` is handled apart).
+ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "g": G0, "mg": G0 * 1e-3}
+#: Accepted time units and their factor to s (``"iso"`` date-times are handled apart).
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "\u00b5s": 1e-6, "ns": 1e-9}
+#: Accepted angular-rate units and their factor to rad/s (``"counts"`` is handled apart).
+GYRO_UNITS = {"rad/s": 1.0, "deg/s": np.pi / 180.0, "mdeg/s": np.pi / 180.0e3}
+#: Time "units" that are formats: ISO 8601 date-times.
+TIME_FORMATS = ("iso",)
+#: The unit of raw converter readings, converted through a sensor profile.
+RAW_UNIT = "counts"
+#: What a reader does with a line whose number of fields differs from the header's.
+BAD_LINE_POLICIES = ("error", "skip")
+
+_PARQUET = (".parquet", ".pq")
+_DELIMITERS = (",", ";", "\t", "|")
+_WS = r"\s+"
+_SNIFF_LINES = 64
+_SNIFF_BYTES = 1 << 20
+_ISO_RE = re.compile(r"^\s*\"?\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}")
+_ZONE_RE = re.compile(r"(Z|[+-]\d{2}(:?\d{2})?)\"?\s*$", re.I)
+_LINE_END = re.compile(r"\r\n|\r|\n")
+_CHUNK_BYTES = 1 << 26
+#: name of the empty fields after the last column of a line that ends with a delimiter
+_TRAILING = "\x00trailing-field-"
+_WHAT = "a CSV or Parquet table"
+_UNIT_DIVISOR = {"s": 1, "ms": 1_000, "us": 1_000_000, "ns": 1_000_000_000}
+
+
+def _suffixes(path: Path) -> str:
+    name = path.name.lower()
+    return name[:-3] if name.endswith(".gz") else name
+
+
+def _is_gz(path: Path) -> bool:
+    return path.name.lower().endswith(".gz")
+
+
+def _is_parquet(path: Path) -> bool:
+    return path.suffix.lower() in _PARQUET
+
+
+def _open_text(path: Path):
+    # utf-8-sig: a byte-order mark at the start is not part of the first name
+    if _is_gz(path):
+        return gzip.open(path, "rt", encoding="utf-8-sig", errors="replace", newline="")
+    return open(path, "r", encoding="utf-8-sig", errors="replace", newline="")
+
+
+def _open_binary(path: Path):
+    return gzip.open(path, "rb") if _is_gz(path) else open(path, "rb")
+
+
+def _split(text: str, sep: str) -> list[str]:
+    """The fields of one line: quotes understood (a quoted name may hold the delimiter),
+    spaces around fields dropped."""
+    if sep == _WS:
+        return [f.strip('"') for f in text.split()]
+    try:
+        fields = next(csv.reader([text], delimiter=sep, quotechar='"', skipinitialspace=True))
+    except (csv.Error, StopIteration):
+        fields = text.split(sep)
+    return [f.strip().strip('"').strip() for f in fields] if fields else [""]
+
+
+def _is_value(field_: str) -> bool:
+    """A field that reads as data (a number or an ISO date-time), not as a column name."""
+    try:
+        float(field_)
+        return True
+    except ValueError:
+        return bool(_ISO_RE.match(field_))
+
+
+def _sniff_delimiter(lines: Sequence[str]) -> str:
+    """The delimiter that splits the lines into the same number (> 1) of fields.
+
+    Candidates are tried in the order ``, ; tab |``; the one whose commonest field count
+    covers most lines wins; white space when none splits the first line.
+    """
+    best, best_share = None, 0.0
+    for d in _DELIMITERS:
+        counts = [ln.count(d) for ln in lines]
+        if counts[0] == 0:
+            continue
+        values, freq = np.unique(counts, return_counts=True)
+        share = freq.max() / len(counts)
+        if values[np.argmax(freq)] > 0 and share > best_share + 1e-9:
+            best, best_share = d, share
+    if best is not None:
+        return best
+    return _WS if len(lines[0].split()) > 1 else ","
+
+
+@dataclass(frozen=True)
+class TextLayout:
+    """How a delimited text file is laid out (see :func:`sniff_layout`).
+
+    Attributes
+    ----------
+    delimiter : str
+        ``","``, ``";"``, ``"\\t"``, ``"|"`` or ``r"\\s+"`` (white space).
+    has_header : bool
+        Whether the first row names the columns.
+    names : tuple of str
+        Column names: the header's, the ones given, or ``col1 .. colN``.
+    header_line : int
+        1-based line of the header (0: none).
+    first_line : int
+        1-based line of the first data row.
+    n_fields : int
+        Fields per row, counting the empty ``trailing`` ones.
+    trailing : int
+        Empty fields after the last column on every row (lines that end with a delimiter);
+        they are no column.
+    """
+
+    delimiter: str
+    has_header: bool
+    names: tuple
+    header_line: int
+    first_line: int
+    n_fields: int
+    trailing: int = 0
+
+    @property
+    def fields(self) -> list:
+        """Names of all ``n_fields`` fields: the columns, then the trailing empty ones."""
+        return list(self.names) + [f"{_TRAILING}{i}" for i in range(self.trailing)]
+
+
+def _head(path: Path) -> tuple[list[str], bool]:
+    """The lines of the first MiB of a text file, and whether that is the whole file.
+
+    Reading a small ``.gz`` to its end checks its integrity (a truncated one raises).
+
+    Raises
+    ------
+    InputError
+        Binary data: more than 5 % of the characters are NUL or other control bytes, or
+        bytes that are not UTF-8.
+    """
+    with _open_binary(path) as fh:
+        data = fh.read(_SNIFF_BYTES)
+        whole = len(data) < _SNIFF_BYTES
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    text = data.decode("utf-8", errors="replace")
+    if text:
+        # a few odd bytes are a damaged field, reported by column and line when read;
+        # many are binary data
+        sample = text[:65536]
+        codes = np.frombuffer(sample.encode("utf-8", errors="replace"), np.uint8)
+        control = (codes < 32) & (codes != 9) & (codes != 10) & (codes != 12) & (codes != 13)
+        odd = int(np.count_nonzero(control)) + sample.count("\ufffd")
+        if odd > max(8, 0.05 * len(sample)):
+            nul = data.find(b"\x00")
+            line = data.count(b"\n", 0, nul) + 1
+            where = f"; NUL bytes from byte {nul}, line {line}" if nul >= 0 else ""
+            raise InputError(f"expected {_WHAT}, got binary data or a damaged file "
+                             f"({100 * odd / len(sample):.0f} % of its first {len(sample)} "
+                             f"characters are not text{where})")
+    lines = _LINE_END.split(text)
+    if not whole and len(lines) > 1:
+        lines = lines[:-1]  # cut inside a line
+    elif lines and lines[-1] == "":
+        lines = lines[:-1]  # the final line end
+    return lines, whole
+
+
+def sniff_layout(path, *, names: Sequence[str] | None = None, header: str | bool = "auto",
+                 delimiter: str | None = None) -> TextLayout:
+    """Find the delimiter, the header and the column names of a text table.
+
+    Only the first MiB of the file is read (a small ``.gz`` to its end, which checks it).
+
+    Parameters
+    ----------
+    path : str or Path
+        Text file, plain or ``.gz``.
+    names : sequence of str, optional
+        Column names for a file without a header (or to replace the header's names); as
+        many as the file has fields.
+    header : {"auto", True, False}
+        ``"auto"``: the first row is a header unless all its fields are numbers or ISO
+        date-times.
+    delimiter : str, optional
+        Force the delimiter (``"whitespace"`` or ``r"\\s+"`` for white space).
+
+    Returns
+    -------
+    TextLayout
+
+    Raises
+    ------
+    InputError
+        Naming the file: it cannot be read, is empty, binary, damaged, holds a header only,
+        names one column twice, or ``names`` does not match the fields.
+    """
+    with about_file(path, _WHAT):
+        return _sniff_layout(Path(path), names=names, header=header, delimiter=delimiter)
+
+
+def _sniff_layout(path: Path, *, names=None, header="auto", delimiter=None) -> TextLayout:
+    if header not in ("auto", True, False):
+        raise InputError(f"Expected header 'auto', True or False, got {shown(header)}")
+    if delimiter in ("whitespace", "space", " "):
+        delimiter = _WS
+    if delimiter is not None and delimiter != _WS and (len(delimiter) != 1 or delimiter in '"\r\n'):
+        raise InputError(f"Expected a delimiter of one character (or 'whitespace'), got "
+                         f"{shown(delimiter)}")
+    head, whole = _head(path)
+    lines, start = [], 0
+    for lineno, line in enumerate(head, start=1):
+        text = line.strip()
+        if not start:
+            if not text or text.startswith("#"):
+                continue
+            start = lineno
+        lines.append(line)
+        if len(lines) >= _SNIFF_LINES:
+            break
+    if not lines:
+        what = "an empty file" if not any(ln.strip() for ln in head) else \
+            "only comment lines"
+        raise InputError(f"expected a header line and data rows, got {what}")
+    sep = delimiter if delimiter is not None else _sniff_delimiter(lines)
+    first = _split(lines[0].strip(), sep)
+    if header == "auto":
+        has_header = not all(_is_value(f) for f in first if f) or not any(first)
+    else:
+        has_header = bool(header)
+    data = [_split(ln.strip(), sep) for ln in lines[1 if has_header else 0:] if ln.strip()]
+    if has_header and not data and whole:
+        raise InputError("expected data rows after the header, got none")
+    trailing = 0
+    if has_header:
+        k = len(first)
+        # empty names at the end, where the rows are empty too (a value there then raises):
+        # lines ending with a delimiter. Where most rows hold values, it is an unnamed column.
+        def empty_there(j):
+            return sum(len(r) <= j or r[j] == "" for r in data) >= 0.9 * len(data)
+
+        while trailing < k - 1 and first[k - 1 - trailing] == "" and \
+                empty_there(k - 1 - trailing):
+            trailing += 1
+        found = [f if f else f"col{i}" for i, f in enumerate(first[:k - trailing], start=1)]
+        n_named = len(found)
+        if trailing and data and all(len(r) == n_named for r in data):
+            trailing = 0  # only the header ends with a delimiter
+        if trailing == 0 and data and all(len(r) == n_named + 1 and r[-1] == "" for r in data):
+            trailing = 1  # the rows end with a delimiter, the header does not
+    else:
+        counts = [len(r) for r in data]
+        values, freq = np.unique(counts, return_counts=True)
+        n_all = int(values[np.argmax(freq)])
+        full = [r for r in data if len(r) == n_all]
+        while n_all - trailing > 1 and all(r[n_all - trailing - 1] == "" for r in full):
+            trailing += 1
+        n_named = n_all - trailing
+        found = [f"col{i}" for i in range(1, n_named + 1)]
+    if names is not None:
+        names = [str(n) for n in names]
+        if len(names) != n_named:
+            raise InputError(f"expected {n_named} column names for the {n_named} fields of each "
+                             f"row, got {len(names)} ({', '.join(map(shown, names))})")
+        found = names
+    _check_distinct(found, "given names" if names is not None else "header")
+    return TextLayout(delimiter=sep, has_header=has_header, names=tuple(found),
+                      header_line=start if has_header else 0,
+                      first_line=start + 1 if has_header else start,
+                      n_fields=n_named + trailing, trailing=trailing)
+
+
+def _check_distinct(names: Sequence[str], where: str) -> None:
+    """Refuse a column name that appears twice, naming both fields (1-based)."""
+    seen: dict = {}
+    for i, name in enumerate(names, start=1):
+        if name in seen:
+            raise InputError(f"column {shown(name)} appears twice (fields {seen[name]} and {i}) "
+                             f"in the {where}; expected distinct column names: rename one, or "
+                             f"give names for all columns (names=, CLI --columns)", column=name)
+        seen[name] = i
+
+
+def _field_counts(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarray]:
+    """1-based line numbers and number of fields of every line from the first data row on.
+
+    Vectorised over chunks of the raw bytes (no Python loop per line). Quoted delimiters
+    are not understood (logs of numbers do not quote).
+    """
+    lines_out, counts_out = [], []
+    base = 0  # lines before the current chunk
+    skip = layout.first_line - 1
+
+    def count(buf: bytes):
+        nonlocal base
+        a = np.frombuffer(buf, dtype=np.uint8)
+        nl = np.flatnonzero(a == 10)
+        lone_cr = np.flatnonzero(a[:-1] == 13)
+        lone_cr = lone_cr[a[lone_cr + 1] != 10]
+        if lone_cr.size:  # a CR alone ends a line too (as pandas and Python read it)
+            nl = np.union1d(nl, lone_cr)
+        starts = np.empty_like(nl)
+        starts[0] = 0
+        starts[1:] = nl[:-1] + 1
+        ends = nl.copy()
+        cr = (ends > starts) & (a[np.maximum(ends - 1, 0)] == 13)
+        ends[cr] -= 1
+        if layout.delimiter == _WS:
+            sp = (a == 32) | (a == 9) | (a == 13) | (a == 10)
+            tok = np.flatnonzero(~sp[1:] & sp[:-1]) + 1
+            if a.size and not sp[0]:
+                tok = np.concatenate(([0], tok))
+            n = np.searchsorted(tok, ends, side="left") - np.searchsorted(tok, starts, side="left")
+        else:
+            d = np.flatnonzero(a == ord(layout.delimiter))
+            # no delimiter sits on a newline or CR: count the delimiters up to each newline
+            n = np.diff(np.concatenate(([0], np.searchsorted(d, nl)))) + 1
+            n[ends == starts] = 0
+        ln = base + 1 + np.arange(nl.size)
+        keep = ln > skip
+        lines_out.append(ln[keep])
+        counts_out.append(n[keep])
+        base += nl.size
+
+    with _open_binary(path) as fh:
+        carry = b""
+        while True:
+            chunk = fh.read(_CHUNK_BYTES)
+            if not chunk:
+                break
+            cut = chunk.rfind(b"\n")
+            if cut < 0:
+                carry += chunk
+                continue
+            head = chunk.find(b"\n")
+            if carry:  # the line that spans the chunk boundary, counted on its own
+                count(carry + chunk[:head + 1])
+                view = memoryview(chunk)[head + 1:cut + 1]
+            else:
+                view = memoryview(chunk)[:cut + 1]
+            if len(view):
+                count(view)
+            carry = chunk[cut + 1:]
+        if carry.strip(b"\r\n"):
+            count(carry + b"\n")
+    if not lines_out:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(lines_out), np.concatenate(counts_out)
+
+
+def _bad_lines(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarray]:
+    """Lines (1-based) whose number of fields differs from the layout's, and their counts."""
+    ln, n = _field_counts(path, layout)
+    bad = n != layout.n_fields
+    # a last line holding nothing (a final newline, trailing blank lines) is not a row
+    if bad.any():
+        tail = n == 0
+        last_real = np.flatnonzero(~tail)
+        end = last_real[-1] + 1 if last_real.size else 0
+        bad[end:] = False
+    return ln[bad], n[bad]
+
+
+def _kept_lines(first_line: int, skipped: np.ndarray, n_rows: int) -> np.ndarray:
+    """File line of each of the ``n_rows`` rows read from ``first_line`` on, past ``skipped``."""
+    total = n_rows + skipped.size
+    keep = np.ones(total, bool)
+    inside = skipped[(skipped >= first_line) & (skipped < first_line + total)]
+    keep[inside - first_line] = False
+    return (first_line + np.flatnonzero(keep))[:n_rows]
+
+
+class _TailTracker:
+    """A text handle that remembers the last character read (did the file end a line?)."""
+
+    def __init__(self, fh):
+        self.fh = fh
+        self.last = ""
+
+    def read(self, n=-1):
+        data = self.fh.read(n)
+        if data:
+            self.last = data[-1:]
+        return data
+
+    def __iter__(self):
+        return iter(self.fh)
+
+    def readline(self):
+        return self.fh.readline()
+
+    def close(self):
+        pass
+
+
+@dataclass
+class _Table:
+    """What a reader found besides the columns (the public :func:`read_table` puts the
+    small items in ``df.attrs``)."""
+
+    df: object
+    first_line: int = 0
+    lines: np.ndarray | None = None
+    skipped: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    n_fields: int = 0
+    layout: TextLayout | None = None
+    ends_with_newline: bool | None = None
+    #: time columns already converted to UTC seconds (Parquet timestamps)
+    seconds: dict = field(default_factory=dict)
+    #: a note per column (date-times taken as UTC)
+    notes: dict = field(default_factory=dict)
+
+
+@contextmanager
+def _reading(path, what: str = _WHAT):
+    """:func:`~inscomp.errors.about_file`, and the rest of the operating system's and the
+    parsers' errors as one :class:`InputError` naming the file."""
+    from inscomp.errors import _low_level_text
+
+    with about_file(path, what):
+        try:
+            yield
+        except (InscompError, FileNotFoundError, IsADirectoryError, PermissionError):
+            raise
+        except (EOFError, gzip.BadGzipFile, zlib.error, UnicodeDecodeError) as exc:
+            # errors.about_file's words for a damaged file, after the words users know
+            raise InputError(f"cannot read the file: expected {what}, got "
+                             f"{_low_level_text(exc)}") from None
+        except OSError as exc:
+            raise InputError(f"cannot read the file ({exc.strerror or exc})") from None
+        except MemoryError:
+            raise InputError("cannot read the file: it does not fit in memory") from None
+        except Exception as exc:
+            module = type(exc).__module__ or ""
+            if module.startswith(("pandas", "pyarrow", "csv", "_csv")):
+                raise InputError(f"expected {what}, got a file its reader refuses "
+                                 f"({_first_line(exc)})") from None
+            raise
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    text = text.splitlines()[0] if text else type(exc).__name__
+    text = text.replace("Error tokenizing data. C error: ", "")
+    return text[:200] + ("..." if len(text) > 200 else "")
+
+
+def _first_null(col) -> int:
+    mask = col.is_null()
+    return int(np.flatnonzero(mask.to_numpy(zero_copy_only=False))[0])
+
+
+def _arrow_kind(t) -> str:
+    """What an Arrow type holds, in words."""
+    import pyarrow as pa
+
+    if pa.types.is_string(t) or pa.types.is_large_string(t) or \
+            getattr(pa.types, "is_string_view", lambda _: False)(t):
+        return "text"
+    if pa.types.is_boolean(t):
+        return "booleans"
+    if pa.types.is_timestamp(t) or pa.types.is_date(t):
+        return "date-times"
+    if pa.types.is_duration(t) or pa.types.is_time(t):
+        return "durations or times of day"
+    if pa.types.is_binary(t) or pa.types.is_large_binary(t) or pa.types.is_fixed_size_binary(t):
+        return "binary values"
+    if pa.types.is_nested(t):
+        return "nested values"
+    if pa.types.is_null(t):
+        return "only nulls"
+    return "values of another type"
+
+
+def _decoded(col):
+    """A dictionary-encoded column as its values; an extension type refused."""
+    import pyarrow as pa
+
+    t = col.type
+    if pa.types.is_dictionary(t):
+        col = col.cast(t.value_type)
+    return col
+
+
+def _arrow_numbers(col, name: str) -> np.ndarray:
+    """A Parquet column of numbers as float64 (nulls as NaN)."""
+    import pyarrow as pa
+
+    t = col.type
+    col = _decoded(col)
+    v = col.type
+    if isinstance(v, pa.ExtensionType):
+        raise InputError(f"column {shown(name)}: expected numbers, got an extension type "
+                         f"(Parquet type {t})", column=name)
+    if not (pa.types.is_integer(v) or pa.types.is_floating(v) or pa.types.is_decimal(v)):
+        raise InputError(f"column {shown(name)}: expected numbers, got {_arrow_kind(v)} (Parquet "
+                         f"type {t})", column=name)
+    return np.asarray(col.cast(pa.float64(), safe=False).to_numpy(), dtype=np.float64)
+
+
+def _arrow_time(col, name: str):
+    """A Parquet time column: (raw values for outputs, UTC seconds or None, note or None)."""
+    import pyarrow as pa
+
+    t = col.type
+    col = _decoded(col)
+    v = col.type
+    if col.null_count:
+        i = _first_null(col)
+        raise InputError(f"column {shown(name)}: expected a value, got an empty value (null) at "
+                         f"index {i}", column=name, row=i)
+    if pa.types.is_date(v):
+        col = col.cast(pa.timestamp("s"))
+        v = col.type
+    if pa.types.is_timestamp(v):
+        counts = np.asarray(col.cast(pa.int64()).to_numpy(), dtype=np.int64)
+        seconds = counts / _UNIT_DIVISOR[v.unit]
+        if v.tz is None:
+            note = (f"column {shown(name)} holds date-times without a time zone (Parquet type "
+                    f"{t}): taken as UTC")
+            return counts.view(f"datetime64[{v.unit}]"), seconds, note
+        return _iso_with_offset(col, name), seconds, None
+    if isinstance(v, pa.ExtensionType):
+        raise InputError(f"column {shown(name)}: expected numbers, text or timestamps, got an "
+                         f"extension type (Parquet type {t})", column=name)
+    if pa.types.is_integer(v) or pa.types.is_floating(v):
+        return np.asarray(col.to_numpy()), None, None
+    if pa.types.is_decimal(v):
+        return np.asarray(col.cast(pa.float64(), safe=False).to_numpy()), None, None
+    if _arrow_kind(v) == "text":
+        return np.asarray(col.to_numpy(zero_copy_only=False), dtype=object), None, None
+    raise InputError(f"column {shown(name)}: expected numbers, text or timestamps, got "
+                     f"{_arrow_kind(v)} (Parquet type {t})", column=name)
+
+
+def _iso_with_offset(col, name: str) -> np.ndarray:
+    """Zone-aware timestamps as ISO 8601 text in the zone's wall clock with the UTC offset
+    (``Z`` for UTC), at the precision of their unit: the same instants, readable anywhere."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    v = col.type
+    try:
+        wall = pc.local_timestamp(col)
+    except pa.ArrowException:
+        raise InputError(f"column {shown(name)}: unknown time zone {shown(v.tz)} (Parquet type "
+                         f"{v})", column=name) from None
+    utc = col.cast(pa.timestamp(v.unit)).cast(pa.int64())
+    offset_s = np.asarray(pc.subtract(wall.cast(pa.int64()), utc).to_numpy(), np.int64) \
+        // _UNIT_DIVISOR[v.unit]
+    uniq, inverse = np.unique(offset_s, return_inverse=True)
+    utc_zone = v.tz.upper() in ("UTC", "Z", "ETC/UTC", "GMT", "+00:00")
+
+    def text(s: int) -> str:
+        if s == 0 and utc_zone:
+            return "Z"
+        sign = "-" if s < 0 else "+"
+        hh, mm = divmod(abs(int(s)) // 60, 60)
+        return f"{sign}{hh:02d}:{mm:02d}"
+
+    suffix = pa.DictionaryArray.from_arrays(pa.array(inverse.astype(np.int32)),
+                                            pa.array([text(s) for s in uniq]))
+    stamp = pc.replace_substring(wall.cast(pa.string()), " ", "T", max_replacements=1)
+    joined = pc.binary_join_element_wise(stamp, suffix.cast(pa.string()), "")
+    return np.asarray(joined.to_numpy(zero_copy_only=False), dtype=object)
+
+
+def _parquet_table(path: Path, columns, text_columns) -> _Table:
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    schema = pq.read_schema(path)
+    names = list(schema.names)
+    _check_distinct(names, "Parquet schema")
+    want = list(columns) if columns is not None else names
+    missing = [c for c in want if c not in names]
+    if missing:
+        raise InputError(f"expected column(s) {', '.join(map(shown, missing))}, got columns "
+                         f"{', '.join(map(shown, names))}", column=missing[0])
+    table = pq.read_table(path, columns=want)
+    if table.num_rows == 0:
+        raise InputError("expected data rows, got an empty table")
+    out, seconds, notes = {}, {}, {}
+    for c in want:
+        col = table.column(c)
+        if c in text_columns:
+            out[c], sec, note = _arrow_time(col, c)
+            if sec is not None:
+                seconds[c] = sec
+            if note:
+                notes[c] = note
+        else:
+            out[c] = _arrow_numbers(col, c)
+    df = pd.DataFrame({c: pd.Series(v, copy=False) for c, v in out.items()}, copy=False)
+    return _Table(df=df, first_line=0, lines=None, n_fields=len(names), seconds=seconds,
+                  notes=notes)
+
+
+def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequence[str] = (),
+               names: Sequence[str] | None = None, header: str | bool = "auto",
+               delimiter: str | None = None, on_bad_line: str = "error"):
+    """Read a CSV (plain or .gz, delimiter and header detected) or Parquet table.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    columns : sequence of str, optional
+        Columns to read (all when omitted). Missing ones raise.
+    text_columns : sequence of str
+        Columns to keep as the file gave them, unconverted (a time column to be written
+        back): text as str; in Parquet, numbers as numbers, naive timestamps as
+        ``datetime64`` and zone-aware ones as ISO 8601 text with their UTC offset.
+    names : sequence of str, optional
+        Column names of a file without a header (default ``col1 .. colN``); see
+        :func:`sniff_layout`.
+    header : {"auto", True, False}
+        Whether the first row is a header (``"auto"``: unless it holds only numbers).
+    delimiter : str, optional
+        Force the delimiter (default: detected).
+    on_bad_line : {"error", "skip"}
+        A line whose number of fields differs from the header's: ``"error"`` (see the
+        module docstring), or ``"skip"``: drop it; ``df.attrs["skipped_lines"]`` lists them.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Numeric columns as float64, ``text_columns`` as described. ``df.attrs["first_line"]``
+        is the file line of the first data row (0 for Parquet); ``df.attrs["lines"]`` the
+        line of each row when skipped lines interrupt the rows (else None);
+        ``df.attrs["skipped_lines"]`` the dropped lines.
+
+    Raises
+    ------
+    InputError
+        Naming the file: missing, empty, binary or damaged file, missing or duplicate
+        columns, ragged lines, or text in a numeric column (naming the column, line and
+        value).
+    """
+    with _reading(path):
+        tab = _read_table(Path(path), columns=columns, text_columns=text_columns, names=names,
+                          header=header, delimiter=delimiter, on_bad_line=on_bad_line)
+    df = tab.df
+    df.attrs["first_line"] = tab.first_line
+    df.attrs["skipped_lines"] = tab.skipped
+    df.attrs["lines"] = tab.lines
+    df.attrs["n_fields"] = tab.n_fields
+    if tab.layout is not None:
+        df.attrs["layout"] = tab.layout
+        df.attrs["ends_with_newline"] = tab.ends_with_newline
+    return df
+
+
+def _read_table(path: Path, *, columns=None, text_columns=(), names=None, header="auto",
+                delimiter=None, on_bad_line="error") -> _Table:
+    if on_bad_line not in BAD_LINE_POLICIES:
+        raise InputError(f"Expected on_bad_line in {BAD_LINE_POLICIES}, got {shown(on_bad_line)}")
+    if not path.exists():
+        raise FileNotFoundError(str(path))
+    if path.is_dir():
+        raise IsADirectoryError(str(path))
+    if _is_parquet(path):
+        return _parquet_table(path, columns, text_columns)
+    return _text_table(path, columns=columns, text_columns=text_columns, names=names,
+                       header=header, delimiter=delimiter, on_bad_line=on_bad_line)
+
+
+def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
+                on_bad_line) -> _Table:
+    import warnings
+
+    import pandas as pd
+
+    layout = _sniff_layout(path, names=names, header=header, delimiter=delimiter)
+    all_names = list(layout.names)
+    want = list(columns) if columns is not None else all_names
+    missing = [c for c in want if c not in all_names]
+    if missing:
+        raise InputError(f"expected column(s) {', '.join(map(shown, missing))}, got columns "
+                         f"{', '.join(map(shown, all_names))}", column=missing[0])
+    skipped = np.zeros(0, np.int64)
+    if on_bad_line == "skip":
+        skipped, _ = _bad_lines(path, layout)
+    first = layout.first_line
+    # all columns are parsed (not usecols) so that a line with extra fields is an error
+    dtype = {c: (str if c in text_columns else np.float64) for c in want}
+    # the header row is parsed (and its names replaced by the layout's): faster than skipping it
+    skip_before = (layout.header_line or layout.first_line) - 1
+    if skipped.size:
+        skiprows = set(range(skip_before)) | set((skipped - 1).tolist())
+    else:
+        skiprows = skip_before
+    kw = dict(sep=layout.delimiter, header=0 if layout.has_header else None,
+              names=layout.fields, skiprows=skiprows, index_col=False, comment=None,
+              skip_blank_lines=False, engine="c")
+    if layout.delimiter != _WS:
+        kw["skipinitialspace"] = True
+
+    tail = {"last": ""}
+
+    def _read(dt):
+        with _open_text(path) as fh, warnings.catch_warnings():
+            # pandas drops the extra fields of a file whose every line is too long: refuse
+            warnings.simplefilter("error", pd.errors.ParserWarning)
+            tracked = _TailTracker(fh)
+            out = pd.read_csv(tracked, dtype=dt, **kw)
+            tail["last"] = tracked.last
+            return out
+
+    def _line(i: int) -> int:
+        if skipped.size:
+            return int(_kept_lines(layout.first_line, skipped, i + 1)[i])
+        return layout.first_line + i
+
+    def _ragged(reason: str):
+        bad, got = _bad_lines(path, layout)
+        long_ = got > layout.n_fields
+        if long_.any():
+            i = int(np.argmax(long_))
+            return InputError(f"line {bad[i]}: expected {layout.n_fields} fields, got {got[i]}",
+                              row=int(bad[i]))
+        if "EOF inside string" in reason:
+            return InputError("expected delimited fields, got a quote '\"' that is never closed "
+                              "(a damaged line?)")
+        return InputError(f"expected {layout.n_fields} delimited fields per line, got lines the "
+                          f"CSV parser cannot split ({reason})")
+
+    try:
+        full = _read(dtype)
+    except (pd.errors.ParserError, pd.errors.ParserWarning) as exc:
+        raise _ragged(_first_line(exc)) from None
+    except (ValueError, TypeError):
+        full = _read({c: str for c in want})
+        for c in want:
+            if c in text_columns:
+                continue
+            num = pd.to_numeric(full[c], errors="coerce")
+            bad = num.isna() & full[c].notna()
+            if bad.any():
+                i = int(np.argmax(bad.to_numpy()))
+                ln = _line(i)
+                value = full[c].iloc[i]
+                raise InputError(f"column {shown(c)}: expected a number, got {shown(value)} at "
+                                 f"line {ln}", column=c, row=ln, text=str(value)) from None
+        raise InputError(f"expected numbers in the columns {', '.join(map(shown, want))}, got "
+                         f"values that do not convert") from None
+    except pd.errors.EmptyDataError:
+        raise InputError("expected data rows after the header, got none") from None
+    if len(full) and full.iloc[-1].isna().all():
+        # blank lines after the last row are not rows
+        ln, got = _field_counts(path, layout)
+        real = ln[got > 0]
+        last_row_line = int(real[-1]) if real.size else 0
+        keep_rows = len(full) - int(np.count_nonzero((ln > last_row_line) & ~np.isin(ln, skipped)))
+        full = full.iloc[:max(keep_rows, 0)]
+    if len(full) == 0:
+        raise InputError("expected data rows after the header, got none")
+    for c in layout.fields[len(all_names):]:
+        filled = full[c].notna().to_numpy()
+        if filled.any():
+            i = int(np.argmax(filled))
+            ln = _line(i)
+            raise InputError(f"line {ln}: expected an empty field after the last column (the "
+                             f"lines end with a delimiter), got {shown(str(full[c].iloc[i]))}",
+                             row=ln)
+    last = all_names[-1]
+    if on_bad_line == "error" and last not in want and len(all_names) > 1 \
+            and full[last].isna().to_numpy().any():
+        # a short line that leaves only unread columns empty would pass unseen: refuse it
+        bad, got = _bad_lines(path, layout)
+        short = got < layout.n_fields
+        if short.any():
+            i = int(np.argmax(short))
+            raise InputError(f"line {bad[i]}: expected {layout.n_fields} fields, got "
+                             f"{got[i]} (a truncated line? on_bad_line='skip' drops such lines)",
+                             row=int(bad[i]))
+    df = full[want]
+    for c in text_columns:
+        if c in df:
+            empty = df[c].isna().to_numpy()
+            if empty.any():
+                i = int(np.argmax(empty))
+                ln = _line(i)
+                raise InputError(f"column {shown(c)}: expected a value, got an empty field "
+                                 f"at line {ln}", column=c, row=ln)
+    lines = None
+    if skipped.size:
+        lines = _kept_lines(layout.first_line, skipped, len(df))
+        first = int(lines[0])
+        if lines[-1] - lines[0] == len(df) - 1:
+            lines = None  # skipped lines only before or after the rows: still contiguous
+    return _Table(df=df, first_line=first, lines=lines, skipped=skipped,
+                  n_fields=layout.n_fields, layout=layout,
+                  ends_with_newline=tail["last"] in ("\n", "\r"))
+
+
+def parse_time(raw, unit: str = "s", *, column: str = "time", first_line: int = 0,
+               lines: np.ndarray | None = None, source: str = "") -> np.ndarray:
+    """Convert a time column to seconds.
+
+    Parameters
+    ----------
+    raw : (n,) array_like
+        The column as read: numbers, text (numbers or ISO 8601 date-times) or numpy
+        ``datetime64`` (taken as UTC).
+    unit : {"s", "ms", "us", "µs", "ns", "iso"}
+        Unit of numbers; ``"iso"`` for date-times. A column whose first value is an ISO
+        date-time is read as date-times whatever ``unit`` says.
+    column : str
+        Column name, for messages.
+    first_line : int
+        File line of element 0 (0: report indices); ``lines`` overrides it.
+    lines : (n,) ndarray of int, optional
+        File line of each element.
+    source : str
+        File name, for messages.
+
+    Returns
+    -------
+    (n,) ndarray of float64
+        [s]; date-times as UTC seconds since 1970-01-01 (with an offset or zone: its
+        instant; naive ones taken as UTC).
+
+    Raises
+    ------
+    InputError
+        Unknown unit, or the first value that is not a number (not a date-time), naming the
+        column and the line.
+    """
+    return _parse_time(raw, unit, column=column, first_line=first_line, lines=lines,
+                       source=source)[0]
+
+
+def _parse_time(raw, unit="s", *, column="time", first_line=0, lines=None, source=""):
+    """:func:`parse_time`, and a note when date-times without a zone were taken as UTC."""
+    import pandas as pd
+
+    if unit not in TIME_UNITS and unit not in TIME_FORMATS:
+        raise InputError(f"expected time_unit in {sorted(TIME_UNITS) + list(TIME_FORMATS)}, "
+                         f"got {shown(unit)}")
+    raw = np.asarray(raw)
+    prefix = f"{source}: " if source else ""
+    naive = (f"column {shown(column)} holds date-times without a time zone: taken as UTC (write "
+             f"them with an offset such as +02:00 or Z to say otherwise)")
+
+    def place(i):
+        ln = int(lines[i]) if lines is not None else (first_line + i if first_line else None)
+        return (f"line {ln}" if ln is not None else f"index {i}"), (ln if ln is not None else i)
+
+    if raw.dtype.kind == "M":
+        ns = raw.astype("datetime64[ns]").view(np.int64)
+        bad = np.isnat(raw)
+        if bad.any():
+            i = int(np.argmax(bad))
+            where, row = place(i)
+            raise InputError(f"{prefix}column {shown(column)}: expected a date-time, got an empty "
+                             f"value at {where}", column=column, row=row)
+        return ns / 1e9, naive
+    text = raw.dtype.kind in "OUS"
+    iso = unit == "iso"
+    if text and not iso and raw.size:
+        first_value = str(raw[0])
+        iso = bool(_ISO_RE.match(first_value)) and not _is_value_number(first_value)
+    if iso:
+        series = pd.Series(raw.astype(str) if not text else raw, dtype=object)
+        parsed = pd.to_datetime(series.str.strip().str.strip('"'), format="ISO8601", utc=True,
+                                errors="coerce")
+        bad = parsed.isna().to_numpy()
+        if bad.any():
+            i = int(np.argmax(bad))
+            where, row = place(i)
+            raise InputError(f"{prefix}column {shown(column)}: expected an ISO 8601 date-time "
+                             f"such as 2025-08-28T10:00:00.123Z, got {shown(raw[i])} at {where}",
+                             column=column, row=row, text=str(raw[i]))
+        ns = parsed.to_numpy(dtype="datetime64[ns]").astype(np.int64)
+        zoned = all(_ZONE_RE.search(str(raw[i])[10:]) for i in {0, raw.size - 1})
+        return ns.astype(np.float64) * 1e-9, None if zoned else naive
+    try:
+        t = raw.astype(np.float64)
+    except (ValueError, TypeError):
+        num = pd.to_numeric(pd.Series(raw), errors="coerce").to_numpy()
+        i = int(np.argmax(np.isnan(num)))
+        where, row = place(i)
+        raise InputError(f"{prefix}column {shown(column)}: expected a number, got "
+                         f"{shown(raw[i])} at {where}", column=column, row=row,
+                         text=str(raw[i])) from None
+    factor = TIME_UNITS[unit]
+    return (t * factor if factor != 1.0 else t), None
+
+
+def _is_value_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+@dataclass(frozen=True, eq=False)
+class ImuFileRecord(ImuRecord):
+    """An :class:`~inscomp.records.ImuRecord` read from a file, with what the reader knew.
+
+    :func:`inscomp.validate.checks.validate_record` uses these to word its notes and sanity
+    warnings (the units the user declared, the time column's name, lines dropped) and, with
+    a sensor profile, to check saturation.
+
+    Parameters
+    ----------
+    accel_unit, gyro_unit, time_unit : str
+        The units the file was read with (``gyro_unit`` None without gyro columns).
+    time_col : str
+        The time column's name in the file.
+    gyro_columns : tuple of str
+        The gyro columns' names in the file.
+    read_notes : tuple of str
+        What the reader repaired (e.g. dropped lines), in words.
+    read_warnings : tuple of str
+        What the reader saw but did not change (e.g. a last line without a line end,
+        which may be truncated), in words.
+    lines : (n,) ndarray of int, optional
+        File line of each sample when dropped lines interrupt the rows (else the rows are
+        contiguous from ``row_offset``).
+    profile : SensorProfile, optional
+        The sensor profile given to the reader.
+    """
+
+    accel_unit: str = "m/s2"
+    gyro_unit: str | None = None
+    time_unit: str = "s"
+    time_col: str = "time"
+    gyro_columns: tuple = ()
+    read_notes: tuple = ()
+    read_warnings: tuple = ()
+    lines: np.ndarray | None = field(default=None, repr=False)
+    profile: object = field(default=None, repr=False)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.lines is not None:
+            lines = np.asarray(self.lines, dtype=np.int64)
+            if lines.shape != (self.n,):
+                raise InputError(f"Expected lines of shape ({self.n},), got shape {lines.shape}")
+            object.__setattr__(self, "lines", lines)
+
+    def where(self, i: int) -> str:
+        """Describe sample ``i`` for a message: its file line (or index) and its time."""
+        if self.lines is not None:
+            return f"line {int(self.lines[i])} (t = {self.time[i]:.6g} s)"
+        return super().where(i)
+
+
+def _signed_column(name: str, available: Sequence[str]) -> tuple[str, float]:
+    """``"-az"`` names column ``az`` negated (unless a column is literally called ``-az``)."""
+    if name in available or not name.startswith("-") or name[1:] not in available:
+        return name, 1.0
+    return name[1:], -1.0
+
+
+def _load_profile(profile):
+    from inscomp.errors import ConfigError
+    from inscomp.sensors.profiles import load_profile
+
+    if profile is None:
+        raise ConfigError("expected a sensor profile (profile=, CLI --profile) to convert raw "
+                          "counts: a built-in name such as cxl10lp3 or a TOML file")
+    return load_profile(profile)
+
+
+def _listed(names: Sequence[str], limit: int = 30) -> str:
+    """Column names for a message: ``['time', 'ax']``, each as :func:`shown` gives it."""
+    names = list(names)
+    body = ", ".join(shown(n) for n in names[:limit])
+    return f"[{body}{', ...' if len(names) > limit else ''}]"
+
+
+def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str = "m/s2",
+             time_unit: str = "s", gyro_cols: Sequence[str] | None = None,
+             gyro_unit: str = "rad/s", names: Sequence[str] | None = None,
+             header: str | bool = "auto", delimiter: str | None = None,
+             on_bad_line: str = "error", profile=None,
+             time_offset_s: float = 0.0) -> ImuRecord:
+    """Read an accelerometer (optionally gyro) table into an :class:`ImuRecord`.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV (``.csv``, ``.txt``, ``.tsv``, any delimiter, optionally ``.gz``) or Parquet file.
+    time_col : str
+        Name of the time column (``colN`` for field N of a file without a header).
+    accel_cols : sequence of str or str, optional
+        See :func:`parse_accel_cols`. A name written ``-NAME`` reads column NAME negated
+        (e.g. ``z=-az`` for a z-up sensor), unless a column is literally called ``-NAME``.
+    accel_unit : {"m/s2", "g", "mg", "counts"}
+        Unit of the acceleration columns (converted to m/s^2 with g = 9.80665 m/s^2; raw
+        ``counts`` through ``profile``).
+    time_unit : {"s", "ms", "us", "µs", "ns", "iso"}
+        Unit of the time column (converted to s); ISO date-times and Parquet timestamps are
+        recognised anyway.
+    gyro_cols : sequence of 3 str, optional
+        Angular-rate columns in x, y, z order (``-NAME`` negates).
+    gyro_unit : {"rad/s", "deg/s", "mdeg/s", "counts"}
+        Unit of the angular-rate columns.
+    names : sequence of str, optional
+        Column names of a file without a header (default ``col1 .. colN``).
+    header : {"auto", True, False}
+        Whether the first row is a header.
+    delimiter : str, optional
+        Force the delimiter.
+    on_bad_line : {"error", "skip"}
+        Lines with a wrong number of fields (see :func:`read_table`).
+    profile : str or Path or SensorProfile, optional
+        Sensor profile (:func:`inscomp.sensors.profiles.load_profile`): needed for ``counts``; kept
+        on the record so that validation checks saturation against its full scale.
+    time_offset_s : float
+        Added to the time [s] (e.g. 18.0 to move UTC date-times onto GPS time).
+
+    Returns
+    -------
+    ImuFileRecord
+        An :class:`ImuRecord` with ``time_raw`` holding the time column for outputs (see
+        the module docstring), and the units, notes and profile of the reading.
+
+    Raises
+    ------
+    InputError
+        On a bad file, unknown unit, missing column or non-numeric value, naming the file.
+        Time-base and finiteness checks are :func:`inscomp.validate.checks.validate_record`'s.
+    ConfigError
+        ``counts`` without a usable profile.
+    """
+    if accel_unit not in ACCEL_UNITS and accel_unit != RAW_UNIT:
+        raise InputError(f"expected accel_unit in {sorted(ACCEL_UNITS) + [RAW_UNIT]}, got "
+                         f"{shown(accel_unit)}")
+    if time_unit not in TIME_UNITS and time_unit not in TIME_FORMATS:
+        raise InputError(f"expected time_unit in {sorted(TIME_UNITS) + list(TIME_FORMATS)}, "
+                         f"got {shown(time_unit)}")
+    if gyro_unit not in GYRO_UNITS and gyro_unit != RAW_UNIT:
+        raise InputError(f"expected gyro_unit in {sorted(GYRO_UNITS) + [RAW_UNIT]}, got "
+                         f"{shown(gyro_unit)}")
+    if on_bad_line not in BAD_LINE_POLICIES:
+        raise InputError(f"Expected on_bad_line in {BAD_LINE_POLICIES}, got {shown(on_bad_line)}")
+    try:
+        time_offset_s = float(time_offset_s)
+    except (TypeError, ValueError):
+        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}") \
+            from None
+    if not np.isfinite(time_offset_s):
+        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}")
+    prof = None
+    if profile is not None or accel_unit == RAW_UNIT or \
+            (gyro_cols is not None and gyro_unit == RAW_UNIT):
+        prof = _load_profile(profile)
+    with _reading(path):
+        return _read_imu(Path(path), source=str(path), time_col=time_col,
+                         accel_cols=accel_cols, accel_unit=accel_unit, time_unit=time_unit,
+                         gyro_cols=gyro_cols, gyro_unit=gyro_unit, names=names, header=header,
+                         delimiter=delimiter, on_bad_line=on_bad_line, prof=prof,
+                         time_offset_s=time_offset_s)
+
+
+def _read_imu(path: Path, *, source, time_col, accel_cols, accel_unit, time_unit, gyro_cols,
+              gyro_unit, names, header, delimiter, on_bad_line, prof, time_offset_s):
+    available = _columns_of(path, names=names, header=header, delimiter=delimiter)
+    if time_col not in available:
+        raise InputError(f"expected time column {shown(time_col)} (or --time-col), got "
+                         f"columns {_listed(available)}", column=time_col)
+    mapping = parse_accel_cols(accel_cols, available, time_col=time_col)
+    signs = {}
+    for axis, name in list(mapping.items()):
+        col, sign = _signed_column(name, available)
+        if col not in available:
+            raise InputError(f"expected acceleration column {shown(name)} for axis {axis}, got "
+                             f"columns {_listed(available)}", column=name)
+        mapping[axis], signs[axis] = col, sign
+    wanted = [time_col, *mapping.values()]
+    gyro = None
+    if gyro_cols is not None:
+        gyro, gyro_cols = _gyro_columns(gyro_cols, available, time_col, list(mapping.values()))
+        wanted += [c for c, _ in gyro]
+    seen = []
+    wanted = [c for c in wanted if not (c in seen or seen.append(c))]
+    tab = _read_table(path, columns=wanted, text_columns=[time_col], names=names, header=header,
+                      delimiter=delimiter, on_bad_line=on_bad_line)
+    df = tab.df
+    first, lines = tab.first_line, tab.lines
+    if len(df) < 2:
+        raise InputError(f"expected at least 2 data rows, got {len(df)}", column=time_col)
+    time_raw = df[time_col].to_numpy()
+    if time_col in tab.seconds:
+        time, note = tab.seconds[time_col], tab.notes.get(time_col)
+    else:
+        time, note = _parse_time(time_raw, time_unit, column=time_col, first_line=first,
+                                 lines=lines)
+    if time_offset_s:
+        time = time + float(time_offset_s)
+    axes = tuple(mapping)
+    f_b = np.empty((len(df), len(mapping)))
+    for j, name in enumerate(mapping.values()):
+        f_b[:, j] = df[name].to_numpy(np.float64)
+    if accel_unit == RAW_UNIT:
+        from inscomp.sensors.adc import counts_to_si
+
+        f_b = counts_to_si(f_b, prof.accel, axes=axes)
+    elif ACCEL_UNITS[accel_unit] != 1.0:
+        f_b *= ACCEL_UNITS[accel_unit]
+    for j, axis in enumerate(axes):
+        if signs[axis] < 0:
+            f_b[:, j] = -f_b[:, j]
+    omega = None
+    if gyro is not None:
+        omega = np.stack([df[c].to_numpy(np.float64) for c, _ in gyro], axis=1)
+        if gyro_unit == RAW_UNIT:
+            from inscomp.sensors.adc import counts_to_si
+
+            omega = counts_to_si(omega, prof.require_gyro(), axes=AXES)
+        else:
+            omega *= GYRO_UNITS[gyro_unit]
+        omega *= np.array([s for _, s in gyro])
+    notes = [note] if note else []
+    skipped = tab.skipped
+    if skipped is not None and skipped.size:
+        listed = ", ".join(map(str, skipped[:5])) + (", ..." if skipped.size > 5 else "")
+        notes.append(f"skipped {skipped.size} line(s) of {path.name} without "
+                     f"{tab.n_fields} fields (lines {listed})")
+    warns = []
+    last = (int(lines[-1]) if lines is not None else first + len(df) - 1) if first else None
+    last_skipped = skipped is not None and skipped.size and last is not None and \
+        int(skipped.max()) > last
+    if tab.ends_with_newline is False and not last_skipped:
+        warns.append(f"{path.name} does not end with a line end: its last line"
+                     f"{f' (line {last})' if last else ''} may be truncated")
+    return ImuFileRecord(time=time, f_b=f_b, axes=axes, omega_ib_b=omega,
+                         columns=tuple(("-" if signs[a] < 0 else "") + c
+                                       for a, c in mapping.items()),
+                         row_offset=0 if lines is not None else first, time_raw=time_raw,
+                         source=source, accel_unit=accel_unit,
+                         gyro_unit=gyro_unit if gyro is not None else None,
+                         time_unit=time_unit, time_col=time_col,
+                         gyro_columns=tuple(gyro_cols) if gyro is not None else (),
+                         read_notes=tuple(notes), read_warnings=tuple(warns), lines=lines,
+                         profile=prof)
+
+
+def load_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str = "m/s2",
+             time_unit: str = "s", gyro_cols: Sequence[str] | None = None,
+             gyro_unit: str = "rad/s", names: Sequence[str] | None = None,
+             header: str | bool = "auto", delimiter: str | None = None,
+             on_bad_line: str = "error", profile=None, time_offset_s: float = 0.0,
+             on_gap: str = "error", max_gap_factor: float = 1.5, jitter_rtol: float = 0.25,
+             max_gap_s: float | None = MAX_FILL_S, on_unsorted: str = "error",
+             on_duplicate: str = "error", on_jitter: str = "error",
+             on_saturation: str = "flag", sanity: bool = True, on_repeat: str = "keep"):
+    """Read (:func:`read_imu`) and validate (:func:`inscomp.validate.checks.validate_record`).
+
+    Parameters are those of the two functions, which see; ``max_gap_s`` [s] is the longest
+    gap ``on_gap="interpolate"`` fills (default :data:`inscomp.records.MAX_FILL_S`; CLI
+    ``--max-fill-s``).
+
+    Returns
+    -------
+    Validated
+        With the reader's notes (dropped lines, date-times taken as UTC) first in ``notes``.
+
+    Raises
+    ------
+    InputError
+        Anything either step rejects, naming the file.
+    """
+    from inscomp.validate.checks import validate_record
+
+    rec = read_imu(path, time_col=time_col, accel_cols=accel_cols, accel_unit=accel_unit,
+                   time_unit=time_unit, gyro_cols=gyro_cols, gyro_unit=gyro_unit, names=names,
+                   header=header, delimiter=delimiter, on_bad_line=on_bad_line, profile=profile,
+                   time_offset_s=time_offset_s)
+    with about_file(path, _WHAT):
+        return validate_record(rec, on_gap=on_gap, max_gap_factor=max_gap_factor,
+                               jitter_rtol=jitter_rtol, max_gap_s=max_gap_s,
+                               on_unsorted=on_unsorted, on_duplicate=on_duplicate,
+                               on_jitter=on_jitter, on_saturation=on_saturation, sanity=sanity,
+                               on_repeat=on_repeat)
+
+
+def imu_columns(record: ImuRecord, *, raw_time: bool = True) -> dict:
+    """The columns of a record in inscomp's canonical layout, for :func:`write_table`.
+
+    Parameters
+    ----------
+    record : ImuRecord
+        The samples.
+    raw_time : bool
+        Write the file's own time column (``time_raw``) when the record has it, else the
+        time in seconds.
+
+    Returns
+    -------
+    dict
+        ``time`` [s or the source's representation], ``ax ay az`` [m/s^2] for the record's
+        axes, and ``gx gy gz`` [rad/s] when it has angular rates.
+    """
+    cols = {"time": record.time_raw if (raw_time and record.time_raw is not None)
+            else record.time}
+    for j, a in enumerate(record.axes):
+        cols[f"a{a}"] = record.f_b[:, j]
+    if record.omega_ib_b is not None:
+        for j, a in enumerate(AXES):
+            cols[f"g{a}"] = record.omega_ib_b[:, j]
+    return cols
+
+
+def _columns_of(path: Path, *, names=None, header="auto", delimiter=None) -> list[str]:
+    if not path.exists():
+        raise FileNotFoundError(str(path))
+    if path.is_dir():
+        raise IsADirectoryError(str(path))
+    if _is_parquet(path):
+        import pyarrow.parquet as pq
+
+        found = list(pq.read_schema(path).names)
+        _check_distinct(found, "Parquet schema")
+        return found
+    return list(_sniff_layout(path, names=names, header=header, delimiter=delimiter).names)
+
+
+def _base(name: str, available: Sequence[str]) -> str:
+    return _signed_column(name, available)[0]
+
+
+def _known(item: str, available: Sequence[str]) -> bool:
+    """An item that names a column: ``NAME``, ``-NAME`` or ``AXIS=NAME`` / ``AXIS=-NAME``."""
+    if _base(item, available) in available:
+        return True
+    if "=" in item:
+        return _base(item.split("=", 1)[1].strip(), available) in available
+    return False
+
+
+def _spec_items(spec, available: Sequence[str]) -> list[str]:
+    """The items of a column option: comma separated, quotes understood (``"ACC, x"``), and
+    a name holding commas recognised when the file has such a column."""
+    parts = [spec] if isinstance(spec, str) else [str(s) for s in spec]
+    items: list[str] = []
+    for part in parts:
+        if part.strip() and _known(part.strip(), available):
+            items.append(part.strip())
+            continue
+        if '"' in part:
+            try:
+                items.extend(f.strip() for f in next(csv.reader([part], skipinitialspace=True)))
+                continue
+            except (csv.Error, StopIteration):
+                pass
+        pieces = part.split(",")
+        i = 0
+        while i < len(pieces):
+            j, item = i + 1, pieces[i].strip()
+            for k in range(len(pieces), i + 1, -1):  # the longest run naming a column
+                cand = ",".join(pieces[i:k]).strip()
+                if _known(cand, available):
+                    j, item = k, cand
+                    break
+            items.append(item)
+            i = j
+    return items
+
+
+def _spec_text(spec) -> str:
+    return spec if isinstance(spec, str) else ",".join(str(s) for s in spec)
+
+
+def parse_accel_cols(spec: Sequence[str] | str | None, available: Sequence[str], *,
+                     time_col: str | None = None) -> dict[str, str]:
+    """Map body axes to column names.
+
+    Parameters
+    ----------
+    spec : sequence of str or str, optional
+        1 to 3 column names mapped to x, y, z in order, or items ``AXIS=NAME`` (``z=acc_up``).
+        A single string may hold them comma separated (a name that holds a comma is
+        recognised, or can be quoted: ``'"ACC, heave",ay'``). ``None``: whichever of
+        ``ax, ay, az`` are present. :func:`read_imu` reads a name written ``-NAME`` as
+        column NAME negated.
+    available : sequence of str
+        The file's columns.
+    time_col : str, optional
+        The time column, which cannot be an acceleration column.
+
+    Returns
+    -------
+    dict
+        ``{axis: column}`` in x, y, z order.
+
+    Raises
+    ------
+    InputError
+        Quoting the option's text: more than 3 or no names, an empty name, an axis given
+        twice, one column for two axes, the time column as an acceleration.
+    """
+    available = list(available)
+    if spec is None:
+        found = {a: f"a{a}" for a in AXES if f"a{a}" in available and f"a{a}" != time_col}
+        if not found:
+            raise InputError(f"expected acceleration columns ax, ay and/or az (or --accel-cols), "
+                             f"got columns {_listed(available)}", column="ax")
+        return found
+    what = f"--accel-cols {shown(_spec_text(spec))}"
+    items = _spec_items(spec, available)
+    if not 1 <= len(items) <= 3:
+        raise InputError(f"{what}: expected 1 to 3 acceleration columns (for x, y, z), comma "
+                         f"separated, got {len(items)}")
+    keyed = ["=" in s and s not in available for s in items]
+    if any(keyed) and not all(keyed):
+        raise InputError(f"{what}: expected all items as AXIS=NAME (x=ax,z=-az) or none")
+    mapping: dict[str, str] = {}
+    for pos, (item, key) in enumerate(zip(items, keyed)):
+        if key:
+            axis, name = (s.strip() for s in item.split("=", 1))
+            if axis not in AXES:
+                raise InputError(f"{what}: expected an axis x, y or z before '=', got "
+                                 f"{shown(item)}")
+        else:
+            axis, name = AXES[pos], item
+        if not name:
+            raise InputError(f"{what}: item {pos + 1} is empty; expected a column name for "
+                             f"axis {axis}")
+        if axis in mapping:
+            raise InputError(f"{what}: axis {axis} mapped twice; expected each of x, y, z at "
+                             f"most once")
+        mapping[axis] = name
+    owner: dict[str, str] = {}
+    for axis, name in mapping.items():
+        base = _base(name, available)
+        if time_col is not None and base == time_col:
+            raise InputError(f"{what}: column {shown(base)} is the time column; expected an "
+                             f"acceleration column for axis {axis}", column=base)
+        if base in owner:
+            raise InputError(f"{what}: column {shown(base)} is given for axes {owner[base]} and "
+                             f"{axis}; expected a different column for each axis", column=base)
+        owner[base] = axis
+    return {a: mapping[a] for a in AXES if a in mapping}
+
+
+def _gyro_columns(spec, available, time_col, accel):
+    """The three gyro columns (name, sign), checked like the acceleration columns."""
+    what = f"--gyro-cols {shown(_spec_text(spec))}"
+    items = _spec_items(spec, available)
+    if len(items) != 3:
+        raise InputError(f"{what}: expected 3 gyro columns (for x, y, z), comma separated, got "
+                         f"{len(items)}")
+    out, owner = [], {}
+    for axis, name in zip(AXES, items):
+        if not name:
+            raise InputError(f"{what}: the name for axis {axis} is empty; expected a column name")
+        col, sign = _signed_column(name, available)
+        if col not in available:
+            raise InputError(f"{what}: expected gyro column {shown(name)} for axis {axis}, got "
+                             f"columns {_listed(available)}", column=name)
+        if col == time_col:
+            raise InputError(f"{what}: column {shown(col)} is the time column; expected a gyro "
+                             f"column for axis {axis}", column=col)
+        if col in accel:
+            raise InputError(f"{what}: column {shown(col)} is an acceleration column; expected "
+                             f"a gyro column for axis {axis}", column=col)
+        if col in owner:
+            raise InputError(f"{what}: column {shown(col)} is given for axes {owner[col]} and "
+                             f"{axis}; expected a different column for each axis", column=col)
+        owner[col] = axis
+        out.append((col, sign))
+    return out, items
+
+
+def _arrow_column(values):
+    """A column for :func:`write_table` as an Arrow array, keeping its type: a pandas
+    column or an Arrow array as it is (time zone included), text as text (None as null)."""
+    import pyarrow as pa
+
+    if isinstance(values, (pa.Array, pa.ChunkedArray)):
+        return values
+    if (type(values).__module__ or "").startswith("pandas"):
+        return pa.array(values, from_pandas=True)
+    values = np.asarray(values)
+    if values.dtype == object:
+        try:
+            return pa.array(values, from_pandas=True)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, ValueError):
+            return pa.array([None if v is None else str(v) for v in values])
+    return pa.array(values)
+
+
+def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:
+    """Write columns to CSV (``.csv``/``.csv.gz``) or Parquet, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file; the format follows the suffix.
+    columns : mapping of str to (n,) array
+        Column name to values, in order. Floats are written with full (round-trip)
+        precision; text columns (such as a ``time_raw``) are written verbatim; timestamps
+        (numpy ``datetime64``, pandas or Arrow columns, with their time zone) as Parquet
+        timestamps of the same type, in CSV as ISO 8601 text.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    import pyarrow as pa
+
+    path = Path(path)
+    arrays, names = [], []
+    for name, values in columns.items():
+        arrays.append(_arrow_column(values))
+        names.append(str(name))
+    table = pa.Table.from_arrays(arrays, names=names)
+    with atomic_path(path) as tmp:
+        if _is_parquet(path):
+            import pyarrow.parquet as pq
+
+            pq.write_table(table, tmp)
+        else:
+            import pyarrow.csv as pacsv
+
+            bad = [n for n in names if any(ch in n for ch in ',"\n')]
+            if bad:
+                raise InputError(f"expected column names without ',', '\"' or newlines, got "
+                                 f"{_listed(bad)}")
+            opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
+            header = (",".join(names) + "\n").encode()
+            if path.name.lower().endswith(".gz"):
+                with pa.CompressedOutputStream(str(tmp), "gzip") as out:
+                    out.write(header)
+                    pacsv.write_csv(table, out, write_options=opts)
+            else:
+                with pa.OSFile(str(tmp), "wb") as out:
+                    out.write(header)
+                    pacsv.write_csv(table, out, write_options=opts)
+    return path

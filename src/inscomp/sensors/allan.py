@@ -1,0 +1,167 @@
+"""Allan deviation of a stationary record, and the noise terms a sensor profile needs.
+
+For each accelerometer and gyro channel the overlapping Allan deviation (allantools,
+``data_type="freq"``: the samples are rates) is computed at octave-spaced averaging times,
+and the three classic terms are read off the log-log curve (IEEE Std 952 / 1293):
+
+white noise density ``N`` [unit/sqrt(Hz)]
+    on the slope -1/2 part, ``sigma(tau) = N / sqrt(tau)``: the median of
+    ``sigma(tau) sqrt(tau)`` over the averaging times whose local slope is within 0.15 of
+    -1/2 (so that quantisation noise, slope -1 at the shortest times, does not count). For
+    an accelerometer ``N`` is the velocity random walk, for a gyro the angle random walk.
+bias instability ``B`` [unit]
+    the flat floor: ``min sigma / 0.664`` (``sqrt(2 ln 2 / pi)``), at ``tau_min``; the
+    flicker noise of two-sided PSD ``B^2 / (2 pi f)`` in IEEE 952's definition.
+rate random walk ``K`` [unit*sqrt(Hz)]
+    on the slope +1/2 part after the floor, ``sigma(tau) = K sqrt(tau / 3)``; NaN when the
+    record is too short to show it.
+
+Units are SI (m/s^2 or rad/s); :func:`profile_values` writes them with the keys of
+:mod:`inscomp.sensors.profiles`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from inscomp.errors import InputError
+
+__all__ = ["AllanResult", "allan", "profile_values"]
+
+_SLOPE_TOL = 0.15
+_B_FACTOR = float(np.sqrt(2.0 * np.log(2.0) / np.pi))   # 0.664
+
+
+@dataclass(frozen=True)
+class AllanResult:
+    """Allan deviation of one channel and its noise terms.
+
+    Attributes
+    ----------
+    name : str
+        Channel (e.g. ``"ax"``, ``"gz"``).
+    kind : {"accel", "gyro"}
+    taus_s : (m,) ndarray
+        Averaging times [s].
+    adev : (m,) ndarray
+        Overlapping Allan deviation [m/s^2 or rad/s].
+    noise_density : float
+        White noise density ``N`` [unit/sqrt(Hz)] (NaN if no slope -1/2 part is seen).
+    bias_instability : float
+        ``B`` [unit].
+    tau_min_s : float
+        Averaging time of the floor [s].
+    rate_random_walk : float
+        ``K`` [unit*sqrt(Hz)] (NaN if no slope +1/2 part is seen).
+    """
+
+    name: str
+    kind: str
+    taus_s: np.ndarray
+    adev: np.ndarray
+    noise_density: float
+    bias_instability: float
+    tau_min_s: float
+    rate_random_walk: float
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "noise_density": self.noise_density,
+                "bias_instability": self.bias_instability, "tau_min_s": self.tau_min_s,
+                "rate_random_walk": self.rate_random_walk,
+                "taus_s": self.taus_s.tolist(), "adev": self.adev.tolist()}
+
+
+def _terms(taus: np.ndarray, adev: np.ndarray):
+    lt, la = np.log(taus), np.log(adev)
+    slope = np.gradient(la, lt)
+    i_min = int(np.argmin(adev))
+    white = (np.abs(slope + 0.5) <= _SLOPE_TOL) & (np.arange(taus.size) < max(i_min, 1))
+    N = float(np.median(adev[white] * np.sqrt(taus[white]))) if white.any() else float("nan")
+    B = float(adev[i_min] / _B_FACTOR)
+    walk = (np.abs(slope - 0.5) <= _SLOPE_TOL) & (np.arange(taus.size) > i_min)
+    K = float(np.median(adev[walk] * np.sqrt(3.0 / taus[walk]))) if walk.any() else float("nan")
+    return N, B, float(taus[i_min]), K
+
+
+def allan(values: np.ndarray, fs: float, *, names=None, kinds=None) -> list[AllanResult]:
+    """Allan deviation and noise terms of each column of a stationary record.
+
+    Parameters
+    ----------
+    values : (n,) or (n, c) ndarray
+        Rates of a sensor at rest [m/s^2 or rad/s], uniformly sampled.
+    fs : float
+        Sample rate [Hz].
+    names : sequence of str, optional
+        Channel names (default ``ch0 ..``).
+    kinds : sequence of {"accel", "gyro"}, optional
+        What each channel is (default ``accel``).
+
+    Returns
+    -------
+    list of AllanResult
+
+    Raises
+    ------
+    InputError
+        If the record is shorter than 100 samples or holds non-finite values.
+    """
+    import allantools
+
+    x = np.asarray(values, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    n, c = x.shape
+    if n < 100:
+        raise InputError(f"Expected at least 100 samples for an Allan deviation, got {n}")
+    if not np.all(np.isfinite(x)):
+        raise InputError("Expected finite samples for an Allan deviation")
+    names = list(names) if names is not None else [f"ch{j}" for j in range(c)]
+    flat = [names[j] for j in range(c) if np.ptp(x[:, j]) == 0]
+    if flat:
+        raise InputError(f"channel(s) {', '.join(flat)}: expected a sensor's noise, got the same "
+                         f"value in all {n} samples (a disconnected, saturated or simulated "
+                         f"noise-free channel has no Allan deviation)", column=flat[0])
+    kinds = list(kinds) if kinds is not None else ["accel"] * c
+    # octave-spaced averaging times from one sample up to a sixteenth of the record (longer
+    # ones average too few periods: their scatter would pull the floor down)
+    m = 2.0 ** np.arange(0, int(np.log2(n / 16)) + 1)
+    taus = m / fs
+    out = []
+    for j in range(c):
+        t, ad, _, _ = allantools.oadev(x[:, j] - x[:, j].mean(), rate=fs, data_type="freq", taus=taus)
+        ok = ad > 0
+        t, ad = np.asarray(t)[ok], np.asarray(ad)[ok]
+        if t.size < 3:
+            raise InputError(f"channel {names[j]}: expected an Allan deviation at 3 or more "
+                             f"averaging times, got {t.size} (the record of {n} samples is too "
+                             f"short or too coarsely quantised)", column=names[j])
+        N, B, tmin, K = _terms(t, ad)
+        out.append(AllanResult(names[j], kinds[j], t, ad, N, B, tmin, K))
+    return out
+
+
+def profile_values(results: list[AllanResult]) -> dict:
+    """The measured terms as profile keys, per kind: ``{"accel": {...}, "gyro": {...}}``.
+
+    Per-axis values are written as 3 numbers when there are three channels of a kind, else
+    the largest (the worst axis). Terms the record could not show are left out.
+    """
+    keys = {"accel": ("noise_density_m_s2_rt_hz", "bias_instability_m_s2",
+                      "bias_random_walk_m_s3_rt_hz"),
+            "gyro": ("noise_density_rad_s_rt_hz", "bias_instability_rad_s",
+                     "bias_random_walk_rad_s2_rt_hz")}
+    out: dict = {}
+    for kind, (kn, kb, kk) in keys.items():
+        rs = [r for r in results if r.kind == kind]
+        if not rs:
+            continue
+        table = {}
+        for key, attr in ((kn, "noise_density"), (kb, "bias_instability"), (kk, "rate_random_walk")):
+            vals = [getattr(r, attr) for r in rs]
+            if not all(np.isfinite(vals)):
+                continue
+            table[key] = [float(v) for v in vals] if len(vals) == 3 else float(max(vals))
+        out[kind] = table
+    return out

@@ -1,0 +1,404 @@
+"""Constant drift calibration from a stationary record (thesis eq. 10-14, Table 1).
+
+The thesis compensates velocity and position once per sample (eq. 12 and 14)::
+
+    v[k+1] = v[k] + I_a[k] + d_v          (I_a: integral of a over the step)
+    x[k+1] = x[k] + I_v[k] + d_p          (I_v: integral of the compensated v)
+
+so ``d_v`` [m/s per step] and ``d_p`` [m per step] are per-step gains. Our reading of the
+bars in eq. 11-14: ``v-bar[k+1]`` is the velocity after the integration step and before the
+compensation of that step, integrated from the *compensated* ``v[k]`` (the compensation is
+fed back, "on-line"); otherwise a constant ``d_p`` could not cancel the quadratic growth of
+an uncompensated velocity integral.
+
+Calibration, from a record in which the sensor does not move:
+
+1. the noise variance ``r`` per axis (line removed) and the denoising filter (section 2);
+2. the filtered acceleration is integrated without compensation; ``d_v`` is minus the
+   least-squares slope of that velocity per step (the thesis's Table 1 velocity bias,
+   about -0.0013 m/s per 0.01 s step, i.e. a bias of 0.13 m/s^2);
+3. with ``d_v`` applied, the velocity is integrated to position; ``d_p`` is minus the
+   least-squares slope of that position per step (Table 1's distance bias).
+
+Equivalently ``bias = -d_v / dt`` [m/s^2] and ``velocity_offset = -d_p / dt`` [m/s]; these
+are what the JSON file stores beside the per-step gains, so a calibration made at one rate
+applies at another (gains are rescaled to the new step).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from inscomp.errors import ConfigError, InputError
+from inscomp.thesis.integrate import rule_code
+from inscomp.thesis.kalman import KalmanModel, kalman_filter, noise_variance, q_for_cutoff
+from inscomp.records import ImuRecord
+from inscomp._kernels import accel as _k
+
+__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "rest_warnings",
+           "DEFAULT_CUTOFF_RATIO", "MAX_BIAS_M_S2"]
+
+#: Largest accelerometer bias [m/s^2] a calibration may hold (16 g: the widest full scale of
+#: common MEMS accelerometers; gravity on an axis is part of the bias in the thesis pipeline).
+MAX_BIAS_M_S2 = 16 * 9.80665
+#: Largest residual velocity [m/s] at rest that ``d_p`` may remove.
+MAX_VELOCITY_OFFSET_M_S = 10.0
+
+# rest test (see rest_warnings): window length [s], and how many times the spread of the
+# window means may exceed what white noise gives, and by how much at least [unit]
+_REST_WINDOW_S = 0.2
+_REST_RATIO = 5.0
+_REST_FLOOR = {"accel": 1e-3, "gyro": 1e-4}
+
+#: Default bandwidth of the denoising filter as a fraction of the sample rate (5 Hz at 100 Hz).
+DEFAULT_CUTOFF_RATIO = 0.05
+#: Smallest noise variance used by the filter [m^2/s^4].
+NOISE_FLOOR = 1e-12
+_VERSION = 1
+
+
+def default_kalman(r: np.ndarray, dt: float, model: str = "random-walk",
+                   cutoff_hz: float | None = None) -> KalmanModel:
+    """Denoising filter with noise ``r`` and its -3 dB point at ``cutoff_hz``.
+
+    Parameters
+    ----------
+    r : (k,) ndarray
+        Measurement variance per axis [m^2/s^4].
+    dt : float
+        Sample interval [s].
+    model : {"random-walk", "constant-jerk"}
+    cutoff_hz : float, optional
+        Bandwidth [Hz]; default ``DEFAULT_CUTOFF_RATIO / dt``.
+    """
+    fc = DEFAULT_CUTOFF_RATIO / dt if cutoff_hz is None else cutoff_hz
+    # noise-free (simulated) data: a floor of (1 um/s^2)^2 keeps the Riccati equation regular
+    r = np.maximum(np.asarray(r, dtype=np.float64), NOISE_FLOOR)
+    q = [q_for_cutoff(fc, dt, float(ri), model) for ri in r]
+    return KalmanModel(model=model, q=tuple(q), r=tuple(float(x) for x in r))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Calibration:
+    """Constant drift gains and noise of a sensor, from a stationary record.
+
+    Parameters
+    ----------
+    axes : tuple of str
+        Axis names the gains belong to (``"x"``, ``"y"``, ``"z"``).
+    dt : float
+        Sample interval [s] the per-step gains refer to.
+    d_v : tuple of float
+        Velocity drift gain per axis [m/s per step] (eq. 12).
+    d_p : tuple of float
+        Position drift gain per axis [m per step] (eq. 14).
+    noise_var : tuple of float
+        White-noise variance per axis [m^2/s^4] (the filter's ``r``).
+    kalman_model : str
+        Denoising model used during calibration.
+    kalman_q : tuple of float
+        Its process noise per axis (see :class:`~inscomp.thesis.kalman.KalmanModel`).
+    rule : str
+        Integration rule used during calibration.
+    duration_s : float
+        Length of the stationary segment [s].
+    segment_s : tuple of float
+        Start and end [s, from the first sample of the file] of the segment used.
+    source : str
+        The file it came from.
+    """
+
+    axes: tuple
+    dt: float
+    d_v: tuple
+    d_p: tuple
+    noise_var: tuple
+    kalman_model: str = "random-walk"
+    kalman_q: tuple = ()
+    rule: str = "trapezoidal"
+    duration_s: float = float("nan")
+    segment_s: tuple = ()
+    source: str = ""
+    notes: tuple = field(default=())
+
+    def __post_init__(self):
+        k = len(self.axes)
+        if k < 1 or any(a not in ("x", "y", "z") for a in self.axes):
+            raise ConfigError(f"Expected axes from x, y, z, got {self.axes}")
+        for name in ("d_v", "d_p", "noise_var"):
+            vals = getattr(self, name)
+            if len(vals) != k or not all(math.isfinite(float(v)) for v in vals):
+                raise ConfigError(f"Expected {k} finite values in {name}, got {vals}")
+            object.__setattr__(self, name, tuple(float(v) for v in vals))
+        if not (math.isfinite(self.dt) and 1e-6 <= self.dt <= 10.0):
+            raise ConfigError(f"Expected dt between 1e-6 and 10 s, got {self.dt:g}")
+        bias = [-v / self.dt for v in self.d_v]
+        if any(abs(b) > MAX_BIAS_M_S2 for b in bias):
+            raise ConfigError(f"Expected d_v giving an accelerometer bias within +/- "
+                              f"{MAX_BIAS_M_S2:.1f} m/s^2 (16 g), got d_v = {list(self.d_v)} "
+                              f"({', '.join(f'{b:.4g}' for b in bias)} m/s^2 at dt = {self.dt:g} s)")
+        vel = [-p / self.dt for p in self.d_p]
+        if any(abs(v) > MAX_VELOCITY_OFFSET_M_S for v in vel):
+            raise ConfigError(f"Expected d_p giving a velocity offset within +/- "
+                              f"{MAX_VELOCITY_OFFSET_M_S:g} m/s at rest, got d_p = "
+                              f"{list(self.d_p)} ({', '.join(f'{v:.4g}' for v in vel)} m/s)")
+        if any(not 0 <= v <= MAX_BIAS_M_S2 ** 2 for v in self.noise_var):
+            raise ConfigError(f"Expected noise_var between 0 and {MAX_BIAS_M_S2 ** 2:.4g} "
+                              f"(m/s^2)^2, got {list(self.noise_var)}")
+        from inscomp.thesis.kalman import model_code
+
+        model_code(self.kalman_model)
+        rule_code(self.rule)
+        object.__setattr__(self, "axes", tuple(self.axes))
+        object.__setattr__(self, "kalman_q", tuple(float(v) for v in self.kalman_q))
+        object.__setattr__(self, "segment_s", tuple(float(v) for v in self.segment_s))
+        object.__setattr__(self, "notes", tuple(self.notes))
+
+    @property
+    def bias(self) -> np.ndarray:
+        """Accelerometer bias per axis [m/s^2] (``-d_v / dt``)."""
+        return -np.asarray(self.d_v) / self.dt
+
+    @property
+    def velocity_offset(self) -> np.ndarray:
+        """Residual velocity per axis [m/s] that ``d_p`` removes (``-d_p / dt``)."""
+        return -np.asarray(self.d_p) / self.dt
+
+    def kalman(self) -> KalmanModel:
+        """The denoising filter the calibration used (noise from the stationary record)."""
+        return KalmanModel(model=self.kalman_model, q=self.kalman_q, r=self.noise_var)
+
+    def for_axes(self, axes) -> "Calibration":
+        """The calibration restricted (and ordered) to ``axes``; raises if one is missing."""
+        missing = [a for a in axes if a not in self.axes]
+        if missing:
+            raise ConfigError(f"Expected a calibration for axes {list(axes)}, it holds "
+                              f"{list(self.axes)} (missing {missing})")
+        idx = [self.axes.index(a) for a in axes]
+        pick = lambda t: tuple(t[i] for i in idx) if t else t  # noqa: E731
+        return Calibration(axes=tuple(axes), dt=self.dt, d_v=pick(self.d_v), d_p=pick(self.d_p),
+                           noise_var=pick(self.noise_var), kalman_model=self.kalman_model,
+                           kalman_q=pick(self.kalman_q), rule=self.rule,
+                           duration_s=self.duration_s, segment_s=self.segment_s,
+                           source=self.source, notes=self.notes)
+
+    def gains(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per-step gains ``d_v``, ``d_p`` for data sampled every ``dt`` [s].
+
+        The calibrated bias and velocity offset are physical; the gains scale with the step.
+        """
+        s = dt / self.dt
+        return np.asarray(self.d_v) * s, np.asarray(self.d_p) * s
+
+    # -- JSON --------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d = {"format": "inscomp-calibration", "version": _VERSION, **d}
+        d["bias_m_s2"] = self.bias.tolist()
+        d["velocity_offset_m_s"] = self.velocity_offset.tolist()
+        return d
+
+    def save(self, path) -> Path:
+        """Write the calibration as JSON (atomically)."""
+        from inscomp.io.table import atomic_path
+
+        path = Path(path)
+        with atomic_path(path) as tmp:
+            tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        return path
+
+    @classmethod
+    def load(cls, path) -> "Calibration":
+        """Read a calibration JSON file.
+
+        Raises
+        ------
+        ConfigError
+            If the file is missing, not JSON, or not a valid calibration.
+        """
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: no such calibration file") from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ConfigError(f"{path}: not a calibration JSON file: {exc}") from None
+        if not isinstance(d, dict) or d.get("format") != "inscomp-calibration":
+            raise ConfigError(f"{path}: expected an inscomp calibration (\"format\": "
+                              f"\"inscomp-calibration\"), got {type(d).__name__}")
+        if d.get("version") != _VERSION:
+            raise ConfigError(f"{path}: expected calibration version {_VERSION}, got {d.get('version')}")
+        fields = {f for f in cls.__dataclass_fields__}
+        kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k in fields}
+        required = {"axes", "dt", "d_v", "d_p", "noise_var"}
+        missing = sorted(required - set(kw))
+        if missing:
+            raise ConfigError(f"{path}: expected keys {missing} in the calibration")
+        try:
+            return cls(**kw)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+
+
+def parse_segment(text: str | None) -> tuple[float, float] | None:
+    """Parse ``START:END`` [s]; either side may be empty (record start / end)."""
+    if text is None:
+        return None
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise ConfigError(f"Expected a segment START:END in seconds, got {text!r}")
+    try:
+        start = float(parts[0]) if parts[0].strip() else 0.0
+        end = float(parts[1]) if parts[1].strip() else math.inf
+    except ValueError:
+        raise ConfigError(f"Expected a segment START:END in seconds, got {text!r}") from None
+    if not end > start >= 0:
+        raise ConfigError(f"Expected 0 <= START < END in segment, got {text!r}")
+    return start, end
+
+
+def _slope_per_step(y: np.ndarray) -> np.ndarray:
+    """Least-squares slope of each column of ``y`` against the sample index."""
+    n = y.shape[0]
+    i = np.arange(n, dtype=np.float64) - 0.5 * (n - 1)
+    return (i @ y) / (i @ i)
+
+
+def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
+              kalman: KalmanModel | None = None, model: str = "random-walk",
+              cutoff_hz: float | None = None, rule: str = "trapezoidal",
+              min_duration_s: float = 5.0) -> Calibration:
+    """Constant drift gains ``d_v``, ``d_p`` and noise from a stationary record.
+
+    Parameters
+    ----------
+    record : ImuRecord
+        Validated samples; only ``segment`` of them is used.
+    segment : (float, float), optional
+        Start and end [s] from the first sample (end may be ``inf``); default all.
+    kalman : KalmanModel, optional
+        Denoising filter; default: ``r`` from the segment, ``q`` for ``cutoff_hz``.
+    model : {"random-walk", "constant-jerk"}
+        Denoising model when ``kalman`` is not given.
+    cutoff_hz : float, optional
+        Denoising bandwidth [Hz] when ``kalman`` is not given (default 5 % of the rate).
+    rule : {"rectangular", "trapezoidal", "simpson"}
+        Integration rule.
+    min_duration_s : float
+        Shortest segment accepted [s].
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    InputError
+        If the segment is outside the record or shorter than ``min_duration_s``.
+    """
+    code = rule_code(rule)
+    t0 = record.time[0]
+    rel = record.time - t0
+    if segment is None:
+        start, end = 0.0, math.inf
+    else:
+        start, end = segment
+    span = float(rel[-1])
+    step = float(np.median(np.diff(rel[: 101]))) if rel.size > 1 else 0.0
+    if start > span or (math.isfinite(end) and end > span + step):
+        raise InputError(f"Expected --segment {start:g}:{end:g} s within the record, which spans "
+                         f"0 to {span:.6g} s from its first sample (leave END empty for the "
+                         f"end of the record)", column="time")
+    sel = (rel >= start) & (rel <= end)
+    n = int(sel.sum())
+    if n < 2:
+        raise InputError(f"Expected samples in the segment {start:g}:{end:g} s, got {n} "
+                         f"(the record spans 0 to {rel[-1]:g} s)", column="time")
+    idx = np.flatnonzero(sel)
+    rec = record.select(slice(int(idx[0]), int(idx[-1]) + 1))
+    dt = float(np.median(np.diff(rec.time)))
+    duration = rec.time[-1] - rec.time[0]
+    if duration < min_duration_s:
+        raise InputError(f"Expected a stationary segment of at least {min_duration_s:g} s, got "
+                         f"{duration:g} s", column="time")
+    f = rec.f_b
+    k = f.shape[1]
+    r = noise_variance(f)
+    params = kalman if kalman is not None else default_kalman(r, dt, model, cutoff_hz)
+    a, _ = kalman_filter(f, dt, params)
+    # step 2: uncompensated velocity, LS slope per step
+    zeros = np.zeros(k)
+    v = np.empty_like(a)
+    x = np.empty_like(a)
+    _k.drift(a, dt, code, zeros, zeros, np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), v, x)
+    d_v = -_slope_per_step(v)
+    # step 3: with d_v fed back, LS slope of the position per step
+    _k.drift(a, dt, code, d_v, zeros, np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), v, x)
+    d_p = -_slope_per_step(x)
+    q_arr, r_arr = params.arrays(k)
+    columns = rec.columns or tuple(f"a{a}" for a in rec.axes)
+    return Calibration(axes=rec.axes, dt=dt, d_v=tuple(d_v), d_p=tuple(d_p),
+                       noise_var=tuple(r_arr), kalman_model=params.model, kalman_q=tuple(q_arr),
+                       rule=rule, duration_s=float(duration),
+                       segment_s=(float(rec.time[0] - t0), float(rec.time[-1] - t0)),
+                       source=rec.source, notes=tuple(rest_warnings(f, dt, columns)))
+
+
+def rest_warnings(values: np.ndarray, dt: float, columns, kind: str = "accel") -> list[str]:
+    """Warnings for the channels of a record that was meant to be at rest but moves.
+
+    A sensor at rest shows noise around a steady (or slowly drifting) level. The test is
+    made per channel and needs no gravity (the thesis's records have none): the record is
+    cut into windows of 0.2 s (shorter than wave, vehicle and body motions), a straight line
+    through the window means is removed (a slowly drifting bias is not motion), and the
+    spread of what is left is compared with the spread white noise of the measured
+    within-window scatter would give (``std / sqrt(w)``). At rest the ratio is near 1 (1-2
+    on the 2.8 h ADIS16405 record, 0.7 on the flume's still water); moving records give
+    tens (the thesis's oscillation 48, the flume's waves 47). A channel is reported when
+    the ratio exceeds 5 and the spread exceeds 1e-3 m/s^2 (accelerometers) or 1e-4 rad/s
+    (gyros).
+
+    Parameters
+    ----------
+    values : (n, c) ndarray
+        Samples [m/s^2 or rad/s].
+    dt : float
+        Sample interval [s].
+    columns : sequence of c str
+        Channel names as the user's file spells them, for the message.
+    kind : {"accel", "gyro"}
+
+    Returns
+    -------
+    list of str
+        One warning naming the moving channels, or none.
+    """
+    x = np.asarray(values, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    n, c = x.shape
+    w = max(4, int(round(_REST_WINDOW_S / dt)))
+    m = n // w
+    if m < 8:
+        return []
+    blocks = x[: m * w].reshape(m, w, c)
+    means = blocks.mean(axis=1)
+    i = np.arange(m) - 0.5 * (m - 1)
+    centred = means - means.mean(axis=0)
+    resid = centred - np.outer(i, (i @ centred) / (i @ i))
+    spread = resid.std(axis=0)
+    noise = np.median(blocks.std(axis=1), axis=0) / np.sqrt(w)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(noise > 0, spread / noise, np.inf)
+    moving = (ratio > _REST_RATIO) & (spread > _REST_FLOOR[kind])
+    if not moving.any():
+        return []
+    unit = "m/s^2" if kind == "accel" else "rad/s"
+    what = ", ".join(f"{columns[j]} ({spread[j]:.2g} {unit}, {ratio[j]:.0f}x noise)"
+                     for j in np.flatnonzero(moving))
+    return [f"the record does not look at rest: its 0.2 s means wander more than noise in "
+            f"{what}; a stationary record is needed here (choose a still part with --segment)"]

@@ -1,0 +1,227 @@
+"""Dominant frequency of an accelerometer record by FFT (thesis section 4.3, Fig. 15).
+
+Method (documented choices):
+
+1. each axis has its least-squares straight line removed (bias and slow drift are not the
+   periodic motion), then a Hann window applied;
+2. the single-sided amplitude spectrum is normalised so that a sinusoid of amplitude ``A``
+   shows a peak of height ``A`` (the thesis's "magnitude 3.03" has no stated normalisation
+   and cannot be compared);
+3. the peak is searched in the band ``[f_min, f_max]`` of the power summed over the axes,
+   so all axes share one dominant frequency (and one period ``L``), as in the thesis where
+   the period found on x serves every axis;
+4. the peak bin is refined by Grandke's interpolation for the Hann window (exact for a
+   single tone), then polished by maximising the windowed discrete-time Fourier transform
+   around it (Brent's method), which resolves a frequency to a small fraction of a bin:
+   the thesis's 0.199967 Hz from 60 s of data is 0.2 % of the 1/60 Hz bin spacing.
+
+Long records are first low-passed and decimated to a rate of at least ``4 f_max`` (a
+third-order CIC filter: three cascaded block means), which keeps the FFT short; what lies
+above the new Nyquist frequency, a machine's vibration for instance, is attenuated by
+``sinc^3`` before it could fold into the band searched (30 dB at 3/4 of the decimated rate).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from inscomp.errors import ConfigError, InputError
+
+__all__ = ["Spectrum", "amplitude_spectrum", "dominant_frequency", "DEFAULT_F_MAX_HZ"]
+
+_POLISH_MAX = 1 << 17
+
+#: Upper edge [Hz] of the band in which the periodic methods look for the dominant frequency
+#: unless told otherwise: the band of the periodic disturbances the thesis has in mind --
+#: waves and swell (0.05-0.5 Hz at sea, up to about 1.6 Hz in model-scale flumes), tides,
+#: day and night. Acceleration spectra weight high frequencies by omega^2, so a machine's
+#: vibration above it would otherwise win although it moves nothing; give a band to look
+#: elsewhere.
+DEFAULT_F_MAX_HZ = 2.0
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """Result of :func:`dominant_frequency`.
+
+    Attributes
+    ----------
+    freq_hz : (m,) ndarray
+        FFT bin frequencies [Hz].
+    amplitude : (m, k) ndarray
+        Single-sided amplitude spectrum per axis (unit of the input).
+    f0_hz : float
+        Dominant frequency [Hz], refined between bins.
+    magnitude : (k,) ndarray
+        Amplitude of each axis at ``f0_hz`` (unit of the input).
+    fs_hz : float
+        Sample rate of the input [Hz].
+    band_hz : tuple of float
+        The band searched.
+    """
+
+    freq_hz: np.ndarray
+    amplitude: np.ndarray
+    f0_hz: float
+    magnitude: np.ndarray
+    fs_hz: float
+    band_hz: tuple
+
+    @property
+    def period_s(self) -> float:
+        """Period of the dominant frequency [s]."""
+        return 1.0 / self.f0_hz
+
+    @property
+    def period_samples(self) -> int:
+        """Period ``L`` in samples of the input, rounded to the nearest integer."""
+        return int(round(self.fs_hz / self.f0_hz))
+
+    def as_dict(self) -> dict:
+        """The scalar results, for JSON."""
+        return {"f0_hz": self.f0_hz, "period_s": self.period_s,
+                "period_samples": self.period_samples,
+                "magnitude": [float(m) for m in self.magnitude], "fs_hz": self.fs_hz,
+                "band_hz": list(self.band_hz)}
+
+
+def _windowed(x: np.ndarray, dec: int) -> tuple[np.ndarray, float]:
+    """Low-passed and decimated by ``dec`` (third-order CIC), line removed, Hann window:
+    ``(k, m)`` axis-major, and the sum of the window, ``(m - 1) / 2``."""
+    from inscomp._kernels.accel import decimate_cic3, detrend_hann
+
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    m = x.shape[0] // dec
+    y = np.empty((x.shape[1], m))
+    box = np.full(dec, 1.0 / dec)
+    decimate_cic3(x, dec, np.convolve(np.convolve(box, box), box), y)
+    detrend_hann(y)
+    return y, (0.5 * (m - 1) if m > 1 else 1.0)
+
+
+def _amplitudes(y: np.ndarray, w_sum: float, fs: float):
+    from scipy import fft
+
+    freq = np.fft.rfftfreq(y.shape[1], 1.0 / fs)
+    amp = np.abs(fft.rfft(y, axis=1))
+    amp *= 2.0 / w_sum
+    return freq, amp.T
+
+
+def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hann-windowed single-sided amplitude spectrum of each detrended axis.
+
+    Parameters
+    ----------
+    x : (n,) or (n, k) ndarray
+        Samples.
+    fs : float
+        Sample rate [Hz].
+
+    Returns
+    -------
+    freq_hz : (m,) ndarray
+    amplitude : (m, k) ndarray
+        A sinusoid of amplitude ``A`` at a bin frequency reads ``A``.
+    """
+    y, w_sum = _windowed(x, 1)
+    return _amplitudes(y, w_sum, fs)
+
+
+def _dtft_power(yw: np.ndarray, f: float, fs: float) -> float:
+    """Summed power of the windowed axes ``yw`` ``(k, m)`` at frequency ``f``."""
+    m = yw.shape[1]
+    c = yw @ np.exp(-2j * np.pi * f / fs * np.arange(m))
+    return float(np.sum(np.abs(c) ** 2))
+
+
+def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
+                       f_max: float | None = None) -> Spectrum:
+    """Dominant frequency shared by the axes of a record, refined between FFT bins.
+
+    Parameters
+    ----------
+    x : (n,) or (n, k) ndarray
+        Acceleration (any unit) sampled at ``fs``.
+    fs : float
+        Sample rate [Hz].
+    f_min : float, optional
+        Lowest frequency searched [Hz]; default two cycles over the record (``2 fs / n``),
+        which keeps leakage from the removed trend out.
+    f_max : float, optional
+        Highest frequency searched [Hz]; default the Nyquist frequency.
+
+    Returns
+    -------
+    Spectrum
+
+    Raises
+    ------
+    InputError
+        If the record holds fewer than 4 cycles' worth of samples of ``f_min`` or no peak
+        lies in the band.
+    ConfigError
+        If the band is empty.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    n = x.shape[0]
+    if n < 16:
+        raise InputError(f"Expected at least 16 samples for a spectrum, got {n}")
+    nyq = 0.5 * fs
+    lo = 2.0 * fs / n if f_min is None else float(f_min)
+    hi = nyq if f_max is None else min(float(f_max), nyq)
+    if not 0 < lo < hi:
+        raise ConfigError(f"Expected 0 < f_min < f_max <= {nyq:g} Hz, got band [{lo:g}, {hi:g}] Hz "
+                          f"(a record of {n / fs:g} s resolves frequencies from {2 * fs / n:g} Hz)")
+    # decimate long records: rate stays >= 4 f_max
+    dec = max(1, int(fs // (4.0 * hi))) if n > (1 << 18) else 1
+    y, w_sum = _windowed(x, dec)
+    m = y.shape[1]
+    fs_d = fs / dec
+    freq, amp = _amplitudes(y, w_sum, fs_d)
+    norm = 2.0 / w_sum
+    band = (freq >= lo) & (freq <= hi)
+    if not band.any():
+        raise InputError(f"Expected FFT bins in [{lo:g}, {hi:g}] Hz, got none (record too short)")
+    power = np.einsum("ij,ij->i", amp, amp)
+    idx = np.flatnonzero(band)
+    kpk = int(idx[np.argmax(power[idx])])
+    scale = float(np.max(np.abs(x))) if x.size else 0.0
+    if not np.sqrt(power[kpk]) > 1e-12 * max(scale, 1e-300):
+        raise InputError(f"Expected a record that varies, got one that is flat in [{lo:g}, "
+                         f"{hi:g}] Hz once its straight line is removed (constant values: no "
+                         f"dominant frequency to find)")
+    df = freq[1] - freq[0]
+    # Grandke interpolation for the Hann window on the summed magnitude
+    mag = np.sqrt(power)
+    if 0 < kpk < mag.size - 1:
+        if mag[kpk + 1] >= mag[kpk - 1]:
+            a = mag[kpk + 1] / mag[kpk]
+            delta = (2.0 * a - 1.0) / (a + 1.0)
+        else:
+            a = mag[kpk - 1] / mag[kpk]
+            delta = -(2.0 * a - 1.0) / (a + 1.0)
+    else:
+        delta = 0.0
+    f0 = min(max(float(freq[kpk] + delta * df), lo), hi)
+    if m <= _POLISH_MAX:
+        from scipy.optimize import minimize_scalar
+
+        # polish on the windowed DTFT (long records have bins fine enough without it)
+        res = minimize_scalar(lambda f: -_dtft_power(y, f, fs_d),
+                              bounds=(max(lo, f0 - 0.6 * df), min(hi, f0 + 0.6 * df)),
+                              method="bounded", options={"xatol": df * 1e-6})
+        f0 = float(res.x)
+        ph = np.exp(-2j * np.pi * f0 / fs_d * np.arange(m))
+        magnitude = np.abs(y @ ph) * norm
+    else:
+        # amplitude of the peak bin corrected for the Hann response at the offset delta
+        d = abs(delta)
+        gain = np.sinc(d) / (1.0 - d * d) if d > 1e-12 else 1.0
+        magnitude = amp[kpk] / gain
+    return Spectrum(freq_hz=freq, amplitude=amp, f0_hz=f0, magnitude=magnitude, fs_hz=fs,
+                    band_hz=(lo, hi))

@@ -1,0 +1,845 @@
+"""What a file holds: ``inscomp inspect``.
+
+:func:`inspect_file` looks at an IMU table (CSV/TSV/.gz/Parquet, with or without a header),
+a GNSS log (NMEA, u-blox UBX, RTKLIB ``.pos``) or a ROS bag and reports, without raising on
+what validation would reject (it counts it instead):
+
+- IMU tables: rows, columns, which columns are time, accelerations and angular rates (as
+  given, or guessed from their names, or -- for a file without a header -- from the data:
+  the increasing column is time, the triple of columns reading gravity at rest is the
+  accelerometer), the units (given or guessed from the names, the gravity level at rest and
+  the step of the time column), nominal rate, duration, time-base problems (backward steps,
+  duplicates, gaps, jitter), NaN/Inf, malformed lines, saturation (with a sensor profile;
+  without one, plateaus at a column's extreme are reported as possible clipping), the
+  stationary segments found, the gravity level and the frame it suggests, and the
+  warnings of :func:`inscomp.validate.checks.sanity_warnings`;
+- GNSS logs and GNSS tables (``time, lat_deg, lon_deg, height_m, ...``): epochs, rate,
+  duration, start, solution quality counts, gaps;
+- bags: topics, types and counts, and the IMU and NavSatFix topics as above.
+
+The result is an :class:`Inspection`: ``summary`` is a JSON-ready dict (``inscomp inspect
+--json``), ``rows()`` the lines of the table.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import re
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from inscomp.errors import InputError, shown
+from inscomp.io.table import ACCEL_UNITS, TIME_UNITS
+
+__all__ = ["Inspection", "inspect_file", "FORMATS", "guess_time_unit", "guess_accel_unit",
+           "guess_gyro_unit"]
+
+#: Formats :func:`inspect_file` knows (``"auto"`` detects them).
+FORMATS = ("auto", "table", "nmea", "ubx", "pos", "rosbag")
+_ACCEL_FACTORS = {u: ACCEL_UNITS[u] for u in ("m/s2", "g", "mg")}
+_TIME_FACTORS = {u: TIME_UNITS[u] for u in ("s", "ms", "us", "ns")}
+_WHAT = "an IMU table, a GNSS log or a ROS bag"
+_TIME_NAME = re.compile(r"^(t|time|timestamp|stamp|utc|gps_?time|epoch|date_?time)([\W_].*)?$",
+                        re.I)
+_ACC_NAME = re.compile(r"acc|^a[_ ]?[xyz]\b|^f[_ ]?[xyz]\b", re.I)
+_GYR_NAME = re.compile(r"gyr|omega|^g[_ ]?[xyz]\b|^w[_ ]?[xyz]\b|rate", re.I)
+_AXIS_NAME = re.compile(r"(?:^|[_\W])([xyz])(?:$|[_\W])|^[a-z]+([xyz])(?:$|[_\W])", re.I)
+_MAX_LISTED = 20
+
+
+@dataclass(frozen=True)
+class Inspection:
+    """What :func:`inspect_file` found.
+
+    Attributes
+    ----------
+    path : str
+        The file.
+    format : str
+        ``table``, ``gnss-table`` (the columns of :func:`inscomp.io.gnss.read_gnss_csv`),
+        ``nmea``, ``ubx``, ``pos`` or ``rosbag``.
+    summary : dict
+        JSON-ready findings (keys as in ``--json``).
+    warnings : tuple of str
+        What looks wrong, in words.
+    """
+
+    path: str
+    format: str
+    summary: dict
+    warnings: tuple = field(default_factory=tuple)
+
+    def as_dict(self) -> dict:
+        """Everything, JSON-ready."""
+        return {"file": self.path, "format": self.format, **self.summary,
+                "warnings": list(self.warnings)}
+
+    def rows(self) -> list[tuple[str, str]]:
+        """(item, value) lines for a table, nested dicts flattened with dots."""
+        out = []
+
+        def fmt(v):
+            if isinstance(v, float):
+                return f"{v:.6g}"
+            if isinstance(v, (list, tuple)):
+                if v and isinstance(v[0], (list, tuple)):
+                    shown = ", ".join("[" + ", ".join(fmt(x) for x in item) + "]"
+                                      for item in v[:8])
+                    return shown + (f", ... ({len(v)} in all)" if len(v) > 8 else "")
+                return ", ".join(fmt(x) for x in v) if v else "none"
+            if v is None:
+                return "-"
+            return str(v)
+
+        def walk(prefix, d):
+            for k, v in d.items():
+                key = f"{prefix}{k}"
+                if isinstance(v, dict) and v and k not in ("quality",):
+                    walk(key + ".", v)
+                elif isinstance(v, dict):
+                    out.append((key, ", ".join(f"{a}: {fmt(b)}" for a, b in v.items()) or "none"))
+                else:
+                    out.append((key, fmt(v)))
+
+        walk("", {"file": self.path, "format": self.format, **self.summary})
+        return out
+
+
+# ---- guesses ------------------------------------------------------------------------------
+
+def guess_time_unit(name: str | None, step_raw: float, *, iso: bool = False) -> tuple[str, str]:
+    """Unit of a time column, and why.
+
+    Parameters
+    ----------
+    name : str or None
+        Column name (``t_ms``, ``Time [s]``...).
+    step_raw : float
+        Median step in the column's own numbers.
+    iso : bool
+        The column holds ISO date-times.
+
+    Returns
+    -------
+    unit, reason : str
+    """
+    if iso:
+        return "iso", "ISO 8601 date-times"
+    if name:
+        low = name.lower()
+        for unit, pats in (("ms", (r"ms\b", r"msec", r"millis")), ("us", (r"us\b", "\u00b5s",
+                           r"usec", r"micros")), ("ns", (r"ns\b", r"nsec", r"nanos")),
+                           ("s", (r"\[s\]", r"\(s\)", r"_s$", r"\bsec", r"\bs$"))):
+            if any(re.search(p, low) for p in pats):
+                return unit, f"column name '{name}'"
+    if not np.isfinite(step_raw) or step_raw <= 0:
+        return "s", "default (no usable step)"
+    # seconds unless they give an implausible rate; then the first unit that fits
+    for unit, f in _TIME_FACTORS.items():
+        rate = 1.0 / (step_raw * f)
+        if 0.5 <= rate <= 20_000.0:
+            return unit, f"step {step_raw:.6g} gives {rate:.4g} Hz"
+    return "s", f"default (step {step_raw:.6g} fits no unit)"
+
+
+def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
+    """Unit of accelerometer columns from their names, else from the level at rest.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names.
+    level_file : float or None
+        ``|f|`` at rest in the file's numbers (None: no rest found).
+
+    Returns
+    -------
+    unit or None, reason : str
+    """
+    for n in names:
+        low = n.lower()
+        if re.search(r"m/s\^?2|m/s\*\*2|ms-?2|mps2|m_s2|ms\^?2\b|\[m/s", low):
+            return "m/s2", f"column name '{n}'"
+        if re.search(r"(^|[_\W])mg($|[_\W])", low):
+            return "mg", f"column name '{n}'"
+        if re.search(r"(^|[_\W])g($|[_\W])|\[g\]|\(g\)", low):
+            return "g", f"column name '{n}'"
+    if level_file is not None and np.isfinite(level_file):
+        from inscomp.validate.checks import _unit_for
+
+        unit = _unit_for(level_file)  # the sanity checks' own rule
+        if unit is not None:
+            return ("m/s2" if unit == "m/s^2" else unit), f"|f| at rest = {level_file:.4g}"
+    return None, "no unit in the names and no gravity at rest"
+
+
+def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
+                    sustained_s: float = 0.0) -> tuple[str | None, str]:
+    """Unit of angular-rate columns from their names, else from their size (by the
+    thresholds of :func:`inscomp.validate.checks.sanity_warnings`).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names.
+    rest_file : float or None
+        ``|omega|`` at rest in the file's numbers.
+    peak_file : float
+        Largest ``|omega|`` component.
+    sustained_s : float
+        Longest stretch [s] in which ``|omega|`` stays above 5 in the file's numbers.
+
+    Returns
+    -------
+    unit or None, reason : str
+    """
+    for n in names:
+        low = n.lower()
+        if re.search(r"dps|deg/s|deg_s|degps|\[deg|deg\b", low):
+            return "deg/s", f"column name '{n}'"
+        if re.search(r"rad/s|rad_s|rads|\[rad|rad\b|rps", low):
+            return "rad/s", f"column name '{n}'"
+    from inscomp.validate.checks import (_GYRO_MAX_RAD_S, _GYRO_REST_RAD_S, _GYRO_SPIN_RAD_S,  # the sanity
+                           _GYRO_SPIN_S)                                          # checks'
+
+    if np.isfinite(peak_file) and peak_file > _GYRO_MAX_RAD_S:
+        return "deg/s", f"rates reach {peak_file:.4g}: too large for rad/s"
+    if sustained_s >= _GYRO_SPIN_S:
+        return "deg/s", (f"rates stay above {_GYRO_SPIN_RAD_S:g} for {sustained_s:.3g} s: too "
+                         f"large for rad/s")
+    if rest_file is not None and np.isfinite(rest_file) and rest_file > _GYRO_REST_RAD_S:
+        return "deg/s", f"|omega| at rest = {rest_file:.4g}: too large for rad/s"
+    return None, "no unit in the names; rates plausible in rad/s"
+
+
+# ---- format detection -----------------------------------------------------------------------
+
+def _detect(path: Path) -> str:
+    if path.is_dir():
+        if (path / "metadata.yaml").exists() or any(path.glob("*.db3")) or any(path.glob("*.mcap")):
+            return "rosbag"
+        raise InputError("is a folder but not a ROS 2 bag (no metadata.yaml)")
+    suf = path.name.lower()
+    suf = suf[:-3] if suf.endswith(".gz") else suf
+    for ext, fmt in ((".bag", "rosbag"), (".mcap", "rosbag"), (".db3", "rosbag"),
+                     (".ubx", "ubx"), (".nmea", "nmea"), (".nma", "nmea"), (".pos", "pos"),
+                     (".parquet", "table"), (".pq", "table")):
+        if suf.endswith(ext):
+            return fmt
+    import gzip
+
+    opener = gzip.open if path.name.lower().endswith(".gz") else open
+    with opener(path, "rb") as fh:  # errors of a damaged file: about_file's
+        head = fh.read(4096)
+    if head.startswith(b"\xb5\x62") or (b"\xb5\x62" in head[:512] and not head[:1].isascii()):
+        return "ubx"
+    text = head.lstrip()
+    if text.startswith(b"$G") or text.startswith(b"$B") or text.startswith(b"$Q"):
+        return "nmea"
+    if text.startswith(b"%"):
+        return "pos"
+    return "table"
+
+
+# ---- tables -----------------------------------------------------------------------------------
+
+def _classify(path: Path, layout) -> dict:
+    """Column -> "number", "iso" or "text", from the first rows."""
+    import warnings
+
+    import pandas as pd
+
+    from inscomp.io.table import _WS, _first_line, _open_text
+
+    kw = dict(sep=layout.delimiter, header=None, names=layout.fields,
+              skiprows=layout.first_line - 1, nrows=200, dtype=str, index_col=False,
+              engine="c", on_bad_lines="skip")
+    if layout.delimiter != _WS:
+        kw["skipinitialspace"] = True
+    with _open_text(path) as fh, warnings.catch_warnings():
+        warnings.simplefilter("ignore", pd.errors.ParserWarning)
+        try:
+            df = pd.read_csv(fh, **kw)
+        except (pd.errors.ParserError, ValueError) as exc:
+            raise InputError(f"cannot parse the first rows: {_first_line(exc)}") from None
+    kinds = {}
+    for c in layout.names:
+        if c not in df:
+            kinds[c] = "number"
+            continue
+        s = df[c].dropna().astype(str).str.strip().str.strip('"')
+        num = pd.to_numeric(s, errors="coerce")
+        if num.notna().all():
+            kinds[c] = "number"
+        elif s.str.match(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}").all() and len(s):
+            kinds[c] = "iso"
+        else:
+            kinds[c] = "text"
+    return kinds
+
+
+def _load_table(path: Path, names, time_col):
+    """The columns of a table, numbers as float and the rest as text, lines skipped
+    (Parquet columns of other types -- booleans, nested values -- are listed, not read)."""
+    from inscomp.io.table import _check_distinct, _is_parquet, _read_table, _sniff_layout
+
+    info = {}
+    columns = None
+    if _is_parquet(path):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        schema = pq.read_schema(path)
+        _check_distinct(schema.names, "Parquet schema")
+        kinds = {}
+        for f in schema:
+            t = f.type.value_type if pa.types.is_dictionary(f.type) else f.type
+            if pa.types.is_timestamp(t) or pa.types.is_date(t):
+                kinds[f.name] = "iso"
+            elif pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_decimal(t):
+                kinds[f.name] = "number"
+            elif pa.types.is_string(t) or pa.types.is_large_string(t):
+                kinds[f.name] = "text"
+        info.update(container="parquet", columns_not_read=[n for n in schema.names
+                                                           if n not in kinds])
+        columns = [n for n in schema.names if n in kinds]
+    else:
+        layout = _sniff_layout(path, names=names)
+        kinds = _classify(path, layout)
+        info.update(delimiter={",": "comma", ";": "semicolon", "\t": "tab", "|": "pipe",
+                               r"\s+": "white space"}[layout.delimiter],
+                    header=layout.has_header, fields=layout.n_fields,
+                    container="csv.gz" if path.name.lower().endswith(".gz") else "text")
+    text = [c for c, k in kinds.items() if k != "number"]
+    if time_col is not None and time_col in kinds and time_col not in text:
+        text.append(time_col)
+    tab = _read_table(path, columns=columns, text_columns=text, names=names,
+                      on_bad_line="error" if _is_parquet(path) else "skip")
+    df = tab.df
+    df.attrs.update(first_line=tab.first_line, skipped_lines=tab.skipped, lines=tab.lines,
+                    n_fields=tab.n_fields)
+    return df, kinds, info, tab
+
+
+@contextmanager
+def _quiet():
+    """numpy's warnings about all-NaN slices, silenced (NaN is counted and reported)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def _stationary_level(time, f):
+    from inscomp.validate.checks import find_stationary
+
+    st = find_stationary(time, f, axes=(), max_windows=4096)
+    return st.magnitude if st.found else None
+
+
+def _axes_from_names(cols) -> tuple | None:
+    """x, y, z from names such as accel_x_g, ACC_Y, az (None if not all distinct axes)."""
+    axes = []
+    for c in cols:
+        m = re.search(r"(?:^|[_\W\d])([xyz])(?:$|[_\W])", c, re.I) or \
+            re.search(r"^[a-z]{1,5}([xyz])(?:$|[_\W])", c, re.I)
+        if not m:
+            return None
+        axes.append(m.group(1).lower())
+    if len(set(axes)) != len(axes):
+        return None
+    return tuple(axes)
+
+
+def _clipping(values: np.ndarray) -> int:
+    """Samples in plateaus (>= 3 equal in a row) at the column's extremes, for a column with
+    many distinct values (quantised static noise is not clipping)."""
+    v = values[np.isfinite(values)]
+    if v.size < 10:
+        return 0
+    sample = v[:: max(1, v.size // 100_000)]
+    if np.unique(sample).size < 20:
+        return 0
+    total = 0
+    for extreme in (v.max(), v.min()):
+        at = np.concatenate(([False], v == extreme, [False]))
+        d = np.diff(at.astype(np.int8))
+        runs = np.flatnonzero(d == -1) - np.flatnonzero(d == 1)
+        total += int(runs[runs >= 3].sum())
+    return total
+
+
+def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
+                   time_unit, names, profile):
+    from inscomp.io.table import GYRO_UNITS, _gyro_columns, _listed, _parse_time, _signed_column, \
+        parse_accel_cols
+    from inscomp.records import AXES, ImuRecord
+    from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time
+
+    df, kinds, info, tab = _load_table(path, names, time_col)
+    cols = list(df.columns)
+    numeric = [c for c in cols if kinds.get(c) == "number"]
+    warnings, guessed = [], {}
+    skipped = df.attrs.get("skipped_lines")
+    s: dict = {"rows": int(len(df)), "columns": cols, **info}
+    if skipped is not None and skipped.size:
+        s["malformed_lines"] = {"count": int(skipped.size),
+                                "lines": [int(x) for x in skipped[:_MAX_LISTED]]}
+        warnings.append(f"{skipped.size} line(s) without {df.attrs['n_fields']} fields (lines "
+                        f"{', '.join(map(str, skipped[:5]))}{', ...' if skipped.size > 5 else ''})"
+                        f": read with on_bad_line='skip' to drop them")
+    # time column
+    if time_col is None:
+        named = [c for c in cols if _TIME_NAME.match(c.strip())]
+        if named:
+            time_col, guessed["time_column"] = named[0], "by name"
+        else:
+            best, share = None, 0.0
+            for c in numeric:
+                v = df[c].to_numpy(np.float64)
+                d = np.diff(v[np.isfinite(v)])
+                if d.size and (d > 0).mean() > max(share, 0.95):
+                    best, share = c, float((d > 0).mean())
+            iso = [c for c in cols if kinds.get(c) == "iso"]
+            time_col = iso[0] if iso else best
+            if time_col is not None:
+                guessed["time_column"] = "ISO date-times" if iso else \
+                    f"increasing in {100 * share:.4g} % of the steps"
+    if time_col is None or time_col not in cols:
+        raise InputError("expected a time column (--time-col), got columns " + _listed(cols)
+                         if time_col is None else f"expected time column {shown(time_col)}, "
+                         f"got columns {_listed(cols)}", column=time_col)
+    raw_time = df[time_col].to_numpy()
+    is_iso = kinds.get(time_col) == "iso"
+    if not is_iso and raw_time.dtype.kind in "OUS":
+        import pandas as pd
+
+        numbers = pd.to_numeric(pd.Series(raw_time), errors="coerce").to_numpy(np.float64)
+    else:
+        numbers = None if is_iso else raw_time.astype(np.float64)
+    if numbers is not None:
+        fin = numbers[np.isfinite(numbers)]
+        dd = np.diff(fin)
+        step_raw = float(np.median(dd[dd > 0])) if np.any(dd > 0) else float("nan")
+    else:
+        step_raw = float("nan")
+    tu_guess, tu_reason = guess_time_unit(time_col, step_raw, iso=is_iso)
+    tu = time_unit or tu_guess
+    if is_iso and time_col in tab.seconds:
+        time, zone_note = tab.seconds[time_col], tab.notes.get(time_col)
+    elif is_iso:
+        time, zone_note = _parse_time(raw_time, "iso", column=time_col,
+                                      first_line=df.attrs["first_line"],
+                                      lines=df.attrs.get("lines"))
+    else:
+        time = numbers * _TIME_FACTORS.get(tu if tu != "\u00b5s" else "us", 1.0)
+    ts = summarize_time(time)
+    s["time"] = {"column": time_col, "unit": tu, "unit_guessed": f"{tu_guess} ({tu_reason})",
+                 "start": float(time[np.isfinite(time)][0]) if np.isfinite(time).any() else None,
+                 "rate_hz": ts.rate_hz, "dt_s": ts.dt, "duration_s": ts.duration_s,
+                 "non_finite": ts.non_finite, "non_monotonic": ts.non_monotonic,
+                 "duplicates": ts.duplicates, "gaps": ts.gaps,
+                 "missing_samples": ts.missing_samples, "largest_gap_s": ts.largest_gap_s,
+                 "irregular_steps": ts.irregular, "max_step_deviation": ts.max_deviation}
+    if is_iso and zone_note:
+        s["time"]["note"] = zone_note
+    if time_unit and tu_guess != time_unit and not is_iso and "name" not in tu_reason:
+        warnings.append(f"time column '{time_col}' read in {time_unit}, but its step suggests "
+                        f"{tu_guess} ({tu_reason})")
+    for what, n_bad, first in (("backward step", ts.non_monotonic, ts.first_non_monotonic),
+                               ("duplicate time stamp", ts.duplicates, ts.first_duplicate),
+                               ("gap", ts.gaps, ts.first_gap)):
+        if n_bad:
+            warnings.append(f"{n_bad} {what}(s) in '{time_col}', the first at "
+                            f"{_line_of(df, first)}")
+    if ts.irregular:
+        warnings.append(f"{ts.irregular} irregular time step(s) (up to "
+                        f"{100 * ts.max_deviation:.3g} % off {ts.dt:.6g} s): validation needs "
+                        f"on_jitter='nominal'")
+    others = [c for c in numeric if c != time_col]
+    # accelerometer columns
+    a_axes = None
+    if accel_cols is not None:
+        mapping = parse_accel_cols(accel_cols, cols, time_col=time_col)
+        acc = list(mapping.values())
+        a_axes = tuple(mapping)
+    elif any(f"a{a}" in cols for a in AXES):
+        mapping = parse_accel_cols(None, cols)
+        acc, a_axes = list(mapping.values()), tuple(mapping)
+    else:
+        acc = [c for c in others if _ACC_NAME.search(c)][:3]
+        if acc:
+            guessed["accel_columns"] = "by name"
+            a_axes = _axes_from_names(acc)
+        elif not info.get("header", True):
+            for i in range(len(others) - 2):
+                trip = others[i:i + 3]
+                f = np.stack([df[c].to_numpy(np.float64) for c in trip], axis=1)
+                lvl = _stationary_level(time, f)
+                if lvl is not None and guess_accel_unit((), lvl)[0] is not None:
+                    acc, a_axes = trip, ("x", "y", "z")
+                    guessed["accel_columns"] = "the triple reading gravity at rest"
+                    break
+    number_cache: dict = {}
+
+    def num(c):
+        """Column ``c`` as float; a column holding text is counted, not refused."""
+        if c not in number_cache:
+            v = df[c]
+            if kinds.get(c) == "number":
+                number_cache[c] = v.to_numpy(np.float64)
+            else:
+                import pandas as pd
+
+                x = pd.to_numeric(v, errors="coerce").to_numpy(np.float64)
+                bad = np.isnan(x) & v.notna().to_numpy()
+                if bad.any():
+                    i = int(np.argmax(bad))
+                    warnings.append(f"column {shown(c)}: {int(bad.sum())} value(s) that are not "
+                                    f"numbers, the first {shown(str(v.iloc[i]))} at "
+                                    f"{_line_of(df, i)}")
+                number_cache[c] = x
+        return number_cache[c]
+
+    signs = {}
+    for c in acc:
+        base, sign = _signed_column(c, cols)
+        signs[c] = (base, sign)
+        if base not in cols:
+            raise InputError(f"expected acceleration column {shown(c)}, got columns "
+                             f"{_listed(cols)}", column=c)
+    f_file = None
+    if acc:
+        f_file = np.stack([num(signs[c][0]) * signs[c][1] for c in acc],
+                          axis=1)
+    # gyro columns
+    g_cols = None
+    if gyro_cols is not None:
+        g_cols = _gyro_columns(gyro_cols, cols, time_col, [signs[c][0] for c in acc])[1]
+    elif all(f"g{a}" in cols for a in AXES):
+        g_cols = [f"g{a}" for a in AXES]
+    else:
+        named = [c for c in others if _GYR_NAME.search(c) and c not in acc]
+        if len(named) >= 3:
+            g_cols, guessed["gyro_columns"] = named[:3], "by name"
+        elif acc and not info.get("header", True):
+            rest = [c for c in others if c not in acc]
+            after = [c for c in rest if others.index(c) > others.index(acc[-1])]
+            if len(after) >= 3:
+                g_cols, guessed["gyro_columns"] = after[:3], "the triple after the accelerometers"
+    w_file = None
+    if g_cols is not None:
+        gs = [_signed_column(c, cols) for c in g_cols]
+        w_file = np.stack([num(b) * sg for b, sg in gs], axis=1)
+    # stationary and units
+    finite_t = np.isfinite(time)
+    st_file = None
+    if f_file is not None:
+        st_file = find_stationary(np.where(finite_t, time, 0.0), f_file, axes=a_axes or (),
+                                  omega=None)
+    au_guess, au_reason = guess_accel_unit(acc, st_file.magnitude if st_file is not None
+                                           and st_file.found else None)
+    au = accel_unit or au_guess or "m/s2"
+    au_factor = ACCEL_UNITS.get(au)
+    if au == "counts":
+        from inscomp.sensors.adc import counts_to_si
+        from inscomp.io.table import _load_profile
+
+        prof = _load_profile(profile)
+    rest_w = None
+    if w_file is not None and st_file is not None and st_file.found and st_file.segments.size:
+        seg = st_file.segments
+        mask = np.zeros(len(df), bool)
+        for a, b in seg:
+            mask[a:b] = True
+        with np.errstate(invalid="ignore"), _quiet():
+            rest_w = float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
+    gu_guess, gu_reason = None, ""
+    if w_file is not None:
+        from inscomp.validate.checks import _longest_spin
+
+        finite_w = np.isfinite(w_file)
+        peak = float(np.max(np.abs(w_file[finite_w]))) if finite_w.any() else 0.0
+        gu_guess, gu_reason = guess_gyro_unit(
+            g_cols, rest_w, peak, sustained_s=_longest_spin(np.where(finite_t, time, np.nan),
+                                                            w_file)[0])
+    gu = gyro_unit or gu_guess or "rad/s"
+    s["accel"] = {"columns": acc, "axes": list(a_axes) if a_axes else None, "unit": au,
+                  "unit_guessed": f"{au_guess} ({au_reason})" if acc else None}
+    if "accel_columns" in guessed:
+        s["accel"]["columns_guessed"] = guessed["accel_columns"]
+    if g_cols is not None:
+        s["gyro"] = {"columns": g_cols, "unit": gu, "unit_guessed": f"{gu_guess} ({gu_reason})"}
+        if "gyro_columns" in guessed:
+            s["gyro"]["columns_guessed"] = guessed["gyro_columns"]
+    if "time_column" in guessed:
+        s["time"]["column_guessed"] = guessed["time_column"]
+    used = [time_col] + [signs[c][0] for c in acc] + \
+        ([_signed_column(c, cols)[0] for c in g_cols] if g_cols else [])
+    s["nan_or_inf"] = {c: int(np.count_nonzero(~np.isfinite(df[c].to_numpy(np.float64))))
+                       for c in used if kinds.get(c) == "number"}
+    for c, k in s["nan_or_inf"].items():
+        if k:
+            warnings.append(f"column '{c}': {k} NaN/Inf value(s)")
+    if f_file is None:
+        s["stationary"] = None
+        warnings.append("no accelerometer columns found (give --accel-cols)")
+        return s, warnings
+    # SI record for the physics
+    if au == "counts":
+        f_si = counts_to_si(f_file, prof.accel, axes=a_axes or AXES[: f_file.shape[1]])
+    else:
+        f_si = f_file * (au_factor if au_factor is not None else 1.0)
+    w_si = None
+    if w_file is not None:
+        w_si = w_file * GYRO_UNITS.get(gu, 1.0) if gu != "counts" else \
+            counts_to_si(w_file, prof.require_gyro(), axes=AXES)
+    st = find_stationary(np.where(finite_t, time, 0.0), f_si, axes=a_axes or (), omega=w_si)
+    t0 = float(time[finite_t][0]) if finite_t.any() else 0.0
+    segs = [[round(float(time[a] - t0), 3), round(float(time[min(b, len(df)) - 1] - t0), 3)]
+            for a, b in st.segments]
+    frame = None
+    if st.found and a_axes and "z" in a_axes and st.level_fraction > 0.5:
+        frame = "FRD (z down: f_z = -g at rest)" if st.z_sign < 0 else \
+            "z up: f_z = +g at rest (not FRD)"
+    s["stationary"] = {"segments_s": segs, "count": len(segs),
+                       "gravity_m_s2": st.magnitude if st.found else None,
+                       "frame": frame or ("unknown (no level rest found)" if a_axes else
+                                          "unknown (axes not known)")}
+    # saturation
+    if profile is not None:
+        from inscomp.sensors.adc import full_scale, saturation_mask
+        from inscomp.sensors.profiles import load_profile
+
+        prof = load_profile(profile)
+        lo, hi, lsb = full_scale(prof.accel, a_axes or AXES[: f_si.shape[1]])
+        sat = saturation_mask(np.nan_to_num(f_si), lo, hi, lsb)
+        s["saturation"] = {c: int(sat[:, j].sum()) for j, c in enumerate(acc)}
+        tol = np.where(lsb > 0, 2 * lsb, 0.01 * (hi - lo) / 2)
+        beyond = (f_si > hi + tol) | (f_si < lo - tol)
+        if beyond.any():
+            warnings.append(f"{int(beyond.sum())} accelerometer value(s) beyond the full scale "
+                            f"of profile {prof.name}: wrong unit or profile")
+        if w_si is not None and prof.gyro is not None:
+            lo, hi, lsb = full_scale(prof.gyro, AXES)
+            sat = saturation_mask(np.nan_to_num(w_si), lo, hi, lsb)
+            s["saturation"].update({c: int(sat[:, j].sum()) for j, c in enumerate(g_cols)})
+        for c, k in s["saturation"].items():
+            if k:
+                warnings.append(f"column '{c}': {k} sample(s) at full scale (profile "
+                                f"{prof.name}): the sensor saturated")
+    else:
+        clip = {c: _clipping(num(signs[c][0])) for c in acc}
+        if g_cols:
+            clip.update({c: _clipping(num(_signed_column(c, cols)[0]))
+                         for c in g_cols})
+        s["saturation"] = "unknown without a profile (--profile)"
+        s["possible_clipping"] = {c: k for c, k in clip.items() if k}
+        for c, k in clip.items():
+            if k:
+                warnings.append(f"column '{c}': {k} sample(s) in plateaus at the column's "
+                                f"extreme: possible clipping (give --profile to check)")
+    ok = finite_t & np.all(np.isfinite(f_si), axis=1)
+    if w_si is not None:
+        ok &= np.all(np.isfinite(w_si), axis=1)
+    if st.found and ok.sum() >= 2:
+        try:  # the sanity checks on the rows that hold numbers
+            rec = ImuRecord(time=time[ok], f_b=f_si[ok], axes=a_axes or AXES[: f_si.shape[1]],
+                            omega_ib_b=None if w_si is None else w_si[ok], columns=tuple(acc))
+        except InputError:
+            rec = None
+        if rec is not None:
+            sw = sanity_warnings(rec, accel_unit=au if au in ACCEL_UNITS or au == "counts"
+                                 else None, gyro_unit=gu, time_unit=tu, stationary=st)
+            if not a_axes:
+                sw = [w for w in sw if "z axis" not in w]
+            warnings.extend(sw)
+    return s, warnings
+
+
+def _line_of(df, i) -> str:
+    if i is None:
+        return "-"
+    lines = df.attrs.get("lines")
+    if lines is not None:
+        return f"line {int(lines[i])}"
+    first = df.attrs.get("first_line", 0)
+    return f"line {first + i}" if first else f"index {i}"
+
+
+# ---- GNSS and bags --------------------------------------------------------------------------
+
+def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
+    from inscomp.io.gnss import QUALITY_NAMES
+
+    t = rec.time
+    d = np.diff(t)
+    dt = float(np.median(d)) if d.size else float("nan")
+    gaps = int(np.count_nonzero(d > 1.5 * dt)) if d.size else 0
+    start = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=float(t[0]))
+    q = {}
+    if rec.quality is not None:
+        vals, counts = np.unique(rec.quality, return_counts=True)
+        q = {QUALITY_NAMES.get(int(v), str(int(v))): int(c) for v, c in zip(vals, counts)}
+    sd_median = None
+    if rec.sd_pos is not None and np.isfinite(rec.sd_pos).any():
+        with _quiet():   # an axis without any standard deviation is NaN (JSON: null)
+            sd_median = [float(x) for x in np.nanmedian(rec.sd_pos, axis=0)]
+    s = {"epochs": int(rec.m), "start_gpst": start.strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3],
+         "rate_hz": 1.0 / dt if dt > 0 else None, "dt_s": dt,
+         "duration_s": float(t[-1] - t[0]), "gaps": gaps,
+         "largest_gap_s": float(d.max()) if gaps else 0.0, "quality": q,
+         "velocity": rec.v_n is not None,
+         "sd_pos_median_m": sd_median, **extra}
+    warnings = [f"{gaps} gap(s) in the GNSS epochs (largest {s['largest_gap_s']:.4g} s)"] \
+        if gaps else []
+    return s, warnings
+
+
+def _is_gnss_table(path: Path, names) -> bool:
+    """A table in the layout of :func:`inscomp.io.gnss.read_gnss_csv` (lat_deg, lon_deg...)."""
+    from inscomp.io.table import _columns_of
+
+    cols = set(_columns_of(path, names=names))
+    return {"time", "lat_deg", "lon_deg", "height_m"} <= cols
+
+
+def _inspect_bag(path: Path, topic):
+    from inscomp.io.rosbag import IMU_TYPE, NAVSATFIX_TYPE, bag_topics, read_bag_imu, read_bag_navsatfix
+    from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time
+
+    topics = bag_topics(path)
+    s = {"topics": {t.topic: {"type": t.msgtype, "messages": t.count} for t in topics}}
+    warnings = []
+    for t in topics:
+        if topic is not None and t.topic != topic:
+            continue
+        if t.msgtype == IMU_TYPE and t.count >= 2:
+            rec = read_bag_imu(path, topic=t.topic)
+            ts = summarize_time(rec.time)
+            st = find_stationary(rec.time, rec.f_b, omega=rec.omega_ib_b)
+            s["topics"][t.topic].update(
+                rate_hz=ts.rate_hz, duration_s=ts.duration_s, non_monotonic=ts.non_monotonic,
+                duplicates=ts.duplicates, gaps=ts.gaps, irregular_steps=ts.irregular,
+                stationary_segments=int(len(st.segments)),
+                gravity_m_s2=st.magnitude if st.found else None)
+            if ts.non_monotonic == 0 and ts.duplicates == 0 and np.isfinite(rec.f_b).all():
+                warnings += [f"{t.topic}: {w}" for w in
+                             sanity_warnings(rec, accel_unit="m/s2", gyro_unit="rad/s",
+                                             time_unit="s", stationary=st)]
+        elif t.msgtype == NAVSATFIX_TYPE:
+            try:
+                g = read_bag_navsatfix(path, topic=t.topic)
+            except InputError as exc:
+                warnings.append(f"{t.topic}: {exc}")
+                continue
+            gs, gw = _gnss_summary(g, {})
+            s["topics"][t.topic].update(gs)
+            warnings += [f"{t.topic}: {w}" for w in gw]
+    return s, warnings
+
+
+def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_cols=None,
+                 gyro_cols=None, accel_unit: str | None = None, gyro_unit: str | None = None,
+                 time_unit: str | None = None, names=None, profile=None,
+                 topic: str | None = None, date=None) -> Inspection:
+    """Describe a file: what it holds and what looks wrong (see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        IMU table, GNSS log or ROS bag.
+    fmt : {"auto", "table", "nmea", "ubx", "pos", "rosbag"}
+        Format (``"auto"``: from the suffix and the first bytes).
+    time_col, accel_cols, gyro_cols : optional
+        Columns of a table, as for :func:`inscomp.io.table.read_imu` (guessed when omitted).
+    accel_unit, gyro_unit, time_unit : str, optional
+        Units of a table (guessed when omitted; the guesses are reported either way).
+    names : sequence of str, optional
+        Column names of a table without a header.
+    profile : str or Path, optional
+        Sensor profile: saturation is counted against its full scale.
+    topic : str, optional
+        Only this topic of a bag.
+    date : str, optional
+        UTC date of an NMEA log without RMC sentences.
+
+    Returns
+    -------
+    Inspection
+
+    Raises
+    ------
+    InputError
+        If the file cannot be read at all (missing, unreadable, not the format given).
+    """
+    if fmt not in FORMATS:
+        raise InputError(f"Expected a format in {FORMATS}, got {shown(fmt)}")
+    from inscomp.io.table import _reading
+
+    with _reading(path, _WHAT):
+        fmt, s, w = _inspect(path, Path(path), fmt=fmt, time_col=time_col,
+                             accel_cols=accel_cols, gyro_cols=gyro_cols, accel_unit=accel_unit,
+                             gyro_unit=gyro_unit, time_unit=time_unit, names=names,
+                             profile=profile, topic=topic, date=date)
+    return Inspection(path=str(path), format=fmt, summary=_jsonable(s), warnings=tuple(w))
+
+
+def _inspect(name, path: Path, *, fmt, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
+             time_unit, names, profile, topic, date):
+    """:func:`inspect_file`'s work; ``name`` is the file as the user gave it (the readers
+    called here name it so, once)."""
+    if not path.exists():
+        raise FileNotFoundError(str(path))
+    if fmt == "auto":
+        fmt = _detect(path)
+    if fmt == "table" and _is_gnss_table(path, names):
+        from inscomp.io.gnss import read_gnss_csv
+
+        fmt = "gnss-table"
+        s, w = _gnss_summary(read_gnss_csv(name), {})
+    elif fmt == "table":
+        s, w = _inspect_table(path, time_col=time_col, accel_cols=accel_cols,
+                              gyro_cols=gyro_cols, accel_unit=accel_unit, gyro_unit=gyro_unit,
+                              time_unit=time_unit, names=names, profile=profile)
+    elif fmt == "nmea":
+        from inscomp.io.nmea import read_nmea_log
+
+        log = read_nmea_log(name, date=date, on_error="skip")
+        s, w = _gnss_summary(log.record, {"notes": log.notes})
+        if log.skipped_lines:
+            w.append(f"{len(log.skipped_lines)} malformed line(s), the first line "
+                     f"{log.skipped_lines[0]}")
+    elif fmt == "ubx":
+        from inscomp.io.ubx import read_ubx_log
+
+        log = read_ubx_log(name, on_error="skip")
+        s, w = _gnss_summary(log.record, {"messages": log.messages, "notes": log.notes})
+        if log.skipped:
+            w.append(f"{len(log.skipped)} corrupt or truncated message(s), the first at byte "
+                     f"{log.skipped[0]}")
+    elif fmt == "pos":
+        from inscomp.io.gnss import read_rtklib_pos
+
+        s, w = _gnss_summary(read_rtklib_pos(name), {})
+    else:
+        s, w = _inspect_bag(name, topic)
+    return fmt, s, w
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        return float(v) if np.isfinite(v) else None
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
