@@ -21,13 +21,11 @@ import time
 
 import numpy as np
 
-from inscomp.nav import earth
-from inscomp.nav import fusion
-from inscomp.nav import strapdown as sd
-from inscomp.io.gnss import GnssRecord
-from inscomp.sensors.profiles import load_profile
 from inscomp._kernels import strapdown as ks
-
+from inscomp.io.gnss import GnssRecord
+from inscomp.nav import earth, fusion
+from inscomp.nav import strapdown as sd
+from inscomp.sensors.profiles import load_profile
 
 # ---------------------------------------------------------------------------------------
 # numpy references

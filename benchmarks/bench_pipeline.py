@@ -46,14 +46,14 @@ def main(argv=None):
     ap.add_argument("--hours", type=float, default=24.0, help="record length [h] (default 24)")
     args = ap.parse_args(argv)
 
+    from inscomp._kernels import accel as K
+    from inscomp.records import ImuRecord
     from inscomp.thesis import kalman
     from inscomp.thesis.calibration import Calibration, default_kalman
     from inscomp.thesis.compensate import ThesisGains, constant, thesis_periodic
     from inscomp.thesis.harmonic import harmonic_periodic, model_for
     from inscomp.thesis.integrate import cumulative
     from inscomp.thesis.pipeline import METHODS, process
-    from inscomp.records import ImuRecord
-    from inscomp._kernels import accel as K
 
     fs, dt = 100.0, 0.01
     n = int(args.hours * 3600 * fs)

@@ -23,11 +23,11 @@ import argparse
 
 import numpy as np
 
+from inscomp.records import ImuRecord
+from inscomp.sim.thesis import simulate
 from inscomp.thesis.calibration import calibrate
 from inscomp.thesis.compensate import TABLE2
 from inscomp.thesis.kalman import kalman_filter
-from inscomp.records import ImuRecord
-from inscomp.sim.thesis import simulate
 
 READINGS = "ABCDE"
 

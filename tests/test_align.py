@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from inscomp.nav import align
-from inscomp.nav import earth
-from inscomp.nav import strapdown as sd
 from inscomp.errors import InputError
+from inscomp.nav import align, earth
+from inscomp.nav import strapdown as sd
 from inscomp.sensors.profiles import load_profile
 
 

@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from inscomp.sensors.allan import allan, profile_values
 from inscomp.errors import InputError
+from inscomp.sensors.allan import allan, profile_values
 from inscomp.sensors.profiles import load_profile
 
 FS = 100.0  # Hz

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from inscomp.thesis.calibration import Calibration, calibrate, parse_segment
-from inscomp.thesis.compensate import constant
 from inscomp.errors import ConfigError, InputError
 from inscomp.records import ImuRecord
 from inscomp.sim.thesis import simulate
+from inscomp.thesis.calibration import Calibration, calibrate, parse_segment
+from inscomp.thesis.compensate import constant
 
 DT = 0.01  # s
 

@@ -24,7 +24,7 @@ import os
 import re
 import shutil
 import tempfile
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -86,7 +86,7 @@ def check_contract(work: Path, args, *, outputs=()) -> tuple[int, str]:
 
 # ---- the inputs ------------------------------------------------------------------------------
 
-@lru_cache(maxsize=None)
+@cache
 def _base_rows(n: int = 2000, gyro: bool = False) -> bytes:
     """A clean CSV: 20 s at 100 Hz of a noisy 0.5 Hz oscillation on three axes (and gyros)."""
     rng = np.random.default_rng(8)
@@ -373,7 +373,7 @@ def test_allan_contract(data):
         check_contract(work, args)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _nav_files() -> tuple[bytes, bytes]:
     """The first 60 s of the agv-terminal simulation: imu.csv and gnss.csv."""
     d = _workdir()

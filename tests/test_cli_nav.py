@@ -6,9 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from inscomp.nav import earth
 from inscomp.cli import main
 from inscomp.io.table import read_table
+from inscomp.nav import earth
 
 _SHORT = """
 [gnss]

@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.thesis.calibration import calibrate
 from inscomp.io.table import read_imu
+from inscomp.thesis.calibration import calibrate
 from inscomp.thesis.pipeline import process
 from inscomp.validate.checks import validate_record
 

@@ -9,16 +9,14 @@ from scipy.linalg import expm
 from scipy.spatial.transform import Rotation
 from scipy.stats import chi2
 
-from inscomp.nav import earth
-from inscomp.nav import fusion
-from inscomp.sim import navsim
-from inscomp.nav import strapdown as sd
-from inscomp.errors import ConfigError, InputError
-from inscomp.io.gnss import GnssRecord
-from inscomp.sensors.profiles import load_profile
 from inscomp._kernels import eskf as ke
 from inscomp._kernels import strapdown as ks
-
+from inscomp.errors import ConfigError, InputError
+from inscomp.io.gnss import GnssRecord
+from inscomp.nav import earth, fusion
+from inscomp.nav import strapdown as sd
+from inscomp.sensors.profiles import load_profile
+from inscomp.sim import navsim
 
 # ---------------------------------------------------------------------------------------
 # the error model F against the nonlinear mechanization

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from inscomp.errors import InputError
-from inscomp.validate.inspect import guess_accel_unit, guess_gyro_unit, guess_time_unit, inspect_file
 from inscomp.io.table import G0
+from inscomp.validate.inspect import (
+    guess_accel_unit,
+    guess_gyro_unit,
+    guess_time_unit,
+    inspect_file,
+)
 
 DEG = np.pi / 180.0
 

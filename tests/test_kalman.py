@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_are
 
-from inscomp.thesis import kalman as K
 from inscomp.errors import ConfigError
+from inscomp.thesis import kalman as K
 
 DT = 0.01  # s
 

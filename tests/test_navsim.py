@@ -3,11 +3,10 @@
 import numpy as np
 import pytest
 
-from inscomp.sim import navsim
 from inscomp.errors import ConfigError
 from inscomp.io.table import read_table
 from inscomp.sensors.profiles import PROFILES, SensorSpec, load_profile
-
+from inscomp.sim import navsim
 
 # ---- sensor profiles ---------------------------------------------------------------------
 

@@ -23,7 +23,7 @@ RAD_TOL = 3e-9       # rad, the 5-decimal minutes of NMEA
 
 
 def _utc(y, mo, d, h, mi, s):
-    return dt.datetime(y, mo, d, h, mi, 0, tzinfo=dt.timezone.utc).timestamp() + s
+    return dt.datetime(y, mo, d, h, mi, 0, tzinfo=dt.UTC).timestamp() + s
 
 
 def _nmea_epoch(tod_s, lat, lon, *, q=4, alt=1620.0, sep=-18.5, date="2025-08-28", rmc=True,

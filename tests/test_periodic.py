@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from inscomp.thesis.compensate import TABLE2, ThesisGains, ThesisLawState, thesis_periodic
 from inscomp.errors import ConfigError
+from inscomp.thesis.compensate import TABLE2, ThesisGains, ThesisLawState, thesis_periodic
 from inscomp.thesis.harmonic import HarmonicState, harmonic_periodic, model_for
 from inscomp.thesis.kalman import KalmanModel, kalman_filter
 

@@ -23,13 +23,21 @@ from hypothesis import strategies as st
 
 from inscomp.errors import InputError, InscompError, shown
 from inscomp.io.gnss import read_gnss, read_gnss_csv, read_rtklib_pos
-from inscomp.validate.inspect import inspect_file
-from inscomp.io.table import (imu_columns, load_imu, parse_accel_cols, parse_time, read_imu,
-                        read_table, sniff_layout, write_table)
 from inscomp.io.nmea import read_nmea
-from inscomp.records import MAX_FILL_S, ImuRecord
+from inscomp.io.table import (
+    imu_columns,
+    load_imu,
+    parse_accel_cols,
+    parse_time,
+    read_imu,
+    read_table,
+    sniff_layout,
+    write_table,
+)
 from inscomp.io.ubx import read_ubx
+from inscomp.records import MAX_FILL_S, ImuRecord
 from inscomp.validate.checks import sanity_warnings, validate_record
+from inscomp.validate.inspect import inspect_file
 
 N = 300          # rows of the test files
 DT = 0.01        # [s]

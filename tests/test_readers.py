@@ -10,14 +10,33 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.sensors.adc import (AnalogFrontEnd, counts_to_si, full_scale, saturation_mask,
-                         spec_with_front_end)
 from inscomp.errors import ConfigError, InputError
-from inscomp.io.table import (G0, ImuFileRecord, imu_columns, load_imu, parse_time, read_imu, read_table,
-                        sniff_layout, write_table)
+from inscomp.io.table import (
+    G0,
+    ImuFileRecord,
+    imu_columns,
+    load_imu,
+    parse_time,
+    read_imu,
+    read_table,
+    sniff_layout,
+    write_table,
+)
 from inscomp.records import ImuRecord
+from inscomp.sensors.adc import (
+    AnalogFrontEnd,
+    counts_to_si,
+    full_scale,
+    saturation_mask,
+    spec_with_front_end,
+)
 from inscomp.sensors.profiles import load_profile
-from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time, validate_record
+from inscomp.validate.checks import (
+    find_stationary,
+    sanity_warnings,
+    summarize_time,
+    validate_record,
+)
 
 DEG = np.pi / 180.0
 

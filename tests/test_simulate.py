@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from inscomp.errors import ConfigError
-from inscomp.thesis.integrate import cumulative
 from inscomp.sim.thesis import load_scenario, simulate
+from inscomp.thesis.integrate import cumulative
 
 
 def test_truth_columns_are_consistent():

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from inscomp.nav import earth
-from inscomp.sim import navsim
-from inscomp.nav import strapdown as sd
 from inscomp.errors import InputError
+from inscomp.nav import earth
+from inscomp.nav import strapdown as sd
+from inscomp.sim import navsim
 
 
 def _stationary_inputs(lat, h, rpy, fs, seconds):

@@ -10,13 +10,14 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from inscomp.records import ImuRecord
+from inscomp.sim.thesis import simulate
 from inscomp.thesis.calibration import calibrate
 from inscomp.thesis.online import OnlineProcessor, process_online
 from inscomp.thesis.pipeline import ProcessOptions, process
-from inscomp.records import ImuRecord
-from inscomp.sim.thesis import simulate
 
 
 def _rec(sim):

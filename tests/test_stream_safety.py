@@ -18,11 +18,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from inscomp.thesis.calibration import calibrate
 from inscomp.cli import main
-from inscomp.thesis.online import load_state
 from inscomp.records import MAX_FILL_S, ImuRecord
 from inscomp.sim.thesis import simulate
+from inscomp.thesis.calibration import calibrate
+from inscomp.thesis.online import load_state
 
 FORBIDDEN = ("Traceback", ".part", "np.float64", " object at 0x", "Warning")
 

@@ -7,7 +7,7 @@ Conventions (every module refers to this page)
 Units
     SI inside, radians for angles: seconds, metres, m/s, m/s^2, rad/s. Degrees and g appear
     only at the edges and then in the name (``lat_deg``, ``accel_unit="g"``,
-    ``roll_deg``). Standard gravity ``g0 = 9.80665 m/s^2`` converts g.
+    ``roll_deg``). Standard gravity ``G0`` (:mod:`inscomp.constants`) converts g.
 Frames
     ``n`` local-level North-East-Down (NED); ``b`` body Forward-Right-Down (FRD);
     ``e`` Earth-centred Earth-fixed (ECEF, WGS84); ``i`` inertial. Names carry their frame:

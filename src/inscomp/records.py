@@ -139,7 +139,7 @@ class ImuRecord:
         place = f"line {i + self.row_offset}" if self.row_offset else f"index {i}"
         return f"{place} (t = {self.time[i]:.6g} s)"
 
-    def select(self, index) -> "ImuRecord":
+    def select(self, index) -> ImuRecord:
         """A new record holding the samples ``index`` (a slice or boolean mask)."""
         if isinstance(index, slice):
             start = range(self.n)[index][0] if self.n else 0

@@ -24,8 +24,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from inscomp._kernels.lanes import (LANES, gather, gather1, gather_col, load_flat, scatter, scatter_col, splat,
-                    store_flat)
+from inscomp._kernels.lanes import (
+    LANES,
+    gather,
+    gather1,
+    gather_col,
+    load_flat,
+    scatter,
+    scatter_col,
+    splat,
+    store_flat,
+)
 
 RECT, TRAP, SIMPSON = 0, 1, 2
 RW, CJ = 0, 1

@@ -46,7 +46,19 @@ import math
 import numpy as np
 from numba import njit
 
-from inscomp._kernels.strapdown import quat_mul, rotvec_quat, quat_normalize, quat_dcm, step as _mech_step
+from inscomp._kernels.strapdown import quat_dcm, quat_mul, quat_normalize, rotvec_quat
+from inscomp._kernels.strapdown import step as _mech_step
+from inscomp.constants import (
+    GAMMA_E,
+    GM,
+    K_SOMIGLIANA,
+    M_RATIO,
+    OMEGA_IE,
+    WGS84_A,
+    WGS84_B,
+    WGS84_E2,
+    WGS84_F,
+)
 
 PRM_SIZE = 32
 FST_SIZE = 16
@@ -54,15 +66,9 @@ NS = 15
 FLAG_POS, FLAG_VEL, FLAG_POS_REJ, FLAG_VEL_REJ, FLAG_YAW, FLAG_CUT, FLAG_PENDING = \
     1, 2, 4, 8, 16, 32, 64
 
-_A = 6378137.0
-_F = 1.0 / 298.257223563
-_E2 = _F * (2.0 - _F)
-_OMEGA = 7.292115e-5
-_B = _A * (1.0 - _F)
-_GM = 3.986004418e14
-_GE = 9.7803253359
-_KS = 0.00193185265241
-_M = _OMEGA * _OMEGA * _A * _A * _B / _GM
+# WGS84 from inscomp.constants: numba reads module globals as compile-time constants
+_A, _F, _B, _E2, _OMEGA, _GM = WGS84_A, WGS84_F, WGS84_B, WGS84_E2, OMEGA_IE, GM
+_GE, _KS, _M = GAMMA_E, K_SOMIGLIANA, M_RATIO
 
 
 @njit(cache=True, inline="always")

@@ -45,20 +45,26 @@ import math
 import numpy as np
 from numba import njit
 
+from inscomp.constants import (
+    GAMMA_E,
+    GM,
+    K_SOMIGLIANA,
+    M_RATIO,
+    OMEGA_IE,
+    R_MEAN,
+    WGS84_A,
+    WGS84_B,
+    WGS84_E2,
+    WGS84_F,
+)
+
 NAV_SIZE = 23
 I_LAT, I_LON, I_H, I_V, I_Q, I_DTH, I_DV, I_ACC, I_COUNT = 0, 1, 2, 3, 6, 10, 13, 16, 19
 
-# WGS84 (the same numbers as inscomp.nav.earth; duplicated because numba needs literals)
-_A = 6378137.0
-_F = 1.0 / 298.257223563
-_B = _A * (1.0 - _F)
-_E2 = _F * (2.0 - _F)
-_OMEGA = 7.292115e-5
-_GM = 3.986004418e14
-_GE = 9.7803253359
-_KS = 0.00193185265241
-_M = _OMEGA * _OMEGA * _A * _A * _B / _GM
-_R_MEAN = 6371000.0
+# WGS84 from inscomp.constants: numba reads module globals as compile-time constants
+_A, _F, _B, _E2, _OMEGA, _GM = WGS84_A, WGS84_F, WGS84_B, WGS84_E2, OMEGA_IE, GM
+_GE, _KS, _M = GAMMA_E, K_SOMIGLIANA, M_RATIO
+_R_MEAN = R_MEAN
 _TWELFTH = 1.0 / 12.0
 
 

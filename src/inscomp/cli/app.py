@@ -12,7 +12,7 @@ import json
 import sys
 from contextlib import contextmanager
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 
@@ -74,7 +74,7 @@ def _fail(message: str) -> None:
 _INPUT = [
     ("time_col", str, typer.Option("time", "--time-col",
                                    help="Name of the time column (colN without a header).")),
-    ("accel_cols", Optional[List[str]], typer.Option(
+    ("accel_cols", Optional[list[str]], typer.Option(
         None, "--accel-cols", help="1 to 3 acceleration columns mapped to x, y, z in order (comma "
                                    "separated or repeated), or AXIS=NAME items such as z=acc_up; "
                                    "-NAME negates. Default: whichever of ax, ay, az are present.")),
@@ -166,14 +166,13 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
                                                       "agv-terminal or ship-waves."),
              out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
                                                          "folder (navigation scenarios)."),
-             seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Noise seed."),
-             config: Optional[Path] = typer.Option(None, "--config",
+             seed: int | None = typer.Option(None, "--seed", min=0, help="Noise seed."),
+             config: Path | None = typer.Option(None, "--config",
                                                    help="TOML file overriding the scenario's values."),
              quiet: bool = Quiet):
     """Simulate a scenario with its truth columns."""
-    from inscomp.sim import thesis as sim
-
     from inscomp.outputs import check_outputs
+    from inscomp.sim import thesis as sim
 
     inputs = [config] if config is not None else []
     if scenario in sim.SCENARIOS:
@@ -203,16 +202,17 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
 @_input_options
 def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest."),
               out: Path = typer.Option(..., "--out", help="Calibration JSON to write."),
-              segment: Optional[str] = typer.Option(None, "--segment",
+              segment: str | None = typer.Option(None, "--segment",
                                                     help="START:END in seconds from the first sample."),
               kalman_model: str = typer.Option("random-walk", "--kalman-model",
                                                help="random-walk or constant-jerk."),
-              cutoff_hz: Optional[float] = typer.Option(None, "--cutoff-hz",
+              cutoff_hz: float | None = typer.Option(None, "--cutoff-hz",
                                                         help="Denoising bandwidth [Hz] (default 5 % of the rate)."),
               rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
               quiet: bool = Quiet, inp: dict = None):
     """Constant drift gains d_v, d_p and the noise of a stationary record (thesis Table 1)."""
-    from inscomp.thesis.calibration import calibrate as _calibrate, parse_segment
+    from inscomp.thesis.calibration import calibrate as _calibrate
+    from inscomp.thesis.calibration import parse_segment
 
     seg = parse_segment(segment)
     with _stages(["read", "calibrate", "write"], quiet) as st:
@@ -236,7 +236,7 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
 @_input_options
 def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
              as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
-             band: Optional[str] = typer.Option(None, "--band",
+             band: str | None = typer.Option(None, "--band",
                                                 help="F_MIN:F_MAX searched [Hz] (default: two cycles "
                                                      "of the record up to 2 Hz, the wave band)."),
              quiet: bool = Quiet, inp: dict = None):
@@ -280,15 +280,15 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
             method: str = typer.Option(..., "--method",
                                        help="none, constant, periodic-thesis or periodic."),
             out: Path = typer.Option(..., "--out", help="Output CSV/Parquet: time, vx, px, ..."),
-            calibration: Optional[Path] = typer.Option(None, "--calibration",
+            calibration: Path | None = typer.Option(None, "--calibration",
                                                        help="Calibration JSON from inscomp calibrate."),
-            report: Optional[Path] = typer.Option(None, "--report", help="Folder for an HTML report."),
+            report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
             rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
-            f0_hz: Optional[float] = typer.Option(None, "--f0-hz",
+            f0_hz: float | None = typer.Option(None, "--f0-hz",
                                                   help="Dominant frequency [Hz] instead of the FFT's."),
-            band: Optional[str] = typer.Option(None, "--band",
+            band: str | None = typer.Option(None, "--band",
                                                help="F_MIN:F_MAX searched for the dominant frequency [Hz]."),
-            reference_cols: Optional[List[str]] = typer.Option(
+            reference_cols: list[str] | None = typer.Option(
                 None, "--reference-cols",
                 help="Reference position columns of the input for the report, AXIS=NAME (e.g. "
                      "'z=Heave [m]'): plotted beside the estimate, with correlation and RMS error."),
@@ -301,9 +301,10 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                              "the offline form (FFT of the whole record)."),
             quiet: bool = Quiet, inp: dict = None):
     """Velocity and position with no, constant or periodic drift compensation."""
-    from inscomp.thesis.calibration import Calibration
     from inscomp.io.table import write_table
-    from inscomp.thesis.pipeline import METHODS, ProcessOptions, process as _process
+    from inscomp.thesis.calibration import Calibration
+    from inscomp.thesis.pipeline import METHODS, ProcessOptions
+    from inscomp.thesis.pipeline import process as _process
 
     if method not in METHODS:
         _fail(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
@@ -393,20 +394,22 @@ def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder fo
 @writes(files=("profile_out",), folders=("report",), together=True)
 @_input_options
 def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest (an hour or more)."),
-          gyro_cols: Optional[str] = typer.Option(None, "--gyro-cols",
+          gyro_cols: str | None = typer.Option(None, "--gyro-cols",
                                                   help="Three angular-rate columns X,Y,Z."),
           gyro_unit: str = typer.Option("rad/s", "--gyro-unit", help="rad/s, deg/s or mdeg/s."),
           as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
-          profile_out: Optional[Path] = typer.Option(
+          profile_out: Path | None = typer.Option(
               None, "--profile-out", help="Write a sensor profile TOML: the measured noise terms "
                                           "over the --profile given as template (range, ADC and "
                                           "the terms a rest record cannot show come from it)."),
-          report: Optional[Path] = typer.Option(None, "--report", help="Folder for an HTML report."),
+          report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
           quiet: bool = Quiet, inp: dict = None):
     """Allan deviation of a record at rest: noise density, bias instability, rate random walk."""
     import numpy as np
 
-    from inscomp.sensors.allan import allan as _allan, profile_values
+    from inscomp.constants import G0
+    from inscomp.sensors.allan import allan as _allan
+    from inscomp.sensors.allan import profile_values
 
     if profile_out is not None:
         if inp["profile"] is None:
@@ -442,9 +445,9 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     else:
         for r in results:
             if r.kind == "accel":
-                typer.echo(f"{r.name}: N = {r.noise_density / 9.80665e-6:8.1f} ug/sqrt(Hz) "
+                typer.echo(f"{r.name}: N = {r.noise_density / (G0 * 1e-6):8.1f} ug/sqrt(Hz) "
                            f"({r.noise_density * 60:.4f} m/s/sqrt(h)), B = "
-                           f"{r.bias_instability / 9.80665e-3:.4f} mg at {r.tau_min_s:g} s, "
+                           f"{r.bias_instability / (G0 * 1e-3):.4f} mg at {r.tau_min_s:g} s, "
                            f"K = {r.rate_random_walk:.3g} m/s^3/sqrt(Hz)")
             else:
                 typer.echo(f"{r.name}: N = {np.rad2deg(r.noise_density) * 60:8.3f} deg/sqrt(h), "

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -38,27 +37,27 @@ def inspect_command(
                                               ".pos or ROS bag."),
         as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
         fmt: str = typer.Option("auto", "--format", help=_FORMAT_HELP),
-        time_col: Optional[str] = typer.Option(None, "--time-col",
+        time_col: str | None = typer.Option(None, "--time-col",
                                                help="Time column (default: guessed)."),
-        accel_cols: Optional[List[str]] = typer.Option(
+        accel_cols: list[str] | None = typer.Option(
             None, "--accel-cols", help="Acceleration columns (as for process; default: guessed)."),
-        gyro_cols: Optional[str] = typer.Option(None, "--gyro-cols",
+        gyro_cols: str | None = typer.Option(None, "--gyro-cols",
                                                 help="Three angular-rate columns X,Y,Z."),
-        accel_unit: Optional[str] = typer.Option(None, "--accel-unit",
+        accel_unit: str | None = typer.Option(None, "--accel-unit",
                                                  help="m/s2, g, mg or counts (default: guessed)."),
-        gyro_unit: Optional[str] = typer.Option(None, "--gyro-unit",
+        gyro_unit: str | None = typer.Option(None, "--gyro-unit",
                                                 help="rad/s, deg/s, mdeg/s or counts (default: "
                                                      "guessed)."),
-        time_unit: Optional[str] = typer.Option(None, "--time-unit",
+        time_unit: str | None = typer.Option(None, "--time-unit",
                                                 help="s, ms, us, ns or iso (default: guessed)."),
-        columns: Optional[str] = typer.Option(None, "--columns",
+        columns: str | None = typer.Option(None, "--columns",
                                               help="Names for the fields of a file without a "
                                                    "header, comma separated."),
-        profile: Optional[str] = typer.Option(None, "--profile",
+        profile: str | None = typer.Option(None, "--profile",
                                               help="Sensor profile (built-in name or TOML): "
                                                    "saturation is counted against its full scale."),
-        topic: Optional[str] = typer.Option(None, "--topic", help="Only this topic of a bag."),
-        date: Optional[str] = typer.Option(None, "--date",
+        topic: str | None = typer.Option(None, "--topic", help="Only this topic of a bag."),
+        date: str | None = typer.Option(None, "--date",
                                            help="UTC date YYYY-MM-DD of an NMEA log without RMC.")):
     """What a file holds: rate, duration, gaps, saturation, stationary segments, units."""
     from inscomp.validate.inspect import inspect_file
@@ -89,39 +88,39 @@ def convert_command(
                                               ".pos or ROS bag."),
         out: Path = typer.Option(..., "--out", help="Output CSV (.csv, .csv.gz) or Parquet."),
         fmt: str = typer.Option("auto", "--format", help=_FORMAT_HELP),
-        kind: Optional[str] = typer.Option(None, "--kind",
+        kind: str | None = typer.Option(None, "--kind",
                                            help="imu or gnss (a bag holds both; default: imu "
                                                 "for tables and bags, gnss for GNSS logs)."),
         time_col: str = typer.Option("time", "--time-col", help="Time column of a table."),
-        accel_cols: Optional[List[str]] = typer.Option(
+        accel_cols: list[str] | None = typer.Option(
             None, "--accel-cols", help="Acceleration columns (as for process; -NAME negates)."),
-        gyro_cols: Optional[str] = typer.Option(None, "--gyro-cols",
+        gyro_cols: str | None = typer.Option(None, "--gyro-cols",
                                                 help="Three angular-rate columns X,Y,Z."),
         accel_unit: str = typer.Option("m/s2", "--accel-unit", help="m/s2, g, mg or counts."),
         gyro_unit: str = typer.Option("rad/s", "--gyro-unit",
                                       help="rad/s, deg/s, mdeg/s or counts."),
         time_unit: str = typer.Option("s", "--time-unit", help="s, ms, us, ns or iso."),
-        columns: Optional[str] = typer.Option(None, "--columns",
+        columns: str | None = typer.Option(None, "--columns",
                                               help="Names for the fields of a file without a "
                                                    "header, comma separated."),
         on_bad_line: str = typer.Option("error", "--on-bad-line",
                                         help="Lines with a wrong number of fields: error or skip."),
-        profile: Optional[str] = typer.Option(None, "--profile",
+        profile: str | None = typer.Option(None, "--profile",
                                               help="Sensor profile for raw counts (built-in name "
                                                    "or TOML)."),
         time_offset_s: float = typer.Option(0.0, "--time-offset-s", help="Added to the time [s]."),
-        topic: Optional[str] = typer.Option(None, "--topic", help="Bag topic."),
+        topic: str | None = typer.Option(None, "--topic", help="Bag topic."),
         frame: str = typer.Option("flu", "--frame",
                                   help="Body frame of bag IMU messages: flu or frd."),
-        date: Optional[str] = typer.Option(None, "--date",
+        date: str | None = typer.Option(None, "--date",
                                            help="UTC date YYYY-MM-DD of an NMEA log without RMC."),
         on_error: str = typer.Option("error", "--on-error",
                                      help="Malformed NMEA/UBX data: error or skip."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
     """Any supported input to a canonical SI table that the other commands read."""
     from inscomp.errors import InputError
-    from inscomp.validate.inspect import FORMATS, _detect
     from inscomp.io.table import imu_columns, write_table
+    from inscomp.validate.inspect import FORMATS, _detect
 
     if fmt not in FORMATS:
         raise InputError(f"Expected --format in {FORMATS}, got {fmt!r}")

@@ -10,7 +10,6 @@ code 2; outputs are written only once everything is computed, each atomically.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -61,10 +60,10 @@ def navigate_command(
                                                       "(time, lat_deg, lon_deg, height_m, "
                                                       "optionally vn, ve, vd and sd_n, sd_e, sd_d)."),
         out: Path = typer.Option(..., "--out", help="Output NAV.csv (or .parquet)."),
-        outage: Optional[List[str]] = typer.Option(None, "--outage",
+        outage: list[str] | None = typer.Option(None, "--outage",
                                                    help="Withhold GNSS in START:END (seconds from "
                                                         "the first IMU sample); repeatable."),
-        outage_every: Optional[List[str]] = typer.Option(
+        outage_every: list[str] | None = typer.Option(
             None, "--outage-every", help="Withhold GNSS periodically: PERIOD:LENGTH[:FIRST"
                                          "[:LAST]] in seconds (LAST < 0: before the end), or "
                                          "'15 every 60'; repeatable."),
@@ -72,32 +71,32 @@ def navigate_command(
         profile: str = typer.Option("consumer-mems", "--profile",
                                     help="Sensor profile: consumer-mems, tactical, icm45686, "
                                          "adis16405, or a TOML file."),
-        report: Optional[Path] = typer.Option(None, "--report", help="Folder for an HTML report."),
-        imu_rpy_deg: Optional[str] = typer.Option(None, "--imu-rpy-deg",
+        report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
+        imu_rpy_deg: str | None = typer.Option(None, "--imu-rpy-deg",
                                                   help="Mounting R,P,Y (deg) of the IMU axes "
                                                        "relative to the body."),
-        lever_arm_m: Optional[str] = typer.Option(None, "--lever-arm-m",
+        lever_arm_m: str | None = typer.Option(None, "--lever-arm-m",
                                                   help="GNSS antenna X,Y,Z (m) from the IMU, body "
                                                        "frame."),
-        heading_deg: Optional[float] = typer.Option(None, "--heading-deg",
+        heading_deg: float | None = typer.Option(None, "--heading-deg",
                                                     help="Known initial heading (deg)."),
-        min_quality: Optional[int] = typer.Option(None, "--min-quality",
+        min_quality: int | None = typer.Option(None, "--min-quality",
                                                   help="Use GNSS epochs of quality <= this "
                                                        "(RTKLIB Q: 1 fix, 2 float, 5 single)."),
         outage_compensation: str = typer.Option("none", "--outage-compensation",
                                                 help="none, constant or periodic drift "
                                                      "compensation inside outages."),
         imu_format: str = typer.Option("auto", "--imu-format", help="auto, csv, rtklib (raw log + .tag) or rosbag (sensor_msgs/Imu)."),
-        imu_tag: Optional[Path] = typer.Option(None, "--imu-tag", help="RTKLIB .tag of a raw log."),
-        imu_cols: Optional[List[str]] = typer.Option(None, "--imu-cols",
+        imu_tag: Path | None = typer.Option(None, "--imu-tag", help="RTKLIB .tag of a raw log."),
+        imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
                                                      help="Column mapping NAME=COLUMN for time, "
                                                           "ax, ay, az, gx, gy, gz."),
         imu_time_unit: str = typer.Option("s", "--imu-time-unit", help="s, ms, us or ns (CSV)."),
-        accel_unit: Optional[str] = typer.Option(None, "--accel-unit",
+        accel_unit: str | None = typer.Option(None, "--accel-unit",
                                                  help="m/s2, g or mg (default m/s2; g for raw)."),
-        gyro_unit: Optional[str] = typer.Option(None, "--gyro-unit",
+        gyro_unit: str | None = typer.Option(None, "--gyro-unit",
                                                 help="rad/s or deg/s (default rad/s; deg/s raw)."),
-        sampling: Optional[str] = typer.Option(None, "--sampling",
+        sampling: str | None = typer.Option(None, "--sampling",
                                                help="IMU samples are interval means (mean, CSV "
                                                     "default) or instantaneous (point, raw "
                                                     "default)."),
@@ -105,22 +104,29 @@ def navigate_command(
                                                 help="Added to the IMU time stamps (s): a known "
                                                      "logging latency."),
         gnss_format: str = typer.Option("auto", "--gnss-format", help="auto, rtklib (.pos), nmea, ubx, rosbag (NavSatFix) or csv."),
-        gnss_cols: Optional[List[str]] = typer.Option(None, "--gnss-cols",
+        gnss_cols: list[str] | None = typer.Option(None, "--gnss-cols",
                                                       help="Column mapping NAME=COLUMN for time, "
                                                            "lat_deg, lon_deg, height_m, vn, ve, "
                                                            "vd, sd_n, sd_e, sd_d, q."),
         gnss_time_unit: str = typer.Option("s", "--gnss-time-unit", help="s, ms, us or ns (CSV)."),
         gnss_angle_unit: str = typer.Option("deg", "--gnss-angle-unit", help="deg or rad (CSV)."),
-        truth: Optional[Path] = typer.Option(None, "--truth",
+        truth: Path | None = typer.Option(None, "--truth",
                                              help="Truth CSV (time, lat_deg, lon_deg, height_m) "
                                                   "to plot errors against in the report."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
     """Loosely coupled GNSS/INS: align, fuse (15-state ESKF), smooth, score, report."""
+    from inscomp.errors import InputError
     from inscomp.io.gnss import read_gnss
     from inscomp.io.table import read_table, write_table
-    from inscomp.nav.chain import (NavOptions, nav_columns, navigate, navigation_report,
-                           outage_windows, read_nav_imu, score_withheld)
-    from inscomp.errors import InputError
+    from inscomp.nav.chain import (
+        NavOptions,
+        nav_columns,
+        navigate,
+        navigation_report,
+        outage_windows,
+        read_nav_imu,
+        score_withheld,
+    )
 
     rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
                               columns=parse_mapping(imu_cols, "--imu-cols"),

@@ -7,7 +7,6 @@ command so that ``inscomp --help`` stays fast.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
@@ -31,36 +30,36 @@ def register(app: typer.Typer) -> None:
         baud: int = typer.Option(115200, "--baud", help="Baud rate of a serial device."),
         method: str = typer.Option("constant", "--method",
                                    help="none, constant, periodic-thesis or periodic."),
-        calibration: Optional[Path] = typer.Option(None, "--calibration",
+        calibration: Path | None = typer.Option(None, "--calibration",
                                                    help="Calibration JSON from inscomp calibrate."),
-        out: Optional[Path] = typer.Option(None, "--out",
+        out: Path | None = typer.Option(None, "--out",
                                            help="Output CSV (default: standard output, no resume)."),
         resume: bool = typer.Option(False, "--resume",
                                     help="Continue from the state saved beside --out."),
-        columns: Optional[str] = typer.Option(None, "--columns",
+        columns: str | None = typer.Option(None, "--columns",
                                               help="Column names when the stream has no header "
                                                    "line, comma separated (e.g. time,ax,ay,az)."),
         delimiter: str = typer.Option(",", "--delimiter", help="Field separator of the lines."),
-        f0_hz: Optional[float] = typer.Option(None, "--f0-hz",
+        f0_hz: float | None = typer.Option(None, "--f0-hz",
                                               help="Dominant frequency [Hz] instead of learning it."),
         rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
         window_s: float = typer.Option(60.0, "--window-s", help="Sliding FFT window [s]."),
         state_every_s: float = typer.Option(10.0, "--state-every-s",
                                             help="Save the state every so many seconds of data."),
         time_col: str = typer.Option("time", "--time-col", help="Name of the time column."),
-        accel_cols: Optional[List[str]] = typer.Option(None, "--accel-cols",
+        accel_cols: list[str] | None = typer.Option(None, "--accel-cols",
                                                        help="Acceleration columns as for process."),
         accel_unit: str = typer.Option("m/s2", "--accel-unit", help="m/s2, g, mg or counts "
                                                                     "(with --profile)."),
         time_unit: str = typer.Option("s", "--time-unit", help="s, ms, us or ns."),
         on_gap: str = typer.Option("error", "--on-gap", help="error or interpolate."),
-        max_fill_s: Optional[float] = typer.Option(
+        max_fill_s: float | None = typer.Option(
             None, "--max-fill-s", help="Longest gap [s] --on-gap interpolate fills; a longer one "
                                        "stops the stream (default 10 s, as for process)."),
-        rate_hz: Optional[float] = typer.Option(None, "--rate-hz",
+        rate_hz: float | None = typer.Option(None, "--rate-hz",
                                                 help="Sample rate of lines without a time column "
                                                      "(times are then i / rate, from 0 s)."),
-        profile: Optional[str] = typer.Option(None, "--profile",
+        profile: str | None = typer.Option(None, "--profile",
                                               help="Sensor profile for --accel-unit counts (raw ADC "
                                                    "readings, e.g. cxl10lp3 for the thesis's rig)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary."),
@@ -77,11 +76,11 @@ def register(app: typer.Typer) -> None:
         import math
         import sys
 
-        from inscomp.thesis.calibration import Calibration
         from inscomp.errors import ConfigError, shown
+        from inscomp.records import MAX_FILL_S
+        from inscomp.thesis.calibration import Calibration
         from inscomp.thesis.online import OnlineOptions
         from inscomp.thesis.pipeline import METHODS, ProcessOptions
-        from inscomp.records import MAX_FILL_S
         from inscomp.thesis.stream import StreamConfig, open_source, run_stream
 
         if method not in METHODS:

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
+from inscomp.units import ANGLE_UNITS
 
 __all__ = ["GnssRecord", "read_gnss", "read_rtklib_pos", "read_gnss_csv", "GNSS_COLUMNS",
            "GPS_UNIX_OFFSET_S", "gps_week_to_time", "QUALITY_NAMES"]
@@ -184,7 +185,7 @@ class GnssRecord:
         """Number of epochs."""
         return self.time.size
 
-    def select(self, index) -> "GnssRecord":
+    def select(self, index) -> GnssRecord:
         """A new record of the epochs ``index`` (boolean mask, indices or slice)."""
         def take(a):
             return None if a is None else a[index]
@@ -386,7 +387,7 @@ def _numbers(tokens, path, lines, column) -> np.ndarray:
 # Plain CSV
 # ---------------------------------------------------------------------------------------
 
-_ANGLE_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
+_ANGLE_UNITS = ANGLE_UNITS
 
 
 def read_gnss_csv(path, *, columns: Mapping[str, str] | None = None, time_unit: str = "s",
@@ -419,7 +420,7 @@ def read_gnss_csv(path, *, columns: Mapping[str, str] | None = None, time_unit: 
         Unknown canonical names or units, missing required columns, partial velocity or
         standard-deviation triples, or bad values (naming the column and the line).
     """
-    from inscomp.io.table import TIME_UNITS
+    from inscomp.units import TIME_UNITS
 
     mapping = dict(columns or {})
     unknown = [k for k in mapping if k not in GNSS_COLUMNS]
@@ -437,7 +438,8 @@ def read_gnss_csv(path, *, columns: Mapping[str, str] | None = None, time_unit: 
 
 
 def _read_gnss_csv(path: Path, name: str, mapping, time_unit, angle_unit, time_offset_s):
-    from inscomp.io.table import TIME_UNITS, _read_table
+    from inscomp.io.table import _read_table
+    from inscomp.units import TIME_UNITS
 
     tab = _read_table(path)
     df = tab.df

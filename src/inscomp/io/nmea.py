@@ -287,7 +287,7 @@ def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
     if base is None:
         raise InputError("expected an RMC sentence (the only one with a date) or "
                          "date='YYYY-MM-DD' (CLI --date), got neither", column="date")
-    epoch0 = _dt.datetime(base.year, base.month, base.day, tzinfo=_dt.timezone.utc).timestamp()
+    epoch0 = _dt.datetime(base.year, base.month, base.day, tzinfo=_dt.UTC).timestamp()
     t_utc = np.array([epoch0 + 86400.0 * e["day"] + e["tod"] for e in fixes])
     time = utc_to_gps_seconds(t_utc, name)
     lat = np.deg2rad([e["lat"] for e in fixes])

@@ -49,7 +49,6 @@ __all__ = ["TimeTag", "RawImu", "read_tag", "read_raw_imu", "RAW_FIELDS"]
 
 #: Fields of one raw line.
 RAW_FIELDS = ("ax", "ay", "az", "gx", "gy", "gz", "t_ms")
-_G0 = 9.80665
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,7 +172,7 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
         Missing file, a non-numeric field in a complete line, a counter that does not
         increase, or fewer than 2 complete lines.
     """
-    from inscomp.io.table import GYRO_UNITS
+    from inscomp.units import GYRO_UNITS
 
     if accel_unit not in ("g", "m/s2"):
         raise InputError(f"Expected accel_unit 'g' or 'm/s2', got {shown(accel_unit)}")
@@ -186,10 +185,10 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
 
 
 def _read_raw_imu(path: Path, source, tag, accel_unit, gyro_unit, drop_repeats) -> RawImu:
-    from inscomp.io.table import ACCEL_UNITS, GYRO_UNITS
+    from inscomp.units import ACCEL_UNITS, GYRO_UNITS
 
     rows, lines, dropped = [], [], []
-    with open(path, "r", encoding="utf-8", errors="replace") as fh:
+    with open(path, encoding="utf-8", errors="replace") as fh:
         for lineno, line in enumerate(fh, start=1):
             s = line.strip()
             if not s:

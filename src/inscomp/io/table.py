@@ -64,9 +64,11 @@ from pathlib import Path
 
 import numpy as np
 
+from inscomp.constants import G0
 from inscomp.errors import InputError, InscompError, about_file, shown
 from inscomp.outputs import atomic_path, check_output_path
 from inscomp.records import AXES, MAX_FILL_S, ImuRecord
+from inscomp.units import ACCEL_UNITS, GYRO_UNITS, RAW_UNIT, TIME_FORMATS, TIME_UNITS
 
 __all__ = [
     "G0", "ACCEL_UNITS", "TIME_UNITS", "GYRO_UNITS", "TIME_FORMATS", "RAW_UNIT",
@@ -76,18 +78,6 @@ __all__ = [
     "parse_time",
 ]
 
-#: Standard gravity [m/s^2] (CGPM 1901), used to convert accelerations given in g.
-G0 = 9.80665
-#: Accepted acceleration units and their factor to m/s^2 (``"counts"`` is handled apart).
-ACCEL_UNITS = {"m/s2": 1.0, "m/s^2": 1.0, "g": G0, "mg": G0 * 1e-3}
-#: Accepted time units and their factor to s (``"iso"`` date-times are handled apart).
-TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "\u00b5s": 1e-6, "ns": 1e-9}
-#: Accepted angular-rate units and their factor to rad/s (``"counts"`` is handled apart).
-GYRO_UNITS = {"rad/s": 1.0, "deg/s": np.pi / 180.0, "mdeg/s": np.pi / 180.0e3}
-#: Time "units" that are formats: ISO 8601 date-times.
-TIME_FORMATS = ("iso",)
-#: The unit of raw converter readings, converted through a sensor profile.
-RAW_UNIT = "counts"
 #: What a reader does with a line whose number of fields differs from the header's.
 BAD_LINE_POLICIES = ("error", "skip")
 
@@ -123,7 +113,7 @@ def _open_text(path: Path):
     # utf-8-sig: a byte-order mark at the start is not part of the first name
     if _is_gz(path):
         return gzip.open(path, "rt", encoding="utf-8-sig", errors="replace", newline="")
-    return open(path, "r", encoding="utf-8-sig", errors="replace", newline="")
+    return open(path, encoding="utf-8-sig", errors="replace", newline="")
 
 
 def _open_binary(path: Path):
@@ -1072,7 +1062,7 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
         See :func:`parse_accel_cols`. A name written ``-NAME`` reads column NAME negated
         (e.g. ``z=-az`` for a z-up sensor), unless a column is literally called ``-NAME``.
     accel_unit : {"m/s2", "g", "mg", "counts"}
-        Unit of the acceleration columns (converted to m/s^2 with g = 9.80665 m/s^2; raw
+        Unit of the acceleration columns (converted to m/s^2 with standard gravity G0; raw
         ``counts`` through ``profile``).
     time_unit : {"s", "ms", "us", "µs", "ns", "iso"}
         Unit of the time column (converted to s); ISO date-times and Parquet timestamps are

@@ -164,7 +164,7 @@ def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
             continue
         if msg.validDate and msg.validTime:
             utc = _dt.datetime(msg.year, msg.month, msg.day, msg.hour, msg.min,
-                               min(msg.second, 59), tzinfo=_dt.timezone.utc).timestamp()
+                               min(msg.second, 59), tzinfo=_dt.UTC).timestamp()
             approx = float(utc_to_gps_seconds([utc + msg.nano * 1e-9], name)[0])
             week = int((approx - gps_week_to_time(0, 0.0)) // 604800.0)
             t = float(gps_week_to_time(week, msg.iTOW * 1e-3))

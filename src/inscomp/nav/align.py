@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inscomp.nav import earth
 from inscomp.errors import InputError
+from inscomp.nav import earth
 from inscomp.sensors.profiles import SensorProfile
 
 __all__ = ["level", "gyrocompass", "gyrocompass_sd", "detect_static", "course_over_ground",

@@ -87,7 +87,7 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         elif tag is not None or path.with_name(path.name + ".tag").exists():
             fmt = "rtklib"
         elif path.suffix.lower() not in (".parquet", ".pq", ".gz"):
-            with open(path, "r", encoding="utf-8", errors="replace") as fh:
+            with open(path, encoding="utf-8", errors="replace") as fh:
                 first = fh.readline().strip()
             parts = first.split(",")
             if len(parts) == 7 and all(_is_number(p) for p in parts):
@@ -435,10 +435,9 @@ def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=()) -> N
         Bad options.
     """
     from inscomp.nav import align as _align
-    from inscomp.nav import earth
-    from inscomp.nav import fusion
-    from inscomp.sensors.profiles import load_profile
+    from inscomp.nav import earth, fusion
     from inscomp.nav.strapdown import NavState, euler_to_dcm, increments_from_rates
+    from inscomp.sensors.profiles import load_profile
 
     opts = options or NavOptions()
     profile = load_profile(opts.profile)

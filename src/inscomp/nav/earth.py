@@ -30,6 +30,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from inscomp.constants import (
+    GAMMA_E,
+    GM,
+    K_SOMIGLIANA,
+    M_RATIO,
+    OMEGA_IE,
+    WGS84_A,
+    WGS84_B,
+    WGS84_E2,
+    WGS84_F,
+)
+
 __all__ = [
     "A", "F", "B", "E2", "OMEGA_IE", "GM", "GAMMA_E", "K_SOMIGLIANA", "M_RATIO",
     "principal_radii", "normal_gravity", "normal_gravity_gradient", "gravity_n", "omega_ie_n",
@@ -37,24 +49,8 @@ __all__ = [
     "ned_to_dlla", "dlla_to_ned",
 ]
 
-#: Semi-major axis [m].
-A = 6378137.0
-#: Flattening [-].
-F = 1.0 / 298.257223563
-#: Semi-minor axis [m].
-B = A * (1.0 - F)
-#: First eccentricity squared [-].
-E2 = F * (2.0 - F)
-#: Earth rotation rate [rad/s].
-OMEGA_IE = 7.292115e-5
-#: Geocentric gravitational constant including the atmosphere [m^3/s^2].
-GM = 3.986004418e14
-#: Normal gravity at the equator [m/s^2].
-GAMMA_E = 9.7803253359
-#: Somigliana constant ``k = b gamma_p / (a gamma_e) - 1`` [-].
-K_SOMIGLIANA = 0.00193185265241
-#: ``m = omega^2 a^2 b / GM`` [-].
-M_RATIO = OMEGA_IE ** 2 * A ** 2 * B / GM
+# WGS84 under the names of this module (the numbers live in inscomp.constants)
+A, F, B, E2 = WGS84_A, WGS84_F, WGS84_B, WGS84_E2
 
 
 def _ellipsoid():

@@ -37,11 +37,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from inscomp.errors import ConfigError, InputError
-from inscomp.sensors.profiles import SensorProfile, load_profile
-from inscomp.nav.strapdown import NavState
 from inscomp._kernels import eskf as _k
 from inscomp._kernels import strapdown as _ks
+from inscomp.errors import ConfigError, InputError
+from inscomp.nav.strapdown import NavState
+from inscomp.sensors.profiles import SensorProfile, load_profile
 
 __all__ = ["FusionConfig", "InitialState", "FusionResult", "fuse", "smooth", "STATE_NAMES",
            "chi2_gate", "euler_sd"]

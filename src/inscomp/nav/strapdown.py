@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from inscomp.errors import InputError
 from inscomp._kernels import strapdown as _k
+from inscomp.errors import InputError
 
 __all__ = [
     "NavState", "Trajectory", "StrapdownState", "euler_to_dcm", "dcm_to_euler", "euler_to_quat",
@@ -249,7 +249,7 @@ class NavState:
 
     @classmethod
     def from_euler(cls, *, lat: float, lon: float, height: float, v_n=(0.0, 0.0, 0.0),
-                   rpy=(0.0, 0.0, 0.0)) -> "NavState":
+                   rpy=(0.0, 0.0, 0.0)) -> NavState:
         """State from roll, pitch, yaw [rad] instead of a quaternion."""
         return cls(lat=lat, lon=lon, height=height, v_n=v_n, q_nb=euler_to_quat(rpy))
 
@@ -274,7 +274,7 @@ class StrapdownState:
     nav: np.ndarray
 
     @classmethod
-    def new(cls, initial: NavState) -> "StrapdownState":
+    def new(cls, initial: NavState) -> StrapdownState:
         nav = np.zeros(_k.NAV_SIZE)
         nav[0], nav[1], nav[2] = initial.lat, initial.lon, initial.height
         nav[3:6] = initial.v_n

@@ -18,15 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
+from inscomp.records import ImuRecord
+from inscomp.report.html import Report
+from inscomp.report.thesis import fig_acceleration, fig_axis, fig_position, fig_spectrum
+from inscomp.sim.thesis import simulate
 from inscomp.thesis.calibration import calibrate
 from inscomp.thesis.compensate import ThesisGains
 from inscomp.thesis.integrate import RULES, cumulative
 from inscomp.thesis.kalman import KalmanModel, kalman_filter, kalman_smooth, q_for_cutoff
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, process
-from inscomp.records import ImuRecord
-from inscomp.report.html import Report
-from inscomp.sim.thesis import simulate
-from inscomp.report.thesis import fig_acceleration, fig_axis, fig_position, fig_spectrum
 from inscomp.validate.checks import validate_record
 
 __all__ = ["run_demo", "TARGETS"]

@@ -142,9 +142,9 @@ class Report:
         The folder is assembled under a temporary name and put in place when complete; it
         must be new or a folder inscomp made (see :mod:`inscomp.outputs`).
         """
-        import matplotlib.pyplot as plt
-
         import shlex
+
+        import matplotlib.pyplot as plt
 
         if _COMMAND_LINE and "command_line" not in self._settings:
             self._settings = {"command_line": shlex.join(_COMMAND_LINE), **self._settings}

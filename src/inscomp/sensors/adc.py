@@ -33,12 +33,13 @@ import numpy as np
 
 from inscomp.errors import ConfigError, shown
 from inscomp.records import AXES
+from inscomp.units import ACCEL_UNITS, GYRO_UNITS
 
 __all__ = ["AnalogFrontEnd", "counts_to_volts", "counts_to_si", "full_scale", "saturation_mask",
            "spec_with_front_end", "code_limits"]
 
-_G0 = 9.80665
-_UNITS = {"g": _G0, "m/s2": 1.0, "deg/s": np.pi / 180.0, "rad/s": 1.0}
+# the units a front end's sensitivity may be given in
+_UNITS = {u: f for u, f in {**ACCEL_UNITS, **GYRO_UNITS}.items() if u in ("g", "m/s2", "deg/s", "rad/s")}
 
 
 def _axis_index(axes) -> list[int]:

@@ -50,8 +50,8 @@ from pathlib import Path
 
 import numpy as np
 
+from inscomp.constants import G0  # standard gravity, for the g, mg and ug aliases
 from inscomp.errors import ConfigError, shown
-from inscomp.io.table import G0  # standard gravity, for the g, mg and ug aliases
 
 __all__ = ["SensorSpec", "SensorProfile", "load_profile", "PROFILES", "G0"]
 

@@ -45,8 +45,8 @@ from pathlib import Path
 import numpy as np
 
 from inscomp import _toml
-from inscomp.nav import earth
 from inscomp.errors import ConfigError
+from inscomp.nav import earth
 from inscomp.sensors.profiles import SensorProfile, SensorSpec, load_profile
 
 __all__ = ["SCENARIOS", "SEGMENT_KINDS", "Segment", "Waves", "Route", "TruthSignals",

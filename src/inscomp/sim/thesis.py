@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from inscomp import _toml
+from inscomp.constants import G0
 from inscomp.errors import ConfigError
-from inscomp.io.table import G0
 
 __all__ = ["SCENARIOS", "load_scenario", "simulate", "Simulated"]
 

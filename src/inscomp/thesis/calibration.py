@@ -34,18 +34,19 @@ from pathlib import Path
 
 import numpy as np
 
+from inscomp._kernels import accel as _k
+from inscomp.constants import G0
 from inscomp.errors import ConfigError, InputError
+from inscomp.records import ImuRecord
 from inscomp.thesis.integrate import rule_code
 from inscomp.thesis.kalman import KalmanModel, kalman_filter, noise_variance, q_for_cutoff
-from inscomp.records import ImuRecord
-from inscomp._kernels import accel as _k
 
 __all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "rest_warnings",
            "DEFAULT_CUTOFF_RATIO", "MAX_BIAS_M_S2"]
 
 #: Largest accelerometer bias [m/s^2] a calibration may hold (16 g: the widest full scale of
 #: common MEMS accelerometers; gravity on an axis is part of the bias in the thesis pipeline).
-MAX_BIAS_M_S2 = 16 * 9.80665
+MAX_BIAS_M_S2 = 16 * G0
 #: Largest residual velocity [m/s] at rest that ``d_p`` may remove.
 MAX_VELOCITY_OFFSET_M_S = 10.0
 
@@ -173,7 +174,7 @@ class Calibration:
         """The denoising filter the calibration used (noise from the stationary record)."""
         return KalmanModel(model=self.kalman_model, q=self.kalman_q, r=self.noise_var)
 
-    def for_axes(self, axes) -> "Calibration":
+    def for_axes(self, axes) -> Calibration:
         """The calibration restricted (and ordered) to ``axes``; raises if one is missing."""
         missing = [a for a in axes if a not in self.axes]
         if missing:
@@ -213,7 +214,7 @@ class Calibration:
         return path
 
     @classmethod
-    def load(cls, path) -> "Calibration":
+    def load(cls, path) -> Calibration:
         """Read a calibration JSON file.
 
         Raises

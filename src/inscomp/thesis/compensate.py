@@ -49,9 +49,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from inscomp._kernels import accel as _k
 from inscomp.errors import ConfigError
 from inscomp.thesis.integrate import rule_code
-from inscomp._kernels import accel as _k
 
 __all__ = ["TABLE2", "ThesisGains", "DriftState", "ThesisLawState", "constant", "thesis_periodic",
            "run_law"]
@@ -84,7 +84,7 @@ class ThesisGains:
             object.__setattr__(self, name, vals)
 
     @classmethod
-    def table2(cls, axes=("x", "y", "z")) -> "ThesisGains":
+    def table2(cls, axes=("x", "y", "z")) -> ThesisGains:
         """The thesis's Table 2 preset for ``axes``."""
         rows = [TABLE2[a] for a in axes]
         return cls(alpha_v=tuple(r[0] for r in rows), alpha_p=tuple(r[1] for r in rows),
@@ -104,7 +104,7 @@ class DriftState:
     vx: np.ndarray
 
     @classmethod
-    def new(cls, k: int) -> "DriftState":
+    def new(cls, k: int) -> DriftState:
         return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)))
 
 
@@ -117,7 +117,7 @@ class ThesisLawState(DriftState):
     tab: np.ndarray = field(default=None)
 
     @classmethod
-    def after(cls, drift: DriftState, period: int) -> "ThesisLawState":
+    def after(cls, drift: DriftState, period: int) -> ThesisLawState:
         """A law that starts now, on an integration that has been running (``drift``):
         its tables start empty and it acts once they hold a period."""
         st = cls.new(drift.vx.shape[0], period)
@@ -127,7 +127,7 @@ class ThesisLawState(DriftState):
         return st
 
     @classmethod
-    def new(cls, k: int, period: int) -> "ThesisLawState":
+    def new(cls, k: int, period: int) -> ThesisLawState:
         law = np.zeros((k, 7))
         law[:, 3:] = (-np.inf, np.inf, -np.inf, np.inf)   # running extremes: none yet
         tab = np.zeros((-(-k // 4), period + 1, 6, 4))   # groups of four axes in lanes

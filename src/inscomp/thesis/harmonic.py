@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inscomp.errors import ConfigError
 from inscomp._kernels import accel as _k
+from inscomp.errors import ConfigError
 
 __all__ = ["HarmonicModel", "HarmonicState", "model_for", "harmonic_periodic"]
 
@@ -151,7 +151,7 @@ class HarmonicState:
     flags: np.ndarray
 
     @classmethod
-    def new(cls, model: HarmonicModel, dt: float) -> "HarmonicState":
+    def new(cls, model: HarmonicModel, dt: float) -> HarmonicState:
         k = len(model.r)
         m = 1 + 2 * model.n_harmonics(dt)
         X = np.zeros((k, m))

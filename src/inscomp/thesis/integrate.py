@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from inscomp.errors import ConfigError
 from inscomp._kernels import accel as _k
+from inscomp.errors import ConfigError
 
 __all__ = ["RULES", "rule_code", "new_state", "cumulative"]
 

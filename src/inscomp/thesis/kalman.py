@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inscomp.errors import ConfigError
 from inscomp._kernels import accel as _k
+from inscomp.errors import ConfigError
 
 __all__ = [
     "MODELS", "model_code", "KalmanModel", "noise_variance", "noise_variance_moving", "steady_state_gain", "q_for_cutoff", "tune_q",

@@ -38,15 +38,15 @@ from pathlib import Path
 
 import numpy as np
 
+from inscomp._kernels import accel as _k
+from inscomp.errors import ConfigError, shown
 from inscomp.thesis.calibration import Calibration, default_kalman
 from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_law
-from inscomp.errors import ConfigError, shown
 from inscomp.thesis.harmonic import HarmonicState, harmonic_periodic, model_for
 from inscomp.thesis.integrate import rule_code
 from inscomp.thesis.kalman import MODELS, KalmanModel, new_state, noise_variance_moving
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, check_f0
 from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, dominant_frequency
-from inscomp._kernels import accel as _k
 
 __all__ = ["OnlineOptions", "FrequencyTracker", "OnlineProcessor", "process_online", "save_state",
            "load_state"]
@@ -464,7 +464,7 @@ class OnlineProcessor:
         return p
 
     @classmethod
-    def load(cls, path, *, expect: dict | None = None) -> tuple["OnlineProcessor", dict]:
+    def load(cls, path, *, expect: dict | None = None) -> tuple[OnlineProcessor, dict]:
         """A processor continuing from a state written by :meth:`save`.
 
         Parameters

@@ -28,15 +28,22 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from inscomp._kernels import accel as _k
+from inscomp.errors import ConfigError
+from inscomp.records import ImuRecord
 from inscomp.thesis.calibration import Calibration, default_kalman
 from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_law
-from inscomp.errors import ConfigError
-from inscomp.thesis.harmonic import model_for, harmonic_periodic
+from inscomp.thesis.harmonic import harmonic_periodic, model_for
 from inscomp.thesis.integrate import rule_code
-from inscomp.thesis.kalman import MODELS, KalmanModel, kalman_filter, new_state, noise_variance_moving, tune_q
-from inscomp.records import ImuRecord
+from inscomp.thesis.kalman import (
+    MODELS,
+    KalmanModel,
+    kalman_filter,
+    new_state,
+    noise_variance_moving,
+    tune_q,
+)
 from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, Spectrum, dominant_frequency
-from inscomp._kernels import accel as _k
 
 __all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process", "check_f0"]
 

@@ -84,9 +84,10 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import ConfigError, InputError, shown
-from inscomp.io.table import ACCEL_UNITS, TIME_UNITS, parse_accel_cols
-from inscomp.thesis.online import OnlineOptions, OnlineProcessor, load_state, save_state
+from inscomp.io.table import parse_accel_cols
 from inscomp.records import DT_STEPS, MAX_FILL_S, ImuRecord, nominal_dt
+from inscomp.thesis.online import OnlineOptions, OnlineProcessor, load_state, save_state
+from inscomp.units import ACCEL_UNITS, TIME_UNITS
 
 __all__ = ["StreamConfig", "StreamSummary", "open_source", "run_stream", "state_path"]
 

@@ -73,9 +73,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from inscomp.constants import G0
 from inscomp.errors import InputError, shown
-from inscomp.io.table import ACCEL_UNITS, G0, TIME_UNITS
 from inscomp.records import AXES, MAX_FILL_S, ImuRecord
+from inscomp.units import ACCEL_UNITS, TIME_UNITS
 
 __all__ = ["GAP_POLICIES", "JITTER_POLICIES", "ORDER_POLICIES", "DUPLICATE_POLICIES",
            "SATURATION_POLICIES", "REPEAT_POLICIES", "Validated", "TimeBase", "TimeSummary",

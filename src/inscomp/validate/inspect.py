@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
-from inscomp.io.table import ACCEL_UNITS, TIME_UNITS
+from inscomp.units import ACCEL_UNITS, TIME_UNITS
 
 __all__ = ["Inspection", "inspect_file", "FORMATS", "guess_time_unit", "guess_accel_unit",
            "guess_gyro_unit"]
@@ -202,8 +202,12 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
             return "deg/s", f"column name '{n}'"
         if re.search(r"rad/s|rad_s|rads|\[rad|rad\b|rps", low):
             return "rad/s", f"column name '{n}'"
-    from inscomp.validate.checks import (_GYRO_MAX_RAD_S, _GYRO_REST_RAD_S, _GYRO_SPIN_RAD_S,  # the sanity
-                           _GYRO_SPIN_S)                                          # checks'
+    from inscomp.validate.checks import (  # the sanity
+        _GYRO_MAX_RAD_S,
+        _GYRO_REST_RAD_S,
+        _GYRO_SPIN_RAD_S,
+        _GYRO_SPIN_S,  # checks'
+    )
 
     if np.isfinite(peak_file) and peak_file > _GYRO_MAX_RAD_S:
         return "deg/s", f"rates reach {peak_file:.4g}: too large for rad/s"
@@ -375,9 +379,15 @@ def _clipping(values: np.ndarray) -> int:
 
 def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
                    time_unit, names, profile):
-    from inscomp.io.table import GYRO_UNITS, _gyro_columns, _listed, _parse_time, _signed_column, \
-        parse_accel_cols
+    from inscomp.io.table import (
+        _gyro_columns,
+        _listed,
+        _parse_time,
+        _signed_column,
+        parse_accel_cols,
+    )
     from inscomp.records import AXES, ImuRecord
+    from inscomp.units import GYRO_UNITS
     from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time
 
     df, kinds, info, tab = _load_table(path, names, time_col)
@@ -546,8 +556,8 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
     au = accel_unit or au_guess or "m/s2"
     au_factor = ACCEL_UNITS.get(au)
     if au == "counts":
-        from inscomp.sensors.adc import counts_to_si
         from inscomp.io.table import _load_profile
+        from inscomp.sensors.adc import counts_to_si
 
         prof = _load_profile(profile)
     rest_w = None
@@ -680,7 +690,7 @@ def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
     d = np.diff(t)
     dt = float(np.median(d)) if d.size else float("nan")
     gaps = int(np.count_nonzero(d > 1.5 * dt)) if d.size else 0
-    start = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(seconds=float(t[0]))
+    start = _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC) + _dt.timedelta(seconds=float(t[0]))
     q = {}
     if rec.quality is not None:
         vals, counts = np.unique(rec.quality, return_counts=True)
@@ -709,7 +719,13 @@ def _is_gnss_table(path: Path, names) -> bool:
 
 
 def _inspect_bag(path: Path, topic):
-    from inscomp.io.rosbag import IMU_TYPE, NAVSATFIX_TYPE, bag_topics, read_bag_imu, read_bag_navsatfix
+    from inscomp.io.rosbag import (
+        IMU_TYPE,
+        NAVSATFIX_TYPE,
+        bag_topics,
+        read_bag_imu,
+        read_bag_navsatfix,
+    )
     from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time
 
     topics = bag_topics(path)
