@@ -108,7 +108,7 @@ def test_cli_nav_imports_are_light():
 def test_outage_windows_and_option_parsers():
     from inscomp.cli.nav import parse_mapping, parse_triple
     from inscomp.errors import ConfigError
-    from inscomp.nav.chain import outage_windows, parse_pattern, withheld_mask
+    from inscomp.nav.outages import outage_windows, parse_pattern, withheld_mask
 
     assert parse_pattern("15 every 60") == (60.0, 15.0, 60.0, None)
     assert parse_pattern("30:15:40:-30") == (30.0, 15.0, 40.0, -30.0)

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from inscomp.io.gnss import read_gnss
-from inscomp.nav import chain as nv
+from inscomp import nav as nv
+from inscomp.nav.chain import read_nav_imu
 
 WALK = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "gnss_imu" / "walk_0827"
 PATTERNS = ("30:15:40:-30", "30:15:55:-30")  # 15 s off / 15 s on, shifted by 15 s
@@ -22,7 +23,7 @@ PATTERNS = ("30:15:40:-30", "30:15:55:-30")  # 15 s off / 15 s on, shifted by 15
 def walk():
     if not (WALK / "imu_1730.csv").exists() or not (WALK / "gnss_1730_sf.pos").exists():
         pytest.skip("walk_0827 data folder absent")
-    rec, notes, fmt = nv.read_nav_imu(WALK / "imu_1730.csv")
+    rec, notes, fmt = read_nav_imu(WALK / "imu_1730.csv")
     g = read_gnss(WALK / "gnss_1730_sf.pos")
     return rec, notes, fmt, g
 

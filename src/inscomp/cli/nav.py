@@ -118,15 +118,9 @@ def navigate_command(
     from inscomp.errors import InputError
     from inscomp.io.gnss import read_gnss
     from inscomp.io.table import read_table, write_table
-    from inscomp.nav.chain import (
-        NavOptions,
-        nav_columns,
-        navigate,
-        navigation_report,
-        outage_windows,
-        read_nav_imu,
-        score_withheld,
-    )
+    from inscomp.nav import NavOptions, nav_columns, navigate, outage_windows, score_withheld
+    from inscomp.nav.chain import read_nav_imu
+    from inscomp.report.nav import navigation_report
 
     rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
                               columns=parse_mapping(imu_cols, "--imu-cols"),

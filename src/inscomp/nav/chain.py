@@ -1,11 +1,12 @@
-"""GNSS/INS navigation chain: read -> validate -> align -> fuse -> smooth -> score -> report.
+"""GNSS/INS navigation chain: align -> fuse -> smooth, with GNSS withheld in outages.
 
-A thin layer over :mod:`inscomp.io.rtklib`, :mod:`inscomp.io.gnss`, :mod:`inscomp.nav.align`,
-:mod:`inscomp.nav.fusion` and :mod:`inscomp.report.html`; every algorithm lives there.
+A thin layer over :mod:`inscomp.nav.align`, :mod:`inscomp.nav.fusion` and
+:mod:`inscomp.nav.outages`; every algorithm lives there. Scoring is in
+:mod:`inscomp.nav.score`, the report in :mod:`inscomp.report.nav`.
 
 Time windows (``--outage``) are seconds from the first IMU sample. Withheld GNSS epochs are
-kept in the result for scoring: :func:`score_withheld` compares the solution, moved to the
-antenna, with the withheld epochs of a given quality (RTK fixed, Q = 1, for the walk data).
+kept in the result for scoring: :func:`inscomp.nav.score.score_withheld` compares the
+solution, moved to the antenna, with the withheld epochs of a given quality.
 
 The solution is the IMU's (the body origin); positions, velocities and attitude are given
 on the filter's covariance epochs.
@@ -13,17 +14,16 @@ on the filter's covariance epochs.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from inscomp.errors import ConfigError, InputError
+from inscomp.nav.outages import outage_windows, withheld_mask
 
-__all__ = ["IMU_FORMATS", "NavOptions", "NavResult", "Score", "read_nav_imu", "parse_window",
-           "parse_pattern", "outage_windows", "withheld_mask", "navigate", "score_withheld",
-           "nav_columns", "navigation_report", "OUTAGE_COMPENSATIONS"]
+__all__ = ["IMU_FORMATS", "NavOptions", "NavResult", "read_nav_imu", "navigate", "nav_columns",
+           "OUTAGE_COMPENSATIONS"]
 
 IMU_FORMATS = ("auto", "csv", "rtklib", "rosbag")
 OUTAGE_COMPENSATIONS = ("none", "constant", "periodic")
@@ -159,111 +159,6 @@ def _check_imu(rec, *, max_gap_s: float) -> float:
                          column="time", row=i + rec.row_offset if rec.row_offset else i,
                          time=float(rec.time[i]))
     return float(np.median(d))
-
-
-# ---------------------------------------------------------------------------------------
-# Outage windows
-# ---------------------------------------------------------------------------------------
-
-def parse_window(text: str) -> tuple[float, float]:
-    """``"START:END"`` [s] to a window; raises :class:`ConfigError` when malformed."""
-    try:
-        a, b = (float(v) for v in str(text).split(":"))
-    except ValueError:
-        raise ConfigError(f"Expected an outage START:END in seconds, got {text!r}") from None
-    if not (np.isfinite(a) and np.isfinite(b) and b > a):
-        raise ConfigError(f"Expected an outage START:END with END > START, got {text!r}")
-    return a, b
-
-
-def parse_pattern(text: str) -> tuple[float, float, float, float | None]:
-    """``"PERIOD:LENGTH[:FIRST[:LAST]]"`` [s]: an outage of LENGTH at the start of every
-    PERIOD, the first at FIRST (default PERIOD), none ending after LAST (default: the end;
-    negative: seconds before the end). Also accepted: ``"LENGTH every PERIOD"``.
-
-    Raises
-    ------
-    ConfigError
-        If malformed or LENGTH is not in (0, PERIOD].
-    """
-    s = str(text).strip()
-    m = re.fullmatch(r"([0-9.eE+-]+)\s*s?\s+every\s+([0-9.eE+-]+)\s*s?", s)
-    if m:
-        parts = [m.group(2), m.group(1)]
-    else:
-        parts = s.split(":")
-    try:
-        vals = [float(v) for v in parts]
-    except ValueError:
-        raise ConfigError(f"Expected an outage pattern PERIOD:LENGTH[:FIRST[:LAST]] or "
-                          f"'LENGTH every PERIOD', got {text!r}") from None
-    if not 2 <= len(vals) <= 4:
-        raise ConfigError(f"Expected an outage pattern PERIOD:LENGTH[:FIRST[:LAST]], got {text!r}")
-    period, length = vals[0], vals[1]
-    first = vals[2] if len(vals) > 2 else period
-    last = vals[3] if len(vals) > 3 else None
-    if not (period > 0 and 0 < length <= period and first >= 0):
-        raise ConfigError(f"Expected 0 < LENGTH <= PERIOD and FIRST >= 0 in the outage pattern, "
-                          f"got {text!r}")
-    return period, length, first, last
-
-
-def outage_windows(windows=(), patterns=(), *, duration_s: float) -> list[tuple[float, float]]:
-    """All withheld windows [s from the start], sorted and merged.
-
-    Parameters
-    ----------
-    windows : sequence of (float, float) or str
-        ``(start, end)`` or ``"START:END"``.
-    patterns : sequence of str
-        See :func:`parse_pattern`.
-    duration_s : float
-        Length of the record [s].
-
-    Returns
-    -------
-    list of (float, float)
-    """
-    out = [parse_window(w) if isinstance(w, str) else (float(w[0]), float(w[1])) for w in windows]
-    for (a, b), w in zip(out, windows):
-        if a < 0 or a >= duration_s:
-            raise ConfigError(f"Expected --outage START:END with START within the record (0 to "
-                              f"{duration_s:.6g} s from the first IMU sample), got "
-                              f"{w if isinstance(w, str) else f'{a:g}:{b:g}'}")
-    for p in patterns:
-        period, length, first, last = parse_pattern(p)
-        stop = duration_s if last is None else (duration_s + last if last < 0 else last)
-        if (stop - first) / period > 100_000:
-            raise ConfigError(f"Expected --outage-every {p} to give at most 100000 outages over "
-                              f"the {duration_s:.6g} s of the record, got "
-                              f"{(stop - first) / period:.3g}")
-        t = first
-        found = False
-        while t + length <= stop + 1e-9:
-            out.append((t, t + length))
-            t += period
-            found = True
-        if not found:
-            raise ConfigError(f"Expected --outage-every {p} to withhold at least one window "
-                              f"within the record (0 to {duration_s:.6g} s from the first IMU "
-                              f"sample), got none")
-    out.sort()
-    merged: list[tuple[float, float]] = []
-    for a, b in out:
-        if merged and a <= merged[-1][1]:
-            merged[-1] = (merged[-1][0], max(merged[-1][1], b))
-        else:
-            merged.append((a, b))
-    return merged
-
-
-def withheld_mask(time, windows, t0: float) -> np.ndarray:
-    """True for times inside any window (``t0 + start <= t < t0 + end``)."""
-    time = np.asarray(time, dtype=np.float64)
-    mask = np.zeros(time.shape, bool)
-    for a, b in windows:
-        mask |= (time >= t0 + a) & (time < t0 + b)
-    return mask
 
 
 # ---------------------------------------------------------------------------------------
@@ -615,93 +510,8 @@ def _compensate_outages(res, gnss, windows, t0: float, method: str):
 
 
 # ---------------------------------------------------------------------------------------
-# Scoring and output
+# Output
 # ---------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Score:
-    """Horizontal error of a solution at withheld GNSS epochs.
-
-    Attributes
-    ----------
-    n : int
-        Epochs scored.
-    rms_m, p50_m, p95_m, max_m : float
-        RMS, median, 95th percentile and maximum horizontal error [m].
-    errors_m : (n,) ndarray
-        The errors [m].
-    time : (n,) ndarray
-        Their epochs [s].
-    """
-
-    n: int
-    rms_m: float
-    p50_m: float
-    p95_m: float
-    max_m: float
-    errors_m: np.ndarray
-    time: np.ndarray
-
-    def as_dict(self) -> dict:
-        return {"n": self.n, "rms_m": self.rms_m, "p50_m": self.p50_m, "p95_m": self.p95_m,
-                "max_m": self.max_m}
-
-
-def antenna_positions(sol, lever_arm_b, times):
-    """Antenna latitude, longitude, height of a solution at ``times`` (linear interpolation)."""
-    from inscomp.nav import earth
-    from inscomp.nav.strapdown import quat_to_dcm
-
-    C = quat_to_dcm(sol.q_nb)
-    arm = C @ np.asarray(lever_arm_b, float)
-    dlat, dlon, dh = earth.ned_to_dlla(arm, sol.lat, sol.height)
-    la, lo, hh = sol.lat + dlat, sol.lon + dlon, sol.height + dh
-    lo = np.unwrap(lo)
-    return (np.interp(times, sol.time, la), np.interp(times, sol.time, lo),
-            np.interp(times, sol.time, hh))
-
-
-def score_withheld(result: NavResult, *, quality: int | None = 1, smoothed: bool = False) -> Score:
-    """Horizontal error at the withheld GNSS epochs (of the given quality).
-
-    Parameters
-    ----------
-    result : NavResult
-    quality : int, optional
-        Score only epochs of this quality code (1: RTK fixed); all withheld epochs if None
-        or if the record has no quality.
-    smoothed : bool
-        Score the smoothed solution.
-
-    Returns
-    -------
-    Score
-
-    Raises
-    ------
-    InputError
-        If there is no smoothed solution to score or no epoch to score.
-    """
-    from inscomp.nav import earth
-
-    sol = result.smoothed if smoothed else result.forward
-    if sol is None:
-        raise InputError("Expected a smoothed solution (run with smooth=True)")
-    g = result.gnss
-    sel = result.withheld & (g.time >= sol.time[0]) & (g.time <= sol.time[-1])
-    if quality is not None and g.quality is not None:
-        sel &= g.quality == quality
-    idx = np.flatnonzero(sel)
-    if idx.size == 0:
-        raise InputError("expected withheld GNSS epochs to score, got none")
-    la, lo, hh = antenna_positions(sol, result.lever_arm_b, g.time[idx])
-    e = earth.dlla_to_ned(la - g.lat[idx], lo - g.lon[idx], hh - g.height[idx], g.lat[idx],
-                          g.height[idx])
-    err = np.hypot(e[:, 0], e[:, 1])
-    return Score(n=int(idx.size), rms_m=float(np.sqrt(np.mean(err ** 2))),
-                 p50_m=float(np.median(err)), p95_m=float(np.percentile(err, 95)),
-                 max_m=float(err.max()), errors_m=err, time=g.time[idx])
-
 
 def nav_columns(result: NavResult) -> dict:
     """Columns of ``NAV.csv``: time, position, velocity, attitude, their 1-sigma, biases.
@@ -729,140 +539,3 @@ def nav_columns(result: NavResult) -> dict:
         cols[f"bg{a}"] = sol.bias[:, 3 + j]
     cols["gnss_outage"] = out
     return cols
-
-
-def navigation_report(result: NavResult, folder, *, truth=None, title="inscomp navigate"):
-    """Write an HTML report: track, errors and 1-sigma envelopes vs time, outages shaded.
-
-    Parameters
-    ----------
-    result : NavResult
-    folder : str or Path
-        Report folder (replaced atomically).
-    truth : dict of (k,) ndarray, optional
-        Truth columns (``time, lat_deg, lon_deg, height_m``) to plot errors against;
-        without it, differences to all GNSS epochs are shown (withheld ones included).
-    title : str
-
-    Returns
-    -------
-    Path
-    """
-    from inscomp.nav import earth
-    from inscomp.report.html import Report
-
-    rep = Report(title)
-    sol = result.solution
-    fwd = result.forward
-    g = result.gnss
-    lat0, lon0, h0 = float(g.lat[0]), float(g.lon[0]), float(g.height[0])
-    r_sol = earth.dlla_to_ned(sol.lat - lat0, sol.lon - lon0, sol.height - h0, lat0, h0)
-    r_g = earth.dlla_to_ned(g.lat - lat0, g.lon - lon0, g.height - h0, lat0, h0)
-    rel = lambda t: t - result.t0  # noqa: E731
-    lines = [f"{len(result.windows)} withheld window(s); {int(result.used.sum())} of {g.m} GNSS "
-             f"epochs used; solution: "
-             f"{'smoothed (RTS)' if result.smoothed is not None else 'filter'}"]
-    rep.add_text("Summary", "\n\n".join(lines + list(result.notes)))
-    # scores
-    rows = []
-    if result.withheld.any():
-        for label, smoothed in (("filter", False), ("smoother", True)):
-            if smoothed and result.smoothed is None:
-                continue
-            for q, qname in ((1, "fixed (Q=1)"), (None, "all")):
-                try:
-                    s = score_withheld(result, quality=q, smoothed=smoothed)
-                except InputError:
-                    continue
-                rows.append([label, qname, s.n, s.rms_m, s.p50_m, s.p95_m, s.max_m])
-        if rows:
-            rep.add_table("Horizontal error at withheld GNSS epochs",
-                          ["solution", "epochs", "n", "RMS [m]", "median [m]", "95 % [m]",
-                           "max [m]"], rows)
-    # track
-    fig, ax = rep.figure(1, 1, width_in=7.0, height_in=6.5, sharex=False)
-    a = ax[0, 0]
-    a.plot(r_g[result.used, 1], r_g[result.used, 0], ".", ms=3, color="0.6", label="GNSS used")
-    if result.withheld.any():
-        a.plot(r_g[result.withheld, 1], r_g[result.withheld, 0], ".", ms=3, color="tab:orange",
-               label="GNSS withheld")
-    a.plot(r_sol[:, 1], r_sol[:, 0], "-", lw=1.0, color="tab:blue", label="INS/GNSS")
-    out = withheld_mask(sol.time, result.windows, result.t0)
-    if out.any():
-        r_out = np.where(out[:, None], r_sol, np.nan)
-        a.plot(r_out[:, 1], r_out[:, 0], "-", lw=2.0, color="tab:red", label="coasting (outage)")
-    if truth is not None:
-        r_t = earth.dlla_to_ned(np.deg2rad(truth["lat_deg"]) - lat0,
-                                np.deg2rad(truth["lon_deg"]) - lon0, truth["height_m"] - h0,
-                                lat0, h0)
-        a.plot(r_t[:, 1], r_t[:, 0], "--", lw=0.8, color="k", label="truth")
-    a.set_xlabel("east [m]")
-    a.set_ylabel("north [m]")
-    a.set_aspect("equal", adjustable="datalim")
-    a.grid(True, alpha=0.3)
-    a.legend(fontsize=8)
-    rep.add_figure("track", fig, "Track in a local north-east frame about the first GNSS fix")
-    # errors vs time
-    fig, ax = rep.figure(3, 1)
-    names = ("north [m]", "east [m]", "down [m]")
-    if truth is not None:
-        tt = np.asarray(truth["time"], float)
-        la = np.interp(sol.time, tt, np.deg2rad(truth["lat_deg"]))
-        lo = np.interp(sol.time, tt, np.unwrap(np.deg2rad(truth["lon_deg"])))
-        hh = np.interp(sol.time, tt, truth["height_m"])
-        err = earth.dlla_to_ned(sol.lat - la, sol.lon - lo, sol.height - hh, la, hh)
-        for j in range(3):
-            ax[j, 0].plot(rel(sol.time), err[:, j], lw=0.8, label="error vs truth")
-        err_t = rel(sol.time)
-        caption = "Position error against the truth with the filter's +/-3 sigma"
-    else:
-        la, lo, hh = antenna_positions(sol, result.lever_arm_b, g.time)
-        err = earth.dlla_to_ned(la - g.lat, lo - g.lon, hh - g.height, g.lat, g.height)
-        err_t = rel(g.time)
-        for j in range(3):
-            ax[j, 0].plot(err_t[result.used], err[result.used, j], ".", ms=2, color="0.5",
-                          label="used epochs")
-            if result.withheld.any():
-                ax[j, 0].plot(err_t[result.withheld], err[result.withheld, j], ".", ms=3,
-                              color="tab:red", label="withheld epochs")
-        caption = ("Solution (at the antenna) minus GNSS at every epoch, with the filter's "
-                   "+/-3 sigma")
-    for j in range(3):
-        s = 3 * sol.sd[:, j]
-        ax[j, 0].fill_between(rel(sol.time), -s, s, color="tab:blue", alpha=0.15,
-                              label="+/-3 sigma")
-        ax[j, 0].set_ylabel(names[j])
-        ax[j, 0].grid(True, alpha=0.3)
-        for w0, w1 in result.windows:
-            ax[j, 0].axvspan(w0, w1, color="tab:orange", alpha=0.12)
-    ax[0, 0].legend(fontsize=7, loc="upper left")
-    ax[2, 0].set_xlabel("time from start [s] (outages shaded)")
-    rep.add_figure("errors", fig, caption)
-    # velocity / attitude sigmas and NIS
-    fig, ax = rep.figure(3, 1)
-    hsd = np.hypot(fwd.sd[:, 0], fwd.sd[:, 1])
-    ax[0, 0].semilogy(rel(fwd.time), hsd, lw=0.8, label="filter")
-    if result.smoothed is not None:
-        ax[0, 0].semilogy(rel(sol.time), np.hypot(sol.sd[:, 0], sol.sd[:, 1]), lw=0.8,
-                          label="smoother")
-    ax[0, 0].set_ylabel("horiz. 1-sigma [m]")
-    ax[0, 0].legend(fontsize=7)
-    ax[1, 0].plot(rel(sol.time), np.rad2deg(sol.sd_rpy), lw=0.8)
-    ax[1, 0].set_ylabel("att. 1-sigma [deg]")
-    ax[1, 0].legend(["roll", "pitch", "yaw"], fontsize=7)
-    ok = fwd.gnss_status[:, 0] == 1
-    ax[2, 0].semilogy(rel(g.time[ok]), fwd.gnss_nis[ok, 0], ".", ms=2, label="NIS position")
-    rej = fwd.gnss_status[:, 0] == 2
-    if rej.any():
-        ax[2, 0].semilogy(rel(g.time[rej]), fwd.gnss_nis[rej, 0], "x", color="tab:red",
-                          label="rejected")
-    ax[2, 0].set_ylabel("NIS")
-    ax[2, 0].legend(fontsize=7)
-    ax[2, 0].set_xlabel("time from start [s]")
-    for a in ax[:, 0]:
-        a.grid(True, alpha=0.3)
-        for w0, w1 in result.windows:
-            a.axvspan(w0, w1, color="tab:orange", alpha=0.12)
-    rep.add_figure("uncertainty", fig, "Filter uncertainty and normalised innovations")
-    rep.add_settings(result.settings)
-    return rep.write(folder)
