@@ -53,7 +53,7 @@ import numpy as np
 from inscomp.constants import G0  # standard gravity, for the g, mg and ug aliases
 from inscomp.errors import ConfigError, shown
 
-__all__ = ["SensorSpec", "SensorProfile", "load_profile", "PROFILES", "G0"]
+__all__ = ["SensorSpec", "SensorProfile", "load_profile", "write_profile", "PROFILES", "G0"]
 
 _DEG = np.pi / 180.0
 
@@ -376,3 +376,65 @@ def load_profile(name_or_path) -> SensorProfile:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where}: not a valid TOML file: {exc}") from None
     return _profile_from_dict(data, where)
+
+
+def write_profile(path, template: str, measured: dict, source: str) -> Path:
+    """Write a sensor profile: the template's TOML with the measured noise terms in its place.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file to write (atomically; what is written is loaded back as a check).
+    template : str
+        A built-in profile name or a TOML file: range, ADC bits, scale factor and the terms
+        a record at rest cannot show come from it.
+    measured : dict
+        ``{"accel": {key: value}, "gyro": {...}}`` with the keys of this module (as
+        :func:`inscomp.sensors.allan.profile_values` gives them).
+    source : str
+        The record the terms were measured on, for the comment at the top.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ConfigError
+        An unknown template, or a result that does not load as a profile.
+    """
+    import json
+
+    from inscomp.outputs import atomic_path
+
+    path = Path(path)
+
+    load_profile(template)   # validates the name or file
+    text = (resources.files("inscomp").joinpath("sensors", "data", f"{template}.toml")
+            .read_text() if template in PROFILES else Path(template).read_text())
+    base = tomllib.loads(text)
+    # the names a profile may give each measured quantity (the gyro's white noise is also
+    # written as an angle random walk)
+    quantities = {"accel": (("noise_density",), ("bias_instability",), ("bias_random_walk",)),
+                  "gyro": (("noise_density", "arw"), ("bias_instability",), ("bias_random_walk",))}
+    lines = [f"# Sensor profile: the noise terms measured by inscomp allan on {source},",
+             f"# everything else from the template profile '{template}'.",
+             f"name = {json.dumps(str(base.get('name', template)) + '-measured')}",
+             f"description = {json.dumps('measured from ' + Path(source).name + ' over ' + template)}"]
+    for kind in ("accel", "gyro"):
+        if kind not in base:
+            continue
+        lines.append(f"\n[{kind}]")
+        mine = measured.get(kind, {})
+        for key, val in base[kind].items():
+            # a template term gives way to the measured term of the same quantity only
+            if any(key.startswith(names) and any(m.startswith(names) for m in mine)
+                   for names in quantities[kind]):
+                continue
+            lines.append(f"{key} = {json.dumps(val)}")
+        for key, val in measured.get(kind, {}).items():
+            lines.append(f"{key} = {json.dumps(val)}")
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+        load_profile(tmp)    # what is written loads
+    return path

@@ -1,0 +1,240 @@
+"""The thesis's commands: ``simulate``, ``calibrate``, ``spectrum``, ``process``, ``demo``.
+
+Registered on the main app by :func:`register`; each reads, validates, calls the library
+(:mod:`inscomp.thesis`, :mod:`inscomp.sim`, :mod:`inscomp.report`) and writes.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from inscomp.cli.common import Quiet, input_options, parse_band, read_input, stages
+from inscomp.errors import ConfigError, about_file
+from inscomp.outputs import writes
+
+__all__ = ["register"]
+
+
+# ---- simulate ----------------------------------------------------------------------------
+@writes(together=True)
+def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis-oscillating, "
+                                                      "agv-terminal or ship-waves."),
+             out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
+                                                         "folder (navigation scenarios)."),
+             seed: int | None = typer.Option(None, "--seed", min=0, help="Noise seed."),
+             config: Path | None = typer.Option(None, "--config",
+                                                   help="TOML file overriding the scenario's values."),
+             quiet: bool = Quiet):
+    """Simulate a scenario with its truth columns."""
+    from inscomp.outputs import check_outputs
+    from inscomp.sim import thesis as sim
+
+    inputs = [config] if config is not None else []
+    if scenario in sim.SCENARIOS:
+        from inscomp.io.table import write_table
+
+        check_outputs(inputs=inputs, files=[out])
+        s = sim.simulate(scenario, seed=seed, config=config)
+        write_table(out, s.columns)
+        if not quiet:
+            typer.echo(f"wrote {out} ({s.time.size} samples)", err=True)
+        return
+    try:
+        from inscomp.sim import navsim
+    except ImportError:
+        navsim = None
+    if navsim is not None and scenario in navsim.SCENARIOS:
+        check_outputs(inputs=inputs, folders=[out])
+        navsim.simulate_to_dir(scenario, out, seed=seed, config=config, quiet=quiet)
+        return
+    names = list(sim.SCENARIOS) + (list(navsim.SCENARIOS) if navsim is not None else [])
+    raise ConfigError(f"unknown scenario {scenario!r}; expected one of {', '.join(names)}")
+
+
+# ---- calibrate ---------------------------------------------------------------------------
+@writes(files=("out",), together=True)
+@input_options
+def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest."),
+              out: Path = typer.Option(..., "--out", help="Calibration JSON to write."),
+              segment: str | None = typer.Option(None, "--segment",
+                                                    help="START:END in seconds from the first sample."),
+              kalman_model: str = typer.Option("random-walk", "--kalman-model",
+                                               help="random-walk or constant-jerk."),
+              cutoff_hz: float | None = typer.Option(None, "--cutoff-hz",
+                                                        help="Denoising bandwidth [Hz] (default 5 % of the rate)."),
+              rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+              quiet: bool = Quiet, inp: dict = None):
+    """Constant drift gains d_v, d_p and the noise of a stationary record (thesis Table 1)."""
+    from inscomp.thesis.calibration import calibrate as _calibrate
+    from inscomp.thesis.calibration import parse_segment
+
+    seg = parse_segment(segment)
+    with stages(["read", "calibrate", "write"], quiet) as st:
+        val = read_input(stationary, inp, quiet)
+        st.next("calibrate")
+        with about_file(stationary):
+            cal = _calibrate(val.record, segment=seg, model=kalman_model, cutoff_hz=cutoff_hz,
+                             rule=rule)
+        st.next("write")
+        cal.save(out)
+    if not quiet:
+        for warning in cal.notes:
+            typer.echo(f"inscomp: warning: {warning}", err=True)
+        for a, dv, dp, b in zip(cal.axes, cal.d_v, cal.d_p, cal.bias):
+            typer.echo(f"{a}: d_v = {dv:+.7f} m/s per step, d_p = {dp:+.7f} m per step "
+                       f"(bias {b:+.5f} m/s^2)", err=True)
+
+
+# ---- spectrum ----------------------------------------------------------------------------
+@input_options
+def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
+             as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
+             band: str | None = typer.Option(None, "--band",
+                                                help="F_MIN:F_MAX searched [Hz] (default: two cycles "
+                                                     "of the record up to 2 Hz, the wave band)."),
+             quiet: bool = Quiet, inp: dict = None):
+    """Dominant frequency and period by FFT (the thesis's figure 15)."""
+    from inscomp.thesis.spectrum import dominant_frequency
+
+    val = read_input(file, inp, quiet or as_json)
+    rec = val.record
+    from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ
+
+    # the band process --method periodic* searches, unless told
+    lo, hi = parse_band(band) if band else (None, min(DEFAULT_F_MAX_HZ, 0.5 / val.dt))
+    with about_file(file):
+        spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
+    d = spec.as_dict()
+    d["axes"] = list(rec.axes)
+    if as_json:
+        typer.echo(json.dumps(d))
+    else:
+        typer.echo(f"dominant frequency {spec.f0_hz:.6f} Hz, period {spec.period_s:.4f} s "
+                   f"= {spec.period_samples} samples at {spec.fs_hz:g} Hz")
+        for a, m in zip(rec.axes, spec.magnitude):
+            typer.echo(f"  {a}: amplitude {m:.6g} m/s^2 at f0")
+
+
+# ---- process -----------------------------------------------------------------------------
+@writes(files=("out",), folders=("report",), together=True)
+@input_options
+def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
+            method: str = typer.Option(..., "--method",
+                                       help="none, constant, periodic-thesis or periodic."),
+            out: Path = typer.Option(..., "--out", help="Output CSV/Parquet: time, vx, px, ..."),
+            calibration: Path | None = typer.Option(None, "--calibration",
+                                                       help="Calibration JSON from inscomp calibrate."),
+            report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
+            rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+            f0_hz: float | None = typer.Option(None, "--f0-hz",
+                                                  help="Dominant frequency [Hz] instead of the FFT's."),
+            band: str | None = typer.Option(None, "--band",
+                                               help="F_MIN:F_MAX searched for the dominant frequency [Hz]."),
+            reference_cols: list[str] | None = typer.Option(
+                None, "--reference-cols",
+                help="Reference position columns of the input for the report, AXIS=NAME (e.g. "
+                     "'z=Heave [m]'): plotted beside the estimate, with correlation and RMS error."),
+            tune_q: bool = typer.Option(False, "--tune-q",
+                                        help="Tune the denoising filter's process noise on this "
+                                             "record by maximum likelihood (offline)."),
+            online: bool = typer.Option(False, "--online",
+                                        help="Causal on-line form, as inscomp stream computes it "
+                                             "(frequency learned on a sliding window) instead of "
+                                             "the offline form (FFT of the whole record)."),
+            quiet: bool = Quiet, inp: dict = None):
+    """Velocity and position with no, constant or periodic drift compensation."""
+    from inscomp.io.table import write_table
+    from inscomp.thesis.calibration import Calibration
+    from inscomp.thesis.pipeline import METHODS, ProcessOptions
+    from inscomp.thesis.pipeline import process as _process
+
+    if method not in METHODS:
+        raise ConfigError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
+    cal = Calibration.load(calibration) if calibration is not None else None
+    opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=parse_band(band) if band else None,
+                          keep_filtered=report is not None, tune_q=tune_q)
+    refs = _parse_refs(reference_cols)
+    with stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
+        val = read_input(file, inp, quiet)
+        st.next("process")
+        if online:
+            from inscomp.thesis.online import process_online as _run
+        else:
+            _run = _process
+        with about_file(file):
+            results = [_run(seg, method=method, dt=val.dt, calibration=cal, options=opts)
+                       for seg in val.segments]
+        st.next("write")
+        cols = _output_columns(val, results)
+        write_table(out, cols)
+        if report is not None:
+            st.next("report")
+            from inscomp.report.thesis import process_report
+
+            reference = None
+            if refs:
+                from inscomp.io.table import read_table
+
+                ref_df = read_table(file, columns=list(refs.values()))
+                reference = {a: ref_df[c].to_numpy(float) for a, c in refs.items()}
+            process_report(report, val, results, source=str(file), reference=reference)
+    if not quiet:
+        typer.echo(f"wrote {out} ({len(next(iter(cols.values())))} rows)", err=True)
+
+
+def _parse_refs(items) -> dict:
+    from inscomp.errors import ConfigError
+
+    refs = {}
+    for item in items or []:
+        if "=" not in item or item.split("=", 1)[0].strip() not in ("x", "y", "z"):
+            raise ConfigError(f"Expected --reference-cols AXIS=NAME with AXIS x, y or z, got {item!r}")
+        axis, name = (v.strip() for v in item.split("=", 1))
+        refs[axis] = name
+    return refs
+
+
+def _output_columns(val, results) -> dict:
+    import numpy as np
+
+    time_parts, v_parts, x_parts, seg_parts = [], [], [], []
+    for i, (seg, keep, res) in enumerate(zip(val.segments, val.keep, results)):
+        t = seg.time_raw if seg.time_raw is not None else seg.time
+        time_parts.append(np.asarray(t)[keep])
+        v_parts.append(res.v[keep])
+        x_parts.append(res.x[keep])
+        seg_parts.append(np.full(int(keep.sum()), i, dtype=np.int64))
+    cols = {"time": np.concatenate(time_parts)}
+    v = np.concatenate(v_parts)
+    x = np.concatenate(x_parts)
+    for j, a in enumerate(results[0].axes):
+        cols[f"v{a}"] = v[:, j]
+        cols[f"p{a}"] = x[:, j]
+    if len(val.segments) > 1:
+        cols["segment"] = np.concatenate(seg_parts)
+    return cols
+
+
+# ---- demo --------------------------------------------------------------------------------
+@writes(folders=("out",), together=True)
+def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder for the demo report."),
+         seed: int = typer.Option(0, "--seed", min=0, help="Seed of the simulated records."),
+         quiet: bool = Quiet):
+    """The thesis experiments on built-in simulated data: metrics.json, figures, index.html."""
+    from inscomp.report.demo import run_demo
+
+    metrics = run_demo(out, seed=seed, quiet=quiet)
+    typer.echo(f"wrote {out}/index.html and {out}/metrics.json")
+    for method, m in metrics["methods"].items():
+        worst = max(a["max_abs_m"] for a in m["position_error"].values())
+        typer.echo(f"  {method:<16} max position error {worst:.4f} m")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the thesis's commands to ``app``."""
+    for command in (simulate, calibrate, spectrum, process, demo):
+        app.command()(command)
+
