@@ -42,15 +42,13 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
         if not quiet:
             typer.echo(f"wrote {out} ({s.time.size} samples)", err=True)
         return
-    try:
-        from inscomp.sim import navsim
-    except ImportError:
-        navsim = None
-    if navsim is not None and scenario in navsim.SCENARIOS:
+    from inscomp.sim import navsim
+
+    if scenario in navsim.SCENARIOS:
         check_outputs(inputs=inputs, folders=[out])
         navsim.simulate_to_dir(scenario, out, seed=seed, config=config, quiet=quiet)
         return
-    names = list(sim.SCENARIOS) + (list(navsim.SCENARIOS) if navsim is not None else [])
+    names = list(sim.SCENARIOS) + list(navsim.SCENARIOS)
     raise ConfigError(f"unknown scenario {scenario!r}; expected one of {', '.join(names)}")
 
 
