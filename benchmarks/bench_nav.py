@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from inscomp._kernels import strapdown as ks
-from inscomp.io.gnss import GnssRecord
+from inscomp.records import GnssRecord
 from inscomp.nav import earth, fusion
 from inscomp.nav import strapdown as sd
 from inscomp.sensors.profiles import load_profile

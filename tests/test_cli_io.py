@@ -160,7 +160,7 @@ def test_convert_gnss_logs_and_bad_ones(tmp_path, capsys):
     good = _nmea_log(tmp_path, n=4)
     code, _, err = cli(capsys, "convert", good, "--out", tmp_path / "g.csv")
     assert code == 0, err
-    from inscomp.io.gnss import read_gnss_csv
+    from inscomp.io import read_gnss_csv
 
     back = read_gnss_csv(tmp_path / "g.csv")
     assert back.m == 4 and back.quality.tolist() == [1] * 4

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from inscomp.cli import main
-from inscomp.io.table import read_table
+from inscomp.io import read_table
 from inscomp.nav import earth
 
 _SHORT = """

@@ -19,8 +19,9 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from inscomp.errors import InscompError
-from inscomp.io.table import imu_columns, load_imu, read_imu, write_table
+from inscomp.io import imu_columns, read_imu, write_table
 from inscomp.records import ImuRecord
+from inscomp.validate import load_imu
 
 SETTINGS = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,

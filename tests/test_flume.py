@@ -9,10 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.io.table import read_imu
+from inscomp.io import read_imu
 from inscomp.thesis.calibration import calibrate
 from inscomp.thesis.pipeline import process
-from inscomp.validate.checks import validate_record
+from inscomp.validate import validate_record
 
 # (file, correlation reached, RMS error reached [m]) -- measured, see README
 CASES = [("4021_1.csv", 0.905, 0.0051), ("4061_1.csv", 0.945, 0.0054)]

@@ -12,7 +12,7 @@ from scipy.stats import chi2
 from inscomp._kernels import eskf as ke
 from inscomp._kernels import strapdown as ks
 from inscomp.errors import ConfigError, InputError
-from inscomp.io.gnss import GnssRecord
+from inscomp.records import GnssRecord
 from inscomp.nav import earth, fusion
 from inscomp.nav import strapdown as sd
 from inscomp.sensors.profiles import load_profile

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from inscomp.errors import InputError
-from inscomp.io.gnss import GnssRecord, gps_week_to_time, read_gnss, read_gnss_csv, read_rtklib_pos
-from inscomp.io.rtklib import read_raw_imu, read_tag
+from inscomp.io import read_gnss, read_gnss_csv, read_raw_imu, read_rtklib_pos, read_tag
 from inscomp.nav import earth
+from inscomp.records import GnssRecord
+from inscomp.timescales import gps_week_to_time
 
 _HEAD = ("%  GPST                  latitude(deg) longitude(deg)  height(m)   Q  ns   sdn(m)   "
          "sde(m)   sdu(m)  sdne(m)  sdeu(m)  sdun(m) age(s)  ratio    vn(m/s)    ve(m/s)    "

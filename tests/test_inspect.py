@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from inscomp.errors import InputError
-from inscomp.io.table import G0
-from inscomp.validate.inspect import (
+from inscomp.constants import G0
+from inscomp.validate import (
     guess_accel_unit,
     guess_gyro_unit,
     guess_time_unit,

@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 
 from inscomp.errors import InputError
-from inscomp.io.table import parse_accel_cols, read_imu, write_table
+from inscomp.io import parse_accel_cols, read_imu, write_table
 from inscomp.records import ImuRecord
-from inscomp.validate.checks import validate_record
+from inscomp.validate import validate_record
 
 
 def _csv(tmp_path, text, name="in.csv"):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from inscomp.errors import ConfigError
-from inscomp.io.table import read_table
+from inscomp.io import read_table
 from inscomp.sensors.profiles import PROFILES, SensorSpec, load_profile
 from inscomp.sim import navsim
 

@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from inscomp.errors import InputError
-from inscomp.io.gnss import GPS_UNIX_OFFSET_S
-from inscomp.io.nmea import read_nmea, read_nmea_log
-from inscomp.io.ubx import read_ubx, read_ubx_log
+from inscomp.io import read_nmea, read_nmea_log, read_ubx, read_ubx_log
+from inscomp.timescales import GPS_UNIX_OFFSET_S
 
 pynmeagps = pytest.importorskip("pynmeagps")
 pyubx2 = pytest.importorskip("pyubx2")
@@ -248,7 +247,7 @@ def test_ubx_without_messages(tmp_path):
 
 def test_read_gnss_recognises_nmea_and_ubx(tmp_path):
     """navigate's GNSS reader dispatches on the content, whatever the file is called."""
-    from inscomp.io.gnss import read_gnss
+    from inscomp.io import read_gnss
 
     nmea = _nmea_log(tmp_path, n=6, name="receiver.log")
     assert read_gnss(nmea).time.size == read_nmea(nmea).time.size == 6

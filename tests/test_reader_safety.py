@@ -22,22 +22,22 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from inscomp.errors import InputError, InscompError, shown
-from inscomp.io.gnss import read_gnss, read_gnss_csv, read_rtklib_pos
-from inscomp.io.nmea import read_nmea
-from inscomp.io.table import (
+from inscomp.io import (
     imu_columns,
-    load_imu,
     parse_accel_cols,
     parse_time,
+    read_gnss,
+    read_gnss_csv,
     read_imu,
+    read_nmea,
+    read_rtklib_pos,
     read_table,
+    read_ubx,
     sniff_layout,
     write_table,
 )
-from inscomp.io.ubx import read_ubx
 from inscomp.records import MAX_FILL_S, ImuRecord
-from inscomp.validate.checks import sanity_warnings, validate_record
-from inscomp.validate.inspect import inspect_file
+from inscomp.validate import inspect_file, load_imu, sanity_warnings, validate_record
 
 N = 300          # rows of the test files
 DT = 0.01        # [s]

@@ -11,18 +11,16 @@ import pandas as pd
 import pytest
 
 from inscomp.errors import ConfigError, InputError
-from inscomp.io.table import (
-    G0,
-    ImuFileRecord,
+from inscomp.constants import G0
+from inscomp.io import (
     imu_columns,
-    load_imu,
     parse_time,
     read_imu,
     read_table,
     sniff_layout,
     write_table,
 )
-from inscomp.records import ImuRecord
+from inscomp.records import ImuFileRecord, ImuRecord
 from inscomp.sensors.adc import (
     AnalogFrontEnd,
     counts_to_si,
@@ -31,8 +29,9 @@ from inscomp.sensors.adc import (
     spec_with_front_end,
 )
 from inscomp.sensors.profiles import load_profile
-from inscomp.validate.checks import (
+from inscomp.validate import (
     find_stationary,
+    load_imu,
     sanity_warnings,
     summarize_time,
     validate_record,
@@ -462,7 +461,7 @@ def test_real_adis16405_static_gz(shared_data):
 
 
 def test_real_walk_raw_imu_csv(shared_data):
-    from inscomp.io.rtklib import read_raw_imu
+    from inscomp.io import read_raw_imu
 
     path = shared_data / "gnss_imu" / "walk_0827" / "imu_1730.csv"
     val = load_imu(path, time_col="col7", time_unit="ms", accel_cols="col1,col2,col3",

@@ -13,7 +13,7 @@ from inscomp.records import ImuRecord
 from inscomp.report.html import Report, figure, set_command_line
 from inscomp.report.thesis import _reference_stats, process_report
 from inscomp.thesis.pipeline import ProcessOptions, process
-from inscomp.validate.checks import validate_record
+from inscomp.validate import validate_record
 
 
 def _page(tmp_path, **kw):

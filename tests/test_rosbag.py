@@ -13,8 +13,8 @@ from rosbags.rosbag2 import Writer as Writer2
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 from inscomp.errors import InputError  # noqa: E402
-from inscomp.io.rosbag import bag_topics, read_bag_imu, read_bag_navsatfix  # noqa: E402
-from inscomp.validate.checks import validate_record  # noqa: E402
+from inscomp.io import bag_topics, read_bag_imu, read_bag_navsatfix  # noqa: E402
+from inscomp.validate import validate_record  # noqa: E402
 
 T0 = 1_756_402_240          # s, bag clock
 G = 9.80665
@@ -139,8 +139,7 @@ def test_not_a_bag(tmp_path):
 
 def test_navigate_readers_take_a_bag(bag):
     """IMU and GNSS of navigate read straight from a bag (format detected)."""
-    from inscomp.io.gnss import read_gnss
-    from inscomp.nav.chain import read_nav_imu
+    from inscomp.io import read_gnss, read_nav_imu
 
     rec, _, fmt = read_nav_imu(bag)
     assert fmt == "rosbag" and rec.omega_ib_b is not None

@@ -125,7 +125,7 @@ def input_options(fn):
 def read_input(path: Path, inp: dict, quiet: bool, **gyro):
     """Read and validate an IMU table with the common input options (and ``gyro_cols``,
     ``gyro_unit`` where a command has them); notes go to stderr."""
-    from inscomp.io.table import load_imu
+    from inscomp.validate import load_imu
 
     names = [c.strip() for c in inp["columns"].split(",")] if inp["columns"] else None
     with about_file(path, "a CSV or Parquet table"):

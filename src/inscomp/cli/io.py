@@ -60,7 +60,7 @@ def inspect_command(
         date: str | None = typer.Option(None, "--date",
                                            help="UTC date YYYY-MM-DD of an NMEA log without RMC.")):
     """What a file holds: rate, duration, gaps, saturation, stationary segments, units."""
-    from inscomp.validate.inspect import inspect_file
+    from inscomp.validate import inspect_file
 
     result = inspect_file(file, fmt=fmt, time_col=time_col, accel_cols=accel_cols,
                           gyro_cols=_split(gyro_cols), accel_unit=accel_unit, gyro_unit=gyro_unit,
@@ -119,8 +119,8 @@ def convert_command(
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
     """Any supported input to a canonical SI table that the other commands read."""
     from inscomp.errors import InputError
-    from inscomp.io.table import imu_columns, write_table
-    from inscomp.validate.inspect import FORMATS, _detect
+    from inscomp.io import detect_format, imu_columns, write_table
+    from inscomp.validate.inspect import FORMATS
 
     if fmt not in FORMATS:
         raise InputError(f"Expected --format in {FORMATS}, got {fmt!r}")
@@ -129,13 +129,13 @@ def convert_command(
     if not file.exists():
         raise InputError(f"{file}: no such file")
     if fmt == "auto":
-        fmt = _detect(file)
+        fmt = detect_format(file)
     kind = kind or ("gnss" if fmt in ("nmea", "ubx", "pos") else "imu")
     notes: list = []
     if kind == "imu":
-        if fmt == "table":
-            from inscomp.io.table import read_imu
-            from inscomp.validate.checks import validate_record
+        if fmt in ("table", "rtklib"):  # a raw RTKLIB log is a headerless table
+            from inscomp.io import read_imu
+            from inscomp.validate import validate_record
 
             rec = read_imu(file, time_col=time_col, accel_cols=accel_cols, accel_unit=accel_unit,
                            time_unit=time_unit, gyro_cols=_split(gyro_cols), gyro_unit=gyro_unit,
@@ -146,7 +146,7 @@ def convert_command(
                                   on_unsorted="sort", on_duplicate="drop")
             notes = list(rec.read_notes) + val.warnings
         elif fmt == "rosbag":
-            from inscomp.io.rosbag import read_bag_imu
+            from inscomp.io import read_bag_imu
 
             rec = read_bag_imu(file, topic=topic, frame=frame, time_offset_s=time_offset_s)
         else:
@@ -156,21 +156,21 @@ def convert_command(
         n = rec.n
     else:
         if fmt == "nmea":
-            from inscomp.io.nmea import read_nmea_log
+            from inscomp.io import read_nmea_log
 
             log = read_nmea_log(file, date=date, on_error=on_error)
             g, notes = log.record, log.notes
         elif fmt == "ubx":
-            from inscomp.io.ubx import read_ubx_log
+            from inscomp.io import read_ubx_log
 
             log = read_ubx_log(file, on_error=on_error)
             g, notes = log.record, log.notes
         elif fmt == "pos":
-            from inscomp.io.gnss import read_rtklib_pos
+            from inscomp.io import read_rtklib_pos
 
             g = read_rtklib_pos(file)
         elif fmt == "rosbag":
-            from inscomp.io.rosbag import read_bag_navsatfix
+            from inscomp.io import read_bag_navsatfix
 
             g = read_bag_navsatfix(file, topic=topic, time_offset_s=time_offset_s)
         else:

@@ -116,17 +116,15 @@ def navigate_command(
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
     """Loosely coupled GNSS/INS: align, fuse (15-state ESKF), smooth, score, report."""
     from inscomp.errors import InputError
-    from inscomp.io.gnss import read_gnss
-    from inscomp.io.table import read_table, write_table
+    from inscomp.io import read_gnss, read_nav_imu, read_table, write_table
     from inscomp.nav import NavOptions, nav_columns, navigate, outage_windows, score_withheld
-    from inscomp.nav.chain import read_nav_imu
     from inscomp.report.nav import navigation_report
 
     rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
                               columns=parse_mapping(imu_cols, "--imu-cols"),
                               time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
     if not quiet:
-        from inscomp.validate.checks import sanity_warnings
+        from inscomp.validate import sanity_warnings
 
         units = dict(accel_unit=accel_unit or ("g" if fmt == "rtklib" else "m/s2"),
                      gyro_unit=gyro_unit or ("deg/s" if fmt == "rtklib" else "rad/s"),

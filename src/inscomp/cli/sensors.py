@@ -55,7 +55,7 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     names = [f"a{a}" for a in rec.axes] + (["gx", "gy", "gz"] if rec.omega_ib_b is not None else [])
     kinds = ["accel"] * len(rec.axes) + (["gyro"] * 3 if rec.omega_ib_b is not None else [])
     if not (quiet or as_json):
-        from inscomp.thesis.calibration import rest_warnings
+        from inscomp.validate import rest_warnings
 
         warnings = rest_warnings(rec.f_b, val.dt, rec.columns or names[:len(rec.axes)])
         if rec.omega_ib_b is not None:

@@ -34,7 +34,7 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
 
     inputs = [config] if config is not None else []
     if scenario in sim.SCENARIOS:
-        from inscomp.io.table import write_table
+        from inscomp.io import write_table
 
         check_outputs(inputs=inputs, files=[out])
         s = sim.simulate(scenario, seed=seed, config=config)
@@ -144,7 +144,7 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                              "the offline form (FFT of the whole record)."),
             quiet: bool = Quiet, inp: dict = None):
     """Velocity and position with no, constant or periodic drift compensation."""
-    from inscomp.io.table import write_table
+    from inscomp.io import write_table
     from inscomp.thesis.calibration import Calibration
     from inscomp.thesis.pipeline import METHODS, ProcessOptions
     from inscomp.thesis.pipeline import process as _process
@@ -174,7 +174,7 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
 
             reference = None
             if refs:
-                from inscomp.io.table import read_table
+                from inscomp.io import read_table
 
                 ref_df = read_table(file, columns=list(refs.values()))
                 reference = {a: ref_df[c].to_numpy(float) for a, c in refs.items()}

@@ -1,4 +1,4 @@
-"""NMEA 0183 logs (GGA, RMC, VTG, GST) to a :class:`~inscomp.io.gnss.GnssRecord`.
+"""NMEA 0183 logs (GGA, RMC, VTG, GST) to a :class:`~inscomp.records.GnssRecord`.
 
 Sentences are parsed by `pynmeagps <https://github.com/semuconsulting/pynmeagps>`_, one line
 at a time (NMEA logs are small), and grouped into epochs by their time of day:
@@ -15,7 +15,7 @@ GST
     Without GST the record has no ``sd_pos`` (HDOP alone does not give metres).
 
 Conventions at the edge: NMEA times are UTC; they become inscomp's GPS time (seconds
-since 1970 in the GPST scale, see :mod:`inscomp.io.gnss`) by adding the leap seconds. A log
+since 1970 in the GPST scale, see :mod:`inscomp.timescales`) by adding the leap seconds. A log
 without RMC needs ``date=``. Midnight is crossed when the time of day steps back by more
 than 12 h. The GGA fix quality becomes RTKLIB's Q: 4 (RTK fixed) -> 1, 5 (float) -> 2,
 2 (differential) -> 4, 1 and 3 (autonomous) -> 5; epochs without a fix (0) or not from
@@ -31,16 +31,17 @@ ignored.
 from __future__ import annotations
 
 import datetime as _dt
-import gzip
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from inscomp.errors import InputError, shown
+from inscomp.io._files import parser_message, read_bytes, reading
+from inscomp.records import GnssRecord
+from inscomp.timescales import utc_to_gpst
 
-__all__ = ["NmeaLog", "read_nmea", "read_nmea_log", "GGA_QUALITY_TO_Q", "ERROR_POLICIES",
-           "utc_to_gps_seconds"]
+__all__ = ["NmeaLog", "read_nmea", "read_nmea_log", "GGA_QUALITY_TO_Q", "ERROR_POLICIES"]
 
 #: GGA fix quality -> RTKLIB Q (1 fix, 2 float, 4 DGPS, 5 single); others are dropped.
 GGA_QUALITY_TO_Q = {1: 5, 2: 4, 3: 5, 4: 1, 5: 2}
@@ -48,31 +49,6 @@ GGA_QUALITY_TO_Q = {1: 5, 2: 4, 3: 5, 4: 1, 5: 2}
 ERROR_POLICIES = ("error", "skip")
 _USED = ("GGA", "RMC", "VTG", "GST")
 _KNOT = 1852.0 / 3600.0
-
-
-def utc_to_gps_seconds(t_utc_s, source: str = "") -> np.ndarray:
-    """UTC seconds since 1970 to inscomp's GPS seconds (GPST scale, no leap seconds).
-
-    Parameters
-    ----------
-    t_utc_s : (m,) array_like
-        [s] UTC, from 2006 on.
-    source : str
-        For messages.
-
-    Returns
-    -------
-    (m,) ndarray
-        [s].
-
-    Raises
-    ------
-    InputError
-        Before 2006 (the leap-second table starts there).
-    """
-    from inscomp.io.gnss import utc_to_gpst  # one leap-second table in the package
-
-    return utc_to_gpst(np.asarray(t_utc_s, np.float64), source or "<nmea>")
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,19 +83,6 @@ class NmeaLog:
     gga_quality: np.ndarray
     skipped_lines: list = field(default_factory=list)
     notes: list = field(default_factory=list)
-
-
-def _open_lines(path: Path):
-    opener = gzip.open if path.name.lower().endswith(".gz") else open
-    with opener(path, "rb") as fh:  # a damaged file: the caller's about_file says so
-        return fh.read().splitlines()
-
-
-def _why(exc: BaseException) -> str:
-    """A parser's complaint, one line, without its internals."""
-    from inscomp.io.table import _first_line
-
-    return _first_line(exc)
 
 
 def _tod(t) -> float | None:
@@ -168,9 +131,7 @@ def read_nmea_log(path, *, date=None, on_error: str = "error") -> NmeaLog:
             date = _dt.date.fromisoformat(str(date))
         except ValueError:
             raise InputError(f"Expected date as YYYY-MM-DD, got {shown(date)}") from None
-    from inscomp.io.table import _reading
-
-    with _reading(path, "an NMEA 0183 log"):
+    with reading(path, "an NMEA 0183 log"):
         return _read_nmea_log(Path(path), str(path), date=date, on_error=on_error)
 
 
@@ -178,11 +139,9 @@ def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
     from pynmeagps import NMEAReader
     from pynmeagps.exceptions import NMEAMessageError, NMEAParseError, NMEATypeError
 
-    from inscomp.io.gnss import GnssRecord
-
     if not path.exists():
         raise FileNotFoundError(name)
-    raw_lines = _open_lines(path)
+    raw_lines = read_bytes(path).splitlines()  # a damaged file: reading() says so
     epochs: dict = {}     # (day, tod) -> dict of fields
     order: list = []
     skipped: list[int] = []
@@ -215,7 +174,7 @@ def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
             msg = NMEAReader.parse(line, validate=1)
         except (NMEAParseError, NMEAMessageError, NMEATypeError, ValueError, TypeError,
                 IndexError, AttributeError) as exc:
-            bad(lineno, f"expected a valid {kind} sentence, got {shown(_why(exc))}")
+            bad(lineno, f"expected a valid {kind} sentence, got {shown(parser_message(exc))}")
             continue
         if msg is None:
             bad(lineno, f"expected a valid {kind} sentence, got an unparsable one")
@@ -289,7 +248,7 @@ def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
                          "date='YYYY-MM-DD' (CLI --date), got neither", column="date")
     epoch0 = _dt.datetime(base.year, base.month, base.day, tzinfo=_dt.UTC).timestamp()
     t_utc = np.array([epoch0 + 86400.0 * e["day"] + e["tod"] for e in fixes])
-    time = utc_to_gps_seconds(t_utc, name)
+    time = utc_to_gpst(t_utc, name)
     lat = np.deg2rad([e["lat"] for e in fixes])
     lon = np.deg2rad([e["lon"] for e in fixes])
     height = np.array([e["h"] for e in fixes])
@@ -319,7 +278,7 @@ def _read_nmea_log(path: Path, name: str, *, date, on_error) -> NmeaLog:
 
 
 def read_nmea(path, *, date=None, on_error: str = "error"):
-    """Read an NMEA 0183 log into a :class:`~inscomp.io.gnss.GnssRecord`.
+    """Read an NMEA 0183 log into a :class:`~inscomp.records.GnssRecord`.
 
     Parameters
     ----------

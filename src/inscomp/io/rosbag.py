@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
-from inscomp.records import ImuRecord
+from inscomp.io._files import parser_message, reading
+from inscomp.records import GnssRecord, ImuRecord
 
 __all__ = ["BagTopic", "bag_topics", "read_bag_imu", "read_bag_navsatfix", "IMU_TYPE",
            "NAVSATFIX_TYPE"]
@@ -41,12 +42,6 @@ NAVSATFIX_TYPE = "sensor_msgs/msg/NavSatFix"
 _FLU_TO_FRD = np.array([1.0, -1.0, -1.0])
 _STATUS_TO_Q = {0: 5, 1: 3, 2: 4}
 _WHAT = "a ROS 1 bag or ROS 2 bag folder"
-
-
-def _first_line(exc) -> str:
-    from inscomp.io.table import _first_line as first
-
-    return first(exc)
 
 
 @dataclass(frozen=True)
@@ -92,7 +87,7 @@ class _Bag:
             self.reader = AnyReader([self.path], default_typestore=store)
             self.reader.open()
         except Exception as exc:  # rosbags raises several types for a bad bag
-            raise InputError(f"not a readable ROS 1 or ROS 2 bag ({_first_line(exc)})") from None
+            raise InputError(f"not a readable ROS 1 or ROS 2 bag ({parser_message(exc)})") from None
         return self.reader
 
     def __exit__(self, *exc):
@@ -120,9 +115,7 @@ def bag_topics(path) -> list[BagTopic]:
     InputError
         If the bag cannot be opened.
     """
-    from inscomp.io.table import _reading
-
-    with _reading(path, _WHAT), _Bag(path) as reader:
+    with reading(path, _WHAT), _Bag(path) as reader:
         return [BagTopic(c.topic, c.msgtype, int(c.msgcount)) for c in reader.connections]
 
 
@@ -153,7 +146,7 @@ def _messages(reader, conns, path):
         raise
     except Exception as exc:
         raise InputError(f"cannot read a message of {conns[0].topic} "
-                         f"({_first_line(exc)})") from None
+                         f"({parser_message(exc)})") from None
 
 
 def _time_of(msg, stamp_ns, time_source):
@@ -201,9 +194,7 @@ def read_bag_imu(path, *, topic: str | None = None, frame: str = "flu",
         Missing or unreadable bag, no (or an ambiguous) IMU topic, fewer than 2 messages.
     """
     _check_options(frame, time_source, time_offset_s)
-    from inscomp.io.table import _reading
-
-    with _reading(path, _WHAT):
+    with reading(path, _WHAT):
         return _read_bag_imu(Path(path), str(path), topic, frame, time_source, time_offset_s)
 
 
@@ -234,7 +225,7 @@ def _read_bag_imu(path, source, topic, frame, time_source, time_offset_s):
 
 def read_bag_navsatfix(path, *, topic: str | None = None, time_source: str = "header",
                        time_offset_s: float = 0.0):
-    """Read a ``sensor_msgs/NavSatFix`` topic into a :class:`~inscomp.io.gnss.GnssRecord`.
+    """Read a ``sensor_msgs/NavSatFix`` topic into a :class:`~inscomp.records.GnssRecord`.
 
     Parameters
     ----------
@@ -259,15 +250,11 @@ def read_bag_navsatfix(path, *, topic: str | None = None, time_source: str = "he
         (naming the 0-based message index).
     """
     _check_options("flu", time_source, time_offset_s)
-    from inscomp.io.table import _reading
-
-    with _reading(path, _WHAT):
+    with reading(path, _WHAT):
         return _read_bag_navsatfix(Path(path), str(path), topic, time_source, time_offset_s)
 
 
 def _read_bag_navsatfix(path, source, topic, time_source, time_offset_s):
-    from inscomp.io.gnss import GnssRecord
-
     with _Bag(path) as reader:
         conns = _connections(reader, path, NAVSATFIX_TYPE, topic)
         rows, dropped = [], 0

@@ -1,4 +1,16 @@
-"""Raw IMU logs time-tagged by RTKLIB: the headerless IMU CSV and its ``.tag`` file.
+"""RTKLIB files: solutions (``.pos``), and raw IMU logs with their ``.tag`` time tag.
+
+Solutions
+    :func:`read_rtklib_pos` reads an RTKLIB ``.pos`` file into a
+    :class:`~inscomp.records.GnssRecord`, converting at the edge (degrees to radians,
+    RTKLIB's *up* velocity to *down*, ECEF solutions to geodetic and NED) and checking what
+    it reads: malformed lines, non-numbers, NaN, latitudes out of range, time that is not
+    strictly increasing and non-positive standard deviations raise
+    :class:`~inscomp.errors.InputError` naming the column and the file line. Times in UTC
+    are moved onto GPS time (:func:`inscomp.timescales.utc_to_gpst`).
+
+Raw IMU logs
+    :func:`read_raw_imu` reads the headerless IMU CSV of RTKLIB's data sets and its time tag.
 
 The logger writes one line per sample, without a header::
 
@@ -43,9 +55,12 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
-from inscomp.records import ImuRecord
+from inscomp.io._files import open_text, read_bytes, reading
+from inscomp.records import GnssRecord, ImuRecord
+from inscomp.timescales import gps_week_to_time, utc_to_gpst
+from inscomp.units import ACCEL_UNITS, GYRO_UNITS
 
-__all__ = ["TimeTag", "RawImu", "read_tag", "read_raw_imu", "RAW_FIELDS"]
+__all__ = ["TimeTag", "RawImu", "read_tag", "read_raw_imu", "read_rtklib_pos", "RAW_FIELDS"]
 
 #: Fields of one raw line.
 RAW_FIELDS = ("ax", "ay", "az", "gx", "gy", "gz", "t_ms")
@@ -95,14 +110,12 @@ def read_tag(path) -> TimeTag:
         Missing file, a file shorter than its 76-byte header, a header that is not
         RTKLIB's, or no records.
     """
-    from inscomp.io.table import _reading
-
-    with _reading(path, "an RTKLIB time-tag file"):
+    with reading(path, "an RTKLIB time-tag file"):
         return _read_tag(Path(path))
 
 
 def _read_tag(path: Path) -> TimeTag:
-    data = path.read_bytes()
+    data = read_bytes(path)
     if len(data) < 76:
         raise InputError(f"expected an RTKLIB time-tag file of at least 76 bytes, got "
                          f"{len(data)}")
@@ -172,23 +185,17 @@ def read_raw_imu(path, tag=None, *, accel_unit: str = "g", gyro_unit: str = "deg
         Missing file, a non-numeric field in a complete line, a counter that does not
         increase, or fewer than 2 complete lines.
     """
-    from inscomp.units import GYRO_UNITS
-
     if accel_unit not in ("g", "m/s2"):
         raise InputError(f"Expected accel_unit 'g' or 'm/s2', got {shown(accel_unit)}")
     if gyro_unit not in GYRO_UNITS:
         raise InputError(f"Expected gyro_unit in {sorted(GYRO_UNITS)}, got {shown(gyro_unit)}")
-    from inscomp.io.table import _reading
-
-    with _reading(path, "a raw IMU log"):
+    with reading(path, "a raw IMU log"):
         return _read_raw_imu(Path(path), str(path), tag, accel_unit, gyro_unit, drop_repeats)
 
 
 def _read_raw_imu(path: Path, source, tag, accel_unit, gyro_unit, drop_repeats) -> RawImu:
-    from inscomp.units import ACCEL_UNITS, GYRO_UNITS
-
     rows, lines, dropped = [], [], []
-    with open(path, encoding="utf-8", errors="replace") as fh:
+    with open_text(path) as fh:
         for lineno, line in enumerate(fh, start=1):
             s = line.strip()
             if not s:
@@ -246,3 +253,199 @@ def _read_raw_imu(path: Path, source, tag, accel_unit, gyro_unit, drop_repeats) 
                     time_raw=t_ms.astype(np.int64).astype(str).astype(object), source=source)
     return RawImu(record=rec, dropped_lines=tuple(int(x) for x in dropped), repeated_lines=repeats,
                   tag=tt)
+
+
+def read_rtklib_pos(path) -> GnssRecord:
+    """Read an RTKLIB solution file (``.pos``).
+
+    Supported: time as ``YYYY/MM/DD HH:MM:SS.sss`` or GPS ``week tow``, in GPST or UTC (as
+    the header says); positions as latitude/longitude/height in decimal degrees or in
+    d m s, or as ECEF x/y/z (standard deviations and velocities are then rotated to NED).
+    Lines starting with ``%`` are comments; the last comment line naming the columns
+    decides the layout. Velocities (``vn ve vu``, RTKLIB's up) are turned into NED.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.pos`` file.
+
+    Returns
+    -------
+    GnssRecord
+        With ``quality`` (Q), ``sd_pos`` from ``sdn sde sdu``, and ``v_n`` and ``sd_vel``
+        when the file holds velocities.
+
+    Raises
+    ------
+    InputError
+        Missing or empty file, an unsupported layout (ENU baselines), a malformed line
+        (wrong number of fields, text where numbers belong), or invalid values, naming the
+        file, the column and the line.
+    """
+    with reading(path, "an RTKLIB .pos solution"):
+        return _read_rtklib_pos(Path(path), str(path))
+
+
+def _read_rtklib_pos(path: Path, name: str) -> GnssRecord:
+    with open_text(path) as fh:
+        text = fh.read().splitlines()
+    header = None
+    rows, lines = [], []
+    for lineno, line in enumerate(text, start=1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("%"):
+            low = s.lower()
+            if "latitude" in low or "x-ecef" in low or "e-baseline" in low:
+                header = low
+            continue
+        rows.append(s.split())
+        lines.append(lineno)
+    if header is None:
+        raise InputError("expected an RTKLIB header line naming the columns "
+                         "('%  GPST  latitude(deg) ...'), got none")
+    if not rows:
+        raise InputError("expected solution lines after the header, got none")
+    if "e-baseline" in header:
+        raise InputError("expected a geodetic or ECEF solution, got an ENU baseline "
+                         "(set RTKLIB's output to lat/lon/height)")
+    utc = " utc " in f" {header} " or header.split()[1:2] == ["utc"]
+    ecef = "x-ecef" in header
+    dms = "latitude(d'\")" in header or "latitude(d" in header and "(deg)" not in header
+    ntime = 2
+    npos = 9 if dms else 3
+    tail = len(rows[0]) - ntime - npos
+    if tail not in (10, 19):
+        raise InputError(f"line {lines[0]}: expected {ntime + npos + 10} or "
+                         f"{ntime + npos + 19} fields, got {len(rows[0])}", row=lines[0])
+    nf = len(rows[0])
+    for r, ln in zip(rows, lines, strict=True):
+        if len(r) != nf:
+            raise InputError(f"line {ln}: expected {nf} fields, got {len(r)}", row=ln)
+    lines = np.asarray(lines)
+    tok = np.array(rows, dtype=object)
+    # time
+    if "/" in tok[0, 0]:
+        iso = np.char.add(np.char.add(np.char.replace(tok[:, 0].astype(str), "/", "-"), "T"),
+                          tok[:, 1].astype(str))
+        try:
+            t64 = iso.astype("datetime64[ns]")
+        except ValueError:
+            bad = next(i for i, v in enumerate(iso) if not _is_datetime(v))
+            raise InputError(f"line {lines[bad]}: expected a date and time "
+                             f"'YYYY/MM/DD HH:MM:SS.sss', got "
+                             f"{shown(f'{tok[bad, 0]} {tok[bad, 1]}')}",
+                             column="time", row=int(lines[bad])) from None
+        time = t64.astype(np.int64) * 1e-9
+    else:
+        wk = _numbers(tok[:, 0], path, lines, "week")
+        tow = _numbers(tok[:, 1], path, lines, "tow")
+        time = gps_week_to_time(wk, tow)
+        utc = False  # week/tow is GPS time by definition
+    if utc:
+        time = utc_to_gpst(time, name)
+    j = ntime
+    if dms:
+        def sexa(a, b, c, name):
+            d = _numbers(tok[:, a], path, lines, name)
+            mm = _numbers(tok[:, b], path, lines, name)
+            ss = _numbers(tok[:, c], path, lines, name)
+            sign = np.where(np.char.startswith(tok[:, a].astype(str), "-"), -1.0, 1.0)
+            return sign * (np.abs(d) + mm / 60.0 + ss / 3600.0)
+        lat = np.deg2rad(sexa(2, 3, 4, "latitude"))
+        lon = np.deg2rad(sexa(5, 6, 7, "longitude"))
+        height = _numbers(tok[:, 8], path, lines, "height")
+        j = ntime + 9
+        p3 = None
+    else:
+        p3 = np.stack([_numbers(tok[:, j + i], path, lines, n)
+                       for i, n in enumerate(("x-ecef", "y-ecef", "z-ecef") if ecef else
+                                             ("latitude", "longitude", "height"))], axis=1)
+        j = ntime + 3
+    names = ["Q", "ns", "sd1", "sd2", "sd3", "sd12", "sd23", "sd31", "age", "ratio",
+             "v1", "v2", "v3", "sdv1", "sdv2", "sdv3", "sdv12", "sdv23", "sdv31"][:tail]
+    num = np.stack([_numbers(tok[:, j + i], path, lines, n) for i, n in enumerate(names)],
+                   axis=1)
+    quality = num[:, 0].astype(np.int64)
+    sd = num[:, 2:5]
+    vel = num[:, 10:13] if tail == 19 else None
+    sdv = num[:, 13:16] if tail == 19 else None
+    if ecef:
+        lat, lon, height = _ecef_to_geodetic(p3)
+        C_ne = _C_ne(lat, lon)
+        cov = _cov_from_rtklib(num[:, 2:8])
+        cov_n = C_ne @ cov @ np.swapaxes(C_ne, -1, -2)
+        sd = np.sqrt(np.maximum(np.einsum("kii->ki", cov_n), 0.0))
+        if vel is not None:
+            vel = np.einsum("kij,kj->ki", C_ne, vel)
+            covv = C_ne @ _cov_from_rtklib(num[:, 13:19]) @ np.swapaxes(C_ne, -1, -2)
+            sdv = np.sqrt(np.maximum(np.einsum("kii->ki", covv), 0.0))
+    elif not dms:
+        lat, lon, height = np.deg2rad(p3[:, 0]), np.deg2rad(p3[:, 1]), p3[:, 2]
+    if vel is not None and not ecef:
+        vel = vel * np.array([1.0, 1.0, -1.0])  # RTKLIB: north, east, UP
+    # RTKLIB writes 0 for unknown standard deviations: treat as missing
+    sd = np.where(sd > 0, sd, np.nan)
+    if sdv is not None:
+        sdv = np.where(sdv > 0, sdv, np.nan)
+    return GnssRecord(time=time, lat=lat, lon=lon, height=height, v_n=vel, sd_pos=sd,
+                      sd_vel=sdv, quality=quality, lines=lines, source=name)
+
+
+def _is_datetime(v) -> bool:
+    try:
+        np.datetime64(v)
+        return True
+    except ValueError:
+        return False
+
+
+def _cov_from_rtklib(s6: np.ndarray) -> np.ndarray:
+    """RTKLIB's ``sdx sdy sdz sdxy sdyz sdzx`` (signed square roots) to (m, 3, 3)."""
+    def sq(v):
+        return np.sign(v) * v * v
+    c = np.empty((s6.shape[0], 3, 3))
+    c[:, 0, 0], c[:, 1, 1], c[:, 2, 2] = s6[:, 0] ** 2, s6[:, 1] ** 2, s6[:, 2] ** 2
+    c[:, 0, 1] = c[:, 1, 0] = sq(s6[:, 3])
+    c[:, 1, 2] = c[:, 2, 1] = sq(s6[:, 4])
+    c[:, 2, 0] = c[:, 0, 2] = sq(s6[:, 5])
+    return c
+
+
+def _numbers(tokens, path, lines, column) -> np.ndarray:
+    try:
+        return tokens.astype(np.float64)
+    except ValueError:
+        for i, v in enumerate(tokens):
+            try:
+                float(v)
+            except ValueError:
+                raise InputError(f"column '{column}': expected a number, got {shown(v)} at "
+                                 f"line {lines[i]}", column=column, row=int(lines[i])) from None
+        raise
+
+
+
+
+def _ecef_to_geodetic(r_e: np.ndarray):
+    """(m, 3) ECEF positions [m] to latitude, longitude [rad] and ellipsoidal height [m]
+    on WGS84 (pymap3d; NaN in, NaN out)."""
+    import pymap3d
+
+    with np.errstate(invalid="ignore"):
+        lat, lon, h = pymap3d.ecef2geodetic(r_e[..., 0], r_e[..., 1], r_e[..., 2],
+                                            pymap3d.Ellipsoid.from_name("wgs84"), deg=False)
+    bad = ~np.all(np.isfinite(r_e), axis=-1)
+    return tuple(np.where(bad, np.nan, np.asarray(v, float)) for v in (lat, lon, h))
+
+
+def _C_ne(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
+    """(m, 3, 3) direction-cosine matrices from ECEF to local NED (``r_n = C_ne @ r_e``)."""
+    sl, cl = np.sin(lat), np.cos(lat)
+    so, co = np.sin(lon), np.cos(lon)
+    out = np.empty(np.shape(lat) + (3, 3))
+    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = -sl * co, -sl * so, cl
+    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = -so, co, 0.0
+    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = -cl * co, -cl * so, -sl
+    return out

@@ -1,14 +1,14 @@
-"""Reading IMU tables and writing results.
+"""Delimited text and Parquet tables: layout detection, reading, time columns, writing.
 
-Readers take a column mapping and the units of the file, convert to SI at the edge, keep the
-time column as the file gave it (so outputs can carry it back, see *Time* below) and check
-what they read: missing columns, text where numbers belong, ragged lines and empty files raise
-:class:`~inscomp.errors.InputError` naming the file, the column and the line. Policies on the
-time base (gaps, jitter, order, duplicates), saturation and the unit and frame sanity checks
-are applied afterwards by :func:`inscomp.validate.checks.validate_record`; :func:`load_imu` does both
-steps. Every error of a public reader names the file once; a damaged file (a truncated or
-corrupt ``.gz``, binary data, an unreadable Parquet file) is one :class:`InputError`, never
-a traceback.
+:func:`read_table` reads a table into a pandas DataFrame (:func:`read_table_contents` also
+returns what the reader found besides the columns), :func:`sniff_layout` finds how a text
+table is laid out, :func:`parse_time` converts a time column to seconds and
+:func:`write_table` writes columns to CSV or Parquet. The IMU reader on top of these is
+:func:`inscomp.io.read_imu`. Readers check what they read: missing or duplicate columns,
+text where numbers belong, ragged lines and empty files raise
+:class:`~inscomp.errors.InputError` naming the file, the column and the line. Every error
+of a public reader names the file once; a damaged file (a truncated or corrupt ``.gz``,
+binary data, an unreadable Parquet file) is one :class:`InputError`, never a traceback.
 
 Text tables
     CSV, TSV or any delimited text, plain or ``.gz``, UTF-8 with or without a byte-order
@@ -35,17 +35,11 @@ Time
     Made UTC at the edge: seconds since 1970-01-01 UTC for date-times. ISO 8601 text with an
     offset (``+02:00``, ``Z``) and Parquet timestamps with a time zone (any zone, any unit
     s/ms/us/ns) give their true instant. Date-times without a zone (naive) are taken as UTC,
-    and a note says so. ``time_raw`` keeps the column for outputs: a text column as its
-    text; a naive Parquet timestamp as numpy ``datetime64`` of its unit (written back as the
-    same Parquet type); a zone-aware Parquet timestamp as ISO 8601 text in the zone's wall
-    clock with its UTC offset (``2025-06-01T12:00:00.010+02:00``), so that whatever
-    :func:`write_table` writes denotes the same instants.
-Units at the edge
-    time in ``s``, ``ms``, ``us`` (``µs``), ``ns`` or ``iso`` (ISO 8601 date-times such as
-    ``2025-08-28T10:00:00.123Z``; a time column of ISO text is recognised whatever
-    ``time_unit`` says); accelerations in ``m/s2``, ``g``, ``mg`` or raw ``counts`` (with a
-    sensor profile, see :mod:`inscomp.sensors.adc`); angular rates in ``rad/s``, ``deg/s``,
-    ``mdeg/s`` or ``counts``.
+    and a note says so. A time column kept for outputs (``text_columns``) holds: a text
+    column as its text; a naive Parquet timestamp as numpy ``datetime64`` of its unit
+    (written back as the same Parquet type); a zone-aware Parquet timestamp as ISO 8601 text
+    in the zone's wall clock with its UTC offset (``2025-06-01T12:00:00.010+02:00``), so that
+    whatever :func:`write_table` writes denotes the same instants.
 
 Writers never leave a half-written file: they write to a temporary name in the same folder
 and rename it into place when complete.
@@ -54,34 +48,25 @@ and rename it into place when complete.
 from __future__ import annotations
 
 import csv
-import gzip
 import re
-import zlib
 from collections.abc import Mapping, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from inscomp.constants import G0
-from inscomp.errors import InputError, InscompError, about_file, shown
-from inscomp.outputs import atomic_path, check_output_path
-from inscomp.records import AXES, MAX_FILL_S, ImuRecord
-from inscomp.units import ACCEL_UNITS, GYRO_UNITS, RAW_UNIT, TIME_FORMATS, TIME_UNITS
+from inscomp.errors import InputError, about_file, shown
+from inscomp.io._files import is_gz, is_parquet, open_binary, open_text, parser_message, reading
+from inscomp.outputs import atomic_path
+from inscomp.units import TIME_FORMATS, TIME_UNITS
 
-__all__ = [
-    "G0", "ACCEL_UNITS", "TIME_UNITS", "GYRO_UNITS", "TIME_FORMATS", "RAW_UNIT",
-    "BAD_LINE_POLICIES", "TextLayout", "ImuFileRecord", "sniff_layout", "read_table",
-    "read_imu", "load_imu", "imu_columns", "write_table", "atomic_path", "check_output_path",
-    "parse_accel_cols",
-    "parse_time",
-]
+__all__ = ["BAD_LINE_POLICIES", "TextLayout", "TableContents", "sniff_layout", "read_table",
+           "read_table_contents", "table_columns", "column_kinds", "write_table", "parse_time",
+           "parse_time_and_note", "listed_columns"]
 
 #: What a reader does with a line whose number of fields differs from the header's.
 BAD_LINE_POLICIES = ("error", "skip")
 
-_PARQUET = (".parquet", ".pq")
 _DELIMITERS = (",", ";", "\t", "|")
 _WS = r"\s+"
 _SNIFF_LINES = 64
@@ -94,30 +79,6 @@ _CHUNK_BYTES = 1 << 26
 _TRAILING = "\x00trailing-field-"
 _WHAT = "a CSV or Parquet table"
 _UNIT_DIVISOR = {"s": 1, "ms": 1_000, "us": 1_000_000, "ns": 1_000_000_000}
-
-
-def _suffixes(path: Path) -> str:
-    name = path.name.lower()
-    return name[:-3] if name.endswith(".gz") else name
-
-
-def _is_gz(path: Path) -> bool:
-    return path.name.lower().endswith(".gz")
-
-
-def _is_parquet(path: Path) -> bool:
-    return path.suffix.lower() in _PARQUET
-
-
-def _open_text(path: Path):
-    # utf-8-sig: a byte-order mark at the start is not part of the first name
-    if _is_gz(path):
-        return gzip.open(path, "rt", encoding="utf-8-sig", errors="replace", newline="")
-    return open(path, encoding="utf-8-sig", errors="replace", newline="")
-
-
-def _open_binary(path: Path):
-    return gzip.open(path, "rb") if _is_gz(path) else open(path, "rb")
 
 
 def _split(text: str, sep: str) -> list[str]:
@@ -209,7 +170,7 @@ def _head(path: Path) -> tuple[list[str], bool]:
         Binary data: more than 5 % of the characters are NUL or other control bytes, or
         bytes that are not UTF-8.
     """
-    with _open_binary(path) as fh:
+    with open_binary(path) as fh:
         data = fh.read(_SNIFF_BYTES)
         whole = len(data) < _SNIFF_BYTES
     if data.startswith(b"\xef\xbb\xbf"):
@@ -352,24 +313,33 @@ def _check_distinct(names: Sequence[str], where: str) -> None:
         seen[name] = i
 
 
-def _field_counts(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarray]:
-    """1-based line numbers and number of fields of every line from the first data row on.
+def _field_counts(path: Path,
+                  layout: TextLayout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """1-based line numbers and number of fields of every line from the first data row on,
+    and which lines a CR alone cut out of a longer line.
 
     Vectorised over chunks of the raw bytes (no Python loop per line). Quoted delimiters
-    are not understood (logs of numbers do not quote).
+    are not understood (logs of numbers do not quote). A CR alone ends a line, as pandas
+    and Python read it; in a file whose lines end with LF it is damage inside a line (a
+    byte dropped into a number), so both pieces of that line are marked as cut.
     """
-    lines_out, counts_out = [], []
+    lines_out, counts_out, cut_out = [], [], []
     base = 0  # lines before the current chunk
     skip = layout.first_line - 1
 
-    def count(buf: bytes):
+    def count(buf: bytes, lf: bool):
         nonlocal base
         a = np.frombuffer(buf, dtype=np.uint8)
         nl = np.flatnonzero(a == 10)
         lone_cr = np.flatnonzero(a[:-1] == 13)
         lone_cr = lone_cr[a[lone_cr + 1] != 10]
+        cut = np.zeros(nl.size + lone_cr.size, bool)
         if lone_cr.size:  # a CR alone ends a line too (as pandas and Python read it)
             nl = np.union1d(nl, lone_cr)
+            if lf:        # ... but in a file of LF lines it cuts a line in two
+                at = np.flatnonzero(np.isin(nl, lone_cr))
+                cut[at] = True
+                cut[np.minimum(at + 1, nl.size - 1)] = True
         starts = np.empty_like(nl)
         starts[0] = 0
         starts[1:] = nl[:-1] + 1
@@ -391,38 +361,42 @@ def _field_counts(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarra
         keep = ln > skip
         lines_out.append(ln[keep])
         counts_out.append(n[keep])
+        cut_out.append(cut[keep])
         base += nl.size
 
-    with _open_binary(path) as fh:
+    with open_binary(path) as fh:
         carry = b""
+        lf = False  # whether the file's lines end with LF
         while True:
             chunk = fh.read(_CHUNK_BYTES)
             if not chunk:
                 break
-            cut = chunk.rfind(b"\n")
-            if cut < 0:
+            end = chunk.rfind(b"\n")
+            if end < 0:
                 carry += chunk
                 continue
+            lf = True
             head = chunk.find(b"\n")
             if carry:  # the line that spans the chunk boundary, counted on its own
-                count(carry + chunk[:head + 1])
-                view = memoryview(chunk)[head + 1:cut + 1]
+                count(carry + chunk[:head + 1], lf)
+                view = memoryview(chunk)[head + 1:end + 1]
             else:
-                view = memoryview(chunk)[:cut + 1]
+                view = memoryview(chunk)[:end + 1]
             if len(view):
-                count(view)
-            carry = chunk[cut + 1:]
+                count(view, lf)
+            carry = chunk[end + 1:]
         if carry.strip(b"\r\n"):
-            count(carry + b"\n")
+            count(carry + b"\n", lf)
     if not lines_out:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    return np.concatenate(lines_out), np.concatenate(counts_out)
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool)
+    return np.concatenate(lines_out), np.concatenate(counts_out), np.concatenate(cut_out)
 
 
 def _bad_lines(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarray]:
-    """Lines (1-based) whose number of fields differs from the layout's, and their counts."""
-    ln, n = _field_counts(path, layout)
-    bad = n != layout.n_fields
+    """Lines (1-based) whose number of fields differs from the layout's, or that a CR
+    alone cut out of a longer line (see :func:`_field_counts`), and their field counts."""
+    ln, n, cut = _field_counts(path, layout)
+    bad = (n != layout.n_fields) | cut
     # a last line holding nothing (a final newline, trailing blank lines) is not a row
     if bad.any():
         tail = n == 0
@@ -465,9 +439,31 @@ class _TailTracker:
 
 
 @dataclass
-class _Table:
-    """What a reader found besides the columns (the public :func:`read_table` puts the
-    small items in ``df.attrs``)."""
+class TableContents:
+    """A table as :func:`read_table_contents` read it: the columns, and what the reader
+    found besides them (:func:`read_table` puts the small items in ``df.attrs``).
+
+    Attributes
+    ----------
+    df : pandas.DataFrame
+        The columns read (numbers as float64, ``text_columns`` as the file gave them).
+    first_line : int
+        File line of the first data row (0 for Parquet).
+    lines : (n,) ndarray of int or None
+        File line of each row when skipped lines interrupt the rows (else None).
+    skipped : (k,) ndarray of int
+        Lines dropped by ``on_bad_line="skip"``.
+    n_fields : int
+        Fields per row (text), or columns of the file (Parquet).
+    layout : TextLayout or None
+        The layout of a text table (None for Parquet).
+    ends_with_newline : bool or None
+        Whether a text table ends with a line end (None for Parquet).
+    seconds : dict of str to (n,) ndarray
+        Time columns already converted to UTC seconds [s] (Parquet timestamps).
+    notes : dict of str to str
+        A note per column (date-times without a zone taken as UTC).
+    """
 
     df: object
     first_line: int = 0
@@ -476,44 +472,8 @@ class _Table:
     n_fields: int = 0
     layout: TextLayout | None = None
     ends_with_newline: bool | None = None
-    #: time columns already converted to UTC seconds (Parquet timestamps)
     seconds: dict = field(default_factory=dict)
-    #: a note per column (date-times taken as UTC)
     notes: dict = field(default_factory=dict)
-
-
-@contextmanager
-def _reading(path, what: str = _WHAT):
-    """:func:`~inscomp.errors.about_file`, and the rest of the operating system's and the
-    parsers' errors as one :class:`InputError` naming the file."""
-    from inscomp.errors import _low_level_text
-
-    with about_file(path, what):
-        try:
-            yield
-        except (InscompError, FileNotFoundError, IsADirectoryError, PermissionError):
-            raise
-        except (EOFError, gzip.BadGzipFile, zlib.error, UnicodeDecodeError) as exc:
-            # errors.about_file's words for a damaged file, after the words users know
-            raise InputError(f"cannot read the file: expected {what}, got "
-                             f"{_low_level_text(exc)}") from None
-        except OSError as exc:
-            raise InputError(f"cannot read the file ({exc.strerror or exc})") from None
-        except MemoryError:
-            raise InputError("cannot read the file: it does not fit in memory") from None
-        except Exception as exc:
-            module = type(exc).__module__ or ""
-            if module.startswith(("pandas", "pyarrow", "csv", "_csv")):
-                raise InputError(f"expected {what}, got a file its reader refuses "
-                                 f"({_first_line(exc)})") from None
-            raise
-
-
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip()
-    text = text.splitlines()[0] if text else type(exc).__name__
-    text = text.replace("Error tokenizing data. C error: ", "")
-    return text[:200] + ("..." if len(text) > 200 else "")
 
 
 def _first_null(col) -> int:
@@ -636,7 +596,7 @@ def _iso_with_offset(col, name: str) -> np.ndarray:
     return np.asarray(joined.to_numpy(zero_copy_only=False), dtype=object)
 
 
-def _parquet_table(path: Path, columns, text_columns) -> _Table:
+def _parquet_table(path: Path, columns, text_columns) -> TableContents:
     import pandas as pd
     import pyarrow.parquet as pq
 
@@ -663,8 +623,8 @@ def _parquet_table(path: Path, columns, text_columns) -> _Table:
         else:
             out[c] = _arrow_numbers(col, c)
     df = pd.DataFrame({c: pd.Series(v, copy=False) for c, v in out.items()}, copy=False)
-    return _Table(df=df, first_line=0, lines=None, n_fields=len(names), seconds=seconds,
-                  notes=notes)
+    return TableContents(df=df, first_line=0, lines=None, n_fields=len(names), seconds=seconds,
+                         notes=notes)
 
 
 def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequence[str] = (),
@@ -708,9 +668,8 @@ def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequ
         columns, ragged lines, or text in a numeric column (naming the column, line and
         value).
     """
-    with _reading(path):
-        tab = _read_table(Path(path), columns=columns, text_columns=text_columns, names=names,
-                          header=header, delimiter=delimiter, on_bad_line=on_bad_line)
+    tab = read_table_contents(path, columns=columns, text_columns=text_columns, names=names,
+                              header=header, delimiter=delimiter, on_bad_line=on_bad_line)
     df = tab.df
     df.attrs["first_line"] = tab.first_line
     df.attrs["skipped_lines"] = tab.skipped
@@ -722,22 +681,51 @@ def read_table(path, *, columns: Sequence[str] | None = None, text_columns: Sequ
     return df
 
 
+def read_table_contents(path, *, columns: Sequence[str] | None = None,
+                        text_columns: Sequence[str] = (), names: Sequence[str] | None = None,
+                        header: str | bool = "auto", delimiter: str | None = None,
+                        on_bad_line: str = "error", what: str = _WHAT) -> TableContents:
+    """Read a table as :func:`read_table` does, with everything the reader found.
+
+    Parameters
+    ----------
+    path, columns, text_columns, names, header, delimiter, on_bad_line
+        As for :func:`read_table`.
+    what : str
+        What the file was expected to be, for the message of a damaged file.
+
+    Returns
+    -------
+    TableContents
+        The columns, the file lines of the rows, the skipped lines, the layout, Parquet
+        timestamps as UTC seconds and the notes on date-times taken as UTC.
+
+    Raises
+    ------
+    InputError
+        As :func:`read_table`.
+    """
+    with reading(path, what):
+        return _read_table(Path(path), columns=columns, text_columns=text_columns, names=names,
+                           header=header, delimiter=delimiter, on_bad_line=on_bad_line)
+
+
 def _read_table(path: Path, *, columns=None, text_columns=(), names=None, header="auto",
-                delimiter=None, on_bad_line="error") -> _Table:
+                delimiter=None, on_bad_line="error") -> TableContents:
     if on_bad_line not in BAD_LINE_POLICIES:
         raise InputError(f"Expected on_bad_line in {BAD_LINE_POLICIES}, got {shown(on_bad_line)}")
     if not path.exists():
         raise FileNotFoundError(str(path))
     if path.is_dir():
         raise IsADirectoryError(str(path))
-    if _is_parquet(path):
+    if is_parquet(path):
         return _parquet_table(path, columns, text_columns)
     return _text_table(path, columns=columns, text_columns=text_columns, names=names,
                        header=header, delimiter=delimiter, on_bad_line=on_bad_line)
 
 
 def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
-                on_bad_line) -> _Table:
+                on_bad_line) -> TableContents:
     import warnings
 
     import pandas as pd
@@ -770,7 +758,7 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
     tail = {"last": ""}
 
     def _read(dt):
-        with _open_text(path) as fh, warnings.catch_warnings():
+        with open_text(path) as fh, warnings.catch_warnings():
             # pandas drops the extra fields of a file whose every line is too long: refuse
             warnings.simplefilter("error", pd.errors.ParserWarning)
             tracked = _TailTracker(fh)
@@ -799,7 +787,7 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
     try:
         full = _read(dtype)
     except (pd.errors.ParserError, pd.errors.ParserWarning) as exc:
-        raise _ragged(_first_line(exc)) from None
+        raise _ragged(parser_message(exc)) from None
     except (ValueError, TypeError):
         full = _read({c: str for c in want})
         for c in want:
@@ -819,7 +807,7 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
         raise InputError("expected data rows after the header, got none") from None
     if len(full) and full.iloc[-1].isna().all():
         # blank lines after the last row are not rows
-        ln, got = _field_counts(path, layout)
+        ln, got, _ = _field_counts(path, layout)
         real = ln[got > 0]
         last_row_line = int(real[-1]) if real.size else 0
         keep_rows = len(full) - int(np.count_nonzero((ln > last_row_line) & ~np.isin(ln, skipped)))
@@ -860,9 +848,9 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
         first = int(lines[0])
         if lines[-1] - lines[0] == len(df) - 1:
             lines = None  # skipped lines only before or after the rows: still contiguous
-    return _Table(df=df, first_line=first, lines=lines, skipped=skipped,
-                  n_fields=layout.n_fields, layout=layout,
-                  ends_with_newline=tail["last"] in ("\n", "\r"))
+    return TableContents(df=df, first_line=first, lines=lines, skipped=skipped,
+                         n_fields=layout.n_fields, layout=layout,
+                         ends_with_newline=tail["last"] in ("\n", "\r"))
 
 
 def parse_time(raw, unit: str = "s", *, column: str = "time", first_line: int = 0,
@@ -898,12 +886,34 @@ def parse_time(raw, unit: str = "s", *, column: str = "time", first_line: int = 
         Unknown unit, or the first value that is not a number (not a date-time), naming the
         column and the line.
     """
-    return _parse_time(raw, unit, column=column, first_line=first_line, lines=lines,
-                       source=source)[0]
+    return parse_time_and_note(raw, unit, column=column, first_line=first_line, lines=lines,
+                               source=source)[0]
 
 
-def _parse_time(raw, unit="s", *, column="time", first_line=0, lines=None, source=""):
-    """:func:`parse_time`, and a note when date-times without a zone were taken as UTC."""
+def parse_time_and_note(raw, unit: str = "s", *, column: str = "time", first_line: int = 0,
+                        lines: np.ndarray | None = None,
+                        source: str = "") -> tuple[np.ndarray, str | None]:
+    """:func:`parse_time`, and the note to report when date-times without a time zone were
+    taken as UTC.
+
+    Parameters
+    ----------
+    raw, unit, column, first_line, lines, source
+        As for :func:`parse_time`.
+
+    Returns
+    -------
+    time : (n,) ndarray of float64
+        [s], as :func:`parse_time` gives it.
+    note : str or None
+        ``"column 'time' holds date-times without a time zone: taken as UTC ..."`` for
+        naive date-times (``datetime64``, ISO text without an offset), else None.
+
+    Raises
+    ------
+    InputError
+        As :func:`parse_time`.
+    """
     import pandas as pd
 
     if unit not in TIME_UNITS and unit not in TIME_FORMATS:
@@ -967,315 +977,29 @@ def _is_value_number(text: str) -> bool:
         return False
 
 
-@dataclass(frozen=True, eq=False)
-class ImuFileRecord(ImuRecord):
-    """An :class:`~inscomp.records.ImuRecord` read from a file, with what the reader knew.
-
-    :func:`inscomp.validate.checks.validate_record` uses these to word its notes and sanity
-    warnings (the units the user declared, the time column's name, lines dropped) and, with
-    a sensor profile, to check saturation.
-
-    Parameters
-    ----------
-    accel_unit, gyro_unit, time_unit : str
-        The units the file was read with (``gyro_unit`` None without gyro columns).
-    time_col : str
-        The time column's name in the file.
-    gyro_columns : tuple of str
-        The gyro columns' names in the file.
-    read_notes : tuple of str
-        What the reader repaired (e.g. dropped lines), in words.
-    read_warnings : tuple of str
-        What the reader saw but did not change (e.g. a last line without a line end,
-        which may be truncated), in words.
-    lines : (n,) ndarray of int, optional
-        File line of each sample when dropped lines interrupt the rows (else the rows are
-        contiguous from ``row_offset``).
-    profile : SensorProfile, optional
-        The sensor profile given to the reader.
-    """
-
-    accel_unit: str = "m/s2"
-    gyro_unit: str | None = None
-    time_unit: str = "s"
-    time_col: str = "time"
-    gyro_columns: tuple = ()
-    read_notes: tuple = ()
-    read_warnings: tuple = ()
-    lines: np.ndarray | None = field(default=None, repr=False)
-    profile: object = field(default=None, repr=False)
-
-    def __post_init__(self):
-        super().__post_init__()
-        if self.lines is not None:
-            lines = np.asarray(self.lines, dtype=np.int64)
-            if lines.shape != (self.n,):
-                raise InputError(f"Expected lines of shape ({self.n},), got shape {lines.shape}")
-            object.__setattr__(self, "lines", lines)
-
-    def where(self, i: int) -> str:
-        """Describe sample ``i`` for a message: its file line (or index) and its time."""
-        if self.lines is not None:
-            return f"line {int(self.lines[i])} (t = {self.time[i]:.6g} s)"
-        return super().where(i)
-
-
-def _signed_column(name: str, available: Sequence[str]) -> tuple[str, float]:
-    """``"-az"`` names column ``az`` negated (unless a column is literally called ``-az``)."""
-    if name in available or not name.startswith("-") or name[1:] not in available:
-        return name, 1.0
-    return name[1:], -1.0
-
-
-def _load_profile(profile):
-    from inscomp.errors import ConfigError
-    from inscomp.sensors.profiles import load_profile
-
-    if profile is None:
-        raise ConfigError("expected a sensor profile (profile=, CLI --profile) to convert raw "
-                          "counts: a built-in name such as cxl10lp3 or a TOML file")
-    return load_profile(profile)
-
-
-def _listed(names: Sequence[str], limit: int = 30) -> str:
-    """Column names for a message: ``['time', 'ax']``, each as :func:`shown` gives it."""
-    names = list(names)
-    body = ", ".join(shown(n) for n in names[:limit])
-    return f"[{body}{', ...' if len(names) > limit else ''}]"
-
-
-def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str = "m/s2",
-             time_unit: str = "s", gyro_cols: Sequence[str] | None = None,
-             gyro_unit: str = "rad/s", names: Sequence[str] | None = None,
-             header: str | bool = "auto", delimiter: str | None = None,
-             on_bad_line: str = "error", profile=None,
-             time_offset_s: float = 0.0) -> ImuRecord:
-    """Read an accelerometer (optionally gyro) table into an :class:`ImuRecord`.
+def table_columns(path, *, names: Sequence[str] | None = None, header: str | bool = "auto",
+                  delimiter: str | None = None) -> list[str]:
+    """The column names of a table, without reading its rows.
 
     Parameters
     ----------
     path : str or Path
-        CSV (``.csv``, ``.txt``, ``.tsv``, any delimiter, optionally ``.gz``) or Parquet file.
-    time_col : str
-        Name of the time column (``colN`` for field N of a file without a header).
-    accel_cols : sequence of str or str, optional
-        See :func:`parse_accel_cols`. A name written ``-NAME`` reads column NAME negated
-        (e.g. ``z=-az`` for a z-up sensor), unless a column is literally called ``-NAME``.
-    accel_unit : {"m/s2", "g", "mg", "counts"}
-        Unit of the acceleration columns (converted to m/s^2 with standard gravity G0; raw
-        ``counts`` through ``profile``).
-    time_unit : {"s", "ms", "us", "µs", "ns", "iso"}
-        Unit of the time column (converted to s); ISO date-times and Parquet timestamps are
-        recognised anyway.
-    gyro_cols : sequence of 3 str, optional
-        Angular-rate columns in x, y, z order (``-NAME`` negates).
-    gyro_unit : {"rad/s", "deg/s", "mdeg/s", "counts"}
-        Unit of the angular-rate columns.
-    names : sequence of str, optional
-        Column names of a file without a header (default ``col1 .. colN``).
-    header : {"auto", True, False}
-        Whether the first row is a header.
-    delimiter : str, optional
-        Force the delimiter.
-    on_bad_line : {"error", "skip"}
-        Lines with a wrong number of fields (see :func:`read_table`).
-    profile : str or Path or SensorProfile, optional
-        Sensor profile (:func:`inscomp.sensors.profiles.load_profile`): needed for ``counts``; kept
-        on the record so that validation checks saturation against its full scale.
-    time_offset_s : float
-        Added to the time [s] (e.g. 18.0 to move UTC date-times onto GPS time).
+        CSV (plain or ``.gz``) or Parquet file.
+    names, header, delimiter
+        For a text table, as for :func:`sniff_layout`.
 
     Returns
     -------
-    ImuFileRecord
-        An :class:`ImuRecord` with ``time_raw`` holding the time column for outputs (see
-        the module docstring), and the units, notes and profile of the reading.
+    list of str
+        In file order (``col1 .. colN`` for a text file without a header).
 
     Raises
     ------
     InputError
-        On a bad file, unknown unit, missing column or non-numeric value, naming the file.
-        Time-base and finiteness checks are :func:`inscomp.validate.checks.validate_record`'s.
-    ConfigError
-        ``counts`` without a usable profile.
+        Naming the file: missing, empty, binary or damaged, or a name given twice.
     """
-    if accel_unit not in ACCEL_UNITS and accel_unit != RAW_UNIT:
-        raise InputError(f"expected accel_unit in {sorted(ACCEL_UNITS) + [RAW_UNIT]}, got "
-                         f"{shown(accel_unit)}")
-    if time_unit not in TIME_UNITS and time_unit not in TIME_FORMATS:
-        raise InputError(f"expected time_unit in {sorted(TIME_UNITS) + list(TIME_FORMATS)}, "
-                         f"got {shown(time_unit)}")
-    if gyro_unit not in GYRO_UNITS and gyro_unit != RAW_UNIT:
-        raise InputError(f"expected gyro_unit in {sorted(GYRO_UNITS) + [RAW_UNIT]}, got "
-                         f"{shown(gyro_unit)}")
-    if on_bad_line not in BAD_LINE_POLICIES:
-        raise InputError(f"Expected on_bad_line in {BAD_LINE_POLICIES}, got {shown(on_bad_line)}")
-    try:
-        time_offset_s = float(time_offset_s)
-    except (TypeError, ValueError):
-        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}") \
-            from None
-    if not np.isfinite(time_offset_s):
-        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}")
-    prof = None
-    if profile is not None or accel_unit == RAW_UNIT or \
-            (gyro_cols is not None and gyro_unit == RAW_UNIT):
-        prof = _load_profile(profile)
-    with _reading(path):
-        return _read_imu(Path(path), source=str(path), time_col=time_col,
-                         accel_cols=accel_cols, accel_unit=accel_unit, time_unit=time_unit,
-                         gyro_cols=gyro_cols, gyro_unit=gyro_unit, names=names, header=header,
-                         delimiter=delimiter, on_bad_line=on_bad_line, prof=prof,
-                         time_offset_s=time_offset_s)
-
-
-def _read_imu(path: Path, *, source, time_col, accel_cols, accel_unit, time_unit, gyro_cols,
-              gyro_unit, names, header, delimiter, on_bad_line, prof, time_offset_s):
-    available = _columns_of(path, names=names, header=header, delimiter=delimiter)
-    if time_col not in available:
-        raise InputError(f"expected time column {shown(time_col)} (or --time-col), got "
-                         f"columns {_listed(available)}", column=time_col)
-    mapping = parse_accel_cols(accel_cols, available, time_col=time_col)
-    signs = {}
-    for axis, name in list(mapping.items()):
-        col, sign = _signed_column(name, available)
-        if col not in available:
-            raise InputError(f"expected acceleration column {shown(name)} for axis {axis}, got "
-                             f"columns {_listed(available)}", column=name)
-        mapping[axis], signs[axis] = col, sign
-    wanted = [time_col, *mapping.values()]
-    gyro = None
-    if gyro_cols is not None:
-        gyro, gyro_cols = _gyro_columns(gyro_cols, available, time_col, list(mapping.values()))
-        wanted += [c for c, _ in gyro]
-    seen = []
-    wanted = [c for c in wanted if not (c in seen or seen.append(c))]
-    tab = _read_table(path, columns=wanted, text_columns=[time_col], names=names, header=header,
-                      delimiter=delimiter, on_bad_line=on_bad_line)
-    df = tab.df
-    first, lines = tab.first_line, tab.lines
-    if len(df) < 2:
-        raise InputError(f"expected at least 2 data rows, got {len(df)}", column=time_col)
-    time_raw = df[time_col].to_numpy()
-    if time_col in tab.seconds:
-        time, note = tab.seconds[time_col], tab.notes.get(time_col)
-    else:
-        time, note = _parse_time(time_raw, time_unit, column=time_col, first_line=first,
-                                 lines=lines)
-    if time_offset_s:
-        time = time + float(time_offset_s)
-    axes = tuple(mapping)
-    f_b = np.empty((len(df), len(mapping)))
-    for j, name in enumerate(mapping.values()):
-        f_b[:, j] = df[name].to_numpy(np.float64)
-    if accel_unit == RAW_UNIT:
-        from inscomp.sensors.adc import counts_to_si
-
-        f_b = counts_to_si(f_b, prof.accel, axes=axes)
-    elif ACCEL_UNITS[accel_unit] != 1.0:
-        f_b *= ACCEL_UNITS[accel_unit]
-    for j, axis in enumerate(axes):
-        if signs[axis] < 0:
-            f_b[:, j] = -f_b[:, j]
-    omega = None
-    if gyro is not None:
-        omega = np.stack([df[c].to_numpy(np.float64) for c, _ in gyro], axis=1)
-        if gyro_unit == RAW_UNIT:
-            from inscomp.sensors.adc import counts_to_si
-
-            omega = counts_to_si(omega, prof.require_gyro(), axes=AXES)
-        else:
-            omega *= GYRO_UNITS[gyro_unit]
-        omega *= np.array([s for _, s in gyro])
-    notes = [note] if note else []
-    skipped = tab.skipped
-    if skipped is not None and skipped.size:
-        listed = ", ".join(map(str, skipped[:5])) + (", ..." if skipped.size > 5 else "")
-        notes.append(f"skipped {skipped.size} line(s) of {path.name} without "
-                     f"{tab.n_fields} fields (lines {listed})")
-    warns = []
-    last = (int(lines[-1]) if lines is not None else first + len(df) - 1) if first else None
-    last_skipped = skipped is not None and skipped.size and last is not None and \
-        int(skipped.max()) > last
-    if tab.ends_with_newline is False and not last_skipped:
-        warns.append(f"{path.name} does not end with a line end: its last line"
-                     f"{f' (line {last})' if last else ''} may be truncated")
-    return ImuFileRecord(time=time, f_b=f_b, axes=axes, omega_ib_b=omega,
-                         columns=tuple(("-" if signs[a] < 0 else "") + c
-                                       for a, c in mapping.items()),
-                         row_offset=0 if lines is not None else first, time_raw=time_raw,
-                         source=source, accel_unit=accel_unit,
-                         gyro_unit=gyro_unit if gyro is not None else None,
-                         time_unit=time_unit, time_col=time_col,
-                         gyro_columns=tuple(gyro_cols) if gyro is not None else (),
-                         read_notes=tuple(notes), read_warnings=tuple(warns), lines=lines,
-                         profile=prof)
-
-
-def load_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str = "m/s2",
-             time_unit: str = "s", gyro_cols: Sequence[str] | None = None,
-             gyro_unit: str = "rad/s", names: Sequence[str] | None = None,
-             header: str | bool = "auto", delimiter: str | None = None,
-             on_bad_line: str = "error", profile=None, time_offset_s: float = 0.0,
-             on_gap: str = "error", max_gap_factor: float = 1.5, jitter_rtol: float = 0.25,
-             max_gap_s: float | None = MAX_FILL_S, on_unsorted: str = "error",
-             on_duplicate: str = "error", on_jitter: str = "error",
-             on_saturation: str = "flag", sanity: bool = True, on_repeat: str = "keep"):
-    """Read (:func:`read_imu`) and validate (:func:`inscomp.validate.checks.validate_record`).
-
-    Parameters are those of the two functions, which see; ``max_gap_s`` [s] is the longest
-    gap ``on_gap="interpolate"`` fills (default :data:`inscomp.records.MAX_FILL_S`; CLI
-    ``--max-fill-s``).
-
-    Returns
-    -------
-    Validated
-        With the reader's notes (dropped lines, date-times taken as UTC) first in ``notes``.
-
-    Raises
-    ------
-    InputError
-        Anything either step rejects, naming the file.
-    """
-    from inscomp.validate.checks import validate_record
-
-    rec = read_imu(path, time_col=time_col, accel_cols=accel_cols, accel_unit=accel_unit,
-                   time_unit=time_unit, gyro_cols=gyro_cols, gyro_unit=gyro_unit, names=names,
-                   header=header, delimiter=delimiter, on_bad_line=on_bad_line, profile=profile,
-                   time_offset_s=time_offset_s)
-    with about_file(path, _WHAT):
-        return validate_record(rec, on_gap=on_gap, max_gap_factor=max_gap_factor,
-                               jitter_rtol=jitter_rtol, max_gap_s=max_gap_s,
-                               on_unsorted=on_unsorted, on_duplicate=on_duplicate,
-                               on_jitter=on_jitter, on_saturation=on_saturation, sanity=sanity,
-                               on_repeat=on_repeat)
-
-
-def imu_columns(record: ImuRecord, *, raw_time: bool = True) -> dict:
-    """The columns of a record in inscomp's canonical layout, for :func:`write_table`.
-
-    Parameters
-    ----------
-    record : ImuRecord
-        The samples.
-    raw_time : bool
-        Write the file's own time column (``time_raw``) when the record has it, else the
-        time in seconds.
-
-    Returns
-    -------
-    dict
-        ``time`` [s or the source's representation], ``ax ay az`` [m/s^2] for the record's
-        axes, and ``gx gy gz`` [rad/s] when it has angular rates.
-    """
-    cols = {"time": record.time_raw if (raw_time and record.time_raw is not None)
-            else record.time}
-    for j, a in enumerate(record.axes):
-        cols[f"a{a}"] = record.f_b[:, j]
-    if record.omega_ib_b is not None:
-        for j, a in enumerate(AXES):
-            cols[f"g{a}"] = record.omega_ib_b[:, j]
-    return cols
+    with reading(path, _WHAT):
+        return _columns_of(Path(path), names=names, header=header, delimiter=delimiter)
 
 
 def _columns_of(path: Path, *, names=None, header="auto", delimiter=None) -> list[str]:
@@ -1283,7 +1007,7 @@ def _columns_of(path: Path, *, names=None, header="auto", delimiter=None) -> lis
         raise FileNotFoundError(str(path))
     if path.is_dir():
         raise IsADirectoryError(str(path))
-    if _is_parquet(path):
+    if is_parquet(path):
         import pyarrow.parquet as pq
 
         found = list(pq.read_schema(path).names)
@@ -1292,151 +1016,94 @@ def _columns_of(path: Path, *, names=None, header="auto", delimiter=None) -> lis
     return list(_sniff_layout(path, names=names, header=header, delimiter=delimiter).names)
 
 
-def _base(name: str, available: Sequence[str]) -> str:
-    return _signed_column(name, available)[0]
-
-
-def _known(item: str, available: Sequence[str]) -> bool:
-    """An item that names a column: ``NAME``, ``-NAME`` or ``AXIS=NAME`` / ``AXIS=-NAME``."""
-    if _base(item, available) in available:
-        return True
-    if "=" in item:
-        return _base(item.split("=", 1)[1].strip(), available) in available
-    return False
-
-
-def _spec_items(spec, available: Sequence[str]) -> list[str]:
-    """The items of a column option: comma separated, quotes understood (``"ACC, x"``), and
-    a name holding commas recognised when the file has such a column."""
-    parts = [spec] if isinstance(spec, str) else [str(s) for s in spec]
-    items: list[str] = []
-    for part in parts:
-        if part.strip() and _known(part.strip(), available):
-            items.append(part.strip())
-            continue
-        if '"' in part:
-            try:
-                items.extend(f.strip() for f in next(csv.reader([part], skipinitialspace=True)))
-                continue
-            except (csv.Error, StopIteration):
-                pass
-        pieces = part.split(",")
-        i = 0
-        while i < len(pieces):
-            j, item = i + 1, pieces[i].strip()
-            for k in range(len(pieces), i + 1, -1):  # the longest run naming a column
-                cand = ",".join(pieces[i:k]).strip()
-                if _known(cand, available):
-                    j, item = k, cand
-                    break
-            items.append(item)
-            i = j
-    return items
-
-
-def _spec_text(spec) -> str:
-    return spec if isinstance(spec, str) else ",".join(str(s) for s in spec)
-
-
-def parse_accel_cols(spec: Sequence[str] | str | None, available: Sequence[str], *,
-                     time_col: str | None = None) -> dict[str, str]:
-    """Map body axes to column names.
+def column_kinds(path, *, layout: TextLayout | None = None,
+                 names: Sequence[str] | None = None) -> dict[str, str]:
+    """What each column of a table holds, from its type (Parquet) or its first 200 rows.
 
     Parameters
     ----------
-    spec : sequence of str or str, optional
-        1 to 3 column names mapped to x, y, z in order, or items ``AXIS=NAME`` (``z=acc_up``).
-        A single string may hold them comma separated (a name that holds a comma is
-        recognised, or can be quoted: ``'"ACC, heave",ay'``). ``None``: whichever of
-        ``ax, ay, az`` are present. :func:`read_imu` reads a name written ``-NAME`` as
-        column NAME negated.
-    available : sequence of str
-        The file's columns.
-    time_col : str, optional
-        The time column, which cannot be an acceleration column.
+    path : str or Path
+        CSV (plain or ``.gz``) or Parquet file.
+    layout : TextLayout, optional
+        The layout of a text table (default: :func:`sniff_layout` with ``names``).
+    names : sequence of str, optional
+        Column names of a text file without a header.
 
     Returns
     -------
-    dict
-        ``{axis: column}`` in x, y, z order.
+    dict of str to str
+        Column -> ``"number"``, ``"iso"`` (date-times) or ``"text"``; Parquet columns of
+        other types (booleans, nested values...) are left out.
 
     Raises
     ------
     InputError
-        Quoting the option's text: more than 3 or no names, an empty name, an axis given
-        twice, one column for two axes, the time column as an acceleration.
+        Naming the file: unreadable, damaged, duplicate names, or first rows that the CSV
+        parser cannot split.
     """
-    available = list(available)
-    if spec is None:
-        found = {a: f"a{a}" for a in AXES if f"a{a}" in available and f"a{a}" != time_col}
-        if not found:
-            raise InputError(f"expected acceleration columns ax, ay and/or az (or --accel-cols), "
-                             f"got columns {_listed(available)}", column="ax")
-        return found
-    what = f"--accel-cols {shown(_spec_text(spec))}"
-    items = _spec_items(spec, available)
-    if not 1 <= len(items) <= 3:
-        raise InputError(f"{what}: expected 1 to 3 acceleration columns (for x, y, z), comma "
-                         f"separated, got {len(items)}")
-    keyed = ["=" in s and s not in available for s in items]
-    if any(keyed) and not all(keyed):
-        raise InputError(f"{what}: expected all items as AXIS=NAME (x=ax,z=-az) or none")
-    mapping: dict[str, str] = {}
-    for pos, (item, key) in enumerate(zip(items, keyed)):
-        if key:
-            axis, name = (s.strip() for s in item.split("=", 1))
-            if axis not in AXES:
-                raise InputError(f"{what}: expected an axis x, y or z before '=', got "
-                                 f"{shown(item)}")
+    with reading(path, _WHAT):
+        path = Path(path)
+        if is_parquet(path):
+            return _parquet_kinds(path)
+        return _text_kinds(path, layout or _sniff_layout(path, names=names))
+
+
+def _parquet_kinds(path: Path) -> dict[str, str]:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    schema = pq.read_schema(path)
+    _check_distinct(schema.names, "Parquet schema")
+    kinds = {}
+    for f in schema:
+        t = f.type.value_type if pa.types.is_dictionary(f.type) else f.type
+        if pa.types.is_timestamp(t) or pa.types.is_date(t):
+            kinds[f.name] = "iso"
+        elif pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_decimal(t):
+            kinds[f.name] = "number"
+        elif pa.types.is_string(t) or pa.types.is_large_string(t):
+            kinds[f.name] = "text"
+    return kinds
+
+
+def _text_kinds(path: Path, layout: TextLayout) -> dict[str, str]:
+    import warnings
+
+    import pandas as pd
+
+    kw = dict(sep=layout.delimiter, header=None, names=layout.fields,
+              skiprows=layout.first_line - 1, nrows=200, dtype=str, index_col=False,
+              engine="c", on_bad_lines="skip")
+    if layout.delimiter != _WS:
+        kw["skipinitialspace"] = True
+    with open_text(path) as fh, warnings.catch_warnings():
+        warnings.simplefilter("ignore", pd.errors.ParserWarning)
+        try:
+            df = pd.read_csv(fh, **kw)
+        except (pd.errors.ParserError, ValueError) as exc:
+            raise InputError(f"cannot parse the first rows: {parser_message(exc)}") from None
+    kinds = {}
+    for c in layout.names:
+        if c not in df:
+            kinds[c] = "number"
+            continue
+        s = df[c].dropna().astype(str).str.strip().str.strip('"')
+        num = pd.to_numeric(s, errors="coerce")
+        if num.notna().all():
+            kinds[c] = "number"
+        elif s.str.match(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}").all() and len(s):
+            kinds[c] = "iso"
         else:
-            axis, name = AXES[pos], item
-        if not name:
-            raise InputError(f"{what}: item {pos + 1} is empty; expected a column name for "
-                             f"axis {axis}")
-        if axis in mapping:
-            raise InputError(f"{what}: axis {axis} mapped twice; expected each of x, y, z at "
-                             f"most once")
-        mapping[axis] = name
-    owner: dict[str, str] = {}
-    for axis, name in mapping.items():
-        base = _base(name, available)
-        if time_col is not None and base == time_col:
-            raise InputError(f"{what}: column {shown(base)} is the time column; expected an "
-                             f"acceleration column for axis {axis}", column=base)
-        if base in owner:
-            raise InputError(f"{what}: column {shown(base)} is given for axes {owner[base]} and "
-                             f"{axis}; expected a different column for each axis", column=base)
-        owner[base] = axis
-    return {a: mapping[a] for a in AXES if a in mapping}
+            kinds[c] = "text"
+    return kinds
 
 
-def _gyro_columns(spec, available, time_col, accel):
-    """The three gyro columns (name, sign), checked like the acceleration columns."""
-    what = f"--gyro-cols {shown(_spec_text(spec))}"
-    items = _spec_items(spec, available)
-    if len(items) != 3:
-        raise InputError(f"{what}: expected 3 gyro columns (for x, y, z), comma separated, got "
-                         f"{len(items)}")
-    out, owner = [], {}
-    for axis, name in zip(AXES, items):
-        if not name:
-            raise InputError(f"{what}: the name for axis {axis} is empty; expected a column name")
-        col, sign = _signed_column(name, available)
-        if col not in available:
-            raise InputError(f"{what}: expected gyro column {shown(name)} for axis {axis}, got "
-                             f"columns {_listed(available)}", column=name)
-        if col == time_col:
-            raise InputError(f"{what}: column {shown(col)} is the time column; expected a gyro "
-                             f"column for axis {axis}", column=col)
-        if col in accel:
-            raise InputError(f"{what}: column {shown(col)} is an acceleration column; expected "
-                             f"a gyro column for axis {axis}", column=col)
-        if col in owner:
-            raise InputError(f"{what}: column {shown(col)} is given for axes {owner[col]} and "
-                             f"{axis}; expected a different column for each axis", column=col)
-        owner[col] = axis
-        out.append((col, sign))
-    return out, items
+def listed_columns(names: Sequence[str], limit: int = 30) -> str:
+    """Column names for a message: ``['time', 'ax']``, each as :func:`~inscomp.errors.shown`
+    gives it, at most ``limit`` of them."""
+    names = list(names)
+    body = ", ".join(shown(n) for n in names[:limit])
+    return f"[{body}{', ...' if len(names) > limit else ''}]"
 
 
 def _arrow_column(values):
@@ -1484,7 +1151,7 @@ def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:
         names.append(str(name))
     table = pa.Table.from_arrays(arrays, names=names)
     with atomic_path(path) as tmp:
-        if _is_parquet(path):
+        if is_parquet(path):
             import pyarrow.parquet as pq
 
             pq.write_table(table, tmp)
@@ -1494,10 +1161,10 @@ def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:
             bad = [n for n in names if any(ch in n for ch in ',"\n')]
             if bad:
                 raise InputError(f"expected column names without ',', '\"' or newlines, got "
-                                 f"{_listed(bad)}")
+                                 f"{listed_columns(bad)}")
             opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
             header = (",".join(names) + "\n").encode()
-            if path.name.lower().endswith(".gz"):
+            if is_gz(path):
                 with pa.CompressedOutputStream(str(tmp), "gzip") as out:
                     out.write(header)
                     pacsv.write_csv(table, out, write_options=opts)

@@ -1,4 +1,4 @@
-"""u-blox UBX logs (``NAV-PVT``) to a :class:`~inscomp.io.gnss.GnssRecord`.
+"""u-blox UBX logs (``NAV-PVT``) to a :class:`~inscomp.records.GnssRecord`.
 
 Messages are parsed by `pyubx2 <https://github.com/semuconsulting/pyubx2>`_, one at a time;
 other protocols interleaved in the log (NMEA, RTCM) and UBX messages other than
@@ -6,7 +6,7 @@ other protocols interleaved in the log (NMEA, RTCM) and UBX messages other than
 
 time
     ``iTOW`` (GPS time of week, ms) in the GPS week of the message's UTC date, i.e.
-    inscomp's GPS seconds since 1970 (see :mod:`inscomp.io.gnss`); messages without a valid
+    inscomp's GPS seconds since 1970 (see :mod:`inscomp.timescales`); messages without a valid
     UTC date and time need ``gps_week=``.
 position
     ``lat``, ``lon`` [deg -> rad], ``height`` above the ellipsoid [mm -> m].
@@ -28,7 +28,6 @@ Errors: a message with a bad checksum, or one cut short by the end of the log, r
 from __future__ import annotations
 
 import datetime as _dt
-import gzip
 import io
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
+from inscomp.io._files import parser_message, read_bytes, reading
+from inscomp.records import GnssRecord
+from inscomp.timescales import gps_week_to_time, utc_to_gpst
 
 __all__ = ["UbxLog", "read_ubx", "read_ubx_log", "ERROR_POLICIES"]
 
@@ -74,19 +76,6 @@ class UbxLog:
     notes: list = field(default_factory=list)
 
 
-def _why(exc: BaseException) -> str:
-    """A parser's complaint, one line, without its internals."""
-    from inscomp.io.table import _first_line
-
-    return _first_line(exc)
-
-
-def _read_bytes(path: Path) -> bytes:
-    opener = gzip.open if path.name.lower().endswith(".gz") else open
-    with opener(path, "rb") as fh:  # a damaged file: the caller's about_file says so
-        return fh.read()
-
-
 def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") -> UbxLog:
     """Read the ``NAV-PVT`` solutions of a u-blox log.
 
@@ -116,9 +105,7 @@ def read_ubx_log(path, *, gps_week: int | None = None, on_error: str = "error") 
 
     if on_error not in ERROR_POLICIES:
         raise InputError(f"Expected on_error in {ERROR_POLICIES}, got {shown(on_error)}")
-    from inscomp.io.table import _reading
-
-    with _reading(path, "a u-blox UBX log"):
+    with reading(path, "a u-blox UBX log"):
         return _read_ubx_log(Path(path), str(path), gps_week=gps_week, on_error=on_error)
 
 
@@ -126,12 +113,9 @@ def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
     from pyubx2 import ERR_RAISE, UBX_PROTOCOL, VALCKSUM, UBXReader
     from pyubx2.exceptions import UBXMessageError, UBXParseError, UBXStreamError, UBXTypeError
 
-    from inscomp.io.gnss import GnssRecord, gps_week_to_time
-    from inscomp.io.nmea import utc_to_gps_seconds
-
     if not path.exists():
         raise FileNotFoundError(name)
-    data = _read_bytes(path)
+    data = read_bytes(path)  # a damaged file: reading() says so
     if not data:
         raise InputError("expected UBX messages, got an empty file")
     stream = io.BytesIO(data)
@@ -150,7 +134,7 @@ def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
                 if isinstance(exc, UBXStreamError):
                     break
                 continue
-            raise InputError(f"{where}: expected a valid UBX message, got {_why(exc)} "
+            raise InputError(f"{where}: expected a valid UBX message, got {parser_message(exc)} "
                              f"(on_error='skip' drops it)", row=count + 1) from None
         if raw is None:
             break
@@ -165,7 +149,7 @@ def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
         if msg.validDate and msg.validTime:
             utc = _dt.datetime(msg.year, msg.month, msg.day, msg.hour, msg.min,
                                min(msg.second, 59), tzinfo=_dt.UTC).timestamp()
-            approx = float(utc_to_gps_seconds([utc + msg.nano * 1e-9], name)[0])
+            approx = float(utc_to_gpst([utc + msg.nano * 1e-9], name)[0])
             week = int((approx - gps_week_to_time(0, 0.0)) // 604800.0)
             t = float(gps_week_to_time(week, msg.iTOW * 1e-3))
             # the UTC date and iTOW may sit either side of a week boundary
@@ -214,7 +198,7 @@ def _read_ubx_log(path: Path, name: str, *, gps_week, on_error) -> UbxLog:
 
 
 def read_ubx(path, *, gps_week: int | None = None, on_error: str = "error"):
-    """Read a u-blox log into a :class:`~inscomp.io.gnss.GnssRecord`.
+    """Read a u-blox log into a :class:`~inscomp.records.GnssRecord`.
 
     Parameters
     ----------

@@ -31,6 +31,7 @@ import numpy as np
 
 from inscomp.errors import InputError
 from inscomp.nav import earth
+from inscomp.records import nominal_dt
 from inscomp.sensors.profiles import SensorProfile
 
 __all__ = ["level", "gyrocompass", "gyrocompass_sd", "detect_static", "course_over_ground",
@@ -147,7 +148,7 @@ def detect_static(time, f_b, omega_ib_b, profile: SensorProfile, *, window_s: fl
     n = time.shape[0]
     if n < 3:
         return 0
-    dt = float(np.median(np.diff(time[: min(n, 1000)])))
+    dt = nominal_dt(time)
     fs = 1.0 / dt
     sa = max(factor * float(np.max(profile.accel.noise_density)) * np.sqrt(fs), 0.02)
     sg = max(factor * float(np.max(profile.require_gyro().noise_density)) * np.sqrt(fs),
@@ -283,7 +284,7 @@ def static_alignment(time, f_b, omega_ib_b, *, lat: float, profile: SensorProfil
     gyro = profile.require_gyro()
     n = time.shape[0]
     n_static = detect_static(time, f_b, omega_ib_b, profile)
-    dt = float(np.median(np.diff(time[: min(n, 1000)])))
+    dt = nominal_dt(time)
     if n_static:
         sel = slice(0, n_static)
         T = n_static * dt

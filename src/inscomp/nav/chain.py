@@ -15,130 +15,21 @@ on the filter's covariance epochs.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from inscomp.errors import ConfigError, InputError
 from inscomp.nav.outages import outage_windows, withheld_mask
 
-__all__ = ["IMU_FORMATS", "NavOptions", "NavResult", "read_nav_imu", "navigate", "nav_columns",
+__all__ = ["NavOptions", "NavResult", "navigate", "nav_columns",
            "OUTAGE_COMPENSATIONS"]
 
-IMU_FORMATS = ("auto", "csv", "rtklib", "rosbag")
 OUTAGE_COMPENSATIONS = ("none", "constant", "periodic")
-_IMU_DEFAULT = {"time": "time", "ax": "ax", "ay": "ay", "az": "az", "gx": "gx", "gy": "gy",
-                "gz": "gz"}
-
-
-# ---------------------------------------------------------------------------------------
-# Reading
-# ---------------------------------------------------------------------------------------
-
-def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: str = "s",
-                 accel_unit: str | None = None, gyro_unit: str | None = None):
-    """Read an IMU log with gyros for navigation.
-
-    Parameters
-    ----------
-    path : str or Path
-        Plain CSV/Parquet with a header (columns ``time, ax, ay, az, gx, gy, gz`` unless
-        mapped) or a raw RTKLIB-tagged log (:func:`inscomp.io.rtklib.read_raw_imu`).
-    fmt : {"auto", "csv", "rtklib", "rosbag"}
-        ``"auto"``: ``rosbag`` for a ``.bag``/``.mcap``/``.db3`` file or a bag folder
-        (``sensor_msgs/Imu``, FLU converted to FRD), ``rtklib`` when a ``.tag`` file lies
-        beside the log or the first line is 7 numbers without a header, else ``csv``.
-    tag : str or Path, optional
-        The ``.tag`` file of a raw log.
-    columns : mapping of str to str, optional
-        For CSV: canonical name (``time, ax, ay, az, gx, gy, gz``) -> the file's column.
-    time_unit : {"s", "ms", "us", "ns"}
-        For CSV.
-    accel_unit : {"m/s2", "g", "mg"}, optional
-        Default ``m/s2`` for CSV, ``g`` for raw logs.
-    gyro_unit : {"rad/s", "deg/s"}, optional
-        Default ``rad/s`` for CSV, ``deg/s`` for raw logs.
-
-    Returns
-    -------
-    record : ImuRecord
-        Sensor-frame samples with ``omega_ib_b``.
-    notes : list of str
-        What the reader did (dropped lines).
-    fmt : {"csv", "rtklib", "rosbag"}
-        The format read.
-
-    Raises
-    ------
-    InputError
-        Unknown format or mapping, or any reader error.
-    """
-    from inscomp.io.table import read_imu
-
-    if fmt not in IMU_FORMATS:
-        raise InputError(f"Expected an IMU format in {IMU_FORMATS}, got {fmt!r}")
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if fmt == "auto":
-        fmt = "csv"
-        if path.is_dir() or path.suffix.lower() in (".bag", ".mcap", ".db3"):
-            fmt = "rosbag"
-        elif tag is not None or path.with_name(path.name + ".tag").exists():
-            fmt = "rtklib"
-        elif path.suffix.lower() not in (".parquet", ".pq", ".gz"):
-            with open(path, encoding="utf-8", errors="replace") as fh:
-                first = fh.readline().strip()
-            parts = first.split(",")
-            if len(parts) == 7 and all(_is_number(p) for p in parts):
-                fmt = "rtklib"
-    if fmt == "rosbag":
-        from inscomp.io.rosbag import read_bag_imu
-
-        return read_bag_imu(path), [], "rosbag"
-    if fmt == "rtklib":
-        from inscomp.io.rtklib import read_raw_imu
-
-        raw = read_raw_imu(path, tag, accel_unit=accel_unit or "g",
-                           gyro_unit=gyro_unit or "deg/s")
-        notes = []
-        if raw.dropped_lines:
-            notes.append(f"dropped {len(raw.dropped_lines)} truncated line(s) of {path.name} "
-                         f"(lines {', '.join(map(str, raw.dropped_lines[:5]))}"
-                         f"{', ...' if len(raw.dropped_lines) > 5 else ''})")
-        if raw.repeated_lines:
-            notes.append(f"dropped {raw.repeated_lines} line(s) of {path.name} that repeated the "
-                         f"previous sample (logger polling faster than the IMU's data rate)")
-        if raw.tag is None:
-            notes.append("no .tag file: time is the IMU counter [s], not GPS time")
-        return raw.record, notes, "rtklib"
-    mapping = dict(_IMU_DEFAULT)
-    for k, v in (columns or {}).items():
-        if k not in _IMU_DEFAULT:
-            raise InputError(f"Expected IMU column names from {list(_IMU_DEFAULT)}, got {k!r}")
-        mapping[k] = v
-    rec = read_imu(path, time_col=mapping["time"],
-                   accel_cols=[mapping[a] for a in ("ax", "ay", "az")],
-                   accel_unit=accel_unit or "m/s2", time_unit=time_unit,
-                   gyro_cols=[mapping[g] for g in ("gx", "gy", "gz")],
-                   gyro_unit=gyro_unit or "rad/s")
-    if rec.f_b.shape[1] != 3:
-        raise InputError(f"{path}: expected 3 accelerometer axes for navigation, got "
-                         f"{rec.f_b.shape[1]}")
-    return rec, [], "csv"
-
-
-def _is_number(s: str) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
 
 
 def _check_imu(rec, *, max_gap_s: float) -> float:
     """Finite values, strictly increasing time, no gap above ``max_gap_s``; the median step."""
-    from inscomp.validate.checks import check_finite
+    from inscomp.validate import check_finite
 
     check_finite(rec.f_b, rec.columns, rec.time, row_offset=rec.row_offset)
     check_finite(rec.omega_ib_b, ("gx", "gy", "gz"), rec.time, row_offset=rec.row_offset)

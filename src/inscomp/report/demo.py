@@ -27,7 +27,7 @@ from inscomp.thesis.compensate import ThesisGains
 from inscomp.thesis.integrate import RULES, cumulative
 from inscomp.thesis.kalman import KalmanModel, kalman_filter, kalman_smooth, q_for_cutoff
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, process
-from inscomp.validate.checks import validate_record
+from inscomp.validate import validate_record
 
 __all__ = ["run_demo", "TARGETS"]
 
@@ -239,7 +239,7 @@ def run_demo(out, *, seed: int = 0, quiet: bool = False) -> dict:
                   + [[f"{m} RTS smoother"] + kal[m]["smoother_rms_m_s2"] for m in ("random-walk", "constant-jerk")])
     rep.add_settings({"seed": seed, "calibration": cal.to_dict(),
                       "process_settings": {m: r.settings for m, r in res.items()}})
-    from inscomp.io.table import write_table
+    from inscomp.io import write_table
 
     rep.add_file("metrics.json", lambda p: p.write_text(json.dumps(metrics, indent=2) + "\n"))
     rep.add_file("calibration.json", lambda p: cal.save(p))

@@ -807,7 +807,7 @@ def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=N
 
 def _write_sim(sim, out: Path) -> None:
     """The three tables of a simulated navigation data set into folder ``out``."""
-    from inscomp.io.table import write_table
+    from inscomp.io import write_table
 
     imu, tr, g = sim.imu, sim.truth, sim.gnss
     write_table(out / "imu.csv", {

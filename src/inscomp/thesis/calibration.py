@@ -37,11 +37,12 @@ import numpy as np
 from inscomp._kernels import accel as _k
 from inscomp.constants import G0
 from inscomp.errors import ConfigError, InputError
-from inscomp.records import ImuRecord
+from inscomp.records import ImuRecord, nominal_dt
 from inscomp.thesis.integrate import rule_code
 from inscomp.thesis.kalman import KalmanModel, kalman_filter, noise_variance, q_for_cutoff
+from inscomp.validate.stationary import rest_warnings
 
-__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "rest_warnings",
+__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment",
            "DEFAULT_CUTOFF_RATIO", "MAX_BIAS_M_S2"]
 
 #: Largest accelerometer bias [m/s^2] a calibration may hold (16 g: the widest full scale of
@@ -49,12 +50,6 @@ __all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "rest_
 MAX_BIAS_M_S2 = 16 * G0
 #: Largest residual velocity [m/s] at rest that ``d_p`` may remove.
 MAX_VELOCITY_OFFSET_M_S = 10.0
-
-# rest test (see rest_warnings): window length [s], and how many times the spread of the
-# window means may exceed what white noise gives, and by how much at least [unit]
-_REST_WINDOW_S = 0.2
-_REST_RATIO = 5.0
-_REST_FLOOR = {"accel": 1e-3, "gyro": 1e-4}
 
 #: Default bandwidth of the denoising filter as a fraction of the sample rate (5 Hz at 100 Hz).
 DEFAULT_CUTOFF_RATIO = 0.05
@@ -206,7 +201,7 @@ class Calibration:
 
     def save(self, path) -> Path:
         """Write the calibration as JSON (atomically)."""
-        from inscomp.io.table import atomic_path
+        from inscomp.outputs import atomic_path
 
         path = Path(path)
         with atomic_path(path) as tmp:
@@ -310,7 +305,7 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
     else:
         start, end = segment
     span = float(rel[-1])
-    step = float(np.median(np.diff(rel[: 101]))) if rel.size > 1 else 0.0
+    step = nominal_dt(rel) if rel.size > 1 else 0.0
     if start > span or (math.isfinite(end) and end > span + step):
         raise InputError(f"Expected --segment {start:g}:{end:g} s within the record, which spans "
                          f"0 to {span:.6g} s from its first sample (leave END empty for the "
@@ -322,7 +317,7 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
                          f"(the record spans 0 to {rel[-1]:g} s)", column="time")
     idx = np.flatnonzero(sel)
     rec = record.select(slice(int(idx[0]), int(idx[-1]) + 1))
-    dt = float(np.median(np.diff(rec.time)))
+    dt = nominal_dt(rec.time)
     duration = rec.time[-1] - rec.time[0]
     if duration < min_duration_s:
         raise InputError(f"Expected a stationary segment of at least {min_duration_s:g} s, got "
@@ -348,58 +343,3 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
                        rule=rule, duration_s=float(duration),
                        segment_s=(float(rec.time[0] - t0), float(rec.time[-1] - t0)),
                        source=rec.source, notes=tuple(rest_warnings(f, dt, columns)))
-
-
-def rest_warnings(values: np.ndarray, dt: float, columns, kind: str = "accel") -> list[str]:
-    """Warnings for the channels of a record that was meant to be at rest but moves.
-
-    A sensor at rest shows noise around a steady (or slowly drifting) level. The test is
-    made per channel and needs no gravity (the thesis's records have none): the record is
-    cut into windows of 0.2 s (shorter than wave, vehicle and body motions), a straight line
-    through the window means is removed (a slowly drifting bias is not motion), and the
-    spread of what is left is compared with the spread white noise of the measured
-    within-window scatter would give (``std / sqrt(w)``). At rest the ratio is near 1 (1-2
-    on the 2.8 h ADIS16405 record, 0.7 on the flume's still water); moving records give
-    tens (the thesis's oscillation 48, the flume's waves 47). A channel is reported when
-    the ratio exceeds 5 and the spread exceeds 1e-3 m/s^2 (accelerometers) or 1e-4 rad/s
-    (gyros).
-
-    Parameters
-    ----------
-    values : (n, c) ndarray
-        Samples [m/s^2 or rad/s].
-    dt : float
-        Sample interval [s].
-    columns : sequence of c str
-        Channel names as the user's file spells them, for the message.
-    kind : {"accel", "gyro"}
-
-    Returns
-    -------
-    list of str
-        One warning naming the moving channels, or none.
-    """
-    x = np.asarray(values, dtype=np.float64)
-    x = x[:, None] if x.ndim == 1 else x
-    n, c = x.shape
-    w = max(4, int(round(_REST_WINDOW_S / dt)))
-    m = n // w
-    if m < 8:
-        return []
-    blocks = x[: m * w].reshape(m, w, c)
-    means = blocks.mean(axis=1)
-    i = np.arange(m) - 0.5 * (m - 1)
-    centred = means - means.mean(axis=0)
-    resid = centred - np.outer(i, (i @ centred) / (i @ i))
-    spread = resid.std(axis=0)
-    noise = np.median(blocks.std(axis=1), axis=0) / np.sqrt(w)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(noise > 0, spread / noise, np.inf)
-    moving = (ratio > _REST_RATIO) & (spread > _REST_FLOOR[kind])
-    if not moving.any():
-        return []
-    unit = "m/s^2" if kind == "accel" else "rad/s"
-    what = ", ".join(f"{columns[j]} ({spread[j]:.2g} {unit}, {ratio[j]:.0f}x noise)"
-                     for j in np.flatnonzero(moving))
-    return [f"the record does not look at rest: its 0.2 s means wander more than noise in "
-            f"{what}; a stationary record is needed here (choose a still part with --segment)"]

@@ -8,7 +8,9 @@ nominal step found in the first :data:`inscomp.records.DT_STEPS` steps, gaps, at
 ``max_fill_s`` of them filled) and processed by :class:`inscomp.thesis.online.OnlineProcessor`,
 whose numbers equal batch processing of the same samples for any chunking (``inscomp
 process --online``). The unit and rate checks of ``inscomp process``
-(:func:`inscomp.validate.checks.sanity_warnings`) run once on the first samples.
+(:func:`inscomp.validate.sanity_warnings`) run once on the first samples. Columns are
+mapped as ``inscomp process`` maps them (:func:`inscomp.io.parse_accel_cols`: ``-NAME``
+negates, the time column is no acceleration).
 
 Memory is constant: a bounded number of lines is read at a time, outputs are written and
 flushed per batch, as whole lines.
@@ -19,11 +21,11 @@ Guarantees
 The output is always a valid prefix
     While it runs, the output is a prefix, in whole lines, of what an uninterrupted run
     over the input read so far gives: the header, then one row per input sample, with the
-    time text as the input gave it. When the stream stops -- at the end of the input, on Ctrl-C or SIGTERM,
-    or at a bad line -- it writes every row of the good samples read so far, so that its
-    output equals that of an uninterrupted run over the input up to the stop (the input
-    before the bad line). Only a SIGKILL or a crash can leave more (rows after the last
-    saved state, maybe a partial line): a resume removes them.
+    time text as the input gave it. When the stream stops -- at the end of the input, on
+    Ctrl-C or SIGTERM, or at a bad line -- it writes every row of the good samples read so
+    far, so that its output equals that of an uninterrupted run over the input up to the
+    stop (the input before the bad line). Only a SIGKILL or a crash can leave more (rows
+    after the last saved state, maybe a partial line): a resume removes them.
 Rows after a bad line
     A bad line (bytes that are not UTF-8, a wrong number of fields, text where a number
     belongs, a non-finite value, time not increasing, a step off the nominal one, a gap the
@@ -84,7 +86,7 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import ConfigError, InputError, shown
-from inscomp.io.table import parse_accel_cols
+from inscomp.io import parse_accel_cols, signed_column
 from inscomp.records import DT_STEPS, MAX_FILL_S, ImuRecord, nominal_dt
 from inscomp.thesis.online import OnlineOptions, OnlineProcessor, load_state, save_state
 from inscomp.units import ACCEL_UNITS, TIME_UNITS
@@ -161,7 +163,8 @@ class StreamConfig:
         _finite_positive(self.state_every_s, "--state-every-s", "s")
         if not (isinstance(self.max_fill_s, (int, float)) and np.isfinite(self.max_fill_s)
                 and self.max_fill_s >= 0):
-            raise ConfigError(f"Expected --max-fill-s >= 0 s (finite), got {shown(self.max_fill_s)}")
+            raise ConfigError(f"Expected --max-fill-s >= 0 s (finite), got "
+                              f"{shown(self.max_fill_s)}")
         _finite_positive(self.max_gap_factor, "max_gap_factor", "")
         _finite_positive(self.jitter_rtol, "jitter_rtol", "")
         if not self.delimiter or "\n" in self.delimiter:
@@ -197,7 +200,7 @@ class StreamSummary:
             out.append(f"  frequency {what} (sample {n})")
         if not self.locked:
             out.append("  frequency not locked yet (periodic estimates are NaN until it locks)")
-        for a, v, x in zip(self.axes, self.v_last, self.x_last):
+        for a, v, x in zip(self.axes, self.v_last, self.x_last, strict=True):
             out.append(f"  {a}: v = {v:+.6f} m/s, p = {x:+.6f} m")
         return "\n".join(out)
 
@@ -267,7 +270,8 @@ def open_source(spec: str, baud: int = 115200) -> _Source:
         try:
             import serial
         except ImportError:
-            raise ConfigError("reading a serial port needs pyserial (pip install pyserial)") from None
+            raise ConfigError("reading a serial port needs pyserial (pip install pyserial)") \
+                from None
         try:
             return _Source(serial=serial.Serial(spec, baudrate=baud, timeout=0.2), name=spec)
         except (serial.SerialException, OSError, ValueError) as exc:
@@ -310,13 +314,18 @@ class _Parser:
         if cfg.rate_hz is None and cfg.time_col not in names:
             raise self.error(f"expected time column '{cfg.time_col}' (or --time-col, or --rate-hz "
                              f"for lines without time), got columns {names}", column=cfg.time_col)
-        try:
-            self.mapping = parse_accel_cols(list(cfg.accel_cols) if cfg.accel_cols else None, names)
+        try:   # io's mapping, as process reads it: -NAME negates, time is no acceleration
+            self.mapping = parse_accel_cols(list(cfg.accel_cols) if cfg.accel_cols else None,
+                                            names, time_col=cfg.time_col if cfg.rate_hz is None
+                                            else None)
         except InputError as exc:
             raise self.error(str(exc), column=exc.column) from None
-        self.sign = np.array([-1.0 if c.startswith("-") else 1.0 for c in self.mapping.values()])
-        self.acc_names = [c.removeprefix("-") for c in self.mapping.values()]
-        for axis, name in zip(self.mapping, self.acc_names):
+        signed = [signed_column(c, names) for c in self.mapping.values()]
+        self.sign = np.array([sign for _, sign in signed])
+        self.acc_names = [c for c, _ in signed]
+        #: the columns as the record names them: "-az" for a negated az, as process does
+        self.columns = tuple(("-" if sign < 0 else "") + c for c, sign in signed)
+        for axis, name in zip(self.mapping, self.acc_names, strict=True):
             if name not in names:
                 raise self.error(f"expected acceleration column '{name}' for axis {axis}, got "
                                  f"columns {names}", column=name)
@@ -357,7 +366,7 @@ class _Parser:
                              f"({cfg.delimiter.join(self.names)}), got {len(fields)}: "
                              f"{shown(text)}", row=self.line_no, text=text)
         vals = []
-        for i, name in zip(self.idx, self.col):
+        for i, name in zip(self.idx, self.col, strict=True):
             try:
                 v = float(fields[i])
             except ValueError:
@@ -391,7 +400,8 @@ class _Parser:
         else:
             f = arr[:, 1:] * ACCEL_UNITS[self.cfg.accel_unit]
         f = f * self.sign
-        t = arr[:, 0] if self.cfg.rate_hz is not None else arr[:, 0] * TIME_UNITS[self.cfg.time_unit]
+        t = arr[:, 0] if self.cfg.rate_hz is not None else \
+            arr[:, 0] * TIME_UNITS[self.cfg.time_unit]
         return [(p[0], float(t[i]), f[i], p[2], p[3]) for i, p in enumerate(parsed)]
 
 
@@ -749,15 +759,15 @@ class _Runner:
         """The unit and rate checks of ``inscomp process`` on the first samples, once."""
         import warnings
 
-        from inscomp.validate.checks import sanity_warnings
+        from inscomp.validate import sanity_warnings
 
         rec = ImuRecord(time=np.array([s[_T] for s in head]), f_b=np.array([s[2] for s in head]),
-                        axes=self.parser.axes, columns=tuple(self.parser.acc_names),
+                        axes=self.parser.axes, columns=self.parser.columns,
                         source=self.name)
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
-            found = sanity_warnings(rec, accel_unit=self.cfg.accel_unit,
-                                    time_unit="s" if self.cfg.rate_hz is not None else self.cfg.time_unit)
+            time_unit = "s" if self.cfg.rate_hz is not None else self.cfg.time_unit
+            found = sanity_warnings(rec, accel_unit=self.cfg.accel_unit, time_unit=time_unit)
         for w in found:
             self.warn(f"{self.name}: {w}")
 

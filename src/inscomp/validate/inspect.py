@@ -12,13 +12,14 @@ what validation would reject (it counts it instead):
   duplicates, gaps, jitter), NaN/Inf, malformed lines, saturation (with a sensor profile;
   without one, plateaus at a column's extreme are reported as possible clipping), the
   stationary segments found, the gravity level and the frame it suggests, and the
-  warnings of :func:`inscomp.validate.checks.sanity_warnings`;
+  warnings of :func:`inscomp.validate.sanity_warnings`;
 - GNSS logs and GNSS tables (``time, lat_deg, lon_deg, height_m, ...``): epochs, rate,
   duration, start, solution quality counts, gaps;
 - bags: topics, types and counts, and the IMU and NavSatFix topics as above.
 
-The result is an :class:`Inspection`: ``summary`` is a JSON-ready dict (``inscomp inspect
---json``), ``rows()`` the lines of the table.
+The format is :func:`inscomp.io.detect_format`'s (a raw RTKLIB IMU log is inspected as the
+headerless table it is). The result is an :class:`Inspection`: ``summary`` is a JSON-ready
+dict (``inscomp inspect --json``), ``rows()`` the lines of the table.
 """
 
 from __future__ import annotations
@@ -32,13 +33,53 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
-from inscomp.units import ACCEL_UNITS, TIME_UNITS
+from inscomp.io import FORMATS as _IO_FORMATS
+from inscomp.io import (
+    bag_topics,
+    column_kinds,
+    detect_format,
+    is_gz,
+    is_parquet,
+    listed_columns,
+    parse_accel_cols,
+    parse_gyro_cols,
+    parse_time_and_note,
+    read_bag_imu,
+    read_bag_navsatfix,
+    read_gnss_csv,
+    read_nmea_log,
+    read_rtklib_pos,
+    read_table_contents,
+    read_ubx_log,
+    reading,
+    require_profile,
+    signed_column,
+    sniff_layout,
+    table_columns,
+)
+from inscomp.io.gnss_table import GNSS_COLUMNS
+from inscomp.io.rosbag import IMU_TYPE, NAVSATFIX_TYPE
+from inscomp.records import AXES, QUALITY_NAMES, ImuRecord
+from inscomp.sensors.adc import counts_to_si, full_scale, saturation_mask
+from inscomp.sensors.profiles import load_profile
+from inscomp.units import ACCEL_UNITS, GYRO_UNITS, TIME_UNITS
+from inscomp.validate.sanity import (
+    _GYRO_MAX_RAD_S,
+    _GYRO_REST_RAD_S,
+    _GYRO_SPIN_RAD_S,
+    _GYRO_SPIN_S,
+    _longest_spin,
+    _unit_for,
+    sanity_warnings,
+)
+from inscomp.validate.stationary import find_stationary
+from inscomp.validate.timebase import summarize_time
 
 __all__ = ["Inspection", "inspect_file", "FORMATS", "guess_time_unit", "guess_accel_unit",
            "guess_gyro_unit"]
 
-#: Formats :func:`inspect_file` knows (``"auto"`` detects them).
-FORMATS = ("auto", "table", "nmea", "ubx", "pos", "rosbag")
+#: Formats :func:`inspect_file` knows: :data:`inscomp.io.FORMATS` (``"auto"`` detects them).
+FORMATS = ("auto", *_IO_FORMATS)
 _ACCEL_FACTORS = {u: ACCEL_UNITS[u] for u in ("m/s2", "g", "mg")}
 _TIME_FACTORS = {u: TIME_UNITS[u] for u in ("s", "ms", "us", "ns")}
 _WHAT = "an IMU table, a GNSS log or a ROS bag"
@@ -48,6 +89,10 @@ _ACC_NAME = re.compile(r"acc|^a[_ ]?[xyz]\b|^f[_ ]?[xyz]\b", re.I)
 _GYR_NAME = re.compile(r"gyr|omega|^g[_ ]?[xyz]\b|^w[_ ]?[xyz]\b|rate", re.I)
 _AXIS_NAME = re.compile(r"(?:^|[_\W])([xyz])(?:$|[_\W])|^[a-z]+([xyz])(?:$|[_\W])", re.I)
 _MAX_LISTED = 20
+_DELIMITER_NAMES = {",": "comma", ";": "semicolon", "\t": "tab", "|": "pipe",
+                    r"\s+": "white space"}
+#: the table's columns that make it a GNSS table (:func:`inscomp.io.read_gnss_csv`)
+_GNSS_REQUIRED = {c for c, required in GNSS_COLUMNS.items() if required}
 
 
 @dataclass(frozen=True)
@@ -59,7 +104,7 @@ class Inspection:
     path : str
         The file.
     format : str
-        ``table``, ``gnss-table`` (the columns of :func:`inscomp.io.gnss.read_gnss_csv`),
+        ``table``, ``gnss-table`` (the columns of :func:`inscomp.io.read_gnss_csv`),
         ``nmea``, ``ubx``, ``pos`` or ``rosbag``.
     summary : dict
         JSON-ready findings (keys as in ``--json``).
@@ -168,8 +213,6 @@ def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
         if re.search(r"(^|[_\W])g($|[_\W])|\[g\]|\(g\)", low):
             return "g", f"column name '{n}'"
     if level_file is not None and np.isfinite(level_file):
-        from inscomp.validate.checks import _unit_for
-
         unit = _unit_for(level_file)  # the sanity checks' own rule
         if unit is not None:
             return ("m/s2" if unit == "m/s^2" else unit), f"|f| at rest = {level_file:.4g}"
@@ -179,7 +222,7 @@ def guess_accel_unit(names, level_file: float | None) -> tuple[str | None, str]:
 def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
                     sustained_s: float = 0.0) -> tuple[str | None, str]:
     """Unit of angular-rate columns from their names, else from their size (by the
-    thresholds of :func:`inscomp.validate.checks.sanity_warnings`).
+    thresholds of :func:`inscomp.validate.sanity_warnings`).
 
     Parameters
     ----------
@@ -202,13 +245,7 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
             return "deg/s", f"column name '{n}'"
         if re.search(r"rad/s|rad_s|rads|\[rad|rad\b|rps", low):
             return "rad/s", f"column name '{n}'"
-    from inscomp.validate.checks import (  # the sanity
-        _GYRO_MAX_RAD_S,
-        _GYRO_REST_RAD_S,
-        _GYRO_SPIN_RAD_S,
-        _GYRO_SPIN_S,  # checks'
-    )
-
+    # the sanity checks' thresholds
     if np.isfinite(peak_file) and peak_file > _GYRO_MAX_RAD_S:
         return "deg/s", f"rates reach {peak_file:.4g}: too large for rad/s"
     if sustained_s >= _GYRO_SPIN_S:
@@ -219,113 +256,59 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
     return None, "no unit in the names; rates plausible in rad/s"
 
 
-# ---- format detection -----------------------------------------------------------------------
+# ---- tables: reading ------------------------------------------------------------------------
 
-def _detect(path: Path) -> str:
-    if path.is_dir():
-        if (path / "metadata.yaml").exists() or any(path.glob("*.db3")) or any(path.glob("*.mcap")):
-            return "rosbag"
-        raise InputError("is a folder but not a ROS 2 bag (no metadata.yaml)")
-    suf = path.name.lower()
-    suf = suf[:-3] if suf.endswith(".gz") else suf
-    for ext, fmt in ((".bag", "rosbag"), (".mcap", "rosbag"), (".db3", "rosbag"),
-                     (".ubx", "ubx"), (".nmea", "nmea"), (".nma", "nmea"), (".pos", "pos"),
-                     (".parquet", "table"), (".pq", "table")):
-        if suf.endswith(ext):
-            return fmt
-    import gzip
-
-    opener = gzip.open if path.name.lower().endswith(".gz") else open
-    with opener(path, "rb") as fh:  # errors of a damaged file: about_file's
-        head = fh.read(4096)
-    if head.startswith(b"\xb5\x62") or (b"\xb5\x62" in head[:512] and not head[:1].isascii()):
-        return "ubx"
-    text = head.lstrip()
-    if text.startswith(b"$G") or text.startswith(b"$B") or text.startswith(b"$Q"):
-        return "nmea"
-    if text.startswith(b"%"):
-        return "pos"
-    return "table"
-
-
-# ---- tables -----------------------------------------------------------------------------------
-
-def _classify(path: Path, layout) -> dict:
-    """Column -> "number", "iso" or "text", from the first rows."""
-    import warnings
-
-    import pandas as pd
-
-    from inscomp.io.table import _WS, _first_line, _open_text
-
-    kw = dict(sep=layout.delimiter, header=None, names=layout.fields,
-              skiprows=layout.first_line - 1, nrows=200, dtype=str, index_col=False,
-              engine="c", on_bad_lines="skip")
-    if layout.delimiter != _WS:
-        kw["skipinitialspace"] = True
-    with _open_text(path) as fh, warnings.catch_warnings():
-        warnings.simplefilter("ignore", pd.errors.ParserWarning)
-        try:
-            df = pd.read_csv(fh, **kw)
-        except (pd.errors.ParserError, ValueError) as exc:
-            raise InputError(f"cannot parse the first rows: {_first_line(exc)}") from None
-    kinds = {}
-    for c in layout.names:
-        if c not in df:
-            kinds[c] = "number"
-            continue
-        s = df[c].dropna().astype(str).str.strip().str.strip('"')
-        num = pd.to_numeric(s, errors="coerce")
-        if num.notna().all():
-            kinds[c] = "number"
-        elif s.str.match(r"^\d{4}-\d{2}-\d{2}[T ]\d{2}:\d{2}").all() and len(s):
-            kinds[c] = "iso"
-        else:
-            kinds[c] = "text"
-    return kinds
-
-
-def _load_table(path: Path, names, time_col):
-    """The columns of a table, numbers as float and the rest as text, lines skipped
-    (Parquet columns of other types -- booleans, nested values -- are listed, not read)."""
-    from inscomp.io.table import _check_distinct, _is_parquet, _read_table, _sniff_layout
-
+def _load_table(name, path: Path, names, time_col):
+    """The columns of a table, numbers as float and the rest as text, malformed lines
+    skipped (Parquet columns of other types -- booleans, nested values -- are listed, not
+    read): ``(TableContents, kinds, container info)``."""
     info = {}
     columns = None
-    if _is_parquet(path):
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        schema = pq.read_schema(path)
-        _check_distinct(schema.names, "Parquet schema")
-        kinds = {}
-        for f in schema:
-            t = f.type.value_type if pa.types.is_dictionary(f.type) else f.type
-            if pa.types.is_timestamp(t) or pa.types.is_date(t):
-                kinds[f.name] = "iso"
-            elif pa.types.is_integer(t) or pa.types.is_floating(t) or pa.types.is_decimal(t):
-                kinds[f.name] = "number"
-            elif pa.types.is_string(t) or pa.types.is_large_string(t):
-                kinds[f.name] = "text"
-        info.update(container="parquet", columns_not_read=[n for n in schema.names
-                                                           if n not in kinds])
-        columns = [n for n in schema.names if n in kinds]
+    if is_parquet(path):
+        all_columns = table_columns(name)
+        kinds = column_kinds(name)
+        info.update(container="parquet",
+                    columns_not_read=[n for n in all_columns if n not in kinds])
+        columns = [n for n in all_columns if n in kinds]
     else:
-        layout = _sniff_layout(path, names=names)
-        kinds = _classify(path, layout)
-        info.update(delimiter={",": "comma", ";": "semicolon", "\t": "tab", "|": "pipe",
-                               r"\s+": "white space"}[layout.delimiter],
-                    header=layout.has_header, fields=layout.n_fields,
-                    container="csv.gz" if path.name.lower().endswith(".gz") else "text")
+        layout = sniff_layout(name, names=names)
+        kinds = column_kinds(name, layout=layout)
+        info.update(delimiter=_DELIMITER_NAMES[layout.delimiter], header=layout.has_header,
+                    fields=layout.n_fields, container="csv.gz" if is_gz(path) else "text")
     text = [c for c, k in kinds.items() if k != "number"]
     if time_col is not None and time_col in kinds and time_col not in text:
         text.append(time_col)
-    tab = _read_table(path, columns=columns, text_columns=text, names=names,
-                      on_bad_line="error" if _is_parquet(path) else "skip")
-    df = tab.df
-    df.attrs.update(first_line=tab.first_line, skipped_lines=tab.skipped, lines=tab.lines,
-                    n_fields=tab.n_fields)
-    return df, kinds, info, tab
+    tab = read_table_contents(name, columns=columns, text_columns=text, names=names,
+                              on_bad_line="error" if is_parquet(path) else "skip", what=_WHAT)
+    tab.df.attrs.update(first_line=tab.first_line, skipped_lines=tab.skipped, lines=tab.lines,
+                        n_fields=tab.n_fields)
+    return tab, kinds, info
+
+
+class _Numbers:
+    """Columns of a table as float, a column holding text counted (a warning), not refused."""
+
+    def __init__(self, df, kinds, warnings):
+        self.df, self.kinds, self.warnings = df, kinds, warnings
+        self.cache: dict = {}
+
+    def __call__(self, c) -> np.ndarray:
+        if c not in self.cache:
+            v = self.df[c]
+            if self.kinds.get(c) == "number":
+                self.cache[c] = v.to_numpy(np.float64)
+            else:
+                import pandas as pd
+
+                x = pd.to_numeric(v, errors="coerce").to_numpy(np.float64)
+                bad = np.isnan(x) & v.notna().to_numpy()
+                if bad.any():
+                    i = int(np.argmax(bad))
+                    self.warnings.append(f"column {shown(c)}: {int(bad.sum())} value(s) that "
+                                         f"are not numbers, the first {shown(str(v.iloc[i]))} "
+                                         f"at {_line_of(self.df, i)}")
+                self.cache[c] = x
+        return self.cache[c]
 
 
 @contextmanager
@@ -338,9 +321,254 @@ def _quiet():
         yield
 
 
-def _stationary_level(time, f):
-    from inscomp.validate.checks import find_stationary
+def _line_of(df, i) -> str:
+    if i is None:
+        return "-"
+    lines = df.attrs.get("lines")
+    if lines is not None:
+        return f"line {int(lines[i])}"
+    first = df.attrs.get("first_line", 0)
+    return f"line {first + i}" if first else f"index {i}"
 
+
+# ---- tables: the steps of _inspect_table ------------------------------------------------------
+
+def _malformed_lines(df, s: dict, warnings: list) -> None:
+    """The lines the table reader skipped, counted."""
+    skipped = df.attrs.get("skipped_lines")
+    if skipped is not None and skipped.size:
+        s["malformed_lines"] = {"count": int(skipped.size),
+                                "lines": [int(x) for x in skipped[:_MAX_LISTED]]}
+        warnings.append(f"{skipped.size} line(s) without {df.attrs['n_fields']} fields (lines "
+                        f"{', '.join(map(str, skipped[:5]))}{', ...' if skipped.size > 5 else ''})"
+                        f": read with on_bad_line='skip' to drop them")
+
+
+def _time_column(df, kinds, numeric, time_col, guessed: dict) -> str:
+    """The time column: given, else the one named like time, else ISO date-times, else the
+    number column that increases in more than 95 % of its steps."""
+    cols = list(df.columns)
+    if time_col is None:
+        named = [c for c in cols if _TIME_NAME.match(c.strip())]
+        if named:
+            time_col, guessed["time_column"] = named[0], "by name"
+        else:
+            best, share = None, 0.0
+            for c in numeric:
+                v = df[c].to_numpy(np.float64)
+                d = np.diff(v[np.isfinite(v)])
+                if d.size and (d > 0).mean() > max(share, 0.95):
+                    best, share = c, float((d > 0).mean())
+            iso = [c for c in cols if kinds.get(c) == "iso"]
+            time_col = iso[0] if iso else best
+            if time_col is not None:
+                guessed["time_column"] = "ISO date-times" if iso else \
+                    f"increasing in {100 * share:.4g} % of the steps"
+    if time_col is None or time_col not in cols:
+        raise InputError("expected a time column (--time-col), got columns "
+                         + listed_columns(cols) if time_col is None else
+                         f"expected time column {shown(time_col)}, got columns "
+                         f"{listed_columns(cols)}", column=time_col)
+    return time_col
+
+
+def _time_seconds(tab, kinds, time_col, time_unit):
+    """The time column in seconds: ``(time, unit, guessed unit, why, zone note)``."""
+    df = tab.df
+    raw_time = df[time_col].to_numpy()
+    is_iso = kinds.get(time_col) == "iso"
+    if not is_iso and raw_time.dtype.kind in "OUS":
+        import pandas as pd
+
+        numbers = pd.to_numeric(pd.Series(raw_time), errors="coerce").to_numpy(np.float64)
+    else:
+        numbers = None if is_iso else raw_time.astype(np.float64)
+    if numbers is not None:
+        fin = numbers[np.isfinite(numbers)]
+        dd = np.diff(fin)
+        step_raw = float(np.median(dd[dd > 0])) if np.any(dd > 0) else float("nan")
+    else:
+        step_raw = float("nan")
+    tu_guess, tu_reason = guess_time_unit(time_col, step_raw, iso=is_iso)
+    tu = time_unit or tu_guess
+    zone_note = None
+    if is_iso and time_col in tab.seconds:
+        time, zone_note = tab.seconds[time_col], tab.notes.get(time_col)
+    elif is_iso:
+        time, zone_note = parse_time_and_note(raw_time, "iso", column=time_col,
+                                              first_line=df.attrs["first_line"],
+                                              lines=df.attrs.get("lines"))
+    else:
+        time = numbers * _TIME_FACTORS.get(tu if tu != "\u00b5s" else "us", 1.0)
+    return time, tu, tu_guess, tu_reason, zone_note
+
+
+def _time_summary(df, time, time_col, tu, tu_guess, tu_reason, zone_note, *, is_iso,
+                  time_unit, warnings: list) -> dict:
+    """Rate, duration and the time-base problems, counted (:func:`summarize_time`)."""
+    ts = summarize_time(time)
+    out = {"column": time_col, "unit": tu, "unit_guessed": f"{tu_guess} ({tu_reason})",
+           "start": float(time[np.isfinite(time)][0]) if np.isfinite(time).any() else None,
+           "rate_hz": ts.rate_hz, "dt_s": ts.dt, "duration_s": ts.duration_s,
+           "non_finite": ts.non_finite, "non_monotonic": ts.non_monotonic,
+           "duplicates": ts.duplicates, "gaps": ts.gaps,
+           "missing_samples": ts.missing_samples, "largest_gap_s": ts.largest_gap_s,
+           "irregular_steps": ts.irregular, "max_step_deviation": ts.max_deviation}
+    if is_iso and zone_note:
+        out["note"] = zone_note
+    if time_unit and tu_guess != time_unit and not is_iso and "name" not in tu_reason:
+        warnings.append(f"time column '{time_col}' read in {time_unit}, but its step suggests "
+                        f"{tu_guess} ({tu_reason})")
+    for what, n_bad, first in (("backward step", ts.non_monotonic, ts.first_non_monotonic),
+                               ("duplicate time stamp", ts.duplicates, ts.first_duplicate),
+                               ("gap", ts.gaps, ts.first_gap)):
+        if n_bad:
+            warnings.append(f"{n_bad} {what}(s) in '{time_col}', the first at "
+                            f"{_line_of(df, first)}")
+    if ts.irregular:
+        warnings.append(f"{ts.irregular} irregular time step(s) (up to "
+                        f"{100 * ts.max_deviation:.3g} % off {ts.dt:.6g} s): validation needs "
+                        f"on_jitter='nominal'")
+    return out
+
+
+def _accel_columns(df, others, time, time_col, accel_cols, has_header, guessed: dict):
+    """The acceleration columns as given (``-NAME`` kept) and their axes: given, ``ax ay
+    az``, named like accelerations, or (without a header) the triple reading gravity at
+    rest."""
+    cols = list(df.columns)
+    if accel_cols is not None:
+        mapping = parse_accel_cols(accel_cols, cols, time_col=time_col)
+        return list(mapping.values()), tuple(mapping)
+    if any(f"a{a}" in cols for a in AXES):
+        mapping = parse_accel_cols(None, cols)
+        return list(mapping.values()), tuple(mapping)
+    acc = [c for c in others if _ACC_NAME.search(c)][:3]
+    if acc:
+        guessed["accel_columns"] = "by name"
+        return acc, _axes_from_names(acc)
+    if not has_header:
+        for i in range(len(others) - 2):
+            trip = others[i:i + 3]
+            f = np.stack([df[c].to_numpy(np.float64) for c in trip], axis=1)
+            lvl = _stationary_level(time, f)
+            if lvl is not None and guess_accel_unit((), lvl)[0] is not None:
+                guessed["accel_columns"] = "the triple reading gravity at rest"
+                return trip, ("x", "y", "z")
+    return [], None
+
+
+def _gyro_columns(df, others, time_col, gyro_cols, acc, acc_bases, has_header,
+                  guessed: dict):
+    """The angular-rate columns as given: given, ``gx gy gz``, named like rates, or
+    (without a header) the triple after the accelerometers; None when there are none."""
+    cols = list(df.columns)
+    if gyro_cols is not None:
+        return parse_gyro_cols(gyro_cols, cols, time_col=time_col, accel_cols=acc_bases)
+    if all(f"g{a}" in cols for a in AXES):
+        return [f"g{a}" for a in AXES]
+    named = [c for c in others if _GYR_NAME.search(c) and c not in acc]
+    if len(named) >= 3:
+        guessed["gyro_columns"] = "by name"
+        return named[:3]
+    if acc and not has_header:
+        rest = [c for c in others if c not in acc]
+        after = [c for c in rest if others.index(c) > others.index(acc[-1])]
+        if len(after) >= 3:
+            guessed["gyro_columns"] = "the triple after the accelerometers"
+            return after[:3]
+    return None
+
+
+def _signed(names, cols, num) -> np.ndarray | None:
+    """Columns given as ``NAME`` / ``-NAME``, stacked (n, k) in the file's numbers."""
+    if not names:
+        return None
+    return np.stack([num(base) * sign for base, sign in (signed_column(c, cols) for c in names)],
+                    axis=1)
+
+
+def _rest_rate(w_file, st_file, n) -> float | None:
+    """``|omega|`` at rest in the file's numbers: the median over the stationary segments."""
+    if w_file is None or st_file is None or not st_file.found or not st_file.segments.size:
+        return None
+    mask = np.zeros(n, bool)
+    for a, b in st_file.segments:
+        mask[a:b] = True
+    with np.errstate(invalid="ignore"), _quiet():
+        return float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
+
+
+def _stationary_summary(time, finite_t, st, a_axes) -> dict:
+    """The stationary segments [s from the start], the gravity level and the frame."""
+    t0 = float(time[finite_t][0]) if finite_t.any() else 0.0
+    n = time.size
+    segs = [[round(float(time[a] - t0), 3), round(float(time[min(b, n) - 1] - t0), 3)]
+            for a, b in st.segments]
+    frame = None
+    if st.found and a_axes and "z" in a_axes and st.level_fraction > 0.5:
+        frame = "FRD (z down: f_z = -g at rest)" if st.z_sign < 0 else \
+            "z up: f_z = +g at rest (not FRD)"
+    return {"segments_s": segs, "count": len(segs),
+            "gravity_m_s2": st.magnitude if st.found else None,
+            "frame": frame or ("unknown (no level rest found)" if a_axes else
+                               "unknown (axes not known)")}
+
+
+def _saturation(s: dict, profile, f_si, w_si, acc, g_cols, a_axes, warnings: list) -> None:
+    """Samples at the profile's full scale per column, and values beyond it."""
+    prof = load_profile(profile)
+    lo, hi, lsb = full_scale(prof.accel, a_axes or AXES[: f_si.shape[1]])
+    sat = saturation_mask(np.nan_to_num(f_si), lo, hi, lsb)
+    s["saturation"] = {c: int(sat[:, j].sum()) for j, c in enumerate(acc)}
+    tol = np.where(lsb > 0, 2 * lsb, 0.01 * (hi - lo) / 2)
+    beyond = (f_si > hi + tol) | (f_si < lo - tol)
+    if beyond.any():
+        warnings.append(f"{int(beyond.sum())} accelerometer value(s) beyond the full scale "
+                        f"of profile {prof.name}: wrong unit or profile")
+    if w_si is not None and prof.gyro is not None:
+        lo, hi, lsb = full_scale(prof.gyro, AXES)
+        sat = saturation_mask(np.nan_to_num(w_si), lo, hi, lsb)
+        s["saturation"].update({c: int(sat[:, j].sum()) for j, c in enumerate(g_cols)})
+    for c, k in s["saturation"].items():
+        if k:
+            warnings.append(f"column '{c}': {k} sample(s) at full scale (profile "
+                            f"{prof.name}): the sensor saturated")
+
+
+def _possible_clipping(s: dict, cols, acc, g_cols, num, warnings: list) -> None:
+    """Without a profile: plateaus at a column's extremes, counted as possible clipping."""
+    clip = {c: _clipping(num(signed_column(c, cols)[0])) for c in acc}
+    if g_cols:
+        clip.update({c: _clipping(num(signed_column(c, cols)[0])) for c in g_cols})
+    s["saturation"] = "unknown without a profile (--profile)"
+    s["possible_clipping"] = {c: k for c, k in clip.items() if k}
+    for c, k in clip.items():
+        if k:
+            warnings.append(f"column '{c}': {k} sample(s) in plateaus at the column's "
+                            f"extreme: possible clipping (give --profile to check)")
+
+
+def _sanity(time, finite_t, f_si, w_si, st, acc, a_axes, au, gu, tu) -> list[str]:
+    """:func:`sanity_warnings` on the rows that hold numbers (none without a rest)."""
+    ok = finite_t & np.all(np.isfinite(f_si), axis=1)
+    if w_si is not None:
+        ok &= np.all(np.isfinite(w_si), axis=1)
+    if not st.found or ok.sum() < 2:
+        return []
+    try:
+        rec = ImuRecord(time=time[ok], f_b=f_si[ok], axes=a_axes or AXES[: f_si.shape[1]],
+                        omega_ib_b=None if w_si is None else w_si[ok], columns=tuple(acc))
+    except InputError:
+        return []
+    sw = sanity_warnings(rec, accel_unit=au if au in ACCEL_UNITS or au == "counts" else None,
+                         gyro_unit=gu, time_unit=tu, stationary=st)
+    if not a_axes:
+        sw = [w for w in sw if "z axis" not in w]
+    return sw
+
+
+def _stationary_level(time, f):
     st = find_stationary(time, f, axes=(), max_windows=4096)
     return st.magnitude if st.found else None
 
@@ -377,175 +605,43 @@ def _clipping(values: np.ndarray) -> int:
     return total
 
 
-def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
-                   time_unit, names, profile):
-    from inscomp.io.table import (
-        _gyro_columns,
-        _listed,
-        _parse_time,
-        _signed_column,
-        parse_accel_cols,
-    )
-    from inscomp.records import AXES, ImuRecord
-    from inscomp.units import GYRO_UNITS
-    from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time
+# ---- tables -----------------------------------------------------------------------------------
 
-    df, kinds, info, tab = _load_table(path, names, time_col)
+def _inspect_table(name, path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
+                   time_unit, names, profile):
+    """What an IMU table holds: read it, find the time, the accelerometer and gyro columns
+    and their units, count the time-base problems, the rests, saturation and the sanity
+    warnings."""
+    tab, kinds, info = _load_table(name, path, names, time_col)
+    df = tab.df
     cols = list(df.columns)
     numeric = [c for c in cols if kinds.get(c) == "number"]
+    has_header = info.get("header", True)
     warnings, guessed = [], {}
-    skipped = df.attrs.get("skipped_lines")
     s: dict = {"rows": int(len(df)), "columns": cols, **info}
-    if skipped is not None and skipped.size:
-        s["malformed_lines"] = {"count": int(skipped.size),
-                                "lines": [int(x) for x in skipped[:_MAX_LISTED]]}
-        warnings.append(f"{skipped.size} line(s) without {df.attrs['n_fields']} fields (lines "
-                        f"{', '.join(map(str, skipped[:5]))}{', ...' if skipped.size > 5 else ''})"
-                        f": read with on_bad_line='skip' to drop them")
-    # time column
-    if time_col is None:
-        named = [c for c in cols if _TIME_NAME.match(c.strip())]
-        if named:
-            time_col, guessed["time_column"] = named[0], "by name"
-        else:
-            best, share = None, 0.0
-            for c in numeric:
-                v = df[c].to_numpy(np.float64)
-                d = np.diff(v[np.isfinite(v)])
-                if d.size and (d > 0).mean() > max(share, 0.95):
-                    best, share = c, float((d > 0).mean())
-            iso = [c for c in cols if kinds.get(c) == "iso"]
-            time_col = iso[0] if iso else best
-            if time_col is not None:
-                guessed["time_column"] = "ISO date-times" if iso else \
-                    f"increasing in {100 * share:.4g} % of the steps"
-    if time_col is None or time_col not in cols:
-        raise InputError("expected a time column (--time-col), got columns " + _listed(cols)
-                         if time_col is None else f"expected time column {shown(time_col)}, "
-                         f"got columns {_listed(cols)}", column=time_col)
-    raw_time = df[time_col].to_numpy()
+    _malformed_lines(df, s, warnings)
+    # time
+    time_col = _time_column(df, kinds, numeric, time_col, guessed)
     is_iso = kinds.get(time_col) == "iso"
-    if not is_iso and raw_time.dtype.kind in "OUS":
-        import pandas as pd
-
-        numbers = pd.to_numeric(pd.Series(raw_time), errors="coerce").to_numpy(np.float64)
-    else:
-        numbers = None if is_iso else raw_time.astype(np.float64)
-    if numbers is not None:
-        fin = numbers[np.isfinite(numbers)]
-        dd = np.diff(fin)
-        step_raw = float(np.median(dd[dd > 0])) if np.any(dd > 0) else float("nan")
-    else:
-        step_raw = float("nan")
-    tu_guess, tu_reason = guess_time_unit(time_col, step_raw, iso=is_iso)
-    tu = time_unit or tu_guess
-    if is_iso and time_col in tab.seconds:
-        time, zone_note = tab.seconds[time_col], tab.notes.get(time_col)
-    elif is_iso:
-        time, zone_note = _parse_time(raw_time, "iso", column=time_col,
-                                      first_line=df.attrs["first_line"],
-                                      lines=df.attrs.get("lines"))
-    else:
-        time = numbers * _TIME_FACTORS.get(tu if tu != "\u00b5s" else "us", 1.0)
-    ts = summarize_time(time)
-    s["time"] = {"column": time_col, "unit": tu, "unit_guessed": f"{tu_guess} ({tu_reason})",
-                 "start": float(time[np.isfinite(time)][0]) if np.isfinite(time).any() else None,
-                 "rate_hz": ts.rate_hz, "dt_s": ts.dt, "duration_s": ts.duration_s,
-                 "non_finite": ts.non_finite, "non_monotonic": ts.non_monotonic,
-                 "duplicates": ts.duplicates, "gaps": ts.gaps,
-                 "missing_samples": ts.missing_samples, "largest_gap_s": ts.largest_gap_s,
-                 "irregular_steps": ts.irregular, "max_step_deviation": ts.max_deviation}
-    if is_iso and zone_note:
-        s["time"]["note"] = zone_note
-    if time_unit and tu_guess != time_unit and not is_iso and "name" not in tu_reason:
-        warnings.append(f"time column '{time_col}' read in {time_unit}, but its step suggests "
-                        f"{tu_guess} ({tu_reason})")
-    for what, n_bad, first in (("backward step", ts.non_monotonic, ts.first_non_monotonic),
-                               ("duplicate time stamp", ts.duplicates, ts.first_duplicate),
-                               ("gap", ts.gaps, ts.first_gap)):
-        if n_bad:
-            warnings.append(f"{n_bad} {what}(s) in '{time_col}', the first at "
-                            f"{_line_of(df, first)}")
-    if ts.irregular:
-        warnings.append(f"{ts.irregular} irregular time step(s) (up to "
-                        f"{100 * ts.max_deviation:.3g} % off {ts.dt:.6g} s): validation needs "
-                        f"on_jitter='nominal'")
+    time, tu, tu_guess, tu_reason, zone_note = _time_seconds(tab, kinds, time_col, time_unit)
+    s["time"] = _time_summary(df, time, time_col, tu, tu_guess, tu_reason, zone_note,
+                              is_iso=is_iso, time_unit=time_unit, warnings=warnings)
+    # columns
     others = [c for c in numeric if c != time_col]
-    # accelerometer columns
-    a_axes = None
-    if accel_cols is not None:
-        mapping = parse_accel_cols(accel_cols, cols, time_col=time_col)
-        acc = list(mapping.values())
-        a_axes = tuple(mapping)
-    elif any(f"a{a}" in cols for a in AXES):
-        mapping = parse_accel_cols(None, cols)
-        acc, a_axes = list(mapping.values()), tuple(mapping)
-    else:
-        acc = [c for c in others if _ACC_NAME.search(c)][:3]
-        if acc:
-            guessed["accel_columns"] = "by name"
-            a_axes = _axes_from_names(acc)
-        elif not info.get("header", True):
-            for i in range(len(others) - 2):
-                trip = others[i:i + 3]
-                f = np.stack([df[c].to_numpy(np.float64) for c in trip], axis=1)
-                lvl = _stationary_level(time, f)
-                if lvl is not None and guess_accel_unit((), lvl)[0] is not None:
-                    acc, a_axes = trip, ("x", "y", "z")
-                    guessed["accel_columns"] = "the triple reading gravity at rest"
-                    break
-    number_cache: dict = {}
-
-    def num(c):
-        """Column ``c`` as float; a column holding text is counted, not refused."""
-        if c not in number_cache:
-            v = df[c]
-            if kinds.get(c) == "number":
-                number_cache[c] = v.to_numpy(np.float64)
-            else:
-                import pandas as pd
-
-                x = pd.to_numeric(v, errors="coerce").to_numpy(np.float64)
-                bad = np.isnan(x) & v.notna().to_numpy()
-                if bad.any():
-                    i = int(np.argmax(bad))
-                    warnings.append(f"column {shown(c)}: {int(bad.sum())} value(s) that are not "
-                                    f"numbers, the first {shown(str(v.iloc[i]))} at "
-                                    f"{_line_of(df, i)}")
-                number_cache[c] = x
-        return number_cache[c]
-
-    signs = {}
+    acc, a_axes = _accel_columns(df, others, time, time_col, accel_cols, has_header, guessed)
+    num = _Numbers(df, kinds, warnings)
+    acc_bases = []
     for c in acc:
-        base, sign = _signed_column(c, cols)
-        signs[c] = (base, sign)
+        base = signed_column(c, cols)[0]
         if base not in cols:
             raise InputError(f"expected acceleration column {shown(c)}, got columns "
-                             f"{_listed(cols)}", column=c)
-    f_file = None
-    if acc:
-        f_file = np.stack([num(signs[c][0]) * signs[c][1] for c in acc],
-                          axis=1)
-    # gyro columns
-    g_cols = None
-    if gyro_cols is not None:
-        g_cols = _gyro_columns(gyro_cols, cols, time_col, [signs[c][0] for c in acc])[1]
-    elif all(f"g{a}" in cols for a in AXES):
-        g_cols = [f"g{a}" for a in AXES]
-    else:
-        named = [c for c in others if _GYR_NAME.search(c) and c not in acc]
-        if len(named) >= 3:
-            g_cols, guessed["gyro_columns"] = named[:3], "by name"
-        elif acc and not info.get("header", True):
-            rest = [c for c in others if c not in acc]
-            after = [c for c in rest if others.index(c) > others.index(acc[-1])]
-            if len(after) >= 3:
-                g_cols, guessed["gyro_columns"] = after[:3], "the triple after the accelerometers"
-    w_file = None
-    if g_cols is not None:
-        gs = [_signed_column(c, cols) for c in g_cols]
-        w_file = np.stack([num(b) * sg for b, sg in gs], axis=1)
-    # stationary and units
+                             f"{listed_columns(cols)}", column=c)
+        acc_bases.append(base)
+    f_file = _signed(acc, cols, num)
+    g_cols = _gyro_columns(df, others, time_col, gyro_cols, acc, acc_bases, has_header,
+                           guessed)
+    w_file = _signed(g_cols, cols, num)
+    # units
     finite_t = np.isfinite(time)
     st_file = None
     if f_file is not None:
@@ -554,30 +650,16 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
     au_guess, au_reason = guess_accel_unit(acc, st_file.magnitude if st_file is not None
                                            and st_file.found else None)
     au = accel_unit or au_guess or "m/s2"
-    au_factor = ACCEL_UNITS.get(au)
-    if au == "counts":
-        from inscomp.io.table import _load_profile
-        from inscomp.sensors.adc import counts_to_si
-
-        prof = _load_profile(profile)
-    rest_w = None
-    if w_file is not None and st_file is not None and st_file.found and st_file.segments.size:
-        seg = st_file.segments
-        mask = np.zeros(len(df), bool)
-        for a, b in seg:
-            mask[a:b] = True
-        with np.errstate(invalid="ignore"), _quiet():
-            rest_w = float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
     gu_guess, gu_reason = None, ""
     if w_file is not None:
-        from inscomp.validate.checks import _longest_spin
-
         finite_w = np.isfinite(w_file)
         peak = float(np.max(np.abs(w_file[finite_w]))) if finite_w.any() else 0.0
         gu_guess, gu_reason = guess_gyro_unit(
-            g_cols, rest_w, peak, sustained_s=_longest_spin(np.where(finite_t, time, np.nan),
-                                                            w_file)[0])
+            g_cols, _rest_rate(w_file, st_file, len(df)), peak,
+            sustained_s=_longest_spin(np.where(finite_t, time, np.nan), w_file)[0])
     gu = gyro_unit or gu_guess or "rad/s"
+    counts = au == "counts" or (w_file is not None and gu == "counts")
+    prof = require_profile(profile) if counts else None
     s["accel"] = {"columns": acc, "axes": list(a_axes) if a_axes else None, "unit": au,
                   "unit_guessed": f"{au_guess} ({au_reason})" if acc else None}
     if "accel_columns" in guessed:
@@ -588,8 +670,8 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
             s["gyro"]["columns_guessed"] = guessed["gyro_columns"]
     if "time_column" in guessed:
         s["time"]["column_guessed"] = guessed["time_column"]
-    used = [time_col] + [signs[c][0] for c in acc] + \
-        ([_signed_column(c, cols)[0] for c in g_cols] if g_cols else [])
+    used = [time_col] + acc_bases + ([signed_column(c, cols)[0] for c in g_cols]
+                                     if g_cols else [])
     s["nan_or_inf"] = {c: int(np.count_nonzero(~np.isfinite(df[c].to_numpy(np.float64))))
                        for c in used if kinds.get(c) == "number"}
     for c, k in s["nan_or_inf"].items():
@@ -599,93 +681,29 @@ def _inspect_table(path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, g
         s["stationary"] = None
         warnings.append("no accelerometer columns found (give --accel-cols)")
         return s, warnings
-    # SI record for the physics
+    # SI samples for the physics
     if au == "counts":
         f_si = counts_to_si(f_file, prof.accel, axes=a_axes or AXES[: f_file.shape[1]])
     else:
+        au_factor = ACCEL_UNITS.get(au)
         f_si = f_file * (au_factor if au_factor is not None else 1.0)
     w_si = None
     if w_file is not None:
         w_si = w_file * GYRO_UNITS.get(gu, 1.0) if gu != "counts" else \
             counts_to_si(w_file, prof.require_gyro(), axes=AXES)
     st = find_stationary(np.where(finite_t, time, 0.0), f_si, axes=a_axes or (), omega=w_si)
-    t0 = float(time[finite_t][0]) if finite_t.any() else 0.0
-    segs = [[round(float(time[a] - t0), 3), round(float(time[min(b, len(df)) - 1] - t0), 3)]
-            for a, b in st.segments]
-    frame = None
-    if st.found and a_axes and "z" in a_axes and st.level_fraction > 0.5:
-        frame = "FRD (z down: f_z = -g at rest)" if st.z_sign < 0 else \
-            "z up: f_z = +g at rest (not FRD)"
-    s["stationary"] = {"segments_s": segs, "count": len(segs),
-                       "gravity_m_s2": st.magnitude if st.found else None,
-                       "frame": frame or ("unknown (no level rest found)" if a_axes else
-                                          "unknown (axes not known)")}
-    # saturation
+    s["stationary"] = _stationary_summary(time, finite_t, st, a_axes)
     if profile is not None:
-        from inscomp.sensors.adc import full_scale, saturation_mask
-        from inscomp.sensors.profiles import load_profile
-
-        prof = load_profile(profile)
-        lo, hi, lsb = full_scale(prof.accel, a_axes or AXES[: f_si.shape[1]])
-        sat = saturation_mask(np.nan_to_num(f_si), lo, hi, lsb)
-        s["saturation"] = {c: int(sat[:, j].sum()) for j, c in enumerate(acc)}
-        tol = np.where(lsb > 0, 2 * lsb, 0.01 * (hi - lo) / 2)
-        beyond = (f_si > hi + tol) | (f_si < lo - tol)
-        if beyond.any():
-            warnings.append(f"{int(beyond.sum())} accelerometer value(s) beyond the full scale "
-                            f"of profile {prof.name}: wrong unit or profile")
-        if w_si is not None and prof.gyro is not None:
-            lo, hi, lsb = full_scale(prof.gyro, AXES)
-            sat = saturation_mask(np.nan_to_num(w_si), lo, hi, lsb)
-            s["saturation"].update({c: int(sat[:, j].sum()) for j, c in enumerate(g_cols)})
-        for c, k in s["saturation"].items():
-            if k:
-                warnings.append(f"column '{c}': {k} sample(s) at full scale (profile "
-                                f"{prof.name}): the sensor saturated")
+        _saturation(s, profile, f_si, w_si, acc, g_cols, a_axes, warnings)
     else:
-        clip = {c: _clipping(num(signs[c][0])) for c in acc}
-        if g_cols:
-            clip.update({c: _clipping(num(_signed_column(c, cols)[0]))
-                         for c in g_cols})
-        s["saturation"] = "unknown without a profile (--profile)"
-        s["possible_clipping"] = {c: k for c, k in clip.items() if k}
-        for c, k in clip.items():
-            if k:
-                warnings.append(f"column '{c}': {k} sample(s) in plateaus at the column's "
-                                f"extreme: possible clipping (give --profile to check)")
-    ok = finite_t & np.all(np.isfinite(f_si), axis=1)
-    if w_si is not None:
-        ok &= np.all(np.isfinite(w_si), axis=1)
-    if st.found and ok.sum() >= 2:
-        try:  # the sanity checks on the rows that hold numbers
-            rec = ImuRecord(time=time[ok], f_b=f_si[ok], axes=a_axes or AXES[: f_si.shape[1]],
-                            omega_ib_b=None if w_si is None else w_si[ok], columns=tuple(acc))
-        except InputError:
-            rec = None
-        if rec is not None:
-            sw = sanity_warnings(rec, accel_unit=au if au in ACCEL_UNITS or au == "counts"
-                                 else None, gyro_unit=gu, time_unit=tu, stationary=st)
-            if not a_axes:
-                sw = [w for w in sw if "z axis" not in w]
-            warnings.extend(sw)
+        _possible_clipping(s, cols, acc, g_cols, num, warnings)
+    warnings.extend(_sanity(time, finite_t, f_si, w_si, st, acc, a_axes, au, gu, tu))
     return s, warnings
-
-
-def _line_of(df, i) -> str:
-    if i is None:
-        return "-"
-    lines = df.attrs.get("lines")
-    if lines is not None:
-        return f"line {int(lines[i])}"
-    first = df.attrs.get("first_line", 0)
-    return f"line {first + i}" if first else f"index {i}"
 
 
 # ---- GNSS and bags --------------------------------------------------------------------------
 
 def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
-    from inscomp.io.gnss import QUALITY_NAMES
-
     t = rec.time
     d = np.diff(t)
     dt = float(np.median(d)) if d.size else float("nan")
@@ -694,7 +712,8 @@ def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
     q = {}
     if rec.quality is not None:
         vals, counts = np.unique(rec.quality, return_counts=True)
-        q = {QUALITY_NAMES.get(int(v), str(int(v))): int(c) for v, c in zip(vals, counts)}
+        q = {QUALITY_NAMES.get(int(v), str(int(v))): int(c)
+             for v, c in zip(vals, counts, strict=True)}
     sd_median = None
     if rec.sd_pos is not None and np.isfinite(rec.sd_pos).any():
         with _quiet():   # an axis without any standard deviation is NaN (JSON: null)
@@ -710,24 +729,12 @@ def _gnss_summary(rec, extra: dict) -> tuple[dict, list]:
     return s, warnings
 
 
-def _is_gnss_table(path: Path, names) -> bool:
-    """A table in the layout of :func:`inscomp.io.gnss.read_gnss_csv` (lat_deg, lon_deg...)."""
-    from inscomp.io.table import _columns_of
-
-    cols = set(_columns_of(path, names=names))
-    return {"time", "lat_deg", "lon_deg", "height_m"} <= cols
+def _is_gnss_table(name, names) -> bool:
+    """A table in the layout of :func:`inscomp.io.read_gnss_csv` (lat_deg, lon_deg...)."""
+    return _GNSS_REQUIRED <= set(table_columns(name, names=names))
 
 
 def _inspect_bag(path: Path, topic):
-    from inscomp.io.rosbag import (
-        IMU_TYPE,
-        NAVSATFIX_TYPE,
-        bag_topics,
-        read_bag_imu,
-        read_bag_navsatfix,
-    )
-    from inscomp.validate.checks import find_stationary, sanity_warnings, summarize_time
-
     topics = bag_topics(path)
     s = {"topics": {t.topic: {"type": t.msgtype, "messages": t.count} for t in topics}}
     warnings = []
@@ -769,10 +776,11 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
     ----------
     path : str or Path
         IMU table, GNSS log or ROS bag.
-    fmt : {"auto", "table", "nmea", "ubx", "pos", "rosbag"}
-        Format (``"auto"``: from the suffix and the first bytes).
+    fmt : {"auto", "table", "rtklib", "pos", "nmea", "ubx", "rosbag"}
+        Format (``"auto"``: :func:`inscomp.io.detect_format`; ``"rtklib"``, a raw RTKLIB
+        IMU log, is inspected as a table).
     time_col, accel_cols, gyro_cols : optional
-        Columns of a table, as for :func:`inscomp.io.table.read_imu` (guessed when omitted).
+        Columns of a table, as for :func:`inscomp.io.read_imu` (guessed when omitted).
     accel_unit, gyro_unit, time_unit : str, optional
         Units of a table (guessed when omitted; the guesses are reported either way).
     names : sequence of str, optional
@@ -795,9 +803,7 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
     """
     if fmt not in FORMATS:
         raise InputError(f"Expected a format in {FORMATS}, got {shown(fmt)}")
-    from inscomp.io.table import _reading
-
-    with _reading(path, _WHAT):
+    with reading(path, _WHAT):
         fmt, s, w = _inspect(path, Path(path), fmt=fmt, time_col=time_col,
                              accel_cols=accel_cols, gyro_cols=gyro_cols, accel_unit=accel_unit,
                              gyro_unit=gyro_unit, time_unit=time_unit, names=names,
@@ -812,35 +818,29 @@ def _inspect(name, path: Path, *, fmt, time_col, accel_cols, gyro_cols, accel_un
     if not path.exists():
         raise FileNotFoundError(str(path))
     if fmt == "auto":
-        fmt = _detect(path)
-    if fmt == "table" and _is_gnss_table(path, names):
-        from inscomp.io.gnss import read_gnss_csv
-
+        fmt = detect_format(name, what=_WHAT)
+    if fmt == "rtklib":
+        fmt = "table"   # a raw IMU log is a headerless table
+    if fmt == "table" and _is_gnss_table(name, names):
         fmt = "gnss-table"
         s, w = _gnss_summary(read_gnss_csv(name), {})
     elif fmt == "table":
-        s, w = _inspect_table(path, time_col=time_col, accel_cols=accel_cols,
+        s, w = _inspect_table(name, path, time_col=time_col, accel_cols=accel_cols,
                               gyro_cols=gyro_cols, accel_unit=accel_unit, gyro_unit=gyro_unit,
                               time_unit=time_unit, names=names, profile=profile)
     elif fmt == "nmea":
-        from inscomp.io.nmea import read_nmea_log
-
         log = read_nmea_log(name, date=date, on_error="skip")
         s, w = _gnss_summary(log.record, {"notes": log.notes})
         if log.skipped_lines:
             w.append(f"{len(log.skipped_lines)} malformed line(s), the first line "
                      f"{log.skipped_lines[0]}")
     elif fmt == "ubx":
-        from inscomp.io.ubx import read_ubx_log
-
         log = read_ubx_log(name, on_error="skip")
         s, w = _gnss_summary(log.record, {"messages": log.messages, "notes": log.notes})
         if log.skipped:
             w.append(f"{len(log.skipped)} corrupt or truncated message(s), the first at byte "
                      f"{log.skipped[0]}")
     elif fmt == "pos":
-        from inscomp.io.gnss import read_rtklib_pos
-
         s, w = _gnss_summary(read_rtklib_pos(name), {})
     else:
         s, w = _inspect_bag(name, topic)

@@ -1,0 +1,156 @@
+"""Unit, frame and rate sanity checks: warnings, never errors.
+
+They look at the stationary stretches of a record (:func:`inscomp.validate.find_stationary`:
+windows whose specific force barely moves compared with its magnitude), where an
+accelerometer reads gravity only:
+
+- *units*: at rest ``|f|`` should be about 9.81 m/s^2. About 1 (or 1000) in the file's
+  units while the file was read as m/s^2 means the data are in g (or mg): the warning
+  names the unit to use. A level that matches no unit is not reported: data from which
+  gravity was removed (the flume accelerometers, the simulated thesis records) read ~0 at
+  rest and are left alone. Angular rates above 35 rad/s, rates above 5 rad/s held for 2 s
+  (a turn of more than 1.5 revolutions: a vehicle or a person turning at tens of deg/s,
+  read as rad/s), or a rate at rest above 0.2 rad/s, look like deg/s read as rad/s. A
+  nominal rate below 2 Hz or above 10 kHz suggests the time unit.
+- *frame*: a level sensor at rest reads ``f_z = -g`` in FRD (z down). Reading ``+g`` on z
+  means the z axis points up (FLU/ENU sensor, or mounted upside down): not FRD.
+
+:func:`sanity_warnings` is the one implementation of these checks: validation, inspection,
+navigation and the stream call it on any :class:`~inscomp.records.ImuRecord`; inspection
+guesses units by the same thresholds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from inscomp.constants import G0
+from inscomp.records import ImuRecord
+from inscomp.units import ACCEL_UNITS, TIME_UNITS
+from inscomp.validate.stationary import Stationary, find_stationary
+from inscomp.validate.timebase import _CHUNK
+
+__all__ = ["sanity_warnings"]
+
+_G_TOL = 0.08            # |f| at rest within 8 % of g counts as gravity
+_GYRO_MAX_RAD_S = 35.0   # about 2000 deg/s, the largest MEMS range
+_GYRO_REST_RAD_S = 0.2   # about 11 deg/s at rest: no working gyro has such a bias
+_GYRO_SPIN_RAD_S = 5.0   # about 290 deg/s ...
+_GYRO_SPIN_S = 2.0       # ... held this long: 1.6 revolutions, a spinning sensor or deg/s
+_RATE_HZ = (2.0, 10_000.0)
+
+
+def _unit_for(level_file: float) -> str | None:
+    """The accelerometer unit under which a rest level (in file units) is 1 g, if any."""
+    for unit, factor in ACCEL_UNITS.items():
+        if abs(level_file * factor / G0 - 1.0) < _G_TOL:
+            return unit
+    return None
+
+
+def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
+                    gyro_unit: str | None = None, time_unit: str | None = None,
+                    stationary: Stationary | None = None) -> list[str]:
+    """Unit, frame and rate warnings for a record (see the module docstring).
+
+    Parameters
+    ----------
+    record : ImuRecord
+        The samples (SI).
+    accel_unit, gyro_unit, time_unit : str, optional
+        The units the file was read with (default: the record's, if it is an
+        :class:`~inscomp.records.ImuFileRecord`, else SI).
+    stationary : Stationary, optional
+        A precomputed :func:`find_stationary` of the record (else computed on up to 2048
+        windows spread over the record).
+
+    Returns
+    -------
+    list of str
+        Warnings, in words, naming the option that would fix each.
+    """
+    accel_unit = accel_unit or getattr(record, "accel_unit", None) or "m/s2"
+    gyro_unit = gyro_unit or getattr(record, "gyro_unit", None) or "rad/s"
+    time_unit = time_unit or getattr(record, "time_unit", None) or "s"
+    out = []
+    st = stationary
+    if st is None:
+        st = find_stationary(record.time, record.f_b, axes=record.axes, omega=record.omega_ib_b,
+                             max_windows=2048)
+    if st.found:
+        factor = ACCEL_UNITS.get(accel_unit)
+        level_si = st.magnitude
+        if factor is not None:
+            level_file = level_si / factor
+            unit = _unit_for(level_file)
+            if unit is not None and unit != accel_unit and \
+                    ACCEL_UNITS[unit] != ACCEL_UNITS[accel_unit]:
+                out.append(f"at rest |f| = {level_file:.4g} {accel_unit} where gravity is "
+                           f"1 g = {G0 / factor:.6g} {accel_unit}: the data look like {unit}: use "
+                           f"--accel-unit {unit} (accel_unit='{unit}')")
+        elif accel_unit == "counts" and abs(level_si / G0 - 1.0) >= _G_TOL and \
+                _unit_for(level_si) is not None:
+            out.append(f"at rest |f| = {level_si:.4g} m/s^2 after the profile's conversion, "
+                       f"expected about {G0:.4g}: check the profile's scale and zero offset")
+        gravity = _unit_for(level_si / (factor or 1.0)) is not None
+        if gravity and st.z_sign > 0 and st.level_fraction > 0.5:
+            col = dict(zip(record.axes, record.columns, strict=True))
+
+            def neg(c):
+                return c[1:] if c.startswith("-") else f"-{c}"
+
+            fix = ",".join(f"{a}={col[a] if a == 'x' else neg(col[a])}" for a in record.axes)
+            out.append(f"at rest and level the z axis (column '{col['z']}') reads +g "
+                       f"(+{level_si:.4g} m/s^2 as read): not FRD, where a level sensor at rest "
+                       f"reads f_z = -g (z down); the z axis points up (an FLU/ENU sensor, or "
+                       f"mounted upside down): negate y and z (--accel-cols {fix})")
+    if record.omega_ib_b is not None and gyro_unit not in ("deg/s", "mdeg/s"):
+        omega = record.omega_ib_b
+        finite = np.isfinite(omega)
+        peak = float(np.max(np.abs(np.where(finite, omega, 0.0)))) if omega.size else 0.0
+        spin, spin_t0 = _longest_spin(record.time, omega)
+        fix = "use --gyro-unit deg/s (gyro_unit='deg/s')"
+        if peak > _GYRO_MAX_RAD_S:
+            out.append(f"angular rates reach {peak:.4g} rad/s, beyond any MEMS gyro's range: the "
+                       f"data look like deg/s: {fix}")
+        elif spin >= _GYRO_SPIN_S:
+            turns = spin * _GYRO_SPIN_RAD_S / (2 * np.pi)
+            out.append(f"angular rates stay above {_GYRO_SPIN_RAD_S:g} rad/s "
+                       f"({np.rad2deg(_GYRO_SPIN_RAD_S):.0f} deg/s) for {spin:.3g} s from "
+                       f"t = {spin_t0:.6g} s, more than {turns:.2g} turns: unless the sensor "
+                       f"spins, the data look like deg/s: {fix}")
+        elif np.isfinite(st.rate_at_rest) and st.rate_at_rest > _GYRO_REST_RAD_S:
+            out.append(f"at rest the gyros read {st.rate_at_rest:.4g} rad/s "
+                       f"({np.rad2deg(st.rate_at_rest):.3g} deg/s), more than any gyro bias: "
+                       f"the data look like deg/s: {fix}")
+    if time_unit in TIME_UNITS and record.n > 2:
+        dt = record.dt
+        rate = 1.0 / dt if dt > 0 else float("inf")
+        if not _RATE_HZ[0] <= rate <= _RATE_HZ[1]:
+            raw_dt = dt / TIME_UNITS[time_unit]
+            fits = [u for u, fct in TIME_UNITS.items()
+                    if _RATE_HZ[0] <= 1.0 / (raw_dt * fct) <= _RATE_HZ[1]]
+            hint = f": the time looks like {fits[0]}: use --time-unit {fits[0]}" if fits else ""
+            out.append(f"nominal rate {rate:.4g} Hz (step {raw_dt:.4g} {time_unit}) is outside "
+                       f"the {_RATE_HZ[0]:g} Hz .. {_RATE_HZ[1] / 1e3:g} kHz of an IMU{hint}")
+    return out
+
+
+def _longest_spin(time: np.ndarray, omega: np.ndarray) -> tuple[float, float]:
+    """Longest stretch [s] in which ``|omega|`` stays above ``_GYRO_SPIN_RAD_S``, and its
+    start [s] (0 and NaN when there is none)."""
+    n = omega.shape[0]
+    fast = np.zeros(n, bool)
+    for start in range(0, n, _CHUNK):
+        block = omega[start:start + _CHUNK]
+        with np.errstate(invalid="ignore"):
+            fast[start:start + _CHUNK] = np.einsum("ij,ij->i", block, block) > _GYRO_SPIN_RAD_S ** 2
+    if not fast.any():
+        return 0.0, float("nan")
+    edges = np.diff(np.concatenate(([0], fast.astype(np.int8), [0])))
+    a = np.flatnonzero(edges == 1)
+    b = np.flatnonzero(edges == -1) - 1
+    with np.errstate(invalid="ignore"):
+        span = np.nan_to_num(time[b] - time[a], nan=0.0)
+    i = int(np.argmax(span))
+    return float(span[i]), float(time[a[i]])
