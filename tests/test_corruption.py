@@ -69,7 +69,7 @@ def valid_csv(draw):
     vals = draw(arrays(np.float64, (n, 3), elements=st.floats(-1e3, 1e3, allow_nan=False)))
     times = np.arange(n) * 0.01
     lines = ["time,ax,ay,az"] + [f"{t:.2f},{a!r},{b!r},{c!r}" for t, (a, b, c) in
-                                 zip(times, vals.tolist())]
+                                 zip(times, vals.tolist(), strict=True)]
     return lines, times, vals
 
 
@@ -111,7 +111,7 @@ def corrupted(draw):
 
 
 def _originals(times, vals):
-    return {(float(t), *map(float, v)) for t, v in zip(times, vals)}
+    return {(float(t), *map(float, v)) for t, v in zip(times, vals, strict=True)}
 
 
 @SETTINGS

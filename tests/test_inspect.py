@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from inscomp.errors import InputError
 from inscomp.constants import G0
+from inscomp.errors import InputError
 from inscomp.validate import (
     guess_accel_unit,
     guess_gyro_unit,

@@ -117,7 +117,8 @@ def _rec(t, f=None):
 
 
 def test_non_monotonic_time():
-    with pytest.raises(InputError, match=r"strictly increasing time, got 0.02 at line 5 after 0.03"):
+    with pytest.raises(InputError,
+                       match=r"strictly increasing time, got 0.02 at line 5 after 0.03"):
         validate_record(_rec([0, 0.01, 0.03, 0.02, 0.04]))
 
 
@@ -158,7 +159,8 @@ def test_nan_names_column_and_line():
     f = np.zeros((5, 2))
     f[3, 1] = np.nan
     rec = ImuRecord(time=np.arange(5) * 0.01, f_b=f, columns=("acc_x", "acc_y"), row_offset=2)
-    with pytest.raises(InputError, match=r"column 'acc_y': expected a finite number, got nan at line 5"):
+    with pytest.raises(InputError,
+                       match=r"column 'acc_y': expected a finite number, got nan at line 5"):
         validate_record(rec)
 
 
@@ -172,7 +174,8 @@ def test_inf():
 def test_truncated_last_line_reads_as_missing_value(tmp_path):
     text = _good(5) + "0.05,0.5"
     rec = read_imu(_csv(tmp_path, text))
-    with pytest.raises(InputError, match=r"column 'ay': expected a finite number, got nan at line 7"):
+    with pytest.raises(InputError,
+                       match=r"column 'ay': expected a finite number, got nan at line 7"):
         validate_record(rec)
 
 

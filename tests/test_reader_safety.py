@@ -58,7 +58,8 @@ def _csv_text(t, f, *, sep=",", header=("time", "ax", "ay", "az"), end="", bom=F
               quote=False):
     names = [f'"{h}"' for h in header] if quote else list(header)
     lines = [sep.join(names) + end]
-    lines += [sep.join([repr(float(a)) for a in (ti, *fi)]) + end for ti, fi in zip(t, f)]
+    lines += [sep.join([repr(float(a)) for a in (ti, *fi)]) + end
+              for ti, fi in zip(t, f, strict=True)]
     return ("\ufeff" if bom else "") + "\n".join(lines) + "\n"
 
 

@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.errors import ConfigError, InputError
 from inscomp.constants import G0
+from inscomp.errors import ConfigError, InputError
 from inscomp.io import (
     imu_columns,
     parse_time,

@@ -65,8 +65,10 @@ def test_any_chunking_gives_the_same_numbers(data, cuts, case):
         sizes.append(n - total)
     opts = ProcessOptions(f0_hz=f0)
     c = cal if with_cal else None
-    v1, x1 = _chunked(OnlineProcessor(method, rec.axes, rec.dt, calibration=c, options=opts), rec.f_b, [n])
-    v2, x2 = _chunked(OnlineProcessor(method, rec.axes, rec.dt, calibration=c, options=opts), rec.f_b, sizes)
+    v1, x1 = _chunked(OnlineProcessor(method, rec.axes, rec.dt, calibration=c, options=opts),
+                      rec.f_b, [n])
+    v2, x2 = _chunked(OnlineProcessor(method, rec.axes, rec.dt, calibration=c, options=opts),
+                      rec.f_b, sizes)
     np.testing.assert_array_equal(x2, x1)
     np.testing.assert_array_equal(v2, v1)
 
@@ -78,8 +80,10 @@ def test_causal_methods_equal_batch_processing(data, method, f0):
     opts = ProcessOptions(f0_hz=f0)
     batch = process(rec, method=method, calibration=cal, options=opts)
     online = process_online(rec, method=method, calibration=cal, options=opts)
-    np.testing.assert_allclose(online.x, batch.x, rtol=0, atol=1e-12 * max(1.0, np.abs(batch.x).max()))
-    np.testing.assert_allclose(online.v, batch.v, rtol=0, atol=1e-12 * max(1.0, np.abs(batch.v).max()))
+    np.testing.assert_allclose(online.x, batch.x, rtol=0,
+                               atol=1e-12 * max(1.0, np.abs(batch.x).max()))
+    np.testing.assert_allclose(online.v, batch.v, rtol=0,
+                               atol=1e-12 * max(1.0, np.abs(batch.v).max()))
 
 
 def test_frequency_locks_and_the_harmonic_filter_then_tracks(data):
@@ -127,10 +131,11 @@ def _cli(*args, **kw):
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("stream")
     assert _cli("simulate", "thesis-stationary", "--seed", 3, "--out", d / "st.csv").returncode == 0
-    assert _cli("simulate", "thesis-oscillating", "--seed", 4, "--out", d / "osc.csv").returncode == 0
+    r = _cli("simulate", "thesis-oscillating", "--seed", 4, "--out", d / "osc.csv")
+    assert r.returncode == 0
     assert _cli("calibrate", d / "st.csv", "--out", d / "cal.json").returncode == 0
     lines = (d / "osc.csv").read_text().splitlines()
-    (d / "in.csv").write_text("\n".join(",".join(l.split(",")[:4]) for l in lines) + "\n")
+    (d / "in.csv").write_text("\n".join(",".join(ln.split(",")[:4]) for ln in lines) + "\n")
     return d
 
 
@@ -144,8 +149,8 @@ def _batch(files, method, out):
 def test_stdin_stream_equals_batch_online(files, tmp_path):
     out = tmp_path / "s.csv"
     with open(files / "in.csv") as fh:
-        r = _cli("stream", "--method", "periodic", "--calibration", files / "cal.json", "--out", out,
-                 stdin=fh)
+        r = _cli("stream", "--method", "periodic", "--calibration", files / "cal.json",
+                 "--out", out, stdin=fh)
     assert r.returncode == 0, r.stderr
     assert "lock at 0.20" in r.stderr
     a, b = pd.read_csv(out), _batch(files, "periodic", tmp_path / "b.csv")
@@ -160,9 +165,10 @@ def test_serial_port_through_a_pseudo_terminal(files, tmp_path):
     master, slave = os.openpty()
     tty.setraw(slave)
     out = tmp_path / "pty.csv"
-    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", os.ttyname(slave),
-                          "--baud", "115200", "--method", "constant", "--calibration",
-                          files / "cal.json", "--out", out], stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream",
+                          "--input", os.ttyname(slave), "--baud", "115200", "--method",
+                          "constant", "--calibration", files / "cal.json", "--out", out],
+                         stderr=subprocess.PIPE, text=True)
     lines = (files / "in.csv").read_text().splitlines(keepends=True)
     time.sleep(1.5)
 
@@ -195,8 +201,8 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path):
     os.mkfifo(fifo)
     out = tmp_path / "k.csv"
     lines = (files / "in.csv").read_text().splitlines(keepends=True)
-    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", fifo, "--method",
-                          "periodic", "--calibration", files / "cal.json", "--out", out,
+    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", fifo,
+                          "--method", "periodic", "--calibration", files / "cal.json", "--out", out,
                           "--state-every-s", "5"], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     fd = None
@@ -205,7 +211,8 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path):
             fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
         except OSError:
             time.sleep(0.05)
-    assert fd is not None, p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
+    assert fd is not None, \
+        p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
     data = "".join(lines[:3700]).encode()         # 37 s of data
     while data and time.monotonic() < deadline and p.poll() is None:
         try:
@@ -261,9 +268,9 @@ def test_ctrl_c_prints_a_summary_and_keeps_the_output(files, tmp_path):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
     out = tmp_path / "c.csv"
-    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", fifo, "--method",
-                          "constant", "--calibration", files / "cal.json", "--out", out],
-                         stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen([sys.executable, "-m", "inscomp.cli", "stream", "--input", fifo,
+                          "--method", "constant", "--calibration", files / "cal.json",
+                          "--out", out], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
     fd = None
     while fd is None and time.monotonic() < deadline and p.poll() is None:
@@ -275,7 +282,8 @@ def test_ctrl_c_prints_a_summary_and_keeps_the_output(files, tmp_path):
     lines = (files / "in.csv").read_text().splitlines(keepends=True)
     os.set_blocking(fd, True)
     os.write(fd, "".join(lines[:1001]).encode())    # the header and 10 s of data
-    while time.monotonic() < deadline and not (out.exists() and out.read_text().count("\n") >= 1001):
+    while time.monotonic() < deadline and \
+            not (out.exists() and out.read_text().count("\n") >= 1001):
         time.sleep(0.05)
     p.send_signal(signal.SIGINT)                     # Ctrl-C, the stream still open
     _, err = p.communicate(timeout=60)
@@ -301,7 +309,7 @@ def test_raw_counts_without_time_like_the_thesis_uart(tmp_path):
     uart.write_text("".join(f"{c[0]},{c[1]},{c[2]}\n" for c in counts))   # no header either
     timed = tmp_path / "timed.csv"
     timed.write_text("time,ax,ay,az\n" + "".join(f"{float(ti)!r},{c[0]},{c[1]},{c[2]}\n"
-                                                 for ti, c in zip(t, counts)))
+                                                 for ti, c in zip(t, counts, strict=True)))
     out = tmp_path / "s.csv"
     r = _cli("stream", "--input", uart, "--columns", "ax,ay,az", "--rate-hz", 100,
              "--accel-unit", "counts", "--profile", "cxl10lp3", "--method", "none", "--out", out)
@@ -316,5 +324,28 @@ def test_raw_counts_without_time_like_the_thesis_uart(tmp_path):
 def test_counts_without_a_profile_is_bad_usage(tmp_path):
     src = tmp_path / "u.txt"
     src.write_text("ax\n512\n513\n")
-    r = _cli("stream", "--input", src, "--rate-hz", 100, "--accel-unit", "counts", "--method", "none")
+    r = _cli("stream", "--input", src, "--rate-hz", 100, "--accel-unit", "counts",
+             "--method", "none")
     assert r.returncode == 2 and "needs a sensor profile" in r.stderr
+
+
+def test_columns_are_mapped_as_process_maps_them(tmp_path):
+    """io's column mapping: ``-NAME`` negates, the time column is no acceleration."""
+    src = tmp_path / "in.csv"
+    src.write_text("time,az\n" + "".join(f"{0.01 * i:.2f},{0.5 + 0.001 * (i % 7)!r}\n"
+                                         for i in range(300)))
+    out, ref = tmp_path / "s.csv", tmp_path / "p.csv"
+    r = _cli("stream", "--input", src, "--accel-cols", "z=-az", "--method", "none", "--out", out)
+    assert r.returncode == 0, r.stderr
+    r = _cli("process", src, "--accel-cols", "z=-az", "--method", "none", "--online",
+             "--out", ref)
+    assert r.returncode == 0, r.stderr
+    s, p = pd.read_csv(out), pd.read_csv(ref)
+    assert list(s.columns) == list(p.columns)
+    np.testing.assert_array_equal(s.to_numpy(), p.to_numpy())
+    assert s["vz"].iloc[-1] < 0                        # m/s: az negated
+    for cmd in ("stream", "process"):
+        args = ("--input", src) if cmd == "stream" else (src,)
+        r = _cli(cmd, *args, "--accel-cols", "z=time", "--method", "none",
+                 "--out", tmp_path / f"{cmd}-t.csv")
+        assert r.returncode == 2 and "column 'time' is the time column" in r.stderr, r.stderr

@@ -53,7 +53,8 @@ def _lines(sim_columns, n=None) -> list:
     c = sim_columns
     n = len(c["time"]) if n is None else n
     return ["time,ax,ay,az\n"] + [f"{float(c['time'][i])!r},{float(c['ax'][i])!r},"
-                                  f"{float(c['ay'][i])!r},{float(c['az'][i])!r}\n" for i in range(n)]
+                                  f"{float(c['ay'][i])!r},{float(c['az'][i])!r}\n"
+                                  for i in range(n)]
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +62,8 @@ def data(tmp_path_factory):
     """``in.csv``: 60 s of the thesis's oscillation at 100 Hz; ``cal.json`` for it."""
     d = tmp_path_factory.mktemp("safety")
     stat = simulate("thesis-stationary", seed=3).columns
-    cal = calibrate(ImuRecord(time=stat["time"], f_b=np.stack([stat["ax"], stat["ay"], stat["az"]], 1)))
+    cal = calibrate(ImuRecord(time=stat["time"],
+                              f_b=np.stack([stat["ax"], stat["ay"], stat["az"]], 1)))
     cal.save(d / "cal.json")
     lines = _lines(simulate("thesis-oscillating", seed=4).columns)
     (d / "in.csv").write_text("".join(lines))
@@ -194,7 +196,8 @@ def test_a_bad_line_in_the_warm_up_writes_provisional_rows_a_resume_replaces(tmp
                 "--method", "none")[0] == 0
     assert out.read_bytes() == ref.read_bytes()     # all 500 good rows
     _write(src, lines)
-    assert _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none", "--resume")[0] == 0
+    code = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none", "--resume")[0]
+    assert code == 0
     assert _cli(capsys, "stream", "--input", src, "--out", ref, "--method", "none")[0] == 0
     assert out.read_bytes() == ref.read_bytes()
 
@@ -280,7 +283,8 @@ def test_a_damaged_state_is_one_clear_line(data, tmp_path, capsys, damage):
 # ---- 6. impossible settings ------------------------------------------------------------------
 
 @pytest.mark.parametrize("option,value,shown", [
-    ("--state-every-s", "0", "0"), ("--state-every-s", "-1", "-1"), ("--state-every-s", "nan", "nan"),
+    ("--state-every-s", "0", "0"), ("--state-every-s", "-1", "-1"),
+    ("--state-every-s", "nan", "nan"),
     ("--state-every-s", "inf", "inf"), ("--window-s", "0", "0"), ("--window-s", "-5", "-5"),
     ("--rate-hz", "0", "0"), ("--rate-hz", "-100", "-100"), ("--f0-hz", "0", "0"),
     ("--f0-hz", "-1", "-1"), ("--f0-hz", "50", "50"), ("--f0-hz", "80", "80"),
@@ -358,7 +362,8 @@ def test_wrong_units_are_warned_about_once(tmp_path, capsys, case, hint):
         t = np.round(t * 1e9)
     elif case == "g":
         f = f / 9.80665
-    src = _write(tmp_path / "in.csv", _lines({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]}))
+    src = _write(tmp_path / "in.csv",
+                 _lines({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]}))
     out = tmp_path / "o.csv"
     code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none", "-q")
     assert code == 0, err
@@ -387,9 +392,9 @@ def test_standard_input_is_named_in_errors(data, tmp_path):
 
 
 def _stdin_stream(lines, out, *extra):
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--out", str(out), "--method",
-                        "none", "-q", *extra], input="".join(lines), capture_output=True, text=True,
-                       timeout=120)
+    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--out", str(out),
+                        "--method", "none", "-q", *extra], input="".join(lines),
+                       capture_output=True, text=True, timeout=120)
     return r.returncode, r.stderr
 
 
@@ -416,7 +421,7 @@ def test_a_live_source_is_read_again_or_continued_never_skipped(data, tmp_path, 
     assert out.read_bytes() == ref.read_bytes()
 
 
-# ---- 10. property: corrupt inputs ------------------------------------------------------------------
+# ---- 10. property: corrupt inputs ---------------------------------------------------------
 
 _RATE_HZ = 200.0            # warm-up of 200 samples: head, held and live regions all occur
 _N = 600
@@ -431,7 +436,8 @@ def prop_lines():
     return _lines({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]})
 
 
-@settings(max_examples=24, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=24, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(p=st.integers(min_value=1, max_value=_N - 1),
        kind=st.sampled_from(["back", "duplicate", "text", "fields", "huge-gap", "garbage"]),
        method=st.sampled_from(["none", "constant"]))
@@ -472,7 +478,7 @@ def test_property_corrupt_stream_gives_a_valid_prefix_and_resumes_exactly(
     assert out.read_bytes() == fixed_out.read_bytes()
 
 
-# ---- 11. kills at random moments ---------------------------------------------------------------------
+# ---- 11. kills at random moments ----------------------------------------------------------
 
 def test_kills_at_random_moments_then_resume_give_the_uninterrupted_output(data, tmp_path):
     """SIGKILL at random moments -- during start-up, or once the output has grown to a random
@@ -482,7 +488,8 @@ def test_kills_at_random_moments_then_resume_give_the_uninterrupted_output(data,
     d, lines = data
     long = list(lines)
     for k in range(1, 8):                          # 480 s at 100 Hz
-        long += [f"{float(x.split(',', 1)[0]) + 60.0 * k!r},{x.split(',', 1)[1]}" for x in lines[1:]]
+        long += [f"{float(x.split(',', 1)[0]) + 60.0 * k!r},{x.split(',', 1)[1]}"
+                 for x in lines[1:]]
     src = _write(tmp_path / "in.csv", long)
     out, ref = tmp_path / "o.csv", tmp_path / "ref.csv"
     cmd = [sys.executable, "-m", "inscomp.cli", "stream", "--input", str(src), "--method",
