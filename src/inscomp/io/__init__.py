@@ -55,7 +55,14 @@ from inscomp.io.imu import (
     signed_column,
 )
 from inscomp.io.nmea import NmeaLog, read_nmea, read_nmea_log
-from inscomp.io.rosbag import BagTopic, bag_topics, read_bag_imu, read_bag_navsatfix
+from inscomp.io.rosbag import (
+    IMU_TYPE,
+    NAVSATFIX_TYPE,
+    BagTopic,
+    bag_topics,
+    read_bag_imu,
+    read_bag_navsatfix,
+)
 from inscomp.io.rtklib import RawImu, TimeTag, read_raw_imu, read_rtklib_pos, read_tag
 from inscomp.io.table import (
     BAD_LINE_POLICIES,
@@ -87,7 +94,7 @@ __all__ = [
     # GNSS and logs
     "GNSS_COLUMNS", "read_gnss_csv", "read_rtklib_pos", "RawImu", "TimeTag", "read_raw_imu",
     "read_tag", "NmeaLog", "read_nmea", "read_nmea_log", "UbxLog", "read_ubx", "read_ubx_log",
-    "BagTopic", "bag_topics", "read_bag_imu", "read_bag_navsatfix",
+    "BagTopic", "bag_topics", "read_bag_imu", "read_bag_navsatfix", "IMU_TYPE", "NAVSATFIX_TYPE",
     # files
     "is_gz", "is_parquet", "open_text", "open_binary", "read_bytes", "reading",
     "parser_message",

@@ -35,6 +35,9 @@ import numpy as np
 from inscomp.errors import InputError, shown
 from inscomp.io import FORMATS as _IO_FORMATS
 from inscomp.io import (
+    GNSS_COLUMNS,
+    IMU_TYPE,
+    NAVSATFIX_TYPE,
     bag_topics,
     column_kinds,
     detect_format,
@@ -57,8 +60,6 @@ from inscomp.io import (
     sniff_layout,
     table_columns,
 )
-from inscomp.io.gnss_table import GNSS_COLUMNS
-from inscomp.io.rosbag import IMU_TYPE, NAVSATFIX_TYPE
 from inscomp.records import AXES, QUALITY_NAMES, ImuRecord
 from inscomp.sensors.adc import counts_to_si, full_scale, saturation_mask
 from inscomp.sensors.profiles import load_profile
