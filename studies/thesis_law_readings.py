@@ -77,7 +77,8 @@ def law(a, dt, L, gains, d_v0, d_p0, bias, reading):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--sweep", action="store_true",
                     help="also search gains (same on every axis) for reading A on the first seed")
@@ -100,7 +101,8 @@ def main(argv=None):
             for j, axis in enumerate("xyz"):
                 x = law(a[:, j], dt, L, TABLE2[axis], cal.d_v[j], cal.d_p[j], cal.bias[j], reading)
                 errs.append(np.abs(x - osc.columns[f"p{axis}_true"])[late].max())
-            cells.append("/".join("diverges" if not np.isfinite(e) or e > 1e3 else f"{e:.3f}" for e in errs))
+            cells.append("/".join("diverges" if not np.isfinite(e) or e > 1e3 else f"{e:.3f}"
+                                  for e in errs))
         print(f"{seed:>4} " + " ".join(f"{c:>22}" for c in cells))
         if args.sweep and seed == args.seeds[0]:
             best = []
@@ -108,14 +110,17 @@ def main(argv=None):
                 for beta_v in (1.0, 2.0, 4.0, 6.0):
                     for beta_p in (0.5, 1.0, 2.0, 4.0):
                         g = (alpha, alpha, beta_v, beta_p)
-                        e = max(np.abs(law(a[:, j], dt, L, g, cal.d_v[j], cal.d_p[j], cal.bias[j], "A")
+                        e = max(np.abs(law(a[:, j], dt, L, g, cal.d_v[j], cal.d_p[j],
+                                           cal.bias[j], "A")
                                        - osc.columns[f"p{ax}_true"])[late].max()
                                 for j, ax in enumerate("xyz"))
                         best.append((e, g))
             best.sort()
-            print("  gain search, reading A, seed", seed, "(alpha_v = alpha_p, beta_v, beta_p): best five")
+            print("  gain search, reading A, seed", seed,
+                  "(alpha_v = alpha_p, beta_v, beta_p): best five")
             for e, g in best[:5]:
-                print(f"    alpha {g[0]:.1f}  beta_v {g[2]:.1f}  beta_p {g[3]:.1f}:  max error {e:.3f} m")
+                print(f"    alpha {g[0]:.1f}  beta_v {g[2]:.1f}  beta_p {g[3]:.1f}:  "
+                      f"max error {e:.3f} m")
 
 
 if __name__ == "__main__":

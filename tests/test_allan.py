@@ -59,7 +59,8 @@ def test_real_adis16405_angle_random_walk(shared_data, tmp_path):
     """2.8 h at rest: the gyros' angle random walk is about 2.4 deg/sqrt(h) (datasheet 2)."""
     path = shared_data / "static_adis16405" / "adis16405_static_1.csv.gz"
     out = tmp_path / "adis.toml"
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "allan", str(path), "--time-col", "time_s",
+    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "allan", str(path),
+                        "--time-col", "time_s",
                         "--accel-cols", "accel_x_g,accel_y_g,accel_z_g", "--accel-unit", "g",
                         "--gyro-cols", "gyro_x_dps,gyro_y_dps,gyro_z_dps", "--gyro-unit", "deg/s",
                         "--json", "--profile", "adis16405", "--profile-out", str(out)],
@@ -78,7 +79,8 @@ def test_real_adis16405_angle_random_walk(shared_data, tmp_path):
 def test_profile_out_needs_a_template(tmp_path):
     src = tmp_path / "rest.csv"
     t = np.arange(2000) / FS
-    src.write_text("time,ax\n" + "".join(f"{x},{v}\n" for x, v in zip(t, np.sin(t * 37.0) * 1e-3)))
+    src.write_text("time,ax\n" + "".join(f"{x},{v}\n"
+                                         for x, v in zip(t, np.sin(t * 37.0) * 1e-3, strict=True)))
     r = subprocess.run([sys.executable, "-m", "inscomp.cli", "allan", str(src), "--profile-out",
                         str(tmp_path / "p.toml")], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "--profile-out needs --profile" in r.stderr

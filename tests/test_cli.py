@@ -32,7 +32,8 @@ def test_demo_writes_metrics_figures_and_page(tmp_path):
     assert m["targets"]["best_method"]["met"]
     worst = lambda k: max(a["max_abs_m"] for a in m["methods"][k]["position_error"].values())  # noqa: E731
     assert worst("periodic") < worst("periodic-thesis") < worst("constant") < worst("none")
-    assert m["integration_rules"]["closed_form_cos"]["simpson"]["observed_order"] == pytest.approx(4, abs=0.2)
+    assert (m["integration_rules"]["closed_form_cos"]["simpson"]["observed_order"]
+            == pytest.approx(4, abs=0.2))
 
 
 def test_end_to_end_simulate_calibrate_spectrum_process(tmp_path):
@@ -73,8 +74,10 @@ BAD = {
     "duplicate": ("time,ax\n0,1\n0.01,1\n0.01,1\n0.02,1\n", "duplicate time stamp 0.01 at line 4"),
     "gap": ("time,ax\n" + "".join(f"{i / 100},1\n" for i in list(range(10)) + list(range(20, 30))),
             "gap of 0.11 s (10 missing samples) at line 12"),
-    "nan": ("time,ax\n0,1\n0.01,nan\n0.02,1\n", "column 'ax': expected a finite number, got nan at line 3"),
-    "text": ("time,ax\n0,1\n0.01,one\n0.02,1\n", "column 'ax': expected a number, got 'one' at line 3"),
+    "nan": ("time,ax\n0,1\n0.01,nan\n0.02,1\n",
+            "column 'ax': expected a finite number, got nan at line 3"),
+    "text": ("time,ax\n0,1\n0.01,one\n0.02,1\n",
+             "column 'ax': expected a number, got 'one' at line 3"),
     "missing-column": ("time,acc\n0,1\n0.01,1\n", "expected acceleration columns ax, ay and/or az"),
     "empty": ("", "empty file"),
 }

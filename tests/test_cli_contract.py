@@ -35,7 +35,8 @@ from hypothesis import strategies as st
 from inscomp.cli import main
 
 EXAMPLES = int(os.environ.get("INSCOMP_FUZZ_EXAMPLES", "25"))
-FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize="INSCOMP_FUZZ_EXAMPLES" not in os.environ,
+FUZZ = settings(max_examples=EXAMPLES, deadline=None,
+                derandomize="INSCOMP_FUZZ_EXAMPLES" not in os.environ,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 _INTERNALS = re.compile(r"Traceback|\w+Warning:|np\.float|np\.int|\.part\b|object at 0x|"
@@ -91,10 +92,12 @@ def _base_rows(n: int = 2000, gyro: bool = False) -> bytes:
     """A clean CSV: 20 s at 100 Hz of a noisy 0.5 Hz oscillation on three axes (and gyros)."""
     rng = np.random.default_rng(8)
     t = np.arange(n) * 0.01
-    a = 0.4 * np.sin(2 * np.pi * 0.5 * t)[:, None] + [0.1, -0.2, -9.8] + 0.02 * rng.standard_normal((n, 3))
+    a = (0.4 * np.sin(2 * np.pi * 0.5 * t)[:, None] + [0.1, -0.2, -9.8]
+         + 0.02 * rng.standard_normal((n, 3)))
     cols = ["time", "ax", "ay", "az"] + (["gx", "gy", "gz"] if gyro else [])
     vals = [t, *a.T] + ([*(0.001 * rng.standard_normal((3, n)))] if gyro else [])
-    lines = [",".join(cols)] + [",".join(f"{v[i]:.6g}" if j else f"{v[i]:.2f}" for j, v in enumerate(vals))
+    lines = [",".join(cols)] + [",".join(f"{v[i]:.6g}" if j else f"{v[i]:.2f}"
+                                         for j, v in enumerate(vals))
                                 for i in range(n)]
     return ("\n".join(lines) + "\n").encode()
 
@@ -155,9 +158,9 @@ def _corrupt(data: bytes, kind: str, pos: float, byte: int) -> bytes:
     raise AssertionError(kind)
 
 
-CORRUPTIONS = ["clean", "truncate", "byte", "nul", "duplicate_line", "swap_lines", "drop_line", "bom",
-               "trailing_comma", "comma_space", "empty_field", "text_field", "duplicate_header",
-               "quoted_header", "time_jump", "crlf", "header_only", "empty"]
+CORRUPTIONS = ["clean", "truncate", "byte", "nul", "duplicate_line", "swap_lines", "drop_line",
+               "bom", "trailing_comma", "comma_space", "empty_field", "text_field",
+               "duplicate_header", "quoted_header", "time_jump", "crlf", "header_only", "empty"]
 
 
 class Input(tuple):
@@ -200,9 +203,10 @@ def parquet_input(draw):
     t = np.arange(n) * 0.01
     rng = np.random.default_rng(draw(st.integers(0, 3)))
     a = 0.3 * np.sin(2 * np.pi * 0.4 * t)[:, None] + 0.02 * rng.standard_normal((n, 3))
-    kind = draw(st.sampled_from(["float", "string", "nullable", "tz", "naive", "int_ns", "dictionary",
-                                 "float32", "large_string_time"]))
-    cols = {"time": pa.array(t), "ax": pa.array(a[:, 0]), "ay": pa.array(a[:, 1]), "az": pa.array(a[:, 2])}
+    kind = draw(st.sampled_from(["float", "string", "nullable", "tz", "naive", "int_ns",
+                                 "dictionary", "float32", "large_string_time"]))
+    cols = {"time": pa.array(t), "ax": pa.array(a[:, 0]), "ay": pa.array(a[:, 1]),
+            "az": pa.array(a[:, 2])}
     if kind == "string":
         cols["ay"] = pa.array([f"{v:.6g}" for v in a[:, 1]])
     elif kind == "nullable":
@@ -214,7 +218,8 @@ def parquet_input(draw):
         if kind == "int_ns":
             cols["time"] = pa.array(ns)
         else:
-            cols["time"] = pa.array(ns, type=pa.timestamp("ns", tz="Europe/Berlin" if kind == "tz" else None))
+            cols["time"] = pa.array(
+                ns, type=pa.timestamp("ns", tz="Europe/Berlin" if kind == "tz" else None))
     elif kind == "dictionary":
         cols["ax"] = pa.array(np.round(a[:, 0], 1)).dictionary_encode()
     elif kind == "float32":
@@ -228,8 +233,8 @@ def parquet_input(draw):
 
 # ---- options ---------------------------------------------------------------------------------
 
-_NUMBER = st.sampled_from(["-1", "0", "1e-12", "0.2", "0.5", "3", "49.99", "50", "80", "1e9", "nan", "inf",
-                           "abc", ""])
+_NUMBER = st.sampled_from(["-1", "0", "1e-12", "0.2", "0.5", "3", "49.99", "50", "80", "1e9", "nan",
+                           "inf", "abc", ""])
 
 
 @st.composite
@@ -237,16 +242,19 @@ def input_options(draw):
     """Random choices of the common input options (valid and invalid)."""
     args = []
     if draw(st.booleans()):
-        args += ["--accel-cols", draw(st.sampled_from(["ax,ay,az", "ax", "z=az", "-az", "ax,ax,ax", "z=time",
-                                                       "q=ax", "ax,ay,az,ax", ",", "missing"]))]
+        args += ["--accel-cols", draw(st.sampled_from(["ax,ay,az", "ax", "z=az", "-az", "ax,ax,ax",
+                                                       "z=time", "q=ax", "ax,ay,az,ax", ",",
+                                                       "missing"]))]
     if draw(st.booleans()):
         args += ["--on-gap", draw(st.sampled_from(["error", "interpolate", "split", "bogus"]))]
         if draw(st.booleans()):
             args += ["--max-fill-s", draw(_NUMBER)]
     for opt, choices in (("--time-unit", ["s", "ms", "ns", "iso", "fortnights"]),
                          ("--accel-unit", ["m/s2", "g", "mg", "counts", "furlong"]),
-                         ("--on-unsorted", ["error", "sort"]), ("--on-duplicate", ["error", "drop"]),
-                         ("--on-jitter", ["error", "nominal"]), ("--on-bad-line", ["error", "skip"]),
+                         ("--on-unsorted", ["error", "sort"]),
+                         ("--on-duplicate", ["error", "drop"]),
+                         ("--on-jitter", ["error", "nominal"]),
+                         ("--on-bad-line", ["error", "skip"]),
                          ("--on-repeat", ["keep", "drop"])):
         if draw(st.integers(0, 4)) == 0:
             args += [opt, draw(st.sampled_from(choices))]
@@ -291,13 +299,16 @@ def test_process_contract(data):
         name, raw = data.draw(st.one_of(csv_input(), parquet_input()))
         (work / name).write_bytes(raw)
         args = ["process", work / name, "--method",
-                data.draw(st.sampled_from(["none", "constant", "periodic-thesis", "periodic", "bogus"]))]
-        args += ["--out", _outputs(data.draw, work, name, data.draw(st.sampled_from([".csv", ".parquet"])))]
+                data.draw(st.sampled_from(["none", "constant", "periodic-thesis", "periodic",
+                                           "bogus"]))]
+        args += ["--out", _outputs(data.draw, work, name,
+                                   data.draw(st.sampled_from([".csv", ".parquet"])))]
         args += data.draw(input_options())
         if data.draw(st.integers(0, 3)) == 0:
             args += ["--f0-hz", data.draw(_NUMBER)]
         if data.draw(st.integers(0, 4)) == 0:
-            args += ["--band", data.draw(st.sampled_from(["0.1:2", "2:0.1", "0:0", "x", "0.1:1e9", "-1:1"]))]
+            args += ["--band",
+                     data.draw(st.sampled_from(["0.1:2", "2:0.1", "0:0", "x", "0.1:1e9", "-1:1"]))]
         if data.draw(st.integers(0, 4)) == 0:
             args += ["--online"]
         if data.draw(st.integers(0, 5)) == 0:
@@ -320,10 +331,11 @@ def test_calibrate_and_spectrum_contract(data):
         if data.draw(st.booleans()):
             args = ["calibrate", work / name, "--out", _outputs(data.draw, work, name, ".json")]
             if data.draw(st.booleans()):
-                args += ["--segment", data.draw(st.sampled_from(["0:10", "5:", ":", "10:5", "0:1e9", "50:60",
-                                                                 "a:b", "0:2", "-1:3"]))]
+                args += ["--segment", data.draw(st.sampled_from(["0:10", "5:", ":", "10:5", "0:1e9",
+                                                                 "50:60", "a:b", "0:2", "-1:3"]))]
             if data.draw(st.integers(0, 3)) == 0:
-                args += ["--kalman-model", data.draw(st.sampled_from(["random-walk", "constant-jerk", "foo"]))]
+                args += ["--kalman-model",
+                         data.draw(st.sampled_from(["random-walk", "constant-jerk", "foo"]))]
             if data.draw(st.integers(0, 3)) == 0:
                 args += ["--cutoff-hz", data.draw(_NUMBER)]
             if data.draw(st.integers(0, 4)) == 0:
@@ -333,7 +345,8 @@ def test_calibrate_and_spectrum_contract(data):
             if data.draw(st.booleans()):
                 args += ["--json"]
             if data.draw(st.booleans()):
-                args += ["--band", data.draw(st.sampled_from(["0.1:2", "2:0.1", "0:0", "x", "0.1:1e9"]))]
+                args += ["--band",
+                         data.draw(st.sampled_from(["0.1:2", "2:0.1", "0:0", "x", "0.1:1e9"]))]
         args += data.draw(input_options())
         check_contract(work, args)
 
@@ -348,11 +361,14 @@ def test_inspect_and_convert_contract(data):
             args = ["inspect", work / name] + (["--json"] if data.draw(st.booleans()) else [])
         else:
             args = ["convert", work / name, "--out",
-                    _outputs(data.draw, work, name, data.draw(st.sampled_from([".csv", ".csv.gz", ".parquet"])))]
+                    _outputs(data.draw, work, name,
+                             data.draw(st.sampled_from([".csv", ".csv.gz", ".parquet"])))]
             if data.draw(st.booleans()):
-                args += ["--gyro-cols", data.draw(st.sampled_from(["gx,gy,gz", "gx", "gx,gx,gx", "none"]))]
+                args += ["--gyro-cols",
+                         data.draw(st.sampled_from(["gx,gy,gz", "gx", "gx,gx,gx", "none"]))]
             if data.draw(st.integers(0, 3)) == 0:
-                args += ["--format", data.draw(st.sampled_from(["auto", "table", "nmea", "ubx", "pos", "xml"]))]
+                args += ["--format",
+                         data.draw(st.sampled_from(["auto", "table", "nmea", "ubx", "pos", "xml"]))]
         check_contract(work, args)
 
 
@@ -368,7 +384,8 @@ def test_allan_contract(data):
         if data.draw(st.booleans()):
             args += ["--json"]
         if data.draw(st.integers(0, 3)) == 0:
-            args += ["--profile", data.draw(st.sampled_from(["adis16405", "nonesuch", str(work / name)])),
+            args += ["--profile",
+                     data.draw(st.sampled_from(["adis16405", "nonesuch", str(work / name)])),
                      "--profile-out", _outputs(data.draw, work, name, ".toml")]
         check_contract(work, args)
 
@@ -398,17 +415,22 @@ def test_navigate_contract(data):
         which = data.draw(st.sampled_from(["imu", "gnss"]))
         pos, byte = data.draw(st.floats(0, 1)), data.draw(st.integers(0, 255))
         (work / "imu.csv").write_bytes(_corrupt(imu, kind, pos, byte) if which == "imu" else imu)
-        (work / "gnss.csv").write_bytes(_corrupt(gnss, kind, pos, byte) if which == "gnss" else gnss)
+        (work / "gnss.csv").write_bytes(_corrupt(gnss, kind, pos, byte) if which == "gnss"
+                                        else gnss)
         args = ["navigate", "--imu", work / "imu.csv", "--gnss", work / "gnss.csv",
                 "--out", _outputs(data.draw, work, "imu.csv", ".csv"), "-q"]
         if data.draw(st.booleans()):
-            args += ["--outage", data.draw(st.sampled_from(["20:35", "35:20", "500:600", "-5:3", "x"]))]
+            args += ["--outage",
+                     data.draw(st.sampled_from(["20:35", "35:20", "500:600", "-5:3", "x"]))]
         if data.draw(st.integers(0, 3)) == 0:
-            args += ["--outage-every", data.draw(st.sampled_from(["20:5", "1e-6:1e-6", "5:10", "15 every 30"]))]
+            args += ["--outage-every",
+                     data.draw(st.sampled_from(["20:5", "1e-6:1e-6", "5:10", "15 every 30"]))]
         if data.draw(st.integers(0, 3)) == 0:
-            args += ["--lever-arm-m", data.draw(st.sampled_from(["0,0,0", "1,2", "a,b,c", "nan,0,0"]))]
+            args += ["--lever-arm-m",
+                     data.draw(st.sampled_from(["0,0,0", "1,2", "a,b,c", "nan,0,0"]))]
         if data.draw(st.integers(0, 3)) == 0:
-            args += ["--profile", data.draw(st.sampled_from(["tactical", "nonesuch", str(work / "gnss.csv")]))]
+            args += ["--profile",
+                     data.draw(st.sampled_from(["tactical", "nonesuch", str(work / "gnss.csv")]))]
         check_contract(work, args)
 
 
@@ -431,7 +453,8 @@ def work(tmp_path):
 def test_an_output_equal_to_an_input_is_refused(work, command):
     (work / "link.csv").symlink_to(work / "rec.csv")
     os.link(work / "rec.csv", work / "hard.csv")
-    args = [a.format(rec=work / "rec.csv", link=work / "link.csv", hard=work / "hard.csv") for a in command]
+    args = [a.format(rec=work / "rec.csv", link=work / "link.csv", hard=work / "hard.csv")
+            for a in command]
     code, err = check_contract(work, args)
     if command[0] != "spectrum":
         assert code == 2 and "is the input" in err and "nothing was written" in err
@@ -439,8 +462,9 @@ def test_an_output_equal_to_an_input_is_refused(work, command):
 
 def test_an_output_equal_to_the_calibration_is_refused(work):
     assert run(["calibrate", work / "rec.csv", "--out", work / "cal.json", "-q"])[0] == 0
-    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "constant", "--calibration",
-                                      work / "cal.json", "--out", work / "cal.json"])
+    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "constant",
+                                      "--calibration", work / "cal.json", "--out",
+                                      work / "cal.json"])
     assert code == 2 and "cal.json: is the input" in err
 
 
@@ -502,7 +526,8 @@ def test_a_failed_report_leaves_no_output_file(work, monkeypatch):
 
 @pytest.mark.parametrize("args, message", [
     (["calibrate", "{rec}", "--kalman-model", "foo", "--out", "{out}"], "Expected a Kalman model"),
-    (["simulate", "thesis-stationary", "--seed", "-1", "--out", "{out}"], "greater than or equal to 0"),
+    (["simulate", "thesis-stationary", "--seed", "-1", "--out", "{out}"],
+     "greater than or equal to 0"),
     (["process", "{rec}", "--method", "periodic-thesis", "--f0-hz", "80", "--out", "{out}"],
      "below|between 0 and the Nyquist frequency 50 Hz"),
     (["process", "{rec}", "--method", "periodic", "--f0-hz", "80", "--online", "--out", "{out}"],
@@ -521,7 +546,8 @@ def test_allan_on_a_flat_record_is_a_clear_error(work):
     lines = ["time,ax,ay,az,gx,gy,gz"] + [f"{i * 0.01:.2f},0,0,-9.80665,0,0,0" for i in range(3000)]
     (work / "flat.csv").write_text("\n".join(lines) + "\n")
     code, err = check_contract(work, ["allan", work / "flat.csv", "--gyro-cols", "gx,gy,gz"])
-    assert code == 2 and "flat.csv: channel(s) ax, ay, az, gx, gy, gz: expected a sensor's noise" in err
+    assert code == 2 and ("flat.csv: channel(s) ax, ay, az, gx, gy, gz: expected a sensor's noise"
+                          in err)
 
 
 def test_spectrum_of_a_flat_record_is_a_clear_error_not_the_band_edge(work):
@@ -548,7 +574,8 @@ def test_navigate_warns_on_gyros_in_deg_s_and_accelerometers_in_g(work):
     (work / "gnss.csv").write_bytes(gnss)
     for name, body, expect in (("deg.csv", deg, "look like deg/s"), ("g.csv", g, "look like g")):
         (work / name).write_text("\n".join([head] + body) + "\n")
-        code, err = check_contract(work, ["navigate", "--imu", work / name, "--gnss", work / "gnss.csv",
+        code, err = check_contract(work, ["navigate", "--imu", work / name,
+                                          "--gnss", work / "gnss.csv",
                                           "--out", work / f"nav-{name}"])
         assert code == 0 and f"warning: {work / name}: " in err and expect in err, err
 
@@ -562,9 +589,11 @@ def test_an_unexpected_error_is_one_line_asking_for_a_report_and_debug_shows_it(
     monkeypatch.setattr(pl, "process", bug)
     code, err, _ = run(["process", work / "rec.csv", "--method", "none", "--out", work / "o.csv"])
     assert code == 1 and err.count("\n") == 1
-    assert "internal error: ZeroDivisionError: float division by zero" in err and "please report" in err
+    assert ("internal error: ZeroDivisionError: float division by zero" in err
+            and "please report" in err)
     with pytest.raises(ZeroDivisionError):
-        main(["process", str(work / "rec.csv"), "--method", "none", "--out", str(work / "o.csv"), "--debug"])
+        main(["process", str(work / "rec.csv"), "--method", "none", "--out", str(work / "o.csv"),
+              "--debug"])
 
 
 def test_a_report_of_an_online_run_that_never_locked(work):

@@ -19,7 +19,8 @@ CASES = [("4021_1.csv", 0.905, 0.0051), ("4061_1.csv", 0.945, 0.0054)]
 
 
 @pytest.mark.parametrize("name,corr_reached,rms_reached", CASES)
-def test_periodic_method_reconstructs_the_camera_heave(shared_data, name, corr_reached, rms_reached):
+def test_periodic_method_reconstructs_the_camera_heave(shared_data, name, corr_reached,
+                                                       rms_reached):
     path = shared_data / "flume" / name
     rec = validate_record(read_imu(path, time_col="Time [s]",
                                    accel_cols=["z=ACC_Heave_SB [m/s2]"])).record

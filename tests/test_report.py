@@ -44,7 +44,8 @@ def test_a_report_folder_holds_page_figures_files_settings_and_manifest(tmp_path
     assert settings == {"command_line": "inscomp process x.csv", "seed": 3}
     manifest = json.loads((folder / MANIFEST).read_text())
     assert manifest["made_by"] == "inscomp"
-    assert sorted(manifest["files"]) == ["data/extra.txt", "index.html", "line.png", "settings.json"]
+    assert sorted(manifest["files"]) == ["data/extra.txt", "index.html", "line.png",
+                                         "settings.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]         # no temporary folder left
 
 

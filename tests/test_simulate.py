@@ -20,7 +20,8 @@ def test_truth_columns_are_consistent():
 
 
 def test_seed_changes_noise_only():
-    a, b = simulate("thesis-stationary", seed=1).columns, simulate("thesis-stationary", seed=2).columns
+    a, b = (simulate("thesis-stationary", seed=1).columns,
+            simulate("thesis-stationary", seed=2).columns)
     assert not np.array_equal(a["ax"], b["ax"])
     np.testing.assert_array_equal(a["bx_true"], b["bx_true"])
 

@@ -11,8 +11,8 @@ import pathlib
 import numpy as np
 import pytest
 
-from inscomp.io import read_gnss, read_nav_imu
 from inscomp import nav as nv
+from inscomp.io import read_gnss, read_nav_imu
 
 WALK = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "gnss_imu" / "walk_0827"
 PATTERNS = ("30:15:40:-30", "30:15:55:-30")  # 15 s off / 15 s on, shifted by 15 s

@@ -94,7 +94,7 @@ def _foreign_files(folder: Path, listed: Iterable[str]) -> list[str]:
     """Files under ``folder`` that its manifest does not list (the user's own)."""
     listed = set(listed) | {MANIFEST}
     foreign = []
-    for root, dirs, files in os.walk(folder):
+    for root, _dirs, files in os.walk(folder):
         for name in files:
             rel = Path(root, name).relative_to(folder).as_posix()
             if rel not in listed:

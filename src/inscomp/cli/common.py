@@ -75,24 +75,27 @@ _INPUT = [
                                             help="Sensor profile (built-in name or TOML file) for "
                                                  "raw counts and saturation.")),
     ("on_gap", str, typer.Option("error", "--on-gap",
-                                 help="Gaps: error (default), interpolate (fill missing samples; the "
-                                      "output keeps only the input's rows) or split.")),
+                                 help="Gaps: error (default), interpolate (fill missing samples; "
+                                      "the output keeps only the input's rows) or split.")),
     ("max_fill_s", float | None, typer.Option(
         None, "--max-fill-s", help="With --on-gap interpolate: the longest gap filled [s] "
                                    "(default 10; longer gaps raise).")),
     ("on_jitter", str, typer.Option("error", "--on-jitter",
                                     help="Irregular steps: error (default) or nominal (treated as "
                                          "uniform at the mean step).")),
-    ("on_unsorted", str, typer.Option("error", "--on-unsorted", help="Time going back: error or sort.")),
+    ("on_unsorted", str, typer.Option("error", "--on-unsorted",
+                                      help="Time going back: error or sort.")),
     ("on_duplicate", str, typer.Option("error", "--on-duplicate",
                                        help="Repeated time stamps: error or drop.")),
     ("on_repeat", str, typer.Option("keep", "--on-repeat",
                                     help="Samples repeating the previous one bit for bit: keep or "
                                          "drop.")),
     ("on_bad_line", str, typer.Option("error", "--on-bad-line",
-                                      help="Lines with the wrong number of fields: error or skip.")),
+                                      help="Lines with the wrong number of fields: error or "
+                                           "skip.")),
     ("on_saturation", str, typer.Option("flag", "--on-saturation",
-                                        help="Samples at full scale (with --profile): flag or error.")),
+                                        help="Samples at full scale (with --profile): flag or "
+                                             "error.")),
     ("time_offset_s", float, typer.Option(0.0, "--time-offset-s",
                                           help="Added to the time column [s] (e.g. 18 for ISO UTC "
                                                "times on GPS time).")),

@@ -58,7 +58,8 @@ def navigate_command(
         gnss: Path = typer.Option(..., "--gnss", help="GNSS solution: RTKLIB .pos, NMEA 0183, "
                                                       "u-blox UBX, ROS bag (NavSatFix) or CSV "
                                                       "(time, lat_deg, lon_deg, height_m, "
-                                                      "optionally vn, ve, vd and sd_n, sd_e, sd_d)."),
+                                                      "optionally vn, ve, vd and sd_n, sd_e, "
+                                                      "sd_d)."),
         out: Path = typer.Option(..., "--out", help="Output NAV.csv (or .parquet)."),
         outage: list[str] | None = typer.Option(None, "--outage",
                                                    help="Withhold GNSS in START:END (seconds from "
@@ -86,7 +87,9 @@ def navigate_command(
         outage_compensation: str = typer.Option("none", "--outage-compensation",
                                                 help="none, constant or periodic drift "
                                                      "compensation inside outages."),
-        imu_format: str = typer.Option("auto", "--imu-format", help="auto, csv, rtklib (raw log + .tag) or rosbag (sensor_msgs/Imu)."),
+        imu_format: str = typer.Option("auto", "--imu-format",
+                                       help="auto, csv, rtklib (raw log + .tag) or rosbag "
+                                            "(sensor_msgs/Imu)."),
         imu_tag: Path | None = typer.Option(None, "--imu-tag", help="RTKLIB .tag of a raw log."),
         imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
                                                      help="Column mapping NAME=COLUMN for time, "
@@ -103,7 +106,9 @@ def navigate_command(
         imu_time_offset_s: float = typer.Option(0.0, "--imu-time-offset-s",
                                                 help="Added to the IMU time stamps (s): a known "
                                                      "logging latency."),
-        gnss_format: str = typer.Option("auto", "--gnss-format", help="auto, rtklib (.pos), nmea, ubx, rosbag (NavSatFix) or csv."),
+        gnss_format: str = typer.Option("auto", "--gnss-format",
+                                        help="auto, rtklib (.pos), nmea, ubx, rosbag (NavSatFix) "
+                                             "or csv."),
         gnss_cols: list[str] | None = typer.Option(None, "--gnss-cols",
                                                       help="Column mapping NAME=COLUMN for time, "
                                                            "lat_deg, lon_deg, height_m, vn, ve, "

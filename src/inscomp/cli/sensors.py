@@ -20,7 +20,8 @@ __all__ = ["register"]
 # ---- allan -------------------------------------------------------------------------------
 @writes(files=("profile_out",), folders=("report",), together=True)
 @input_options
-def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest (an hour or more)."),
+def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest (an hour or "
+                                                "more)."),
           gyro_cols: str | None = typer.Option(None, "--gyro-cols",
                                                   help="Three angular-rate columns X,Y,Z."),
           gyro_unit: str = typer.Option("rad/s", "--gyro-unit", help="rad/s, deg/s or mdeg/s."),
@@ -67,7 +68,8 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     with about_file(file):
         results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
     if as_json:
-        typer.echo(json.dumps({"fs_hz": 1.0 / val.dt, "duration_s": float(rec.time[-1] - rec.time[0]),
+        typer.echo(json.dumps({"fs_hz": 1.0 / val.dt,
+                               "duration_s": float(rec.time[-1] - rec.time[0]),
                                "channels": [r.as_dict() for r in results]}))
     else:
         for r in results:

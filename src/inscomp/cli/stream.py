@@ -33,7 +33,8 @@ def register(app: typer.Typer) -> None:
         calibration: Path | None = typer.Option(None, "--calibration",
                                                    help="Calibration JSON from inscomp calibrate."),
         out: Path | None = typer.Option(None, "--out",
-                                           help="Output CSV (default: standard output, no resume)."),
+                                           help="Output CSV (default: standard output, no "
+                                                "resume)."),
         resume: bool = typer.Option(False, "--resume",
                                     help="Continue from the state saved beside --out."),
         columns: str | None = typer.Option(None, "--columns",
@@ -41,8 +42,10 @@ def register(app: typer.Typer) -> None:
                                                    "line, comma separated (e.g. time,ax,ay,az)."),
         delimiter: str = typer.Option(",", "--delimiter", help="Field separator of the lines."),
         f0_hz: float | None = typer.Option(None, "--f0-hz",
-                                              help="Dominant frequency [Hz] instead of learning it."),
-        rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+                                              help="Dominant frequency [Hz] instead of learning "
+                                                   "it."),
+        rule: str = typer.Option("trapezoidal", "--rule",
+                                 help="rectangular, trapezoidal or simpson."),
         window_s: float = typer.Option(60.0, "--window-s", help="Sliding FFT window [s]."),
         state_every_s: float = typer.Option(10.0, "--state-every-s",
                                             help="Save the state every so many seconds of data."),
@@ -60,8 +63,9 @@ def register(app: typer.Typer) -> None:
                                                 help="Sample rate of lines without a time column "
                                                      "(times are then i / rate, from 0 s)."),
         profile: str | None = typer.Option(None, "--profile",
-                                              help="Sensor profile for --accel-unit counts (raw ADC "
-                                                   "readings, e.g. cxl10lp3 for the thesis's rig)."),
+                                              help="Sensor profile for --accel-unit counts "
+                                                   "(raw ADC readings, e.g. cxl10lp3 for the "
+                                                   "thesis's rig)."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary."),
     ):
         """Process an unbounded stream of samples on-line; same numbers as batch --online.
@@ -95,11 +99,14 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"Expected --f0-hz > 0 Hz (below the Nyquist frequency, half the "
                               f"sample rate), got {f0_hz:g}")
         cal = Calibration.load(calibration) if calibration is not None else None
-        cfg = StreamConfig(method=method, columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
+        cfg = StreamConfig(method=method,
+                           columns=(tuple(c.strip() for c in columns.split(","))
+                                    if columns else None),
                            time_col=time_col, accel_cols=tuple(accel_cols) if accel_cols else None,
                            accel_unit=accel_unit, time_unit=time_unit, delimiter=delimiter,
                            on_gap=on_gap, state_every_s=state_every_s, rate_hz=rate_hz,
-                           profile=profile, max_fill_s=MAX_FILL_S if max_fill_s is None else max_fill_s)
+                           profile=profile,
+                           max_fill_s=MAX_FILL_S if max_fill_s is None else max_fill_s)
         opts = ProcessOptions(rule=rule, f0_hz=f0_hz)
         online = OnlineOptions(window_s=window_s, min_window_s=min(20.0, window_s))
         source = open_source(input, baud)

@@ -26,7 +26,8 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
                                                          "folder (navigation scenarios)."),
              seed: int | None = typer.Option(None, "--seed", min=0, help="Noise seed."),
              config: Path | None = typer.Option(None, "--config",
-                                                   help="TOML file overriding the scenario's values."),
+                                                   help="TOML file overriding the scenario's "
+                                                        "values."),
              quiet: bool = Quiet):
     """Simulate a scenario with its truth columns."""
     from inscomp.outputs import check_outputs
@@ -58,12 +59,15 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
 def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the sensor at rest."),
               out: Path = typer.Option(..., "--out", help="Calibration JSON to write."),
               segment: str | None = typer.Option(None, "--segment",
-                                                    help="START:END in seconds from the first sample."),
+                                                    help="START:END in seconds from the first "
+                                                         "sample."),
               kalman_model: str = typer.Option("random-walk", "--kalman-model",
                                                help="random-walk or constant-jerk."),
               cutoff_hz: float | None = typer.Option(None, "--cutoff-hz",
-                                                        help="Denoising bandwidth [Hz] (default 5 % of the rate)."),
-              rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+                                                        help="Denoising bandwidth [Hz] (default "
+                                                             "5 % of the rate)."),
+              rule: str = typer.Option("trapezoidal", "--rule",
+                                       help="rectangular, trapezoidal or simpson."),
               quiet: bool = Quiet, inp: dict = None):
     """Constant drift gains d_v, d_p and the noise of a stationary record (thesis Table 1)."""
     from inscomp.thesis.calibration import calibrate as _calibrate
@@ -81,7 +85,7 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
     if not quiet:
         for warning in cal.notes:
             typer.echo(f"inscomp: warning: {warning}", err=True)
-        for a, dv, dp, b in zip(cal.axes, cal.d_v, cal.d_p, cal.bias):
+        for a, dv, dp, b in zip(cal.axes, cal.d_v, cal.d_p, cal.bias, strict=True):
             typer.echo(f"{a}: d_v = {dv:+.7f} m/s per step, d_p = {dp:+.7f} m per step "
                        f"(bias {b:+.5f} m/s^2)", err=True)
 
@@ -91,8 +95,9 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
 def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations."),
              as_json: bool = typer.Option(False, "--json", help="Print JSON for scripts."),
              band: str | None = typer.Option(None, "--band",
-                                                help="F_MIN:F_MAX searched [Hz] (default: two cycles "
-                                                     "of the record up to 2 Hz, the wave band)."),
+                                                help="F_MIN:F_MAX searched [Hz] (default: two "
+                                                     "cycles of the record up to 2 Hz, the wave "
+                                                     "band)."),
              quiet: bool = Quiet, inp: dict = None):
     """Dominant frequency and period by FFT (the thesis's figure 15)."""
     from inscomp.thesis.spectrum import dominant_frequency
@@ -112,7 +117,7 @@ def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations
     else:
         typer.echo(f"dominant frequency {spec.f0_hz:.6f} Hz, period {spec.period_s:.4f} s "
                    f"= {spec.period_samples} samples at {spec.fs_hz:g} Hz")
-        for a, m in zip(rec.axes, spec.magnitude):
+        for a, m in zip(rec.axes, spec.magnitude, strict=True):
             typer.echo(f"  {a}: amplitude {m:.6g} m/s^2 at f0")
 
 
@@ -124,17 +129,22 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                        help="none, constant, periodic-thesis or periodic."),
             out: Path = typer.Option(..., "--out", help="Output CSV/Parquet: time, vx, px, ..."),
             calibration: Path | None = typer.Option(None, "--calibration",
-                                                       help="Calibration JSON from inscomp calibrate."),
+                                                       help="Calibration JSON from inscomp "
+                                                            "calibrate."),
             report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
-            rule: str = typer.Option("trapezoidal", "--rule", help="rectangular, trapezoidal or simpson."),
+            rule: str = typer.Option("trapezoidal", "--rule",
+                                     help="rectangular, trapezoidal or simpson."),
             f0_hz: float | None = typer.Option(None, "--f0-hz",
-                                                  help="Dominant frequency [Hz] instead of the FFT's."),
+                                                  help="Dominant frequency [Hz] instead of the "
+                                                       "FFT's."),
             band: str | None = typer.Option(None, "--band",
-                                               help="F_MIN:F_MAX searched for the dominant frequency [Hz]."),
+                                               help="F_MIN:F_MAX searched for the dominant "
+                                                    "frequency [Hz]."),
             reference_cols: list[str] | None = typer.Option(
                 None, "--reference-cols",
                 help="Reference position columns of the input for the report, AXIS=NAME (e.g. "
-                     "'z=Heave [m]'): plotted beside the estimate, with correlation and RMS error."),
+                     "'z=Heave [m]'): plotted beside the estimate, with correlation and RMS "
+                     "error."),
             tune_q: bool = typer.Option(False, "--tune-q",
                                         help="Tune the denoising filter's process noise on this "
                                              "record by maximum likelihood (offline)."),
@@ -189,7 +199,8 @@ def _parse_refs(items) -> dict:
     refs = {}
     for item in items or []:
         if "=" not in item or item.split("=", 1)[0].strip() not in ("x", "y", "z"):
-            raise ConfigError(f"Expected --reference-cols AXIS=NAME with AXIS x, y or z, got {item!r}")
+            raise ConfigError(f"Expected --reference-cols AXIS=NAME with AXIS x, y or z, got "
+                              f"{item!r}")
         axis, name = (v.strip() for v in item.split("=", 1))
         refs[axis] = name
     return refs
@@ -199,7 +210,7 @@ def _output_columns(val, results) -> dict:
     import numpy as np
 
     time_parts, v_parts, x_parts, seg_parts = [], [], [], []
-    for i, (seg, keep, res) in enumerate(zip(val.segments, val.keep, results)):
+    for i, (seg, keep, res) in enumerate(zip(val.segments, val.keep, results, strict=True)):
         t = seg.time_raw if seg.time_raw is not None else seg.time
         time_parts.append(np.asarray(t)[keep])
         v_parts.append(res.v[keep])
@@ -218,7 +229,8 @@ def _output_columns(val, results) -> dict:
 
 # ---- demo --------------------------------------------------------------------------------
 @writes(folders=("out",), together=True)
-def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out", help="Folder for the demo report."),
+def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out",
+                                  help="Folder for the demo report."),
          seed: int = typer.Option(0, "--seed", min=0, help="Seed of the simulated records."),
          quiet: bool = Quiet):
     """The thesis experiments on built-in simulated data: metrics.json, figures, index.html."""

@@ -77,7 +77,7 @@ def outage_windows(windows=(), patterns=(), *, duration_s: float) -> list[tuple[
     list of (float, float)
     """
     out = [parse_window(w) if isinstance(w, str) else (float(w[0]), float(w[1])) for w in windows]
-    for (a, b), w in zip(out, windows):
+    for (a, b), w in zip(out, windows, strict=True):
         if a < 0 or a >= duration_s:
             raise ConfigError(f"Expected --outage START:END with START within the record (0 to "
                               f"{duration_s:.6g} s from the first IMU sample), got "

@@ -1,4 +1,5 @@
-"""The report of ``inscomp allan``: the Allan deviation per channel and the noise terms read off it."""
+"""The report of ``inscomp allan``: the Allan deviation per channel and the noise terms read
+off it."""
 
 from __future__ import annotations
 

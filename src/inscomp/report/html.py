@@ -79,7 +79,8 @@ class Report:
     def add_figure(self, name: str, fig, caption: str = "") -> None:
         """A matplotlib figure, saved as ``name.png``."""
         if not name.replace("_", "").replace("-", "").isalnum():
-            raise InputError(f"Expected a figure name of letters, digits, '-' and '_', got {name!r}")
+            raise InputError(f"Expected a figure name of letters, digits, '-' and '_', got "
+                             f"{name!r}")
         if name in self._figures:
             raise InputError(f"figure {name!r} added twice")
         self._figures[name] = fig
@@ -104,7 +105,8 @@ class Report:
         out = ["<!DOCTYPE html>", "<html lang='en'><head><meta charset='utf-8'>",
                f"<title>{html.escape(self.title)}</title>",
                "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;"
-               "color:#222}table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;"
+               "color:#222}table{border-collapse:collapse;margin:0.5em 0}"
+               "td,th{border:1px solid #bbb;"
                "padding:0.2em 0.6em;text-align:right}th{background:#eee}td:first-child,"
                "th:first-child{text-align:left}img{max-width:100%}pre{background:#f6f6f6;"
                "padding:0.8em;overflow-x:auto;font-size:85%}figcaption{color:#555}</style>",
@@ -121,7 +123,8 @@ class Report:
                 out.extend(f"<th>{html.escape(str(h))}</th>" for h in header)
                 out.append("</tr>")
                 for r in rows:
-                    out.append("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in r) + "</tr>")
+                    out.append("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in r)
+                               + "</tr>")
                 out.append("</table>")
                 if note:
                     out.append(f"<p>{html.escape(note)}</p>")
@@ -158,6 +161,7 @@ class Report:
                 target = tmp / relpath
                 target.parent.mkdir(parents=True, exist_ok=True)
                 writer(target)
-            (tmp / "settings.json").write_text(json.dumps(self._settings, indent=2, default=str) + "\n")
+            (tmp / "settings.json").write_text(json.dumps(self._settings, indent=2, default=str)
+                                               + "\n")
             (tmp / "index.html").write_text(self._html())
         return folder

@@ -94,11 +94,12 @@ def process_report(folder, val, results, *, source: str, reference: dict | None 
     rep.add_text("Run", f"Method {first.method!r} on {source}: {sum(s.n for s in val.segments)} "
                         f"samples at {1 / val.dt:g} Hz in {len(val.segments)} segment(s)."
                  + ("" if not val.notes else " Repairs: " + "; ".join(val.notes) + "."))
-    for i, (seg, res) in enumerate(zip(val.segments, results)):
+    for i, (seg, res) in enumerate(zip(val.segments, results, strict=True)):
         tag = f" (segment {i})" if len(results) > 1 else ""
         t = seg.time - seg.time[0]
         if res.a_filtered is not None:
-            rep.add_figure(f"acceleration{i}", fig_acceleration(t, seg.f_b, res.a_filtered, seg.axes),
+            rep.add_figure(f"acceleration{i}",
+                           fig_acceleration(t, seg.f_b, res.a_filtered, seg.axes),
                            f"Measured and filtered acceleration{tag}")
         rep.add_figure(f"position{i}", fig_position(t, {res.method: res.x}, seg.axes,
                                                      f"Position, method {res.method}{tag}"),
@@ -147,7 +148,8 @@ def process_report(folder, val, results, *, source: str, reference: dict | None 
         rep.add_table("Calibration", ["axis", "d_v [m/s per step]", "d_p [m per step]",
                                       "bias [m/s²]", "noise σ [m/s²]"],
                       [[a, dv, dp, b, float(np.sqrt(r))] for a, dv, dp, b, r in
-                       zip(cal["axes"], cal["d_v"], cal["d_p"], cal["bias_m_s2"], cal["noise_var"])])
+                       zip(cal["axes"], cal["d_v"], cal["d_p"], cal["bias_m_s2"], cal["noise_var"],
+                           strict=True)])
     f0 = first.settings.get("f0_hz")
     if f0 is not None and np.isfinite(f0) and f0 > 0:
         rep.add_table("Dominant frequency", ["f0 [Hz]", "period [s]", "L [samples]"],

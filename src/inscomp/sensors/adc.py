@@ -39,7 +39,8 @@ __all__ = ["AnalogFrontEnd", "counts_to_volts", "counts_to_si", "full_scale", "s
            "spec_with_front_end", "code_limits"]
 
 # the units a front end's sensitivity may be given in
-_UNITS = {u: f for u, f in {**ACCEL_UNITS, **GYRO_UNITS}.items() if u in ("g", "m/s2", "deg/s", "rad/s")}
+_UNITS = {u: f for u, f in {**ACCEL_UNITS, **GYRO_UNITS}.items()
+          if u in ("g", "m/s2", "deg/s", "rad/s")}
 
 
 def _axis_index(axes) -> list[int]:

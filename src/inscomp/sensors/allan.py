@@ -130,7 +130,8 @@ def allan(values: np.ndarray, fs: float, *, names=None, kinds=None) -> list[Alla
     taus = m / fs
     out = []
     for j in range(c):
-        t, ad, _, _ = allantools.oadev(x[:, j] - x[:, j].mean(), rate=fs, data_type="freq", taus=taus)
+        t, ad, _, _ = allantools.oadev(x[:, j] - x[:, j].mean(), rate=fs, data_type="freq",
+                                       taus=taus)
         ok = ad > 0
         t, ad = np.asarray(t)[ok], np.asarray(ad)[ok]
         if t.size < 3:
@@ -158,7 +159,8 @@ def profile_values(results: list[AllanResult]) -> dict:
         if not rs:
             continue
         table = {}
-        for key, attr in ((kn, "noise_density"), (kb, "bias_instability"), (kk, "rate_random_walk")):
+        for key, attr in ((kn, "noise_density"), (kb, "bias_instability"),
+                          (kk, "rate_random_walk")):
             vals = [getattr(r, attr) for r in rs]
             if not all(np.isfinite(vals)):
                 continue

@@ -273,8 +273,8 @@ class SensorProfile:
     def require_gyro(self) -> SensorSpec:
         """The gyro spec; raises :class:`ConfigError` for an accelerometer-only profile."""
         if self.gyro is None:
-            raise ConfigError(f"profile {shown(self.name)}: expected a [gyro] table (navigation needs "
-                              f"gyros), got an accelerometer-only sensor")
+            raise ConfigError(f"profile {shown(self.name)}: expected a [gyro] table (navigation "
+                              f"needs gyros), got an accelerometer-only sensor")
         return self.gyro
 
 
@@ -420,7 +420,8 @@ def write_profile(path, template: str, measured: dict, source: str) -> Path:
     lines = [f"# Sensor profile: the noise terms measured by inscomp allan on {source},",
              f"# everything else from the template profile '{template}'.",
              f"name = {json.dumps(str(base.get('name', template)) + '-measured')}",
-             f"description = {json.dumps('measured from ' + Path(source).name + ' over ' + template)}"]
+             f"description = "
+             f"{json.dumps('measured from ' + Path(source).name + ' over ' + template)}"]
     for kind in ("accel", "gyro"):
         if kind not in base:
             continue

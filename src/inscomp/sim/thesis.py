@@ -75,7 +75,8 @@ def _check(cfg: dict, where: str) -> None:
     bits = cfg["sensor"]["adc_bits"]
     if not isinstance(bits, int) or not (bits == 0 or 2 <= bits <= 32):
         raise ConfigError(f"{where}: [sensor] adc_bits: expected 0 (off) or 2..32, got {bits!r}")
-    for sec, key in (("sensor", "range_g"), ("sensor", "drift_period_s"), ("motion", "frequency_hz")):
+    for sec, key in (("sensor", "range_g"), ("sensor", "drift_period_s"),
+                     ("motion", "frequency_hz")):
         v = cfg[sec][key]
         if not isinstance(v, (int, float)) or not v > 0:
             raise ConfigError(f"{where}: [{sec}] {key}: expected a number > 0, got {v!r}")
