@@ -42,7 +42,8 @@ def row(name, n, seconds, ref=None):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hours", type=float, default=24.0, help="record length [h] (default 24)")
     args = ap.parse_args(argv)
 
@@ -68,7 +69,8 @@ def main(argv=None):
     cal = Calibration(axes=("x", "y", "z"), dt=dt, d_v=(-0.0013,) * 3, d_p=(0.0,) * 3,
                       noise_var=tuple(r), kalman_q=km.q if isinstance(km.q, tuple) else (km.q,) * 3)
     q, rr = km.arrays(3)
-    print(f"record: {n} samples x 3 axes ({args.hours:g} h at {fs:g} Hz), one core, pid {os.getpid()}")
+    print(f"record: {n} samples x 3 axes ({args.hours:g} h at {fs:g} Hz), one core, pid "
+          f"{os.getpid()}")
 
     # warm the caches of the numba kernels
     small = rec.select(slice(0, 20_000))
@@ -77,9 +79,10 @@ def main(argv=None):
 
     print("\nKalman filter (random-walk model, steady state after convergence)")
     out = np.empty_like(f)
-    s_rw, _ = best(lambda: K.kf_filter(f, dt, 0, q, rr, kalman.new_state(3, km, dt), out))
+    s_rw, _ = best(lambda: K.kf_filter(f, dt, K.RW, q, rr, kalman.new_state(3, km, dt), out))
     cj = kalman.KalmanModel(model="constant-jerk", q=1.0, r=tuple(rr))
-    s_cj, _ = best(lambda: K.kf_filter(f, dt, 1, q * 0 + 1.0, rr, kalman.new_state(3, cj, dt), out))
+    s_cj, _ = best(lambda: K.kf_filter(f, dt, K.CJ, q * 0 + 1.0, rr, kalman.new_state(3, cj, dt),
+                                       out))
     s_wrap, _ = best(lambda: kalman.kalman_filter(f, dt, km))
 
     # references: filterpy KalmanFilter, and a plain Python loop over numpy scalars
@@ -157,7 +160,7 @@ def main(argv=None):
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         del res
-        el2, res = best(lambda: process(rec, method=m, calibration=cal), repeat=2)
+        el2, res = best(lambda m=m: process(rec, method=m, calibration=cal), repeat=2)
         del res
         rates[m] = n / min(el, el2)
         print(f"  {m:<20} {rates[m] / 1e6:8.2f} M samples/s   peak {peak / n:6.1f} bytes/sample "
@@ -176,8 +179,10 @@ def main(argv=None):
     print(f"  filter >= 100 M samples/s:        {rate_filter / 1e6:7.1f}  "
           f"{'met' if rate_filter >= 100e6 else 'NOT met'}")
     for m, v in rates.items():
-        print(f"  process({m}) >= 20 M samples/s: {v / 1e6:7.1f}  {'met' if v >= 20e6 else 'NOT met'}")
-    print(f"  inscomp --help < 0.5 s:           {min(times):7.3f}  {'met' if min(times) < 0.5 else 'NOT met'}")
+        print(f"  process({m}) >= 20 M samples/s: {v / 1e6:7.1f}  "
+              f"{'met' if v >= 20e6 else 'NOT met'}")
+    print(f"  inscomp --help < 0.5 s:           {min(times):7.3f}  "
+          f"{'met' if min(times) < 0.5 else 'NOT met'}")
 
 
 if __name__ == "__main__":

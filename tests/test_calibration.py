@@ -67,7 +67,8 @@ def test_segment_selects_the_stationary_part():
 
 
 def test_for_axes_reorders_and_refuses_missing():
-    cal = Calibration(axes=("x", "z"), dt=0.01, d_v=(1e-3, 2e-3), d_p=(0, 0), noise_var=(1e-4, 2e-4))
+    cal = Calibration(axes=("x", "z"), dt=0.01, d_v=(1e-3, 2e-3), d_p=(0, 0),
+                      noise_var=(1e-4, 2e-4))
     assert cal.for_axes(("z",)).d_v == (2e-3,)
     with pytest.raises(ConfigError, match="missing \\['y'\\]"):
         cal.for_axes(("x", "y"))

@@ -29,12 +29,14 @@ def test_rectangular_is_exact_for_constants_only():
 def test_trapezoid_exact_for_lines_and_simpson_for_quadratics():
     dt = 0.05
     t = np.arange(41) * dt
-    np.testing.assert_allclose(cumulative(3 * t + 1, dt, "trapezoidal"), 1.5 * t ** 2 + t, atol=1e-12)
+    np.testing.assert_allclose(cumulative(3 * t + 1, dt, "trapezoidal"), 1.5 * t ** 2 + t,
+                               atol=1e-12)
     s = cumulative(t ** 2, dt, "simpson")
     exact = t ** 3 / 3
     # every node but node 1 (first interval by the trapezoid) is exact for a quadratic
     np.testing.assert_allclose(np.delete(s, 1), np.delete(exact, 1), atol=1e-13)
-    assert abs(s[1] - exact[1]) == pytest.approx(dt ** 3 / 6, rel=1e-9)  # trapezoid error f''dt^3/12
+    # the trapezoid's error on the first interval, f'' dt^3 / 12
+    assert abs(s[1] - exact[1]) == pytest.approx(dt ** 3 / 6, rel=1e-9)
 
 
 @pytest.mark.parametrize("rule,order", [("rectangular", 1), ("trapezoidal", 2), ("simpson", 4)])
@@ -58,7 +60,8 @@ def test_chunked_calls_equal_one_call(rule, rng):
     from inscomp.thesis.integrate import new_state
 
     st = new_state(3)
-    parts = [cumulative(f[a:b], 0.01, rule, state=st) for a, b in [(0, 1), (1, 2), (2, 333), (333, 1001)]]
+    parts = [cumulative(f[a:b], 0.01, rule, state=st)
+             for a, b in [(0, 1), (1, 2), (2, 333), (333, 1001)]]
     np.testing.assert_array_equal(np.vstack(parts), whole)
 
 

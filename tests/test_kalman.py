@@ -41,7 +41,8 @@ def test_smoother_beats_filter_and_filter_beats_raw(rng):
     t = np.arange(6000) * DT
     a = 0.5 * np.sin(2 * np.pi * 0.3 * t)
     z = a + rng.normal(scale=0.05, size=t.size)
-    p = K.KalmanModel(model="constant-jerk", q=K.q_for_cutoff(2.0, DT, 0.0025, "constant-jerk"), r=0.0025)
+    p = K.KalmanModel(model="constant-jerk", q=K.q_for_cutoff(2.0, DT, 0.0025, "constant-jerk"),
+                      r=0.0025)
     filt, _ = K.kalman_filter(z, DT, p)
     smooth = K.kalman_smooth(z, DT, p)
     rms = lambda e: np.sqrt(np.mean(e[200:] ** 2))  # noqa: E731
@@ -62,7 +63,8 @@ def test_chunked_filter_equals_one_call(rng):
     p = K.KalmanModel(model="constant-jerk", q=3.0, r=0.5)
     whole, _ = K.kalman_filter(z, DT, p)
     st = K.new_state(3, p, DT)
-    parts = [K.kalman_filter(z[a:b], DT, p, state=st)[0] for a, b in [(0, 1), (1, 57), (57, 1500), (1500, 2000)]]
+    parts = [K.kalman_filter(z[a:b], DT, p, state=st)[0]
+             for a, b in [(0, 1), (1, 57), (57, 1500), (1500, 2000)]]
     np.testing.assert_array_equal(np.vstack(parts), whole)
 
 

@@ -38,7 +38,8 @@ def test_harmonic_filter_keeps_the_higher_harmonics(rng):
     x = 0.2 * np.sin(w * t) + 0.05 * np.cos(2 * w * t + 0.3)
     a = -0.2 * w ** 2 * np.sin(w * t) - 0.05 * (2 * w) ** 2 * np.cos(2 * w * t + 0.3)
     x = x - 0.0  # mean of x is zero
-    _, x_hat, _, _ = harmonic_periodic(a + 0.02 * rng.normal(size=t.size), DT, model_for(F0, 4e-4, DT))
+    _, x_hat, _, _ = harmonic_periodic(a + 0.02 * rng.normal(size=t.size), DT,
+                                       model_for(F0, 4e-4, DT))
     assert np.abs(x_hat - x)[t >= 10].max() < 0.005  # m
 
 
@@ -48,7 +49,8 @@ def test_harmonic_chunks_equal_one_call(rng):
     model = model_for(F0, [4e-4, 4e-4], DT)
     v1, x1, b1, _ = harmonic_periodic(z, DT, model)
     st = HarmonicState.new(model, DT)
-    parts = [harmonic_periodic(z[a:b], DT, model, state=st) for a, b in [(0, 1), (1, 999), (999, 3000)]]
+    parts = [harmonic_periodic(z[a:b], DT, model, state=st)
+             for a, b in [(0, 1), (1, 999), (999, 3000)]]
     np.testing.assert_array_equal(np.vstack([p[1] for p in parts]), x1)
     np.testing.assert_array_equal(np.vstack([p[0] for p in parts]), v1)
 
@@ -128,7 +130,7 @@ def test_harmonic_vector_kernel_equals_the_generic_loop(rng):
         else:
             K._harmonic_steady_h3(z, cs, Xs, gain, v, x, b, True, 10, n)
         out[name] = (Xs, v, x, b)
-    for a, b in zip(out["generic"], out["lanes"]):
+    for a, b in zip(out["generic"], out["lanes"], strict=True):
         np.testing.assert_array_equal(a, b)
 
 

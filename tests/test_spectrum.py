@@ -11,7 +11,8 @@ FS = 100.0  # Hz
 
 def test_resolves_the_thesis_frequency_between_bins(rng):
     t = np.arange(6000) / FS  # 60 s: bins every 0.0167 Hz
-    x = 0.47 * np.sin(2 * np.pi * 0.199967 * t + 0.4) + 0.13 + 1e-3 * t + 0.02 * rng.normal(size=t.size)
+    x = (0.47 * np.sin(2 * np.pi * 0.199967 * t + 0.4) + 0.13 + 1e-3 * t
+         + 0.02 * rng.normal(size=t.size))
     spec = dominant_frequency(x, FS)
     assert spec.f0_hz == pytest.approx(0.199967, abs=3e-5)  # Hz, 0.2 % of a bin
     assert spec.period_samples == 500

@@ -13,7 +13,11 @@ Conventions shared by all kernels:
   in the lanes of one vector (:mod:`.lanes`), with the same scalar helpers, so that each
   lane computes exactly what the per-axis code computes.
 
+Each state has a named layout next to its kernel (column constants, sizes and ``new_*``
+constructors; see each module's docstring), so that no caller indexes a state by hand.
+
 The public wrappers in :mod:`inscomp.thesis.kalman`, :mod:`inscomp.thesis.integrate`,
-:mod:`inscomp.thesis.compensate`, :mod:`inscomp.thesis.harmonic` and :mod:`inscomp.thesis.spectrum` allocate states and outputs and
-document units; call those, not these.
+:mod:`inscomp.thesis.compensate`, :mod:`inscomp.thesis.harmonic`,
+:mod:`inscomp.thesis.spectrum`, :mod:`inscomp.nav.strapdown` and :mod:`inscomp.nav.fusion`
+allocate states and outputs and document units; call those, not these.
 """

@@ -5,18 +5,47 @@ axis 1. States are updated in place (see the package docstring).
 
 State layouts
 -------------
-Kalman filter ``st_kf`` ``(k, 11)``:
-    ``[a, j, P00, P01, P11, count, steady, K0, K1, Kinf0, Kinf1]`` -- state (acceleration,
-    jerk), its covariance, samples seen, 1.0 once steady (then the stored gains ``K0, K1``
-    are used), and the steady-state gain of the discrete Riccati equation. The filter turns
-    steady when its gain comes within ``KF_STEADY_RTOL`` of ``Kinf`` (it then uses ``Kinf``)
-    or when its covariance stops changing bit for bit (``Kinf`` unknown: zeros). Random-walk
-    model ``model=0`` (``j`` unused), constant-jerk model ``model=1``.
-Integrator ``st_int`` ``(k, 5)``:
-    ``[S, S_even, f1, f2, count]`` -- running integral, its value at the last even node,
-    the previous two samples of the integrand, samples seen.
-Velocity/position ``st_vx`` ``(k, 3)``:
-    ``[v, x, count]``.
+Each state is a ``(k, SIZE)`` array, one row per axis, whose columns are named by the
+constants below (the kernels index them by these names; callers allocate through the
+``new_*`` functions and never index them). :data:`LAYOUT_VERSION` numbers the whole set:
+a saved state of another version (or another :data:`~inscomp._kernels.lanes.LANES`) cannot
+be read.
+
+Kalman filter ``(k, KF_SIZE)``:
+    ``KF_A, KF_JERK`` the state (acceleration, jerk), ``KF_P00, KF_P01, KF_P11`` its
+    covariance, ``KF_COUNT`` samples seen, ``KF_STEADY`` 1.0 once steady (then the stored
+    gains ``KF_K0, KF_K1`` are used), ``KF_KINF0, KF_KINF1`` the steady-state gain of the
+    discrete Riccati equation. The filter turns steady when its gain comes within
+    ``KF_STEADY_RTOL`` of ``Kinf`` (it then uses ``Kinf``) or when its covariance stops
+    changing bit for bit (``Kinf`` unknown: zeros). Random-walk model ``model=RW`` (the
+    jerk unused), constant-jerk model ``model=CJ``.
+Integrator ``(k, INT_SIZE)``:
+    ``INT_S`` the running integral, ``INT_S_EVEN`` its value at the last even node,
+    ``INT_F1, INT_F2`` the previous two samples of the integrand, ``INT_COUNT`` samples seen.
+Velocity/position ``(k, VX_SIZE)``:
+    ``VX_V, VX_X`` the compensated velocity and position, ``VX_COUNT`` samples seen.
+Periodic law ``(k, LAW_SIZE)``:
+    ``LAW_D_V, LAW_D_P`` the per-period gains of eq. 15-16, ``LAW_M`` samples the tables
+    have seen, ``LAW_VMAX, LAW_VMIN, LAW_XMAX, LAW_XMIN`` the running extremes of the
+    current block.
+The law's tables ``(law_groups(k), L + 1, TAB_COLS, LANES)``:
+    lane-major: axis ``j`` in lane ``j % LANES`` of group ``j // LANES``; per slot the
+    values of the current block and the suffix extremes of the last complete block (columns
+    ``T_*``), row ``L`` the neutral ``-inf, +inf`` (:func:`new_law_tables`).
+Harmonic filter (:func:`harmonic_kf`):
+    state ``(k, m)``, ``m = 1 + 2H``: ``HX_BIAS`` then per harmonic ``h = 0..H-1`` its
+    component in ``hx_phase(h)`` and its quadrature in ``hx_quadrature(h)``; covariance
+    ``(k, m, m)``, gain and steady gain ``(k, m)``; flags ``(k, HF_SIZE)`` =
+    ``HF_COUNT, HF_STEADY``; the table ``cs`` ``(H, CS_SIZE)`` of each harmonic's
+    ``CS_COS, CS_SIN`` (of ``h w dt``), ``CS_INV_W, CS_INV_W2`` (``1 / (h w)`` and its
+    square).
+
+Vector and scalar kernels
+-------------------------
+:func:`thesis_law`, :func:`harmonic_kf` and :func:`decimate_cic3` run their steady loops
+four axes at a time in :mod:`.lanes` vectors, or, where :func:`.lanes.enabled` says the
+vector path is not usable, in their scalar twins: the same helpers on floats, one axis at a
+time, the same numbers bit for bit (the check registered here compares them).
 """
 
 from __future__ import annotations
@@ -24,6 +53,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from inscomp._kernels import lanes
 from inscomp._kernels.lanes import (
     LANES,
     gather,
@@ -42,6 +72,114 @@ RW, CJ = 0, 1
 KF_STEADY_RTOL = 1e-9
 NOFILTER = -1  # filter_drift on acceleration that is already filtered
 
+#: Version of the state layouts below (raise it with any change of a column or a shape).
+LAYOUT_VERSION = 1
+
+#: Kalman filter state columns.
+KF_A, KF_JERK, KF_P00, KF_P01, KF_P11, KF_COUNT, KF_STEADY, KF_K0, KF_K1, KF_KINF0, KF_KINF1 = \
+    range(11)
+KF_SIZE = 11
+#: Integrator state columns.
+INT_S, INT_S_EVEN, INT_F1, INT_F2, INT_COUNT = range(5)
+INT_SIZE = 5
+#: Velocity/position state columns.
+VX_V, VX_X, VX_COUNT = range(3)
+VX_SIZE = 3
+#: Periodic law state columns.
+LAW_D_V, LAW_D_P, LAW_M, LAW_VMAX, LAW_VMIN, LAW_XMAX, LAW_XMIN = range(7)
+LAW_SIZE = 7
+#: Columns of the law's tables: the values of the current block (v-bar, x-bar) and the
+#: suffix maxima and minima of the last complete block (those of column ``c`` in
+#: ``2 + 2c`` and ``3 + 2c``).
+T_V, T_X, T_VMAX, T_VMIN, T_XMAX, T_XMIN = range(6)
+TAB_COLS = 6
+#: Harmonic filter: the bias column of the state; flags columns; columns of ``cs``.
+HX_BIAS = 0
+HF_COUNT, HF_STEADY = range(2)
+HF_SIZE = 2
+CS_COS, CS_SIN, CS_INV_W, CS_INV_W2 = range(4)
+CS_SIZE = 4
+
+
+def hx_phase(h: int) -> int:
+    """Column of harmonic ``h``'s component (``h = 0..H-1``) in the harmonic state."""
+    return 1 + 2 * h
+
+
+def hx_quadrature(h: int) -> int:
+    """Column of harmonic ``h``'s quadrature component in the harmonic state."""
+    return 2 + 2 * h
+
+
+def new_kf_state(k: int, k_inf: np.ndarray | None = None) -> np.ndarray:
+    """A fresh Kalman filter state for ``k`` axes; ``k_inf`` ``(k, s)`` (``s`` = 1 or 2:
+    the random-walk or constant-jerk gain), the steady-state gains where known (a row of
+    zeros: unknown)."""
+    st = np.zeros((k, KF_SIZE))
+    if k_inf is not None:
+        k_inf = np.asarray(k_inf, dtype=np.float64)
+        st[:, KF_KINF0:KF_KINF0 + k_inf.shape[1]] = k_inf
+    return st
+
+
+def new_int_state(k: int) -> np.ndarray:
+    """A fresh integrator state for ``k`` channels."""
+    return np.zeros((k, INT_SIZE))
+
+
+def new_vx_state(k: int) -> np.ndarray:
+    """A fresh velocity/position state for ``k`` axes."""
+    return np.zeros((k, VX_SIZE))
+
+
+def new_law_state(k: int) -> np.ndarray:
+    """A fresh periodic-law state for ``k`` axes (gains 0, no extremes yet)."""
+    law = np.zeros((k, LAW_SIZE))
+    law[:, LAW_VMAX] = law[:, LAW_XMAX] = -np.inf
+    law[:, LAW_VMIN] = law[:, LAW_XMIN] = np.inf
+    return law
+
+
+def law_groups(k: int) -> int:
+    """Number of table groups (of :data:`LANES` axes) for ``k`` axes."""
+    return -(-k // LANES)
+
+
+def new_law_tables(k: int, period: int) -> np.ndarray:
+    """Empty tables of the periodic law for ``k`` axes and a period of ``period`` samples,
+    ``(law_groups(k), period + 1, TAB_COLS, LANES)``, with the neutral last row."""
+    tab = np.zeros((law_groups(k), period + 1, TAB_COLS, LANES))
+    tab[:, period, T_VMAX] = tab[:, period, T_XMAX] = -np.inf
+    tab[:, period, T_VMIN] = tab[:, period, T_XMIN] = np.inf
+    return tab
+
+
+def law_tables_period(tab: np.ndarray) -> int:
+    """The period [samples] of tables made by :func:`new_law_tables`."""
+    return tab.shape[1] - 1
+
+
+def new_harmonic_state(k: int, n_harmonics: int, bias0, var_bias0: float, var_amp0: float):
+    """A fresh harmonic filter state: ``(X, P, K, flags)`` for ``k`` axes and ``H`` =
+    ``n_harmonics``: the bias ``bias0`` ``(k,)`` [m/s^2] and phasors 0, the covariance
+    diagonal ``var_bias0`` for the bias and ``var_amp0`` for each phasor component
+    [m^2/s^4], no gain yet."""
+    m = 1 + 2 * n_harmonics
+    X = np.zeros((k, m))
+    X[:, HX_BIAS] = bias0
+    d = np.full(m, var_amp0)
+    d[HX_BIAS] = var_bias0
+    P = np.zeros((k, m, m))
+    for j in range(k):
+        P[j] = np.diag(d)
+    return X, P, np.zeros((k, m)), np.zeros((k, HF_SIZE))
+
+
+def harmonic_phasors(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Views of a harmonic state ``(k, m)``: the bias ``(k,)``, the components ``(k, H)``
+    and the quadratures ``(k, H)``."""
+    return X[:, HX_BIAS], X[:, hx_phase(0)::2], X[:, hx_quadrature(0)::2]
+
 
 # --------------------------------------------------------------------------------------------
 # Kalman filter (one axis per call of the step functions)
@@ -49,13 +187,13 @@ NOFILTER = -1  # filter_drift on acceleration that is already filtered
 
 @njit(cache=True)
 def _kf_init(z, dt, model, r, st, j):
-    st[j, 0] = z
-    st[j, 1] = 0.0
-    st[j, 2] = r
-    st[j, 3] = 0.0
-    st[j, 4] = 2.0 * r / (dt * dt) if model == CJ else 0.0
-    st[j, 5] = 1.0
-    st[j, 6] = 0.0
+    st[j, KF_A] = z
+    st[j, KF_JERK] = 0.0
+    st[j, KF_P00] = r
+    st[j, KF_P01] = 0.0
+    st[j, KF_P11] = 2.0 * r / (dt * dt) if model == CJ else 0.0
+    st[j, KF_COUNT] = 1.0
+    st[j, KF_STEADY] = 0.0
 
 
 @njit(cache=True, inline="always")
@@ -80,57 +218,60 @@ def _kf_fixed(z, dt, model, kf, j):
     if model == RW:
         # written out: through _kf_gain_step (which reads the unused jerk entries too) the
         # fused loops of filter_drift measured three times slower
-        a = (1.0 - kf[j, 7]) * kf[j, 0] + kf[j, 7] * z
-        kf[j, 0] = a
+        a = (1.0 - kf[j, KF_K0]) * kf[j, KF_A] + kf[j, KF_K0] * z
+        kf[j, KF_A] = a
         return a
-    a, kf[j, 1] = _kf_gain_step(z, dt, model, kf[j, 0], kf[j, 1], kf[j, 7], kf[j, 8])
-    kf[j, 0] = a
+    a, kf[j, KF_JERK] = _kf_gain_step(z, dt, model, kf[j, KF_A], kf[j, KF_JERK], kf[j, KF_K0],
+                                      kf[j, KF_K1])
+    kf[j, KF_A] = a
     return a
 
 
 @njit(cache=True)
 def _kf_step(z, dt, model, q, r, st, j):
     """One predict/update of axis ``j``; returns the filtered acceleration."""
-    if st[j, 5] == 0.0:
+    if st[j, KF_COUNT] == 0.0:
         _kf_init(z, dt, model, r, st, j)
         return z
-    st[j, 5] += 1.0
-    if st[j, 6] != 0.0:  # steady state: fixed gains
+    st[j, KF_COUNT] += 1.0
+    if st[j, KF_STEADY] != 0.0:  # steady state: fixed gains
         return _kf_fixed(z, dt, model, st, j)
     if model == RW:
-        p = st[j, 2] + q * dt
+        p = st[j, KF_P00] + q * dt
         k0 = p / (p + r)
-        a = st[j, 0] + k0 * (z - st[j, 0])
+        a = st[j, KF_A] + k0 * (z - st[j, KF_A])
         p_new = (1.0 - k0) * p
-        if p_new == st[j, 2] or abs(k0 - st[j, 9]) <= KF_STEADY_RTOL * st[j, 9]:
-            st[j, 6] = 1.0
-            st[j, 7] = k0 if st[j, 9] == 0.0 else st[j, 9]
-        st[j, 0] = a
-        st[j, 2] = p_new
+        if p_new == st[j, KF_P00] or abs(k0 - st[j, KF_KINF0]) <= KF_STEADY_RTOL * st[j, KF_KINF0]:
+            st[j, KF_STEADY] = 1.0
+            st[j, KF_K0] = k0 if st[j, KF_KINF0] == 0.0 else st[j, KF_KINF0]
+        st[j, KF_A] = a
+        st[j, KF_P00] = p_new
         return a
-    p00 = st[j, 2] + 2.0 * dt * st[j, 3] + dt * dt * st[j, 4] + q * dt * dt * dt / 3.0
-    p01 = st[j, 3] + dt * st[j, 4] + q * dt * dt / 2.0
-    p11 = st[j, 4] + q * dt
+    p00 = (st[j, KF_P00] + 2.0 * dt * st[j, KF_P01] + dt * dt * st[j, KF_P11]
+           + q * dt * dt * dt / 3.0)
+    p01 = st[j, KF_P01] + dt * st[j, KF_P11] + q * dt * dt / 2.0
+    p11 = st[j, KF_P11] + q * dt
     s = p00 + r
     k0 = p00 / s
     k1 = p01 / s
-    a_pred = st[j, 0] + dt * st[j, 1]
+    a_pred = st[j, KF_A] + dt * st[j, KF_JERK]
     y = z - a_pred
     n00 = (1.0 - k0) * p00
     n01 = (1.0 - k0) * p01
     n11 = p11 - k1 * p01
-    near = (abs(k0 - st[j, 9]) <= KF_STEADY_RTOL * abs(st[j, 9])
-            and abs(k1 - st[j, 10]) <= KF_STEADY_RTOL * abs(st[j, 10]) and st[j, 9] != 0.0)
-    if near or (n00 == st[j, 2] and n01 == st[j, 3] and n11 == st[j, 4]):
-        st[j, 6] = 1.0
-        st[j, 7] = st[j, 9] if near else k0
-        st[j, 8] = st[j, 10] if near else k1
-    st[j, 0] = a_pred + k0 * y
-    st[j, 1] = st[j, 1] + k1 * y
-    st[j, 2] = n00
-    st[j, 3] = n01
-    st[j, 4] = n11
-    return st[j, 0]
+    near = (abs(k0 - st[j, KF_KINF0]) <= KF_STEADY_RTOL * abs(st[j, KF_KINF0])
+            and abs(k1 - st[j, KF_KINF1]) <= KF_STEADY_RTOL * abs(st[j, KF_KINF1])
+            and st[j, KF_KINF0] != 0.0)
+    if near or (n00 == st[j, KF_P00] and n01 == st[j, KF_P01] and n11 == st[j, KF_P11]):
+        st[j, KF_STEADY] = 1.0
+        st[j, KF_K0] = st[j, KF_KINF0] if near else k0
+        st[j, KF_K1] = st[j, KF_KINF1] if near else k1
+    st[j, KF_A] = a_pred + k0 * y
+    st[j, KF_JERK] = st[j, KF_JERK] + k1 * y
+    st[j, KF_P00] = n00
+    st[j, KF_P01] = n01
+    st[j, KF_P11] = n11
+    return st[j, KF_A]
 
 
 @njit(cache=True)
@@ -145,10 +286,10 @@ def kf_filter(z, dt, model, q, r, st, out):
         i += 1
     if i == n:
         return
-    a = st[:, 0].copy()
-    jr = st[:, 1].copy()
-    g0 = st[:, 7].copy()
-    g1 = st[:, 8].copy()
+    a = st[:, KF_A].copy()
+    jr = st[:, KF_JERK].copy()
+    g0 = st[:, KF_K0].copy()
+    g1 = st[:, KF_K1].copy()
     c0 = 1.0 - g0
     if model == RW:
         for ii in range(i, n):
@@ -164,15 +305,15 @@ def kf_filter(z, dt, model, q, r, st, out):
                 jr[j] = jr[j] + g1[j] * y
                 out[ii, j] = a[j]
     for j in range(k):
-        st[j, 0] = a[j]
-        st[j, 1] = jr[j]
-        st[j, 5] += n - i
+        st[j, KF_A] = a[j]
+        st[j, KF_JERK] = jr[j]
+        st[j, KF_COUNT] += n - i
 
 
 @njit(cache=True)
 def _kf_steady_all(st, k):
     for j in range(k):
-        if st[j, 6] == 0.0:
+        if st[j, KF_STEADY] == 0.0:
             return False
     return True
 
@@ -187,14 +328,14 @@ def kf_smooth(z, dt, model, q, r, st, out):
     for j in range(k):
         for i in range(n):
             _kf_step(z[i, j], dt, model, q[j], r[j], st, j)
-            xf[i, 0] = st[j, 0]
-            xf[i, 1] = st[j, 1]
-            pf[i, 0] = st[j, 2]
-            pf[i, 1] = st[j, 3]
-            pf[i, 2] = st[j, 4]
-            if st[j, 6] != 0.0:
+            xf[i, 0] = st[j, KF_A]
+            xf[i, 1] = st[j, KF_JERK]
+            pf[i, 0] = st[j, KF_P00]
+            pf[i, 1] = st[j, KF_P01]
+            pf[i, 2] = st[j, KF_P11]
+            if st[j, KF_STEADY] != 0.0:
                 # keep the fixed-point covariance for the steady part
-                pf[i, 0] = st[j, 2]
+                pf[i, 0] = st[j, KF_P00]
         s0 = xf[n - 1, 0]
         s1 = xf[n - 1, 1]
         out[n - 1, j] = s0
@@ -259,15 +400,15 @@ def _int_step(f, dt, rule, st, j):
     (composite Simpson at even nodes, the 3-point quadratic rule at odd nodes, the trapezoid
     on the first interval only).
     """
-    c = st[j, 4]
+    c = st[j, INT_COUNT]
     if c == 0.0:
-        st[j, 2] = f
-        st[j, 4] = 1.0
+        st[j, INT_F1] = f
+        st[j, INT_COUNT] = 1.0
         return 0.0
     use = TRAP if (rule == SIMPSON and c == 1.0) else rule
-    inc, st[j, 0], st[j, 1], st[j, 2], st[j, 3] = _int_scalar(
-        f, dt, use, int(c) % 2 == 0, st[j, 0], st[j, 1], st[j, 2], st[j, 3])
-    st[j, 4] = c + 1.0
+    inc, st[j, INT_S], st[j, INT_S_EVEN], st[j, INT_F1], st[j, INT_F2] = _int_scalar(
+        f, dt, use, int(c) % 2 == 0, st[j, INT_S], st[j, INT_S_EVEN], st[j, INT_F1], st[j, INT_F2])
+    st[j, INT_COUNT] = c + 1.0
     return inc
 
 
@@ -278,7 +419,7 @@ def integrate(f, dt, rule, st, out):
     for i in range(n):
         for j in range(k):
             _int_step(f[i, j], dt, rule, st, j)
-            out[i, j] = st[j, 0]
+            out[i, j] = st[j, INT_S]
 
 
 # --------------------------------------------------------------------------------------------
@@ -289,15 +430,15 @@ def integrate(f, dt, rule, st, out):
 def _drift_step(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, j):
     """Eq. 11-14 for one sample of axis ``j``: returns nothing, leaves v, x in ``st_vx``."""
     inc_a = _int_step(a, dt, rule, st_ia, j)
-    if st_vx[j, 2] == 0.0:
-        st_vx[j, 2] = 1.0
-        _int_step(st_vx[j, 0], dt, rule, st_iv, j)
+    if st_vx[j, VX_COUNT] == 0.0:
+        st_vx[j, VX_COUNT] = 1.0
+        _int_step(st_vx[j, VX_V], dt, rule, st_iv, j)
         return
-    st_vx[j, 2] += 1.0
-    v = st_vx[j, 0] + inc_a + d_v          # eq. 11 and 12
-    st_vx[j, 0] = v
+    st_vx[j, VX_COUNT] += 1.0
+    v = st_vx[j, VX_V] + inc_a + d_v          # eq. 11 and 12
+    st_vx[j, VX_V] = v
     inc_v = _int_step(v, dt, rule, st_iv, j)
-    st_vx[j, 1] = st_vx[j, 1] + inc_v + d_p  # eq. 13 and 14
+    st_vx[j, VX_X] = st_vx[j, VX_X] + inc_v + d_p  # eq. 13 and 14
 
 
 @njit(cache=True)
@@ -305,9 +446,9 @@ def drift(a, dt, rule, d_v, d_p, st_ia, st_iv, st_vx, v_out, x_out):
     """Velocity and position of ``a`` ``(n, k)`` with per-step gains ``d_v``, ``d_p`` ``(k,)``
     (:func:`filter_drift` without the filter)."""
     k = a.shape[1]
-    dummy = np.zeros((k, 11))
-    filter_drift(a, dt, NOFILTER, dummy[:, 0], dummy[:, 0], dummy, rule, d_v, d_p, st_ia, st_iv,
-                 st_vx, np.empty((0, k)), v_out, x_out)
+    unused = np.zeros(k)
+    filter_drift(a, dt, NOFILTER, unused, unused, np.zeros((k, KF_SIZE)), rule, d_v, d_p, st_ia,
+                 st_iv, st_vx, np.empty((0, k)), v_out, x_out)
 
 
 @njit(cache=True)
@@ -328,8 +469,8 @@ def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
             if keep_a:
                 a_out[i, j] = a
             _drift_step(a, dt, rule, d_v[j], d_p[j], st_ia, st_iv, st_vx, j)
-            v_out[i, j] = st_vx[j, 0]
-            x_out[i, j] = st_vx[j, 1]
+            v_out[i, j] = st_vx[j, VX_V]
+            x_out[i, j] = st_vx[j, VX_X]
         i += 1
     if i < n:
         _filter_drift_steady(z, i, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
@@ -339,7 +480,8 @@ def filter_drift(z, dt, model, q, r, st_kf, rule, d_v, d_p, st_ia, st_iv, st_vx,
 @njit(cache=True)
 def _steady_all(model, st_kf, st_ia, st_iv, k):
     for j in range(k):
-        if (model != NOFILTER and st_kf[j, 6] == 0.0) or st_ia[j, 4] < 2.0 or st_iv[j, 4] < 2.0:
+        if ((model != NOFILTER and st_kf[j, KF_STEADY] == 0.0) or st_ia[j, INT_COUNT] < 2.0
+                or st_iv[j, INT_COUNT] < 2.0):
             return False
     return True
 
@@ -347,8 +489,8 @@ def _steady_all(model, st_kf, st_ia, st_iv, k):
 @njit(cache=True, inline="always")
 def _int_fixed(f, dt, rule, even, it, j):
     """:func:`_int_scalar` on a local copy ``it`` of an integrator state (past its start)."""
-    inc, it[j, 0], it[j, 1], it[j, 2], it[j, 3] = _int_scalar(
-        f, dt, rule, even, it[j, 0], it[j, 1], it[j, 2], it[j, 3])
+    inc, it[j, INT_S], it[j, INT_S_EVEN], it[j, INT_F1], it[j, INT_F2] = _int_scalar(
+        f, dt, rule, even, it[j, INT_S], it[j, INT_S_EVEN], it[j, INT_F1], it[j, INT_F2])
     return inc
 
 
@@ -359,14 +501,14 @@ def _store_steady(st_kf, st_ia, st_iv, st_vx, kf, ia, iv, vx, done):
         for d in range(4):
             st_ia[j, d] = ia[j, d]
             st_iv[j, d] = iv[j, d]
-        st_ia[j, 4] += done
-        st_iv[j, 4] += done
-        st_kf[j, 0] = kf[j, 0]
-        st_kf[j, 1] = kf[j, 1]
-        st_kf[j, 5] += done
-        st_vx[j, 0] = vx[j, 0]
-        st_vx[j, 1] = vx[j, 1]
-        st_vx[j, 2] += done
+        st_ia[j, INT_COUNT] += done
+        st_iv[j, INT_COUNT] += done
+        st_kf[j, KF_A] = kf[j, KF_A]
+        st_kf[j, KF_JERK] = kf[j, KF_JERK]
+        st_kf[j, KF_COUNT] += done
+        st_vx[j, VX_V] = vx[j, VX_V]
+        st_vx[j, VX_X] = vx[j, VX_X]
+        st_vx[j, VX_COUNT] += done
 
 
 @njit(cache=True)
@@ -376,17 +518,17 @@ def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, 
     local copies of the states."""
     n, k = z.shape
     kf, ia, iv, vx = st_kf.copy(), st_ia.copy(), st_iv.copy(), st_vx.copy()
-    cnt = int(st_ia[0, 4])
+    cnt = int(st_ia[0, INT_COUNT])
     for i in range(i0, n):
         even = cnt % 2 == 0
         for j in range(k):
             aj = _kf_fixed(z[i, j], dt, model, kf, j)
             if keep_a:
                 a_out[i, j] = aj
-            vj = vx[j, 0] + _int_fixed(aj, dt, rule, even, ia, j) + d_v[j]
-            vx[j, 0] = vj
-            xj = vx[j, 1] + _int_fixed(vj, dt, rule, even, iv, j) + d_p[j]
-            vx[j, 1] = xj
+            vj = vx[j, VX_V] + _int_fixed(aj, dt, rule, even, ia, j) + d_v[j]
+            vx[j, VX_V] = vj
+            xj = vx[j, VX_X] + _int_fixed(vj, dt, rule, even, iv, j) + d_p[j]
+            vx[j, VX_X] = xj
             v_out[i, j] = vj
             x_out[i, j] = xj
         cnt += 1
@@ -394,44 +536,38 @@ def _filter_drift_steady(z, i0, dt, model, st_kf, rule, d_v, d_p, st_ia, st_iv, 
 
 
 # --------------------------------------------------------------------------------------------
-# Periodic drift compensation, thesis eq. 15-16 (interpretation: see inscomp.periodic)
+# Periodic drift compensation, thesis eq. 15-16 (our reading: inscomp.thesis.compensate)
 # --------------------------------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
 def _closed_loop_step(f, prev, c, gain, dt, rule, st, j):
     """Eq. 11 (13): integrate ``f`` over the step from the compensated ``prev``, add the
     constant gain of eq. 12 (14); the first two samples initialise the integrator ``st``."""
-    if st[j, 4] < 2.0:
+    if st[j, INT_COUNT] < 2.0:
         inc = _int_step(f, dt, rule, st, j)
         return prev if c == 0 else prev + (inc + gain)
-    inc, st[j, 0], st[j, 1], st[j, 2], st[j, 3] = _int_scalar(
-        f, dt, rule, c % 2 == 0, st[j, 0], st[j, 1], st[j, 2], st[j, 3])
-    st[j, 4] += 1.0
+    inc, st[j, INT_S], st[j, INT_S_EVEN], st[j, INT_F1], st[j, INT_F2] = _int_scalar(
+        f, dt, rule, c % 2 == 0, st[j, INT_S], st[j, INT_S_EVEN], st[j, INT_F1], st[j, INT_F2])
+    st[j, INT_COUNT] += 1.0
     return prev + (inc + gain)
-
-
-#: Columns of the law's tables: the values of the current block (v-bar, x-bar) and the
-#: suffix maxima and minima of the last complete block (those of column ``c`` in
-#: ``2 + 2c`` and ``3 + 2c``).
-T_V, T_X, T_VMAX, T_VMIN, T_XMAX, T_XMIN = 0, 1, 2, 3, 4, 5
 
 
 @njit(cache=True, inline="always")
 def _row(tab, s, col):
-    """Row ``s``, column ``col`` of a group's table ``(L + 1, 6, 4)``, all lanes."""
-    return load_flat(tab, (6 * s + col) * LANES, LANES)
+    """Row ``s``, column ``col`` of a group's table ``(L + 1, TAB_COLS, LANES)``, all lanes."""
+    return load_flat(tab, (TAB_COLS * s + col) * LANES, LANES)
 
 
 @njit(cache=True, inline="always")
 def _put(tab, s, col, v):
-    store_flat(tab, (6 * s + col) * LANES, LANES, v)
+    store_flat(tab, (TAB_COLS * s + col) * LANES, LANES, v)
 
 
 @njit(cache=True)
 def _block_suffixes(tab):
-    """Suffix maxima and minima of a complete block of a group's table ``(L + 1, 6, 4)``
-    (rows ``0..L-1``; row ``L`` holds the neutral -inf/+inf and is left as it is), every
-    lane at once."""
+    """Suffix maxima and minima of a complete block of a group's table ``(L + 1, TAB_COLS,
+    LANES)`` (rows ``0..L-1``; row ``L`` holds the neutral -inf/+inf and is left as it is),
+    every lane at once."""
     L = tab.shape[0] - 1
     vh = vl = _row(tab, L - 1, T_V)
     xh = xl = _row(tab, L - 1, T_X)
@@ -446,6 +582,25 @@ def _block_suffixes(tab):
         _put(tab, s, T_VMIN, vl)
         _put(tab, s, T_XMAX, xh)
         _put(tab, s, T_XMIN, xl)
+
+
+@njit(cache=True)
+def _block_suffixes_lane(tab, ln):
+    """:func:`_block_suffixes` for lane ``ln`` only, on floats (the scalar path)."""
+    L = tab.shape[0] - 1
+    vh = vl = tab[L - 1, T_V, ln]
+    xh = xl = tab[L - 1, T_X, ln]
+    for s in range(L - 1, -1, -1):
+        tv = tab[s, T_V, ln]
+        tx = tab[s, T_X, ln]
+        vh = max(vh, tv)
+        vl = min(vl, tv)
+        xh = max(xh, tx)
+        xl = min(xl, tx)
+        tab[s, T_VMAX, ln] = vh
+        tab[s, T_VMIN, ln] = vl
+        tab[s, T_XMAX, ln] = xh
+        tab[s, T_XMIN, ln] = xl
 
 
 @njit(cache=True, inline="always")
@@ -474,91 +629,140 @@ def _law_step(bar, old, hi, lo, suf_hi, suf_lo, w, D, alpha, beta):
 LAW_TILE = 4096
 
 
-@njit(cache=True)
 def thesis_law(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p,
                beta_p, st_ia, st_iv, st_vx, st_law, tab, v_out, x_out):
     """Kalman filter and eq. 11-16 per sample with the periodic L data tables.
 
     ``model`` as for :func:`kf_filter` (``NOFILTER``: ``z`` is already filtered); ``period``
-    L [samples]; ``st_law`` ``(k, 7)`` = ``[D_v, D_p, m, max v, min v, max x, min x]``: the
-    per-period gains, the number of samples the tables have seen (the law starts when
-    ``m >= L``; a law started later than the integration, e.g. once a frequency has locked,
-    has ``m = 0``) and the running extremes of the current block; ``tab``
-    ``(ceil(k / 4), L + 1, 6, 4)``: the tables of groups of four axes, axis ``j`` in lane
-    ``j % 4`` of group ``j // 4``: per slot the values of the current block and the suffix
-    extremes of the last complete block (columns ``T_*``), row ``L`` the neutral
-    ``-inf, +inf``.
+    L [samples]; ``st_law`` ``(k, LAW_SIZE)``: the per-period gains, the number of samples
+    the tables have seen (the law starts when ``m >= L``; a law started later than the
+    integration, e.g. once a frequency has locked, has ``m = 0``) and the running extremes
+    of the current block; ``tab`` from :func:`new_law_tables` (see the module docstring).
 
     The peaks over the last ``L`` values are van Herk's sliding maximum made causal: when a
     block is complete its suffix extremes are taken once; the running extremes of the current
     block complete the window ``[m - L + 1, m]`` -- O(1) per sample, exactly the extremes of
     the last ``L`` values. A generic per-sample path runs until the filter is steady and the
     integrators are past their first interval, then :func:`_law_lanes` on the same formulas,
-    four axes per vector.
+    four axes per vector (or :func:`_law_axis`, one axis at a time, where the vector path is
+    not usable: see :func:`.lanes.enabled`).
     """
+    kernel = _thesis_law_lanes if lanes.enabled() else _thesis_law_scalar
+    kernel(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, beta_v, alpha_p, beta_p,
+           st_ia, st_iv, st_vx, st_law, tab, v_out, x_out)
+
+
+@njit(cache=True)
+def _law_generic(z, dt, model, q, r, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v, alpha_p,
+                 beta_p, st_ia, st_iv, st_vx, st_law, tab, v_out, x_out):
+    """The generic per-sample path of :func:`thesis_law` (floats only) until the filter is
+    steady and the integrators are past their first interval; returns ``(i, c, m, slot)``:
+    the first sample left, the integration count, the table count and slot there."""
     n, k = z.shape
-    L = period
     w = 1.0 / L
-    c = int(st_vx[0, 2])
-    m = int(st_law[0, 2])
+    c = int(st_vx[0, VX_COUNT])
+    m = int(st_law[0, LAW_M])
     slot = m % L
     i = 0
-    # generic path
     while i < n and not _steady_all(model, st_kf, st_ia, st_iv, k):
         if slot == 0 and m > 0:
             for g in range(tab.shape[0]):
-                _block_suffixes(tab[g])
+                for ln in range(LANES):
+                    _block_suffixes_lane(tab[g], ln)
         for j in range(k):
             tj = tab[j // LANES]
             ln = j % LANES
             lw = st_law[j]
             if slot == 0:
-                lw[3], lw[4], lw[5], lw[6] = -np.inf, np.inf, -np.inf, np.inf
+                lw[LAW_VMAX], lw[LAW_VMIN] = -np.inf, np.inf
+                lw[LAW_XMAX], lw[LAW_XMIN] = -np.inf, np.inf
             a = z[i, j] if model == NOFILTER else _kf_step(z[i, j], dt, model, q[j], r[j], st_kf, j)
-            v = _closed_loop_step(a, st_vx[j, 0], c, d_v0[j], dt, rule, st_ia, j)
+            v = _closed_loop_step(a, st_vx[j, VX_V], c, d_v0[j], dt, rule, st_ia, j)
             old = tj[slot, T_V, ln]
             tj[slot, T_V, ln] = v
             if m >= L:
-                lw[0], v = _law_step(v, old, lw[3], lw[4], tj[slot + 1, T_VMAX, ln],
-                                     tj[slot + 1, T_VMIN, ln], w, lw[0], alpha_v[j], beta_v[j])
-            lw[3] = max(lw[3], tj[slot, T_V, ln])
-            lw[4] = min(lw[4], tj[slot, T_V, ln])
-            st_vx[j, 0] = v
-            x = _closed_loop_step(v, st_vx[j, 1], c, d_p0[j], dt, rule, st_iv, j)
+                lw[LAW_D_V], v = _law_step(v, old, lw[LAW_VMAX], lw[LAW_VMIN],
+                                           tj[slot + 1, T_VMAX, ln], tj[slot + 1, T_VMIN, ln], w,
+                                           lw[LAW_D_V], alpha_v[j], beta_v[j])
+            lw[LAW_VMAX] = max(lw[LAW_VMAX], tj[slot, T_V, ln])
+            lw[LAW_VMIN] = min(lw[LAW_VMIN], tj[slot, T_V, ln])
+            st_vx[j, VX_V] = v
+            x = _closed_loop_step(v, st_vx[j, VX_X], c, d_p0[j], dt, rule, st_iv, j)
             old = tj[slot, T_X, ln]
             tj[slot, T_X, ln] = x
             if m >= L:
-                lw[1], x = _law_step(x, old, lw[5], lw[6], tj[slot + 1, T_XMAX, ln],
-                                     tj[slot + 1, T_XMIN, ln], w, lw[1], alpha_p[j], beta_p[j])
-            lw[5] = max(lw[5], tj[slot, T_X, ln])
-            lw[6] = min(lw[6], tj[slot, T_X, ln])
-            st_vx[j, 1] = x
+                lw[LAW_D_P], x = _law_step(x, old, lw[LAW_XMAX], lw[LAW_XMIN],
+                                           tj[slot + 1, T_XMAX, ln], tj[slot + 1, T_XMIN, ln], w,
+                                           lw[LAW_D_P], alpha_p[j], beta_p[j])
+            lw[LAW_XMAX] = max(lw[LAW_XMAX], tj[slot, T_X, ln])
+            lw[LAW_XMIN] = min(lw[LAW_XMIN], tj[slot, T_X, ln])
+            st_vx[j, VX_X] = x
             v_out[i, j] = v
             x_out[i, j] = x
         c += 1
         m += 1
         slot = slot + 1 if slot + 1 < L else 0
         i += 1
-    if i < n:
-        i0 = i
-        while i < n:
-            i1 = min(n, i + LAW_TILE)
-            for g in range(tab.shape[0]):
-                _law_lanes(z, g, i, i1, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v,
-                           alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab[g], v_out, x_out,
-                           c, m, slot)
-            c += i1 - i
-            m += i1 - i
-            slot = (slot + i1 - i) % L
-            i = i1
-        done = float(n - i0)
+    return i, c, m, slot
+
+
+@njit(cache=True)
+def _law_counts(st_kf, st_ia, st_iv, st_vx, st_law, steady, c, m):
+    """The counters (samples seen) after :func:`thesis_law`'s steady loops ran ``steady``
+    samples and the integration and the tables stand at ``c`` and ``m``."""
+    for j in range(st_vx.shape[0]):
+        st_kf[j, KF_COUNT] += steady
+        st_ia[j, INT_COUNT] += steady
+        st_iv[j, INT_COUNT] += steady
+        st_vx[j, VX_COUNT] = float(c)
+        st_law[j, LAW_M] = float(m)
+
+
+@njit(cache=True)
+def _thesis_law_lanes(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, beta_v,
+                      alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab, v_out, x_out):
+    """:func:`thesis_law` with the steady loop on :mod:`.lanes` vectors."""
+    n = z.shape[0]
+    L = period
+    i, c, m, slot = _law_generic(z, dt, model, q, r, st_kf, rule, L, d_v0, d_p0, alpha_v,
+                                 beta_v, alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab,
+                                 v_out, x_out)
+    i0 = i
+    while i < n:
+        i1 = min(n, i + LAW_TILE)
+        for g in range(tab.shape[0]):
+            _law_lanes(z, g, i, i1, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v,
+                       alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab[g], v_out, x_out,
+                       c, m, slot)
+        c += i1 - i
+        m += i1 - i
+        slot = (slot + i1 - i) % L
+        i = i1
+    _law_counts(st_kf, st_ia, st_iv, st_vx, st_law, float(n - i0), c, m)
+
+
+@njit(cache=True)
+def _thesis_law_scalar(z, dt, model, q, r, st_kf, rule, period, d_v0, d_p0, alpha_v, beta_v,
+                       alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab, v_out, x_out):
+    """:func:`thesis_law` with the steady loop on floats, one axis at a time (the scalar
+    twin of :func:`_thesis_law_lanes`: the same numbers)."""
+    n, k = z.shape
+    L = period
+    i, c, m, slot = _law_generic(z, dt, model, q, r, st_kf, rule, L, d_v0, d_p0, alpha_v,
+                                 beta_v, alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab,
+                                 v_out, x_out)
+    i0 = i
+    while i < n:
+        i1 = min(n, i + LAW_TILE)
         for j in range(k):
-            st_kf[j, 5] += done
-            st_ia[j, 4] += done
-            st_iv[j, 4] += done
-    for j in range(k):
-        st_vx[j, 2] = float(c)
-        st_law[j, 2] = float(m)
+            _law_axis(z, j, i, i1, dt, model, st_kf, rule, L, d_v0, d_p0, alpha_v, beta_v,
+                      alpha_p, beta_p, st_ia, st_iv, st_vx, st_law, tab[j // LANES], j % LANES,
+                      v_out, x_out, c, m, slot)
+        c += i1 - i
+        m += i1 - i
+        slot = (slot + i1 - i) % L
+        i = i1
+    _law_counts(st_kf, st_ia, st_iv, st_vx, st_law, float(n - i0), c, m)
 
 
 @njit(cache=True)
@@ -566,21 +770,21 @@ def _law_lanes(z, g, i0, i1, dt, model, kf, rule, L, d_v0, d_p0, alpha_v, beta_v
                beta_p, ia, iv, vx, law, tab, v_out, x_out, c, m, slot):
     """Steady :func:`thesis_law` over samples ``[i0, i1)`` for the axes of group ``g``, one
     axis per lane of :mod:`.lanes` vectors (fixed filter gains, integrators running): the
-    states in registers, block by block of the table ``tab`` ``(L + 1, 6, 4)`` (the suffix
-    peaks are taken at a block's start; the inner loop does not look at the block
+    states in registers, block by block of the table ``tab`` ``(L + 1, TAB_COLS, LANES)``
+    (the suffix peaks are taken at a block's start; the inner loop does not look at the block
     position). The counters (samples seen) are left to the caller."""
     j0 = LANES * g
     nl = min(LANES, z.shape[1] - j0)
-    a, jerk = gather_col(kf, 0, j0, nl), gather_col(kf, 1, j0, nl)
-    g0, g1 = gather_col(kf, 7, j0, nl), gather_col(kf, 8, j0, nl)
-    sa, sae, a1, a2 = (gather_col(ia, 0, j0, nl), gather_col(ia, 1, j0, nl),
-                       gather_col(ia, 2, j0, nl), gather_col(ia, 3, j0, nl))
-    sv, sve, v1, v2 = (gather_col(iv, 0, j0, nl), gather_col(iv, 1, j0, nl),
-                       gather_col(iv, 2, j0, nl), gather_col(iv, 3, j0, nl))
-    v, x = gather_col(vx, 0, j0, nl), gather_col(vx, 1, j0, nl)
-    D_v, D_p = gather_col(law, 0, j0, nl), gather_col(law, 1, j0, nl)
-    hv, lv = gather_col(law, 3, j0, nl), gather_col(law, 4, j0, nl)
-    hx, lx = gather_col(law, 5, j0, nl), gather_col(law, 6, j0, nl)
+    a, jerk = gather_col(kf, KF_A, j0, nl), gather_col(kf, KF_JERK, j0, nl)
+    g0, g1 = gather_col(kf, KF_K0, j0, nl), gather_col(kf, KF_K1, j0, nl)
+    sa, sae, a1, a2 = (gather_col(ia, INT_S, j0, nl), gather_col(ia, INT_S_EVEN, j0, nl),
+                       gather_col(ia, INT_F1, j0, nl), gather_col(ia, INT_F2, j0, nl))
+    sv, sve, v1, v2 = (gather_col(iv, INT_S, j0, nl), gather_col(iv, INT_S_EVEN, j0, nl),
+                       gather_col(iv, INT_F1, j0, nl), gather_col(iv, INT_F2, j0, nl))
+    v, x = gather_col(vx, VX_V, j0, nl), gather_col(vx, VX_X, j0, nl)
+    D_v, D_p = gather_col(law, LAW_D_V, j0, nl), gather_col(law, LAW_D_P, j0, nl)
+    hv, lv = gather_col(law, LAW_VMAX, j0, nl), gather_col(law, LAW_VMIN, j0, nl)
+    hx, lx = gather_col(law, LAW_XMAX, j0, nl), gather_col(law, LAW_XMIN, j0, nl)
     d_v, d_p = gather1(d_v0, j0, nl), gather1(d_p0, j0, nl)
     av, bv = gather1(alpha_v, j0, nl), gather1(beta_v, j0, nl)
     ap, bp = gather1(alpha_p, j0, nl), gather1(beta_p, j0, nl)
@@ -627,16 +831,82 @@ def _law_lanes(z, g, i0, i1, dt, model, kf, rule, L, d_v0, d_p0, alpha_v, beta_v
             i += 1
         m += seg
         slot = slot + seg if slot + seg < L else 0
-    for col, val in ((0, a), (1, jerk)):
+    for col, val in ((KF_A, a), (KF_JERK, jerk)):
         scatter_col(kf, col, j0, nl, val)
-    for col, val in ((0, sa), (1, sae), (2, a1), (3, a2)):
+    for col, val in ((INT_S, sa), (INT_S_EVEN, sae), (INT_F1, a1), (INT_F2, a2)):
         scatter_col(ia, col, j0, nl, val)
-    for col, val in ((0, sv), (1, sve), (2, v1), (3, v2)):
+    for col, val in ((INT_S, sv), (INT_S_EVEN, sve), (INT_F1, v1), (INT_F2, v2)):
         scatter_col(iv, col, j0, nl, val)
-    for col, val in ((0, v), (1, x)):
+    for col, val in ((VX_V, v), (VX_X, x)):
         scatter_col(vx, col, j0, nl, val)
-    for col, val in ((0, D_v), (1, D_p), (3, hv), (4, lv), (5, hx), (6, lx)):
+    for col, val in ((LAW_D_V, D_v), (LAW_D_P, D_p), (LAW_VMAX, hv), (LAW_VMIN, lv),
+                     (LAW_XMAX, hx), (LAW_XMIN, lx)):
         scatter_col(law, col, j0, nl, val)
+
+
+@njit(cache=True)
+def _law_axis(z, j, i0, i1, dt, model, kf, rule, L, d_v0, d_p0, alpha_v, beta_v, alpha_p,
+              beta_p, ia, iv, vx, law, tab, ln, v_out, x_out, c, m, slot):
+    """:func:`_law_lanes` for axis ``j`` alone, in lane ``ln`` of its group's table ``tab``,
+    on floats: the same helpers in the same order, so the same numbers."""
+    a, jerk = kf[j, KF_A], kf[j, KF_JERK]
+    g0, g1 = kf[j, KF_K0], kf[j, KF_K1]
+    sa, sae, a1, a2 = ia[j, INT_S], ia[j, INT_S_EVEN], ia[j, INT_F1], ia[j, INT_F2]
+    sv, sve, v1, v2 = iv[j, INT_S], iv[j, INT_S_EVEN], iv[j, INT_F1], iv[j, INT_F2]
+    v, x = vx[j, VX_V], vx[j, VX_X]
+    D_v, D_p = law[j, LAW_D_V], law[j, LAW_D_P]
+    hv, lv = law[j, LAW_VMAX], law[j, LAW_VMIN]
+    hx, lx = law[j, LAW_XMAX], law[j, LAW_XMIN]
+    d_v, d_p = d_v0[j], d_p0[j]
+    av, bv = alpha_v[j], beta_v[j]
+    ap, bp = alpha_p[j], beta_p[j]
+    w = 1.0 / L
+    even = c % 2 == 0
+    i = i0
+    while i < i1:
+        if slot == 0:
+            if m > 0:
+                _block_suffixes_lane(tab, ln)
+            hv = hx = -np.inf
+            lv = lx = np.inf
+        seg = min(L - slot, i1 - i)
+        active = m >= L
+        for s in range(slot, slot + seg):
+            a, jerk = _kf_gain_step(z[i, j], dt, model, a, jerk, g0, g1)
+            inc, sa, sae, a1, a2 = _int_scalar(a, dt, rule, even, sa, sae, a1, a2)
+            vb = v + (inc + d_v)
+            old = tab[s, T_V, ln]
+            tab[s, T_V, ln] = vb
+            if active:
+                D_v, v = _law_step(vb, old, hv, lv, tab[s + 1, T_VMAX, ln],
+                                   tab[s + 1, T_VMIN, ln], w, D_v, av, bv)
+            else:
+                v = vb
+            hv = max(hv, vb)
+            lv = min(lv, vb)
+            inc, sv, sve, v1, v2 = _int_scalar(v, dt, rule, even, sv, sve, v1, v2)
+            xb = x + (inc + d_p)
+            old = tab[s, T_X, ln]
+            tab[s, T_X, ln] = xb
+            if active:
+                D_p, x = _law_step(xb, old, hx, lx, tab[s + 1, T_XMAX, ln],
+                                   tab[s + 1, T_XMIN, ln], w, D_p, ap, bp)
+            else:
+                x = xb
+            hx = max(hx, xb)
+            lx = min(lx, xb)
+            v_out[i, j] = v
+            x_out[i, j] = x
+            even = not even
+            i += 1
+        m += seg
+        slot = slot + seg if slot + seg < L else 0
+    kf[j, KF_A], kf[j, KF_JERK] = a, jerk
+    ia[j, INT_S], ia[j, INT_S_EVEN], ia[j, INT_F1], ia[j, INT_F2] = sa, sae, a1, a2
+    iv[j, INT_S], iv[j, INT_S_EVEN], iv[j, INT_F1], iv[j, INT_F2] = sv, sve, v1, v2
+    vx[j, VX_V], vx[j, VX_X] = v, x
+    law[j, LAW_D_V], law[j, LAW_D_P] = D_v, D_p
+    law[j, LAW_VMAX], law[j, LAW_VMIN], law[j, LAW_XMAX], law[j, LAW_XMIN] = hv, lv, hx, lx
 
 
 # --------------------------------------------------------------------------------------------
@@ -649,18 +919,18 @@ def _harmonic_tv_step(zi, cs, qd_j, r_j, x, p, g, g_inf, flags, j, tol, pht):
     H = cs.shape[0]
     m = 1 + 2 * H
     for h in range(H):
-        c = cs[h, 0]
-        s = cs[h, 1]
+        c = cs[h, CS_COS]
+        s = cs[h, CS_SIN]
         i0 = 1 + 2 * h
         x0 = x[i0]
         x1 = x[i0 + 1]
         x[i0] = c * x0 - s * x1
         x[i0 + 1] = s * x0 + c * x1
-    if flags[j, 0] > 0.0:
+    if flags[j, HF_COUNT] > 0.0:
         # P <- F P F' + Q, F block rotation: rows then columns
         for h in range(H):
-            c = cs[h, 0]
-            s = cs[h, 1]
+            c = cs[h, CS_COS]
+            s = cs[h, CS_SIN]
             i0 = 1 + 2 * h
             for col in range(m):
                 p0 = p[i0, col]
@@ -668,8 +938,8 @@ def _harmonic_tv_step(zi, cs, qd_j, r_j, x, p, g, g_inf, flags, j, tol, pht):
                 p[i0, col] = c * p0 - s * p1
                 p[i0 + 1, col] = s * p0 + c * p1
         for h in range(H):
-            c = cs[h, 0]
-            s = cs[h, 1]
+            c = cs[h, CS_COS]
+            s = cs[h, CS_SIN]
             i0 = 1 + 2 * h
             for row in range(m):
                 p0 = p[row, i0]
@@ -700,7 +970,7 @@ def _harmonic_tv_step(zi, cs, qd_j, r_j, x, p, g, g_inf, flags, j, tol, pht):
             p[row, col] -= pht[row] * pht[col] / sv
     if dist <= tol * scale:
         # within tol of the Riccati fixed point: use the fixed-point gain from now on
-        flags[j, 1] = 1.0
+        flags[j, HF_STEADY] = 1.0
         for row in range(m):
             g[row] = g_inf[row]
     y = zi - x[0]
@@ -710,43 +980,50 @@ def _harmonic_tv_step(zi, cs, qd_j, r_j, x, p, g, g_inf, flags, j, tol, pht):
         x[row] += g[row] * y
 
 
-@njit(cache=True)
 def harmonic_kf(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
     """Kalman filter on bias + H rotating harmonic oscillators, one axis at a time.
 
-    State per axis ``X`` ``(k, m)``, ``m = 1 + 2H``: ``[b, a_1, a1q, ..., a_H, a_Hq]``:
-    accelerometer bias and, per harmonic h, the acceleration component and its quadrature.
-    ``cs`` ``(H, 4)`` rows ``[cos(h w dt), sin(h w dt), 1/(h w), 1/(h w)^2]``; ``qd`` ``(k, m)``
-    process-noise variances per step; ``r`` ``(k,)`` measurement variance. ``P`` ``(k, m, m)``,
-    ``K`` ``(k, m)``, ``flags`` ``(k, 2)`` = ``[count, steady]``. Once the gain is within
-    ``tol`` (relative) of ``K_inf`` ``(k, m)``, the steady-state gain of the discrete Riccati
-    equation, ``K_inf`` is used from then on (steady state). A ``K_inf`` of zeros never
-    matches: the filter then stays time-varying.
+    State per axis ``X`` ``(k, m)``, ``m = 1 + 2H``: the accelerometer bias and, per
+    harmonic h, the acceleration component and its quadrature (columns ``HX_BIAS``,
+    :func:`hx_phase`, :func:`hx_quadrature`). ``cs`` ``(H, CS_SIZE)`` rows ``[cos(h w dt),
+    sin(h w dt), 1/(h w), 1/(h w)^2]``; ``qd`` ``(k, m)`` process-noise variances per step;
+    ``r`` ``(k,)`` measurement variance. ``P`` ``(k, m, m)``, ``K`` ``(k, m)``, ``flags``
+    ``(k, HF_SIZE)``. Once the gain is within ``tol`` (relative) of ``K_inf`` ``(k, m)``, the
+    steady-state gain of the discrete Riccati equation, ``K_inf`` is used from then on
+    (steady state). A ``K_inf`` of zeros never matches: the filter then stays time-varying.
     Outputs: velocity, position (both from the harmonics only) and the bias estimate
-    (``b_out`` may have 0 rows: not stored).
+    (``b_out`` may have 0 rows: not stored). With 3 harmonics the steady loop runs four axes
+    per :mod:`.lanes` vector (or its scalar twin, see :func:`.lanes.enabled`).
     """
+    kernel = _harmonic_kf_lanes if lanes.enabled() else _harmonic_kf_scalar
+    kernel(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol)
+
+
+@njit(cache=True)
+def _harmonic_start(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, keep_b, tol):
+    """The time-varying start of :func:`harmonic_kf`, axis by axis until each reaches the
+    fixed-point gain, and the catch-up of the axes that got there first to the last one.
+    Returns ``(first, last)``: the first steady sample of each axis, and of all."""
     n, k = z.shape
     H = cs.shape[0]
     pht = np.empty(1 + 2 * H)
-    keep_b = b_out.shape[0] == n
-    # time-varying start, axis by axis, until each axis reaches the fixed-point gain
     first = np.empty(k, dtype=np.int64)
     for j in range(k):
         x = X[j]
         i = 0
-        while i < n and flags[j, 1] == 0.0:
+        while i < n and flags[j, HF_STEADY] == 0.0:
             _harmonic_tv_step(z[i, j], cs, qd[j], r[j], x, P[j], K[j], K_inf[j], flags, j, tol,
                               pht)
             vel = 0.0
             pos = 0.0
             for h in range(H):
-                vel += x[2 + 2 * h] * cs[h, 2]
-                pos -= x[1 + 2 * h] * cs[h, 3]
+                vel += x[2 + 2 * h] * cs[h, CS_INV_W]
+                pos -= x[1 + 2 * h] * cs[h, CS_INV_W2]
             v_out[i, j] = vel
             x_out[i, j] = pos
             if keep_b:
-                b_out[i, j] = x[0]
-            flags[j, 0] += 1.0
+                b_out[i, j] = x[HX_BIAS]
+            flags[j, HF_COUNT] += 1.0
             i += 1
         first[j] = i
     # steady state: axes catch up one by one to the last one that became steady, then all
@@ -757,13 +1034,39 @@ def harmonic_kf(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
             _harmonic_steady(z[:, j:j + 1], cs, X[j:j + 1], K[j:j + 1], v_out[:, j:j + 1],
                              x_out[:, j:j + 1], b_out[:, j:j + 1] if keep_b else b_out, keep_b,
                              first[j], last)
+    return first, last
+
+
+@njit(cache=True)
+def _harmonic_kf_lanes(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
+    """:func:`harmonic_kf`, the 3-harmonic steady loop on :mod:`.lanes` vectors."""
+    n = z.shape[0]
+    keep_b = b_out.shape[0] == n
+    first, last = _harmonic_start(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out,
+                                  keep_b, tol)
     if last < n:
-        if H == 3:
+        if cs.shape[0] == 3:
             _harmonic_steady_h3(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
         else:
             _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
-    for j in range(k):
-        flags[j, 0] += n - first[j]
+    for j in range(z.shape[1]):
+        flags[j, HF_COUNT] += n - first[j]
+
+
+@njit(cache=True)
+def _harmonic_kf_scalar(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out, tol):
+    """:func:`harmonic_kf` on floats only (the scalar twin of :func:`_harmonic_kf_lanes`)."""
+    n = z.shape[0]
+    keep_b = b_out.shape[0] == n
+    first, last = _harmonic_start(z, cs, qd, r, X, P, K, K_inf, flags, v_out, x_out, b_out,
+                                  keep_b, tol)
+    if last < n:
+        if cs.shape[0] == 3:
+            _harmonic_steady_h3_axes(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
+        else:
+            _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, last, n)
+    for j in range(z.shape[1]):
+        flags[j, HF_COUNT] += n - first[j]
 
 
 @njit(cache=True, inline="always")
@@ -789,10 +1092,10 @@ def _harmonic_steady_h3(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
     """:func:`_harmonic_steady` for 3 harmonics (the default), four axes per :mod:`.lanes`
     vector: the same arithmetic (:func:`_h3_step`) in every lane, the states in registers."""
     k = z.shape[1]
-    c1, c2, c3 = cs[0, 0], cs[1, 0], cs[2, 0]
-    s1, s2, s3 = cs[0, 1], cs[1, 1], cs[2, 1]
-    w1, w2, w3 = cs[0, 2], cs[1, 2], cs[2, 2]
-    u1, u2, u3 = cs[0, 3], cs[1, 3], cs[2, 3]
+    c1, c2, c3 = cs[0, CS_COS], cs[1, CS_COS], cs[2, CS_COS]
+    s1, s2, s3 = cs[0, CS_SIN], cs[1, CS_SIN], cs[2, CS_SIN]
+    w1, w2, w3 = cs[0, CS_INV_W], cs[1, CS_INV_W], cs[2, CS_INV_W]
+    u1, u2, u3 = cs[0, CS_INV_W2], cs[1, CS_INV_W2], cs[2, CS_INV_W2]
     for j0 in range(0, k, LANES):
         nl = min(LANES, k - j0)
         g = (gather_col(K, 0, j0, nl), gather_col(K, 1, j0, nl), gather_col(K, 2, j0, nl),
@@ -813,6 +1116,28 @@ def _harmonic_steady_h3(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
 
 
 @njit(cache=True)
+def _harmonic_steady_h3_axes(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
+    """:func:`_harmonic_steady_h3` one axis at a time on floats (its scalar twin: the same
+    :func:`_h3_step`, the same numbers)."""
+    k = z.shape[1]
+    c1, c2, c3 = cs[0, CS_COS], cs[1, CS_COS], cs[2, CS_COS]
+    s1, s2, s3 = cs[0, CS_SIN], cs[1, CS_SIN], cs[2, CS_SIN]
+    w1, w2, w3 = cs[0, CS_INV_W], cs[1, CS_INV_W], cs[2, CS_INV_W]
+    u1, u2, u3 = cs[0, CS_INV_W2], cs[1, CS_INV_W2], cs[2, CS_INV_W2]
+    for j in range(k):
+        g = (K[j, 0], K[j, 1], K[j, 2], K[j, 3], K[j, 4], K[j, 5], K[j, 6])
+        b, a1, q1, a2, q2, a3, q3 = X[j, 0], X[j, 1], X[j, 2], X[j, 3], X[j, 4], X[j, 5], X[j, 6]
+        for i in range(i_from, i_to):
+            b, a1, q1, a2, q2, a3, q3 = _h3_step(z[i, j], b, a1, q1, a2, q2, a3, q3,
+                                                 g, c1, s1, c2, s2, c3, s3)
+            v_out[i, j] = q1 * w1 + q2 * w2 + q3 * w3
+            x_out[i, j] = -(a1 * u1) - a2 * u2 - a3 * u3
+            if keep_b:
+                b_out[i, j] = b
+        X[j, 0], X[j, 1], X[j, 2], X[j, 3], X[j, 4], X[j, 5], X[j, 6] = b, a1, q1, a2, q2, a3, q3
+
+
+@njit(cache=True)
 def _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
     """Fixed-gain harmonic filter over samples ``i_from:i_to``, axes interleaved."""
     k = z.shape[1]
@@ -820,10 +1145,10 @@ def _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
     m = 1 + 2 * H
     xl = X.copy()
     g = K.copy()
-    c = cs[:, 0].copy()
-    s = cs[:, 1].copy()
-    iw = cs[:, 2].copy()
-    iw2 = cs[:, 3].copy()
+    c = cs[:, CS_COS].copy()
+    s = cs[:, CS_SIN].copy()
+    iw = cs[:, CS_INV_W].copy()
+    iw2 = cs[:, CS_INV_W2].copy()
     for ii in range(i_from, i_to):
         for j in range(k):
             # innovation against the rotated (predicted) phasors; two partial sums halve
@@ -864,7 +1189,6 @@ def _harmonic_steady(z, cs, X, K, v_out, x_out, b_out, keep_b, i_from, i_to):
 # Helpers for the spectrum
 # --------------------------------------------------------------------------------------------
 
-@njit(cache=True)
 def decimate_cic3(x, dec, w, out):
     """Low-pass and decimate each axis of ``x`` ``(n, k)`` by ``dec`` into ``out`` ``(k, m)``.
 
@@ -872,17 +1196,39 @@ def decimate_cic3(x, dec, w, out):
     input ``i dec``: ``w`` are the weights of three cascaded ``dec``-sample means (a
     third-order CIC filter, gain ``sinc^3``), which attenuates what would alias into the
     decimated band far better than a single block mean. The ends use the available samples
-    with the weights renormalised. The output is axis-major for the FFT.
+    with the weights renormalised. The output is axis-major for the FFT. Four axes per
+    :mod:`.lanes` vector (or the scalar twin, see :func:`.lanes.enabled`).
     """
+    kernel = _decimate_cic3_lanes if lanes.enabled() else _decimate_cic3_scalar
+    kernel(x, dec, w, out)
+
+
+@njit(cache=True)
+def _cic_edge(x, w, i, lo, out):
+    """Output ``i`` of :func:`decimate_cic3` near an end: the samples there, weights
+    renormalised."""
+    n, k = x.shape
+    for j in range(k):
+        acc = 0.0
+        ws = 0.0
+        for q in range(w.shape[0]):
+            t = lo + q
+            if 0 <= t < n:
+                acc += w[q] * x[t, j]
+                ws += w[q]
+        out[j, i] = acc / ws
+
+
+@njit(cache=True)
+def _decimate_cic3_lanes(x, dec, w, out):
+    """:func:`decimate_cic3` on :mod:`.lanes` vectors."""
     n, k = x.shape
     m = out.shape[1]
     L = w.shape[0]
     half = (L - 1) // 2
     for i in range(m):
-        c = i * dec
-        lo = c - half
-        hi = lo + L
-        if lo >= 0 and hi <= n:
+        lo = i * dec - half
+        if lo >= 0 and lo + L <= n:
             # four axes per vector, two partial sums (two chains of additions, not one)
             for j0 in range(0, k, LANES):
                 nl = min(LANES, k - j0)
@@ -897,15 +1243,33 @@ def decimate_cic3(x, dec, w, out):
                     acc0 += w[q] * gather(x, lo + q, j0, nl)
                 scatter_col(out, i, j0, nl, acc0 + acc1)
         else:
+            _cic_edge(x, w, i, lo, out)
+
+
+@njit(cache=True)
+def _decimate_cic3_scalar(x, dec, w, out):
+    """:func:`decimate_cic3` on floats, one axis at a time (the scalar twin of
+    :func:`_decimate_cic3_lanes`: the same sums in the same order)."""
+    n, k = x.shape
+    m = out.shape[1]
+    L = w.shape[0]
+    half = (L - 1) // 2
+    for i in range(m):
+        lo = i * dec - half
+        if lo >= 0 and lo + L <= n:
             for j in range(k):
-                acc = 0.0
-                ws = 0.0
-                for q in range(L):
-                    t = lo + q
-                    if 0 <= t < n:
-                        acc += w[q] * x[t, j]
-                        ws += w[q]
-                out[j, i] = acc / ws
+                acc0 = 0.0
+                acc1 = 0.0
+                q = 0
+                while q + 1 < L:
+                    acc0 += w[q] * x[lo + q, j]
+                    acc1 += w[q + 1] * x[lo + q + 1, j]
+                    q += 2
+                if q < L:
+                    acc0 += w[q] * x[lo + q, j]
+                out[j, i] = acc0 + acc1
+        else:
+            _cic_edge(x, w, i, lo, out)
 
 
 @njit(cache=True)
@@ -936,3 +1300,77 @@ def detrend_hann(y):
             y[j, i] = (y[j, i] - mean[j] - slope[j] * (i - tc)) * w
             if i2 != i:
                 y[j, i2] = (y[j, i2] - mean[j] - slope[j] * (i2 - tc)) * w
+
+
+# --------------------------------------------------------------------------------------------
+# The check of the vector path (run by inscomp._kernels.lanes.enabled before first use)
+# --------------------------------------------------------------------------------------------
+
+def _same(a, b) -> bool:
+    return all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def _check_law(rng, model, rule) -> bool:
+    """:func:`_thesis_law_lanes` against :func:`_thesis_law_scalar` on 5 axes (a full group
+    and a partial one), a 7-sample period, from a steady filter state."""
+    n, k, L = 60, 5, 7
+    z = rng.normal(size=(n, k))
+    st_kf = new_kf_state(k)
+    st_kf[:, KF_COUNT] = st_kf[:, KF_STEADY] = 1.0
+    st_kf[:, KF_K0], st_kf[:, KF_K1] = rng.uniform(0.1, 0.3, k), rng.uniform(0.0, 0.1, k)
+    zeros = np.zeros(k)
+    gains = [rng.uniform(0.0, 1.0, k) for _ in range(6)]
+    out = []
+    for kernel in (_thesis_law_lanes, _thesis_law_scalar):
+        states = (st_kf.copy(), new_int_state(k), new_int_state(k), new_vx_state(k),
+                  new_law_state(k), new_law_tables(k, L), np.empty((n, k)), np.empty((n, k)))
+        kf, ia, iv, vx, law, tab, v, x = states
+        kernel(z, 0.01, model, zeros, zeros, kf, rule, L, *gains, ia, iv, vx, law, tab, v, x)
+        # the unused lanes of the last group may differ: compare the lanes of the axes
+        used = [tab[j // LANES, :, :, j % LANES] for j in range(k)]
+        out.append((kf, ia, iv, vx, law, v, x, *used))
+    return _same(*out)
+
+
+def _check_harmonic(rng) -> bool:
+    """:func:`_harmonic_kf_lanes` against :func:`_harmonic_kf_scalar` on 5 axes, 3
+    harmonics, from a steady state."""
+    n, k, H = 40, 5, 3
+    m = 1 + 2 * H
+    w = 2 * np.pi * 0.2 * np.arange(1, H + 1)
+    cs = np.ascontiguousarray(np.stack([np.cos(w * 0.01), np.sin(w * 0.01), 1 / w, 1 / w ** 2],
+                                       axis=1))
+    z = rng.normal(size=(n, k))
+    X0, K0 = rng.normal(size=(k, m)), rng.uniform(0.0, 0.05, size=(k, m))
+    out = []
+    for kernel in (_harmonic_kf_lanes, _harmonic_kf_scalar):
+        X, P, _, flags = new_harmonic_state(k, H, 0.0, 1.0, 1.0)
+        X[:] = X0
+        K = K0.copy()
+        flags[:, HF_COUNT] = flags[:, HF_STEADY] = 1.0
+        v, x, b = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
+        kernel(z, cs, np.zeros((k, m)), np.ones(k), X, P, K, K.copy(), flags, v, x, b, 1e-6)
+        out.append((X, flags, v, x, b))
+    return _same(*out)
+
+
+def _check_cic(rng) -> bool:
+    """:func:`_decimate_cic3_lanes` against :func:`_decimate_cic3_scalar` on 5 axes."""
+    x = rng.normal(size=(64, 5))
+    box = np.full(3, 1.0 / 3.0)
+    w = np.convolve(np.convolve(box, box), box)
+    out = []
+    for kernel in (_decimate_cic3_lanes, _decimate_cic3_scalar):
+        y = np.empty((5, 21))
+        kernel(x, 3, w, y)
+        out.append((y,))
+    return _same(*out)
+
+
+@lanes.register_check
+def check_vector_kernels() -> bool:
+    """Whether the vector kernels of this module compile and give the numbers of their
+    scalar twins, bit for bit, on tiny random inputs (see :func:`.lanes.enabled`)."""
+    rng = np.random.default_rng(20061)
+    return (_check_law(rng, NOFILTER, TRAP) and _check_law(rng, CJ, SIMPSON)
+            and _check_law(rng, RW, RECT) and _check_harmonic(rng) and _check_cic(rng))

@@ -18,23 +18,48 @@ LLVM's straight-line vectoriser off), so this module gives it one:
     Lanes ``0..nl-1`` from or into ``nl`` consecutive axes: of a row of an ``(n, k)`` array,
     of a 1-d array, of a column of per-axis state rows (unused lanes are not written).
 
+Fail-safe
+---------
+The vector type reaches LLVM through intrinsics named by their mangled types
+(``llvm.masked.load.v4f64.p0v4f64``...), which a numba/llvmlite release may reject (a new
+LLVM with other pointer types, for instance). So no kernel takes the vector path unchecked:
+every kernel built on this module has a scalar twin (the same helpers on floats, the same
+numbers bit for bit), and :func:`enabled` decides once per process, at the first use of such
+a kernel, which of the two runs. It compiles and runs a small kernel on every intrinsic here
+and the checks the kernel modules registered with :func:`register_check` (each runs the
+vector kernels and their scalar twins on a tiny input and compares the bits); any
+exception, or any difference, selects the scalar kernels for the rest of the process with
+one :class:`LanesFallbackWarning` naming the numba and llvmlite versions. The environment
+variable ``INSCOMP_LANES=0`` selects the scalar kernels without a check (or a warning).
+
 Only kernels use this module; nothing here is public.
 """
 
 from __future__ import annotations
 
 import operator
+import os
+import warnings
 
+import numpy as np
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic, models, overload, register_model
 
 __all__ = ["vec4_t", "vec4", "splat", "lane", "vmax", "vmin", "load_flat", "store_flat", "gather",
-           "gather1", "scatter", "gather_col", "scatter_col", "LANES"]
+           "gather1", "scatter", "gather_col", "scatter_col", "LANES", "ENV_VAR",
+           "LanesFallbackWarning", "enabled", "force", "register_check"]
 
-#: Lanes per vector.
+#: Lanes per vector: the vector kernels advance this many axes at once, and the thesis law's
+#: tables hold the axes of a group lane-major (``(groups, L + 1, 6, LANES)``), so a saved
+#: stream state depends on it (:mod:`inscomp.thesis.online` records it and refuses another).
+#: The helpers below (:func:`vec4`, :func:`gather`...) are written out for four lanes: with
+#: another value they no longer type, the check of :func:`enabled` fails and the scalar
+#: kernels run.
 LANES = 4
+#: Environment variable: ``0`` selects the scalar kernels (no vector code is compiled).
+ENV_VAR = "INSCOMP_LANES"
 
 _VEC = ir.VectorType(ir.DoubleType(), LANES)
 _I32 = ir.IntType(32)
@@ -218,7 +243,8 @@ def store_flat(typingctx, a, offset, nl, v):
     """Write lanes ``0..nl-1`` of ``v`` to the ``nl`` consecutive elements of a C-contiguous
     float64 array starting at flat index ``offset`` (a masked store)."""
     if not (isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C"
-            and isinstance(offset, types.Integer) and isinstance(nl, types.Integer) and v == vec4_t):
+            and isinstance(offset, types.Integer) and isinstance(nl, types.Integer)
+            and v == vec4_t):
         return None
 
     def codegen(context, builder, sig, args):
@@ -297,3 +323,125 @@ def scatter_col(st, c, j0, nl, v):
     """Write lanes ``0..nl-1`` of ``v`` into column ``c`` of ``st[j0:j0 + nl]``."""
     for q in range(nl):
         st[j0 + q, c] = lane(v, q)
+
+
+# --------------------------------------------------------------------------------------------
+# Fail-safe: which path the kernels take
+# --------------------------------------------------------------------------------------------
+
+class LanesFallbackWarning(RuntimeWarning):
+    """The vector kernels were rejected by this numba/llvmlite; the scalar kernels run."""
+
+
+#: Checks registered by the kernel modules: callables that run vector kernels and their
+#: scalar twins on a tiny input and return whether every number agrees bit for bit.
+_checks: list = []
+#: Checks already passed in this process.
+_passed: set = set()
+#: The decision: None until the first use (or after :func:`force` with None).
+_decided: bool | None = None
+
+
+def register_check(check):
+    """Register ``check`` (a callable with no argument returning a bool) to be passed before
+    any vector kernel runs; returns it, so that it can decorate the check."""
+    _checks.append(check)
+    return check
+
+
+def force(use_vectors: bool | None) -> bool | None:
+    """Select the path for this process: True the vector kernels (unchecked), False the
+    scalar ones, None decide again at the next use (environment and checks). Returns the
+    previous decision. For tests and benchmarks."""
+    global _decided
+    previous, _decided = _decided, use_vectors
+    if use_vectors is None:
+        _passed.clear()
+    return previous
+
+
+def enabled() -> bool:
+    """Whether the kernels take the vector path: decided at the first call of the process.
+
+    False when ``INSCOMP_LANES=0``, or when compiling or running the vector path on a tiny
+    input fails or gives other numbers than the scalar path; then one
+    :class:`LanesFallbackWarning` says so, and every kernel takes its scalar twin (the same
+    numbers, slower). Checks registered later are run at the next call.
+    """
+    global _decided
+    if _decided is None:
+        _decided = os.environ.get(ENV_VAR, "").strip() != "0"
+    if _decided and len(_passed) < len(_checks) + 1:
+        reason = _run_checks()
+        if reason is not None:
+            _decided = False
+            import llvmlite
+            import numba
+
+            warnings.warn(f"inscomp: the {LANES}-lane vector kernels do not work with numba "
+                          f"{numba.__version__} and llvmlite {llvmlite.__version__} ({reason}); "
+                          f"using the scalar kernels instead (the same numbers, slower). Set "
+                          f"{ENV_VAR}=0 to select them without this check.",
+                          LanesFallbackWarning, stacklevel=3)
+    return _decided
+
+
+def _run_checks() -> str | None:
+    """Run the checks not yet passed; the reason of the first failure, or None."""
+    for check in (_check_intrinsics, *_checks):
+        if check in _passed:
+            continue
+        name = getattr(check, "__qualname__", repr(check))
+        try:
+            ok = check()
+        except Exception as exc:  # noqa: BLE001 - any failure of the toolchain falls back
+            text = str(exc).strip().splitlines()
+            return f"{name}: {type(exc).__name__}: {text[0] if text else ''}"[:300]
+        if not ok:
+            return f"{name}: the vector path gave other numbers than the scalar path"
+        _passed.add(check)
+    return None
+
+
+@njit(cache=True)
+def _intrinsics_kernel(a, b, st, out, out_st):
+    """Every helper of this module once, on rows of ``a`` ``(n, 5)`` (a full group and a
+    partial one), ``b`` ``(5,)`` and the state rows ``st`` ``(5, 2)``."""
+    n, k = a.shape
+    for j0 in range(0, k, LANES):
+        nl = min(LANES, k - j0)
+        acc = splat(0.5) + gather1(b, j0, nl) * gather_col(st, 0, j0, nl)
+        for i in range(n):
+            x = gather(a, i, j0, nl)
+            y = -(x * 2.0 - acc) + vec4((1.0, 2, 3.0, 4.0)) * splat(lane(x, 0))
+            acc = max(acc, y) + min(x, 1.0 * acc)
+            acc -= 0.25 * x
+            scatter(out, i, j0, nl, acc)
+        store_flat(out_st, 2 * j0, nl, load_flat(out_st, 2 * j0, nl) + acc)
+        scatter_col(st, 1, j0, nl, acc)
+
+
+def _intrinsics_reference(a, b, st, out, out_st):
+    """:func:`_intrinsics_kernel` one axis at a time, on floats."""
+    n, k = a.shape
+    for j in range(k):
+        g0 = j - j % LANES
+        acc = 0.5 + b[j] * st[j, 0]
+        for i in range(n):
+            x = a[i, j]
+            y = -(x * 2.0 - acc) + float(j % LANES + 1) * a[i, g0]
+            acc = (y if y > acc else acc) + (1.0 * acc if 1.0 * acc < x else x)
+            acc -= 0.25 * x
+            out[i, j] = acc
+        out_st.flat[2 * g0 + j % LANES] += acc
+        st[j, 1] = acc
+
+
+def _check_intrinsics() -> bool:
+    rng = np.random.default_rng(4)
+    a, b, st = rng.normal(size=(7, 5)), rng.normal(size=5), rng.normal(size=(5, 2))
+    out, out_st = np.zeros((7, 5)), rng.normal(size=(5, 2))
+    ref = (a, b, st.copy(), out.copy(), out_st.copy())
+    _intrinsics_kernel(a, b, st, out, out_st)
+    _intrinsics_reference(*ref)
+    return all(np.array_equal(x, y) for x, y in zip((st, out, out_st), ref[2:], strict=True))

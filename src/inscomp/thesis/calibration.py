@@ -34,10 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
-from inscomp._kernels import accel as _k
 from inscomp.constants import G0
 from inscomp.errors import ConfigError, InputError
 from inscomp.records import ImuRecord, nominal_dt
+from inscomp.thesis.compensate import constant
 from inscomp.thesis.integrate import rule_code
 from inscomp.thesis.kalman import KalmanModel, kalman_filter, noise_variance, q_for_cutoff
 from inscomp.validate.stationary import rest_warnings
@@ -137,7 +137,8 @@ class Calibration:
         if any(abs(b) > MAX_BIAS_M_S2 for b in bias):
             raise ConfigError(f"Expected d_v giving an accelerometer bias within +/- "
                               f"{MAX_BIAS_M_S2:.1f} m/s^2 (16 g), got d_v = {list(self.d_v)} "
-                              f"({', '.join(f'{b:.4g}' for b in bias)} m/s^2 at dt = {self.dt:g} s)")
+                              f"({', '.join(f'{b:.4g}' for b in bias)} m/s^2 at dt = "
+                              f"{self.dt:g} s)")
         vel = [-p / self.dt for p in self.d_p]
         if any(abs(v) > MAX_VELOCITY_OFFSET_M_S for v in vel):
             raise ConfigError(f"Expected d_p giving a velocity offset within +/- "
@@ -228,7 +229,8 @@ class Calibration:
             raise ConfigError(f"{path}: expected an inscomp calibration (\"format\": "
                               f"\"inscomp-calibration\"), got {type(d).__name__}")
         if d.get("version") != _VERSION:
-            raise ConfigError(f"{path}: expected calibration version {_VERSION}, got {d.get('version')}")
+            raise ConfigError(f"{path}: expected calibration version {_VERSION}, got "
+                              f"{d.get('version')}")
         fields = {f for f in cls.__dataclass_fields__}
         kw = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items() if k in fields}
         required = {"axes", "dt", "d_v", "d_p", "noise_var"}
@@ -297,7 +299,7 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
     InputError
         If the segment is outside the record or shorter than ``min_duration_s``.
     """
-    code = rule_code(rule)
+    rule_code(rule)   # an unknown rule fails before any work
     t0 = record.time[0]
     rel = record.time - t0
     if segment is None:
@@ -328,13 +330,10 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
     params = kalman if kalman is not None else default_kalman(r, dt, model, cutoff_hz)
     a, _ = kalman_filter(f, dt, params)
     # step 2: uncompensated velocity, LS slope per step
-    zeros = np.zeros(k)
-    v = np.empty_like(a)
-    x = np.empty_like(a)
-    _k.drift(a, dt, code, zeros, zeros, np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), v, x)
+    v, _, _ = constant(a, dt, rule=rule)
     d_v = -_slope_per_step(v)
     # step 3: with d_v fed back, LS slope of the position per step
-    _k.drift(a, dt, code, d_v, zeros, np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), v, x)
+    _, x, _ = constant(a, dt, d_v=d_v, rule=rule)
     d_p = -_slope_per_step(x)
     q_arr, r_arr = params.arrays(k)
     columns = rec.columns or tuple(f"a{a}" for a in rec.axes)

@@ -54,7 +54,7 @@ from inscomp.errors import ConfigError
 from inscomp.thesis.integrate import rule_code
 
 __all__ = ["TABLE2", "ThesisGains", "DriftState", "ThesisLawState", "constant", "thesis_periodic",
-           "run_law"]
+           "run_drift", "run_law"]
 
 #: Thesis Table 2: per axis, (alpha_v, alpha_p, beta_v, beta_p).
 TABLE2 = {"x": (0.5, 0.5, 6.0, 2.0), "y": (0.5, 0.1, 5.0, 1.0), "z": (0.5, 0.1, 5.0, 4.0)}
@@ -97,7 +97,8 @@ class ThesisGains:
 
 @dataclass
 class DriftState:
-    """State of eq. 11-14 for ``k`` axes: integrators of a and v, and ``[v, x, count]``."""
+    """State of eq. 11-14 for ``k`` axes: the integrators of a and v and the compensated
+    velocity and position (layouts: :mod:`inscomp._kernels.accel`)."""
 
     int_a: np.ndarray
     int_v: np.ndarray
@@ -105,13 +106,18 @@ class DriftState:
 
     @classmethod
     def new(cls, k: int) -> DriftState:
-        return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)))
+        return cls(_k.new_int_state(k), _k.new_int_state(k), _k.new_vx_state(k))
+
+    def velocity_position(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the last compensated velocity [m/s] and position [m], ``(k,)`` each."""
+        return self.vx[:, _k.VX_V].copy(), self.vx[:, _k.VX_X].copy()
 
 
 @dataclass
 class ThesisLawState(DriftState):
     """State of the periodic law: :class:`DriftState` plus the per-period gains and the L data
-    tables (layouts in :func:`inscomp._kernels.accel.thesis_law`)."""
+    tables (layouts: :mod:`inscomp._kernels.accel`; the tables hold the axes in the lanes of
+    :data:`inscomp._kernels.lanes.LANES`-wide groups)."""
 
     law: np.ndarray = field(default=None)
     tab: np.ndarray = field(default=None)
@@ -128,15 +134,13 @@ class ThesisLawState(DriftState):
 
     @classmethod
     def new(cls, k: int, period: int) -> ThesisLawState:
-        law = np.zeros((k, 7))
-        law[:, 3:] = (-np.inf, np.inf, -np.inf, np.inf)   # running extremes: none yet
-        tab = np.zeros((-(-k // 4), period + 1, 6, 4))   # groups of four axes in lanes
-        tab[:, period, 2:] = np.array([-np.inf, np.inf, -np.inf, np.inf])[:, None]  # neutral row
-        return cls(np.zeros((k, 5)), np.zeros((k, 5)), np.zeros((k, 3)), law, tab)
+        return cls(_k.new_int_state(k), _k.new_int_state(k), _k.new_vx_state(k),
+                   _k.new_law_state(k), _k.new_law_tables(k, period))
 
     @property
     def period(self) -> int:
-        return self.tab.shape[1] - 1
+        """``L`` [samples], the period the tables hold."""
+        return _k.law_tables_period(self.tab)
 
 
 def _as2d(a):
@@ -231,18 +235,36 @@ def thesis_periodic(a: np.ndarray, dt: float, period: int, gains: ThesisGains, *
     return (v[:, 0], x[:, 0], st) if one else (v, x, st)
 
 
+def _filter_args(kalman, kf_state, k: int):
+    """The kernels' ``(model, q, r, state)`` of a denoising filter (None: no filter)."""
+    from inscomp.thesis.kalman import MODELS
+
+    if kalman is None:
+        return _k.NOFILTER, np.zeros(k), np.zeros(k), _k.new_kf_state(k)
+    q, r = kalman.arrays(k)
+    return MODELS[kalman.model], q, r, kf_state
+
+
+def run_drift(z, dt, kalman, kf_state, rule, d_v, d_p, st: DriftState, v, x, a_out=None) -> None:
+    """Eq. 11-14 on ``z`` ``(n, k)`` in one pass with the denoising filter: measured
+    acceleration filtered on the way by ``kalman`` (a
+    :class:`~inscomp.thesis.kalman.KalmanModel` with state ``kf_state`` from
+    :func:`inscomp.thesis.kalman.new_state`), or already filtered acceleration when
+    ``kalman`` is None. Writes ``v``, ``x`` (and the filtered acceleration into ``a_out``
+    ``(n, k)`` when given); updates the states."""
+    k = z.shape[1]
+    model, q, r, kf_state = _filter_args(kalman, kf_state, k)
+    _k.filter_drift(z, float(dt), model, q, r, kf_state, rule_code(rule),
+                    np.ascontiguousarray(d_v, dtype=np.float64),
+                    np.ascontiguousarray(d_p, dtype=np.float64), st.int_a, st.int_v, st.vx,
+                    np.empty((0, k)) if a_out is None else a_out, v, x)
+
+
 def run_law(z, dt, kalman, kf_state, rule, period, gains, d_v, d_p, st, v, x) -> None:
     """The law's kernel on ``z`` ``(n, k)``: measured acceleration filtered on the way by
     ``kalman`` (a :class:`~inscomp.thesis.kalman.KalmanModel` with state ``kf_state``), or already
     filtered acceleration when ``kalman`` is None. Writes ``v``, ``x``; updates the states."""
-    from inscomp.thesis.kalman import MODELS
-
-    k = z.shape[1]
-    if kalman is None:
-        model, q, r, kf_state = _k.NOFILTER, np.zeros(k), np.zeros(k), np.zeros((k, 11))
-    else:
-        model = MODELS[kalman.model]
-        q, r = kalman.arrays(k)
+    model, q, r, kf_state = _filter_args(kalman, kf_state, z.shape[1])
     av, bv, ap, bp = gains.arrays()
     _k.thesis_law(z, dt, model, q, r, kf_state, rule_code(rule), int(period),
                   np.ascontiguousarray(d_v, dtype=np.float64),

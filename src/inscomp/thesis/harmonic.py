@@ -140,9 +140,9 @@ def model_for(f0_hz: float, r, dt: float, *, harmonics: int = 3,
 
 @dataclass
 class HarmonicState:
-    """Filter state for ``k`` axes: ``X`` ``(k, m)``, ``P`` ``(k, m, m)``, gain ``K``
-    ``(k, m)``, the steady-state gain ``K_inf`` ``(k, m)`` and ``flags`` ``(k, 2)`` =
-    ``[count, steady]``."""
+    """Filter state for ``k`` axes and ``H`` harmonics (``m = 1 + 2H``): ``X`` ``(k, m)``,
+    ``P`` ``(k, m, m)``, gain ``K`` ``(k, m)``, the steady-state gain ``K_inf`` ``(k, m)``
+    and ``flags`` (layouts: :mod:`inscomp._kernels.accel`)."""
 
     X: np.ndarray
     P: np.ndarray
@@ -152,17 +152,16 @@ class HarmonicState:
 
     @classmethod
     def new(cls, model: HarmonicModel, dt: float) -> HarmonicState:
-        k = len(model.r)
-        m = 1 + 2 * model.n_harmonics(dt)
-        X = np.zeros((k, m))
-        X[:, 0] = model.bias0
-        P = np.zeros((k, m, m))
-        d = np.full(m, model.sigma_amp0 ** 2)
-        d[0] = model.sigma_bias0 ** 2
-        for j in range(k):
-            P[j] = np.diag(d)
-        return cls(X, P, np.zeros((k, m)), steady_state_gain(model, dt), np.zeros((k, 2)))
+        X, P, K, flags = _k.new_harmonic_state(len(model.r), model.n_harmonics(dt), model.bias0,
+                                               model.sigma_bias0 ** 2, model.sigma_amp0 ** 2)
+        return cls(X, P, K, steady_state_gain(model, dt), flags)
 
+    def velocity_position(self, f0_hz: float) -> tuple[np.ndarray, np.ndarray]:
+        """The last velocity [m/s] and position [m] per axis, ``(k,)`` each, from the
+        phasors of the dominant frequency ``f0_hz`` [Hz] (as the filter outputs them)."""
+        _, phase, quadrature = _k.harmonic_phasors(self.X)
+        w = 2 * np.pi * f0_hz * np.arange(1, phase.shape[1] + 1)
+        return (quadrature / w).sum(axis=1), -(phase / w ** 2).sum(axis=1)
 
     def retune(self, model: HarmonicModel, dt: float) -> None:
         """Carry the state over to a new model (e.g. a new dominant frequency).
@@ -180,7 +179,7 @@ class HarmonicState:
             raise ConfigError(f"Expected a model with state shape {self.X.shape}, got "
                               f"{(len(model.r), m)}")
         self.K_inf = steady_state_gain(model, dt)
-        self.flags[:, 1] = 0.0
+        self.flags[:, _k.HF_STEADY] = 0.0
 
 
 def steady_state_gain(model: HarmonicModel, dt: float) -> np.ndarray:
@@ -195,13 +194,14 @@ def steady_state_gain(model: HarmonicModel, dt: float) -> np.ndarray:
     H = cs.shape[0]
     m = 1 + 2 * H
     F = np.zeros((m, m))
-    F[0, 0] = 1.0
-    for h in range(H):
-        i0 = 1 + 2 * h
-        F[i0:i0 + 2, i0:i0 + 2] = [[cs[h, 0], -cs[h, 1]], [cs[h, 1], cs[h, 0]]]
+    F[_k.HX_BIAS, _k.HX_BIAS] = 1.0
     Hm = np.zeros((1, m))
-    Hm[0, 0] = 1.0
-    Hm[0, 1::2] = 1.0
+    Hm[0, _k.HX_BIAS] = 1.0
+    for h in range(H):
+        p, q = _k.hx_phase(h), _k.hx_quadrature(h)
+        c, s = cs[h, _k.CS_COS], cs[h, _k.CS_SIN]
+        F[p, p], F[p, q], F[q, p], F[q, q] = c, -s, s, c
+        Hm[0, p] = 1.0
     out = np.zeros((len(model.r), m))
     for j, r in enumerate(model.r):
         try:
@@ -216,13 +216,16 @@ def _tables(model: HarmonicModel, dt: float):
     H = model.n_harmonics(dt)
     w = 2 * np.pi * model.f0_hz
     h = np.arange(1, H + 1)
-    cs = np.stack([np.cos(h * w * dt), np.sin(h * w * dt), 1.0 / (h * w), 1.0 / (h * w) ** 2],
-                  axis=1)
+    cs = np.empty((H, _k.CS_SIZE))
+    cs[:, _k.CS_COS] = np.cos(h * w * dt)
+    cs[:, _k.CS_SIN] = np.sin(h * w * dt)
+    cs[:, _k.CS_INV_W] = 1.0 / (h * w)
+    cs[:, _k.CS_INV_W2] = 1.0 / (h * w) ** 2
     k = len(model.r)
     qd = np.empty((k, 1 + 2 * H))
-    qd[:, 0] = np.asarray(model.q_bias) * dt
-    qd[:, 1:] = (np.asarray(model.q_amp) * dt)[:, None]
-    return np.ascontiguousarray(cs), qd
+    qd[:] = (np.asarray(model.q_amp) * dt)[:, None]        # the phasors
+    qd[:, _k.HX_BIAS] = np.asarray(model.q_bias) * dt
+    return cs, qd
 
 
 def harmonic_periodic(z: np.ndarray, dt: float, model: HarmonicModel, *,

@@ -39,8 +39,8 @@ def rule_code(rule: str) -> int:
 
 
 def new_state(k: int) -> np.ndarray:
-    """A fresh integrator state for ``k`` channels."""
-    return np.zeros((k, 5))
+    """A fresh integrator state for ``k`` channels (layout: :mod:`inscomp._kernels.accel`)."""
+    return _k.new_int_state(k)
 
 
 def cumulative(f: np.ndarray, dt: float, rule: str = "trapezoidal", *,
@@ -55,8 +55,8 @@ def cumulative(f: np.ndarray, dt: float, rule: str = "trapezoidal", *,
         Sample interval [s].
     rule : {"rectangular", "trapezoidal", "simpson"}
         Integration rule (see the module docstring).
-    state : (k, 5) ndarray, optional
-        Integrator state from a previous call, continued in place.
+    state : ndarray, optional
+        Integrator state from a previous call or :func:`new_state`, continued in place.
 
     Returns
     -------

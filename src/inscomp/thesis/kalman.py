@@ -31,8 +31,8 @@ from inscomp._kernels import accel as _k
 from inscomp.errors import ConfigError
 
 __all__ = [
-    "MODELS", "model_code", "KalmanModel", "noise_variance", "noise_variance_moving", "steady_state_gain", "q_for_cutoff", "tune_q",
-    "new_state", "kalman_filter", "kalman_smooth",
+    "MODELS", "model_code", "KalmanModel", "noise_variance", "noise_variance_moving",
+    "steady_state_gain", "q_for_cutoff", "tune_q", "new_state", "kalman_filter", "kalman_smooth",
 ]
 
 MODELS = {"random-walk": _k.RW, "constant-jerk": _k.CJ}
@@ -81,7 +81,8 @@ class KalmanModel:
         for name in ("q", "r"):
             val = getattr(self, name)
             arr = np.atleast_1d(np.asarray(val, dtype=np.float64))
-            if not np.all(np.isfinite(arr)) or np.any(arr < 0) or (name == "r" and np.any(arr == 0)):
+            if (not np.all(np.isfinite(arr)) or np.any(arr < 0)
+                    or (name == "r" and np.any(arr == 0))):
                 raise ConfigError(f"Expected {name} finite and {'> 0' if name == 'r' else '>= 0'}, "
                                   f"got {val}")
             object.__setattr__(self, name, float(arr[0]) if arr.size == 1 else tuple(arr.tolist()))
@@ -282,16 +283,16 @@ def new_state(k: int, params: KalmanModel | None = None, dt: float | None = None
     switches to as soon as its own gain is within a relative 1e-9 of it; without, it turns
     steady only if its covariance stops changing bit for bit.
     """
-    st = np.zeros((k, 11))
-    if params is not None:
-        q, r = params.arrays(k)
-        for j in range(k):
-            try:
-                gain, _ = steady_state_gain(float(dt), float(q[j]), float(r[j]), params.model)
-            except (np.linalg.LinAlgError, ValueError):
-                continue
-            st[j, 9:9 + gain.size] = gain
-    return st
+    if params is None:
+        return _k.new_kf_state(k)
+    q, r = params.arrays(k)
+    k_inf = np.zeros((k, 1 if params.model == "random-walk" else 2))
+    for j in range(k):
+        try:
+            k_inf[j], _ = steady_state_gain(float(dt), float(q[j]), float(r[j]), params.model)
+        except (np.linalg.LinAlgError, ValueError):
+            continue   # unknown: the filter turns steady at its covariance's fixed point
+    return _k.new_kf_state(k, k_inf)
 
 
 def kalman_filter(f_b: np.ndarray, dt: float, params: KalmanModel, *,
@@ -305,15 +306,17 @@ def kalman_filter(f_b: np.ndarray, dt: float, params: KalmanModel, *,
     dt : float
         Sample interval [s].
     params : KalmanModel
-    state : (k, 11) ndarray, optional
-        State from a previous call (continued in place); a fresh one when omitted.
+    state : ndarray, optional
+        State from a previous call or :func:`new_state` (continued in place); a fresh one
+        when omitted.
 
     Returns
     -------
     a : ndarray, same shape as ``f_b``
         Filtered acceleration [m/s^2].
-    state : (k, 11) ndarray
-        The state after the last sample (pass it to the next call to continue).
+    state : ndarray
+        The state after the last sample (pass it to the next call to continue; its layout
+        belongs to :mod:`inscomp._kernels.accel`).
     """
     z = np.ascontiguousarray(f_b, dtype=np.float64)
     one = z.ndim == 1

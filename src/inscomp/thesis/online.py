@@ -38,13 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
-from inscomp._kernels import accel as _k
+from inscomp._kernels.accel import LAYOUT_VERSION
+from inscomp._kernels.lanes import LANES
 from inscomp.errors import ConfigError, shown
 from inscomp.thesis.calibration import Calibration, default_kalman
-from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_law
+from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_drift, run_law
 from inscomp.thesis.harmonic import HarmonicState, harmonic_periodic, model_for
-from inscomp.thesis.integrate import rule_code
-from inscomp.thesis.kalman import MODELS, KalmanModel, new_state, noise_variance_moving
+from inscomp.thesis.kalman import KalmanModel, new_state, noise_variance_moving
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, check_f0
 from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, dominant_frequency
 
@@ -52,7 +52,15 @@ __all__ = ["OnlineOptions", "FrequencyTracker", "OnlineProcessor", "process_onli
            "load_state"]
 
 _STATE_FORMAT = "inscomp-online-state"
-_STATE_VERSION = 3  # 2: the law's tables in one array (k, L + 1, 6); 3: processor optional
+# 2: the law's tables in one array; 3: processor optional; 4: the kernel layout recorded
+_STATE_VERSION = 4
+#: The layout of the kernel states a state file holds: the version of the column layouts of
+#: :mod:`inscomp._kernels.accel` and the lane width of the law's tables, which hold the axes
+#: lane-major, ``(groups, L + 1, 6, LANES)``. A state of another layout is refused (it would
+#: be misread, not merely fail).
+_STATE_LAYOUT = {"kernels": LAYOUT_VERSION, "lanes": LANES}
+#: Older versions still read, with the layout they were all written with.
+_OLD_LAYOUTS = {3: {"kernels": 1, "lanes": 4}}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -194,10 +202,10 @@ class OnlineProcessor:
                               "(inscomp calibrate, then --calibration CAL.json)")
         self.opts = ProcessOptions() if options is None else options
         self.online = OnlineOptions() if online is None else online
-        self.code = rule_code(self.opts.rule)
         self.n_in = 0               # samples received
         self.n = 0                  # samples processed (output)
-        self.warmup_n = 0 if self.cal is not None else max(100, int(round(self.online.warmup_s / self.dt)))
+        self.warmup_n = (0 if self.cal is not None
+                         else max(100, int(round(self.online.warmup_s / self.dt))))
         self._held = np.zeros((0, self.k))
         if self.cal is not None:
             self.r = np.asarray(self.cal.noise_var, float)
@@ -292,7 +300,8 @@ class OnlineProcessor:
         i = 0
         while i < m:
             # split at the tracker's schedule: results do not depend on the chunking
-            j = m if self.tracker is None else min(m, i + self.tracker.next_event() - self.tracker.n)
+            j = (m if self.tracker is None
+                 else min(m, i + self.tracker.next_event() - self.tracker.n))
             self._run(f[i:j], v[i:j], x[i:j])
             self.n += j - i
             if self.tracker is not None:
@@ -326,15 +335,14 @@ class OnlineProcessor:
     def _run(self, f, v, x) -> None:
         if f.shape[0] == 0:
             return
-        q, r = self.kf.arrays(self.k)
-        if self.method in ("none", "constant") or (self.method == "periodic-thesis" and self.law is None):
+        if self.method in ("none", "constant") or (self.method == "periodic-thesis"
+                                                   and self.law is None):
             gv, gp = (self.d_v, self.d_p) if self.method != "none" else (np.zeros(self.k),) * 2
-            _k.filter_drift(f, self.dt, MODELS[self.kf.model], q, r, self.kf_state, self.code,
-                            np.ascontiguousarray(gv), np.ascontiguousarray(gp), self.drift.int_a,
-                            self.drift.int_v, self.drift.vx, np.empty((0, self.k)), v, x)
+            run_drift(f, self.dt, self.kf, self.kf_state, self.opts.rule, gv, gp, self.drift, v, x)
             return
         if self.method == "periodic-thesis":
-            gains = self.opts.gains if self.opts.gains is not None else ThesisGains.table2(self.axes)
+            gains = (self.opts.gains if self.opts.gains is not None
+                     else ThesisGains.table2(self.axes))
             st = self.law
             run_law(f, self.dt, self.kf, self.kf_state, self.opts.rule, self.period, gains,
                     self.d_v, self.d_p, st, v, x)
@@ -368,11 +376,9 @@ class OnlineProcessor:
     def velocity_position(self) -> tuple[np.ndarray, np.ndarray]:
         """Last velocity [m/s] and position [m] per axis (for the summary)."""
         if self.method == "periodic" and self.harm is not None:
-            H = (self.harm.X.shape[1] - 1) // 2
-            w = 2 * np.pi * self.harm_f0 * np.arange(1, H + 1)
-            return (self.harm.X[:, 2::2] / w).sum(axis=1), -(self.harm.X[:, 1::2] / w ** 2).sum(axis=1)
+            return self.harm.velocity_position(self.harm_f0)
         st = self.law if self.law is not None else self.drift
-        return st.vx[:, 0].copy(), st.vx[:, 1].copy()
+        return st.velocity_position()
 
     # -- save / resume -------------------------------------------------------------------
     def settings(self) -> dict:
@@ -406,8 +412,8 @@ class OnlineProcessor:
                           "period": self.period, "harm_f0": self.harm_f0,
                           "r": None if self.r is None else self.r.tolist(),
                           "bias0": None if self.bias0 is None else self.bias0.tolist(),
-                          "kf": None if self.kf is None else {"model": self.kf.model, "q": self.kf.q,
-                                                              "r": self.kf.r},
+                          "kf": None if self.kf is None else {"model": self.kf.model,
+                                                              "q": self.kf.q, "r": self.kf.r},
                           "events": [list(e) for e in self.events]}
         return arrays
 
@@ -418,8 +424,11 @@ class OnlineProcessor:
     @classmethod
     def _from_snapshot(cls, meta: dict, arrays: dict) -> OnlineProcessor:
         s = meta["settings"]
-        cal = Calibration(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in s["calibration"].items()
-                             if k in Calibration.__dataclass_fields__}) if s["calibration"] else None
+        cal = None
+        if s["calibration"]:
+            cal = Calibration(**{k: (tuple(v) if isinstance(v, list) else v)
+                                 for k, v in s["calibration"].items()
+                                 if k in Calibration.__dataclass_fields__})
         o = dict(s["options"])
         if o.get("gains"):
             o["gains"] = ThesisGains(**o["gains"])
@@ -436,7 +445,8 @@ class OnlineProcessor:
         p.bias0 = None if meta["bias0"] is None else np.asarray(meta["bias0"], float)
         if meta["kf"] is not None:
             kf = meta["kf"]
-            p.kf = KalmanModel(model=kf["model"], q=tuple(kf["q"]) if isinstance(kf["q"], list) else kf["q"],
+            p.kf = KalmanModel(model=kf["model"],
+                               q=tuple(kf["q"]) if isinstance(kf["q"], list) else kf["q"],
                                r=tuple(kf["r"]) if isinstance(kf["r"], list) else kf["r"])
         p.events = [tuple(e) for e in meta["events"]]
         _fill(p.kf_state, arrays["kf_state"])
@@ -447,7 +457,8 @@ class OnlineProcessor:
                 key = f"{prefix}.{name}"
                 if key in arrays:
                     new = arrays[key].copy()
-                    if isinstance(old, np.ndarray) and (new.shape != old.shape or new.dtype != old.dtype):
+                    if isinstance(old, np.ndarray) and (new.shape != old.shape
+                                                        or new.dtype != old.dtype):
                         raise ValueError(f"{key}: expected shape {old.shape}, got {new.shape}")
                     setattr(obj, name, new)
         get("drift", p.drift)
@@ -523,7 +534,7 @@ def save_state(path, snapshot: dict | None, extra: dict | None = None) -> Path:
     from inscomp.outputs import atomic_path
 
     arrays = {} if snapshot is None else {k: v for k, v in snapshot.items() if k != "meta"}
-    meta = {"format": _STATE_FORMAT, "version": _STATE_VERSION,
+    meta = {"format": _STATE_FORMAT, "version": _STATE_VERSION, "layout": _STATE_LAYOUT,
             "processor": None if snapshot is None else snapshot["meta"], "extra": extra or {}}
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
     path = Path(path)
@@ -567,10 +578,17 @@ def load_state(path) -> tuple[OnlineProcessor | None, dict]:
         raise ConfigError(damaged, path=path) from None
     if not isinstance(meta, dict) or meta.get("format") != _STATE_FORMAT:
         raise ConfigError(damaged, path=path)
-    if meta.get("version") != _STATE_VERSION:
+    version = meta.get("version")
+    if version != _STATE_VERSION and not (type(version) is int and version in _OLD_LAYOUTS):
         raise ConfigError(f"{path}: a stream state of version {shown(meta.get('version'))}, "
                           f"expected version {_STATE_VERSION} (written by another inscomp); start "
                           f"again without --resume", path=path)
+    layout = meta.get("layout") if version == _STATE_VERSION else _OLD_LAYOUTS[version]
+    if layout != _STATE_LAYOUT:
+        raise ConfigError(f"{path}: a stream state whose kernel states have the layout "
+                          f"{shown(layout)}, this inscomp reads {_STATE_LAYOUT} "
+                          f"(version of the state columns, lanes per group of the law's "
+                          f"tables); start again without --resume", path=path)
     extra = meta.get("extra")
     if not isinstance(extra, dict):
         raise ConfigError(damaged, path=path)
@@ -606,8 +624,8 @@ def process_online(record, *, method: str = "periodic", dt: float | None = None,
     """
     from inscomp.thesis.pipeline import ProcessResult
 
-    proc = OnlineProcessor(method, record.axes, record.dt if dt is None else dt, calibration=calibration,
-                           options=options, online=online)
+    proc = OnlineProcessor(method, record.axes, record.dt if dt is None else dt,
+                           calibration=calibration, options=options, online=online)
     v1, x1 = proc.push(record.f_b)
     v2, x2 = proc.finish()
     v = np.concatenate([v1, v2])

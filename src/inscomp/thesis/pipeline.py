@@ -1,8 +1,8 @@
 """The thesis pipeline as one call: filter -> integrate -> compensate.
 
 :func:`process` is a thin chain over the plain functions of :mod:`inscomp.thesis.kalman`,
-:mod:`inscomp.thesis.integrate`, :mod:`inscomp.thesis.compensate`, :mod:`inscomp.thesis.harmonic` and
-:mod:`inscomp.thesis.spectrum`. Methods:
+:mod:`inscomp.thesis.integrate`, :mod:`inscomp.thesis.compensate`,
+:mod:`inscomp.thesis.harmonic` and :mod:`inscomp.thesis.spectrum`. Methods:
 
 ``"none"``
     Kalman-filtered acceleration double-integrated (thesis Fig. 10).
@@ -28,11 +28,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from inscomp._kernels import accel as _k
 from inscomp.errors import ConfigError
 from inscomp.records import ImuRecord
 from inscomp.thesis.calibration import Calibration, default_kalman
-from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_law
+from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_drift, run_law
 from inscomp.thesis.harmonic import harmonic_periodic, model_for
 from inscomp.thesis.integrate import rule_code
 from inscomp.thesis.kalman import (
@@ -101,11 +100,14 @@ class ProcessOptions:
     def __post_init__(self):
         rule_code(self.rule)
         if self.kalman_model not in MODELS:
-            raise ConfigError(f"Expected kalman_model in {sorted(MODELS)}, got {self.kalman_model!r}")
+            raise ConfigError(f"Expected kalman_model in {sorted(MODELS)}, got "
+                              f"{self.kalman_model!r}")
         if self.f0_hz is not None and not self.f0_hz > 0:
             raise ConfigError(f"Expected f0_hz > 0, got {self.f0_hz}")
-        if self.band_hz is not None and not (len(self.band_hz) == 2 and 0 < self.band_hz[0] < self.band_hz[1]):
-            raise ConfigError(f"Expected band_hz = (f_min, f_max) with 0 < f_min < f_max, got {self.band_hz}")
+        if self.band_hz is not None and not (len(self.band_hz) == 2
+                                             and 0 < self.band_hz[0] < self.band_hz[1]):
+            raise ConfigError(f"Expected band_hz = (f_min, f_max) with 0 < f_min < f_max, got "
+                              f"{self.band_hz}")
         if not self.amp_bandwidth_ratio > 0 or not self.bias_bandwidth_hz > 0:
             raise ConfigError("Expected amp_bandwidth_ratio > 0 and bias_bandwidth_hz > 0")
 
@@ -148,7 +150,8 @@ def _kalman_for(record: ImuRecord, dt: float, cal: Calibration | None,
     if cal is not None:
         km = cal.kalman()
     else:
-        km = default_kalman(noise_variance_moving(record.f_b), dt, opts.kalman_model, opts.cutoff_hz)
+        km = default_kalman(noise_variance_moving(record.f_b), dt, opts.kalman_model,
+                            opts.cutoff_hz)
     if opts.tune_q:
         _, r = km.arrays(len(record.axes))
         q = [tune_q(record.f_b[:, j], dt, float(r[j]), km.model) for j in range(len(record.axes))]
@@ -250,7 +253,6 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
     params = _kalman_for(record, dt, cal, opts)
     q, r = params.arrays(k)
     settings["kalman"] = {"model": params.model, "q": q.tolist(), "r": r.tolist()}
-    code = rule_code(opts.rule)
     if cal is not None:
         d_v, d_p = cal.gains(dt)
     else:
@@ -261,13 +263,10 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
         v = np.empty_like(z)
         x = np.empty_like(z)
         gv, gp = (d_v, d_p) if method == "constant" else (np.zeros(k), np.zeros(k))
-        a_out = np.empty_like(z) if opts.keep_filtered else np.empty((0, k))
-        st = DriftState.new(k)
-        _k.filter_drift(z, dt, MODELS[params.model], q, r, new_state(k, params, dt), code,
-                        np.ascontiguousarray(gv), np.ascontiguousarray(gp),
-                        st.int_a, st.int_v, st.vx, a_out, v, x)
-        return ProcessResult(method, record.axes, dt, v, x,
-                             a_out if opts.keep_filtered else None, None, settings)
+        a_out = np.empty_like(z) if opts.keep_filtered else None
+        run_drift(z, dt, params, new_state(k, params, dt), opts.rule, gv, gp, DriftState.new(k),
+                  v, x, a_out)
+        return ProcessResult(method, record.axes, dt, v, x, a_out, None, settings)
     # periodic-thesis: the FFT of the measured acceleration (the denoising filter leaves the
     # band searched untouched), then the filter and the law in one pass
     f0, spec = _f0(z, dt, opts)
