@@ -22,9 +22,10 @@ import time
 import numpy as np
 
 from inscomp._kernels import strapdown as ks
-from inscomp.records import GnssRecord
 from inscomp.nav import earth, fusion
+from inscomp.nav import rotations as rot
 from inscomp.nav import strapdown as sd
+from inscomp.records import GnssRecord
 from inscomp.sensors.profiles import load_profile
 
 # ---------------------------------------------------------------------------------------
@@ -212,7 +213,7 @@ def _tumbling(n, fs, rng):
     w = lfilter([0.01], [1.0, -0.99], rng.normal(0.0, np.deg2rad(30.0) * 14.0, (n, 3)), axis=0)
     dth = w / fs
     q = sd.integrate_attitude([1.0, 0.0, 0.0, 0.0], dth)
-    C = sd.quat_to_dcm(q)
+    C = rot.quat_to_dcm(q)
     g = earth.gravity_n(0.7, 100.0)
     f = -np.einsum("kji,j->ki", C, g) + rng.normal(0.0, 0.05, (n, 3))
     return dth, f / fs
@@ -272,7 +273,7 @@ def bench_eskf(seconds: float, ref_seconds: float, repeat: int) -> None:
                                                       prof.accel.turn_on_bias,
                                                       prof.gyro.turn_on_bias]))
 
-        def kernel():
+        def kernel(t=t, dth=dth, dv=dv, g=g, init=init):
             return fusion.fuse(time=t, dtheta_b=dth, dv_b=dv, gnss=g, initial=init, config=cfg)
 
         kernel()

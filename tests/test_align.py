@@ -5,7 +5,7 @@ import pytest
 
 from inscomp.errors import InputError
 from inscomp.nav import align, earth
-from inscomp.nav import strapdown as sd
+from inscomp.nav import rotations as sd
 from inscomp.sensors.profiles import load_profile
 
 

@@ -12,9 +12,10 @@ from scipy.stats import chi2
 from inscomp._kernels import eskf as ke
 from inscomp._kernels import strapdown as ks
 from inscomp.errors import ConfigError, InputError
-from inscomp.records import GnssRecord
 from inscomp.nav import earth, fusion
+from inscomp.nav import rotations as rot
 from inscomp.nav import strapdown as sd
+from inscomp.records import GnssRecord
 from inscomp.sensors.profiles import load_profile
 from inscomp.sim import navsim
 
@@ -32,44 +33,40 @@ def _propagate(nav0, f_b, w_b, T, n):
 
 
 def _perturb(nav, dx):
-    out = nav.copy()
-    R_M, R_N = earth.principal_radii(nav[0])
-    out[0] += dx[0] / (R_M + nav[2])
-    out[1] += dx[1] / ((R_N + nav[2]) * np.cos(nav[0]))
-    out[2] -= dx[2]
-    out[3:6] += dx[3:6]
-    out[6:10] = (Rotation.from_rotvec(-dx[6:9])
-                 * Rotation.from_quat(nav[6:10], scalar_first=True)).as_quat(scalar_first=True)
-    return out
+    """The kernel state ``nav`` with the error ``dx`` (15,) added (estimate = truth + error)."""
+    lat, lon, h, v_n, q_nb = ks.nav_fields(nav)
+    dr_n, dv_n, phi, _ = ke.error_blocks(dx)
+    R_M, R_N = earth.principal_radii(lat)
+    q = Rotation.from_rotvec(-phi) * Rotation.from_quat(q_nb, scalar_first=True)
+    return ks.new_nav_state(lat + dr_n[0] / (R_M + h), lon + dr_n[1] / ((R_N + h) * np.cos(lat)),
+                            h - dr_n[2], v_n + dv_n, q.as_quat(scalar_first=True))
 
 
 def _nav_error(est, ref):
-    R_M, R_N = earth.principal_radii(ref[0])
-    e = np.zeros(9)
-    e[0] = (est[0] - ref[0]) * (R_M + ref[2])
-    e[1] = (est[1] - ref[1]) * (R_N + ref[2]) * np.cos(ref[0])
-    e[2] = -(est[2] - ref[2])
-    e[3:6] = est[3:6] - ref[3:6]
-    dC = (Rotation.from_quat(est[6:10], scalar_first=True)
-          * Rotation.from_quat(ref[6:10], scalar_first=True).inv())
-    e[6:9] = -dC.as_rotvec()
-    return e
+    """Position, velocity and attitude errors (9,) of the kernel state ``est``."""
+    lat_e, lon_e, h_e, v_e, q_e = ks.nav_fields(est)
+    lat, lon, h, v_n, q_nb = ks.nav_fields(ref)
+    R_M, R_N = earth.principal_radii(lat)
+    dC = (Rotation.from_quat(q_e, scalar_first=True)
+          * Rotation.from_quat(q_nb, scalar_first=True).inv())
+    return np.concatenate([[(lat_e - lat) * (R_M + h), (lon_e - lon) * (R_N + h) * np.cos(lat),
+                            -(h_e - h)], v_e - v_n, -dC.as_rotvec()])
 
 
 def test_error_model_matches_the_mechanization():
     # fast aircraft-like motion at 60 deg latitude exercises every block of F
     lat, h = np.deg2rad(60.0), 500.0
-    nav0 = np.zeros(ks.NAV_SIZE)
-    nav0[0], nav0[1], nav0[2] = lat, 0.3, h
-    nav0[3:6] = [150.0, -200.0, 5.0]
+    v_n = np.array([150.0, -200.0, 5.0])
     rpy = np.deg2rad([10.0, -5.0, 40.0])
-    nav0[6:10] = sd.euler_to_quat(rpy)
-    C = sd.euler_to_dcm(rpy)
+    nav0 = ks.new_nav_state(lat, 0.3, h, v_n, rot.euler_to_quat(rpy))
+    C = rot.euler_to_dcm(rpy)
     f_n = np.array([0.5, -0.3, -earth.normal_gravity(lat, h)])
     f_b = C.T @ f_n
-    w_b = C.T @ (earth.omega_ie_n(lat) + earth.omega_en_n(lat, h, nav0[3:6]))
-    prm = np.zeros(ke.PRM_SIZE)
-    prm[9:12] = prm[15:18] = -1.0 / 300.0
+    w_b = C.T @ (earth.omega_ie_n(lat) + earth.omega_en_n(lat, h, v_n))
+    prm = ke.pack_params(lever_arm_b=0.0, accel_psd=0.0, gyro_psd=0.0, accel_bias_f=-1.0 / 300.0,
+                         accel_bias_psd=0.0, gyro_bias_f=-1.0 / 300.0, gyro_bias_psd=0.0,
+                         gate_pos=0.0, gate_vel=0.0, cov_interval_s=1.0, coning=True,
+                         sculling=True, yaw_sd=0.0, gate_reset_s=0.0, use_velocity=True)
     Fb, dd = np.empty((9, 3, 3)), np.empty(6)
     ke.build_F(nav0, f_n, C, prm, Fb, dd)
     F = np.zeros((15, 15))
@@ -84,7 +81,8 @@ def test_error_model_matches_the_mechanization():
     for j in range(15):
         dx = np.zeros(15)
         dx[j] = scale[j]
-        est = _propagate(_perturb(nav0, dx), f_b - dx[9:12], w_b - dx[12:15], T, 1000)
+        db = ke.error_blocks(dx)[3]
+        est = _propagate(_perturb(nav0, dx), f_b - db[:3], w_b - db[3:], T, 1000)
         got = _nav_error(est, ref)
         pred = Phi[:9] @ dx
         # columns of position and velocity are linear to 1e-6, attitude and biases to 1 %
@@ -158,15 +156,14 @@ def _one_run(truth, profile, seed, *, use=None, outlier=None, store=False, gnss_
     sd0 = np.concatenate([[1.0, 1.0, 2.0], [0.1] * 3, np.deg2rad([0.5, 0.5, 2.0]),
                           profile.accel.bias_instability, profile.gyro.bias_instability])
     dx0 = rng.normal(size=15) * sd0
-    nav0 = np.zeros(ks.NAV_SIZE)
-    nav0[0], nav0[1], nav0[2] = truth.lat[0], truth.lon[0], truth.height[0]
-    nav0[3:6] = truth.v_n[0]
-    nav0[6:10] = sd.euler_to_quat(truth.rpy[0])
-    est = _perturb(nav0, dx0)
+    nav0 = ks.new_nav_state(truth.lat[0], truth.lon[0], truth.height[0], truth.v_n[0],
+                            rot.euler_to_quat(truth.rpy[0]))
+    lat, lon, h, v_n, q_nb = ks.nav_fields(_perturb(nav0, dx0))
+    db = ke.error_blocks(dx0)[3]
     init = fusion.InitialState(
-        nav=sd.NavState(lat=est[0], lon=est[1], height=est[2], v_n=est[3:6], q_nb=est[6:10]),
-        time=float(truth.time[0]), bias_accel=imu.bias_accel[0] + dx0[9:12],
-        bias_gyro=imu.bias_gyro[0] + dx0[12:15], sd=sd0)
+        nav=sd.NavState(lat=lat, lon=lon, height=h, v_n=v_n, q_nb=q_nb),
+        time=float(truth.time[0]), bias_accel=imu.bias_accel[0] + db[:3],
+        bias_gyro=imu.bias_gyro[0] + db[3:], sd=sd0)
     cfg = fusion.FusionConfig(profile=profile, lever_arm_b=_LEVER, noise_scale=1.0,
                               sd_pos_floor_m=1e-3, sd_vel_floor_m_s=1e-3)
     res = fusion.fuse(time=imu.time, dtheta_b=imu.omega_ib_b * dt[:, None],
@@ -367,30 +364,23 @@ def test_kernel_in_chunks_equals_one_call(truth):
     dv = np.ascontiguousarray(imu.f_b * dt[:, None])
 
     def fresh():
-        nav = np.zeros(ks.NAV_SIZE)
-        nav[0], nav[1], nav[2] = truth.lat[0], truth.lon[0], truth.height[0]
-        nav[6:10] = sd.euler_to_quat(truth.rpy[0])
-        fst = np.zeros(ke.FST_SIZE)
-        fst[2] = fst[3] = -1.0
-        return nav, np.zeros(6), np.diag(np.full(15, 1e-2)), fst
+        nav = ks.new_nav_state(truth.lat[0], truth.lon[0], truth.height[0], np.zeros(3),
+                               rot.euler_to_quat(truth.rpy[0]))
+        return (nav, np.zeros(ke.BIAS_SIZE), np.diag(np.full(ke.NS, 1e-2)),
+                ke.new_filter_state(0.0, True))
 
     def run(a, b, state):
         nav, bias, P, fst = state
-        cap = b - a
-        out = [np.empty(cap), np.empty((cap, 10)), np.empty((cap, 15)), np.empty((cap, 6)),
-               np.zeros(cap, dtype=np.int64)]
-        gout = [np.full((gr.m, 6), np.nan), np.full((gr.m, 2), np.nan),
-                np.zeros((gr.m, 2), dtype=np.int64), np.full((gr.m, 6), np.nan)]
-        s = [np.empty((1, 15, 15))] * 3 + [np.empty((1, 15))]
+        o = ke.RunOutputs.new(b - a, gr.m, False)
         k = ke.run(imu.time[a:b], dt[a:b], dth[a:b], dv[a:b], gr.time, lla, vel, rp, rv, u, crs,
-                   nav, bias, P, fst, cfg.params(), *out, *gout, False, *s)
-        return [o[:k] for o in out], gout
+                   nav, bias, P, fst, cfg.params(), *o[:9], False, *o[9:])
+        return [x[:k] for x in o[:5]], list(o[5:9])
 
     one, g_one = run(0, dt.size, fresh())
     state = fresh()
     first, g1 = run(0, 3333, state)
     second, g2 = run(3333, dt.size, state)
-    for x, y0, y1 in zip(one, first, second):
+    for x, y0, y1 in zip(one, first, second, strict=True):
         assert np.array_equal(x, np.concatenate([y0, y1]))
     done = g1[2][:, 0] != 0
     assert np.array_equal(g_one[1][done], g1[1][done])

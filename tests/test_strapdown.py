@@ -7,12 +7,13 @@ from scipy.spatial.transform import Rotation
 
 from inscomp.errors import InputError
 from inscomp.nav import earth
+from inscomp.nav import rotations as rot
 from inscomp.nav import strapdown as sd
 from inscomp.sim import navsim
 
 
 def _stationary_inputs(lat, h, rpy, fs, seconds):
-    C = sd.euler_to_dcm(rpy)
+    C = rot.euler_to_dcm(rpy)
     w_b = C.T @ earth.omega_ie_n(lat)
     f_b = C.T @ (-earth.gravity_n(lat, h))
     n = int(round(seconds * fs))
@@ -39,7 +40,7 @@ def test_normalisation_over_a_long_tumbling_run():
     dv = rng.normal(0.0, 0.05, (n, 3))
     q = sd.integrate_attitude([1.0, 0.0, 0.0, 0.0], dth)
     assert np.max(np.abs(np.linalg.norm(q, axis=1) - 1.0)) < 1e-12
-    C = sd.quat_to_dcm(q[::1000])
+    C = rot.quat_to_dcm(q[::1000])
     err = np.einsum("kji,kjl->kil", C, C) - np.eye(3)
     assert np.max(np.abs(err)) < 1e-12
     init = sd.NavState(lat=0.5, lon=0.1, height=0.0)
@@ -170,17 +171,17 @@ def test_rotation_helpers_round_trip():
     rng = np.random.default_rng(5)
     rpy = np.column_stack([rng.uniform(-3, 3, 50), rng.uniform(-1.5, 1.5, 50),
                            rng.uniform(-3, 3, 50)])
-    C = sd.euler_to_dcm(rpy)
-    assert np.allclose(sd.dcm_to_euler(C), rpy, atol=1e-12)  # rad
-    q = sd.euler_to_quat(rpy)
-    assert np.allclose(sd.quat_to_dcm(q), C, atol=1e-12)
-    assert np.allclose(sd.quat_to_euler(q), rpy, atol=1e-12)  # rad
-    assert np.allclose(np.abs(sd.dcm_to_quat(C)), np.abs(q), atol=1e-12)
+    C = rot.euler_to_dcm(rpy)
+    assert np.allclose(rot.dcm_to_euler(C), rpy, atol=1e-12)  # rad
+    q = rot.euler_to_quat(rpy)
+    assert np.allclose(rot.quat_to_dcm(q), C, atol=1e-12)
+    assert np.allclose(rot.quat_to_euler(q), rpy, atol=1e-12)  # rad
+    assert np.allclose(np.abs(rot.dcm_to_quat(C)), np.abs(q), atol=1e-12)
     # C_nb maps body to NED: a level body with yaw 90 deg has its x axis pointing east
-    assert np.allclose(sd.euler_to_dcm([0.0, 0.0, np.pi / 2]) @ [1.0, 0, 0], [0, 1.0, 0],
+    assert np.allclose(rot.euler_to_dcm([0.0, 0.0, np.pi / 2]) @ [1.0, 0, 0], [0, 1.0, 0],
                        atol=1e-15)
     # the same conventions as the kernel's quaternion product
-    assert np.allclose(sd.quat_to_dcm(q[0]), C[0], atol=1e-12)
+    assert np.allclose(rot.quat_to_dcm(q[0]), C[0], atol=1e-12)
 
 
 def test_mechanize_rejects_bad_input():

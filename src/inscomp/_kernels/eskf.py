@@ -42,32 +42,119 @@ time (re-acquisition), 4 used to set the heading.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from inscomp._kernels.strapdown import quat_dcm, quat_mul, quat_normalize, rotvec_quat
+from inscomp._kernels.strapdown import NAV_PVA_SIZE, quat_dcm, quat_mul, quat_normalize, rotvec_quat
 from inscomp._kernels.strapdown import step as _mech_step
 from inscomp.constants import (
     GAMMA_E,
-    GM,
     K_SOMIGLIANA,
     M_RATIO,
     OMEGA_IE,
     WGS84_A,
-    WGS84_B,
     WGS84_E2,
     WGS84_F,
 )
 
 PRM_SIZE = 32
+#: First entry of each field of ``prm`` (the layout above; three entries from the lever arm
+#: to the gyro bias PSD, one each after).
+PRM_LEVER, PRM_ACC_PSD, PRM_GYR_PSD, PRM_ACC_BIAS_F, PRM_ACC_BIAS_PSD = 0, 3, 6, 9, 12
+PRM_GYR_BIAS_F, PRM_GYR_BIAS_PSD, PRM_GATE_POS, PRM_GATE_VEL, PRM_COV_INTERVAL = 15, 18, 21, 22, 23
+PRM_CONING, PRM_SCULLING, PRM_YAW_SD, PRM_GATE_RESET, PRM_USE_VEL = 24, 25, 27, 28, 29
 FST_SIZE = 16
+#: Entries of ``fst`` (the layout above; ``FST_SUM_F`` and ``FST_RATE`` three each).
+FST_T_COV, FST_YAW_PENDING, FST_REJ_POS, FST_REJ_VEL, FST_STEPS, FST_NEXT_GNSS = 0, 1, 2, 3, 4, 5
+FST_SUM_F, FST_RATE, FST_T_IMU, FST_NODES = 6, 9, 12, 13
+#: Size of the error state, and the first index of each of its blocks of three.
 NS = 15
+ERR_POS, ERR_VEL, ERR_ATT, ERR_BA, ERR_BG = 0, 3, 6, 9, 12
+#: Sensor biases ``bias`` ``(BIAS_SIZE,)``: ``b_a`` [m/s^2] from ``BIAS_A``, ``b_g`` [rad/s]
+#: from ``BIAS_G``.
+BIAS_A, BIAS_G, BIAS_SIZE = 0, 3, 6
+#: Per GNSS epoch: innovations and S diagonals of position then velocity ``(m, GNSS_SIZE)``;
+#: NIS and status of position and velocity ``(m, 2)``.
+GNSS_SIZE = 6
 FLAG_POS, FLAG_VEL, FLAG_POS_REJ, FLAG_VEL_REJ, FLAG_YAW, FLAG_CUT, FLAG_PENDING = \
     1, 2, 4, 8, 16, 32, 64
 
+def pack_params(*, lever_arm_b, accel_psd, gyro_psd, accel_bias_f, accel_bias_psd, gyro_bias_f,
+                gyro_bias_psd, gate_pos: float, gate_vel: float, cov_interval_s: float,
+                coning: bool, sculling: bool, yaw_sd: float, gate_reset_s: float,
+                use_velocity: bool) -> np.ndarray:
+    """``prm`` from its fields (units in the layout above; the three-entry fields take a
+    scalar or three values)."""
+    prm = np.zeros(PRM_SIZE)
+    for start, value in ((PRM_LEVER, lever_arm_b), (PRM_ACC_PSD, accel_psd),
+                         (PRM_GYR_PSD, gyro_psd), (PRM_ACC_BIAS_F, accel_bias_f),
+                         (PRM_ACC_BIAS_PSD, accel_bias_psd), (PRM_GYR_BIAS_F, gyro_bias_f),
+                         (PRM_GYR_BIAS_PSD, gyro_bias_psd)):
+        prm[start:start + 3] = value
+    prm[PRM_GATE_POS], prm[PRM_GATE_VEL] = gate_pos, gate_vel
+    prm[PRM_COV_INTERVAL] = cov_interval_s
+    prm[PRM_CONING], prm[PRM_SCULLING] = float(coning), float(sculling)
+    prm[PRM_YAW_SD], prm[PRM_GATE_RESET] = yaw_sd, gate_reset_s
+    prm[PRM_USE_VEL] = float(use_velocity)
+    return prm
+
+
+def new_filter_state(time0: float, yaw_known: bool) -> np.ndarray:
+    """A fresh ``fst`` at ``time0`` [s]; without ``yaw_known`` the heading waits for a course."""
+    fst = np.zeros(FST_SIZE)
+    fst[FST_T_COV] = fst[FST_T_IMU] = time0
+    fst[FST_YAW_PENDING] = 0.0 if yaw_known else 1.0
+    fst[FST_REJ_POS] = fst[FST_REJ_VEL] = -1.0
+    return fst
+
+
+class RunOutputs(NamedTuple):
+    """The output arrays of :func:`run` for ``cap`` nodes and ``m`` GNSS epochs (made by
+    :meth:`new`): per node the time [s], position, velocity and attitude
+    ``(cap, NAV_PVA_SIZE)`` in the layout of ``nav``, the 1-sigma of the error state
+    ``(cap, NS)``, the biases ``(cap, BIAS_SIZE)`` and the flags; per GNSS epoch the
+    innovations ``(m, GNSS_SIZE)``, the NIS and the status ``(m, 2)`` of position and
+    velocity and the innovation variances ``(m, GNSS_SIZE)``; for the smoother (one dummy
+    node unless stored) the prior and posterior covariances, the transition matrices
+    ``(cap, NS, NS)`` and the corrections ``(cap, NS)``."""
+
+    time: np.ndarray
+    nav: np.ndarray
+    sd: np.ndarray
+    bias: np.ndarray
+    flag: np.ndarray
+    innov: np.ndarray
+    nis: np.ndarray
+    status: np.ndarray
+    sdiag: np.ndarray
+    P_prior: np.ndarray
+    P_post: np.ndarray
+    Phi: np.ndarray
+    dx: np.ndarray
+
+    @classmethod
+    def new(cls, cap: int, m: int, store: bool) -> RunOutputs:
+        s = cap if store else 1
+        return cls(np.empty(cap), np.empty((cap, NAV_PVA_SIZE)), np.empty((cap, NS)),
+                   np.empty((cap, BIAS_SIZE)), np.zeros(cap, dtype=np.int64),
+                   np.full((m, GNSS_SIZE), np.nan), np.full((m, 2), np.nan),
+                   np.zeros((m, 2), dtype=np.int64), np.full((m, GNSS_SIZE), np.nan),
+                   np.empty((s, NS, NS)), np.empty((s, NS, NS)), np.empty((s, NS, NS)),
+                   np.empty((s, NS)))
+
+
+def error_blocks(e: np.ndarray):
+    """``(dr_n, dv_n, phi, db)`` views of error states ``(..., NS)``: position [m],
+    velocity [m/s], attitude [rad] ``(..., 3)`` and the biases ``(..., BIAS_SIZE)`` in the
+    order of ``bias``."""
+    return (e[..., ERR_POS:ERR_POS + 3], e[..., ERR_VEL:ERR_VEL + 3], e[..., ERR_ATT:ERR_ATT + 3],
+            e[..., ERR_BA:ERR_BA + BIAS_SIZE])
+
+
 # WGS84 from inscomp.constants: numba reads module globals as compile-time constants
-_A, _F, _B, _E2, _OMEGA, _GM = WGS84_A, WGS84_F, WGS84_B, WGS84_E2, OMEGA_IE, GM
+_A, _F, _E2, _OMEGA = WGS84_A, WGS84_F, WGS84_E2, OMEGA_IE
 _GE, _KS, _M = GAMMA_E, K_SOMIGLIANA, M_RATIO
 
 
@@ -161,8 +248,8 @@ def build_F(nav, f_n, C, prm, Fb, dd):
     w2 = -W * sl - ve * tl * rn
     _skew(-w0, -w1, -w2, Fb[7])
     for j in range(3):
-        dd[j] = prm[9 + j]
-        dd[3 + j] = prm[15 + j]
+        dd[j] = prm[PRM_ACC_BIAS_F + j]
+        dd[3 + j] = prm[PRM_GYR_BIAS_F + j]
 
 
 @njit(cache=True, inline="always")
@@ -247,9 +334,9 @@ def propagate_cov(P, Fb, dd, T, C, prm, W1, W2, Phi, store_phi):
     # Q_d = G Q G^T T: velocity and attitude noise rotated to n, biases diagonal
     for blk in range(2):
         o = 3 + 3 * blk
-        q0 = prm[3 + 3 * blk]
-        q1 = prm[4 + 3 * blk]
-        q2 = prm[5 + 3 * blk]
+        q0 = prm[PRM_ACC_PSD + 3 * blk]
+        q1 = prm[PRM_ACC_PSD + 1 + 3 * blk]
+        q2 = prm[PRM_ACC_PSD + 2 + 3 * blk]
         for i in range(3):
             for j in range(i, 3):
                 q = T * (C[i, 0] * q0 * C[j, 0] + C[i, 1] * q1 * C[j, 1] + C[i, 2] * q2 * C[j, 2])
@@ -257,8 +344,8 @@ def propagate_cov(P, Fb, dd, T, C, prm, W1, W2, Phi, store_phi):
                 if j != i:
                     P[o + j, o + i] += q
     for i in range(3):
-        P[9 + i, 9 + i] += T * prm[12 + i]
-        P[12 + i, 12 + i] += T * prm[18 + i]
+        P[9 + i, 9 + i] += T * prm[PRM_ACC_BIAS_PSD + i]
+        P[12 + i, 12 + i] += T * prm[PRM_GYR_BIAS_PSD + i]
     if store_phi:
         for i in range(NS):
             for j in range(NS):
@@ -424,11 +511,11 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
     """
     n = time.shape[0]
     m = g_time.shape[0]
-    coning = prm[24] != 0.0
-    sculling = prm[25] != 0.0
-    T_cov = prm[23]
-    use_vel = prm[29] != 0.0
-    l0, l1, l2 = prm[0], prm[1], prm[2]
+    coning = prm[PRM_CONING] != 0.0
+    sculling = prm[PRM_SCULLING] != 0.0
+    T_cov = prm[PRM_COV_INTERVAL]
+    use_vel = prm[PRM_USE_VEL] != 0.0
+    l0, l1, l2 = prm[PRM_LEVER], prm[PRM_LEVER + 1], prm[PRM_LEVER + 2]
     C = np.empty((3, 3))
     work = np.empty(32)
     Fb = np.empty((9, 3, 3))
@@ -451,7 +538,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
     Mx = np.empty((3, 3))
     dth = np.empty(3)
     dvc = np.empty(3)
-    g = int(fst[5])
+    g = int(fst[FST_NEXT_GNSS])
     nodes = 0
     for k in range(n):
         h_k = dt[k]
@@ -461,27 +548,27 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
         _mech_step(dth, dvc, h_k, nav, coning, sculling, C, work)
         # C holds C_nb at the start of the interval: accumulate the specific force in n
         for j in range(3):
-            fst[6 + j] += C[j, 0] * dvc[0] + C[j, 1] * dvc[1] + C[j, 2] * dvc[2]
-            fst[9 + j] = dth[j] / h_k
-        fst[4] += 1.0
-        fst[12] = time[k]
+            fst[FST_SUM_F + j] += C[j, 0] * dvc[0] + C[j, 1] * dvc[1] + C[j, 2] * dvc[2]
+            fst[FST_RATE + j] = dth[j] / h_k
+        fst[FST_STEPS] += 1.0
+        fst[FST_T_IMU] = time[k]
         t_k = time[k]
         # skip GNSS epochs before the first IMU interval
-        while g < m and g_time[g] < fst[0]:
+        while g < m and g_time[g] < fst[FST_T_COV]:
             g_status[g, 0] = 0
             g_status[g, 1] = 0
             g += 1
         due = g < m and g_time[g] <= t_k
-        if not (due or t_k - fst[0] >= T_cov * (1.0 - 1e-9)):
+        if not (due or t_k - fst[FST_T_COV] >= T_cov * (1.0 - 1e-9)):
             continue
         # ---- covariance epoch (node)
         if nodes >= o_time.shape[0]:
-            fst[5] = g
+            fst[FST_NEXT_GNSS] = g
             return -1
-        T = t_k - fst[0]
+        T = t_k - fst[FST_T_COV]
         quat_dcm(nav[6:10], C)
         for j in range(3):
-            f_n[j] = fst[6 + j] / T if T > 0.0 else 0.0
+            f_n[j] = fst[FST_SUM_F + j] / T if T > 0.0 else 0.0
         build_F(nav, f_n, C, prm, Fb, dd)
         propagate_cov(P, Fb, dd, T, C, prm, W1, W2, Phi, store)
         if store:
@@ -489,9 +576,9 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 for j in range(NS):
                     s_Phi[nodes, i, j] = Phi[i, j]
                     s_Pprior[nodes, i, j] = P[i, j]
-        fst[0] = t_k
-        fst[4] = 0.0
-        fst[6] = fst[7] = fst[8] = 0.0
+        fst[FST_T_COV] = t_k
+        fst[FST_STEPS] = 0.0
+        fst[FST_SUM_F] = fst[FST_SUM_F + 1] = fst[FST_SUM_F + 2] = 0.0
         flag = 0
         for i in range(NS):
             dx_tot[i] = 0.0
@@ -510,7 +597,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
             cl1 = C[1, 0] * l0 + C[1, 1] * l1 + C[1, 2] * l2
             cl2 = C[2, 0] * l0 + C[2, 1] * l1 + C[2, 2] * l2
             _skew(cl0, cl1, cl2, Ml)
-            no_yaw = fst[1] != 0.0
+            no_yaw = fst[FST_YAW_PENDING] != 0.0
             # heading from the course over ground, once
             if no_yaw and not math.isnan(g_course[g]):
                 _set_yaw(nav, g_course[g])
@@ -520,7 +607,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 for i in range(NS):
                     P[8, i] = 0.0
                     P[i, 8] = 0.0
-                P[8, 8] = prm[27] * prm[27]
+                P[8, 8] = prm[PRM_YAW_SD] * prm[PRM_YAW_SD]
                 # position and velocity restart from GNSS, uncorrelated with the rest
                 for a in range(6):
                     for i in range(NS):
@@ -531,7 +618,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                     P[a, a] = max(P[a, a], g_rpos[g, a])
                     P[3 + a, 3 + a] = max(g_rvel[g, a], 1e-4) if not math.isnan(g_vel[g, 0]) \
                         else 1.0
-                fst[1] = 0.0
+                fst[FST_YAW_PENDING] = 0.0
                 no_yaw = False
                 flag |= FLAG_YAW | FLAG_CUT
                 g_status[g, 0] = 4
@@ -558,8 +645,9 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 R[0, 0] = g_rpos[g, 0]
                 R[1, 1] = g_rpos[g, 1]
                 R[2, 2] = g_rpos[g, 2]
-                forced = fst[2] >= 0.0 and g_time[g] - fst[2] >= prm[28]
-                gate = -1.0 if (forced or no_yaw) else prm[21]
+                forced = (fst[FST_REJ_POS] >= 0.0
+                          and g_time[g] - fst[FST_REJ_POS] >= prm[PRM_GATE_RESET])
+                gate = -1.0 if (forced or no_yaw) else prm[PRM_GATE_POS]
                 nis, ok = _update(P, H, y, R, gate, dx, K, S, Si, PHt, W1, W2, no_yaw)
                 g_innov[g, 0] = y[0]
                 g_innov[g, 1] = y[1]
@@ -567,8 +655,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 g_nis[g, 0] = nis
                 for j in range(3):
                     g_sdiag[g, j] = S[j, j]
-                flag = _after_update(ok, forced, g, 0, g_time[g], fst, 2, nav, bias, dx, dx_tot,
-                                     g_status, flag, FLAG_POS, FLAG_POS_REJ)
+                flag = _after_update(ok, forced, g, 0, g_time[g], fst, FST_REJ_POS, nav, bias, dx,
+                                     dx_tot, g_status, flag, FLAG_POS, FLAG_POS_REJ)
             else:
                 g_status[g, 0] = 0
             # velocity: antenna velocity
@@ -581,7 +669,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 w_in0 = _OMEGA * math.cos(lat) + nav[4] * rn
                 w_in1 = -nav[3] * rm
                 w_in2 = -_OMEGA * math.sin(lat) - nav[4] * math.tan(lat) * rn
-                wb0, wb1, wb2 = fst[9], fst[10], fst[11]
+                wb0, wb1, wb2 = fst[FST_RATE], fst[FST_RATE + 1], fst[FST_RATE + 2]
                 # omega_ib x l in b, then to n
                 x0 = wb1 * l2 - wb2 * l1
                 x1 = wb2 * l0 - wb0 * l2
@@ -615,8 +703,9 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 R[0, 0] = g_rvel[g, 0]
                 R[1, 1] = g_rvel[g, 1]
                 R[2, 2] = g_rvel[g, 2]
-                forced = fst[3] >= 0.0 and g_time[g] - fst[3] >= prm[28]
-                gate = -1.0 if (forced or no_yaw) else prm[22]
+                forced = (fst[FST_REJ_VEL] >= 0.0
+                          and g_time[g] - fst[FST_REJ_VEL] >= prm[PRM_GATE_RESET])
+                gate = -1.0 if (forced or no_yaw) else prm[PRM_GATE_VEL]
                 nis, ok = _update(P, H, y, R, gate, dx, K, S, Si, PHt, W1, W2, no_yaw)
                 g_innov[g, 3] = y[0]
                 g_innov[g, 4] = y[1]
@@ -624,13 +713,13 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 g_nis[g, 1] = nis
                 for j in range(3):
                     g_sdiag[g, 3 + j] = S[j, j]
-                flag = _after_update(ok, forced, g, 1, g_time[g], fst, 3, nav, bias, dx, dx_tot,
-                                     g_status, flag, FLAG_VEL, FLAG_VEL_REJ)
+                flag = _after_update(ok, forced, g, 1, g_time[g], fst, FST_REJ_VEL, nav, bias, dx,
+                                     dx_tot, g_status, flag, FLAG_VEL, FLAG_VEL_REJ)
             else:
                 g_status[g, 1] = 0
             g += 1
         # ---- node output
-        if fst[1] != 0.0:
+        if fst[FST_YAW_PENDING] != 0.0:
             flag |= FLAG_PENDING
         o_time[nodes] = t_k
         for j in range(10):
@@ -646,8 +735,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 for j in range(NS):
                     s_Ppost[nodes, i, j] = P[i, j]
         nodes += 1
-    fst[5] = g
-    fst[13] += nodes
+    fst[FST_NEXT_GNSS] = g
+    fst[FST_NODES] += nodes
     return nodes
 
 

@@ -47,50 +47,48 @@ from numba import njit
 
 from inscomp.constants import (
     GAMMA_E,
-    GM,
     K_SOMIGLIANA,
     M_RATIO,
     OMEGA_IE,
     R_MEAN,
     WGS84_A,
-    WGS84_B,
     WGS84_E2,
     WGS84_F,
 )
 
 NAV_SIZE = 23
-I_LAT, I_LON, I_H, I_V, I_Q, I_DTH, I_DV, I_ACC, I_COUNT = 0, 1, 2, 3, 6, 10, 13, 16, 19
+#: First entry of each field of ``nav`` (the layout above).
+I_LAT, I_LON, I_H, I_V, I_Q, I_DTH, I_DV, I_ACC, I_COUNT, I_TRIG = \
+    0, 1, 2, 3, 6, 10, 13, 16, 19, 20
+#: Entries of the position, velocity and attitude (``nav[:NAV_PVA_SIZE]``): what the ESKF
+#: writes per node.
+NAV_PVA_SIZE = 10
+#: The previous-step state of :func:`attitude`: ``[dtheta_prev (3), count]``.
+ATT_PREV_SIZE = 4
+
+
+def new_nav_state(lat: float, lon: float, height: float, v_n, q_nb) -> np.ndarray:
+    """A fresh ``nav`` (no previous increments) at latitude, longitude [rad], height [m],
+    with velocity ``v_n`` (3,) [m/s] and attitude ``q_nb`` (4,) [w, x, y, z]."""
+    nav = np.zeros(NAV_SIZE)
+    nav[I_LAT], nav[I_LON], nav[I_H] = lat, lon, height
+    nav[I_V:I_V + 3] = v_n
+    nav[I_Q:I_Q + 4] = q_nb
+    return nav
+
+
+def nav_fields(nav: np.ndarray):
+    """``(lat, lon, height, v_n, q_nb)`` of a ``nav`` ``(NAV_SIZE,)`` or of node rows
+    ``(N, >= NAV_PVA_SIZE)``: views, with ``v_n`` ``(..., 3)`` and ``q_nb`` ``(..., 4)``."""
+    return (nav[..., I_LAT], nav[..., I_LON], nav[..., I_H], nav[..., I_V:I_V + 3],
+            nav[..., I_Q:I_Q + 4])
+
 
 # WGS84 from inscomp.constants: numba reads module globals as compile-time constants
-_A, _F, _B, _E2, _OMEGA, _GM = WGS84_A, WGS84_F, WGS84_B, WGS84_E2, OMEGA_IE, GM
+_A, _F, _E2, _OMEGA = WGS84_A, WGS84_F, WGS84_E2, OMEGA_IE
 _GE, _KS, _M = GAMMA_E, K_SOMIGLIANA, M_RATIO
 _R_MEAN = R_MEAN
 _TWELFTH = 1.0 / 12.0
-
-
-@njit(cache=True)
-def radii(lat):
-    """Meridian and prime-vertical radii [m] at latitude ``lat`` [rad]."""
-    s = math.sin(lat)
-    w = 1.0 - _E2 * s * s
-    sw = math.sqrt(w)
-    return _A * (1.0 - _E2) / (w * sw), _A / sw
-
-
-@njit(cache=True)
-def gravity(lat, h):
-    """Somigliana normal gravity with the second-order height term [m/s^2]."""
-    s2 = math.sin(lat) ** 2
-    g0 = _GE * (1.0 + _KS * s2) / math.sqrt(1.0 - _E2 * s2)
-    return g0 * (1.0 - 2.0 / _A * (1.0 + _F + _M - 2.0 * _F * s2) * h + 3.0 * h * h / (_A * _A))
-
-
-@njit(cache=True)
-def gravity_gradient(lat, h):
-    """d gravity / d h [1/s^2]."""
-    s2 = math.sin(lat) ** 2
-    g0 = _GE * (1.0 + _KS * s2) / math.sqrt(1.0 - _E2 * s2)
-    return g0 * (-2.0 / _A * (1.0 + _F + _M - 2.0 * _F * s2) + 6.0 * h / (_A * _A))
 
 
 @njit(cache=True, inline="always")
@@ -145,18 +143,6 @@ def quat_dcm(q, C):
     C[2, 0] = 2.0 * (x * z - w * y)
     C[2, 1] = 2.0 * (y * z + w * x)
     C[2, 2] = w * w - x * x - y * y + z * z
-
-
-@njit(cache=True)
-def earth_rates(lat, h, vn, ve, w_ie, w_en):
-    """``omega_ie_n`` and ``omega_en_n`` [rad/s] into the (3,) arrays given."""
-    R_M, R_N = radii(lat)
-    w_ie[0] = _OMEGA * math.cos(lat)
-    w_ie[1] = 0.0
-    w_ie[2] = -_OMEGA * math.sin(lat)
-    w_en[0] = ve / (R_N + h)
-    w_en[1] = -vn / (R_M + h)
-    w_en[2] = -ve * math.tan(lat) / (R_N + h)
 
 
 @njit(cache=True, inline="always")

@@ -80,7 +80,7 @@ def gyrocompass(f_b_mean, omega_ib_b_mean):
     (3,) ndarray
         Roll, pitch, yaw [rad].
     """
-    from inscomp.nav.strapdown import euler_to_dcm
+    from inscomp.nav.rotations import euler_to_dcm
 
     roll, pitch = level(f_b_mean)
     C_lb = euler_to_dcm([roll, pitch, 0.0])
@@ -316,7 +316,7 @@ def static_alignment(time, f_b, omega_ib_b, *, lat: float, profile: SensorProfil
         # gyro biases from the static window: the Earth rate is removed where it is known
         # (all of it with a heading; otherwise its vertical part, the horizontal part then
         # adds Omega cos(lat) to the uncertainty)
-        from inscomp.nav.strapdown import euler_to_dcm
+        from inscomp.nav.rotations import euler_to_dcm
 
         C_nb = euler_to_dcm([roll, pitch, yaw])
         w_ie = earth.omega_ie_n(lat)

@@ -222,7 +222,8 @@ def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=()) -> N
     """
     from inscomp.nav import align as _align
     from inscomp.nav import earth, fusion
-    from inscomp.nav.strapdown import NavState, euler_to_dcm, increments_from_rates
+    from inscomp.nav.rotations import euler_to_dcm
+    from inscomp.nav.strapdown import NavState, increments_from_rates
     from inscomp.sensors.profiles import load_profile
 
     opts = options or NavOptions()

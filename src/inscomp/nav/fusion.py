@@ -147,25 +147,20 @@ class FusionConfig:
     def params(self) -> np.ndarray:
         """The kernel's parameter vector (see :mod:`inscomp._kernels.eskf`)."""
         acc, gyr = self.profile.accel, self.profile.require_gyro()
-        prm = np.zeros(_k.PRM_SIZE)
-        prm[0:3] = self.lever_arm_b
-        prm[3:6] = (self.noise_scale * acc.noise_density) ** 2
-        prm[6:9] = (self.noise_scale * gyr.noise_density) ** 2
-        for o, spec in ((9, acc), (15, gyr)):
+
+        def bias_f(spec):   # -1/tau of a Gauss-Markov bias, 0 for a random walk
             tau = spec.bias_corr_time_s
-            gm = self.bias_model == "gauss-markov" and np.isfinite(tau)
-            prm[o:o + 3] = -1.0 / tau if gm else 0.0
-            q = spec.bias_psd
-            prm[o + 3:o + 6] = np.maximum(q, 1e-30)
-        prm[21] = chi2_gate(self.gate_probability)
-        prm[22] = chi2_gate(self.gate_probability)
-        prm[23] = self.cov_interval_s
-        prm[24] = float(self.coning)
-        prm[25] = float(self.sculling)
-        prm[27] = np.deg2rad(self.course_yaw_sd_deg)
-        prm[28] = self.gate_reset_s
-        prm[29] = float(self.use_velocity)
-        return prm
+            return -1.0 / tau if self.bias_model == "gauss-markov" and np.isfinite(tau) else 0.0
+
+        gate = chi2_gate(self.gate_probability)
+        return _k.pack_params(
+            lever_arm_b=self.lever_arm_b, accel_psd=(self.noise_scale * acc.noise_density) ** 2,
+            gyro_psd=(self.noise_scale * gyr.noise_density) ** 2, accel_bias_f=bias_f(acc),
+            accel_bias_psd=np.maximum(acc.bias_psd, 1e-30), gyro_bias_f=bias_f(gyr),
+            gyro_bias_psd=np.maximum(gyr.bias_psd, 1e-30), gate_pos=gate, gate_vel=gate,
+            cov_interval_s=self.cov_interval_s, coning=self.coning, sculling=self.sculling,
+            yaw_sd=np.deg2rad(self.course_yaw_sd_deg), gate_reset_s=self.gate_reset_s,
+            use_velocity=self.use_velocity)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -196,11 +191,11 @@ class InitialState:
     time: float
     bias_accel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     bias_gyro: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    sd: np.ndarray = field(default_factory=lambda: np.ones(15))
+    sd: np.ndarray = field(default_factory=lambda: np.ones(_k.NS))
     yaw_known: bool = True
 
     def __post_init__(self):
-        for name, size in (("bias_accel", 3), ("bias_gyro", 3), ("sd", 15)):
+        for name, size in (("bias_accel", 3), ("bias_gyro", 3), ("sd", _k.NS)):
             a = np.array(getattr(self, name), dtype=np.float64).reshape(-1)
             if a.shape != (size,) or not np.all(np.isfinite(a)):
                 raise InputError(f"Expected {name} of {size} finite numbers, got {a}")
@@ -262,14 +257,14 @@ class FusionResult:
     @property
     def rpy(self) -> np.ndarray:
         """(N, 3) roll, pitch, yaw [rad]."""
-        from inscomp.nav.strapdown import quat_to_euler
+        from inscomp.nav.rotations import quat_to_euler
 
         return quat_to_euler(self.q_nb)
 
     @property
     def sd_rpy(self) -> np.ndarray:
         """(N, 3) 1-sigma of roll, pitch, yaw [rad] (from the n-frame attitude errors)."""
-        return euler_sd(self.rpy, self.sd[:, 6:9])
+        return euler_sd(self.rpy, _k.error_blocks(self.sd)[2])
 
 
 def euler_sd(rpy, sd_phi):
@@ -379,44 +374,27 @@ def fuse(*, time, dtheta_b, dv_b, gnss, initial: InitialState, config: FusionCon
     if crs.shape != (m,):
         raise InputError(f"Expected course of shape ({m},), got shape {crs.shape}")
     prm = config.params()
-    nav = np.zeros(_ks.NAV_SIZE)
     s0 = initial.nav
-    nav[0], nav[1], nav[2] = s0.lat, s0.lon, s0.height
-    nav[3:6] = s0.v_n
-    nav[6:10] = s0.q_nb
+    nav = _ks.new_nav_state(s0.lat, s0.lon, s0.height, s0.v_n, s0.q_nb)
     bias = np.concatenate([initial.bias_accel, initial.bias_gyro])
     P = np.diag(initial.sd ** 2)
-    fst = np.zeros(_k.FST_SIZE)
-    fst[0] = initial.time
-    fst[1] = 0.0 if initial.yaw_known else 1.0
-    fst[2] = fst[3] = -1.0
-    fst[12] = initial.time
+    fst = _k.new_filter_state(initial.time, initial.yaw_known)
     cap = int(min(n, np.floor((time[-1] - initial.time) / (config.cov_interval_s * (1 - 1e-9))) + m
                   + 2))
-    o_time = np.empty(cap)
-    o_nav = np.empty((cap, 10))
-    o_sd = np.empty((cap, 15))
-    o_bias = np.empty((cap, 6))
-    o_flag = np.zeros(cap, dtype=np.int64)
-    g_innov = np.full((m, 6), np.nan)
-    g_nis = np.full((m, 2), np.nan)
-    g_status = np.zeros((m, 2), dtype=np.int64)
-    g_sdiag = np.full((m, 6), np.nan)
-    shape = (cap, 15, 15) if store else (1, 15, 15)
-    s_prior, s_post, s_phi = np.empty(shape), np.empty(shape), np.empty(shape)
-    s_dx = np.empty((shape[0], 15))
+    o = _k.RunOutputs.new(cap, m, bool(store))
     nodes = _k.run(time, dt, dtheta_b, dv_b, np.ascontiguousarray(gnss.time), lla, vel, rp, rv, u,
-                   crs, nav, bias, P, fst, prm, o_time, o_nav, o_sd, o_bias, o_flag, g_innov,
-                   g_nis, g_status, g_sdiag, bool(store), s_prior, s_post, s_phi, s_dx)
+                   crs, nav, bias, P, fst, prm, o.time, o.nav, o.sd, o.bias, o.flag, o.innov,
+                   o.nis, o.status, o.sdiag, bool(store), o.P_prior, o.P_post, o.Phi, o.dx)
     if nodes < 0:  # pragma: no cover - the capacity is an upper bound
         raise InputError("internal error: the filter's output arrays were too short")
     sl = slice(0, nodes)
-    st = (s_prior[sl], s_post[sl], s_phi[sl], s_dx[sl]) if store else None
-    return FusionResult(time=o_time[sl].copy(), lat=o_nav[sl, 0].copy(), lon=o_nav[sl, 1].copy(),
-                        height=o_nav[sl, 2].copy(), v_n=o_nav[sl, 3:6].copy(),
-                        q_nb=o_nav[sl, 6:10].copy(), sd=o_sd[sl].copy(), bias=o_bias[sl].copy(),
-                        flags=o_flag[sl].copy(), gnss_innovation=g_innov, gnss_nis=g_nis,
-                        gnss_status=g_status, gnss_s_diag=g_sdiag, _store=st)
+    st = (o.P_prior[sl], o.P_post[sl], o.Phi[sl], o.dx[sl]) if store else None
+    lat, lon, height, v_n, q_nb = _ks.nav_fields(o.nav[sl])
+    return FusionResult(time=o.time[sl].copy(), lat=lat.copy(), lon=lon.copy(),
+                        height=height.copy(), v_n=v_n.copy(), q_nb=q_nb.copy(),
+                        sd=o.sd[sl].copy(), bias=o.bias[sl].copy(), flags=o.flag[sl].copy(),
+                        gnss_innovation=o.innov, gnss_nis=o.nis, gnss_status=o.status,
+                        gnss_s_diag=o.sdiag, _store=st)
 
 
 def smooth(result: FusionResult) -> FusionResult:
@@ -446,15 +424,16 @@ def smooth(result: FusionResult) -> FusionResult:
         raise InputError("Expected a forward run made with store=True to smooth")
     prior, post, phi, dx = result._store
     N = result.time.size
-    e = np.zeros((N, 15))
-    sd = np.zeros((N, 15))
+    e = np.zeros((N, _k.NS))
+    sd = np.zeros((N, _k.NS))
     _k.rts(prior, post, phi, dx, result.flags, e, sd)
-    dlat, dlon, dh = earth.ned_to_dlla(e[:, 0:3], result.lat, result.height)
-    rot = Rotation.from_rotvec(e[:, 6:9]) * Rotation.from_quat(result.q_nb, scalar_first=True)
+    dr_n, dv_n, phi_n, db = _k.error_blocks(e)
+    dlat, dlon, dh = earth.ned_to_dlla(dr_n, result.lat, result.height)
+    rot = Rotation.from_rotvec(phi_n) * Rotation.from_quat(result.q_nb, scalar_first=True)
     return FusionResult(time=result.time, lat=result.lat - dlat, lon=result.lon - dlon,
-                        height=result.height - dh, v_n=result.v_n - e[:, 3:6],
+                        height=result.height - dh, v_n=result.v_n - dv_n,
                         q_nb=rot.as_quat(canonical=True, scalar_first=True), sd=sd,
-                        bias=result.bias - e[:, 9:15], flags=result.flags,
+                        bias=result.bias - db, flags=result.flags,
                         gnss_innovation=result.gnss_innovation, gnss_nis=result.gnss_nis,
                         gnss_status=result.gnss_status, gnss_s_diag=result.gnss_s_diag,
                         smoothed=True)

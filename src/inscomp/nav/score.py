@@ -48,7 +48,7 @@ class Score:
 def antenna_positions(sol, lever_arm_b, times):
     """Antenna latitude, longitude, height of a solution at ``times`` (linear interpolation)."""
     from inscomp.nav import earth
-    from inscomp.nav.strapdown import quat_to_dcm
+    from inscomp.nav.rotations import quat_to_dcm
 
     C = quat_to_dcm(sol.q_nb)
     arm = C @ np.asarray(lever_arm_b, float)

@@ -17,9 +17,8 @@ rates
     the interval ending at it (an IMU that averages or decimates internally, and
     :mod:`inscomp.sim.navsim`), ``sampling="point"`` as instantaneous values (trapezoidal rule).
 
-Rotation helpers use scipy's :class:`~scipy.spatial.transform.Rotation` underneath with
-the package conventions: ``C_nb`` maps body to NED, Euler angles roll, pitch, yaw are
-applied z-y-x (``C_nb = R_z(yaw) R_y(pitch) R_x(roll)``), quaternions are scalar first.
+Rotations (``C_nb``, quaternions ``q_nb``, Euler angles) follow the conventions of
+:mod:`inscomp.nav.rotations`.
 """
 
 from __future__ import annotations
@@ -30,125 +29,15 @@ import numpy as np
 
 from inscomp._kernels import strapdown as _k
 from inscomp.errors import InputError
+from inscomp.nav.rotations import euler_to_quat, quat_to_dcm, quat_to_euler
+from inscomp.nav.rotations import vec3 as _vec3
 
 __all__ = [
-    "NavState", "Trajectory", "StrapdownState", "euler_to_dcm", "dcm_to_euler", "euler_to_quat",
-    "quat_to_euler", "quat_to_dcm", "dcm_to_quat", "increments_from_rates", "mechanize",
+    "NavState", "Trajectory", "StrapdownState", "increments_from_rates", "mechanize",
     "integrate_attitude", "SAMPLINGS",
 ]
 
 SAMPLINGS = ("mean", "point")
-
-
-def _rotation():
-    from scipy.spatial.transform import Rotation
-
-    return Rotation
-
-
-def _vec3(x, name):
-    x = np.asarray(x, dtype=np.float64)
-    if x.shape[-1:] != (3,):
-        raise InputError(f"Expected {name} with 3 components on the last axis, got shape {x.shape}")
-    return x
-
-
-def euler_to_dcm(rpy):
-    """Direction-cosine matrix ``C_nb`` from roll, pitch, yaw.
-
-    Parameters
-    ----------
-    rpy : (3,) or (n, 3) array_like
-        Roll, pitch, yaw [rad] (z-y-x order).
-
-    Returns
-    -------
-    (3, 3) or (n, 3, 3) ndarray
-        ``C_nb = R_z(yaw) R_y(pitch) R_x(roll)``.
-    """
-    rpy = _vec3(rpy, "rpy")
-    return _rotation().from_euler("ZYX", rpy[..., ::-1]).as_matrix()
-
-
-def dcm_to_euler(C_nb):
-    """Roll, pitch, yaw [rad] of ``C_nb`` (inverse of :func:`euler_to_dcm`).
-
-    Parameters
-    ----------
-    C_nb : (3, 3) or (n, 3, 3) array_like
-
-    Returns
-    -------
-    (3,) or (n, 3) ndarray
-        Roll in (-pi, pi], pitch in [-pi/2, pi/2], yaw in (-pi, pi] [rad].
-    """
-    C_nb = np.asarray(C_nb, dtype=np.float64)
-    roll = np.arctan2(C_nb[..., 2, 1], C_nb[..., 2, 2])
-    pitch = -np.arcsin(np.clip(C_nb[..., 2, 0], -1.0, 1.0))
-    yaw = np.arctan2(C_nb[..., 1, 0], C_nb[..., 0, 0])
-    return np.stack([roll, pitch, yaw], axis=-1)
-
-
-def euler_to_quat(rpy):
-    """Quaternion ``q_nb`` [w, x, y, z] from roll, pitch, yaw [rad]; ``w >= 0``.
-
-    Parameters
-    ----------
-    rpy : (3,) or (n, 3) array_like
-
-    Returns
-    -------
-    (4,) or (n, 4) ndarray
-    """
-    rpy = _vec3(rpy, "rpy")
-    q = _rotation().from_euler("ZYX", rpy[..., ::-1]).as_quat(canonical=True, scalar_first=True)
-    return q
-
-
-def quat_to_dcm(q_nb):
-    """``C_nb`` of quaternions [w, x, y, z] (normalised first).
-
-    Parameters
-    ----------
-    q_nb : (4,) or (n, 4) array_like
-
-    Returns
-    -------
-    (3, 3) or (n, 3, 3) ndarray
-    """
-    q_nb = np.asarray(q_nb, dtype=np.float64)
-    if q_nb.shape[-1:] != (4,):
-        raise InputError(f"Expected quaternions of shape (..., 4), got shape {q_nb.shape}")
-    return _rotation().from_quat(q_nb, scalar_first=True).as_matrix()
-
-
-def dcm_to_quat(C_nb):
-    """Quaternion [w, x, y, z] (``w >= 0``) of ``C_nb``.
-
-    Parameters
-    ----------
-    C_nb : (3, 3) or (n, 3, 3) array_like
-
-    Returns
-    -------
-    (4,) or (n, 4) ndarray
-    """
-    return _rotation().from_matrix(np.asarray(C_nb, float)).as_quat(canonical=True,
-                                                                     scalar_first=True)
-
-
-def quat_to_euler(q_nb):
-    """Roll, pitch, yaw [rad] of quaternions [w, x, y, z].
-
-    Parameters
-    ----------
-    q_nb : (4,) or (n, 4) array_like
-
-    Returns
-    -------
-    (3,) or (n, 3) ndarray
-    """
-    return dcm_to_euler(quat_to_dcm(q_nb))
 
 
 def increments_from_rates(time, f_b, omega_ib_b, *, sampling: str = "mean"):
@@ -275,16 +164,14 @@ class StrapdownState:
 
     @classmethod
     def new(cls, initial: NavState) -> StrapdownState:
-        nav = np.zeros(_k.NAV_SIZE)
-        nav[0], nav[1], nav[2] = initial.lat, initial.lon, initial.height
-        nav[3:6] = initial.v_n
-        nav[6:10] = initial.q_nb
-        return cls(nav)
+        """A fresh state at ``initial`` (no previous increments)."""
+        return cls(_k.new_nav_state(initial.lat, initial.lon, initial.height, initial.v_n,
+                                    initial.q_nb))
 
     def current(self) -> NavState:
         """The navigation state after the last step."""
-        return NavState(lat=self.nav[0], lon=self.nav[1], height=self.nav[2],
-                        v_n=self.nav[3:6].copy(), q_nb=self.nav[6:10].copy())
+        lat, lon, height, v_n, q_nb = _k.nav_fields(self.nav)
+        return NavState(lat=lat, lon=lon, height=height, v_n=v_n.copy(), q_nb=q_nb.copy())
 
 
 @dataclass(frozen=True, eq=False)
@@ -397,5 +284,5 @@ def integrate_attitude(q0, dtheta_b, *, coning: bool = True):
     q = np.array(q0, dtype=np.float64)
     q /= np.linalg.norm(q)
     out = np.empty((dtheta_b.shape[0], 4))
-    _k.attitude(dtheta_b, q, np.zeros(4), bool(coning), out)
+    _k.attitude(dtheta_b, q, np.zeros(_k.ATT_PREV_SIZE), bool(coning), out)
     return out

@@ -355,7 +355,7 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
     ConfigError
         If ``rate_hz`` or ``substeps`` are not valid.
     """
-    from inscomp.nav.strapdown import euler_to_dcm
+    from inscomp.nav.rotations import euler_to_dcm
 
     if not rate_hz > 0:
         raise ConfigError(f"Expected rate_hz > 0, got {rate_hz!r}")
@@ -600,7 +600,7 @@ def simulate_gnss(truth: TruthSignals, spec: GnssSpec, lever_arm_b, rng) -> Gnss
     -------
     GnssLog
     """
-    from inscomp.nav.strapdown import euler_to_dcm
+    from inscomp.nav.rotations import euler_to_dcm
 
     l_b = np.asarray(lever_arm_b, dtype=np.float64)
     step = 1.0 / spec.rate_hz
