@@ -133,7 +133,7 @@ def navigate_command(
 
         units = dict(accel_unit=accel_unit or ("g" if fmt == "rtklib" else "m/s2"),
                      gyro_unit=gyro_unit or ("deg/s" if fmt == "rtklib" else "rad/s"),
-                     time_unit=imu_time_unit if fmt == "csv" else "s")
+                     time_unit=imu_time_unit if fmt == "table" else "s")
         for warning in sanity_warnings(rec, **units):
             typer.echo(f"inscomp: warning: {imu}: {warning}", err=True)
     g = read_gnss(gnss, fmt=gnss_format, columns=parse_mapping(gnss_cols, "--gnss-cols"),

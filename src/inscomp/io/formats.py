@@ -202,9 +202,8 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         Sensor-frame samples with ``omega_ib_b``.
     notes : list of str
         What the reader did (dropped lines).
-    fmt : {"csv", "rtklib", "rosbag"}
-        The format read, in the words of ``inscomp navigate --imu-format`` (``"csv"`` for
-        a table).
+    fmt : {"table", "rtklib", "rosbag"}
+        The format read, in the vocabulary of :func:`detect_format`.
 
     Raises
     ------
@@ -253,4 +252,4 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
     if rec.f_b.shape[1] != 3:
         raise InputError(f"{path}: expected 3 accelerometer axes for navigation, got "
                          f"{rec.f_b.shape[1]}")
-    return rec, [], "csv"
+    return rec, [], "table"
