@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from inscomp._kernels import eskf as ke
 from inscomp._kernels import strapdown as ks
 from inscomp.nav import earth, fusion
 from inscomp.nav import rotations as rot
@@ -84,10 +85,6 @@ def ref_step(st, dth, dv, dt):
 
 def ref_F(lat, h, v, f_n, C, prm):
     """Dense 15 x 15 F, the same blocks as the kernel's build_F, in numpy."""
-    from inscomp._kernels import eskf as ke
-
-    nav = np.zeros(ks.NAV_SIZE)
-    nav[0], nav[2], nav[3:6] = lat, h, v
     R_M, R_N = earth.principal_radii(lat)
     rm, rn = 1 / (R_M + h), 1 / (R_N + h)
     W, sl, cl, tl = earth.OMEGA_IE, np.sin(lat), np.cos(lat), np.tan(lat)
@@ -114,9 +111,8 @@ def ref_F(lat, h, v, f_n, C, prm):
     w = np.array([W * cl + ve * rn, -vn * rm, -W * sl - ve * tl * rn])
     F[6:9, 6:9] = [[0, w[2], -w[1]], [-w[2], 0, w[0]], [w[1], -w[0], 0]]
     F[6:9, 12:15] = C
-    F[9:12, 9:12] = np.diag(prm[9:12])
-    F[12:15, 12:15] = np.diag(prm[15:18])
-    del ke
+    F[9:12, 9:12] = np.diag(prm[ke.PRM_ACC_BIAS_F:ke.PRM_ACC_BIAS_F + 3])
+    F[12:15, 12:15] = np.diag(prm[ke.PRM_GYR_BIAS_F:ke.PRM_GYR_BIAS_F + 3])
     return F
 
 
@@ -146,10 +142,10 @@ def ref_eskf(time_, dth_b, dv_b, gnss, initial, prm, cov_dt):
         Phi = np.eye(15) + F * T
         P = Phi @ P @ Phi.T
         Q = np.zeros((15, 15))
-        Q[3:6, 3:6] = C @ np.diag(prm[3:6]) @ C.T * T
-        Q[6:9, 6:9] = C @ np.diag(prm[6:9]) @ C.T * T
-        Q[9:12, 9:12] = np.diag(prm[12:15]) * T
-        Q[12:15, 12:15] = np.diag(prm[18:21]) * T
+        Q[3:6, 3:6] = C @ np.diag(prm[ke.PRM_ACC_PSD:ke.PRM_ACC_PSD + 3]) @ C.T * T
+        Q[6:9, 6:9] = C @ np.diag(prm[ke.PRM_GYR_PSD:ke.PRM_GYR_PSD + 3]) @ C.T * T
+        Q[9:12, 9:12] = np.diag(prm[ke.PRM_ACC_BIAS_PSD:ke.PRM_ACC_BIAS_PSD + 3]) * T
+        Q[12:15, 12:15] = np.diag(prm[ke.PRM_GYR_BIAS_PSD:ke.PRM_GYR_BIAS_PSD + 3]) * T
         P = P + Q
         t_cov, acc_f = time_[k], np.zeros(3)
         while g < gnss.m and gnss.time[g] <= time_[k]:

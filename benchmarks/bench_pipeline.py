@@ -48,6 +48,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     from inscomp._kernels import accel as K
+    from inscomp._kernels import lanes
     from inscomp.records import ImuRecord
     from inscomp.thesis import kalman
     from inscomp.thesis.calibration import Calibration, default_kalman
@@ -71,6 +72,8 @@ def main(argv=None):
     q, rr = km.arrays(3)
     print(f"record: {n} samples x 3 axes ({args.hours:g} h at {fs:g} Hz), one core, pid "
           f"{os.getpid()}")
+    print(f"vector kernels ({lanes.LANES} lanes): "
+          f"{'on' if lanes.enabled() else 'off (the scalar twins run)'}")
 
     # warm the caches of the numba kernels
     small = rec.select(slice(0, 20_000))
@@ -148,6 +151,14 @@ def main(argv=None):
     hm = model_for(0.2, r, dt)
     s_h, _ = best(lambda: harmonic_periodic(f, dt, hm, keep_bias=False))
     row("harmonic resonator filter", n, s_h)
+    if lanes.enabled():
+        # the fallback's speed (the same numbers): the scalar twins of the two vector loops
+        lanes.force(False)
+        s_ts, _ = best(lambda: thesis_periodic(a_f, dt, 500, ThesisGains.table2()), repeat=1)
+        row("thesis periodic law, scalar twin", n, s_ts, n / s_t)
+        s_hs, _ = best(lambda: harmonic_periodic(f, dt, hm, keep_bias=False))
+        row("harmonic resonator filter, scalar twin", n, s_hs, n / s_h)
+        lanes.force(True)
     a_f = None  # free it before the whole-pipeline runs
 
     print("\nWhole process() per method (filter + spectrum + integrate + compensate)")
