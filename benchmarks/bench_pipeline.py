@@ -91,7 +91,7 @@ def main(argv=None):
     # references: filterpy KalmanFilter, and a plain Python loop over numpy scalars
     from filterpy.kalman import KalmanFilter
 
-    n_fp = 20_000
+    n_fp = min(n, 20_000)
 
     def filterpy_run():
         res = np.empty((n_fp, 3))
@@ -110,7 +110,7 @@ def main(argv=None):
         return res
 
     s_fp, _ = best(filterpy_run, repeat=1)
-    n_py = 200_000
+    n_py = min(n, 200_000)
 
     def python_run():
         res = np.empty((n_py, 3))
