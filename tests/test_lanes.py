@@ -27,10 +27,11 @@ AXES = (1, 2, 3, 4, 5, 8)
 
 
 @pytest.fixture
-def paths():
+def paths(monkeypatch):
     """``run(fn)``: ``fn()`` on the vector path, then on the scalar path; the decision of the
     process is restored afterwards."""
     previous, passed = lanes._decided, set(lanes._passed)
+    monkeypatch.delenv(lanes.ENV_VAR, raising=False)
     lanes.force(None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", lanes.LanesFallbackWarning)
@@ -50,9 +51,11 @@ def paths():
 
 
 @pytest.fixture
-def fresh_decision():
-    """The decision taken again at the next use (checks included); restored afterwards."""
+def fresh_decision(monkeypatch):
+    """The decision taken again at the next use (checks included, whatever the environment
+    of the test run says); restored afterwards."""
     previous, passed = lanes._decided, set(lanes._passed)
+    monkeypatch.delenv(lanes.ENV_VAR, raising=False)
     lanes.force(None)
     yield
     lanes.force(previous)
