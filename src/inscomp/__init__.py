@@ -24,22 +24,20 @@ Time
     ``time`` [s] is float64, strictly increasing; on axis 0 of every array. Arrays are
     ``(n, 3)`` (components last), ``(n, 3, 3)`` for matrices. GNSS times are GPS seconds.
 Thesis pipeline
-    The thesis pipeline (:mod:`inscomp.pipeline`) treats each accelerometer axis on its own
+    The thesis pipeline (:mod:`inscomp.thesis`) treats each accelerometer axis on its own
     and assumes the sensor does not rotate: gravity, where an axis sees it, is a constant
     part of the calibrated bias. Positions from the periodic methods are relative to the
     mean position of the oscillation; from the other methods, relative to the first sample.
 
-Layout: read (:mod:`inscomp.io`, :mod:`inscomp.gnss`, :mod:`inscomp.rtklib`,
-:mod:`inscomp.nmea`, :mod:`inscomp.ubx`, :mod:`inscomp.rosbag`, raw counts through
-:mod:`inscomp.sensors` and :mod:`inscomp.adc`) -> validate (:mod:`inscomp.validate`,
-:mod:`inscomp.inspection`) -> calibrate (:mod:`inscomp.calibration`) -> filter
-(:mod:`inscomp.kalman`) -> integrate (:mod:`inscomp.integrate`) -> compensate
-(:mod:`inscomp.compensate`, :mod:`inscomp.harmonic`, with :mod:`inscomp.spectrum`) ->
-navigate (:mod:`inscomp.earth`, :mod:`inscomp.strapdown`, :mod:`inscomp.align`,
-:mod:`inscomp.fusion`) -> report (:mod:`inscomp.report`). :func:`inscomp.pipeline.process`,
-:class:`inscomp.online.OnlineProcessor` (chunk by chunk, for ``stream``) and
-:func:`inscomp.navigate.navigate` chain them; simulators in :mod:`inscomp.simulate` and
-:mod:`inscomp.navsim`. Hot loops live in ``inscomp._kernels``.
+Layout (``docs/architecture.md``): the base floor -- :mod:`inscomp.constants` (g, WGS84),
+:mod:`inscomp.units`, :mod:`inscomp.timescales`, :mod:`inscomp.records` (the record types),
+:mod:`inscomp.errors`, :mod:`inscomp.outputs` (how anything is written) -- then read
+(:mod:`inscomp.io`, with sensor models from :mod:`inscomp.sensors`) -> validate
+(:mod:`inscomp.validate`) -> the thesis pipeline (:mod:`inscomp.thesis`) or navigation
+(:mod:`inscomp.nav`) -> simulators (:mod:`inscomp.sim`) -> reports (:mod:`inscomp.report`)
+-> the command line (:mod:`inscomp.cli`). Each stage imports only from the stages below it;
+hot loops live in ``inscomp._kernels``. The names below are importable from ``inscomp``
+itself; each stage package re-exports its own.
 """
 
 from __future__ import annotations
@@ -50,44 +48,47 @@ __version__ = "0.2.0"
 
 _EXPORTS = {
     "ImuRecord": "records",
+    "GnssRecord": "records",
     "InscompError": "errors",
     "InputError": "errors",
     "ConfigError": "errors",
     "read_imu": "io",
     "read_table": "io",
     "write_table": "io",
-    "validate_record": "validate",
-    "KalmanModel": "thesis.kalman",
-    "kalman_filter": "thesis.kalman",
-    "kalman_smooth": "thesis.kalman",
-    "steady_state_gain": "thesis.kalman",
-    "cumulative": "thesis.integrate",
-    "Calibration": "thesis.calibration",
-    "calibrate": "thesis.calibration",
-    "dominant_frequency": "thesis.spectrum",
-    "ThesisGains": "thesis.compensate",
-    "thesis_periodic": "thesis.compensate",
-    "HarmonicModel": "thesis.harmonic",
-    "harmonic_periodic": "thesis.harmonic",
-    "process": "thesis.pipeline",
-    "ProcessOptions": "thesis.pipeline",
-    "OnlineProcessor": "thesis.online",
-    "process_online": "thesis.online",
-    "load_imu": "validate",
     "read_gnss": "io",
-    "GnssRecord": "records",
     "read_nmea": "io",
     "read_ubx": "io",
     "read_bag_imu": "io",
     "read_bag_navsatfix": "io",
+    "load_profile": "sensors",
+    "SensorProfile": "sensors",
+    "validate_record": "validate",
+    "Validated": "validate",
+    "load_imu": "validate",
     "inspect_file": "validate",
-    "load_profile": "sensors.profiles",
-    "SensorProfile": "sensors.profiles",
+    "KalmanModel": "thesis",
+    "kalman_filter": "thesis",
+    "kalman_smooth": "thesis",
+    "steady_state_gain": "thesis",
+    "cumulative": "thesis",
+    "Calibration": "thesis",
+    "calibrate": "thesis",
+    "dominant_frequency": "thesis",
+    "ThesisGains": "thesis",
+    "thesis_periodic": "thesis",
+    "HarmonicModel": "thesis",
+    "harmonic_periodic": "thesis",
+    "process": "thesis",
+    "ProcessOptions": "thesis",
+    "OnlineProcessor": "thesis",
+    "process_online": "thesis",
     "mechanize": "nav.strapdown",
     "static_alignment": "nav.align",
     "fuse": "nav.fusion",
     "smooth": "nav.fusion",
-    "NavOptions": "nav.chain",
+    "navigate": "nav",
+    "NavOptions": "nav",
+    "NavResult": "nav",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

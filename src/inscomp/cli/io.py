@@ -11,7 +11,7 @@ atomically.
 log through a sensor profile, a headerless logger CSV, ISO date-times, a ROS bag, an NMEA or
 UBX log become a CSV/Parquet of ``time [s], ax ay az [m/s^2], gx gy gz [rad/s]`` (IMU) or
 ``time, lat_deg, lon_deg, height_m, vn ve vd, sd_n sd_e sd_d, sd_vn sd_ve sd_vd, q`` (GNSS,
-the columns :func:`inscomp.io.gnss.read_gnss_csv` reads).
+the columns :func:`inscomp.io.gnss_table.read_gnss_csv` reads).
 """
 
 from __future__ import annotations
@@ -186,7 +186,7 @@ def convert_command(
 
 
 def gnss_columns(g) -> dict:
-    """Columns of a GnssRecord in the layout :func:`inscomp.io.gnss.read_gnss_csv` reads."""
+    """Columns of a GnssRecord in the layout :func:`inscomp.io.gnss_table.read_gnss_csv` reads."""
     import numpy as np
 
     cols = {"time": g.time, "lat_deg": np.rad2deg(g.lat), "lon_deg": np.rad2deg(g.lon),

@@ -7,7 +7,7 @@ here:
 sensor profile (:class:`inscomp.sensors.profiles.SensorSpec`)
     per-axis ``scale`` [SI per count] and ``zero_offset`` [counts], ``range`` [SI] and
     ``adc_bits``: ``value = (counts - zero_offset) * scale``. This is what the readers use
-    (``accel_unit="counts"`` in :func:`inscomp.io.table.read_imu`).
+    (``accel_unit="counts"`` in :func:`inscomp.io.imu.read_imu`).
 analog front end (:class:`AnalogFrontEnd`)
     the electrical view: reference voltage, converter bits, the sensor's output at zero
     input [V] and its sensitivity [V per unit]. :func:`spec_with_front_end` turns it into the
@@ -19,7 +19,7 @@ Full scale and saturation
     sensor's range or the converter's first/last code, whichever comes first, within half a
     count (:func:`full_scale`, :func:`saturation_mask`). A value *beyond* full scale by more
     than two counts (1 % of the range for a sensor without a converter) cannot come from
-    that sensor: :func:`inscomp.validate.checks.validate_record` rejects it (wrong unit or profile).
+    that sensor: :func:`inscomp.validate.policies.validate_record` rejects it (wrong unit or profile).
 
 Converter codes: a zero offset of 0 means two's-complement codes
 ``-2**(bits-1) .. 2**(bits-1) - 1``; any other offset, offset-binary codes ``0 .. 2**bits - 1``.

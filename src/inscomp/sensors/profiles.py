@@ -15,7 +15,7 @@ filter tuning
     same numbers, so that a filter is tuned from the sensor's physics and not from a
     recording.
 
-Built-in profiles live in ``inscomp/data/sensors/*.toml`` (``consumer-mems``, ``tactical``,
+Built-in profiles live in ``inscomp/sensors/data/*.toml`` (``consumer-mems``, ``tactical``,
 ``icm45686``, ``adis16405``, ``cxl10lp3``), each value commented with its source; a user
 profile is a TOML file with the same keys. Every quantity has one SI key and may have
 unit-named aliases (``arw_deg_rt_h`` for ``noise_density_rad_s_rt_hz``); giving one
@@ -53,7 +53,7 @@ import numpy as np
 from inscomp.constants import G0  # standard gravity, for the g, mg and ug aliases
 from inscomp.errors import ConfigError, shown
 
-__all__ = ["SensorSpec", "SensorProfile", "load_profile", "write_profile", "PROFILES", "G0"]
+__all__ = ["SensorSpec", "SensorProfile", "load_profile", "write_profile", "PROFILES"]
 
 _DEG = np.pi / 180.0
 

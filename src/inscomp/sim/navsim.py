@@ -28,7 +28,7 @@ with white noise; epochs inside the scenario's ``outages_s`` windows are absent 
 log (a real outage, under a crane), as opposed to the windows the user withholds with
 ``inscomp navigate --outage``.
 
-Built-in scenarios (``inscomp/data/navsim/*.toml``, commented there):
+Built-in scenarios (``inscomp/sim/scenarios/*.toml``, commented there):
 
 ``agv-terminal``
     An automated guided vehicle in a container terminal: a route of straights, 90 degree

@@ -1,6 +1,6 @@
 """Simulated accelerometer records with truth, from editable TOML scenarios.
 
-Built-in scenarios (``inscomp/scenarios/*.toml``, each value commented there):
+Built-in scenarios (``inscomp/sim/scenarios/*.toml``, each value commented there):
 
 ``thesis-stationary``
     60 s at 100 Hz at rest; biases equal to minus Table 1's ``d_v`` per 0.01 s step; white

@@ -201,7 +201,7 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
     Parameters
     ----------
     record : ImuRecord
-        Uniformly sampled accelerations (see :func:`inscomp.validate.checks.validate_record`).
+        Uniformly sampled accelerations (see :func:`inscomp.validate.policies.validate_record`).
     method : {"none", "constant", "periodic-thesis", "periodic"}
     dt : float, optional
         Sample interval [s]; default the record's median step.
