@@ -19,7 +19,8 @@ Full scale and saturation
     sensor's range or the converter's first/last code, whichever comes first, within half a
     count (:func:`full_scale`, :func:`saturation_mask`). A value *beyond* full scale by more
     than two counts (1 % of the range for a sensor without a converter) cannot come from
-    that sensor: :func:`inscomp.validate.policies.validate_record` rejects it (wrong unit or profile).
+    that sensor: :func:`inscomp.validate.validate_record` rejects it (wrong unit or
+    profile).
 
 Converter codes: a zero offset of 0 means two's-complement codes
 ``-2**(bits-1) .. 2**(bits-1) - 1``; any other offset, offset-binary codes ``0 .. 2**bits - 1``.
