@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, shown
+from inscomp.frames import C_en
 from inscomp.io._files import open_text, read_bytes, reading
 from inscomp.records import GnssRecord, ImuRecord
 from inscomp.timescales import gps_week_to_time, utc_to_gpst
@@ -373,7 +374,7 @@ def _read_rtklib_pos(path: Path, name: str) -> GnssRecord:
     sdv = num[:, 13:16] if tail == 19 else None
     if ecef:
         lat, lon, height = _ecef_to_geodetic(p3)
-        C_ne = _C_ne(lat, lon)
+        C_ne = np.swapaxes(C_en(lat, lon), -1, -2)
         cov = _cov_from_rtklib(num[:, 2:8])
         cov_n = C_ne @ cov @ np.swapaxes(C_ne, -1, -2)
         sd = np.sqrt(np.maximum(np.einsum("kii->ki", cov_n), 0.0))
@@ -440,12 +441,3 @@ def _ecef_to_geodetic(r_e: np.ndarray):
     return tuple(np.where(bad, np.nan, np.asarray(v, float)) for v in (lat, lon, h))
 
 
-def _C_ne(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
-    """(m, 3, 3) direction-cosine matrices from ECEF to local NED (``r_n = C_ne @ r_e``)."""
-    sl, cl = np.sin(lat), np.cos(lat)
-    so, co = np.sin(lon), np.cos(lon)
-    out = np.empty(np.shape(lat) + (3, 3))
-    out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = -sl * co, -sl * so, cl
-    out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = -so, co, 0.0
-    out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = -cl * co, -cl * so, -sl
-    return out

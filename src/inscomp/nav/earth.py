@@ -41,6 +41,7 @@ from inscomp.constants import (
     WGS84_E2,
     WGS84_F,
 )
+from inscomp.frames import C_en
 
 __all__ = [
     "A", "F", "B", "E2", "OMEGA_IE", "GM", "GAMMA_E", "K_SOMIGLIANA", "M_RATIO",
@@ -290,33 +291,6 @@ def ned2geodetic(r_n, lat0, lon0, height0):
     r_n = np.asarray(r_n, dtype=np.float64)
     r_e = geodetic2ecef(lat0, lon0, height0) + r_n @ C_en(lat0, lon0).T
     return ecef2geodetic(r_e)
-
-
-def C_en(lat, lon):
-    """Direction-cosine matrix from local NED to ECEF (``r_e = C_en @ r_n``).
-
-    Parameters
-    ----------
-    lat, lon : float or (n,) array_like
-        Geodetic latitude and longitude [rad].
-
-    Returns
-    -------
-    (3, 3) or (n, 3, 3) ndarray
-    """
-    sl, cl = np.sin(lat), np.cos(lat)
-    so, co = np.sin(lon), np.cos(lon)
-    out = np.empty(np.broadcast_shapes(np.shape(lat), np.shape(lon)) + (3, 3))
-    out[..., 0, 0] = -sl * co
-    out[..., 0, 1] = -so
-    out[..., 0, 2] = -cl * co
-    out[..., 1, 0] = -sl * so
-    out[..., 1, 1] = co
-    out[..., 1, 2] = -cl * so
-    out[..., 2, 0] = cl
-    out[..., 2, 1] = 0.0
-    out[..., 2, 2] = -sl
-    return out
 
 
 def dlla_to_ned(dlat, dlon, dheight, lat, height):
