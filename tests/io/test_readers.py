@@ -1,7 +1,9 @@
-"""Table readers, raw counts, validation policies, saturation and sanity checks.
+"""Table readers: layout, time, units and signs, raw counts through a profile, malformed
+lines, round trips.
 
-Every reader on small files written here, then on the real recordings of ../shared/data
-(skipped when absent). Tolerances are written in the units they bound.
+Every reader on small files written here, then on the real recordings (``$INSCOMP_DATA``,
+default ../shared/data; skipped when absent). Validation of what they read:
+``tests/validate``. Tolerances are written in the units they bound.
 """
 
 import gzip
@@ -21,19 +23,8 @@ from inscomp.io import (
     write_table,
 )
 from inscomp.records import ImuFileRecord, ImuRecord
-from inscomp.sensors.adc import (
-    AnalogFrontEnd,
-    counts_to_si,
-    full_scale,
-    saturation_mask,
-    spec_with_front_end,
-)
-from inscomp.sensors.profiles import load_profile
 from inscomp.validate import (
-    find_stationary,
     load_imu,
-    sanity_warnings,
-    summarize_time,
     validate_record,
 )
 
@@ -214,29 +205,6 @@ def test_user_profile_in_toml(tmp_path):
     np.testing.assert_allclose(rec.f_b[:, 0], [0.0, 1024 * 4 * G0 / 4096], rtol=1e-15)
 
 
-def test_analog_front_end_gives_the_profile_scale():
-    # 5 V reference, 10 bits, 2.5 V at 0 g, 250 mV/g: the cxl10lp3 profile's numbers
-    fe = AnalogFrontEnd(vref_v=5.0, adc_bits=10, zero_v=2.5, sensitivity_v_per_unit=0.25)
-    spec = load_profile("cxl10lp3").accel
-    np.testing.assert_allclose(fe.scale_si_per_count, spec.lsb, rtol=1e-12)
-    np.testing.assert_allclose(fe.zero_offset_counts, spec.zero_offset, rtol=1e-12)
-    counts = np.array([[512.0, 563, 0]])
-    np.testing.assert_allclose(fe.counts_to_si(counts), counts_to_si(counts, spec), rtol=1e-12)
-    other = spec_with_front_end(spec, AnalogFrontEnd(vref_v=3.3, adc_bits=12, zero_v=1.65,
-                                                     sensitivity_v_per_unit=0.1))
-    assert other.lsb[0] == pytest.approx(3.3 / 4096 / 0.1 * G0, rel=1e-12)
-    with pytest.raises(ConfigError, match="sensitivity_v_per_unit > 0"):
-        AnalogFrontEnd(vref_v=5.0, adc_bits=10, zero_v=2.5, sensitivity_v_per_unit=0.0)
-
-
-def test_full_scale_of_a_signed_converter_is_the_range():
-    spec = load_profile("adis16405").accel      # 14 bits x 3.33 mg > 18 g: the range limits
-    lo, hi, lsb = full_scale(spec, ("x",))
-    assert hi[0] == pytest.approx(18 * G0) and lo[0] == pytest.approx(-18 * G0)
-    mask = saturation_mask(np.array([[18 * G0], [17.9 * G0], [-18 * G0]]), lo, hi, lsb)
-    np.testing.assert_array_equal(mask[:, 0], [True, False, True])
-
-
 # ---- malformed lines -----------------------------------------------------------------------
 
 def _walk_like(n=30):
@@ -316,126 +284,6 @@ def test_round_trip_keeps_the_source_time_text(tmp_path):
     rec = read_imu(p, time_col="t_ms", time_unit="ms")
     write_table(tmp_path / "o.csv", imu_columns(rec))
     assert (tmp_path / "o.csv").read_text().splitlines()[1] == "1000,1"
-
-
-# ---- validation policies -------------------------------------------------------------------
-
-def _rec(t, f=None, **kw):
-    t = np.asarray(t, float)
-    return ImuRecord(time=t, f_b=np.arange(t.size, dtype=float) if f is None else f,
-                     row_offset=2, **kw)
-
-
-def test_sort_policy_orders_and_keeps_lines():
-    rec = _rec([0, 0.01, 0.03, 0.02, 0.04])
-    val = validate_record(rec, on_unsorted="sort")
-    np.testing.assert_array_equal(val.record.time, [0, 0.01, 0.02, 0.03, 0.04])
-    np.testing.assert_array_equal(val.record.f_b[:, 0], [0, 1, 3, 2, 4])
-    assert val.notes == ["sorted 2 sample(s) that were out of time order"]
-    np.testing.assert_array_equal(val.record.lines, [2, 3, 5, 4, 6])
-
-
-def test_drop_policy_keeps_the_first_of_a_repeated_stamp():
-    val = validate_record(_rec([0, 0.01, 0.01, 0.02, 0.03]), on_duplicate="drop")
-    np.testing.assert_array_equal(val.record.f_b[:, 0], [0, 1, 3, 4])
-    assert val.notes == ["dropped 1 sample(s) repeating a time stamp (1 with other values than "
-                         "the kept one)"]
-
-
-def test_jitter_error_names_the_policy_and_nominal_uses_the_mean_step():
-    t = np.cumsum(np.r_[0.0, np.tile([0.006, 0.006, 0.009], 30)])
-    with pytest.raises(InputError, match=r"got 0.009 s at line 5; the sampling is irregular.*"
-                                         r"on_jitter='nominal'"):
-        validate_record(_rec(t))
-    val = validate_record(_rec(t), on_jitter="nominal")
-    assert val.dt == pytest.approx(0.007, abs=1e-12)        # the mean, not the median 0.006
-    assert "treated 30 irregular time step(s)" in val.notes[0]
-
-
-def test_nominal_jitter_still_finds_gaps():
-    t = np.r_[np.arange(10) * 0.01 + np.tile([0, 0.004], 5), 0.5 + np.arange(10) * 0.01]
-    with pytest.raises(InputError, match="got a gap of"):
-        validate_record(_rec(t), on_jitter="nominal")
-
-
-def test_saturation_policies_and_values_beyond_full_scale():
-    f = np.zeros((6, 3))
-    f[:, 2] = -G0
-    f[2, 0] = 10 * G0                                   # at the +10 g full scale
-    rec = ImuRecord(time=np.arange(6) * 0.01, f_b=f, columns=("ax", "ay", "az"), row_offset=2)
-    val = validate_record(rec, accel_range=10 * G0)
-    assert val.saturation == {"ax": 1, "ay": 0, "az": 0}
-    with pytest.raises(InputError, match=r"column 'ax': expected samples inside the full scale .* "
-                                         r"at line 4"):
-        validate_record(rec, accel_range=10 * G0, on_saturation="error")
-    f[3, 1] = 30 * G0                                   # cannot come from a 10 g sensor
-    with pytest.raises(InputError, match=r"column 'ay': expected values within .* got 294.2 m/s\^2 "
-                                         r"at line 5 .*: the unit or the profile is wrong"):
-        validate_record(ImuRecord(time=np.arange(6) * 0.01, f_b=f, columns=("ax", "ay", "az"),
-                                  row_offset=2), profile="cxl10lp3")
-
-
-def _at_rest(scale=1.0, z=-1.0, n=3000, fs=100.0, seed=3, gyro=None):
-    rng = np.random.default_rng(seed)
-    f = rng.normal(0, 0.002 * G0, (n, 3))
-    f[:, 2] += z * G0
-    return ImuRecord(time=np.arange(n) / fs, f_b=f * scale, omega_ib_b=gyro)
-
-
-def test_unit_sanity_says_g_and_mg():
-    w = sanity_warnings(_at_rest(scale=1 / G0))                # g read as m/s^2
-    assert len(w) == 1 and "the data look like g: use --accel-unit g" in w[0]
-    w = sanity_warnings(_at_rest(scale=1000 / G0))             # mg read as m/s^2
-    assert len(w) == 1 and "the data look like mg" in w[0]
-    w = sanity_warnings(_at_rest(scale=G0), accel_unit="g")    # m/s^2 read as g
-    assert len(w) == 1 and "the data look like m/s2" in w[0]
-    assert sanity_warnings(_at_rest()) == []
-
-
-def test_frame_sanity_says_z_up():
-    w = sanity_warnings(_at_rest(z=+1.0))
-    assert len(w) == 1 and "not FRD" in w[0] and "--accel-cols x=ax,y=-ay,z=-az" in w[0]
-
-
-def test_gyro_and_time_unit_sanity():
-    bias = np.tile([0.4, -0.42, -0.29], (3000, 1))             # deg/s read as rad/s
-    w = sanity_warnings(_at_rest(gyro=bias))
-    assert len(w) == 1 and "gyros read 0.6485 rad/s" in w[0] and "deg/s" in w[0]
-    rec = _at_rest()
-    slow = ImuRecord(time=rec.time * 1000, f_b=rec.f_b)        # ms read as s
-    w = sanity_warnings(slow)
-    assert len(w) == 1 and "the time looks like ms: use --time-unit ms" in w[0]
-
-
-def test_sanity_is_silent_where_gravity_is_absent_by_design(tmp_path):
-    from inscomp.sim.thesis import simulate
-
-    for scenario in ("thesis-stationary", "thesis-oscillating"):
-        s = simulate(scenario, seed=1)
-        write_table(tmp_path / "s.csv", s.columns)
-        assert validate_record(read_imu(tmp_path / "s.csv")).warnings == []
-
-
-def test_stationary_segments_found():
-    rec = _at_rest(n=6000)
-    f = rec.f_b.copy()
-    f[2000:4000] += np.sin(np.arange(2000) / 5.0)[:, None] * 2.0   # 20 s of motion
-    st = find_stationary(rec.time, f)
-    np.testing.assert_array_equal(st.segments, [[0, 2000], [4000, 6000]])
-    assert st.magnitude == pytest.approx(G0, rel=2e-3)
-    assert st.z_sign == -1.0
-
-
-def test_summarize_time_counts_without_raising():
-    t = np.r_[0, 0.01, 0.02, 0.02, 0.01, 0.03, 0.08, np.nan, 0.09]
-    s = summarize_time(t)
-    assert (s.non_monotonic, s.duplicates, s.gaps, s.non_finite) == (1, 1, 2, 1)
-    assert s.missing_samples == 5 and s.largest_gap_s == pytest.approx(0.05)
-
-
-def test_unknown_policy():
-    with pytest.raises(InputError, match=r"Expected on_jitter in \('error', 'nominal'\), got 'x'"):
-        validate_record(_rec([0, 0.01]), on_jitter="x")
 
 
 # ---- the real recordings ---------------------------------------------------------------------

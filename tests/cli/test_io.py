@@ -6,22 +6,15 @@ and leaves no output file behind.
 
 import gzip
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
-from inscomp.cli import main
-
-
-def cli(capsys, *args):
-    """Run the CLI in this process; (exit code, stdout, stderr)."""
-    with pytest.raises(SystemExit) as e:
-        main([str(a) for a in args])
-    out = capsys.readouterr()
-    return (e.value.code or 0), out.out, out.err
+from inscomp_testing.gnss_logs import nmea_log, pvt
+from inscomp_testing.tables import instants
 
 
 def _rows(n=50, dt=0.01, fmt="{t:.2f},{a}"):
@@ -70,22 +63,22 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
-def test_process_bad_input_exits_2_naming_column_and_line(tmp_path, capsys, case):
+def test_process_bad_input_exits_2_naming_column_and_line(tmp_path, cli, case):
     text, opts, message = BAD[case]
     src = tmp_path / "in.csv"
     src.write_text(text)
-    code, _, err = cli(capsys, "process", src, "--method", "none", "--out", tmp_path / "o.csv",
+    code, _, err = cli("process", src, "--method", "none", "--out", tmp_path / "o.csv",
                        "--quiet", *opts)
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert code == 2 and len(lines) == 1 and message in lines[0], err
     _only(tmp_path, "in.csv")
 
 
-def test_process_reads_iso_time_mg_and_a_headerless_file(tmp_path, capsys):
+def test_process_reads_iso_time_mg_and_a_headerless_file(tmp_path, cli):
     iso = tmp_path / "iso.csv"
     iso.write_text("time;az\n" + "".join(f"2025-08-28T10:00:{i / 100:05.2f}Z;-1000\n"
                                          for i in range(300)))
-    code, _, err = cli(capsys, "process", iso, "--method", "none", "--accel-unit", "mg",
+    code, _, err = cli("process", iso, "--method", "none", "--accel-unit", "mg",
                        "--out", tmp_path / "o.csv", "--quiet")
     assert code == 0, err
     out = pd.read_csv(tmp_path / "o.csv", dtype={"time": str})
@@ -94,18 +87,18 @@ def test_process_reads_iso_time_mg_and_a_headerless_file(tmp_path, capsys):
     assert out["vz"].iloc[-1] == pytest.approx(-9.80665 * 2.99, rel=1e-4)
     bare = tmp_path / "bare.csv"
     bare.write_text(_rows(300))
-    code, _, err = cli(capsys, "process", bare, "--method", "none", "--time-col", "col1",
+    code, _, err = cli("process", bare, "--method", "none", "--time-col", "col1",
                        "--accel-cols", "col2", "--out", tmp_path / "b.csv", "--quiet")
     assert code == 0, err
 
 
 # ---- convert ----------------------------------------------------------------------------------
 
-def test_convert_raw_counts_through_a_profile(tmp_path, capsys):
+def test_convert_raw_counts_through_a_profile(tmp_path, cli):
     src = tmp_path / "adc.csv"
     src.write_text("t_ms,cz\n" + "".join(f"{10 * i},{512 + (i % 3)}\n" for i in range(100)))
     out = tmp_path / "si.csv"
-    code, _, err = cli(capsys, "convert", src, "--time-col", "t_ms", "--time-unit", "ms",
+    code, _, err = cli("convert", src, "--time-col", "t_ms", "--time-unit", "ms",
                        "--accel-cols", "z=cz", "--accel-unit", "counts", "--profile", "cxl10lp3",
                        "--out", out)
     assert code == 0, err
@@ -113,15 +106,15 @@ def test_convert_raw_counts_through_a_profile(tmp_path, capsys):
     assert list(df.columns) == ["time", "az"]
     np.testing.assert_allclose(df["time"], np.arange(100) * 0.01, atol=1e-12)       # s
     np.testing.assert_allclose(df["az"], (np.arange(100) % 3) * 19.53125e-3 * 9.80665, rtol=1e-12)
-    code, _, err = cli(capsys, "process", out, "--method", "none", "--accel-cols", "z=az",
+    code, _, err = cli("process", out, "--method", "none", "--accel-cols", "z=az",
                        "--out", tmp_path / "p.csv", "--quiet")
     assert code == 0, err
 
 
-def test_convert_beyond_full_scale_exits_2(tmp_path, capsys):
+def test_convert_beyond_full_scale_exits_2(tmp_path, cli):
     src = tmp_path / "in.csv"
     src.write_text("time,ax\n" + "".join(f"{i / 100},{v}\n" for i, v in enumerate([1, 2, 150, 3])))
-    code, _, err = cli(capsys, "convert", src, "--accel-unit", "g", "--profile", "cxl10lp3",
+    code, _, err = cli("convert", src, "--accel-unit", "g", "--profile", "cxl10lp3",
                        "--out", tmp_path / "o.csv")
     assert code == 2
     assert "column 'ax': expected values within -98.0665 .. 97.875 m/s^2" in err
@@ -129,55 +122,54 @@ def test_convert_beyond_full_scale_exits_2(tmp_path, capsys):
     _only(tmp_path, "in.csv")
 
 
-def test_convert_counts_without_a_profile_exits_2(tmp_path, capsys):
+def test_convert_counts_without_a_profile_exits_2(tmp_path, cli):
     src = tmp_path / "in.csv"
     src.write_text("time,ax\n0,512\n0.01,512\n")
-    code, _, err = cli(capsys, "convert", src, "--accel-unit", "counts",
+    code, _, err = cli("convert", src, "--accel-unit", "counts",
                        "--out", tmp_path / "o.csv")
     assert code == 2 and "expected a sensor profile (profile=, CLI --profile)" in err
     _only(tmp_path, "in.csv")
 
 
-def test_convert_truncated_logger_lines(tmp_path, capsys):
+def test_convert_truncated_logger_lines(tmp_path, cli):
     src = tmp_path / "log.csv"
     body = [f"0.01,-0.02,1.01,0.1,-0.1,0.2,{1000 + 10 * i}" for i in range(200)]
     src.write_text("\n".join(["1.01,0.1,-0.1,0.2,990"] + body + ["0.01,-0.02,1.0"]) + "\n")
     opts = ["--time-col", "col7", "--time-unit", "ms", "--accel-cols", "col1,col2,col3",
             "--accel-unit", "g", "--gyro-cols", "col4,col5,col6", "--gyro-unit", "deg/s"]
-    code, _, err = cli(capsys, "convert", src, *opts, "--out", tmp_path / "o.csv")
+    code, _, err = cli("convert", src, *opts, "--out", tmp_path / "o.csv")
     assert code == 2 and "column 'col7': expected a value, got an empty field at line 1" in err
     _only(tmp_path, "log.csv")
-    code, _, err = cli(capsys, "convert", src, *opts, "--on-bad-line", "skip",
+    code, _, err = cli("convert", src, *opts, "--on-bad-line", "skip",
                        "--out", tmp_path / "o.parquet")
     assert code == 0 and "skipped 2 line(s) of log.csv without 7 fields (lines 1, 202)" in err
     assert len(pd.read_parquet(tmp_path / "o.parquet")) == 200
 
 
-def test_convert_gnss_logs_and_bad_ones(tmp_path, capsys):
+def test_convert_gnss_logs_and_bad_ones(tmp_path, cli):
     pytest.importorskip("pynmeagps")
-    from test_nmea_ubx import _nmea_log, _pvt
-
-    good = _nmea_log(tmp_path, n=4)
-    code, _, err = cli(capsys, "convert", good, "--out", tmp_path / "g.csv")
+    pytest.importorskip("pyubx2")
+    good = nmea_log(tmp_path, n=4)
+    code, _, err = cli("convert", good, "--out", tmp_path / "g.csv")
     assert code == 0, err
     from inscomp.io import read_gnss_csv
 
     back = read_gnss_csv(tmp_path / "g.csv")
     assert back.m == 4 and back.quality.tolist() == [1] * 4
-    code, out, _ = cli(capsys, "inspect", tmp_path / "g.csv", "--json")
+    code, out, _ = cli("inspect", tmp_path / "g.csv", "--json")
     d = json.loads(out)
     assert (d["format"], d["epochs"], d["quality"]) == ("gnss-table", 4, {"fix": 4})
     lines = good.read_bytes().splitlines(keepends=True)
     lines[1] = lines[1].replace(b"*", b"9*", 1)                     # line 2 no longer sums
     bad = tmp_path / "bad.nmea"
     bad.write_bytes(b"".join(lines))
-    code, _, err = cli(capsys, "convert", bad, "--out", tmp_path / "b.csv")
+    code, _, err = cli("convert", bad, "--out", tmp_path / "b.csv")
     assert code == 2 and "line 2: expected a valid GGA sentence" in err, err
     assert not (tmp_path / "b.csv").exists()
-    ubx = bytearray(b"".join(_pvt(k) for k in range(3)))
+    ubx = bytearray(b"".join(pvt(k) for k in range(3)))
     ubx[130] ^= 0xFF
     (tmp_path / "bad.ubx").write_bytes(bytes(ubx))
-    code, _, err = cli(capsys, "convert", tmp_path / "bad.ubx", "--out", tmp_path / "u.csv")
+    code, _, err = cli("convert", tmp_path / "bad.ubx", "--out", tmp_path / "u.csv")
     assert code == 2 and "message 2 (at or after byte 100)" in err
     assert not (tmp_path / "u.csv").exists()
 
@@ -195,42 +187,65 @@ def _gravity_file(tmp_path, *, z, unit_scale, name="rest.csv"):
     return p
 
 
-def test_inspect_unit_sanity_message(tmp_path, capsys):
+def test_inspect_unit_sanity_message(tmp_path, cli):
     p = _gravity_file(tmp_path, z=-1.0, unit_scale=1.0)              # g, read as m/s^2
-    code, out, _ = cli(capsys, "inspect", p, "--accel-unit", "m/s2")
+    code, out, _ = cli("inspect", p, "--accel-unit", "m/s2")
     assert code == 0 and "the data look like g: use --accel-unit g" in out
-    code, out, _ = cli(capsys, "inspect", p, "--json")
+    code, out, _ = cli("inspect", p, "--json")
     d = json.loads(out)
     assert d["accel"]["unit"] == "g" and d["warnings"] == []
 
 
-def test_inspect_frame_sanity_message(tmp_path, capsys):
+def test_inspect_frame_sanity_message(tmp_path, cli):
     p = _gravity_file(tmp_path, z=+1.0, unit_scale=9.80665)          # m/s^2, z up
-    code, out, _ = cli(capsys, "inspect", p)
+    code, out, _ = cli("inspect", p)
     assert code == 0 and "not FRD" in out and "--accel-cols x=ax,y=-ay,z=-az" in out
-    code, out, _ = cli(capsys, "inspect", p, "--accel-cols", "x=ax,y=-ay,z=-az", "--json")
+    code, out, _ = cli("inspect", p, "--accel-cols", "x=ax,y=-ay,z=-az", "--json")
     assert json.loads(out)["stationary"]["frame"].startswith("FRD")
 
 
-def test_inspect_gz_table_and_exit_2_on_unreadable(tmp_path, capsys):
+def test_inspect_gz_table_and_exit_2_on_unreadable(tmp_path, cli):
     p = _gravity_file(tmp_path, z=-1.0, unit_scale=1000.0)
     gz = tmp_path / "rest.csv.gz"
     gz.write_bytes(gzip.compress(p.read_bytes()))
-    code, out, _ = cli(capsys, "inspect", gz, "--json")
+    code, out, _ = cli("inspect", gz, "--json")
     d = json.loads(out)
     assert code == 0 and d["container"] == "csv.gz" and d["accel"]["unit"] == "mg"
     assert d["stationary"]["count"] == 1 and d["time"]["rate_hz"] == pytest.approx(100.0)
     (tmp_path / "broken.csv.gz").write_bytes(b"\x1f\x8b not really gzip")
-    code, _, err = cli(capsys, "inspect", tmp_path / "broken.csv.gz")
+    code, _, err = cli("inspect", tmp_path / "broken.csv.gz")
     assert code == 2 and err.startswith("inscomp: error:") and "cannot read the file" in err
 
 
-def test_inspect_as_a_subprocess_prints_a_table(tmp_path):
+def test_inspect_as_a_subprocess_prints_a_table(tmp_path, cli_process):
+    """``python -m inscomp.cli`` (what the ``inscomp`` script runs) in a fresh interpreter."""
     p = _gravity_file(tmp_path, z=-1.0, unit_scale=9.80665)
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "inspect", str(p)],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    assert "time.rate_hz" in r.stdout and "stationary.frame" in r.stdout
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "inspect", str(tmp_path / "no.csv")],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2 and "Traceback" not in r.stderr and "no such file" in r.stderr
+    r = cli_process.run("inspect", p)
+    assert r.code == 0, r.err
+    assert "time.rate_hz" in r.out and "stationary.frame" in r.out
+    r = cli_process.run("inspect", tmp_path / "no.csv")
+    assert r.code == 2 and "Traceback" not in r.err and "no such file" in r.err
+
+
+# ---- time zones: convert and process keep the true instants -----------------------------------
+
+def test_convert_and_process_keep_the_instants_of_a_berlin_parquet(tmp_path, cli, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rng = np.random.default_rng(2)
+    stamps = pd.date_range("2025-06-01T12:00", periods=500, freq="10ms",
+                           tz="Europe/Berlin").as_unit("ns")
+    p = tmp_path / "berlin.parquet"
+    pq.write_table(pa.table({"time": pa.array(stamps),
+                             "ax": rng.normal(0, 0.01, 500), "ay": rng.normal(0, 0.01, 500),
+                             "az": -9.81 + rng.normal(0, 0.01, 500)}), p)
+    want_s = stamps.asi8 / 1e9
+    r = cli("convert", p, "--out", tmp_path / "c.csv")
+    assert r.code == 0, r.err
+    np.testing.assert_allclose(pd.read_csv(tmp_path / "c.csv")["time"], want_s, rtol=0,
+                               atol=1e-6)                                  # [s] UTC
+    for out in ("p.csv", "p.parquet"):
+        r = cli("process", p, "--method", "none", "--out", tmp_path / out)
+        assert r.code == 0, r.err
+        col = pq.read_table(tmp_path / out).column("time") if out.endswith("parquet") else \
+            pa.array(pd.read_csv(tmp_path / out, dtype={"time": str})["time"])
+        np.testing.assert_array_equal(instants(col), stamps.asi8)          # [ns]

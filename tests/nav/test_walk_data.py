@@ -1,12 +1,12 @@
 """Real data: the rtklibexplorer handheld walk (ICM-45686 + u-blox RTK), GNSS withheld in
-15 s windows, horizontal error scored against the withheld RTK-fixed epochs.
+15 s windows, horizontal error scored against the withheld RTK-fixed epochs (``inscomp
+navigate`` on the same files: ``tests/cli/test_nav.py``).
 
-Skipped when ``../shared/data/gnss_imu/walk_0827`` is absent. The figures held here are the
+Skipped when ``gnss_imu/walk_0827`` of the real recordings (``$INSCOMP_DATA``, default
+``../shared/data``) is absent. The figures held here are the
 ones measured with the default settings (``docs/navigation.md``), with a margin; the filter
 is tuned from the ``icm45686`` profile, not from this recording.
 """
-
-import pathlib
 
 import numpy as np
 import pytest
@@ -14,16 +14,16 @@ import pytest
 from inscomp import nav as nv
 from inscomp.io import read_gnss, read_nav_imu
 
-WALK = pathlib.Path(__file__).resolve().parents[2] / "shared" / "data" / "gnss_imu" / "walk_0827"
 PATTERNS = ("30:15:40:-30", "30:15:55:-30")  # 15 s off / 15 s on, shifted by 15 s
 
 
 @pytest.fixture(scope="module")
-def walk():
-    if not (WALK / "imu_1730.csv").exists() or not (WALK / "gnss_1730_sf.pos").exists():
-        pytest.skip("walk_0827 data folder absent")
-    rec, notes, fmt = read_nav_imu(WALK / "imu_1730.csv")
-    g = read_gnss(WALK / "gnss_1730_sf.pos")
+def walk(shared_data):
+    folder = shared_data / "gnss_imu" / "walk_0827"
+    if not (folder / "imu_1730.csv").exists() or not (folder / "gnss_1730_sf.pos").exists():
+        pytest.skip(f"{folder} absent")
+    rec, notes, fmt = read_nav_imu(folder / "imu_1730.csv")
+    g = read_gnss(folder / "gnss_1730_sf.pos")
     return rec, notes, fmt, g
 
 
@@ -58,17 +58,3 @@ def test_fifteen_second_outages_against_withheld_rtk_fixes(walk):
     assert np.sqrt(np.mean(smooth ** 2)) < 0.25  # m
     assert np.max(smooth) < 0.45  # m
 
-
-def test_cli_on_the_raw_formats(walk, tmp_path, capsys):
-    from inscomp.cli import main
-
-    out = tmp_path / "nav.csv"
-    with pytest.raises(SystemExit) as exc:
-        main(["navigate", "--imu", str(WALK / "imu_1730.csv"), "--gnss",
-              str(WALK / "gnss_1730_sf.pos"), "--profile", "icm45686", "--imu-rpy-deg",
-              "180,0,-90", "--lever-arm-m", "0,0.05,0", "--outage-every", "30:15:40:-30",
-              "--out", str(out)])
-    assert exc.value.code in (0, None)
-    err = capsys.readouterr().err
-    assert "120 withheld fixed epochs" in err
-    assert out.exists()

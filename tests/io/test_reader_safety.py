@@ -8,8 +8,6 @@ never another exception. Tolerances are written in the units they bound.
 """
 
 import gzip
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -36,8 +34,8 @@ from inscomp.io import (
     sniff_layout,
     write_table,
 )
-from inscomp.records import MAX_FILL_S, ImuRecord
-from inscomp.validate import inspect_file, load_imu, sanity_warnings, validate_record
+from inscomp.validate import inspect_file, load_imu
+from inscomp_testing.tables import instants
 
 N = 300          # rows of the test files
 DT = 0.01        # [s]
@@ -239,21 +237,8 @@ def test_zone_aware_parquet_time_gives_utc_seconds(tmp_path, zone, unit):
     assert not rec.read_notes                   # a zone is not "taken as UTC"
 
 
-def _instants(values) -> np.ndarray:
-    """UTC nanoseconds of a written time column (Arrow timestamps or ISO text)."""
-    arr = pa.array(values) if not isinstance(values, (pa.Array, pa.ChunkedArray)) else values
-    if pa.types.is_timestamp(arr.type):
-        assert arr.type.tz is not None, f"naive timestamps written: {arr.type}"
-        return np.asarray(arr.cast(pa.int64()).to_numpy()) * {"s": 10**9, "ms": 10**6,
-                                                               "us": 10**3, "ns": 1}[arr.type.unit]
-    text = pd.Series(arr.to_pylist(), dtype=object)
-    assert text.str.contains(r"(?:Z|[+-]\d\d:\d\d)$").all(), text[:3].tolist()   # an offset
-    return pd.to_datetime(text, format="ISO8601", utc=True).to_numpy("datetime64[ns]") \
-        .view(np.int64)
-
-
 @pytest.mark.parametrize("out", ["o.parquet", "o.csv", "o.csv.gz"])
-def test_berlin_time_written_back_denotes_the_same_instants(tmp_path, out):
+def test_berlin_time_written_back_denotes_the_sameinstants(tmp_path, out):
     stamps = pd.date_range("2024-03-31T00:30", periods=400, freq="30s",
                            tz="Europe/Berlin").as_unit("ns")
     p = tmp_path / "berlin.parquet"
@@ -268,7 +253,7 @@ def test_berlin_time_written_back_denotes_the_same_instants(tmp_path, out):
         col = pa.array(pd.read_csv(tmp_path / out, dtype={"time": str})["time"])
         assert col[0].as_py() == "2024-03-31T00:30:00.000000000+01:00"      # winter, then
         assert col[399].as_py().endswith("+02:00")                          # summer time
-    np.testing.assert_array_equal(_instants(col), stamps.asi8)             # [ns], exact
+    np.testing.assert_array_equal(instants(col), stamps.asi8)             # [ns], exact
     np.testing.assert_allclose(read_imu(tmp_path / out).time, rec.time, rtol=0, atol=1e-6)
 
 
@@ -292,32 +277,6 @@ def test_naive_iso_text_is_taken_as_utc_with_a_note_and_offsets_are_honoured(tmp
     rec = read_imu(_write(tmp_path / "z.csv", zoned))
     np.testing.assert_allclose(rec.time - val.record.time, -7200.0, rtol=0, atol=1e-6)  # [s]
     assert not rec.read_notes
-
-
-def _inscomp(*args, cwd):
-    return subprocess.run([sys.executable, "-c", "from inscomp.cli import main; main()", *args],
-                          capture_output=True, text=True, cwd=cwd, timeout=120)
-
-
-def test_convert_and_process_keep_the_instants_of_a_berlin_parquet(tmp_path):
-    rng = np.random.default_rng(2)
-    stamps = pd.date_range("2025-06-01T12:00", periods=500, freq="10ms",
-                           tz="Europe/Berlin").as_unit("ns")
-    p = tmp_path / "berlin.parquet"
-    pq.write_table(pa.table({"time": pa.array(stamps),
-                             "ax": rng.normal(0, 0.01, 500), "ay": rng.normal(0, 0.01, 500),
-                             "az": -9.81 + rng.normal(0, 0.01, 500)}), p)
-    want_s = stamps.asi8 / 1e9
-    r = _inscomp("convert", p, "--out", tmp_path / "c.csv", cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
-    np.testing.assert_allclose(pd.read_csv(tmp_path / "c.csv")["time"], want_s, rtol=0,
-                               atol=1e-6)                                  # [s] UTC
-    for out in ("p.csv", "p.parquet"):
-        r = _inscomp("process", p, "--method", "none", "--out", tmp_path / out, cwd=tmp_path)
-        assert r.returncode == 0, r.stderr
-        col = pq.read_table(tmp_path / out).column("time") if out.endswith("parquet") else \
-            pa.array(pd.read_csv(tmp_path / out, dtype={"time": str})["time"])
-        np.testing.assert_array_equal(_instants(col), stamps.asi8)          # [ns]
 
 
 # ---- 4. Damaged files: one clear error naming the file, in every reader ---------------------
@@ -390,39 +349,7 @@ def test_the_file_is_named_once_as_the_user_spelled_it(tmp_path, monkeypatch):
         assert _clear(e.value, path).endswith("column 'ax': expected a number, got 'x' at line 3")
 
 
-# ---- 5. interpolation across an absurd gap --------------------------------------------------
-
-def _jump(jump_s, n=200):
-    t = np.arange(n) * DT
-    t[n // 2:] += jump_s
-    return ImuRecord(time=t, f_b=np.zeros(n), row_offset=2)
-
-
-def test_interpolating_across_a_clock_jump_is_refused_with_the_way_to_allow_more():
-    for kw in ({}, {"max_gap_s": None}):   # None is the default bound, never "unbounded"
-        with pytest.raises(InputError) as e:
-            validate_record(_jump(1e6), on_gap="interpolate", **kw)
-        message = str(e.value)
-        assert "column 'time': expected gaps of at most 10 s to fill" in message
-        assert "got a gap of 1e+06 s" in message and "at line 102 (t = 1e+06 s)" in message
-        assert "--max-fill-s" in message and "max_gap_s" in message
-        assert e.value.row == 102 and e.value.time == pytest.approx(1e6 + 1.0)
-
-
-def test_max_gap_s_allows_longer_gaps_explicitly_and_load_imu_passes_it(tmp_path):
-    assert MAX_FILL_S == 10.0
-    val = validate_record(_jump(20.0), on_gap="interpolate", max_gap_s=30.0)
-    assert val.record.n == 200 + 2000                     # 20 s at 100 Hz made up
-    rec = _jump(20.0)
-    write_table(tmp_path / "j.csv", imu_columns(rec))
-    with pytest.raises(InputError, match=r"gaps of at most 10 s"):
-        load_imu(tmp_path / "j.csv", on_gap="interpolate")
-    assert load_imu(tmp_path / "j.csv", on_gap="interpolate", max_gap_s=30.0).keep[0].sum() == 200
-    with pytest.raises(InputError, match=r"finite number of seconds >= 0, got inf"):
-        validate_record(_jump(20.0), on_gap="interpolate", max_gap_s=float("inf"))
-
-
-# ---- 6. --accel-cols that cannot be meant ---------------------------------------------------
+# ---- 5. --accel-cols that cannot be meant ---------------------------------------------------
 
 @pytest.mark.parametrize("spec,expected", [
     ("ax,ax,ax", "column 'ax' is given for axes x and y; expected a different column for each"),
@@ -452,7 +379,7 @@ def test_gyro_cols_that_cannot_be_meant_are_refused(tmp_path):
         assert f"--gyro-cols '{spec}': " in _clear(e.value, p) and expected in str(e.value)
 
 
-# ---- 7. no internals in messages ------------------------------------------------------------
+# ---- 6. no internals in messages ------------------------------------------------------------
 
 def test_messages_show_values_as_a_user_reads_them(tmp_path):
     with pytest.raises(InputError) as e:   # numpy text array: no np.str_(...)
@@ -474,32 +401,7 @@ def test_messages_show_values_as_a_user_reads_them(tmp_path):
     assert "got 0.5 after 1.0 at line 3" in _clear(e.value, p)
 
 
-# ---- 8. one set of unit checks, for any record ----------------------------------------------
-
-def _turning(deg_s_as_rad_s: bool):
-    """A level sensor at rest 5 s, then turning in place about z at 20 deg/s for 10 s
-    [100 Hz]: the accelerometers cannot tell the steady turn from rest."""
-    n = 1500
-    t = np.arange(n) * DT
-    rng = np.random.default_rng(4)
-    f = rng.normal(0, 0.01, (n, 3)) + [0.0, 0.0, -9.81]
-    w = rng.normal(0, 0.002, (n, 3))
-    w[500:, 2] += np.deg2rad(20.0)
-    return ImuRecord(time=t, f_b=f, omega_ib_b=np.rad2deg(w) if deg_s_as_rad_s else w)
-
-
-def test_a_gyro_in_deg_s_read_as_rad_s_is_warned_about(tmp_path):
-    assert sanity_warnings(_turning(False)) == []
-    w = sanity_warnings(_turning(True))
-    assert len(w) == 1 and "angular rates stay above 5 rad/s" in w[0] and \
-        "the data look like deg/s: use --gyro-unit deg/s" in w[0]
-    write_table(tmp_path / "turn.csv", imu_columns(_turning(True)))        # inspect: the same
-    found = inspect_file(tmp_path / "turn.csv", gyro_unit="rad/s")
-    assert w[0] in found.warnings
-    assert found.summary["gyro"]["unit_guessed"].startswith("deg/s (rates stay above 5")
-
-
-# ---- 9. property tests: corrupted CSV and Parquet -------------------------------------------
+# ---- 7. property tests: corrupted CSV and Parquet -------------------------------------------
 
 SETTINGS = settings(max_examples=100, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,

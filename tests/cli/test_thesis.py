@@ -1,26 +1,18 @@
-"""The command line: the demo, the end-to-end chain, and bad input (exit 2, one line)."""
+"""The thesis's commands (``simulate``, ``calibrate``, ``spectrum``, ``process``, ``demo``):
+the demo, the end-to-end chain, and bad input (exit 2, one line)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp.cli import main
 
-
-def run(*args):
-    return subprocess.run([sys.executable, "-m", "inscomp.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=300)
-
-
-def test_demo_writes_metrics_figures_and_page(tmp_path):
+@pytest.mark.slow
+def test_demo_writes_metrics_figures_and_page(tmp_path, cli):
     out = tmp_path / "demo"
-    with pytest.raises(SystemExit) as e:
-        main(["demo", "--out", str(out)])
-    assert e.value.code in (0, None)
+    code, _, err = cli("demo", "--out", out)
+    assert code == 0, err
     m = json.loads((out / "metrics.json").read_text())
     for fig in ("fig08_measured", "fig10_no_compensation", "fig11_constant", "fig12_constant_x",
                 "fig15_fft", "fig16_periodic_x", "fig18_periodic_z"):
@@ -36,19 +28,20 @@ def test_demo_writes_metrics_figures_and_page(tmp_path):
             == pytest.approx(4, abs=0.2))
 
 
-def test_end_to_end_simulate_calibrate_spectrum_process(tmp_path):
+def test_end_to_end_simulate_calibrate_spectrum_process(tmp_path, cli):
     st, osc, cal, out = (tmp_path / n for n in ("st.csv", "osc.csv", "cal.json", "out.csv"))
-    assert run("simulate", "thesis-stationary", "--seed", 5, "--out", st).returncode == 0
-    assert run("simulate", "thesis-oscillating", "--seed", 6, "--out", osc).returncode == 0
-    r = run("calibrate", st, "--out", cal)
-    assert r.returncode == 0, r.stderr
-    # 4 sigma of the slope estimate (see test_calibration)
+    assert cli("simulate", "thesis-stationary", "--seed", 5, "--out", st).code == 0
+    assert cli("simulate", "thesis-oscillating", "--seed", 6, "--out", osc).code == 0
+    r = cli("calibrate", st, "--out", cal)
+    assert r.code == 0, r.err
+    # 4 sigma of the slope estimate (see thesis/test_calibration.py)
     assert json.loads(cal.read_text())["d_v"][0] == pytest.approx(-0.0012955, abs=1.2e-5)
-    r = run("spectrum", osc, "--json")
-    assert json.loads(r.stdout)["f0_hz"] == pytest.approx(0.2, abs=2e-4)
-    r = run("process", osc, "--method", "periodic", "--calibration", cal, "--out", out, "--report",
+    r = cli("spectrum", osc, "--json")
+    assert r.code == 0, r.err
+    assert json.loads(r.out)["f0_hz"] == pytest.approx(0.2, abs=2e-4)      # Hz
+    r = cli("process", osc, "--method", "periodic", "--calibration", cal, "--out", out, "--report",
             tmp_path / "rep")
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     df = pd.read_csv(out)
     assert list(df.columns) == ["time", "vx", "px", "vy", "py", "vz", "pz"]
     src = pd.read_csv(osc, dtype={"time": str})
@@ -58,13 +51,12 @@ def test_end_to_end_simulate_calibrate_spectrum_process(tmp_path):
     assert (tmp_path / "rep" / "index.html").exists()
 
 
-def test_accel_column_subset_and_mapping(tmp_path):
+def test_accel_column_subset_and_mapping(tmp_path, cli):
     osc = tmp_path / "osc.csv"
-    main_ok = run("simulate", "thesis-oscillating", "--out", osc)
-    assert main_ok.returncode == 0
+    assert cli("simulate", "thesis-oscillating", "--out", osc).code == 0
     out = tmp_path / "o.csv"
-    r = run("process", osc, "--method", "none", "--accel-cols", "z=az", "--out", out)
-    assert r.returncode == 0, r.stderr
+    r = cli("process", osc, "--method", "none", "--accel-cols", "z=az", "--out", out)
+    assert r.code == 0, r.err
     assert list(pd.read_csv(out).columns) == ["time", "vz", "pz"]
 
 
@@ -84,34 +76,35 @@ BAD = {
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
-def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, case):
+def test_bad_input_exits_2_with_one_line_and_no_output(tmp_path, cli, case):
     text, message = BAD[case]
     src = tmp_path / "in.csv"
     src.write_text(text)
     out = tmp_path / "out.csv"
-    r = run("process", src, "--method", "none", "--out", out)
-    assert r.returncode == 2
-    assert "Traceback" not in r.stderr
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and message in lines[0], r.stderr
+    r = cli("process", src, "--method", "none", "--out", out)
+    assert r.code == 2
+    assert "Traceback" not in r.err
+    lines = [ln for ln in r.err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and message in lines[0], r.err
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.csv"]
 
 
-def test_constant_without_calibration_is_bad_usage(tmp_path):
+def test_constant_without_calibration_is_bad_usage(tmp_path, cli):
     src = tmp_path / "in.csv"
     src.write_text("time,ax\n" + "".join(f"{i / 100},1\n" for i in range(100)))
-    r = run("process", src, "--method", "constant", "--out", tmp_path / "o.csv")
-    assert r.returncode == 2 and "needs a calibration" in r.stderr
+    r = cli("process", src, "--method", "constant", "--out", tmp_path / "o.csv")
+    assert r.code == 2 and "needs a calibration" in r.err
 
 
-def test_unknown_method_is_bad_usage(tmp_path):
-    r = run("process", tmp_path / "x.csv", "--method", "magic", "--out", tmp_path / "o.csv")
-    assert r.returncode == 2 and "unknown method 'magic'" in r.stderr
+def test_unknown_method_is_bad_usage(tmp_path, cli):
+    r = cli("process", tmp_path / "x.csv", "--method", "magic", "--out", tmp_path / "o.csv")
+    assert r.code == 2 and "unknown method 'magic'" in r.err
 
 
-def test_help_lists_the_commands():
-    r = run("--help")
-    assert r.returncode == 0
+def test_help_lists_the_commands(cli):
+    r = cli("--help")
+    assert r.code == 0
     for cmd in ("simulate", "calibrate", "spectrum", "process", "demo"):
-        assert cmd in r.stdout
+        assert cmd in r.out
+

@@ -1,4 +1,5 @@
-"""Readers, writers and validation at the edge: every bad input gets a clear error."""
+"""The IMU table reader and the writer at the edge: every bad input gets a clear error naming
+the column and the line (what validation then checks: ``tests/validate/test_policies.py``)."""
 
 import gzip
 
@@ -8,8 +9,6 @@ import pytest
 
 from inscomp.errors import InputError
 from inscomp.io import parse_accel_cols, read_imu, write_table
-from inscomp.records import ImuRecord
-from inscomp.validate import validate_record
 
 
 def _csv(tmp_path, text, name="in.csv"):
@@ -109,74 +108,6 @@ def test_ragged_line(tmp_path):
 def test_unknown_unit(tmp_path):
     with pytest.raises(InputError, match="expected accel_unit in"):
         read_imu(_csv(tmp_path, _good()), accel_unit="ft/s2")
-
-
-def _rec(t, f=None):
-    t = np.asarray(t, float)
-    return ImuRecord(time=t, f_b=np.zeros(t.size) if f is None else f, row_offset=2)
-
-
-def test_non_monotonic_time():
-    with pytest.raises(InputError,
-                       match=r"strictly increasing time, got 0.02 at line 5 after 0.03"):
-        validate_record(_rec([0, 0.01, 0.03, 0.02, 0.04]))
-
-
-def test_duplicate_time():
-    with pytest.raises(InputError, match=r"duplicate time stamp 0.02 at line 5"):
-        validate_record(_rec([0, 0.01, 0.02, 0.02, 0.03, 0.04]))
-
-
-def test_gap_is_an_error_by_default():
-    t = np.r_[np.arange(10), np.arange(15, 20)] * 0.01
-    with pytest.raises(InputError, match=r"gap of 0.06 s \(5 missing samples\) at line 12"):
-        validate_record(_rec(t))
-
-
-def test_gap_interpolate_fills_and_marks():
-    t = np.r_[np.arange(10), np.arange(15, 20)] * 0.01
-    f = t[:, None] * 2.0
-    val = validate_record(_rec(t, f), on_gap="interpolate")
-    rec = val.record
-    assert rec.n == 20 and val.keep[0].sum() == 15
-    np.testing.assert_allclose(rec.f_b[:, 0], rec.time * 2.0, atol=1e-12)
-    np.testing.assert_array_equal(rec.time[val.keep[0]], t)  # the user's rows untouched
-
-
-def test_gap_split_gives_segments():
-    t = np.r_[np.arange(10), np.arange(15, 20)] * 0.01
-    val = validate_record(_rec(t), on_gap="split")
-    assert [s.n for s in val.segments] == [10, 5]
-
-
-def test_irregular_sampling():
-    t = np.array([0, 0.01, 0.02, 0.0345, 0.045, 0.055])
-    with pytest.raises(InputError, match="irregular"):
-        validate_record(_rec(t))
-
-
-def test_nan_names_column_and_line():
-    f = np.zeros((5, 2))
-    f[3, 1] = np.nan
-    rec = ImuRecord(time=np.arange(5) * 0.01, f_b=f, columns=("acc_x", "acc_y"), row_offset=2)
-    with pytest.raises(InputError,
-                       match=r"column 'acc_y': expected a finite number, got nan at line 5"):
-        validate_record(rec)
-
-
-def test_inf():
-    f = np.zeros(5)
-    f[1] = np.inf
-    with pytest.raises(InputError, match="expected a finite number, got inf at index 1"):
-        validate_record(ImuRecord(time=np.arange(5) * 0.01, f_b=f))
-
-
-def test_truncated_last_line_reads_as_missing_value(tmp_path):
-    text = _good(5) + "0.05,0.5"
-    rec = read_imu(_csv(tmp_path, text))
-    with pytest.raises(InputError,
-                       match=r"column 'ay': expected a finite number, got nan at line 7"):
-        validate_record(rec)
 
 
 def test_accel_cols_parsing():

@@ -1,12 +1,8 @@
 """``inscomp simulate`` (navigation scenarios) and ``inscomp navigate`` end to end."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
-from inscomp.cli import main
 from inscomp.io import read_table
 from inscomp.nav import earth
 
@@ -37,30 +33,22 @@ duration_s = 5.0
 
 
 @pytest.fixture(scope="module")
-def sim_dir(tmp_path_factory):
+def sim_dir(tmp_path_factory, cli):
     root = tmp_path_factory.mktemp("nav")
     cfg = root / "short.toml"
     cfg.write_text(_SHORT)
-    with pytest.raises(SystemExit) as exc:
-        main(["simulate", "agv-terminal", "--seed", "4", "--config", str(cfg), "--out",
-              str(root / "sim"), "--quiet"])
-    assert exc.value.code in (0, None)
+    code, _, err = cli("simulate", "agv-terminal", "--seed", "4", "--config", cfg, "--out",
+                       root / "sim", "--quiet")
+    assert code == 0, err
     return root / "sim"
 
 
-def _run(argv):
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    return exc.value.code
-
-
-def test_navigate_end_to_end(sim_dir, tmp_path, capsys):
+def test_navigate_end_to_end(sim_dir, tmp_path, cli):
     out = tmp_path / "nav.csv"
-    code = _run(["navigate", "--imu", str(sim_dir / "imu.csv"), "--gnss", str(sim_dir / "gnss.csv"),
-                 "--lever-arm-m", "0.8,0,-2.2", "--outage", "50:65", "--smooth", "--out", str(out),
-                 "--report", str(tmp_path / "rep"), "--truth", str(sim_dir / "truth.csv")])
-    assert code in (0, None)
-    err = capsys.readouterr().err
+    code, _, err = cli("navigate", "--imu", sim_dir / "imu.csv", "--gnss", sim_dir / "gnss.csv",
+                       "--lever-arm-m", "0.8,0,-2.2", "--outage", "50:65", "--smooth", "--out", out,
+                       "--report", tmp_path / "rep", "--truth", sim_dir / "truth.csv")
+    assert code == 0, err
     assert "withheld" in err and "smoother" in err
     nav = read_table(out)
     for col in ("time", "lat_deg", "lon_deg", "height_m", "vn", "ve", "vd", "roll_deg",
@@ -78,49 +66,39 @@ def test_navigate_end_to_end(sim_dir, tmp_path, capsys):
     assert (tmp_path / "rep" / "track.png").exists()
 
 
-def test_navigate_errors_are_one_line_and_leave_no_file(sim_dir, tmp_path, capsys):
+def test_navigate_errors_are_one_line_and_leave_no_file(sim_dir, tmp_path, cli):
     out = tmp_path / "nav.csv"
-    base = ["navigate", "--imu", str(sim_dir / "imu.csv"), "--out", str(out)]
-    assert _run(base + ["--gnss", str(sim_dir / "gnss.csv"), "--outage", "10-20"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "START:END" in err[0] and "Traceback" not in err[0]
-    assert _run(base + ["--gnss", str(tmp_path / "absent.pos")]) == 2
-    assert "no such file" in capsys.readouterr().err
+    base = ["navigate", "--imu", sim_dir / "imu.csv", "--out", out]
+    code, _, err = cli(*base, "--gnss", sim_dir / "gnss.csv", "--outage", "10-20")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "START:END" in lines[0], err
+    assert "Traceback" not in lines[0]
+    code, _, err = cli(*base, "--gnss", tmp_path / "absent.pos")
+    assert code == 2 and "no such file" in err
     shifted = tmp_path / "late.csv"
     g = read_table(sim_dir / "gnss.csv")
     g["time"] = g["time"] + 1e6
     g.to_csv(shifted, index=False)
-    assert _run(base + ["--gnss", str(shifted)]) == 2
-    assert "time base" in capsys.readouterr().err
-    assert _run(base + ["--gnss", str(sim_dir / "gnss.csv"), "--profile", "cxl10lp3"]) == 2
-    assert "gyro" in capsys.readouterr().err
-    assert _run(base + ["--gnss", str(sim_dir / "gnss.csv"), "--lever-arm-m", "1,2"]) == 2
+    code, _, err = cli(*base, "--gnss", shifted)
+    assert code == 2 and "time base" in err
+    code, _, err = cli(*base, "--gnss", sim_dir / "gnss.csv", "--profile", "cxl10lp3")
+    assert code == 2 and "gyro" in err
+    assert cli(*base, "--gnss", sim_dir / "gnss.csv", "--lever-arm-m", "1,2").code == 2
     assert not out.exists()
 
 
-def test_cli_nav_imports_are_light():
+def test_cli_nav_imports_are_light(cli_process):
     code = ("import sys, inscomp.cli.nav; heavy = [m for m in ('numpy', 'scipy', 'numba', "
             "'pandas', 'matplotlib') if m in sys.modules]; print(','.join(heavy))")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert res.stdout.strip() == ""
+    r = cli_process.python(code)
+    assert r.code == 0, r.err
+    assert r.out.strip() == ""
 
 
-def test_outage_windows_and_option_parsers():
+def test_option_parsers():
     from inscomp.cli.nav import parse_mapping, parse_triple
     from inscomp.errors import ConfigError
-    from inscomp.nav.outages import outage_windows, parse_pattern, withheld_mask
 
-    assert parse_pattern("15 every 60") == (60.0, 15.0, 60.0, None)
-    assert parse_pattern("30:15:40:-30") == (30.0, 15.0, 40.0, -30.0)
-    w = outage_windows(["5:8"], ["30:15:40:-30"], duration_s=134.0)
-    assert w == [(5.0, 8.0), (40.0, 55.0), (70.0, 85.0)]  # none ends after 134 - 30 s
-    assert outage_windows(["0:10", "5:20"], duration_s=60.0) == [(0.0, 20.0)]  # merged
-    m = withheld_mask(np.array([100.0, 104.9, 105.0, 141.0]), [(5.0, 8.0), (40.0, 55.0)], 100.0)
-    assert list(m) == [False, False, True, True]
-    with pytest.raises(ConfigError, match="LENGTH <= PERIOD"):
-        parse_pattern("10:20")
-    with pytest.raises(ConfigError, match="PERIOD:LENGTH"):
-        parse_pattern("every minute")
     assert parse_triple("180, 0,-90", "--imu-rpy-deg") == (180.0, 0.0, -90.0)
     with pytest.raises(ConfigError, match="--lever-arm-m as three numbers"):
         parse_triple("1,x,3", "--lever-arm-m")
@@ -130,7 +108,7 @@ def test_outage_windows_and_option_parsers():
         parse_mapping(["time"], "--imu-cols")
 
 
-def test_column_mapping_and_units_give_the_same_solution(sim_dir, tmp_path):
+def test_column_mapping_and_units_give_the_same_solution(sim_dir, tmp_path, cli):
     imu = read_table(sim_dir / "imu.csv")
     renamed = tmp_path / "imu_g.csv"
     imu2 = imu.rename(columns={"time": "t", "ax": "acc_x", "ay": "acc_y", "az": "acc_z",
@@ -145,12 +123,31 @@ def test_column_mapping_and_units_give_the_same_solution(sim_dir, tmp_path):
     g.to_csv(g_path, index=False, float_format="%.17g")
     a, b = tmp_path / "a.csv", tmp_path / "b.csv"
     common = ["--lever-arm-m", "0.8,0,-2.2", "--quiet"]
-    assert _run(["navigate", "--imu", str(sim_dir / "imu.csv"), "--gnss",
-                 str(sim_dir / "gnss.csv"), "--out", str(a)] + common) in (0, None)
-    assert _run(["navigate", "--imu", str(renamed), "--imu-cols",
-                 "time=t,ax=acc_x,ay=acc_y,az=acc_z,gx=w_x,gy=w_y,gz=w_z", "--accel-unit", "g",
-                 "--gyro-unit", "deg/s", "--gnss", str(g_path), "--gnss-cols",
-                 "lat_deg=la,lon_deg=lo", "--out", str(b)] + common) in (0, None)
+    r = cli("navigate", "--imu", sim_dir / "imu.csv", "--gnss", sim_dir / "gnss.csv", "--out", a,
+            *common)
+    assert r.code == 0, r.err
+    r = cli("navigate", "--imu", renamed, "--imu-cols",
+            "time=t,ax=acc_x,ay=acc_y,az=acc_z,gx=w_x,gy=w_y,gz=w_z", "--accel-unit", "g",
+            "--gyro-unit", "deg/s", "--gnss", g_path, "--gnss-cols", "lat_deg=la,lon_deg=lo",
+            "--out", b, *common)
+    assert r.code == 0, r.err
     ra, rb = read_table(a), read_table(b)
     assert np.max(np.abs(ra["lat_deg"] - rb["lat_deg"])) < 1e-9  # deg (about 0.1 mm)
     assert np.max(np.abs(ra["yaw_deg"] - rb["yaw_deg"])) < 1e-6  # deg
+
+
+@pytest.mark.slow
+def test_navigate_on_the_raw_formats_of_the_real_walk(shared_data, tmp_path, cli):
+    """The rtklibexplorer walk (``tests/nav/test_walk_data.py``) as its logger and RTKLIB
+    wrote it: 15 s outages every 40 s withhold 120 RTK-fixed epochs."""
+    walk = shared_data / "gnss_imu" / "walk_0827"
+    if not (walk / "imu_1730.csv").exists() or not (walk / "gnss_1730_sf.pos").exists():
+        pytest.skip(f"{walk} absent")
+    out = tmp_path / "nav.csv"
+    code, _, err = cli("navigate", "--imu", walk / "imu_1730.csv", "--gnss",
+                       walk / "gnss_1730_sf.pos", "--profile", "icm45686", "--imu-rpy-deg",
+                       "180,0,-90", "--lever-arm-m", "0,0.05,0", "--outage-every", "30:15:40:-30",
+                       "--out", out)
+    assert code == 0, err
+    assert "120 withheld fixed epochs" in err
+    assert out.exists()

@@ -13,6 +13,8 @@ from inscomp.validate import (
     guess_time_unit,
     inspect_file,
 )
+from inscomp_testing.bags import write_bag
+from inscomp_testing.gnss_logs import nmea_log, pvt, ubx_file
 
 DEG = np.pi / 180.0
 
@@ -97,12 +99,11 @@ def test_named_columns_iso_time_and_time_problems(tmp_path):
 
 def test_gnss_logs(tmp_path):
     pytest.importorskip("pynmeagps")
-    from test_nmea_ubx import _nmea_log, _pvt, _ubx
-
-    r = inspect_file(_nmea_log(tmp_path, n=5))
+    pytest.importorskip("pyubx2")
+    r = inspect_file(nmea_log(tmp_path, n=5))
     assert r.format == "nmea" and r.summary["epochs"] == 5
     assert r.summary["rate_hz"] == pytest.approx(1.0) and r.summary["quality"] == {"fix": 5}
-    r = inspect_file(_ubx(tmp_path, [_pvt(k) for k in range(8)]))
+    r = inspect_file(ubx_file(tmp_path, [pvt(k) for k in range(8)]))
     assert r.format == "ubx" and r.summary["epochs"] == 8
     assert r.summary["rate_hz"] == pytest.approx(4.0)
     assert r.summary["start_gpst"] == "2025-08-28T16:30:00.250"
@@ -110,9 +111,7 @@ def test_gnss_logs(tmp_path):
 
 def test_bag(tmp_path):
     pytest.importorskip("rosbags")
-    from test_rosbag import _bag
-
-    r = inspect_file(_bag(tmp_path / "b.bag", "ros1", n=400))
+    r = inspect_file(write_bag(tmp_path / "b.bag", "ros1", n=400))
     imu = r.summary["topics"]["/imu/data"]
     assert r.format == "rosbag" and imu["messages"] == 400
     assert imu["rate_hz"] == pytest.approx(100.0, rel=1e-6)

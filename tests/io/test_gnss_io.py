@@ -9,7 +9,6 @@ import pytest
 from inscomp.errors import InputError
 from inscomp.io import read_gnss, read_gnss_csv, read_raw_imu, read_rtklib_pos, read_tag
 from inscomp.nav import earth
-from inscomp.records import GnssRecord
 from inscomp.timescales import gps_week_to_time
 
 _HEAD = ("%  GPST                  latitude(deg) longitude(deg)  height(m)   Q  ns   sdn(m)   "
@@ -102,14 +101,6 @@ def test_gnss_csv_with_mapping_and_units(tmp_path):
     r.write_text("time,lat_deg,lon_deg,height_m\n0,1,2,3\n1,95,2,3\n")
     with pytest.raises(InputError, match="latitude in \\[-90, 90\\] deg, got 95 deg at line 3"):
         read_gnss_csv(r)
-
-
-def test_gnss_record_checks():
-    with pytest.raises(InputError, match="standard deviations > 0"):
-        GnssRecord(time=[0.0, 1.0], lat=[0.0, 0.0], lon=[0.0, 0.0], height=[0.0, 0.0],
-                   sd_pos=[[1, 1, 1], [1, 0, 1]])
-    with pytest.raises(InputError, match="column 'height': expected a finite number"):
-        GnssRecord(time=[0.0, 1.0], lat=[0.0, 0.0], lon=[0.0, 0.0], height=[0.0, np.nan])
 
 
 def _tag_bytes(start_s, frac, ticks):
