@@ -1,8 +1,5 @@
 """The public API: every name of 0.1 and the names added in 0.2 import from ``inscomp``."""
 
-import subprocess
-import sys
-
 import pytest
 
 import inscomp
@@ -32,9 +29,10 @@ def test_the_version_is_0_2():
     assert inscomp.__version__ == "0.2.0"
 
 
-def test_importing_the_package_stays_light():
+def test_importing_the_package_stays_light(cli_process):
     """``import inscomp`` loads no stage (they load on first use of a name)."""
     code = ("import sys, inscomp; heavy = [m for m in ('numpy', 'numba', 'pandas', 'inscomp.io') "
             "if m in sys.modules]; print(','.join(heavy))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == ""
+    r = cli_process.python(code)
+    assert r.code == 0, r.err
+    assert r.out.strip() == ""

@@ -4,8 +4,6 @@ stream states that record the lane layout."""
 
 import json
 import os
-import subprocess
-import sys
 import warnings
 
 import llvmlite
@@ -178,7 +176,7 @@ def test_environment_variable_selects_the_scalar_path_silently(fresh_decision, m
         assert lanes.enabled() is False
 
 
-def test_environment_variable_compiles_no_vector_code():
+def test_environment_variable_compiles_no_vector_code(cli_process):
     """A process started with INSCOMP_LANES=0 runs the scalar kernels only."""
     code = ("import numpy as np\n"
             "from inscomp._kernels import accel\n"
@@ -188,9 +186,9 @@ def test_environment_variable_compiles_no_vector_code():
             "print(len(accel._thesis_law_lanes.signatures), "
             "len(accel._thesis_law_scalar.signatures))\n")
     env = dict(os.environ, **{lanes.ENV_VAR: "0"})
-    out = subprocess.run([sys.executable, "-W", "error", "-c", code], env=env, check=True,
-                         capture_output=True, text=True)
-    assert out.stdout.split() == ["0", "1"]
+    r = cli_process.python(code, flags=["-W", "error"], env=env)
+    assert r.code == 0, r.err
+    assert r.out.split() == ["0", "1"]
 
 
 # ---------------------------------------------------------------------------------------

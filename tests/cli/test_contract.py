@@ -10,8 +10,9 @@ or a folder of theirs -- a command ends with
   exit code is 0 (nothing half-written, no temporary file left behind).
 
 The corrupt inputs and the options are drawn by hypothesis; each command is run in-process
-through the real entry point :func:`inscomp.cli.main`. ``INSCOMP_FUZZ_EXAMPLES`` raises the
-number of examples for a longer hunt (CI runs the bounded default).
+through the real entry point :func:`inscomp.cli.main` (the ``cli`` fixture).
+``INSCOMP_FUZZ_EXAMPLES`` raises the number of examples for a longer hunt (CI runs the bounded
+default).
 """
 
 from __future__ import annotations
@@ -32,8 +33,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from inscomp.cli import main
-
 EXAMPLES = int(os.environ.get("INSCOMP_FUZZ_EXAMPLES", "25"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None,
                 derandomize="INSCOMP_FUZZ_EXAMPLES" not in os.environ,
@@ -41,18 +40,6 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None,
 
 _INTERNALS = re.compile(r"Traceback|\w+Warning:|np\.float|np\.int|\.part\b|object at 0x|"
                         r"\bAborted!|File \"")
-
-
-def run(args) -> tuple[int, str, str]:
-    """``inscomp ARGS`` in this process: exit code, stderr, stdout."""
-    err, out = io.StringIO(), io.StringIO()
-    code = None
-    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
-        try:
-            main([str(a) for a in args])
-        except SystemExit as exc:
-            code = exc.code
-    return (0 if code is None else int(code)), err.getvalue(), out.getvalue()
 
 
 def _digest(folder: Path) -> dict:
@@ -65,10 +52,11 @@ def _digest(folder: Path) -> dict:
     return out
 
 
-def check_contract(work: Path, args, *, outputs=()) -> tuple[int, str]:
-    """Run ``args`` in ``work`` and assert the contract; returns (code, stderr)."""
+def check_contract(cli, work: Path, args) -> tuple[int, str]:
+    """Run ``inscomp ARGS`` (``cli``: the fixture) on files in ``work`` and assert the
+    contract; returns (code, stderr)."""
     before = _digest(work)
-    code, err, _ = run(args)
+    code, _, err = cli(*args)
     after = _digest(work)
     assert code in (0, 2), f"exit {code} for {args}:\n{err}"
     assert not _INTERNALS.search(err), f"internals on stderr for {args}:\n{err}"
@@ -294,7 +282,7 @@ def _outputs(draw, work: Path, name: str, suffix: str) -> Path:
 
 @FUZZ
 @given(data=st.data())
-def test_process_contract(data):
+def test_process_contract(cli, data):
     with workdir() as work:
         name, raw = data.draw(st.one_of(csv_input(), parquet_input()))
         (work / name).write_bytes(raw)
@@ -319,12 +307,12 @@ def test_process_contract(data):
                 rep.mkdir(exist_ok=True)
                 (rep / "notes.txt").write_text("mine\n")
             args += ["--report", rep]
-        check_contract(work, args)
+        check_contract(cli, work, args)
 
 
 @FUZZ
 @given(data=st.data())
-def test_calibrate_and_spectrum_contract(data):
+def test_calibrate_and_spectrum_contract(cli, data):
     with workdir() as work:
         name, raw = data.draw(st.one_of(csv_input(), parquet_input()))
         (work / name).write_bytes(raw)
@@ -348,12 +336,12 @@ def test_calibrate_and_spectrum_contract(data):
                 args += ["--band",
                          data.draw(st.sampled_from(["0.1:2", "2:0.1", "0:0", "x", "0.1:1e9"]))]
         args += data.draw(input_options())
-        check_contract(work, args)
+        check_contract(cli, work, args)
 
 
 @FUZZ
 @given(data=st.data())
-def test_inspect_and_convert_contract(data):
+def test_inspect_and_convert_contract(cli, data):
     with workdir() as work:
         name, raw = data.draw(st.one_of(csv_input(gyro=True), parquet_input()))
         (work / name).write_bytes(raw)
@@ -369,12 +357,12 @@ def test_inspect_and_convert_contract(data):
             if data.draw(st.integers(0, 3)) == 0:
                 args += ["--format",
                          data.draw(st.sampled_from(["auto", "table", "nmea", "ubx", "pos", "xml"]))]
-        check_contract(work, args)
+        check_contract(cli, work, args)
 
 
 @FUZZ
 @given(data=st.data())
-def test_allan_contract(data):
+def test_allan_contract(cli, data):
     with workdir() as work:
         name, raw = data.draw(csv_input(gyro=True))
         (work / name).write_bytes(raw)
@@ -387,29 +375,26 @@ def test_allan_contract(data):
             args += ["--profile",
                      data.draw(st.sampled_from(["adis16405", "nonesuch", str(work / name)])),
                      "--profile-out", _outputs(data.draw, work, name, ".toml")]
-        check_contract(work, args)
+        check_contract(cli, work, args)
 
 
-@cache
-def _nav_files() -> tuple[bytes, bytes]:
+@pytest.fixture(scope="module")
+def nav_files(cli, tmp_path_factory) -> tuple[bytes, bytes]:
     """The first 60 s of the agv-terminal simulation: imu.csv and gnss.csv."""
-    d = _workdir()
-    try:
-        code, err, _ = run(["simulate", "agv-terminal", "--seed", "1", "--out", d / "sim", "-q"])
-        assert code == 0, err
-        imu = (d / "sim" / "imu.csv").read_bytes().split(b"\n")
-        gnss = (d / "sim" / "gnss.csv").read_bytes().split(b"\n")
-        return b"\n".join(imu[:6001]) + b"\n", b"\n".join(gnss[:61]) + b"\n"
-    finally:
-        shutil.rmtree(d, ignore_errors=True)
+    d = tmp_path_factory.mktemp("nav")
+    code, _, err = cli("simulate", "agv-terminal", "--seed", "1", "--out", d / "sim", "-q")
+    assert code == 0, err
+    imu = (d / "sim" / "imu.csv").read_bytes().split(b"\n")
+    gnss = (d / "sim" / "gnss.csv").read_bytes().split(b"\n")
+    return b"\n".join(imu[:6001]) + b"\n", b"\n".join(gnss[:61]) + b"\n"
 
 
 @settings(max_examples=max(4, EXAMPLES // 3), deadline=None,
           derandomize="INSCOMP_FUZZ_EXAMPLES" not in os.environ,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
-def test_navigate_contract(data):
-    imu, gnss = _nav_files()
+def test_navigate_contract(cli, nav_files, data):
+    imu, gnss = nav_files
     with workdir() as work:
         kind = data.draw(st.sampled_from(CORRUPTIONS))
         which = data.draw(st.sampled_from(["imu", "gnss"]))
@@ -431,7 +416,7 @@ def test_navigate_contract(data):
         if data.draw(st.integers(0, 3)) == 0:
             args += ["--profile",
                      data.draw(st.sampled_from(["tactical", "nonesuch", str(work / "gnss.csv")]))]
-        check_contract(work, args)
+        check_contract(cli, work, args)
 
 
 # ---- the defects of issue 8, one by one (each failed before the fix) ------------------------
@@ -442,6 +427,7 @@ def work(tmp_path):
     return tmp_path
 
 
+@pytest.mark.posix                                          # a symlink and a hard link
 @pytest.mark.parametrize("command", [
     ["process", "{rec}", "--method", "none", "--out", "{rec}"],
     ["process", "{rec}", "--method", "none", "--out", "{link}"],
@@ -450,67 +436,68 @@ def work(tmp_path):
     ["convert", "{rec}", "--out", "{link}"],
     ["spectrum", "{rec}"],   # writes nothing: must still leave the input alone
 ])
-def test_an_output_equal_to_an_input_is_refused(work, command):
+def test_an_output_equal_to_an_input_is_refused(work, cli, command):
     (work / "link.csv").symlink_to(work / "rec.csv")
     os.link(work / "rec.csv", work / "hard.csv")
     args = [a.format(rec=work / "rec.csv", link=work / "link.csv", hard=work / "hard.csv")
             for a in command]
-    code, err = check_contract(work, args)
+    code, err = check_contract(cli, work, args)
     if command[0] != "spectrum":
         assert code == 2 and "is the input" in err and "nothing was written" in err
 
 
-def test_an_output_equal_to_the_calibration_is_refused(work):
-    assert run(["calibrate", work / "rec.csv", "--out", work / "cal.json", "-q"])[0] == 0
-    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "constant",
-                                      "--calibration", work / "cal.json", "--out",
-                                      work / "cal.json"])
+def test_an_output_equal_to_the_calibration_is_refused(work, cli):
+    assert cli("calibrate", work / "rec.csv", "--out", work / "cal.json", "-q").code == 0
+    code, err = check_contract(cli, work, ["process", work / "rec.csv", "--method", "constant",
+                                           "--calibration", work / "cal.json", "--out",
+                                           work / "cal.json"])
     assert code == 2 and "cal.json: is the input" in err
 
 
-def test_a_report_folder_holding_the_input_is_refused_and_nothing_is_deleted(work):
+def test_a_report_folder_holding_the_input_is_refused_and_nothing_is_deleted(work, cli):
     """`process data/rec.csv --report data` deleted the input and the user's other files."""
     (work / "my-notes.txt").write_text("mine\n")
-    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "none", "--out",
-                                      work / "out.csv", "--report", work])
+    code, err = check_contract(cli, work, ["process", work / "rec.csv", "--method", "none",
+                                           "--out", work / "out.csv", "--report", work])
     assert code == 2 and "contains the input" in err
 
 
-def test_a_report_folder_of_the_user_is_refused(work):
+def test_a_report_folder_of_the_user_is_refused(work, cli):
     (work / "results").mkdir()
     (work / "results" / "thesis.pdf").write_bytes(b"%PDF")
-    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "none", "--out",
-                                      work / "out.csv", "--report", work / "results"])
+    code, err = check_contract(cli, work, ["process", work / "rec.csv", "--method", "none",
+                                           "--out", work / "out.csv", "--report",
+                                           work / "results"])
     assert code == 2 and "inscomp did not make" in err
 
 
-def test_a_report_folder_is_rewritten_only_while_it_holds_only_inscomps_files(work):
+def test_a_report_folder_is_rewritten_only_while_it_holds_only_inscomps_files(work, cli):
     args = ["process", work / "rec.csv", "--method", "none", "--out", work / "out.csv", "--report",
             work / "rep", "-q"]
-    assert run(args)[0] == 0
+    assert cli(*args).code == 0
     first = (work / "rep" / "index.html").stat().st_ino
-    assert run(args)[0] == 0                                  # inscomp's own folder: replaced
+    assert cli(*args).code == 0                               # inscomp's own folder: replaced
     assert (work / "rep" / "index.html").stat().st_ino != first
     (work / "rep" / "my-figure.svg").write_text("<svg/>")
-    code, err = check_contract(work, args)
+    code, err = check_contract(cli, work, args)
     assert code == 2 and "holds files inscomp did not write (my-figure.svg)" in err
 
 
-def test_demo_does_not_turn_a_file_into_a_folder(work):
+def test_demo_does_not_turn_a_file_into_a_folder(work, cli):
     """`inscomp demo --out precious.txt` replaced the file by a folder."""
     (work / "precious.txt").write_text("precious\n")
-    code, err = check_contract(work, ["demo", "--out", work / "precious.txt"])
+    code, err = check_contract(cli, work, ["demo", "--out", work / "precious.txt"])
     assert code == 2 and "precious.txt: exists and is not a folder inscomp made" in err
 
 
-def test_simulate_into_a_users_folder_is_refused(work):
+def test_simulate_into_a_users_folder_is_refused(work, cli):
     (work / "data").mkdir()
     (work / "data" / "imu.csv").write_text("mine\n")
-    code, err = check_contract(work, ["simulate", "agv-terminal", "--out", work / "data"])
+    code, err = check_contract(cli, work, ["simulate", "agv-terminal", "--out", work / "data"])
     assert code == 2 and "inscomp did not make" in err
 
 
-def test_a_failed_report_leaves_no_output_file(work, monkeypatch):
+def test_a_failed_report_leaves_no_output_file(work, cli, monkeypatch):
     """All outputs of a run appear together: a report that fails takes the CSV with it."""
     import inscomp.report.thesis as tr
 
@@ -518,8 +505,8 @@ def test_a_failed_report_leaves_no_output_file(work, monkeypatch):
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(tr, "process_report", broken)
-    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "none", "--out",
-                                      work / "out.csv", "--report", work / "rep"])
+    code, err = check_contract(cli, work, ["process", work / "rec.csv", "--method", "none",
+                                           "--out", work / "out.csv", "--report", work / "rep"])
     assert code == 2 and "No space left on device" in err
     assert not (work / "out.csv").exists()
 
@@ -536,37 +523,38 @@ def test_a_failed_report_leaves_no_output_file(work, monkeypatch):
     (["process", "{rec}", "--method", "none", "--accel-cols", "ax,ax,ax", "--out", "{out}"], "ax"),
     (["process", "{rec}", "--method", "none", "--accel-cols", "z=time", "--out", "{out}"], "time"),
 ])
-def test_impossible_settings_are_refused(work, args, message):
+def test_impossible_settings_are_refused(work, cli, args, message):
     args = [a.format(rec=work / "rec.csv", out=work / "out.csv") for a in args]
-    code, err = check_contract(work, args)
+    code, err = check_contract(cli, work, args)
     assert code == 2 and re.search(message, err), err
 
 
-def test_allan_on_a_flat_record_is_a_clear_error(work):
+def test_allan_on_a_flat_record_is_a_clear_error(work, cli):
     lines = ["time,ax,ay,az,gx,gy,gz"] + [f"{i * 0.01:.2f},0,0,-9.80665,0,0,0" for i in range(3000)]
     (work / "flat.csv").write_text("\n".join(lines) + "\n")
-    code, err = check_contract(work, ["allan", work / "flat.csv", "--gyro-cols", "gx,gy,gz"])
+    code, err = check_contract(cli, work, ["allan", work / "flat.csv", "--gyro-cols", "gx,gy,gz"])
     assert code == 2 and ("flat.csv: channel(s) ax, ay, az, gx, gy, gz: expected a sensor's noise"
                           in err)
 
 
-def test_spectrum_of_a_flat_record_is_a_clear_error_not_the_band_edge(work):
+def test_spectrum_of_a_flat_record_is_a_clear_error_not_the_band_edge(work, cli):
     lines = ["time,az"] + [f"{i * 0.01:.2f},-9.81" for i in range(3000)]
     (work / "flat.csv").write_text("\n".join(lines) + "\n")
-    code, err = check_contract(work, ["spectrum", work / "flat.csv"])
+    code, err = check_contract(cli, work, ["spectrum", work / "flat.csv"])
     assert code == 2 and "flat.csv: Expected a record that varies" in err
 
 
-def test_calibrate_and_allan_warn_on_a_moving_record(work):
-    code, err = check_contract(work, ["calibrate", work / "rec.csv", "--out", work / "cal.json"])
+def test_calibrate_and_allan_warn_on_a_moving_record(work, cli):
+    code, err = check_contract(cli, work, ["calibrate", work / "rec.csv", "--out",
+                                           work / "cal.json"])
     assert code == 0 and "inscomp: warning: the record does not look at rest" in err
     (work / "imu.csv").write_bytes(_base_rows(gyro=True))
-    code, err = check_contract(work, ["allan", work / "imu.csv", "--gyro-cols", "gx,gy,gz"])
+    code, err = check_contract(cli, work, ["allan", work / "imu.csv", "--gyro-cols", "gx,gy,gz"])
     assert code == 0 and "does not look at rest" in err
 
 
-def test_navigate_warns_on_gyros_in_deg_s_and_accelerometers_in_g(work):
-    imu, gnss = _nav_files()
+def test_navigate_warns_on_gyros_in_deg_s_and_accelerometers_in_g(work, cli, nav_files):
+    imu, gnss = nav_files
     lines = imu.decode().splitlines()
     head, rows = lines[0], [ln.split(",") for ln in lines[1:] if ln]
     deg = [",".join(r[:4] + [f"{np.rad2deg(float(v)):.9g}" for v in r[4:]]) for r in rows]
@@ -574,31 +562,32 @@ def test_navigate_warns_on_gyros_in_deg_s_and_accelerometers_in_g(work):
     (work / "gnss.csv").write_bytes(gnss)
     for name, body, expect in (("deg.csv", deg, "look like deg/s"), ("g.csv", g, "look like g")):
         (work / name).write_text("\n".join([head] + body) + "\n")
-        code, err = check_contract(work, ["navigate", "--imu", work / name,
-                                          "--gnss", work / "gnss.csv",
-                                          "--out", work / f"nav-{name}"])
+        code, err = check_contract(cli, work, ["navigate", "--imu", work / name,
+                                               "--gnss", work / "gnss.csv",
+                                               "--out", work / f"nav-{name}"])
         assert code == 0 and f"warning: {work / name}: " in err and expect in err, err
 
 
-def test_an_unexpected_error_is_one_line_asking_for_a_report_and_debug_shows_it(work, monkeypatch):
+def test_an_unexpected_error_is_one_line_asking_for_a_report_and_debug_shows_it(work, cli,
+                                                                               monkeypatch):
     import inscomp.thesis.pipeline as pl
 
     def bug(*a, **k):
         raise ZeroDivisionError("float division by zero")
 
     monkeypatch.setattr(pl, "process", bug)
-    code, err, _ = run(["process", work / "rec.csv", "--method", "none", "--out", work / "o.csv"])
+    code, _, err = cli("process", work / "rec.csv", "--method", "none", "--out", work / "o.csv")
     assert code == 1 and err.count("\n") == 1
     assert ("internal error: ZeroDivisionError: float division by zero" in err
             and "please report" in err)
     with pytest.raises(ZeroDivisionError):
-        main(["process", str(work / "rec.csv"), "--method", "none", "--out", str(work / "o.csv"),
-              "--debug"])
+        cli("process", work / "rec.csv", "--method", "none", "--out", work / "o.csv", "--debug")
 
 
-def test_a_report_of_an_online_run_that_never_locked(work):
+def test_a_report_of_an_online_run_that_never_locked(work, cli):
     """Found by the property test: --online --report with no locked frequency raised."""
-    code, err = check_contract(work, ["process", work / "rec.csv", "--method", "none", "--online",
-                                      "--out", work / "out.csv", "--report", work / "rep"])
+    code, err = check_contract(cli, work, ["process", work / "rec.csv", "--method", "none",
+                                           "--online", "--out", work / "out.csv", "--report",
+                                           work / "rep"])
     assert code == 0, err
     assert "never locked" in (work / "rep" / "index.html").read_text()

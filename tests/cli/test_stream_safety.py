@@ -3,36 +3,27 @@ a bad line keeps every good row before it, the state is a transaction with its o
 ``--resume`` never skips input or shifts time, damaged states and impossible settings are
 refused in one line, huge gaps are bounded, wrong units are warned about.
 
-Exit codes are those of the real entry point ``inscomp.cli.main`` (run in-process where
-possible; in a subprocess where a kill or standard input is needed).
+Exit codes are those of the real entry point ``inscomp.cli.main``, run in-process (the ``cli``
+fixture) where possible, in a fresh interpreter (``cli_process``) where a kill, a real standard
+input or a time limit on a possible hang is needed.
 """
 
 import hashlib
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from inscomp.cli import main
 from inscomp.records import MAX_FILL_S, ImuRecord
 from inscomp.sim.thesis import simulate
 from inscomp.thesis.calibration import calibrate
 from inscomp.thesis.online import load_state
 
 FORBIDDEN = ("Traceback", ".part", "np.float64", " object at 0x", "Warning")
-
-
-def _cli(capsys, *args):
-    """Run ``inscomp ARGS`` in-process; returns (exit code, stderr)."""
-    capsys.readouterr()
-    with pytest.raises(SystemExit) as e:
-        main([str(a) for a in args])
-    return e.value.code or 0, capsys.readouterr().err
 
 
 def _one_line(err: str, *names) -> str:
@@ -81,8 +72,9 @@ def _sha(path) -> str:
 
 # ---- 1. an output never replaces an input -------------------------------------------------
 
-@pytest.mark.parametrize("case", ["same", "symlink", "calibration", "state"])
-def test_an_output_that_is_an_input_is_refused(data, tmp_path, capsys, case):
+@pytest.mark.parametrize("case", ["same", pytest.param("symlink", marks=pytest.mark.posix),
+                                  "calibration", "state"])
+def test_an_output_that_is_an_input_is_refused(data, tmp_path, cli, case):
     d, lines = data
     src = _write(tmp_path / "x.csv", lines[:500])
     cal = tmp_path / "cal.json"
@@ -99,7 +91,7 @@ def test_an_output_that_is_an_input_is_refused(data, tmp_path, capsys, case):
         src = _write(tmp_path / "y.csv.state", lines[:500])
         args += ["--input", src, "--out", tmp_path / "y.csv"]
     before = {p: _sha(p) for p in (src, cal)}
-    code, err = _cli(capsys, *args)
+    code, _, err = cli(*args)
     assert code == 2
     _one_line(err, "an output never replaces an input")
     assert {p: _sha(p) for p in (src, cal)} == before      # byte-identical
@@ -130,19 +122,19 @@ def _write_bad(path, lines, p, kind):
 
 
 @pytest.mark.parametrize("kind", ["back", "duplicate", "text", "fields", "gap", "garbage"])
-def test_a_bad_line_keeps_every_good_row_and_saves_the_state_there(data, tmp_path, capsys, kind):
+def test_a_bad_line_keeps_every_good_row_and_saves_the_state_there(data, tmp_path, cli, kind):
     d, lines = data
     src = _write_bad(tmp_path / "bad.csv", lines, 3000, kind)    # bad line: file line 3002
     before = _sha(src)
     out = tmp_path / "o.csv"
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "constant",
-                     "--calibration", d / "cal.json")
+    code, _, err = cli("stream", "--input", src, "--out", out, "--method", "constant",
+                       "--calibration", d / "cal.json")
     assert code == 2
     _one_line(err, src, "line 3002")
     assert _sha(src) == before
     ref = tmp_path / "ref.csv"                      # an uninterrupted run over the good part
-    assert _cli(capsys, "stream", "--input", _write(tmp_path / "good.csv", lines[:3001]), "--out",
-                ref, "--method", "constant", "--calibration", d / "cal.json")[0] == 0
+    assert cli("stream", "--input", _write(tmp_path / "good.csv", lines[:3001]), "--out",
+               ref, "--method", "constant", "--calibration", d / "cal.json").code == 0
     assert out.read_bytes() == ref.read_bytes()
     assert out.read_text().count("\n") == 3001     # the header and all 3000 good rows
     _, extra = load_state(tmp_path / "o.csv.state")
@@ -158,28 +150,28 @@ def test_a_bad_line_keeps_every_good_row_and_saves_the_state_there(data, tmp_pat
 
 @pytest.mark.parametrize("method", ["none", "constant", "periodic-thesis", "periodic"])
 def test_resume_fails_again_on_the_same_bad_line_and_continues_exactly_once_fixed(
-        data, tmp_path, capsys, method):
+        data, tmp_path, cli, method):
     d, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 3000, "back")
     out = tmp_path / "o.csv"
     args = ["--out", out, "--method", method, "--calibration", d / "cal.json", "-q"]
-    code, err = _cli(capsys, "stream", "--input", src, *args)
+    code, _, err = cli("stream", "--input", src, *args)
     assert code == 2 and "line 3002" in err
     first = out.read_bytes()
     for _ in range(2):                              # the same bad input: the same line again
-        code, err2 = _cli(capsys, "stream", "--input", src, *args, "--resume")
+        code, _, err2 = cli("stream", "--input", src, *args, "--resume")
         assert code == 2
         assert err2 == err                          # same line, same message
         assert out.read_bytes() == first            # nothing skipped, nothing added
     _write(src, lines)                              # the user fixes the line
-    code, err = _cli(capsys, "stream", "--input", src, *args, "--resume")
+    code, _, err = cli("stream", "--input", src, *args, "--resume")
     assert code == 0, err
     ref = tmp_path / "ref.csv"
-    assert _cli(capsys, "stream", "--input", d / "in.csv", *args[2:], "--out", ref)[0] == 0
+    assert cli("stream", "--input", d / "in.csv", *args[2:], "--out", ref).code == 0
     assert out.read_bytes() == ref.read_bytes()     # bit for bit: causal on-line methods
 
 
-def test_a_bad_line_in_the_warm_up_writes_provisional_rows_a_resume_replaces(tmp_path, capsys):
+def test_a_bad_line_in_the_warm_up_writes_provisional_rows_a_resume_replaces(tmp_path, cli):
     """1 kHz without calibration: the processor holds back its first 1000 samples to
     estimate the noise; a stop at sample 500 finishes them early (what an uninterrupted run
     over the 500 gives), and a resume over the fixed input equals an uninterrupted run."""
@@ -190,32 +182,32 @@ def test_a_bad_line_in_the_warm_up_writes_provisional_rows_a_resume_replaces(tmp
     lines = _lines({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]})
     src = _write_bad(tmp_path / "in.csv", lines, 500, "text")
     out, ref = tmp_path / "o.csv", tmp_path / "ref.csv"
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none")
+    code, _, err = cli("stream", "--input", src, "--out", out, "--method", "none")
     assert code == 2 and "line 502" in err
-    assert _cli(capsys, "stream", "--input", _write(tmp_path / "g.csv", lines[:501]), "--out", ref,
-                "--method", "none")[0] == 0
+    assert cli("stream", "--input", _write(tmp_path / "g.csv", lines[:501]), "--out", ref,
+               "--method", "none").code == 0
     assert out.read_bytes() == ref.read_bytes()     # all 500 good rows
     _write(src, lines)
-    code = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none", "--resume")[0]
+    code = cli("stream", "--input", src, "--out", out, "--method", "none", "--resume").code
     assert code == 0
-    assert _cli(capsys, "stream", "--input", src, "--out", ref, "--method", "none")[0] == 0
+    assert cli("stream", "--input", src, "--out", ref, "--method", "none").code == 0
     assert out.read_bytes() == ref.read_bytes()
 
 
-def test_resume_refuses_an_input_changed_before_the_stop(data, tmp_path, capsys):
+def test_resume_refuses_an_input_changed_before_the_stop(data, tmp_path, cli):
     _, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 3000, "text")
     out = tmp_path / "o.csv"
     args = ["--out", out, "--method", "none"]
-    assert _cli(capsys, "stream", "--input", src, *args)[0] == 2
+    assert cli("stream", "--input", src, *args).code == 2
     first = out.read_bytes()
     changed = list(lines)
     changed[10] = changed[10].replace(",", ",1", 1)     # a line the output already reflects
-    code, err = _cli(capsys, "stream", "--input", _write(src, changed), *args, "--resume")
+    code, _, err = cli("stream", "--input", _write(src, changed), *args, "--resume")
     assert code == 2
     _one_line(err, src, "lines 1 to 3001")
     assert out.read_bytes() == first
-    code, err = _cli(capsys, "stream", "--input", _write(src, lines[:1000]), *args, "--resume")
+    code, _, err = cli("stream", "--input", _write(src, lines[:1000]), *args, "--resume")
     assert code == 2                                # shorter than what was read: refused too
     _one_line(err, src, "ends at line 1000, before line 3001")
     assert out.read_bytes() == first
@@ -224,12 +216,12 @@ def test_resume_refuses_an_input_changed_before_the_stop(data, tmp_path, capsys)
 # ---- 4. the state is a transaction with its output -----------------------------------------
 
 @pytest.mark.parametrize("change", ["truncated", "emptied", "tail edited", "replaced, longer"])
-def test_resume_refuses_an_output_that_no_longer_matches(data, tmp_path, capsys, change):
+def test_resume_refuses_an_output_that_no_longer_matches(data, tmp_path, cli, change):
     _, lines = data
     src = _write(tmp_path / "in.csv", lines[:3000])
     out = tmp_path / "o.csv"
     args = ["--input", src, "--out", out, "--method", "none"]
-    assert _cli(capsys, "stream", *args)[0] == 0
+    assert cli("stream", *args).code == 0
     text = out.read_bytes()
     if change == "truncated":                       # e.g. a failed run that cut it
         mine = text[:100_000]
@@ -242,7 +234,7 @@ def test_resume_refuses_an_output_that_no_longer_matches(data, tmp_path, capsys,
         mine = b"my own notes\n" * (len(text) // 13 + 100)
     out.write_bytes(mine)
     _write(src, lines)                              # more data to resume with
-    code, err = _cli(capsys, "stream", *args, "--resume")
+    code, _, err = cli("stream", *args, "--resume")
     assert code == 2
     _one_line(err, out, "resume refused")
     assert out.read_bytes() == mine                 # neither padded nor cut
@@ -252,12 +244,12 @@ def test_resume_refuses_an_output_that_no_longer_matches(data, tmp_path, capsys,
 # ---- 5. a damaged state ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("damage", ["empty", "truncated", "garbage", "pickle", "json"])
-def test_a_damaged_state_is_one_clear_line(data, tmp_path, capsys, damage):
+def test_a_damaged_state_is_one_clear_line(data, tmp_path, cli, damage):
     _, lines = data
     src = _write(tmp_path / "in.csv", lines[:2000])
     out = tmp_path / "o.csv"
     args = ["--input", src, "--out", out, "--method", "none"]
-    assert _cli(capsys, "stream", *args)[0] == 0
+    assert cli("stream", *args).code == 0
     state = tmp_path / "o.csv.state"
     good = state.read_bytes()
     if damage == "empty":
@@ -274,7 +266,7 @@ def test_a_damaged_state_is_one_clear_line(data, tmp_path, capsys, damage):
             np.savez(fh, meta=np.frombuffer(b'{"format": "inscomp-online-state", "version": 3, '
                                             b'"processor": {"n": "x"}, "extra": {}}', np.uint8))
     before = out.read_bytes()
-    code, err = _cli(capsys, "stream", *args, "--resume")
+    code, _, err = cli("stream", *args, "--resume")
     assert code == 2
     _one_line(err, state)
     assert out.read_bytes() == before
@@ -290,13 +282,13 @@ def test_a_damaged_state_is_one_clear_line(data, tmp_path, capsys, damage):
     ("--f0-hz", "-1", "-1"), ("--f0-hz", "50", "50"), ("--f0-hz", "80", "80"),
     ("--baud", "0", "0"), ("--baud", "-9600", "-9600"), ("--max-fill-s", "-1", "-1"),
 ])
-def test_impossible_settings_are_refused_naming_option_and_value(data, tmp_path, capsys, option,
+def test_impossible_settings_are_refused_naming_option_and_value(data, tmp_path, cli, option,
                                                                   value, shown):
     _, lines = data
     src = _write(tmp_path / "in.csv", lines[:1000])
     out = tmp_path / "o.csv"
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "periodic",
-                     option, value)
+    code, _, err = cli("stream", "--input", src, "--out", out, "--method", "periodic",
+                       option, value)
     assert code == 2
     line = _one_line(err, option, shown)
     if option == "--f0-hz" and float(value) > 0:
@@ -304,44 +296,42 @@ def test_impossible_settings_are_refused_naming_option_and_value(data, tmp_path,
     assert not out.exists() and not (tmp_path / "o.csv.state").exists()
 
 
-def test_max_fill_default_is_the_record_bound(capsys):
-    capsys.readouterr()
-    with pytest.raises(SystemExit) as e:
-        main(["stream", "--help"])
-    assert e.value.code in (0, None)
-    assert f"(default {MAX_FILL_S:g} s" in " ".join(capsys.readouterr().out.split())
+def test_max_fill_default_is_the_record_bound(cli):
+    code, out, _ = cli("stream", "--help")
+    assert code == 0
+    assert f"(default {MAX_FILL_S:g} s" in " ".join(out.split())
 
 
 # ---- 7. a huge gap with --on-gap interpolate --------------------------------------------------
 
-def test_interpolating_a_huge_gap_is_bounded(data, tmp_path):
+def test_interpolating_a_huge_gap_is_bounded(data, tmp_path, cli_process):
+    """In a fresh process so that a hang (it was: filling 1e8 samples) fails after 60 s."""
     _, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 2000, "huge-gap")   # a clock jump of 1e6 s
     out = tmp_path / "o.csv"
     t0 = time.monotonic()
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--input", src, "--out", out,
-                        "--method", "none", "--on-gap", "interpolate"],
-                       capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2
-    line = _one_line(r.stderr, src, "line 2002", "--max-fill-s", f"{MAX_FILL_S:g} s", "1e+06 s")
+    r = cli_process.run("stream", "--input", src, "--out", out, "--method", "none",
+                        "--on-gap", "interpolate", timeout=60)
+    assert r.code == 2
+    line = _one_line(r.err, src, "line 2002", "--max-fill-s", f"{MAX_FILL_S:g} s", "1e+06 s")
     assert "gap" in line
     assert time.monotonic() - t0 < 60              # s: no hang (was: filling 1e8 samples)
     assert out.read_text().count("\n") == 2001     # header and the 2000 rows before the jump
 
 
-def test_gaps_up_to_max_fill_are_filled_longer_ones_refused(data, tmp_path, capsys):
+def test_gaps_up_to_max_fill_are_filled_longer_ones_refused(data, tmp_path, cli):
     _, lines = data
     gap = lines[:1001] + [f"{float(x.split(',', 1)[0]) + 5.0!r},{x.split(',', 1)[1]}"
                           for x in lines[1001:2001]]      # 5 s missing after line 1001
     src = _write(tmp_path / "in.csv", gap)
     out = tmp_path / "o.csv"
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none",
-                     "--on-gap", "interpolate")
+    code, _, err = cli("stream", "--input", src, "--out", out, "--method", "none",
+                       "--on-gap", "interpolate")
     assert code == 0, err
     assert "500 filled in gaps" in err             # 5.01 s at 100 Hz, less the step itself
     assert out.read_text().count("\n") == 2001     # output keeps only the input's rows
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none",
-                     "--on-gap", "interpolate", "--max-fill-s", "2")
+    code, _, err = cli("stream", "--input", src, "--out", out, "--method", "none",
+                       "--on-gap", "interpolate", "--max-fill-s", "2")
     assert code == 2
     _one_line(err, src, "line 1002", "--max-fill-s", "2 s", "5.01 s")
 
@@ -350,7 +340,7 @@ def test_gaps_up_to_max_fill_are_filled_longer_ones_refused(data, tmp_path, caps
 
 @pytest.mark.parametrize("case,hint", [("ms", "--time-unit ms"), ("ns", "--time-unit ns"),
                                        ("g", "--accel-unit g"), ("si", None)])
-def test_wrong_units_are_warned_about_once(tmp_path, capsys, case, hint):
+def test_wrong_units_are_warned_about_once(tmp_path, cli, case, hint):
     rng = np.random.default_rng(3)
     n = 1500
     t = np.arange(n) / 100.0                               # s
@@ -365,7 +355,7 @@ def test_wrong_units_are_warned_about_once(tmp_path, capsys, case, hint):
     src = _write(tmp_path / "in.csv",
                  _lines({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]}))
     out = tmp_path / "o.csv"
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, "--method", "none", "-q")
+    code, _, err = cli("stream", "--input", src, "--out", out, "--method", "none", "-q")
     assert code == 0, err
     warnings = [w for w in err.splitlines() if w.startswith("inscomp: warning: ")]
     if hint is None:
@@ -379,45 +369,50 @@ def test_wrong_units_are_warned_about_once(tmp_path, capsys, case, hint):
 
 # ---- 9. messages name the input, never internals ------------------------------------------------
 
-def test_standard_input_is_named_in_errors(data, tmp_path):
+def test_standard_input_is_named_in_errors(data, tmp_path, cli_process):
     _, lines = data
     src = _write_bad(tmp_path / "in.csv", lines, 300, "garbage")
     with open(src, "rb") as fh:
-        r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--method", "none",
-                            "-q"], stdin=fh, capture_output=True, timeout=120)
-    assert r.returncode == 2
-    _one_line(r.stderr.decode(), "standard input", "line 302", "expected text (UTF-8)")
-    rows = r.stdout.decode().splitlines()
+        r = cli_process.run("stream", "--method", "none", "-q", stdin=fh, text=False)
+    assert r.code == 2
+    _one_line(r.err.decode(), "standard input", "line 302", "expected text (UTF-8)")
+    rows = r.out.decode().splitlines()
     assert len(rows) == 301 and rows[0] == "time,vx,px,vy,py,vz,pz"
 
 
-def _stdin_stream(lines, out, *extra):
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "stream", "--out", str(out),
-                        "--method", "none", "-q", *extra], input="".join(lines),
-                       capture_output=True, text=True, timeout=120)
-    return r.returncode, r.stderr
+def _stdin_stream(cli_process, lines, out, *extra):
+    """``inscomp stream`` with ``lines`` on its standard input: (exit code, stderr)."""
+    r = cli_process.run("stream", "--out", out, "--method", "none", "-q", *extra,
+                        input="".join(lines))
+    return r.code, r.err
 
 
-def test_a_live_source_is_read_again_or_continued_never_skipped(data, tmp_path, capsys):
+@pytest.mark.slow
+def test_a_live_source_is_read_again_or_continued_never_skipped(data, tmp_path, cli,
+                                                                 cli_process):
     """Standard input on --resume: the whole input again (its first sample on the same line)
     is checked and goes on after the stop; a continuation (another first sample, a header
     sent again is skipped) must continue the time; one overlapping the processed part is a
     time going back, refused, never skipped."""
     _, lines = data
     ref = tmp_path / "ref.csv"
-    assert _cli(capsys, "stream", "--input", _write(tmp_path / "in.csv", lines), "--out", ref,
-                "--method", "none")[0] == 0
+    assert cli("stream", "--input", _write(tmp_path / "in.csv", lines), "--out", ref,
+               "--method", "none").code == 0
     out = tmp_path / "o.csv"
-    assert _stdin_stream(lines[:3001], out)[0] == 0
-    assert _stdin_stream(lines, out, "--resume") == (0, "")                # read again
+
+    def live(part, *extra):
+        return _stdin_stream(cli_process, part, out, *extra)
+
+    assert live(lines[:3001])[0] == 0
+    assert live(lines, "--resume") == (0, "")                           # read again
     assert out.read_bytes() == ref.read_bytes()
     out.unlink()
-    assert _stdin_stream(lines[:3001], out)[0] == 0
-    code, err = _stdin_stream(lines[:1] + lines[2991:], out, "--resume")  # overlaps 10 samples
+    assert live(lines[:3001])[0] == 0
+    code, err = live(lines[:1] + lines[2991:], "--resume")              # overlaps 10 samples
     assert code == 2
     # lines of a live source are counted on: 3001 read before, the header again, the sample
     _one_line(err, "standard input", "expected strictly increasing time", "line 3003")
-    assert _stdin_stream(lines[:1] + lines[3001:], out, "--resume") == (0, "")   # continues
+    assert live(lines[:1] + lines[3001:], "--resume") == (0, "")        # continues
     assert out.read_bytes() == ref.read_bytes()
 
 
@@ -436,13 +431,13 @@ def prop_lines():
     return _lines({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]})
 
 
-@settings(max_examples=24, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@pytest.mark.slow
+@settings(max_examples=24, deadline=None)
 @given(p=st.integers(min_value=1, max_value=_N - 1),
        kind=st.sampled_from(["back", "duplicate", "text", "fields", "huge-gap", "garbage"]),
        method=st.sampled_from(["none", "constant"]))
 def test_property_corrupt_stream_gives_a_valid_prefix_and_resumes_exactly(
-        data, prop_lines, tmp_path_factory, capsys, p, kind, method):
+        data, prop_lines, tmp_path_factory, cli, p, kind, method):
     d, _ = data
     lines = prop_lines
     tmp = tmp_path_factory.mktemp("prop")
@@ -451,13 +446,13 @@ def test_property_corrupt_stream_gives_a_valid_prefix_and_resumes_exactly(
     out, good_out, fixed_out = tmp / "o.csv", tmp / "g.csv", tmp / "f.csv"
     common = ["--method", method, "-q"] + (["--calibration", d / "cal.json"] if method == "constant"
                                            else [])
-    code, err = _cli(capsys, "stream", "--input", src, "--out", out, *common)
+    code, _, err = cli("stream", "--input", src, "--out", out, *common)
     assert code == 2
     _one_line(err, src, f"line {p + 2}")
     assert _sha(src) == before
     # the output equals an uninterrupted run over the good part (lines before the bad one)
-    gcode, _ = _cli(capsys, "stream", "--input", _write(tmp / "good.csv", lines[:p + 1]),
-                    "--out", good_out, *common)
+    gcode = cli("stream", "--input", _write(tmp / "good.csv", lines[:p + 1]),
+                "--out", good_out, *common).code
     if gcode == 0:
         assert out.read_bytes() == good_out.read_bytes()
         text = out.read_text()
@@ -466,21 +461,24 @@ def test_property_corrupt_stream_gives_a_valid_prefix_and_resumes_exactly(
         assert p == 1 and not out.exists()
     # a resume over the same input fails at the same line and changes nothing
     prefix = out.read_bytes() if out.exists() else None
-    code, err2 = _cli(capsys, "stream", "--input", src, "--out", out, *common, "--resume")
+    code, _, err2 = cli("stream", "--input", src, "--out", out, *common, "--resume")
     assert code == 2 and err2 == err
     assert (out.read_bytes() if out.exists() else None) == prefix
     # fixed (the bad line removed), a resume gives exactly the uninterrupted run
     _write(src, lines)
-    code, err3 = _cli(capsys, "stream", "--input", src, "--out", out, *common, "--resume")
+    code, _, err3 = cli("stream", "--input", src, "--out", out, *common, "--resume")
     assert code == 0, err3
     assert "Traceback" not in err3 and "arning" not in err3
-    assert _cli(capsys, "stream", "--input", src, "--out", fixed_out, *common)[0] == 0
+    assert cli("stream", "--input", src, "--out", fixed_out, *common).code == 0
     assert out.read_bytes() == fixed_out.read_bytes()
 
 
 # ---- 11. kills at random moments ----------------------------------------------------------
 
-def test_kills_at_random_moments_then_resume_give_the_uninterrupted_output(data, tmp_path):
+@pytest.mark.slow
+@pytest.mark.posix
+def test_kills_at_random_moments_then_resume_give_the_uninterrupted_output(data, tmp_path, cli,
+                                                                            cli_process):
     """SIGKILL at random moments -- during start-up, or once the output has grown to a random
     size (whatever the machine's speed) -- six times in a row, each run after the first a
     --resume: the output is always a byte prefix of an uninterrupted run's, and the last
@@ -492,17 +490,17 @@ def test_kills_at_random_moments_then_resume_give_the_uninterrupted_output(data,
                  for x in lines[1:]]
     src = _write(tmp_path / "in.csv", long)
     out, ref = tmp_path / "o.csv", tmp_path / "ref.csv"
-    cmd = [sys.executable, "-m", "inscomp.cli", "stream", "--input", str(src), "--method",
-           "constant", "--calibration", str(d / "cal.json"), "--state-every-s", "1", "-q"]
-    r = subprocess.run(cmd + ["--out", str(ref)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
+    cmd = ["stream", "--input", src, "--method", "constant", "--calibration", d / "cal.json",
+           "--state-every-s", "1", "-q"]
+    r = cli(*cmd, "--out", ref)
+    assert r.code == 0, r.err
     reference = ref.read_bytes()
     rng = np.random.default_rng(2024)
     killed = partial = 0
     for i in range(6):
         done = out.stat().st_size / len(reference) if out.exists() else 0.0
-        proc = subprocess.Popen(cmd + ["--out", str(out)] + (["--resume"] if i else []),
-                                stderr=subprocess.PIPE)
+        proc = cli_process.start(*cmd, "--out", out, *(["--resume"] if i else []),
+                                 stderr=subprocess.PIPE)
         if i in (0, 3):
             time.sleep(rng.uniform(0.0, 0.5))      # s: start-up, reading the state, replaying
         else:                                      # somewhere in the rest of the output
@@ -523,7 +521,6 @@ def test_kills_at_random_moments_then_resume_give_the_uninterrupted_output(data,
             assert reference.startswith(now)
             partial += proc.returncode != 0 and 0 < len(now) < len(reference)
     assert killed >= 4 and partial >= 3            # kills hit the stream mid-output
-    r = subprocess.run(cmd + ["--out", str(out), "--resume"], capture_output=True, text=True,
-                       timeout=120)
-    assert r.returncode == 0, r.stderr
+    r = cli(*cmd, "--out", out, "--resume")
+    assert r.code == 0, r.err
     assert out.read_bytes() == reference

@@ -1,15 +1,10 @@
 """Allan deviation and the noise terms of a record at rest."""
 
-import json
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
 from inscomp.errors import InputError
 from inscomp.sensors.allan import allan, profile_values
-from inscomp.sensors.profiles import load_profile
 
 FS = 100.0  # Hz
 
@@ -53,35 +48,3 @@ def test_profile_values_use_the_sensor_keys(rng):
 def test_too_short_is_refused():
     with pytest.raises(InputError, match="at least 100 samples"):
         allan(np.zeros(50), FS)
-
-
-def test_real_adis16405_angle_random_walk(shared_data, tmp_path):
-    """2.8 h at rest: the gyros' angle random walk is about 2.4 deg/sqrt(h) (datasheet 2)."""
-    path = shared_data / "static_adis16405" / "adis16405_static_1.csv.gz"
-    out = tmp_path / "adis.toml"
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "allan", str(path),
-                        "--time-col", "time_s",
-                        "--accel-cols", "accel_x_g,accel_y_g,accel_z_g", "--accel-unit", "g",
-                        "--gyro-cols", "gyro_x_dps,gyro_y_dps,gyro_z_dps", "--gyro-unit", "deg/s",
-                        "--json", "--profile", "adis16405", "--profile-out", str(out)],
-                       capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    ch = {c["name"]: c for c in json.loads(r.stdout)["channels"]}
-    for g in ("gx", "gy", "gz"):
-        arw_deg_rt_h = np.rad2deg(ch[g]["noise_density"]) * 60
-        assert 2.0 < arw_deg_rt_h < 3.0
-    for a in ("ax", "ay", "az"):
-        assert 200e-6 < ch[a]["noise_density"] / 9.80665 < 1000e-6   # g/sqrt(Hz)
-    prof = load_profile(out)                                         # the profile written loads
-    assert prof.gyro.noise_density.shape == (3,)
-
-
-def test_profile_out_needs_a_template(tmp_path):
-    src = tmp_path / "rest.csv"
-    t = np.arange(2000) / FS
-    src.write_text("time,ax\n" + "".join(f"{x},{v}\n"
-                                         for x, v in zip(t, np.sin(t * 37.0) * 1e-3, strict=True)))
-    r = subprocess.run([sys.executable, "-m", "inscomp.cli", "allan", str(src), "--profile-out",
-                        str(tmp_path / "p.toml")], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2 and "--profile-out needs --profile" in r.stderr
-    assert not (tmp_path / "p.toml").exists()
