@@ -288,6 +288,7 @@ def test_round_trip_keeps_the_source_time_text(tmp_path):
 
 # ---- the real recordings ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_real_flume_csv(shared_data):
     val = load_imu(shared_data / "flume" / "4021_1.csv", time_col="Time [s]",
                    accel_cols=["z=ACC_Heave_SB [m/s2]"])
@@ -295,6 +296,7 @@ def test_real_flume_csv(shared_data):
     assert val.warnings == [] and val.notes == []   # gravity removed: no unit or frame message
 
 
+@pytest.mark.slow
 def test_real_adis16405_static_gz(shared_data):
     path = shared_data / "static_adis16405" / "adis16405_static_1.csv.gz"
     kw = dict(time_col="time_s", accel_cols="accel_x_g,accel_y_g,accel_z_g",
@@ -308,6 +310,7 @@ def test_real_adis16405_static_gz(shared_data):
     assert len(wrong) == 2 and "look like g" in wrong[0] and "look like deg/s" in wrong[1]
 
 
+@pytest.mark.slow
 def test_real_walk_raw_imu_csv(shared_data):
     from inscomp.io import read_raw_imu
 
@@ -328,6 +331,7 @@ def test_real_walk_raw_imu_csv(shared_data):
     assert val.dt == pytest.approx(134.252 / 20454, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_real_walk_sf_file_11_columns(shared_data):
     path = shared_data / "gnss_imu" / "walk_0827" / "imu_1730_sf.csv"
     rec = read_imu(path, time_col="col1", accel_cols="col2,col3,col4", accel_unit="g")

@@ -14,6 +14,8 @@ import pytest
 from inscomp import nav as nv
 from inscomp.io import read_gnss, read_nav_imu
 
+pytestmark = pytest.mark.slow
+
 PATTERNS = ("30:15:40:-30", "30:15:55:-30")  # 15 s off / 15 s on, shifted by 15 s
 
 

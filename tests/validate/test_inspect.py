@@ -146,6 +146,7 @@ def test_unreadable_inputs(tmp_path):
 
 # ---- the real recordings ---------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_real_walk(shared_data):
     s = inspect_file(shared_data / "gnss_imu" / "walk_0827" / "imu_1730.csv").summary
     assert s["rows"] == 20455 and s["malformed_lines"]["lines"] == [1, 20457]
@@ -155,6 +156,7 @@ def test_real_walk(shared_data):
     assert s["stationary"]["count"] == 2 and s["stationary"]["frame"].startswith("z up")
 
 
+@pytest.mark.slow
 def test_real_adis_flume_and_pos(shared_data):
     s = inspect_file(shared_data / "static_adis16405" / "adis16405_static_1.csv.gz",
                      profile="adis16405").summary
