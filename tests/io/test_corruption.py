@@ -5,12 +5,17 @@ rows shuffled, a line duplicated or deleted, the file cut at any byte. Each corr
 is read twice, with the strict defaults and with every repair policy on; the outcome must
 be an :class:`InputError` (a one-line message), or samples that are exactly samples of the
 original file (bit for bit, in time order) -- never a traceback, never a wrong number.
+And nothing valid is lost: lines damaged so that they lose the file's field count, read with
+``on_bad_line="skip"``, leave every other line a sample at its line number with its exact
+values.
 
 Not tested, because no reader can tell them from data: bytes that form another valid
 number (digits, a sign, a decimal point or an exponent inserted inside a number), and a
 cut inside the last number of a file that then lacks its final line end -- which the
 reader warns about ("may be truncated"), checked here.
 """
+
+import gzip
 
 import numpy as np
 import pytest
@@ -137,6 +142,94 @@ def test_corrupted_csv_gives_an_error_or_exact_samples(tmp_path_factory, case, l
             last = k == len(val.segments) - 1 and j == seg.n - 1
             assert sample in known or (last and truncated_warning), \
                 f"sample {sample} is not in the file written, notes {val.notes}"
+
+
+# ---- a lenient read loses nothing valid ----------------------------------------------------
+
+#: characters of junk: text (binary bytes make the file refused as binary, an error: the test
+#: above), never a line end, the delimiter or a quote (a quote opening a field is the known
+#: defect below)
+JUNK = "".join(chr(c) for c in range(32, 127) if chr(c) not in ',"') + "\t°µé€"
+
+
+@st.composite
+def damaged_lines(draw):
+    """A clean CSV (header and 6 to 30 rows) and a copy of it in which up to a third of the
+    rows are damaged so that they no longer have the file's 4 fields -- cut before their last
+    delimiter, given an extra field, replaced by junk or a blank line, or junk or blank lines
+    put between them -- possibly with the file ending inside its cut last line.
+
+    Returns (bytes of the copy, {file line: the clean row it holds}, clean values (n, 4)).
+    """
+    n = draw(st.integers(6, 30))
+    vals = draw(arrays(np.float64, (n, 3), elements=finite))
+    times = np.arange(n) * 0.01                          # s, as the file's text 0.00, 0.01, ...
+    rows = [f"{t:.2f},{a!r},{b!r},{c!r}".encode() for t, (a, b, c) in
+            zip(times, vals.tolist(), strict=True)]
+    bad = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=n // 3, unique=True))
+    junk = st.text(JUNK, min_size=1, max_size=12).map(str.encode)
+    lines, held = [b"time,ax,ay,az"], {}
+    for j, row in enumerate(rows):
+        if j in bad:
+            kind = draw(st.sampled_from(["cut", "extra field", "junk", "blank", "junk between",
+                                         "blank between"]))
+            if kind == "cut":                            # a truncated line
+                lines.append(row[:draw(st.integers(0, row.rfind(b",")))])
+                continue
+            if kind == "extra field":                    # a value glued on (x: never empty)
+                lines.append(row + b",x" + draw(junk))
+                continue
+            if kind in ("junk", "blank"):                # the row overwritten
+                lines.append(draw(junk) if kind == "junk" else b"")
+                continue
+            lines.append(draw(junk) if kind == "junk between" else b"")
+        lines.append(row)
+        held[len(lines)] = j                             # file lines count from 1
+    last_cut = len(lines) not in held and draw(st.booleans())
+    data = b"\n".join(lines) + (b"" if last_cut else b"\n")
+    return data, held, np.column_stack([times, vals])
+
+
+def _file_lines(rec) -> np.ndarray:
+    """The file line of each sample of a record read from a table."""
+    if rec.lines is not None:
+        return np.asarray(rec.lines)
+    return rec.row_offset + np.arange(rec.n)
+
+
+@SETTINGS
+@given(case=damaged_lines(), suffix=st.sampled_from([".csv", ".csv.gz"]))
+def test_a_lenient_read_keeps_every_undamaged_line_exactly(tmp_path_factory, case, suffix):
+    """Read with ``on_bad_line="skip"``, every line that was not damaged is a sample, at its
+    line number, with the clean file's values bit for bit; no damaged line becomes a sample;
+    and validation that fills the gaps leaves those samples as they are."""
+    data, held, clean = case
+    path = tmp_path_factory.mktemp("lenient") / f"in{suffix}"
+    path.write_bytes(gzip.compress(data) if suffix.endswith(".gz") else data)
+    rec = read_imu(path, on_bad_line="skip")
+    lines = _file_lines(rec)
+    assert lines.tolist() == sorted(held), rec.read_notes      # nothing dropped, nothing added
+    want = clean[[held[ln] for ln in lines.tolist()]]
+    np.testing.assert_array_equal(rec.time, want[:, 0])        # bit for bit
+    np.testing.assert_array_equal(rec.f_b, want[:, 1:])
+    if len(clean) > 3 * (len(clean) - len(held)) + 1:
+        # most steps still 0.01 s, so that it stays the nominal step (the median) and the
+        # missing rows are gaps to fill
+        val = load_imu(path, on_bad_line="skip", on_gap="interpolate")
+        (seg,), (keep,) = val.segments, val.keep
+        np.testing.assert_array_equal(seg.time[keep], rec.time)
+        np.testing.assert_array_equal(seg.f_b[keep], rec.f_b)
+
+
+@pytest.mark.xfail(strict=True, reason="a junk line opening a quote swallows the lines after it "
+                                       "(reported; remove this mark once fixed)")
+def test_a_junk_line_opening_a_quote_loses_no_valid_line(tmp_path):
+    rows = ["time,ax,ay,az"] + [f"{i / 100:.2f},{i}.5,-{i}.25,{2 * i}.0" for i in range(12)]
+    p = tmp_path / "in.csv"
+    p.write_text("\n".join(rows[:4] + ['"junk'] + rows[4:]) + "\n")
+    rec = read_imu(p, on_bad_line="skip")
+    assert rec.n == 12                                  # all 12 rows; the junk line skipped
+    np.testing.assert_array_equal(rec.f_b[:, 0], np.arange(12) + 0.5)
 
 
 def test_a_cut_inside_the_last_number_is_warned_about(tmp_path):
