@@ -10,10 +10,17 @@ import pytest
 
 @pytest.mark.slow
 def test_demo_writes_metrics_figures_and_page(tmp_path, cli):
+    """The command on seed 1 (``report.demo`` itself, seed 0 against the README:
+    ``tests/report/test_demo.py``); it prints each method's worst error."""
     out = tmp_path / "demo"
-    code, _, err = cli("demo", "--out", out)
+    code, printed, err = cli("demo", "--out", out, "--seed", 1)
     assert code == 0, err
     m = json.loads((out / "metrics.json").read_text())
+    assert m["scenario"]["seed"] == 1
+    assert f"wrote {out}/index.html and {out}/metrics.json" in printed
+    for method, entry in m["methods"].items():
+        worst = max(a["max_abs_m"] for a in entry["position_error"].values())
+        assert f"  {method:<16} max position error {worst:.4f} m" in printed.splitlines()
     for fig in ("fig08_measured", "fig10_no_compensation", "fig11_constant", "fig12_constant_x",
                 "fig15_fft", "fig16_periodic_x", "fig18_periodic_z"):
         assert (out / f"{fig}.png").stat().st_size > 10_000
