@@ -166,7 +166,7 @@ def test_ubx_week_rollover_between_utc_date_and_itow(tmp_path):
     assert t == pytest.approx(GPS_UNIX_OFFSET_S + 2382 * 604800.0 + 0.5, abs=1e-9)
 
 
-def test_corrupt_and_truncatedubx_file(tmp_path):
+def test_corrupt_and_truncated_ubx(tmp_path):
     bad = bytearray(pvt(1))
     bad[30] ^= 0xFF
     p = ubx_file(tmp_path, [pvt(0), bytes(bad), pvt(2)])
@@ -188,7 +188,7 @@ def test_ubx_without_messages(tmp_path):
         read_ubx(ubx_file(tmp_path, [b"$GPGGA,no ubx here\r\n"], "n.ubx"))
 
 
-def test_read_gnss_recognises_nmea_andubx_file(tmp_path):
+def test_read_gnss_recognises_nmea_and_ubx(tmp_path):
     """navigate's GNSS reader dispatches on the content, whatever the file is called."""
     from inscomp.io import read_gnss
 

@@ -238,7 +238,7 @@ def test_zone_aware_parquet_time_gives_utc_seconds(tmp_path, zone, unit):
 
 
 @pytest.mark.parametrize("out", ["o.parquet", "o.csv", "o.csv.gz"])
-def test_berlin_time_written_back_denotes_the_sameinstants(tmp_path, out):
+def test_berlin_time_written_back_denotes_the_same_instants(tmp_path, out):
     stamps = pd.date_range("2024-03-31T00:30", periods=400, freq="30s",
                            tz="Europe/Berlin").as_unit("ns")
     p = tmp_path / "berlin.parquet"
