@@ -1,0 +1,73 @@
+"""``outputs``: a file appears whole or not at all, several outputs appear together, and an
+error names the file the user asked for, never its temporary draft."""
+
+import os
+import stat
+
+import pytest
+
+from inscomp.errors import InputError
+from inscomp.outputs import all_or_nothing, atomic_path
+
+
+def _listing(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_a_file_appears_only_when_written_whole(tmp_path):
+    target = tmp_path / "out.csv"
+    target.write_text("old\n")
+    with pytest.raises(RuntimeError):
+        with atomic_path(target) as tmp:
+            assert tmp.parent == tmp_path and tmp != target
+            tmp.write_text("half")
+            raise RuntimeError("disk full")
+    assert target.read_text() == "old\n" and _listing(tmp_path) == ["out.csv"]   # no draft
+    with atomic_path(target) as tmp:
+        tmp.write_text("new\n")
+        assert target.read_text() == "old\n"             # not before the block ends
+    assert target.read_text() == "new\n" and _listing(tmp_path) == ["out.csv"]
+
+
+def test_an_error_names_the_file_not_its_draft(tmp_path):
+    target = tmp_path / "out.csv"
+    with pytest.raises(InputError) as e:
+        with atomic_path(target) as tmp:
+            raise InputError(f"{tmp}: expected column names without commas")
+    assert str(e.value) == f"{target}: expected column names without commas"
+    with pytest.raises(InputError, match=r"nowhere.*does not exist"):
+        with atomic_path(tmp_path / "nowhere" / "out.csv"):
+            pass
+    assert _listing(tmp_path) == []
+
+
+def test_outputs_of_one_run_appear_together_or_not_at_all(tmp_path):
+    a, b = tmp_path / "a.csv", tmp_path / "b.json"
+    with pytest.raises(OSError):
+        with all_or_nothing():
+            with atomic_path(a) as tmp:
+                tmp.write_text("a\n")
+            assert not a.exists()                        # held back until the block ends
+            raise OSError(28, "No space left on device")  # e.g. while writing the report
+    assert _listing(tmp_path) == []
+    with all_or_nothing():
+        for path in (a, b):
+            with atomic_path(path) as tmp:
+                tmp.write_text(path.name)
+        assert _listing(tmp_path) != ["a.csv", "b.json"]
+    assert _listing(tmp_path) == ["a.csv", "b.json"] and b.read_text() == "b.json"
+
+
+@pytest.mark.posix
+@pytest.mark.xfail(strict=True, reason="atomic_path keeps mkstemp's mode 0600 instead of "
+                                       "0666 & ~umask (reported; remove this mark once fixed)")
+def test_a_file_gets_the_mode_of_any_new_file(tmp_path):
+    mask = os.umask(0o022)
+    try:
+        with atomic_path(tmp_path / "out.csv") as tmp:
+            tmp.write_text("x\n")
+        (tmp_path / "plain.csv").write_text("x\n")
+    finally:
+        os.umask(mask)
+    modes = [stat.S_IMODE((tmp_path / n).stat().st_mode) for n in ("plain.csv", "out.csv")]
+    assert modes == [0o644, 0o644]
