@@ -59,8 +59,6 @@ def test_outputs_of_one_run_appear_together_or_not_at_all(tmp_path):
 
 
 @pytest.mark.posix
-@pytest.mark.xfail(strict=True, reason="atomic_path keeps mkstemp's mode 0600 instead of "
-                                       "0666 & ~umask (reported; remove this mark once fixed)")
 def test_a_file_gets_the_mode_of_any_new_file(tmp_path):
     mask = os.umask(0o022)
     try:

@@ -205,6 +205,7 @@ def atomic_path(path):
         raise InputError(f"{path}: cannot write here: {exc.strerror}", path=path) from None
     os.close(fd)
     tmp = Path(name)
+    os.chmod(tmp, 0o666 & ~_umask())    # the mode of any new file, not mkstemp's 0600
     try:
         try:
             yield tmp

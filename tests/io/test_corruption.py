@@ -221,8 +221,6 @@ def test_a_lenient_read_keeps_every_undamaged_line_exactly(tmp_path_factory, cas
         np.testing.assert_array_equal(seg.f_b[keep], rec.f_b)
 
 
-@pytest.mark.xfail(strict=True, reason="a junk line opening a quote swallows the lines after it "
-                                       "(reported; remove this mark once fixed)")
 def test_a_junk_line_opening_a_quote_loses_no_valid_line(tmp_path):
     rows = ["time,ax,ay,az"] + [f"{i / 100:.2f},{i}.5,-{i}.25,{2 * i}.0" for i in range(12)]
     p = tmp_path / "in.csv"
@@ -230,6 +228,8 @@ def test_a_junk_line_opening_a_quote_loses_no_valid_line(tmp_path):
     rec = read_imu(p, on_bad_line="skip")
     assert rec.n == 12                                  # all 12 rows; the junk line skipped
     np.testing.assert_array_equal(rec.f_b[:, 0], np.arange(12) + 0.5)
+    with pytest.raises(InscompError, match=r"line 5: expected delimited fields, got a quote"):
+        read_imu(p)                                     # strict: refused, naming the line
 
 
 def test_a_cut_inside_the_last_number_is_warned_about(tmp_path):

@@ -316,12 +316,15 @@ def _check_distinct(names: Sequence[str], where: str) -> None:
 def _field_counts(path: Path,
                   layout: TextLayout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """1-based line numbers and number of fields of every line from the first data row on,
-    and which lines a CR alone cut out of a longer line.
+    and which lines are damaged: cut out of a longer line by a CR alone, or opening a quote
+    they never close.
 
     Vectorised over chunks of the raw bytes (no Python loop per line). Quoted delimiters
     are not understood (logs of numbers do not quote). A CR alone ends a line, as pandas
     and Python read it; in a file whose lines end with LF it is damage inside a line (a
-    byte dropped into a number), so both pieces of that line are marked as cut.
+    byte dropped into a number), so both pieces of that line are marked as cut. A line with
+    an odd number of ``"`` would make the parser read the following lines into one field,
+    so it is marked too.
     """
     lines_out, counts_out, cut_out = [], [], []
     base = 0  # lines before the current chunk
@@ -357,6 +360,12 @@ def _field_counts(path: Path,
             # no delimiter sits on a newline or CR: count the delimiters up to each newline
             n = np.diff(np.concatenate(([0], np.searchsorted(d, nl)))) + 1
             n[ends == starts] = 0
+        # a line with an odd number of quotes opens a quoted field it never closes: the
+        # parser would read the lines after it into that field, so it is damaged
+        q = np.flatnonzero(a == 34)
+        if q.size:
+            odd = np.diff(np.concatenate(([0], np.searchsorted(q, nl)))) % 2 == 1
+            cut |= odd
         ln = base + 1 + np.arange(nl.size)
         keep = ln > skip
         lines_out.append(ln[keep])
@@ -433,6 +442,55 @@ class _TailTracker:
 
     def readline(self):
         return self.fh.readline()
+
+    def close(self):
+        pass
+
+
+class _DropLines:
+    """A text handle that leaves out the given (1-based) lines, before any parser sees them.
+
+    Lines the policy skips are dropped here rather than by the parser's ``skiprows``: the
+    parser still tokenises a skipped row, so a quote it opens would swallow the lines after
+    it. Used only when there are lines to skip (a Python loop over lines, not the fast path).
+    """
+
+    def __init__(self, fh, drop):
+        self.fh = fh
+        self.drop = set(int(x) for x in drop)
+        self.line = 0
+        self.buf = ""
+
+    def read(self, n=-1):
+        while n < 0 or len(self.buf) < n:
+            text = self.fh.readline()
+            if not text:
+                break
+            self.line += 1
+            if self.line not in self.drop:
+                self.buf += text
+        if n < 0:
+            out, self.buf = self.buf, ""
+        else:
+            out, self.buf = self.buf[:n], self.buf[n:]
+        return out
+
+    def readline(self):
+        while True:
+            if "\n" in self.buf:
+                i = self.buf.index("\n") + 1
+                out, self.buf = self.buf[:i], self.buf[i:]
+                return out
+            text = self.fh.readline()
+            if not text:
+                out, self.buf = self.buf, ""
+                return out
+            self.line += 1
+            if self.line not in self.drop:
+                self.buf += text
+
+    def __iter__(self):
+        return iter(self.readline, "")
 
     def close(self):
         pass
@@ -745,12 +803,8 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
     dtype = {c: (str if c in text_columns else np.float64) for c in want}
     # the header row is parsed (and its names replaced by the layout's): faster than skipping it
     skip_before = (layout.header_line or layout.first_line) - 1
-    if skipped.size:
-        skiprows = set(range(skip_before)) | set((skipped - 1).tolist())
-    else:
-        skiprows = skip_before
     kw = dict(sep=layout.delimiter, header=0 if layout.has_header else None,
-              names=layout.fields, skiprows=skiprows, index_col=False, comment=None,
+              names=layout.fields, skiprows=skip_before, index_col=False, comment=None,
               skip_blank_lines=False, engine="c")
     if layout.delimiter != _WS:
         kw["skipinitialspace"] = True
@@ -761,7 +815,7 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
         with open_text(path) as fh, warnings.catch_warnings():
             # pandas drops the extra fields of a file whose every line is too long: refuse
             warnings.simplefilter("error", pd.errors.ParserWarning)
-            tracked = _TailTracker(fh)
+            tracked = _TailTracker(_DropLines(fh, skipped) if skipped.size else fh)
             out = pd.read_csv(tracked, dtype=dt, **kw)
             tail["last"] = tracked.last
             return out
@@ -779,8 +833,11 @@ def _text_table(path: Path, *, columns, text_columns, names, header, delimiter,
             return InputError(f"line {bad[i]}: expected {layout.n_fields} fields, got {got[i]}",
                               row=int(bad[i]))
         if "EOF inside string" in reason:
-            return InputError("expected delimited fields, got a quote '\"' that is never closed "
-                              "(a damaged line?)")
+            ln_all, _, damaged = _field_counts(path, layout)
+            where = f"line {int(ln_all[damaged][0])}: " if damaged.any() else ""
+            return InputError(f"{where}expected delimited fields, got a quote '\"' that is never "
+                              f"closed (a damaged line? on_bad_line='skip' drops such lines)",
+                              row=int(ln_all[damaged][0]) if damaged.any() else None)
         return InputError(f"expected {layout.n_fields} delimited fields per line, got lines the "
                           f"CSV parser cannot split ({reason})")
 

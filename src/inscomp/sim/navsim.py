@@ -737,6 +737,7 @@ def simulate(name: str, *, seed: int | None = None, config=None,
     where = name if config is None else str(config)
     route = route_from_config(cfg, where)
     rng = _toml.rng(seed, cfg)
+    cfg["seed"] = int(cfg["seed"] if seed is None else seed)   # the seed this run used
     profile = load_profile(cfg["profile"])
     truth = simulate_truth(route, rate_hz=float(cfg["imu_rate_hz"]))
     imu = apply_imu_errors(truth, profile, rng,

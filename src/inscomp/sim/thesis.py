@@ -138,6 +138,7 @@ def simulate(name: str, *, seed: int | None = None, config: str | Path | None = 
     """
     cfg = load_scenario(name, config)
     rng = _toml.rng(seed, cfg)
+    cfg["seed"] = int(cfg["seed"] if seed is None else seed)   # the seed this run used
     fs = float(cfg["rate_hz"])
     n = int(round(cfg["duration_s"] * fs))
     t = np.arange(n) / fs
