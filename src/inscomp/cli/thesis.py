@@ -21,7 +21,8 @@ __all__ = ["register"]
 # ---- simulate ----------------------------------------------------------------------------
 @writes(together=True)
 def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis-oscillating, "
-                                                      "agv-terminal or ship-waves."),
+                                                      "agv-terminal, ship-waves, vessel-jonswap "
+                                                      "or buoy-jonswap."),
              out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
                                                          "folder (navigation scenarios)."),
              seed: int | None = typer.Option(None, "--seed", min=0, help="Noise seed."),
@@ -49,7 +50,13 @@ def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis
         check_outputs(inputs=inputs, folders=[out])
         navsim.simulate_to_dir(scenario, out, seed=seed, config=config, quiet=quiet)
         return
-    names = list(sim.SCENARIOS) + list(navsim.SCENARIOS)
+    from inscomp.sim import sea
+
+    if scenario in sea.SCENARIOS:
+        check_outputs(inputs=inputs, folders=[out])
+        sea.simulate_to_dir(scenario, out, seed=seed, config=config, quiet=quiet)
+        return
+    names = list(sim.SCENARIOS) + list(navsim.SCENARIOS) + list(sea.SCENARIOS)
     raise ConfigError(f"unknown scenario {scenario!r}; expected one of {', '.join(names)}")
 
 

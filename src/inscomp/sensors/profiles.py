@@ -16,8 +16,8 @@ filter tuning
     recording.
 
 Built-in profiles live in ``inscomp/sensors/data/*.toml`` (``consumer-mems``, ``tactical``,
-``icm45686``, ``adis16405``, ``cxl10lp3``), each value commented with its source; a user
-profile is a TOML file with the same keys. Every quantity has one SI key and may have
+``icm45686``, ``adis16405``, ``cxl10lp3``, ``industrial-mems``), each value commented with its
+source; a user profile is a TOML file with the same keys. Every quantity has one SI key and may have
 unit-named aliases (``arw_deg_rt_h`` for ``noise_density_rad_s_rt_hz``); giving one
 quantity twice, or any key not in the schema, is an error.
 
@@ -58,7 +58,8 @@ __all__ = ["SensorSpec", "SensorProfile", "load_profile", "write_profile", "PROF
 _DEG = np.pi / 180.0
 
 #: Built-in profile names.
-PROFILES = ("consumer-mems", "tactical", "icm45686", "adis16405", "cxl10lp3")
+PROFILES = ("consumer-mems", "tactical", "icm45686", "adis16405", "cxl10lp3",
+            "industrial-mems")
 
 # quantity -> {key: factor to SI}; the first key is the SI one
 _ACCEL_KEYS = {
