@@ -118,9 +118,9 @@ def write_index(path: Path, rows: list[dict], figures, *, title: str, command_li
         out.extend(f"<tr class='failed'><td class='t'>{esc(r['input'])}</td>"
                    f"<td class='t'>{esc(r.get('error') or '')}</td></tr>" for r in failed)
         out.append("</table>")
-    heads = ["<th class='t'>log</th>", "<th class='t'>status</th>", "<th>rows</th>",
-             "<th>time [s]</th>", *(f"<th>{esc(f.header)}</th>" for f in figures),
-             "<th class='t'>notes</th>"]
+    heads = ["<th class='t'>log</th>", "<th class='t'>status</th>", "<th>rows [count]</th>",
+             "<th>run time [s]</th>", *(f"<th>{esc(f.header)}</th>" for f in figures),
+             "<th class='t'>notes, or the error</th>"]
     out.append("<h2>All logs</h2><table><tr>" + "".join(heads) + "</tr>")
     for r in order:
         link = r.get("report") or r.get("output")

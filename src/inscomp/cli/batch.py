@@ -353,12 +353,12 @@ def _navigate_figures(out, report, params, lines):
 def _figure_columns(command: str):
     from inscomp.batch import Figure
 
-    duration = Figure("duration_s", "duration [s]", 1)
+    duration = Figure("duration_s", "log duration [s]", 1)
     if command == "process":
         return [duration, Figure("f0_hz", "f0 [Hz]", 5),
                 *(Figure(f"p{a}_final_m", f"final p{a} [m]", 3) for a in "xyz")]
     if command == "calibrate":
-        return [Figure("duration_s", "duration [s]", 2),
+        return [Figure("duration_s", "log duration [s]", 2),
                 *(Figure(f"bias_{a}_m_s2", f"bias {a} [m/s²]", 5) for a in "xyz"),
                 *(Figure(f"dv_{a}_m_s_per_step", f"d_v {a} [m/s per step]", 7) for a in "xyz"),
                 *(Figure(f"noise_{a}_m_s2", f"noise σ {a} [m/s²]", 4) for a in "xyz")]
