@@ -44,6 +44,28 @@ def _dask():
     return distributed
 
 
+def _reachable(address: str, timeout_s: float) -> None:
+    """Fail at once on a TCP scheduler address that refuses connections (Dask itself would
+    retry until its time-out)."""
+    import socket
+    from urllib.parse import urlsplit
+
+    if not address.startswith("tcp://"):
+        return
+    try:
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host = port = None
+    if not host or not port:
+        raise ConfigError(f"Expected --scheduler tcp://HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as exc:
+        raise ConfigError(f"Expected a running Dask scheduler at {address}, could not connect: "
+                          f"{exc.strerror or exc}") from None
+
+
 @contextmanager
 def dask_client(*, workers: int | None = None, scheduler: str | None = None,
                 connect_timeout_s: float = 10.0):
@@ -72,6 +94,7 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
     distributed = _dask()
     cluster = None
     if scheduler:
+        _reachable(scheduler, connect_timeout_s)
         try:
             client = distributed.Client(scheduler, timeout=connect_timeout_s,
                                         set_as_default=False)
