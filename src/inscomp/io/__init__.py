@@ -19,6 +19,8 @@ module                 what it reads
 ``io.nmea``            NMEA 0183 logs
 ``io.ubx``             u-blox UBX logs
 ``io.rosbag``          ROS 1 and ROS 2 bags (``sensor_msgs/Imu``, ``NavSatFix``)
+``io.chunked``         tables in chunks of rows (:class:`ChunkedTable`), the columnar reader
+                       under :class:`ImuChunks` and the commands
 ``io._files``          the ``.gz``-aware openers and :func:`reading` (errors naming the file)
 =====================  ===================================================================
 
@@ -36,6 +38,7 @@ from inscomp.io._files import (
     read_bytes,
     reading,
 )
+from inscomp.io.chunked import ChunkedTable, TableChunk, WholeFileNeeded
 from inscomp.io.formats import (
     FORMAT_NAMES,
     FORMATS,
@@ -47,6 +50,8 @@ from inscomp.io.formats import (
 )
 from inscomp.io.gnss_table import GNSS_COLUMNS, read_gnss_csv
 from inscomp.io.imu import (
+    ImuChunk,
+    ImuChunks,
     imu_columns,
     parse_accel_cols,
     parse_gyro_cols,
@@ -67,6 +72,7 @@ from inscomp.io.rtklib import RawImu, TimeTag, read_raw_imu, read_rtklib_pos, re
 from inscomp.io.table import (
     BAD_LINE_POLICIES,
     TableContents,
+    TableWriter,
     TextLayout,
     column_kinds,
     listed_columns,
@@ -87,10 +93,11 @@ __all__ = [
     # tables
     "BAD_LINE_POLICIES", "TextLayout", "TableContents", "sniff_layout", "read_table",
     "read_table_contents", "table_columns", "column_kinds", "parse_time",
-    "parse_time_and_note", "write_table", "listed_columns",
+    "parse_time_and_note", "write_table", "TableWriter", "listed_columns", "ChunkedTable",
+    "TableChunk", "WholeFileNeeded",
     # IMU
     "read_imu", "imu_columns", "parse_accel_cols", "parse_gyro_cols", "signed_column",
-    "require_profile",
+    "require_profile", "ImuChunks", "ImuChunk",
     # GNSS and logs
     "GNSS_COLUMNS", "read_gnss_csv", "read_rtklib_pos", "RawImu", "TimeTag", "read_raw_imu",
     "read_tag", "NmeaLog", "read_nmea", "read_nmea_log", "UbxLog", "read_ubx", "read_ubx_log",

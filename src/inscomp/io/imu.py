@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import csv
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from inscomp.errors import ConfigError, InputError, shown
 from inscomp.io._files import reading
+from inscomp.io.chunked import ChunkedTable, WholeFileNeeded, chunk_seconds, iso_first
 from inscomp.io.table import (
     _WHAT,
     BAD_LINE_POLICIES,
@@ -42,7 +44,7 @@ from inscomp.records import AXES, ImuFileRecord, ImuRecord
 from inscomp.units import ACCEL_UNITS, GYRO_UNITS, RAW_UNIT, TIME_FORMATS, TIME_UNITS
 
 __all__ = ["read_imu", "imu_columns", "parse_accel_cols", "parse_gyro_cols", "signed_column",
-           "require_profile"]
+           "require_profile", "ImuChunk", "ImuChunks"]
 
 
 def signed_column(name: str, available: Sequence[str]) -> tuple[str, float]:
@@ -148,38 +150,24 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
     ConfigError
         ``counts`` without a usable profile.
     """
-    if accel_unit not in ACCEL_UNITS and accel_unit != RAW_UNIT:
-        raise InputError(f"expected accel_unit in {sorted(ACCEL_UNITS) + [RAW_UNIT]}, got "
-                         f"{shown(accel_unit)}")
-    if time_unit not in TIME_UNITS and time_unit not in TIME_FORMATS:
-        raise InputError(f"expected time_unit in {sorted(TIME_UNITS) + list(TIME_FORMATS)}, "
-                         f"got {shown(time_unit)}")
-    if gyro_unit not in GYRO_UNITS and gyro_unit != RAW_UNIT:
-        raise InputError(f"expected gyro_unit in {sorted(GYRO_UNITS) + [RAW_UNIT]}, got "
-                         f"{shown(gyro_unit)}")
-    if on_bad_line not in BAD_LINE_POLICIES:
-        raise InputError(f"Expected on_bad_line in {BAD_LINE_POLICIES}, got {shown(on_bad_line)}")
-    try:
-        time_offset_s = float(time_offset_s)
-    except (TypeError, ValueError):
-        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}") \
-            from None
-    if not np.isfinite(time_offset_s):
-        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}")
-    prof = None
-    if profile is not None or accel_unit == RAW_UNIT or \
-            (gyro_cols is not None and gyro_unit == RAW_UNIT):
-        prof = require_profile(profile)
+    prof, time_offset_s = _check_read_args(accel_unit=accel_unit, time_unit=time_unit,
+                                           gyro_cols=gyro_cols, gyro_unit=gyro_unit,
+                                           on_bad_line=on_bad_line, profile=profile,
+                                           time_offset_s=time_offset_s)
+    kw = dict(time_col=time_col, accel_cols=accel_cols, accel_unit=accel_unit,
+              time_unit=time_unit, gyro_cols=gyro_cols, gyro_unit=gyro_unit, names=names,
+              header=header, delimiter=delimiter, on_bad_line=on_bad_line,
+              time_offset_s=time_offset_s)
     with reading(path, _WHAT):
-        return _read_imu(Path(path), source=str(path), time_col=time_col,
-                         accel_cols=accel_cols, accel_unit=accel_unit, time_unit=time_unit,
-                         gyro_cols=gyro_cols, gyro_unit=gyro_unit, names=names, header=header,
-                         delimiter=delimiter, on_bad_line=on_bad_line, prof=prof,
-                         time_offset_s=time_offset_s)
+        try:
+            return ImuChunks(path, profile=prof, **kw).record()
+        except WholeFileNeeded:
+            return _read_imu(Path(path), source=str(path), prof=prof, **kw)
 
 
-def _read_imu(path: Path, *, source, time_col, accel_cols, accel_unit, time_unit, gyro_cols,
-              gyro_unit, names, header, delimiter, on_bad_line, prof, time_offset_s):
+def _columns_wanted(source, *, time_col, accel_cols, gyro_cols, names, header, delimiter):
+    """The column mapping of an IMU table, checked: (accel mapping axis -> column, signs
+    axis -> +/-1, gyro [(column, sign)] or None, gyro_cols as given, the columns to read)."""
     available = table_columns(source, names=names, header=header, delimiter=delimiter)
     if time_col not in available:
         raise InputError(f"expected time column {shown(time_col)} (or --time-col), got "
@@ -201,6 +189,15 @@ def _read_imu(path: Path, *, source, time_col, accel_cols, accel_unit, time_unit
         wanted += [c for c, _ in gyro]
     seen = []
     wanted = [c for c in wanted if not (c in seen or seen.append(c))]
+    return mapping, signs, gyro, gyro_cols, wanted
+
+
+def _read_imu(path: Path, *, source, time_col, accel_cols, accel_unit, time_unit, gyro_cols,
+              gyro_unit, names, header, delimiter, on_bad_line, prof, time_offset_s):
+    """The whole-file reader (pandas), for what :class:`ImuChunks` leaves to it."""
+    mapping, signs, gyro, gyro_cols, wanted = _columns_wanted(
+        source, time_col=time_col, accel_cols=accel_cols, gyro_cols=gyro_cols, names=names,
+        header=header, delimiter=delimiter)
     tab = read_table_contents(source, columns=wanted, text_columns=[time_col], names=names,
                               header=header, delimiter=delimiter, on_bad_line=on_bad_line)
     df = tab.df
@@ -261,6 +258,274 @@ def _read_imu(path: Path, *, source, time_col, accel_cols, accel_unit, time_unit
                          gyro_columns=tuple(gyro_cols) if gyro is not None else (),
                          read_notes=tuple(notes), read_warnings=tuple(warns), lines=lines,
                          profile=prof)
+
+
+@dataclass
+class ImuChunk:
+    """Samples ``start .. start + n`` of an IMU table, as :class:`ImuChunks` reads them.
+
+    Attributes
+    ----------
+    start : int
+        Index of the first sample in the table.
+    time : (n,) ndarray of float64
+        [s] (``time_offset_s`` added).
+    f_b : (n, k) ndarray of float64
+        Specific force [m/s^2].
+    omega_ib_b : (n, 3) ndarray of float64 or None
+        Angular rate [rad/s].
+    time_raw : pyarrow.Array
+        The time column as the file holds it (see :class:`inscomp.io.chunked.TableChunk`).
+    line0 : int
+        File line of sample 0 (0: Parquet, samples are reported by index).
+    lines : (n,) ndarray of int or None
+        File line of each sample where dropped lines interrupt the rows.
+    position : int
+        Bytes of the file read so far, for progress.
+    """
+
+    start: int
+    time: np.ndarray
+    f_b: np.ndarray
+    omega_ib_b: np.ndarray | None
+    time_raw: object
+    line0: int = 0
+    lines: np.ndarray | None = None
+    position: int = 0
+
+    @property
+    def n(self) -> int:
+        """Samples in the chunk."""
+        return self.time.shape[0]
+
+    def line_numbers(self) -> np.ndarray | None:
+        """File line of each sample (None for Parquet)."""
+        if self.lines is not None:
+            return self.lines
+        if not self.line0:
+            return None
+        return self.line0 + np.arange(self.n, dtype=np.int64)
+
+
+class ImuChunks:
+    """An IMU table read chunk by chunk: :func:`read_imu` in memory bounded by the chunk.
+
+    Takes the arguments of :func:`read_imu` and checks them, and the column mapping, as it
+    does; iterating gives :class:`ImuChunk` objects, in SI, whose concatenation is the
+    record :func:`read_imu` returns (:meth:`record` builds it). Each iteration reads the file
+    again. The attributes that :class:`~inscomp.records.ImuFileRecord` carries (units,
+    columns, profile) are set on opening; ``n``, ``read_notes`` and ``read_warnings`` once
+    a pass has read the whole file.
+
+    Parameters
+    ----------
+    path, time_col, accel_cols, accel_unit, time_unit, gyro_cols, gyro_unit, names, header,
+    delimiter, on_bad_line, profile, time_offset_s
+        As for :func:`read_imu`.
+    block_bytes, batch_rows : int, optional
+        Chunk sizes (see :class:`inscomp.io.chunked.ChunkedTable`).
+
+    Raises
+    ------
+    WholeFileNeeded
+        For a file the chunked reader leaves to the whole-file reader
+        (:mod:`inscomp.io.chunked`): opening or iterating.
+    InputError, ConfigError
+        As :func:`read_imu`.
+    """
+
+    def __init__(self, path, *, time_col: str = "time", accel_cols=None,
+                 accel_unit: str = "m/s2", time_unit: str = "s",
+                 gyro_cols: Sequence[str] | None = None, gyro_unit: str = "rad/s",
+                 names: Sequence[str] | None = None, header: str | bool = "auto",
+                 delimiter: str | None = None, on_bad_line: str = "error", profile=None,
+                 time_offset_s: float = 0.0, block_bytes: int | None = None,
+                 batch_rows: int | None = None):
+        prof, time_offset_s = _check_read_args(accel_unit=accel_unit, time_unit=time_unit,
+                                               gyro_cols=gyro_cols, gyro_unit=gyro_unit,
+                                               on_bad_line=on_bad_line, profile=profile,
+                                               time_offset_s=time_offset_s)
+        self.path = Path(path)
+        self.source = str(path)
+        self.time_col = time_col
+        self.time_unit = time_unit
+        self.accel_unit = accel_unit
+        self.profile = prof
+        self.time_offset_s = time_offset_s
+        with reading(path, _WHAT):
+            mapping, signs, gyro, gyro_cols, wanted = _columns_wanted(
+                self.source, time_col=time_col, accel_cols=accel_cols, gyro_cols=gyro_cols,
+                names=names, header=header, delimiter=delimiter)
+            self.table = ChunkedTable(path, columns=wanted, text_columns=[time_col],
+                                      names=names, header=header, delimiter=delimiter,
+                                      on_bad_line=on_bad_line, block_bytes=block_bytes,
+                                      batch_rows=batch_rows)
+        self._mapping, self._signs, self._gyro = mapping, signs, gyro
+        self.axes = tuple(mapping)
+        self.columns = tuple(("-" if signs[a] < 0 else "") + c for a, c in mapping.items())
+        self.gyro_unit = gyro_unit if gyro is not None else None
+        self.gyro_columns = tuple(gyro_cols) if gyro is not None else ()
+        self.first_line = self.table.first_line
+        self.size = self.table.size
+        self.n_rows = self.table.n_rows
+        self.n = None
+        self.read_notes: tuple = ()
+        self.read_warnings: tuple = ()
+
+    def _convert(self, tc, iso) -> ImuChunk:
+        raw = tc.raw[self.time_col]
+        if self.time_col in tc.seconds:
+            time = tc.seconds[self.time_col]
+        else:
+            time = chunk_seconds(raw, self.time_unit, iso=iso)
+        if self.time_offset_s:
+            time = time + self.time_offset_s
+        m = len(raw)
+        f_b = np.empty((m, len(self._mapping)))
+        for j, name in enumerate(self._mapping.values()):
+            f_b[:, j] = tc.numbers[name]
+        if self.accel_unit == RAW_UNIT:
+            from inscomp.sensors.adc import counts_to_si
+
+            f_b = counts_to_si(f_b, self.profile.accel, axes=self.axes)
+        elif ACCEL_UNITS[self.accel_unit] != 1.0:
+            f_b *= ACCEL_UNITS[self.accel_unit]
+        for j, axis in enumerate(self.axes):
+            if self._signs[axis] < 0:
+                f_b[:, j] = -f_b[:, j]
+        omega = None
+        if self._gyro is not None:
+            omega = np.stack([tc.numbers[c] for c, _ in self._gyro], axis=1)
+            if self.gyro_unit == RAW_UNIT:
+                from inscomp.sensors.adc import counts_to_si
+
+                omega = counts_to_si(omega, self.profile.require_gyro(), axes=AXES)
+            else:
+                omega *= GYRO_UNITS[self.gyro_unit]
+            omega *= np.array([s for _, s in self._gyro])
+        return ImuChunk(start=tc.start, time=time, f_b=f_b, omega_ib_b=omega, time_raw=raw,
+                        line0=tc.line0, lines=tc.lines, position=tc.position)
+
+    def __iter__(self):
+        iso = None
+        n = 0
+        first_raw = last_raw = None
+        last_line = None
+        for tc in self.table:
+            raw = tc.raw[self.time_col]
+            if iso is None:
+                iso = self.time_col not in tc.seconds and iso_first(raw, self.time_unit)
+                first_raw = raw[0].as_py() if len(raw) else None
+            chunk = self._convert(tc, iso)
+            if chunk.n:
+                last_raw = raw[len(raw) - 1].as_py()
+                ln = chunk.line_numbers()
+                last_line = int(ln[-1]) if ln is not None else None
+            n += chunk.n
+            yield chunk
+        self.n = n
+        if n < 2:
+            raise InputError(f"expected at least 2 data rows, got {n}", column=self.time_col)
+        self._finish(iso, first_raw, last_raw, last_line)
+
+    def _finish(self, iso, first_raw, last_raw, last_line) -> None:
+        """The reader's notes and warnings, as :func:`read_imu` words them."""
+        from inscomp.io.table import _ZONE_RE
+
+        notes = []
+        name = shown(self.time_col)
+        if self.time_col in self.table.notes:
+            notes.append(self.table.notes[self.time_col])
+        elif iso:
+            zoned = all(_ZONE_RE.search(str(v)[10:]) for v in (first_raw, last_raw))
+            if not zoned:
+                notes.append(f"column {name} holds date-times without a time zone: taken as "
+                             f"UTC (write them with an offset such as +02:00 or Z to say "
+                             f"otherwise)")
+        skipped = self.table.skipped
+        if skipped.size:
+            listed = ", ".join(map(str, skipped[:5])) + (", ..." if skipped.size > 5 else "")
+            notes.append(f"skipped {skipped.size} line(s) of {self.path.name} without "
+                         f"{self.table.n_fields} fields (lines {listed})")
+        warns = []
+        last_skipped = bool(skipped.size) and last_line is not None and \
+            int(skipped.max()) > last_line
+        if self.table.ends_with_newline is False and not last_skipped:
+            warns.append(f"{self.path.name} does not end with a line end: its last line"
+                         f"{f' (line {last_line})' if last_line else ''} may be truncated")
+        self.read_notes = tuple(notes)
+        self.read_warnings = tuple(warns)
+
+    def meta(self) -> dict:
+        """The reader's side of an :class:`~inscomp.records.ImuFileRecord` (after a pass)."""
+        return dict(axes=self.axes, columns=self.columns, source=self.source,
+                    accel_unit=self.accel_unit, gyro_unit=self.gyro_unit,
+                    time_unit=self.time_unit, time_col=self.time_col,
+                    gyro_columns=self.gyro_columns, read_notes=self.read_notes,
+                    read_warnings=self.read_warnings, profile=self.profile)
+
+    def record(self) -> ImuFileRecord:
+        """All the samples as the :class:`~inscomp.records.ImuFileRecord` that
+        :func:`read_imu` returns."""
+        import pyarrow as pa
+
+        chunks = list(self)
+        time = np.concatenate([c.time for c in chunks])
+        f_b = np.concatenate([c.f_b for c in chunks])
+        omega = None if self._gyro is None else np.concatenate([c.omega_ib_b for c in chunks])
+        raw = pa.chunked_array([c.time_raw for c in chunks])
+        first = self.first_line
+        lines = None
+        if self.table.skipped.size and first:
+            lines = np.concatenate([c.line_numbers() for c in chunks])
+            first = int(lines[0])
+            if lines[-1] - lines[0] == lines.size - 1:
+                lines = None
+        return ImuFileRecord(time=time, f_b=f_b, omega_ib_b=omega,
+                             row_offset=0 if lines is not None else first,
+                             time_raw=_raw_numpy(raw), lines=lines, **self.meta())
+
+
+def _raw_numpy(raw) -> np.ndarray:
+    """A time column read by :class:`ImuChunks` in the types of :func:`read_imu`'s
+    ``time_raw``: text as ``str`` objects, naive timestamps as ``datetime64`` of their unit,
+    numbers as numbers."""
+    import pyarrow as pa
+
+    t = raw.type
+    if pa.types.is_timestamp(t):
+        return np.asarray(raw.cast(pa.int64()).to_numpy()).view(f"datetime64[{t.unit}]")
+    if pa.types.is_string(t) or pa.types.is_large_string(t):
+        return np.asarray(raw.to_numpy(), dtype=object)
+    return np.asarray(raw.to_numpy())
+
+
+def _check_read_args(*, accel_unit, time_unit, gyro_cols, gyro_unit, on_bad_line, profile,
+                     time_offset_s):
+    """The checks of :func:`read_imu` on its arguments: (profile or None, time_offset_s)."""
+    if accel_unit not in ACCEL_UNITS and accel_unit != RAW_UNIT:
+        raise InputError(f"expected accel_unit in {sorted(ACCEL_UNITS) + [RAW_UNIT]}, got "
+                         f"{shown(accel_unit)}")
+    if time_unit not in TIME_UNITS and time_unit not in TIME_FORMATS:
+        raise InputError(f"expected time_unit in {sorted(TIME_UNITS) + list(TIME_FORMATS)}, "
+                         f"got {shown(time_unit)}")
+    if gyro_unit not in GYRO_UNITS and gyro_unit != RAW_UNIT:
+        raise InputError(f"expected gyro_unit in {sorted(GYRO_UNITS) + [RAW_UNIT]}, got "
+                         f"{shown(gyro_unit)}")
+    if on_bad_line not in BAD_LINE_POLICIES:
+        raise InputError(f"Expected on_bad_line in {BAD_LINE_POLICIES}, got {shown(on_bad_line)}")
+    try:
+        time_offset_s = float(time_offset_s)
+    except (TypeError, ValueError):
+        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}") \
+            from None
+    if not np.isfinite(time_offset_s):
+        raise InputError(f"expected a finite time_offset_s [s], got {shown(time_offset_s)}")
+    prof = None
+    if profile is not None or accel_unit == RAW_UNIT or \
+            (gyro_cols is not None and gyro_unit == RAW_UNIT):
+        prof = require_profile(profile)
+    return prof, time_offset_s
 
 
 def imu_columns(record: ImuRecord, *, raw_time: bool = True) -> dict:

@@ -61,8 +61,8 @@ from inscomp.outputs import atomic_path
 from inscomp.units import TIME_FORMATS, TIME_UNITS
 
 __all__ = ["BAD_LINE_POLICIES", "TextLayout", "TableContents", "sniff_layout", "read_table",
-           "read_table_contents", "table_columns", "column_kinds", "write_table", "parse_time",
-           "parse_time_and_note", "listed_columns"]
+           "read_table_contents", "table_columns", "column_kinds", "write_table", "TableWriter",
+           "parse_time", "parse_time_and_note", "listed_columns"]
 
 #: What a reader does with a line whose number of fields differs from the header's.
 BAD_LINE_POLICIES = ("error", "skip")
@@ -317,7 +317,20 @@ def _field_counts(path: Path,
                   layout: TextLayout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """1-based line numbers and number of fields of every line from the first data row on,
     and which lines are damaged: cut out of a longer line by a CR alone, or opening a quote
-    they never close.
+    they never close (see :func:`_field_count_blocks`)."""
+    lines_out, counts_out, cut_out = [], [], []
+    for ln, n, cut in _field_count_blocks(path, layout):
+        lines_out.append(ln)
+        counts_out.append(n)
+        cut_out.append(cut)
+    if not lines_out:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool)
+    return np.concatenate(lines_out), np.concatenate(counts_out), np.concatenate(cut_out)
+
+
+def _field_count_blocks(path: Path, layout: TextLayout):
+    """:func:`_field_counts` block by block: ``(lines, fields, damaged)`` arrays per block of
+    the raw bytes, in file order.
 
     Vectorised over chunks of the raw bytes (no Python loop per line). Quoted delimiters
     are not understood (logs of numbers do not quote). A CR alone ends a line, as pandas
@@ -326,7 +339,6 @@ def _field_counts(path: Path,
     an odd number of ``"`` would make the parser read the following lines into one field,
     so it is marked too.
     """
-    lines_out, counts_out, cut_out = [], [], []
     base = 0  # lines before the current chunk
     skip = layout.first_line - 1
 
@@ -368,10 +380,8 @@ def _field_counts(path: Path,
             cut |= odd
         ln = base + 1 + np.arange(nl.size)
         keep = ln > skip
-        lines_out.append(ln[keep])
-        counts_out.append(n[keep])
-        cut_out.append(cut[keep])
         base += nl.size
+        return ln[keep], n[keep], cut[keep]
 
     with open_binary(path) as fh:
         carry = b""
@@ -387,32 +397,38 @@ def _field_counts(path: Path,
             lf = True
             head = chunk.find(b"\n")
             if carry:  # the line that spans the chunk boundary, counted on its own
-                count(carry + chunk[:head + 1], lf)
+                yield count(carry + chunk[:head + 1], lf)
                 view = memoryview(chunk)[head + 1:end + 1]
             else:
                 view = memoryview(chunk)[:end + 1]
             if len(view):
-                count(view, lf)
+                yield count(view, lf)
             carry = chunk[end + 1:]
         if carry.strip(b"\r\n"):
-            count(carry + b"\n", lf)
-    if not lines_out:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, bool)
-    return np.concatenate(lines_out), np.concatenate(counts_out), np.concatenate(cut_out)
+            yield count(carry + b"\n", lf)
 
 
 def _bad_lines(path: Path, layout: TextLayout) -> tuple[np.ndarray, np.ndarray]:
     """Lines (1-based) whose number of fields differs from the layout's, or that a CR
-    alone cut out of a longer line (see :func:`_field_counts`), and their field counts."""
-    ln, n, cut = _field_counts(path, layout)
-    bad = (n != layout.n_fields) | cut
+    alone cut out of a longer line (see :func:`_field_counts`), and their field counts.
+
+    Only the bad lines are kept while the file is counted, so the memory is theirs."""
+    bad_ln, bad_n = [], []
+    last_real = 0   # the last line holding anything
+    for ln, n, cut in _field_count_blocks(path, layout):
+        real = np.flatnonzero(n != 0)
+        if real.size:
+            last_real = int(ln[real[-1]])
+        bad = (n != layout.n_fields) | cut
+        if bad.any():
+            bad_ln.append(ln[bad])
+            bad_n.append(n[bad])
+    if not bad_ln:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    ln, n = np.concatenate(bad_ln), np.concatenate(bad_n)
     # a last line holding nothing (a final newline, trailing blank lines) is not a row
-    if bad.any():
-        tail = n == 0
-        last_real = np.flatnonzero(~tail)
-        end = last_real[-1] + 1 if last_real.size else 0
-        bad[end:] = False
-    return ln[bad], n[bad]
+    keep = ln <= last_real
+    return ln[keep], n[keep]
 
 
 def _kept_lines(first_line: int, skipped: np.ndarray, n_rows: int) -> np.ndarray:
@@ -584,11 +600,26 @@ def _arrow_numbers(col, name: str) -> np.ndarray:
     if not (pa.types.is_integer(v) or pa.types.is_floating(v) or pa.types.is_decimal(v)):
         raise InputError(f"column {shown(name)}: expected numbers, got {_arrow_kind(v)} (Parquet "
                          f"type {t})", column=name)
-    return np.asarray(col.cast(pa.float64(), safe=False).to_numpy(), dtype=np.float64)
+    return _to_numpy(col.cast(pa.float64(), safe=False)).astype(np.float64, copy=False)
 
 
-def _arrow_time(col, name: str):
-    """A Parquet time column: (raw values for outputs, UTC seconds or None, note or None)."""
+def _to_numpy(col) -> np.ndarray:
+    """An Arrow array or chunked array as numpy (nulls of floats as NaN)."""
+    import pyarrow as pa
+
+    if isinstance(col, pa.ChunkedArray):
+        return np.asarray(col.to_numpy())
+    return np.asarray(col.to_numpy(zero_copy_only=False))
+
+
+def _arrow_time_array(col, name: str):
+    """A Parquet time column as Arrow: (the values for outputs, UTC seconds [s] or None, note
+    or None).
+
+    The values for outputs: numbers and naive timestamps as they are (decimals as float64),
+    dates as ``timestamp[s]``, text as ``string``, zone-aware timestamps as ISO 8601 text in
+    the zone's wall clock with the UTC offset (:func:`_iso_with_offset`).
+    """
     import pyarrow as pa
 
     t = col.type
@@ -602,29 +633,46 @@ def _arrow_time(col, name: str):
         col = col.cast(pa.timestamp("s"))
         v = col.type
     if pa.types.is_timestamp(v):
-        counts = np.asarray(col.cast(pa.int64()).to_numpy(), dtype=np.int64)
+        counts = _to_numpy(col.cast(pa.int64())).astype(np.int64, copy=False)
         seconds = counts / _UNIT_DIVISOR[v.unit]
         if v.tz is None:
             note = (f"column {shown(name)} holds date-times without a time zone (Parquet type "
                     f"{t}): taken as UTC")
-            return counts.view(f"datetime64[{v.unit}]"), seconds, note
+            return col, seconds, note
         return _iso_with_offset(col, name), seconds, None
     if isinstance(v, pa.ExtensionType):
         raise InputError(f"column {shown(name)}: expected numbers, text or timestamps, got an "
                          f"extension type (Parquet type {t})", column=name)
     if pa.types.is_integer(v) or pa.types.is_floating(v):
-        return np.asarray(col.to_numpy()), None, None
+        return col, None, None
     if pa.types.is_decimal(v):
-        return np.asarray(col.cast(pa.float64(), safe=False).to_numpy()), None, None
+        return col.cast(pa.float64(), safe=False), None, None
     if _arrow_kind(v) == "text":
-        return np.asarray(col.to_numpy(zero_copy_only=False), dtype=object), None, None
+        return col.cast(pa.string()), None, None
     raise InputError(f"column {shown(name)}: expected numbers, text or timestamps, got "
                      f"{_arrow_kind(v)} (Parquet type {t})", column=name)
 
 
-def _iso_with_offset(col, name: str) -> np.ndarray:
-    """Zone-aware timestamps as ISO 8601 text in the zone's wall clock with the UTC offset
-    (``Z`` for UTC), at the precision of their unit: the same instants, readable anywhere."""
+def _arrow_time(col, name: str):
+    """A Parquet time column as numpy: (raw values for outputs, UTC seconds or None, note or
+    None): :func:`_arrow_time_array` with naive timestamps as ``datetime64`` of their unit
+    and text as ``str`` objects."""
+    import pyarrow as pa
+
+    raw, seconds, note = _arrow_time_array(col, name)
+    v = raw.type
+    if pa.types.is_timestamp(v):
+        counts = _to_numpy(raw.cast(pa.int64())).astype(np.int64, copy=False)
+        return counts.view(f"datetime64[{v.unit}]"), seconds, note
+    if pa.types.is_string(v):
+        return np.asarray(_to_numpy(raw), dtype=object), seconds, note
+    return _to_numpy(raw), seconds, note
+
+
+def _iso_with_offset(col, name: str):
+    """Zone-aware timestamps as ISO 8601 text (an Arrow ``string`` array) in the zone's wall
+    clock with the UTC offset (``Z`` for UTC), at the precision of their unit: the same
+    instants, readable anywhere."""
     import pyarrow as pa
     import pyarrow.compute as pc
 
@@ -635,7 +683,7 @@ def _iso_with_offset(col, name: str) -> np.ndarray:
         raise InputError(f"column {shown(name)}: unknown time zone {shown(v.tz)} (Parquet type "
                          f"{v})", column=name) from None
     utc = col.cast(pa.timestamp(v.unit)).cast(pa.int64())
-    offset_s = np.asarray(pc.subtract(wall.cast(pa.int64()), utc).to_numpy(), np.int64) \
+    offset_s = _to_numpy(pc.subtract(wall.cast(pa.int64()), utc)).astype(np.int64) \
         // _UNIT_DIVISOR[v.unit]
     uniq, inverse = np.unique(offset_s, return_inverse=True)
     utc_zone = v.tz.upper() in ("UTC", "Z", "ETC/UTC", "GMT", "+00:00")
@@ -651,7 +699,9 @@ def _iso_with_offset(col, name: str) -> np.ndarray:
                                             pa.array([text(s) for s in uniq]))
     stamp = pc.replace_substring(wall.cast(pa.string()), " ", "T", max_replacements=1)
     joined = pc.binary_join_element_wise(stamp, suffix.cast(pa.string()), "")
-    return np.asarray(joined.to_numpy(zero_copy_only=False), dtype=object)
+    if isinstance(joined, pa.ChunkedArray):
+        joined = joined.combine_chunks()
+    return joined
 
 
 def _parquet_table(path: Path, columns, text_columns) -> TableContents:
@@ -1199,34 +1249,96 @@ def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:
     Path
         The written file.
     """
-    import pyarrow as pa
+    with TableWriter(path, list(columns)) as w:
+        w.write(columns)
+    return Path(path)
 
-    path = Path(path)
-    arrays, names = [], []
-    for name, values in columns.items():
-        arrays.append(_arrow_column(values))
-        names.append(str(name))
-    table = pa.Table.from_arrays(arrays, names=names)
-    with atomic_path(path) as tmp:
-        if is_parquet(path):
-            import pyarrow.parquet as pq
 
-            pq.write_table(table, tmp)
-        else:
-            import pyarrow.csv as pacsv
+class TableWriter:
+    """Write a table chunk by chunk, as :func:`write_table` writes it whole.
 
-            bad = [n for n in names if any(ch in n for ch in ',"\n')]
+    A context manager: the rows go to a temporary file beside ``path`` as they are written
+    (:func:`inscomp.outputs.atomic_path`), which becomes ``path`` only when the block ends
+    without an exception (inside :func:`inscomp.outputs.all_or_nothing`, when that block
+    ends); on an exception it is removed and ``path`` is left as it was. Every chunk holds
+    the same columns; a CSV gets its header before the first.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file, CSV (``.csv``, ``.csv.gz``) or Parquet by its suffix.
+    names : sequence of str
+        The column names, in order.
+
+    Attributes
+    ----------
+    rows : int
+        Rows written so far.
+    """
+
+    def __init__(self, path, names: Sequence[str]):
+        self.path = Path(path)
+        self.names = [str(n) for n in names]
+        self.rows = 0
+        self._atomic = None
+        self._writer = None
+        self._sink = None
+        self._schema = None
+        if not is_parquet(self.path):
+            bad = [n for n in self.names if any(ch in n for ch in ',"\n')]
             if bad:
                 raise InputError(f"expected column names without ',', '\"' or newlines, got "
                                  f"{listed_columns(bad)}")
-            opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
-            header = (",".join(names) + "\n").encode()
-            if is_gz(path):
-                with pa.CompressedOutputStream(str(tmp), "gzip") as out:
-                    out.write(header)
-                    pacsv.write_csv(table, out, write_options=opts)
-            else:
-                with pa.OSFile(str(tmp), "wb") as out:
-                    out.write(header)
-                    pacsv.write_csv(table, out, write_options=opts)
-    return path
+
+    def __enter__(self) -> TableWriter:
+        self._atomic = atomic_path(self.path)
+        self.tmp = self._atomic.__enter__()
+        return self
+
+    def _open(self, schema) -> None:
+        import pyarrow as pa
+
+        self._schema = schema
+        if is_parquet(self.path):
+            import pyarrow.parquet as pq
+
+            self._writer = pq.ParquetWriter(str(self.tmp), schema)
+            return
+        import pyarrow.csv as pacsv
+
+        self._sink = (pa.CompressedOutputStream(str(self.tmp), "gzip") if is_gz(self.path)
+                      else pa.OSFile(str(self.tmp), "wb"))
+        self._sink.write((",".join(self.names) + "\n").encode())
+        opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
+        self._writer = pacsv.CSVWriter(self._sink, schema, write_options=opts)
+
+    def write(self, columns: Mapping[str, np.ndarray]) -> None:
+        """Append rows: one array per column, in the order of ``names``, of equal length."""
+        import pyarrow as pa
+
+        arrays = [_arrow_column(v) for v in columns.values()]
+        names = [str(k) for k in columns]
+        if names != self.names:
+            raise ValueError(f"Expected the columns {self.names}, got {names}")
+        table = pa.Table.from_arrays(arrays, names=names)
+        if self._writer is None:
+            self._open(table.schema)
+        elif table.schema != self._schema:
+            table = table.cast(self._schema)
+        self._writer.write_table(table) if is_parquet(self.path) else self._writer.write(table)
+        self.rows += table.num_rows
+
+    def __exit__(self, exc_type, exc, tb):
+        try:
+            if self._writer is None and exc_type is None:
+                import pyarrow as pa
+
+                self._open(pa.schema([(n, pa.float64()) for n in self.names]))
+            if self._writer is not None:
+                self._writer.close()
+            if self._sink is not None:
+                self._sink.close()
+        except BaseException:
+            if exc_type is None:
+                raise
+        return self._atomic.__exit__(exc_type, exc, tb)

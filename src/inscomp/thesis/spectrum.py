@@ -29,7 +29,8 @@ import numpy as np
 
 from inscomp.errors import ConfigError, InputError
 
-__all__ = ["Spectrum", "amplitude_spectrum", "dominant_frequency", "DEFAULT_F_MAX_HZ"]
+__all__ = ["Spectrum", "SpectrumAccumulator", "amplitude_spectrum", "dominant_frequency",
+           "DEFAULT_F_MAX_HZ"]
 
 _POLISH_MAX = 1 << 17
 
@@ -168,19 +169,126 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
     """
     x = np.asarray(x, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
-    n = x.shape[0]
-    if n < 16:
-        raise InputError(f"Expected at least 16 samples for a spectrum, got {n}")
-    nyq = 0.5 * fs
-    lo = 2.0 * fs / n if f_min is None else float(f_min)
-    hi = nyq if f_max is None else min(float(f_max), nyq)
-    if not 0 < lo < hi:
-        raise ConfigError(f"Expected 0 < f_min < f_max <= {nyq:g} Hz, got band [{lo:g}, {hi:g}] Hz "
-                          f"(a record of {n / fs:g} s resolves frequencies from {2 * fs / n:g} Hz)")
-    # decimate long records: rate stays >= 4 f_max
-    dec = max(1, int(fs // (4.0 * hi))) if n > (1 << 18) else 1
-    y, w_sum = _windowed(x, dec)
+    acc = SpectrumAccumulator(x.shape[1], fs, f_min=f_min, f_max=f_max)
+    acc.push(x)
+    return acc.result()
+
+
+#: Records longer than this [samples] are decimated before the FFT.
+_DECIMATE_ABOVE = 1 << 18
+
+
+class SpectrumAccumulator:
+    """:func:`dominant_frequency` of a record given chunk by chunk.
+
+    Keeps only what the FFT needs: the record while it is short (up to 2^18 samples), then
+    its low-passed, decimated form -- the outputs of the CIC filter are computed as soon
+    as their window of samples has arrived, each from the same samples in the same order
+    as over the whole record, so that :meth:`result` has the same bits as
+    ``dominant_frequency`` of the concatenated chunks, whatever the chunks. Memory: the
+    decimated record (``k`` values per ``dec`` samples, 2 bytes per sample of 3 axes at
+    100 Hz and the default band) and one chunk.
+
+    Parameters
+    ----------
+    k : int
+        Axes.
+    fs, f_min, f_max
+        As for :func:`dominant_frequency`.
+    """
+
+    def __init__(self, k: int, fs: float, *, f_min: float | None = None,
+                 f_max: float | None = None):
+        self.k = int(k)
+        self.fs = float(fs)
+        self.f_min, self.f_max = f_min, f_max
+        nyq = 0.5 * self.fs
+        hi = nyq if f_max is None else min(float(f_max), nyq)
+        self.dec_long = max(1, int(self.fs // (4.0 * hi))) if hi > 0 and np.isfinite(hi) else 1
+        self.n = 0
+        self.scale = 0.0
+        self._raw: list = []            # samples of global indices [b0, b0 + held)
+        self.b0 = 0
+        self.held = 0
+        self.dec = None                 # set when the record turns long
+        self.next_out = 0               # next decimated output to compute
+        self._out: list = []            # (k, m_i) blocks of decimated outputs
+
+    def push(self, x: np.ndarray) -> None:
+        """The next samples ``(m, k)`` (or ``(m,)``)."""
+        x = np.asarray(x, dtype=np.float64)
+        x = x[:, None] if x.ndim == 1 else x
+        m = x.shape[0]
+        if not m:
+            return
+        self.scale = max(self.scale, float(np.max(np.abs(x))))
+        self.n += m
+        self._raw.append(x)
+        self.held += m
+        if self.dec is None:
+            if self.n <= _DECIMATE_ABOVE:
+                return
+            self.dec = self.dec_long
+        self._decimate(final=False)
+
+    def _weights(self, dec: int) -> np.ndarray:
+        box = np.full(dec, 1.0 / dec)
+        return np.convolve(np.convolve(box, box), box)
+
+    def _decimate(self, *, final: bool) -> None:
+        """Compute the decimated outputs whose window has arrived (all at the end)."""
+        from inscomp._kernels.accel import decimate_cic3
+
+        dec = self.dec
+        w = self._weights(dec)
+        L = w.shape[0]
+        half = (L - 1) // 2
+        b1 = self.b0 + self.held
+        last = self.n // dec - 1 if final else (b1 - L + half) // dec
+        if last < self.next_out:
+            return
+        q = max(0, self.next_out - 2)
+        s = q * dec                      # the sub-record starts at a multiple of dec
+        buf = np.concatenate(self._raw) if len(self._raw) > 1 else self._raw[0]
+        sub = np.ascontiguousarray(buf[s - self.b0:])
+        out = np.empty((self.k, sub.shape[0] // dec))
+        decimate_cic3(sub, dec, w, out)
+        self._out.append(out[:, self.next_out - q:last + 1 - q])
+        self.next_out = last + 1
+        keep = max(0, self.next_out - 2) * dec
+        self._raw = [buf[keep - self.b0:]]
+        self.held = buf.shape[0] - (keep - self.b0)
+        self.b0 = keep
+
+    def result(self) -> Spectrum:
+        """The :class:`Spectrum` of all the samples pushed (see :func:`dominant_frequency`)."""
+        n, fs = self.n, self.fs
+        if n < 16:
+            raise InputError(f"Expected at least 16 samples for a spectrum, got {n}")
+        nyq = 0.5 * fs
+        lo = 2.0 * fs / n if self.f_min is None else float(self.f_min)
+        hi = nyq if self.f_max is None else min(float(self.f_max), nyq)
+        if not 0 < lo < hi:
+            raise ConfigError(f"Expected 0 < f_min < f_max <= {nyq:g} Hz, got band [{lo:g}, "
+                              f"{hi:g}] Hz (a record of {n / fs:g} s resolves frequencies from "
+                              f"{2 * fs / n:g} Hz)")
+        if self.dec is None:
+            self.dec = 1
+        self._decimate(final=True)
+        y = np.ascontiguousarray(np.concatenate(self._out, axis=1)) if len(self._out) > 1 \
+            else np.ascontiguousarray(self._out[0])
+        return _dominant(y, fs, self.dec, lo, hi, self.scale)
+
+
+def _dominant(y: np.ndarray, fs: float, dec: int, lo: float, hi: float,
+              scale: float) -> Spectrum:
+    """The dominant frequency from the decimated record ``y`` ``(k, m)`` (filtered, not yet
+    detrended): line removal and window, FFT, peak, refinement."""
+    from inscomp._kernels.accel import detrend_hann
+
+    detrend_hann(y)
     m = y.shape[1]
+    w_sum = 0.5 * (m - 1) if m > 1 else 1.0
     fs_d = fs / dec
     freq, amp = _amplitudes(y, w_sum, fs_d)
     norm = 2.0 / w_sum
@@ -190,7 +298,6 @@ def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
     power = np.einsum("ij,ij->i", amp, amp)
     idx = np.flatnonzero(band)
     kpk = int(idx[np.argmax(power[idx])])
-    scale = float(np.max(np.abs(x))) if x.size else 0.0
     if not np.sqrt(power[kpk]) > 1e-12 * max(scale, 1e-300):
         raise InputError(f"Expected a record that varies, got one that is flat in [{lo:g}, "
                          f"{hi:g}] Hz once its straight line is removed (constant values: no "

@@ -16,9 +16,19 @@ module                        what it owns
 ``validate.policies``         :func:`validate_record`, :class:`Validated`, :func:`load_imu`
                               and the policies (gaps, order, duplicates, jitter, repeats)
 ``validate.inspect``          :func:`inspect_file`: what a file holds, counted not rejected
+``validate.chunked``          :class:`ValidatedChunks`, :class:`ChunkValidator`: the same
+                              checks and policies on a record read chunk by chunk
 ============================  ==============================================================
 """
 
+from inscomp.validate.chunked import (
+    ChunkValidator,
+    RecordChunks,
+    StreamSummary,
+    ValidatedChunks,
+    ValidChunk,
+    validate_chunks,
+)
 from inscomp.validate.inspect import (
     Inspection,
     guess_accel_unit,
@@ -52,4 +62,5 @@ __all__ = ["validate_record", "Validated", "load_imu", "GAP_POLICIES", "JITTER_P
            "check_time", "check_finite", "summarize_time", "TimeBase", "TimeSummary",
            "find_stationary", "Stationary", "rest_warnings", "sanity_warnings",
            "inspect_file", "Inspection", "guess_time_unit", "guess_accel_unit",
-           "guess_gyro_unit"]
+           "guess_gyro_unit", "ChunkValidator", "ValidatedChunks", "ValidChunk", "StreamSummary",
+           "RecordChunks", "validate_chunks"]

@@ -25,12 +25,12 @@ from __future__ import annotations
 import numpy as np
 
 from inscomp.constants import G0
-from inscomp.records import ImuRecord
+from inscomp.records import DT_STEPS, ImuRecord, nominal_dt
 from inscomp.units import ACCEL_UNITS, TIME_UNITS
-from inscomp.validate.stationary import Stationary, find_stationary
+from inscomp.validate.stationary import Stationary, StationaryStream
 from inscomp.validate.timebase import _CHUNK
 
-__all__ = ["sanity_warnings"]
+__all__ = ["sanity_warnings", "SanityStream"]
 
 _G_TOL = 0.08            # |f| at rest within 8 % of g counts as gravity
 _GYRO_MAX_RAD_S = 35.0   # about 2000 deg/s, the largest MEMS range
@@ -62,21 +62,127 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
         :class:`~inscomp.records.ImuFileRecord`, else SI).
     stationary : Stationary, optional
         A precomputed :func:`find_stationary` of the record (else computed on up to 2048
-        windows spread over the record).
+        windows over the record: every ``s``-th one, as a stream chooses them, see
+        :class:`SanityStream`).
 
     Returns
     -------
     list of str
         Warnings, in words, naming the option that would fix each.
     """
-    accel_unit = accel_unit or getattr(record, "accel_unit", None) or "m/s2"
-    gyro_unit = gyro_unit or getattr(record, "gyro_unit", None) or "rad/s"
-    time_unit = time_unit or getattr(record, "time_unit", None) or "s"
+    st = SanityStream(axes=record.axes, columns=record.columns,
+                      accel_unit=accel_unit or getattr(record, "accel_unit", None),
+                      gyro_unit=gyro_unit or getattr(record, "gyro_unit", None),
+                      time_unit=time_unit or getattr(record, "time_unit", None),
+                      omega=record.omega_ib_b is not None, stationary=stationary is None)
+    st.push(record.time, record.f_b, record.omega_ib_b)
+    return st.warnings(stationary=stationary)
+
+
+class SanityStream:
+    """:func:`sanity_warnings` over samples given chunk by chunk, in bounded memory.
+
+    Parameters
+    ----------
+    axes, columns : tuple of str
+        The record's axes and their column names.
+    accel_unit, gyro_unit, time_unit : str, optional
+        The units the file was read with (default SI).
+    omega : bool
+        Whether angular rates are given.
+    stationary : bool
+        Whether to find the stationary windows (else :meth:`warnings` is given them).
+    """
+
+    def __init__(self, *, axes, columns, accel_unit=None, gyro_unit=None, time_unit=None,
+                 omega: bool = False, stationary: bool = True):
+        self.axes = tuple(axes)
+        self.columns = tuple(columns)
+        self.accel_unit = accel_unit or "m/s2"
+        self.gyro_unit = gyro_unit or "rad/s"
+        self.time_unit = time_unit or "s"
+        self.has_omega = omega
+        self.st = StationaryStream(len(self.axes), axes=self.axes, omega=omega,
+                                   max_windows=2048) if stationary else None
+        self.n = 0
+        self._t0: list = []           # the first DT_STEPS + 1 times (the nominal step)
+        self._t0_n = 0
+        self.peak = 0.0
+        self._run_start = None        # time at which the current fast stretch began
+        self._run_last = None         # time of its last sample so far
+        self.spin, self.spin_t0 = 0.0, float("nan")
+        self._runs = 0
+
+    def push(self, time, f, omega=None) -> None:
+        """The next samples (SI): times ``(m,)``, ``f`` ``(m, k)``, rates ``(m, 3)``."""
+        time = np.asarray(time, np.float64)
+        m = time.shape[0]
+        if not m:
+            return
+        self.n += m
+        if self._t0_n < DT_STEPS + 1:
+            self._t0.append(time[: DT_STEPS + 1 - self._t0_n])
+            self._t0_n += self._t0[-1].shape[0]
+        if self.st is not None:
+            self.st.push(time, f, omega)
+        if self.has_omega and omega is not None and gyro_checked(self.gyro_unit):
+            finite = np.isfinite(omega)
+            if omega.size:
+                self.peak = max(self.peak, float(np.max(np.abs(np.where(finite, omega, 0.0)))))
+            self._spin(time, omega)
+
+    def _spin(self, time, omega) -> None:
+        """Track the longest stretch with ``|omega|`` above ``_GYRO_SPIN_RAD_S`` (the first
+        of the longest), across chunks."""
+        fast = np.zeros(omega.shape[0], bool)
+        for start in range(0, omega.shape[0], _CHUNK):
+            block = omega[start:start + _CHUNK]
+            with np.errstate(invalid="ignore"):
+                fast[start:start + _CHUNK] = np.einsum("ij,ij->i", block, block) > \
+                    _GYRO_SPIN_RAD_S ** 2
+        m = fast.size
+        if self._run_start is not None and not fast[0]:
+            self._close()             # the stretch carried over ended with the last chunk
+        edges = np.diff(np.concatenate(([0], fast.astype(np.int8), [0])))
+        a = np.flatnonzero(edges == 1)
+        b = np.flatnonzero(edges == -1) - 1
+        for ai, bi in zip(a.tolist(), b.tolist(), strict=True):
+            t_a = time[ai]
+            if ai == 0 and self._run_start is not None:
+                t_a = self._run_start  # it continues the stretch of the last chunk
+            self._run_start, self._run_last = t_a, time[bi]
+            if bi < m - 1:
+                self._close()
+
+    def _close(self) -> None:
+        with np.errstate(invalid="ignore"):
+            span = float(np.nan_to_num(self._run_last - self._run_start, nan=0.0))
+        if self._runs == 0 or span > self.spin:   # the first of the longest
+            self.spin, self.spin_t0 = span, float(self._run_start)
+        self._runs += 1
+        self._run_start = self._run_last = None
+
+    def warnings(self, *, stationary: Stationary | None = None) -> list[str]:
+        """The warnings of all the samples pushed (see :func:`sanity_warnings`)."""
+        if self._run_start is not None:
+            self._close()
+        st = stationary if stationary is not None else self.st.result()
+        t0 = np.concatenate(self._t0) if self._t0 else np.zeros(0)
+        return _warnings(st, axes=self.axes, columns=self.columns, accel_unit=self.accel_unit,
+                         gyro_unit=self.gyro_unit, time_unit=self.time_unit, n=self.n,
+                         dt=nominal_dt(t0) if t0.size > 1 else float("nan"),
+                         peak=self.peak if self.has_omega else None, spin=self.spin,
+                         spin_t0=self.spin_t0)
+
+
+def gyro_checked(gyro_unit: str) -> bool:
+    """Whether the rate checks apply to rates read in ``gyro_unit`` (not in deg/s)."""
+    return gyro_unit not in ("deg/s", "mdeg/s")
+
+
+def _warnings(st, *, axes, columns, accel_unit, gyro_unit, time_unit, n, dt, peak, spin,
+              spin_t0) -> list[str]:
     out = []
-    st = stationary
-    if st is None:
-        st = find_stationary(record.time, record.f_b, axes=record.axes, omega=record.omega_ib_b,
-                             max_windows=2048)
     if st.found:
         factor = ACCEL_UNITS.get(accel_unit)
         level_si = st.magnitude
@@ -94,21 +200,17 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
                        f"expected about {G0:.4g}: check the profile's scale and zero offset")
         gravity = _unit_for(level_si / (factor or 1.0)) is not None
         if gravity and st.z_sign > 0 and st.level_fraction > 0.5:
-            col = dict(zip(record.axes, record.columns, strict=True))
+            col = dict(zip(axes, columns, strict=True))
 
             def neg(c):
                 return c[1:] if c.startswith("-") else f"-{c}"
 
-            fix = ",".join(f"{a}={col[a] if a == 'x' else neg(col[a])}" for a in record.axes)
+            fix = ",".join(f"{a}={col[a] if a == 'x' else neg(col[a])}" for a in axes)
             out.append(f"at rest and level the z axis (column '{col['z']}') reads +g "
                        f"(+{level_si:.4g} m/s^2 as read): not FRD, where a level sensor at rest "
                        f"reads f_z = -g (z down); the z axis points up (an FLU/ENU sensor, or "
                        f"mounted upside down): negate y and z (--accel-cols {fix})")
-    if record.omega_ib_b is not None and gyro_unit not in ("deg/s", "mdeg/s"):
-        omega = record.omega_ib_b
-        finite = np.isfinite(omega)
-        peak = float(np.max(np.abs(np.where(finite, omega, 0.0)))) if omega.size else 0.0
-        spin, spin_t0 = _longest_spin(record.time, omega)
+    if peak is not None and gyro_checked(gyro_unit):
         fix = "use --gyro-unit deg/s (gyro_unit='deg/s')"
         if peak > _GYRO_MAX_RAD_S:
             out.append(f"angular rates reach {peak:.4g} rad/s, beyond any MEMS gyro's range: the "
@@ -123,8 +225,7 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
             out.append(f"at rest the gyros read {st.rate_at_rest:.4g} rad/s "
                        f"({np.rad2deg(st.rate_at_rest):.3g} deg/s), more than any gyro bias: "
                        f"the data look like deg/s: {fix}")
-    if time_unit in TIME_UNITS and record.n > 2:
-        dt = record.dt
+    if time_unit in TIME_UNITS and n > 2:
         rate = 1.0 / dt if dt > 0 else float("inf")
         if not _RATE_HZ[0] <= rate <= _RATE_HZ[1]:
             raw_dt = dt / TIME_UNITS[time_unit]
@@ -139,18 +240,9 @@ def sanity_warnings(record: ImuRecord, *, accel_unit: str | None = None,
 def _longest_spin(time: np.ndarray, omega: np.ndarray) -> tuple[float, float]:
     """Longest stretch [s] in which ``|omega|`` stays above ``_GYRO_SPIN_RAD_S``, and its
     start [s] (0 and NaN when there is none)."""
-    n = omega.shape[0]
-    fast = np.zeros(n, bool)
-    for start in range(0, n, _CHUNK):
-        block = omega[start:start + _CHUNK]
-        with np.errstate(invalid="ignore"):
-            fast[start:start + _CHUNK] = np.einsum("ij,ij->i", block, block) > _GYRO_SPIN_RAD_S ** 2
-    if not fast.any():
-        return 0.0, float("nan")
-    edges = np.diff(np.concatenate(([0], fast.astype(np.int8), [0])))
-    a = np.flatnonzero(edges == 1)
-    b = np.flatnonzero(edges == -1) - 1
-    with np.errstate(invalid="ignore"):
-        span = np.nan_to_num(time[b] - time[a], nan=0.0)
-    i = int(np.argmax(span))
-    return float(span[i]), float(time[a[i]])
+    st = SanityStream(axes=("x", "y", "z"), columns=("ax", "ay", "az"), omega=True,
+                      stationary=False)
+    st._spin(np.asarray(time, np.float64), np.asarray(omega, np.float64))
+    if st._run_start is not None:
+        st._close()
+    return st.spin, st.spin_t0

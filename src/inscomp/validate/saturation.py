@@ -18,7 +18,7 @@ from inscomp.sensors.adc import full_scale, saturation_mask
 from inscomp.sensors.profiles import load_profile
 from inscomp.validate.timebase import _place, _row
 
-__all__ = ["SATURATION_POLICIES"]
+__all__ = ["SATURATION_POLICIES", "SaturationStream"]
 
 #: What validation does with samples at full scale.
 SATURATION_POLICIES = ("flag", "error")
@@ -72,39 +72,101 @@ def _check_saturation(record, groups, on_saturation):
         Samples with any channel at full scale.
     warnings : list of str
     """
-
+    st = SaturationStream(groups, on_saturation)
     lines = getattr(record, "lines", None)
-    counts, any_sat, warnings = {}, np.zeros(record.n, bool), []
-    for _, values, names, lo, hi, lsb, what, unit in groups:
-        tol = np.where(lsb > 0, 2.0 * lsb, 0.01 * (hi - lo) / 2)
-        beyond = (values > hi + tol) | (values < lo - tol)
-        if beyond.any():
-            rows, cols = np.nonzero(beyond)
-            i = int(rows.min())
-            j = int(cols[rows == i][0])
-            raise InputError(
-                f"column '{names[j]}': expected values within {lo[j]:.6g} .. {hi[j]:.6g} {unit} "
-                f"(full scale of {what}), got {values[i, j]:.6g} {unit} at "
-                f"{_place(i, record.row_offset, lines)} (t = {record.time[i]:.6g} s): the unit "
-                f"or the profile is wrong", column=names[j],
-                row=_row(i, record.row_offset, lines), time=float(record.time[i]))
-        sat = saturation_mask(values, lo, hi, lsb)
-        for j, name in enumerate(names):
-            c = int(np.count_nonzero(sat[:, j]))
-            counts[name] = c
-            if not c:
+    any_sat = st.push(record.time, [g[1] for g in groups], row_offset=record.row_offset,
+                      lines=lines)
+    err = st.error()
+    if err is not None:
+        raise err
+    return st.counts(), any_sat, st.warnings()
+
+
+class SaturationStream:
+    """The saturation checks of :func:`_check_saturation` over chunks of a record.
+
+    Parameters
+    ----------
+    groups : list
+        :func:`_ranges` of the record (their values are not used: :meth:`push` gives them).
+    on_saturation : {"flag", "error"}
+    """
+
+    def __init__(self, groups, on_saturation: str):
+        self.groups = [(name, tuple(names), np.asarray(lo), np.asarray(hi), np.asarray(lsb),
+                        what, unit) for name, _, names, lo, hi, lsb, what, unit in groups]
+        self.on_saturation = on_saturation
+        self.beyond = [None] * len(self.groups)     # first value beyond full scale, per group
+        self.count = [np.zeros(len(g[1]), np.int64) for g in self.groups]
+        self.first = [[None] * len(g[1]) for g in self.groups]
+
+    def push(self, time, values, *, row_offset: int = 0, lines=None,
+             index_offset: int = 0) -> np.ndarray:
+        """Check the next samples: ``values`` one ``(m, c)`` array per group, in order;
+        returns which samples have any channel at full scale ``(m,)``."""
+        m = len(time)
+        any_sat = np.zeros(m, bool)
+        for g, ((_, names, lo, hi, lsb, what, unit), vals) in enumerate(
+                zip(self.groups, values, strict=True)):
+            if self.beyond[g] is None:
+                tol = np.where(lsb > 0, 2.0 * lsb, 0.01 * (hi - lo) / 2)
+                beyond = (vals > hi + tol) | (vals < lo - tol)
+                if beyond.any():
+                    rows, cols = np.nonzero(beyond)
+                    i = int(rows.min())
+                    j = int(cols[rows == i][0])
+                    self.beyond[g] = InputError(
+                        f"column '{names[j]}': expected values within {lo[j]:.6g} .. "
+                        f"{hi[j]:.6g} {unit} (full scale of {what}), got {vals[i, j]:.6g} {unit} "
+                        f"at {_place(i, row_offset, lines, index_offset)} (t = {time[i]:.6g} s): "
+                        f"the unit or the profile is wrong", column=names[j],
+                        row=_row(i, row_offset, lines, index_offset), time=float(time[i]))
+            sat = saturation_mask(vals, lo, hi, lsb)
+            c = np.count_nonzero(sat, axis=0)
+            for j in np.flatnonzero((c > 0) & (self.count[g] == 0)).tolist():
+                i = int(np.argmax(sat[:, j]))
+                self.first[g][j] = (float(vals[i, j]), _place(i, row_offset, lines, index_offset),
+                                    _row(i, row_offset, lines, index_offset), float(time[i]))
+            self.count[g] += c
+            any_sat |= sat.any(axis=1)
+        return any_sat
+
+    def error(self) -> InputError | None:
+        """The error :func:`_check_saturation` raises first, if any."""
+        for g, (_, names, lo, hi, _lsb, what, unit) in enumerate(self.groups):
+            if self.beyond[g] is not None:
+                return self.beyond[g]
+            if self.on_saturation != "error":
                 continue
-            i = int(np.argmax(sat[:, j]))
-            if on_saturation == "error":
-                raise InputError(
-                    f"column '{names[j]}': expected samples inside the full scale {lo[j]:.6g} .. "
-                    f"{hi[j]:.6g} {unit} ({what}), got {c} sample(s) at full scale, the first "
-                    f"{values[i, j]:.6g} {unit} at {_place(i, record.row_offset, lines)} "
-                    f"(t = {record.time[i]:.6g} s): the sensor saturated "
-                    f"(on_saturation='flag' keeps them, flagged)", column=name,
-                    row=_row(i, record.row_offset, lines), time=float(record.time[i]))
-            warnings.append(f"column '{name}': {c} sample(s) at full scale ({lo[j]:.6g} .. "
-                            f"{hi[j]:.6g} {unit}, {what}), the first at "
-                            f"{_place(i, record.row_offset, lines)}: the sensor saturated there")
-        any_sat |= sat.any(axis=1)
-    return counts, any_sat, warnings
+            for j, name in enumerate(names):
+                c = int(self.count[g][j])
+                if c:
+                    v, where, row, t = self.first[g][j]
+                    return InputError(
+                        f"column '{names[j]}': expected samples inside the full scale "
+                        f"{lo[j]:.6g} .. {hi[j]:.6g} {unit} ({what}), got {c} sample(s) at full "
+                        f"scale, the first {v:.6g} {unit} at {where} (t = {t:.6g} s): the "
+                        f"sensor saturated (on_saturation='flag' keeps them, flagged)",
+                        column=name, row=row, time=t)
+        return None
+
+    def counts(self) -> dict:
+        """Saturated samples per column."""
+        out = {}
+        for (_, names, *_rest), c in zip(self.groups, self.count, strict=True):
+            for name, v in zip(names, c.tolist(), strict=True):
+                out[name] = int(v)
+        return out
+
+    def warnings(self) -> list[str]:
+        """One warning per column with saturated samples."""
+        out = []
+        for g, (_, names, lo, hi, _lsb, what, unit) in enumerate(self.groups):
+            for j, name in enumerate(names):
+                c = int(self.count[g][j])
+                if c:
+                    where = self.first[g][j][1]
+                    out.append(f"column '{name}': {c} sample(s) at full scale ({lo[j]:.6g} .. "
+                               f"{hi[j]:.6g} {unit}, {what}), the first at {where}: the sensor "
+                               f"saturated there")
+        return out

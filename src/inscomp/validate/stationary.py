@@ -15,7 +15,7 @@ import numpy as np
 
 from inscomp.records import AXES
 
-__all__ = ["Stationary", "find_stationary", "rest_warnings"]
+__all__ = ["Stationary", "StationaryStream", "find_stationary", "rest_warnings"]
 
 _LEVEL = 0.95            # |f_z| > 0.95 |f|: level
 # rest test (see rest_warnings): window length [s], and how many times the spread of the
@@ -69,7 +69,7 @@ class Stationary:
 
 def find_stationary(time: np.ndarray, f: np.ndarray, *, axes=AXES, omega: np.ndarray | None = None,
                     window_s: float = 1.0, rel_std: float = 0.02, min_duration_s: float = 2.0,
-                    max_windows: int | None = None) -> Stationary:
+                    max_windows: int | None = None, strided: bool = False) -> Stationary:
     """Find where a sensor is at rest from its accelerometers alone, whatever their unit.
 
     A window of ``window_s`` is stationary when the RMS over axes of the standard
@@ -96,27 +96,35 @@ def find_stationary(time: np.ndarray, f: np.ndarray, *, axes=AXES, omega: np.nda
     max_windows : int, optional
         Look at this many windows spread over the record (None: all). The level and
         magnitude are then estimated from those; segments are only reported for ``None``.
+    strided : bool
+        With ``max_windows``: look at every ``s``-th of the consecutive windows, ``s`` the
+        smallest power of two that leaves at most ``max_windows`` of them, instead of
+        windows spread evenly (which start anywhere). The strided choice is the one a
+        stream can make without knowing the record's length
+        (:class:`StationaryStream`), which gives the same result.
 
     Returns
     -------
     Stationary
     """
+    if strided:
+        st = StationaryStream(np.asarray(f).reshape(len(f), -1).shape[1], axes=axes,
+                              omega=omega is not None, window_s=window_s, rel_std=rel_std,
+                              max_windows=max_windows)
+        st.push(time, f, omega)
+        return st.result(min_duration_s=min_duration_s)
     f = np.asarray(f, np.float64)
     if f.ndim == 1:
         f = f[:, None]
     n, k = f.shape
-    empty = Stationary(np.zeros((0, 2), np.int64), 0, np.full(k, np.nan), float("nan"), 0.0, 0.0,
-                       float("nan"), 0)
     t = np.asarray(time, np.float64)
     if n < 4:
-        return empty
-    d = np.diff(t[: min(n, 200_001)])
-    d = d[np.isfinite(d) & (d > 0)]
-    dt = float(np.median(d)) if d.size else 0.0
-    w = max(8, int(round(window_s / dt))) if dt > 0 else 8
+        return _empty(k)
+    dt = _step(t[: min(n, _DT_STEPS + 1)])
+    w = _window(dt, window_s)
     n_win = n // w
     if n_win < 1:
-        return empty
+        return _empty(k)
     if max_windows is not None and n_win > max_windows:
         starts = np.linspace(0, n - w, max_windows).astype(np.int64)
         idx = starts[:, None] + np.arange(w)
@@ -126,15 +134,54 @@ def find_stationary(time: np.ndarray, f: np.ndarray, *, axes=AXES, omega: np.nda
         starts = np.arange(n_win, dtype=np.int64) * w
         blocks = f[: n_win * w].reshape(n_win, w, k)
         om = omega[: n_win * w].reshape(n_win, w, 3) if omega is not None else None
+    mean, std, om_mean = _window_stats(blocks, om)
+    every = max_windows is None or n_win <= max_windows
+    return _stationary(mean, std, om_mean, w=w, n=n, dt=dt, axes=axes, rel_std=rel_std,
+                       min_duration_s=min_duration_s, checked=starts.size, segments=every)
+
+
+#: Steps of the record's start that give the window's step (as much as a stream buffers).
+_DT_STEPS = 200_000
+
+
+def _empty(k: int) -> Stationary:
+    return Stationary(np.zeros((0, 2), np.int64), 0, np.full(k, np.nan), float("nan"), 0.0, 0.0,
+                      float("nan"), 0)
+
+
+def _step(t: np.ndarray) -> float:
+    """The median of the finite positive steps of ``t`` (0 when none)."""
+    d = np.diff(t)
+    d = d[np.isfinite(d) & (d > 0)]
+    return float(np.median(d)) if d.size else 0.0
+
+
+def _window(dt: float, window_s: float) -> int:
+    return max(8, int(round(window_s / dt))) if dt > 0 else 8
+
+
+def _window_stats(blocks: np.ndarray, om: np.ndarray | None):
+    """Per window ``(m, w, k)``: the mean ``(m, k)``, the RMS over axes of the standard
+    deviation ``(m,)`` and the mean rate ``(m, 3)`` (None without rates). Each window's
+    numbers depend on that window only, however many are computed together."""
     with np.errstate(invalid="ignore"):
         mean = blocks.mean(axis=1)
         std = np.sqrt(np.sum(blocks.var(axis=1), axis=1))
+        om_mean = om.mean(axis=1) if om is not None else None
+    return mean, std, om_mean
+
+
+def _stationary(mean, std, om_mean, *, w, n, dt, axes, rel_std, min_duration_s, checked,
+                segments) -> Stationary:
+    """:class:`Stationary` from the statistics of the windows looked at (all consecutive
+    windows when ``segments``, which are then reported)."""
+    k = mean.shape[1]
     mag = np.sqrt(np.sum(mean ** 2, axis=1))
     still = np.isfinite(mag) & (mag > 0) & (std < rel_std * mag)
     m = int(still.sum())
     if m == 0:
         return Stationary(np.zeros((0, 2), np.int64), w, np.full(k, np.nan), float("nan"), 0.0,
-                          0.0, float("nan"), starts.size)
+                          0.0, float("nan"), checked)
     level = np.median(mean[still], axis=0)
     magnitude = float(np.median(mag[still]))
     z_sign, frac = 0.0, 0.0
@@ -145,18 +192,143 @@ def find_stationary(time: np.ndarray, f: np.ndarray, *, axes=AXES, omega: np.nda
         if lev.any():
             z_sign = float(np.sign(np.median(np.sign(mean[lev, jz]))))
     rate = float("nan")
-    if om is not None:
+    if om_mean is not None:
         with np.errstate(invalid="ignore"):
-            rate = float(np.quantile(np.sqrt(np.sum(om[still].mean(axis=1) ** 2, axis=1)),
-                                     0.25))
-    segments = np.zeros((0, 2), np.int64)
-    if max_windows is None or n_win <= max_windows:
+            rate = float(np.quantile(np.sqrt(np.sum(om_mean[still] ** 2, axis=1)), 0.25))
+    out = np.zeros((0, 2), np.int64)
+    if segments:
         edges = np.diff(np.concatenate(([0], still.astype(np.int8), [0])))
         a = np.flatnonzero(edges == 1)
         b = np.flatnonzero(edges == -1)
         long_ = (b - a) * w * dt >= min_duration_s if dt > 0 else (b - a) >= 2
-        segments = np.stack([a[long_] * w, np.minimum(b[long_] * w, n)], axis=1).astype(np.int64)
-    return Stationary(segments, w, level, magnitude, frac, z_sign, rate, starts.size)
+        out = np.stack([a[long_] * w, np.minimum(b[long_] * w, n)], axis=1).astype(np.int64)
+    return Stationary(out, w, level, magnitude, frac, z_sign, rate, checked)
+
+
+class StationaryStream:
+    """:func:`find_stationary` with ``strided=True`` over samples given chunk by chunk.
+
+    Keeps the statistics of the windows looked at (at most ``max_windows``) and buffers the
+    first :data:`_DT_STEPS` samples until it knows the window; memory does not grow with
+    the record. :meth:`result` equals ``find_stationary`` of all the samples at once.
+
+    Parameters
+    ----------
+    k : int
+        Axes of ``f``.
+    axes, window_s, rel_std, max_windows
+        As for :func:`find_stationary` (``max_windows`` None: every window, and segments).
+    omega : bool
+        Whether rates are given.
+    """
+
+    def __init__(self, k: int, *, axes=AXES, omega: bool = False, window_s: float = 1.0,
+                 rel_std: float = 0.02, max_windows: int | None = None):
+        self.k = k
+        self.axes = tuple(axes)
+        self.has_omega = omega
+        self.window_s = window_s
+        self.rel_std = rel_std
+        self.max_windows = max_windows
+        self.n = 0
+        self.w = None
+        self.dt = 0.0
+        self._buf: list = []          # (time, f, omega) until the window is known
+        self._buf_n = 0
+        self._tail = None             # samples of an unfinished window
+        self.stride = 1
+        self.n_win = 0
+        self._index: list = []        # window indices kept, and their statistics
+        self._mean: list = []
+        self._std: list = []
+        self._om: list = []
+
+    def push(self, time, f, omega=None) -> None:
+        """The next samples: times [s] ``(m,)``, ``f`` ``(m, k)``, rates ``(m, 3)``."""
+        f = np.asarray(f, np.float64)
+        f = f[:, None] if f.ndim == 1 else f
+        if not f.shape[0]:
+            return
+        self.n += f.shape[0]
+        if self.w is None:
+            self._buf.append((np.asarray(time, np.float64), f, omega))
+            self._buf_n += f.shape[0]
+            if self._buf_n < _DT_STEPS + 1:
+                return
+            self._start()
+            return
+        self._windows(f, omega)
+
+    def _start(self) -> None:
+        t = np.concatenate([b[0] for b in self._buf])
+        self.dt = _step(t[: _DT_STEPS + 1])
+        self.w = _window(self.dt, self.window_s)
+        f = np.concatenate([b[1] for b in self._buf])
+        om = None if not self.has_omega else np.concatenate([b[2] for b in self._buf])
+        self._buf = []
+        self._windows(f, om)
+
+    def _windows(self, f, om) -> None:
+        w = self.w
+        if self._tail is not None:
+            f = np.concatenate([self._tail[0], f])
+            om = None if om is None else np.concatenate([self._tail[1], om])
+        m = f.shape[0] // w
+        i0 = self.n_win
+        if m:
+            idx = np.arange(i0, i0 + m)
+            pick = np.flatnonzero(idx % self.stride == 0)
+            if pick.size:
+                blocks = f[: m * w].reshape(m, w, self.k)[pick]
+                ob = None if om is None else om[: m * w].reshape(m, w, 3)[pick]
+                mean, std, om_mean = _window_stats(blocks, ob)
+                self._index.append(idx[pick])
+                self._mean.append(mean)
+                self._std.append(std)
+                if om_mean is not None:
+                    self._om.append(om_mean)
+            self.n_win += m
+            self._thin()
+        rest = f.shape[0] - m * w
+        self._tail = (f[m * w:].copy(), None if om is None else om[m * w:].copy()) if rest \
+            else None
+
+    def _thin(self) -> None:
+        """Double the stride while more than ``max_windows`` windows would be kept."""
+        if self.max_windows is None:
+            return
+        grew = False
+        while -(-self.n_win // self.stride) > self.max_windows:
+            self.stride *= 2
+            grew = True
+        if grew and self._index:
+            idx = np.concatenate(self._index)
+            keep = idx % self.stride == 0
+            self._index = [idx[keep]]
+            self._mean = [np.concatenate(self._mean)[keep]]
+            self._std = [np.concatenate(self._std)[keep]]
+            if self._om:
+                self._om = [np.concatenate(self._om)[keep]]
+
+    def result(self, *, min_duration_s: float = 2.0) -> Stationary:
+        """The :class:`Stationary` of all the samples pushed."""
+        if self.w is None:
+            if self.n < 4:
+                return _empty(self.k)
+            self._start()
+        if self.n < 4 or self.n_win < 1:
+            return _empty(self.k)
+        if not self._index:
+            mean = np.zeros((0, self.k))
+            std = np.zeros(0)
+        else:
+            mean, std = np.concatenate(self._mean), np.concatenate(self._std)
+        om = np.concatenate(self._om) if self._om else (np.zeros((0, 3)) if self.has_omega
+                                                        else None)
+        every = self.max_windows is None or self.n_win <= self.max_windows
+        return _stationary(mean, std, om, w=self.w, n=self.n, dt=self.dt, axes=self.axes,
+                           rel_std=self.rel_std, min_duration_s=min_duration_s,
+                           checked=mean.shape[0], segments=every)
 
 
 def rest_warnings(values: np.ndarray, dt: float, columns, kind: str = "accel") -> list[str]:

@@ -31,23 +31,25 @@ JITTER_POLICIES = ("error", "nominal")
 _CHUNK = 1 << 20
 
 
-def _place(i: int, row_offset: int, lines=None) -> str:
-    """Where sample ``i`` is, for a message: its file line, or its index."""
+def _place(i: int, row_offset: int, lines=None, index_offset: int = 0) -> str:
+    """Where sample ``i`` is, for a message: its file line, or its index (``index_offset``
+    added: the index of sample 0 of a chunk in its record)."""
     if lines is not None:
         return f"line {int(lines[i])}"
-    return f"line {i + row_offset}" if row_offset else f"index {i}"
+    return f"line {i + row_offset}" if row_offset else f"index {i + index_offset}"
 
 
-def _row(i: int, row_offset: int, lines=None) -> int:
+def _row(i: int, row_offset: int, lines=None, index_offset: int = 0) -> int:
     """Where sample ``i`` is, for :attr:`InputError.row`: its file line, or its index."""
     if lines is not None:
         return int(lines[i])
-    return i + row_offset
+    return i + row_offset if row_offset else i + index_offset
 
 
 
 def check_finite(values: np.ndarray, columns, time: np.ndarray | None = None, *,
-                 row_offset: int = 0, lines: np.ndarray | None = None) -> None:
+                 row_offset: int = 0, lines: np.ndarray | None = None,
+                 index_offset: int = 0) -> None:
     """Raise if any value is NaN or infinite.
 
     Parameters
@@ -62,6 +64,9 @@ def check_finite(values: np.ndarray, columns, time: np.ndarray | None = None, *,
         File line of sample 0 (0: report array indices).
     lines : (n,) ndarray of int, optional
         File line of each sample (overrides ``row_offset``).
+    index_offset : int
+        Index of sample 0 in its record, for the message of samples reported by index (a
+        chunk of a record).
 
     Raises
     ------
@@ -80,8 +85,8 @@ def check_finite(values: np.ndarray, columns, time: np.ndarray | None = None, *,
             when = f" (t = {time[g]:.6g} s)" if time is not None and np.isfinite(time[g]) else ""
             raise InputError(
                 f"column '{columns[j]}': expected a finite number, got {block[i, j]} at "
-                f"{_place(g, row_offset, lines)}{when}", column=columns[j],
-                row=_row(g, row_offset, lines),
+                f"{_place(g, row_offset, lines, index_offset)}{when}", column=columns[j],
+                row=_row(g, row_offset, lines, index_offset),
                 time=None if time is None else float(time[g]))
 
 

@@ -1,0 +1,163 @@
+"""Validation in chunks (:mod:`inscomp.validate.chunked`) against the whole record.
+
+For any record -- with NaN, time going back, repeated stamps, repeated samples, gaps long and
+short, irregular steps, samples at and beyond full scale -- any policies and any cut into
+chunks, :class:`ChunkValidator` gives what :func:`validate_record` gives: the same samples
+of every segment bit for bit (filled ones too), the same keep masks, step, notes, warnings
+and saturation counts, or the same error, word for word.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from inscomp.errors import InputError
+from inscomp.records import ImuFileRecord
+from inscomp.validate import validate_record
+from inscomp.validate.chunked import RecordChunks, validate_chunks
+from inscomp.validate.stationary import StationaryStream, find_stationary
+
+DEFECTS = ("nan_f", "nan_w", "nan_t", "back", "dup", "dup_same", "repeat", "gap", "long_gap",
+           "jitter", "saturate", "beyond")
+
+
+def _record(n, defects, seed, *, lines, gyro, g_level, noise=0.02):
+    rng = np.random.default_rng(seed)
+    dt = 0.01
+    t = np.arange(n) * dt + 1000.0
+    f = rng.normal(0.0, noise, (n, 3)) + np.array([0.0, 0.0, -g_level])
+    w = rng.normal(0.0, 0.001, (n, 3)) if gyro else None
+    for name, at in defects:
+        i = int(at * (n - 1))
+        if name == "nan_f":
+            f[i, 1] = np.nan
+        elif name == "nan_w" and gyro:
+            w[i, 2] = np.inf
+        elif name == "nan_t":
+            t[i] = np.nan
+        elif name == "back" and i > 1:
+            t[i] = t[i - 2]
+        elif name in ("dup", "dup_same") and i > 0:
+            t[i] = t[i - 1]
+            if name == "dup_same":
+                f[i] = f[i - 1]
+        elif name == "repeat" and i > 0:
+            f[i] = f[i - 1]
+            if gyro:
+                w[i] = w[i - 1]
+        elif name == "gap":
+            t[i:] += dt * (1 + i % 4)
+        elif name == "long_gap":
+            t[i:] += 30.0
+        elif name == "jitter" and 0 < i < n - 1:
+            t[i] += 0.4 * dt
+        elif name == "saturate":
+            f[i, 0] = 2.0
+        elif name == "beyond":
+            f[i, 0] = 3.0
+    kw = {}
+    if lines:
+        ln = 2 + np.arange(n) + np.cumsum(rng.integers(0, 2, n))
+        kw = dict(lines=ln)
+    return ImuFileRecord(time=t, f_b=f, omega_ib_b=w, row_offset=0, source="rec.csv",
+                         time_raw=np.array([repr(x) for x in t], dtype=object), **kw)
+
+
+def _whole(rec, policies):
+    try:
+        return validate_record(rec, **policies), None
+    except InputError as exc:
+        return None, str(exc)
+
+
+def _chunked(rec, policies, sizes):
+    try:
+        return validate_chunks(RecordChunks(rec, sizes), **policies), None
+    except InputError as exc:
+        return None, str(exc)
+
+
+def _same(rec, policies, sizes):
+    val, err = _whole(rec, policies)
+    got, err2 = _chunked(rec, policies, sizes)
+    assert err2 == err
+    if val is None:
+        return
+    chunks, summary = got
+    assert summary.dt == val.dt
+    assert summary.notes == val.notes
+    assert summary.warnings == val.warnings
+    assert summary.saturation == val.saturation
+    assert summary.segments == [s.n for s in val.segments]
+    for i, seg in enumerate(val.segments):
+        mine = [c for c in chunks if c.segment == i]
+        t = np.concatenate([c.time for c in mine])
+        f = np.concatenate([c.f_b for c in mine])
+        np.testing.assert_array_equal(t, seg.time)
+        np.testing.assert_array_equal(f, seg.f_b)
+        if seg.omega_ib_b is not None:
+            np.testing.assert_array_equal(np.concatenate([c.omega_ib_b for c in mine]),
+                                          seg.omega_ib_b)
+        keep = np.concatenate([np.ones(c.n, bool) if c.keep is None else c.keep for c in mine])
+        np.testing.assert_array_equal(keep, val.keep[i])
+        raw = [x for c in mine for x in c.time_raw.to_pylist()]
+        assert raw == list(np.asarray(seg.time_raw)[val.keep[i]])
+
+
+policies_st = st.fixed_dictionaries({
+    "on_gap": st.sampled_from(["error", "interpolate", "split"]),
+    "on_duplicate": st.sampled_from(["error", "drop"]),
+    "on_jitter": st.sampled_from(["error", "nominal"]),
+    "on_repeat": st.sampled_from(["keep", "drop"]),
+    "on_saturation": st.sampled_from(["flag", "error"]),
+    "max_gap_s": st.sampled_from([10.0, 10.0, 0.035]),
+    "accel_range": st.sampled_from([None, 2.0]),
+})
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(n=st.integers(2, 420),
+       defects=st.lists(st.tuples(st.sampled_from(DEFECTS), st.floats(0, 1)), max_size=4),
+       seed=st.integers(0, 2**16), lines=st.booleans(), gyro=st.booleans(),
+       g_level=st.sampled_from([0.0, 1.0, 9.80665]), policies=policies_st,
+       sizes=st.lists(st.integers(1, 150), min_size=1, max_size=5))
+def test_chunks_validate_as_the_whole_record(n, defects, seed, lines, gyro, g_level, policies,
+                                             sizes):
+    rec = _record(n, defects, seed, lines=lines, gyro=gyro, g_level=g_level)
+    _same(rec, policies, sizes)
+
+
+@pytest.mark.parametrize("sizes", [[1], [7], [100], [101], [102], [5000]])
+def test_sanity_warnings_and_notes_on_a_long_record(sizes):
+    """Minutes of a sensor read in g (a unit warning), with gaps interpolated and repeats:
+    the same notes and warnings whatever the chunks."""
+    rec = _record(30_000, [("gap", 0.3), ("repeat", 0.5), ("gap", 0.7)], 3, lines=False,
+                  gyro=True, g_level=1.0, noise=0.002)
+    _same(rec, {"on_gap": "interpolate"}, sizes if sizes != [1] else [997, 1, 2])
+    val = validate_record(rec, on_gap="interpolate")
+    assert any("look like g" in w for w in val.warnings)
+
+
+@pytest.mark.parametrize("sizes", [[333], [4096, 1], [200_001], [10**6]])
+def test_stationary_stream_strided_as_whole(sizes):
+    """Beyond the buffered start (200 000 steps) and with the stride doubling, the strided
+    windows of a stream are those of the whole record."""
+    rng = np.random.default_rng(5)
+    n = 250_000
+    t = np.arange(n) * 0.01
+    f = rng.normal(0, 0.02, (n, 3)) + [0, 0, -9.81]
+    f[100_000:130_000] += np.sin(t[100_000:130_000])[:, None] * 3
+    om = rng.normal(0, 0.01, (n, 3))
+    whole = find_stationary(t, f, omega=om, max_windows=300, strided=True)
+    s = StationaryStream(3, omega=True, max_windows=300)
+    i = k = 0
+    while i < n:
+        j = min(n, i + sizes[k % len(sizes)])
+        s.push(t[i:j], f[i:j], om[i:j])
+        i, k = j, k + 1
+    got = s.result()
+    assert got.windows_checked == whole.windows_checked <= 300
+    np.testing.assert_array_equal(got.level, whole.level)
+    assert (got.magnitude, got.level_fraction, got.z_sign, got.rate_at_rest) == \
+        (whole.magnitude, whole.level_fraction, whole.z_sign, whole.rate_at_rest)
