@@ -1,0 +1,276 @@
+"""The sea-state command: ``inscomp waves``.
+
+Registered on the main app by :func:`register`. It reads a ``MOTION.csv`` (heave, and
+surge/sway for the directions), an accelerometer-only log taken as level (``--accel-cols
+z=NAME`` and the other common input options), or a raw 6-DOF IMU log (through ``inscomp
+motion``'s library first, where that stage exists), calls :func:`inscomp.waves.sea_state`
+and writes ``WAVES.csv``, ``SPEC.nc`` and a report, all together or none.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from inscomp.cli.common import Quiet, input_options, parse_band, read_input, stages
+from inscomp.errors import ConfigError, InputError, about_file
+from inscomp.outputs import writes
+
+__all__ = ["register"]
+
+#: What FILE may be (``--input``).
+INPUT_KINDS = ("auto", "motion", "accel", "imu")
+_GYRO_NAMES = ("gx", "gy", "gz")
+
+
+def _span(text: str | None):
+    if text is None:
+        return None
+    try:
+        a, b = (v.strip() for v in text.split(":"))
+        lo = float(a) if a else 0.0
+        hi = float(b) if b else float("inf")
+    except ValueError:
+        raise ConfigError(f"Expected --segment START:END in seconds from the first sample "
+                          f"(either may be empty), got {text!r}") from None
+    if not hi > lo >= 0:
+        raise ConfigError(f"Expected --segment START:END with 0 <= START < END, got {text!r}")
+    return lo, hi
+
+
+def _cut(t, arrays, span):
+    import numpy as np
+
+    if span is None:
+        return t, arrays
+    rel = t - t[0]
+    keep = (rel >= span[0]) & (rel < span[1])
+    if np.count_nonzero(keep) < 2:
+        raise InputError(f"--segment {span[0]:g}:{span[1]:g}: expected samples in that span, "
+                         f"got none (the record lasts {rel[-1]:.6g} s)")
+    return t[keep], [None if a is None else a[keep] for a in arrays]
+
+
+def _motion_available() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("inscomp.motion") is not None
+
+
+def _detect(file: Path, kind: str, inp: dict) -> str:
+    from inscomp.io import table_columns
+    from inscomp.waves.inputs import is_motion_table
+
+    if kind != "auto":
+        return kind
+    names = [c.strip() for c in inp["columns"].split(",")] if inp["columns"] else None
+    with about_file(file, "a CSV or Parquet table"):
+        cols = table_columns(file, names=names)
+    if is_motion_table(cols):
+        return "motion"
+    if inp["accel_cols"]:
+        return "accel"
+    if all(g in cols for g in _GYRO_NAMES):
+        return "imu"
+    return "accel"
+
+
+def _parts_accel(file: Path, inp: dict, quiet: bool):
+    """Vertical acceleration (up) of a level accelerometer, one part per segment."""
+    val = read_input(file, inp, quiet)
+    parts = []
+    for seg in val.segments:
+        if "z" not in seg.axes:
+            raise InputError(f"{file}: expected a vertical axis (z, down in the body frame: "
+                             f"--accel-cols z=NAME, or -NAME for an up-positive sensor), got "
+                             f"axes {', '.join(seg.axes)} (columns {', '.join(seg.columns)})")
+        j = seg.axes.index("z")
+        parts.append((seg.time, -seg.f_b[:, j], None))
+    return parts, val.notes
+
+
+def _run(file, kind, inp, direction, span, opts, quiet):
+    """Parts -> one SeaStateResult (the windows of all parts)."""
+    from inscomp.waves import concatenate, sea_state
+
+    notes: list = []
+    reference = "true"
+    if kind == "motion":
+        from inscomp.waves.inputs import read_motion
+
+        with about_file(file, "a CSV or Parquet table"):
+            ms = read_motion(file, time_col=inp["time_col"], time_unit=inp["time_unit"],
+                             direction=direction, on_gap=inp["on_gap"],
+                             max_fill_s=10.0 if inp["max_fill_s"] is None else inp["max_fill_s"],
+                             on_bad_line=inp["on_bad_line"])
+        parts, notes, quantity = ms.parts, list(ms.notes), "displacement"
+        reference = ms.direction_reference or "true"
+        if direction != "auto" and direction != "none" and ms.direction_reference is None:
+            raise InputError(f"{file}: --direction {direction}: expected surge_m and sway_m")
+    elif kind == "accel":
+        if direction in ("true", "vessel"):
+            raise InputError(f"{file}: --direction {direction}: an accelerometer log taken as "
+                             f"level has no heading and no horizontal displacement; give a "
+                             f"MOTION.csv for directions")
+        parts, notes, quantity = *_parts_accel(file, inp, quiet), "acceleration"
+    elif kind == "imu":
+        if not _motion_available():
+            raise InputError(
+                f"{file}: a raw 6-DOF IMU log (gyro columns gx, gy, gz) must go through "
+                f"`inscomp motion` first, which this version of inscomp does not have yet; give "
+                f"the MOTION.csv of another tool (time, heave_m, surge_m, sway_m, yaw_deg), or "
+                f"take the accelerometer as level with --accel-cols z=NAME (--input accel)")
+        raise InputError(f"{file}: the motion stage is present but inscomp waves does not call "
+                         f"it yet; run `inscomp motion` and give its MOTION.csv")
+    else:
+        raise ConfigError(f"Expected --input in {', '.join(INPUT_KINDS)}, got {kind!r}")
+    results = []
+    skipped = 0
+    for t, z, hz in parts:
+        t, (z, hz) = _cut(t, [z, hz], span)
+        if (t[-1] - t[0]) + (t[1] - t[0]) < opts.window_s - 1e-9 and len(parts) > 1:
+            skipped += 1
+            continue
+        with about_file(file):
+            results.append(sea_state(t, z, quantity=quantity, horizontal=hz,
+                                     direction_reference=reference, options=opts))
+    if skipped:
+        notes.append(f"{skipped} part(s) between gaps shorter than one window were skipped")
+    if not results:
+        raise InputError(f"{file}: expected a part without gaps at least one window long "
+                         f"({opts.window_s:g} s), got none; give a shorter --window-s")
+    res = concatenate(results)
+    return res, notes + res.notes, quantity
+
+
+def _history() -> str:
+    """The command line of this run, for the netCDF file's history attribute."""
+    import shlex
+
+    from inscomp.report import html
+
+    argv = getattr(html, "_COMMAND_LINE", None)
+    return shlex.join(argv) if argv else "inscomp waves"
+
+
+def _print_table(res, out_name) -> None:
+    import numpy as np
+
+    head = (f"{'start [s]':>12} {'Hm0 [m]':>8} {'Tp [s]':>7} {'Tm01 [s]':>8} {'Tm02 [s]':>8} "
+            f"{'Hmax [m]':>8} {'H1/3 [m]':>8} {'Tz [s]':>7} {'f_low [Hz]':>10}")
+    if res.directional:
+        head += f" {'Dp [deg]':>8} {'Dm [deg]':>8} {'spread [deg]':>12}"
+    typer.echo(head)
+    rows = range(res.n_windows)
+    shown_rows = list(rows) if res.n_windows <= 12 else list(rows[:5]) + [None] + list(rows[-5:])
+    for i in shown_rows:
+        if i is None:
+            typer.echo(f"{'...':>12}  ({res.n_windows - 10} more in {out_name})")
+            continue
+        line = (f"{res.start_s[i]:12.1f} {res.hm0_m[i]:8.3f} {res.tp_s[i]:7.2f} "
+                f"{res.tm01_s[i]:8.2f} {res.tm02_s[i]:8.2f} {res.hmax_m[i]:8.3f} "
+                f"{res.h13_m[i]:8.3f} {res.tz_s[i]:7.2f} {res.f_low_hz[i]:10.3f}")
+        if res.directional:
+            line += (f" {np.rad2deg(res.dp_rad[i]):8.0f} {np.rad2deg(res.dm_rad[i]):8.0f} "
+                     f"{np.rad2deg(res.spread_rad[i]):12.0f}")
+        typer.echo(line)
+
+
+# ---- waves -------------------------------------------------------------------------------
+@writes(files=("out", "spectra"), folders=("report",), together=True)
+@input_options
+def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer log (taken as "
+                                                "level) or a raw 6-DOF IMU log."),
+          window_s: float = typer.Option(1200.0, "--window-s",
+                                         help="Sea-state window [s] (default 20 min)."),
+          overlap: float = typer.Option(0.0, "--overlap",
+                                        help="Overlap of consecutive windows, a fraction in "
+                                             "[0, 1)."),
+          band: str = typer.Option("0.03:0.8", "--band",
+                                   help="F_LO:F_HI of the parameters [Hz] (default like "
+                                        "Spotter's)."),
+          welch_segment_s: float | None = typer.Option(
+              None, "--welch-segment-s", help="Welch segment length [s] (default 200, at most "
+                                              "the window)."),
+          f_low_hz: float | None = typer.Option(
+              None, "--f-low-hz", help="Fixed low-frequency cut-off [Hz] instead of the "
+                                       "automatic one (where the noise floor meets the waves)."),
+          segment: str | None = typer.Option(None, "--segment",
+                                                help="START:END of the record analysed, in "
+                                                     "seconds from its first sample."),
+          input_kind: str = typer.Option("auto", "--input",
+                                         help="What FILE is: auto (a heave_m column: a "
+                                              "MOTION.csv; gyro columns and no --accel-cols: "
+                                              "an IMU log; else accelerometers), motion, accel "
+                                              "or imu."),
+          direction: str = typer.Option("auto", "--direction",
+                                        help="Directions of a MOTION.csv: auto (degrees true "
+                                             "with yaw_deg, else relative to the vessel), true, "
+                                             "vessel or none."),
+          out: Path | None = typer.Option(None, "--out", help="WAVES.csv: one row per window."),
+          spectra: Path | None = typer.Option(None, "--spectra",
+                                                 help="SPEC.nc: CF netCDF spectra that "
+                                                      "wavespectra reads."),
+          report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
+          quiet: bool = Quiet, inp: dict = None):
+    """Sea-state statistics per window: Hm0, Tp, Tm01, Tm02, Hmax, H1/3, Tz (and directions)."""
+    import numpy as np
+
+    from inscomp.waves import WaveOptions
+
+    if input_kind not in INPUT_KINDS:
+        raise ConfigError(f"Expected --input in {', '.join(INPUT_KINDS)}, got {input_kind!r}")
+    if direction not in ("auto", "true", "vessel", "none"):
+        raise ConfigError(f"Expected --direction auto, true, vessel or none, got {direction!r}")
+    if spectra is not None and spectra.suffix.lower() != ".nc":
+        raise ConfigError(f"Expected --spectra FILE.nc (netCDF), got {str(spectra)!r}")
+    opts = WaveOptions(window_s=window_s, overlap=overlap, band_hz=parse_band(band),
+                       segment_s=welch_segment_s, f_low_hz=f_low_hz)
+    span = _span(segment)
+    steps = ["read", "waves"] + (["write"] if out or spectra else []) + \
+        (["report"] if report else [])
+    with stages(steps, quiet) as st:
+        kind = _detect(file, input_kind, inp)
+        st.next("waves")
+        res, notes, quantity = _run(file, kind, inp, direction, span, opts, quiet)
+        if not quiet:
+            for note in notes:
+                typer.echo(f"inscomp: note: {note}", err=True)
+        if out or spectra:
+            st.next("write")
+        if out is not None:
+            from inscomp.io import write_table
+
+            write_table(out, res.columns())
+        if spectra is not None:
+            from inscomp.waves import write_spectra
+
+            write_spectra(spectra, res, attrs={"source_file": str(file),
+                                               "history": _history()})
+        if report is not None:
+            st.next("report")
+            from inscomp.report.waves import waves_report
+
+            waves_report(report, res, source=str(file), input_kind=kind, notes=notes)
+    _print_table(res, out or "--out WAVES.csv")
+    if not quiet:
+        what = {"motion": "heave of a motion table", "accel": "vertical acceleration / omega^4 "
+                "(accelerometer taken as level)"}[kind]
+        dirs = ""
+        if res.directional:
+            dirs = ("; directions coming from, degrees true" if res.direction_reference == "true"
+                    else "; directions coming from, degrees clockwise from the bow")
+        typer.echo(f"{res.n_windows} window(s) of {opts.window_s:g} s from the {what}; Welch "
+                   f"{opts.segment_s:g} s Hann segments, 75 % overlap; band "
+                   f"{opts.band_hz[0]:g}-{opts.band_hz[1]:g} Hz, cut-off f_low per window "
+                   f"(median {np.median(res.f_low_hz):.3f} Hz){dirs}", err=True)
+        written = [str(p) for p in (out, spectra) if p is not None] + \
+            ([f"{report}/index.html"] if report else [])
+        if written:
+            typer.echo(f"wrote {', '.join(written)}", err=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the sea-state command to ``app``."""
+    app.command()(waves)

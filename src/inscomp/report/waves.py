@@ -1,0 +1,251 @@
+"""Figures and the HTML report of ``inscomp waves``: spectra, parameters over time, heave.
+
+The figures only draw what :func:`inscomp.waves.sea_state` computed; tables show the numbers
+rounded to what they mean (heights to the centimetre, periods to 0.1 s, directions to the
+degree, frequencies to 0.001 Hz).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from inscomp.report.html import Report, figure
+
+__all__ = ["fig_spectra", "fig_parameters", "fig_heave", "fig_directions", "parameter_rows",
+           "PARAMETER_HEADER", "waves_report"]
+
+#: Header of the per-window table (units in every header).
+PARAMETER_HEADER = ["start [s]", "Hm0 [m]", "Tp [s]", "Tm01 [s]", "Tm02 [s]", "Hmax [m]",
+                    "H1/3 [m]", "Tz [s]", "f_low [Hz]"]
+
+
+def _hours(res):
+    t0 = res.start_s[0] if res.n_windows else 0.0
+    return (res.start_s - t0) / 3600.0, t0
+
+
+def fig_spectra(res, *, truth=None, title="Frequency spectra per window"):
+    """All windows' spectra (thin), their mean (bold), the band and the cut-offs.
+
+    Parameters
+    ----------
+    res : SeaStateResult
+    truth : tuple (f_hz, S_m2_hz, label), optional
+        A reference spectrum drawn in black.
+    """
+    fig, ax = figure(1, 1, height_in=3.6)
+    a = ax[0, 0]
+    f = res.freq_hz
+    cmap = __import__("matplotlib").colormaps["viridis"]
+    m = res.n_windows
+    for i in range(m):
+        a.plot(f, res.spectrum[i], lw=0.6, color=cmap(i / max(1, m - 1)), alpha=0.5)
+    mean = res.spectrum.mean(axis=0)
+    a.plot(f, mean, lw=1.8, color="C3", label=f"mean of {m} window(s)")
+    if truth is not None:
+        a.plot(truth[0], truth[1], lw=1.2, color="k", ls="--", label=truth[2])
+    a.axvline(float(np.median(res.f_low_hz)), color="0.4", ls=":", lw=1,
+              label=f"cut-off f_low (median {np.median(res.f_low_hz):.3f} Hz)")
+    a.set_xlabel("frequency [Hz]")
+    a.set_ylabel("S(f) [m²/Hz]")
+    a.set_xlim(f[0], f[-1])
+    a.set_ylim(bottom=0)
+    a.legend(fontsize=8, loc="upper right")
+    a.set_title(title, fontsize=10)
+    return fig
+
+
+def fig_parameters(res, *, truth: dict | None = None):
+    """Heights, periods (and directions) per window over time.
+
+    Parameters
+    ----------
+    res : SeaStateResult
+    truth : dict, optional
+        Reference values per window (keys ``hm0_m``, ``tp_s``, ``tm02_s``, ``dm_deg``), drawn
+        as black markers.
+    """
+    rows = 3 if res.directional else 2
+    fig, ax = figure(rows, 1, height_in=2.2 * rows + 0.6)
+    h, t0 = _hours(res)
+    x = h + 0.5 * res.options.window_s / 3600.0
+    a = ax[0, 0]
+    for key, lab, c in (("hm0_m", "Hm0", "C0"), ("h13_m", "H1/3", "C1"), ("hmax_m", "Hmax", "C2")):
+        a.plot(x, getattr(res, key), "o-", ms=3, lw=1, color=c, label=lab)
+    if truth and "hm0_m" in truth:
+        a.plot(x, truth["hm0_m"], "kx", ms=6, label="Hm0 truth")
+    a.set_ylabel("height [m]")
+    a.legend(fontsize=8, ncol=4, loc="upper left")
+    a = ax[1, 0]
+    for key, lab, c in (("tp_s", "Tp", "C0"), ("tm01_s", "Tm01", "C1"), ("tm02_s", "Tm02", "C2"),
+                        ("tz_s", "Tz", "C4")):
+        a.plot(x, getattr(res, key), "o-", ms=3, lw=1, color=c, label=lab)
+    if truth and "tp_s" in truth:
+        a.plot(x, truth["tp_s"], "kx", ms=6, label="Tp truth")
+    if truth and "tm02_s" in truth:
+        a.plot(x, truth["tm02_s"], "k+", ms=6, label="Tm02 truth")
+    a.set_ylabel("period [s]")
+    a.legend(fontsize=8, ncol=6, loc="upper left")
+    if res.directional:
+        a = ax[2, 0]
+        a.plot(x, np.rad2deg(res.dm_rad), "o-", ms=3, lw=1, color="C0", label="Dm")
+        a.plot(x, np.rad2deg(res.dp_rad), "s", ms=3, color="C1", label="Dp")
+        if truth and "dm_deg" in truth:
+            a.plot(x, truth["dm_deg"], "kx", ms=6, label="Dm truth")
+        ref = "true" if res.direction_reference == "true" else "from the bow"
+        a.set_ylabel(f"from [deg {ref}]")
+        a.set_ylim(0, 360)
+        a.set_yticks([0, 90, 180, 270, 360])
+        a.legend(fontsize=8, ncol=3, loc="upper left")
+    ax[-1, 0].set_xlabel(f"time from the first window [h] (window centres; t0 = {t0:.1f} s)")
+    fig.suptitle("Sea-state parameters per window", fontsize=10)
+    return fig
+
+
+def fig_heave(res, *, truth=None, max_points: int = 20000):
+    """The band-limited heave of the windows (min/max envelope when long).
+
+    Parameters
+    ----------
+    res : SeaStateResult
+    truth : tuple (time_s, heave_m), optional
+        A reference heave, drawn in black for the first window.
+    """
+    fig, ax = figure(2, 1, height_in=4.8, sharex=False)
+    fs = res.fs_hz
+    n = res.heave_m.shape[1]
+    t0 = res.start_s[0]
+    a = ax[0, 0]
+    for i in range(res.n_windows):
+        t = res.start_s[i] - t0 + np.arange(n) / fs
+        y = res.heave_m[i]
+        if n > max_points // max(1, res.n_windows):
+            k = max(1, n // max(1, max_points // max(1, res.n_windows) // 2))
+            cut = (n // k) * k
+            tb = t[:cut].reshape(-1, k)[:, 0]
+            lo = y[:cut].reshape(-1, k).min(axis=1)
+            hi = y[:cut].reshape(-1, k).max(axis=1)
+            a.fill_between(tb / 3600.0, lo, hi, color="C0", lw=0)
+        else:
+            a.plot(t / 3600.0, y, lw=0.5, color="C0")
+    a.set_xlabel("time from the first window [h]")
+    a.set_ylabel("heave [m]")
+    a.set_title("Band-limited heave of every window", fontsize=10)
+    a = ax[1, 0]
+    i = int(np.nanargmax(res.hm0_m)) if np.isfinite(res.hm0_m).any() else 0
+    span = min(n, int(round(min(300.0, res.options.window_s) * fs)))
+    t = np.arange(span) / fs
+    a.plot(t, res.heave_m[i, :span], lw=0.9, color="C0", label="inscomp (band-limited)")
+    if truth is not None:
+        tt, hh = truth
+        sel = (tt >= res.start_s[i]) & (tt < res.start_s[i] + span / fs)
+        a.plot(tt[sel] - res.start_s[i], hh[sel] - np.mean(hh[sel]), lw=0.8, color="k",
+               ls="--", label="truth")
+        a.legend(fontsize=8, loc="upper right")
+    a.set_xlabel(f"time from the start of window {i + 1} [s]")
+    a.set_ylabel("heave [m]")
+    a.set_title(f"The first {span / fs:.0f} s of the window with the largest Hm0", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def fig_directions(res):
+    """Mean direction and spread per frequency, energy-weighted over the windows."""
+    fig, ax = figure(2, 1, height_in=4.4)
+    f = res.freq_hz
+    S = res.spectrum
+    w = S.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a1 = (res.a1 * S).sum(axis=0) / w
+        b1 = (res.b1 * S).sum(axis=0) / w
+    th = np.mod(np.rad2deg(np.arctan2(b1, a1)), 360.0)
+    spread = np.rad2deg(np.sqrt(2.0 * np.clip(1.0 - np.hypot(a1, b1), 0, None)))
+    ok = w > 0.01 * np.nanmax(w)
+    ax[0, 0].plot(f[ok], th[ok], "o", ms=2.5, color="C0")
+    ref = "true" if res.direction_reference == "true" else "from the bow"
+    ax[0, 0].set_ylabel(f"θ1 from [deg {ref}]")
+    ax[0, 0].set_ylim(0, 360)
+    ax[0, 0].set_yticks([0, 90, 180, 270, 360])
+    ax[1, 0].plot(f[ok], spread[ok], "o", ms=2.5, color="C1")
+    ax[1, 0].set_ylabel("spread σ1 [deg]")
+    ax[1, 0].set_xlabel("frequency [Hz]")
+    fig.suptitle("Direction per frequency (bins with at least 1 % of the peak energy)",
+                 fontsize=10)
+    return fig
+
+
+def parameter_rows(res, limit: int = 72) -> list:
+    """The per-window table as text rounded to what the numbers mean."""
+    rows = []
+    idx = list(range(res.n_windows))
+    if len(idx) > limit:
+        idx = idx[: limit // 2] + [None] + idx[-limit // 2:]
+    for i in idx:
+        if i is None:
+            rows.append(["..."] + [""] * (len(PARAMETER_HEADER) - 1
+                                          + (3 if res.directional else 0)))
+            continue
+        r = [f"{res.start_s[i]:.1f}", f"{res.hm0_m[i]:.2f}", f"{res.tp_s[i]:.1f}",
+             f"{res.tm01_s[i]:.1f}", f"{res.tm02_s[i]:.1f}", f"{res.hmax_m[i]:.2f}",
+             f"{res.h13_m[i]:.2f}", f"{res.tz_s[i]:.1f}", f"{res.f_low_hz[i]:.3f}"]
+        if res.directional:
+            r += [f"{np.rad2deg(res.dp_rad[i]):.0f}", f"{np.rad2deg(res.dm_rad[i]):.0f}",
+                  f"{np.rad2deg(res.spread_rad[i]):.0f}"]
+        rows.append(r)
+    return rows
+
+
+def waves_report(folder, res, *, source: str = "", input_kind: str = "", notes=()) -> None:
+    """Write the report of ``inscomp waves`` into ``folder`` (see :class:`Report`)."""
+    o = res.options
+    rep = Report("inscomp waves — sea state per window")
+    what = {"motion": "the heave (and surge/sway) of a motion table",
+            "accel": "the vertical acceleration of an accelerometer taken as level, divided "
+                     "by ω⁴"}.get(input_kind, res.quantity)
+    dirs = ""
+    if res.directional:
+        dirs = (" Directions are where the waves come from, in degrees "
+                + ("true (clockwise from north)." if res.direction_reference == "true"
+                   else "clockwise from the vessel's bow."))
+    rep.add_text("What this is",
+                 f"{res.n_windows} window(s) of {o.window_s:g} s of {source or 'the input'}, "
+                 f"from {what}. Spectra by Welch: Hann taper, {o.segment_s:g} s segments "
+                 f"overlapping by {100 * o.segment_overlap:.0f} %, linear trend removed per "
+                 f"segment, then a running mean over {o.smooth_bins} bins; band "
+                 f"{o.band_hz[0]:g}–{o.band_hz[1]:g} Hz. The low-frequency cut-off of each "
+                 f"window is where the acceleration spectrum falls to {o.snr:g} × its noise "
+                 f"floor (the floor lifted by 1/ω⁴ would read as swell); below it the spectrum "
+                 f"is zero. Each spectrum is scaled to the variance of the window's "
+                 f"band-limited heave (the factor is in the table below); Hmax, H1/3 and Tz "
+                 f"are counted on that heave by zero up-crossings." + dirs
+                 + ("\n\n" + " ".join(f"Note: {n}." for n in notes) if notes else ""))
+    header = PARAMETER_HEADER + (["Dp [deg]", "Dm [deg]", "spread [deg]"]
+                                 if res.directional else [])
+    rep.add_table("Parameters per window", header, parameter_rows(res),
+                  note="Hm0 = 4√m0; Tp from the parabola through the spectral peak; "
+                       "Tm01 = m0/m1; Tm02 = √(m0/m2); Hmax, H1/3, Tz by zero up-crossing.")
+    rep.add_figure("spectra", fig_spectra(res), "Frequency spectra of every window (colour: "
+                   "time), their mean and the median cut-off")
+    rep.add_figure("parameters", fig_parameters(res), "Heights, periods"
+                   + (" and directions" if res.directional else "") + " per window")
+    rep.add_figure("heave", fig_heave(res), "The band-limited heave the zero-crossing "
+                   "statistics are counted on")
+    if res.directional:
+        rep.add_figure("directions", fig_directions(res), "Mean direction θ1 and spread σ1 "
+                       "per frequency")
+    diag = [[f"{res.start_s[i]:.1f}", f"{res.f_low_hz[i]:.3f}",
+             "–" if not np.isfinite(res.noise_floor[i]) else f"{res.noise_floor[i]:.2e}",
+             "–" if not np.isfinite(res.noise_hm0_m[i]) else f"{res.noise_hm0_m[i]:.3f}",
+             f"{res.welch_scale[i]:.3f}", f"{int(res.n_waves[i])}"]
+            for i in range(min(res.n_windows, 72))]
+    rep.add_table("Noise and cut-off per window",
+                  ["start [s]", "f_low [Hz]", "acceleration noise floor [(m/s²)²/Hz]",
+                   "noise Hm0 over the kept band [m]", "Welch → heave variance factor",
+                   "waves counted"], diag,
+                  note="The noise Hm0 is what the floor alone, lifted by 1/ω⁴ and integrated "
+                       "from f_low to the band's top, would read: where it nears Hm0 the "
+                       "estimate means little.")
+    rep.add_settings({"source": source, "input": input_kind, "quantity": res.quantity,
+                      "options": o.as_dict(), "direction_reference": res.direction_reference,
+                      "sample_rate_hz": res.fs_hz, "notes": list(notes)})
+    rep.write(folder)

@@ -1,0 +1,153 @@
+"""Spectra files: a :class:`~inscomp.waves.seastate.SeaStateResult` as CF netCDF.
+
+The layout is the one wavespectra reads (``wavespectra.read_netcdf``) and the names are
+wavespectra's and CF's:
+
+=================  ======================  ==========================================
+variable           dimensions              content
+=================  ======================  ==========================================
+``time``           time                    window start, ``seconds since 1970-01-01``
+``time_bnds``      time, nv                window start and end
+``freq``           freq                    frequency [Hz]
+``dir``            dir                     direction the waves come from [degree]
+``ef``             time, freq              frequency spectrum [m2 s] (= m^2/Hz)
+``efth``           time, freq, dir         directional spectrum [m2 s degree-1] (MEM)
+``a1 b1 a2 b2``    time, freq              directional Fourier coefficients
+``hm0 tp ...``     time                    the parameters of ``WAVES.csv``
+=================  ======================  ==========================================
+
+``dir``, ``efth`` and the coefficients only for a directional result. A record whose time
+is not absolute (seconds since the logger started) reads as 1970-01-01 plus those seconds.
+``wavespectra.read_netcdf(path)`` reads ``efth``; ``read_netcdf(path, specname="ef")`` the
+frequency spectrum of any file. The file is netCDF-3 (64-bit offset), written through
+scipy, so that no HDF5 library is needed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["to_dataset", "write_spectra", "CF_NAMES"]
+
+#: Standard names (CF 1.8 table) and units of the per-window variables.
+CF_NAMES = {
+    "hm0": ("sea_surface_wave_significant_height", "m"),
+    "tp": ("sea_surface_wave_period_at_variance_spectral_density_maximum", "s"),
+    "tm01": ("sea_surface_wave_mean_period_from_variance_spectral_density_first_frequency_"
+             "moment", "s"),
+    "tm02": ("sea_surface_wave_mean_period_from_variance_spectral_density_second_frequency_"
+             "moment", "s"),
+    "hmax": ("sea_surface_wave_maximum_height", "m"),
+    "h13": ("sea_surface_wave_significant_height_of_largest_third", "m"),
+    "tz": ("sea_surface_wave_zero_upcrossing_period", "s"),
+    "dp": ("sea_surface_wave_from_direction_at_variance_spectral_density_maximum", "degree"),
+    "dm": ("sea_surface_wave_from_direction", "degree"),
+    "spread": ("sea_surface_wave_directional_spread", "degree"),
+}
+
+
+def to_dataset(result, *, attrs: dict | None = None):
+    """The result as an :class:`xarray.Dataset` (the file's content).
+
+    Parameters
+    ----------
+    result : SeaStateResult
+    attrs : dict, optional
+        Further global attributes (the command line, the source file).
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    import xarray as xr
+
+    r = result
+    opts = r.options
+    time_attrs = {"standard_name": "time", "long_name": "start of the window",
+                  "units": "seconds since 1970-01-01 00:00:00", "calendar": "standard",
+                  "bounds": "time_bnds"}
+    coords = {"time": ("time", r.start_s.astype(np.float64), time_attrs),
+              "freq": ("freq", r.freq_hz.astype(np.float64),
+                       {"standard_name": "sea_surface_wave_frequency", "units": "Hz",
+                        "long_name": "frequency (centre of the Welch bin)"})}
+    data = {
+        "time_bnds": (("time", "nv"), np.stack([r.start_s, r.end_s], axis=1),
+                      {"long_name": "start and end of the window",
+                       "units": "seconds since 1970-01-01 00:00:00"}),
+        "ef": (("time", "freq"), r.spectrum,
+               {"standard_name": "sea_surface_wave_variance_spectral_density", "units": "m2 s",
+                "long_name": "frequency spectrum of the heave (zero below f_low)"}),
+        "f_low": ("time", r.f_low_hz, {"long_name": "low-frequency cut-off (noise floor)",
+                                       "units": "Hz"}),
+        "noise_hm0": ("time", r.noise_hm0_m,
+                      {"long_name": "Hm0 of the accelerometer noise floor over the kept band",
+                       "units": "m"}),
+        "n_waves": ("time", r.n_waves.astype(np.int32),
+                    {"long_name": "zero-up-crossing waves in the window", "units": "1"}),
+    }
+    for name, src in (("hm0", r.hm0_m), ("tp", r.tp_s), ("tm01", r.tm01_s), ("tm02", r.tm02_s),
+                      ("hmax", r.hmax_m), ("h13", r.h13_m), ("tz", r.tz_s)):
+        std, unit = CF_NAMES[name]
+        data[name] = ("time", src, {"standard_name": std, "units": unit})
+    if r.directional:
+        dirs, efth = r.directional_spectrum()
+        coords["dir"] = ("dir", np.rad2deg(dirs),
+                         {"standard_name": "sea_surface_wave_from_direction",
+                          "units": "degree",
+                          "long_name": ("direction the waves come from, clockwise from north"
+                                        if r.direction_reference == "true" else
+                                        "direction the waves come from, clockwise from the "
+                                        "vessel's bow")})
+        data["efth"] = (("time", "freq", "dir"), efth * (np.pi / 180.0),
+                        {"standard_name": "sea_surface_wave_directional_variance_spectral_"
+                                          "density", "units": "m2 s degree-1",
+                         "long_name": "directional spectrum (maximum entropy method)"})
+        for k in ("a1", "b1", "a2", "b2"):
+            data[k] = (("time", "freq"), getattr(r, k),
+                       {"units": "1", "long_name": f"directional Fourier coefficient {k} "
+                                                   f"(coming-from convention)"})
+        for name, src in (("dp", r.dp_rad), ("dm", r.dm_rad), ("spread", r.spread_rad)):
+            std, unit = CF_NAMES[name]
+            data[name] = ("time", np.rad2deg(src), {"standard_name": std, "units": unit})
+    g = {"Conventions": "CF-1.8", "title": "Sea-state spectra per window",
+         "source": "inscomp waves", "featureType": "timeSeries",
+         "method": (f"Welch, Hann taper, segments of {opts.segment_s:g} s overlapping by "
+                    f"{opts.segment_overlap:g}, linear detrend per segment, running mean over "
+                    f"{opts.smooth_bins} bins; {r.quantity} input"
+                    + (" divided by (2 pi f)^4" if r.quantity == "acceleration" else "")
+                    + f"; band {opts.band_hz[0]:g}-{opts.band_hz[1]:g} Hz; cut-off where the "
+                    f"acceleration spectrum falls below {opts.snr:g} x its noise floor"
+                    + ("" if opts.f_low_hz is None else f" (fixed at {opts.f_low_hz:g} Hz)")
+                    + "; scaled to the variance of the window's band-limited heave"),
+         "window_s": opts.window_s, "window_overlap": opts.overlap,
+         "direction_convention": ("coming from, degrees clockwise from "
+                                  + ("true north" if r.direction_reference == "true"
+                                     else "the vessel's bow")) if r.directional else "none",
+         "sample_rate_hz": r.fs_hz}
+    g.update(attrs or {})
+    return xr.Dataset(data_vars=data, coords=coords, attrs=g)
+
+
+def write_spectra(path, result, *, attrs: dict | None = None) -> Path:
+    """Write ``SPEC.nc`` atomically (see :mod:`inscomp.outputs`).
+
+    Parameters
+    ----------
+    path : str or Path
+    result : SeaStateResult
+    attrs : dict, optional
+        Further global attributes.
+
+    Returns
+    -------
+    Path
+    """
+    from inscomp.outputs import atomic_path
+
+    ds = to_dataset(result, attrs=attrs)
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
+    return path

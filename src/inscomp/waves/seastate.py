@@ -1,0 +1,352 @@
+"""Sea state per window: the pipeline of :mod:`inscomp.waves` from samples to parameters.
+
+:func:`sea_state` takes a vertical series (heave [m] or vertical acceleration [m/s^2],
+positive up) and optionally two horizontal ones (north/east or surge/sway, the same
+quantity), cuts them into windows, and returns a :class:`SeaStateResult`: per window the
+frequency spectrum, the cut-off, the spectral and zero-crossing parameters and, with the
+horizontals, the directional coefficients and directions.
+
+The frequency spectrum of a window is the Welch estimate (:mod:`.spectra`), divided by
+``omega^4`` for an acceleration, zero outside ``[f_low, band_hz[1]]``, then scaled by one
+factor so that its integral equals the variance of the window's band-limited heave series
+(:func:`.spectra.band_series`): Welch weighs the samples of a window's first and last
+segment less than the others, and on a narrow-band, grouped sea that alone moves ``m0`` by
+several per cent; the heave series weighs every sample of the window the same. The shape,
+and so ``Tp``, ``Tm01`` and ``Tm02``, are Welch's; ``Hm0 = 4 sqrt(m0)`` is the window's. The
+factor is kept (:attr:`SeaStateResult.welch_scale`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from inscomp.errors import InputError
+from inscomp.waves import directional as _dir
+from inscomp.waves import parameters as _par
+from inscomp.waves import spectra as _spec
+from inscomp.waves.spectra import QUANTITIES, WaveOptions
+
+__all__ = ["SeaStateResult", "sea_state", "DIRECTION_REFERENCES", "concatenate"]
+
+#: What the directions are relative to: north (degrees true), or the vessel's bow.
+DIRECTION_REFERENCES = ("true", "vessel")
+
+
+@dataclass(frozen=True, eq=False)
+class SeaStateResult:
+    """Sea-state statistics of ``m`` windows.
+
+    Attributes
+    ----------
+    start_s, end_s : (m,) ndarray
+        Window start (its first sample) and end (start + ``window_s``) [s], in the time base
+        of the input.
+    freq_hz : (k,) ndarray
+        Frequencies of the spectra [Hz]: the Welch bins in the band.
+    spectrum : (m, k) ndarray
+        Frequency spectrum ``S(f)`` [m^2/Hz], zero below ``f_low_hz``.
+    f_low_hz : (m,) ndarray
+        Low-frequency cut-off [Hz].
+    noise_floor : (m,) ndarray
+        Floor of the acceleration spectrum [(m/s^2)^2/Hz] (NaN where not estimated).
+    noise_hm0_m : (m,) ndarray
+        ``4 sqrt`` of the floor lifted by ``1 / omega^4`` and integrated over the kept band
+        [m]: the Hm0 that the noise alone would read (NaN where not estimated).
+    hm0_m, tp_s, tm01_s, tm02_s : (m,) ndarray
+        Spectral parameters [m, s].
+    hmax_m, h13_m, tz_s : (m,) ndarray
+        Zero-up-crossing parameters [m, s].
+    n_waves : (m,) ndarray of int
+        Waves counted per window.
+    welch_scale : (m,) ndarray
+        Ratio of the heave series' band variance to the Welch estimate's ``m0``.
+    heave_m : (m, n) ndarray
+        The band-limited heave of each window [m].
+    fs_hz : float
+        Sample rate [Hz].
+    a1, b1, a2, b2 : (m, k) ndarray or None
+        Directional coefficients (see :mod:`.directional`); None without horizontals.
+    dp_rad, dm_rad, spread_rad : (m,) ndarray or None
+        Peak and mean direction the waves come from, in ``[0, 2 pi)``, and the spread [rad].
+    direction_reference : str or None
+        ``"true"`` (clockwise from north) or ``"vessel"`` (clockwise from the bow).
+    quantity : str
+        What the input was: ``"displacement"`` or ``"acceleration"``.
+    options : WaveOptions
+    notes : list of str
+        What was dropped (a tail shorter than a window), in words.
+    """
+
+    start_s: np.ndarray
+    end_s: np.ndarray
+    freq_hz: np.ndarray
+    spectrum: np.ndarray
+    f_low_hz: np.ndarray
+    noise_floor: np.ndarray
+    noise_hm0_m: np.ndarray
+    hm0_m: np.ndarray
+    tp_s: np.ndarray
+    tm01_s: np.ndarray
+    tm02_s: np.ndarray
+    hmax_m: np.ndarray
+    h13_m: np.ndarray
+    tz_s: np.ndarray
+    n_waves: np.ndarray
+    welch_scale: np.ndarray
+    heave_m: np.ndarray
+    fs_hz: float
+    quantity: str
+    options: WaveOptions
+    a1: np.ndarray | None = None
+    b1: np.ndarray | None = None
+    a2: np.ndarray | None = None
+    b2: np.ndarray | None = None
+    dp_rad: np.ndarray | None = None
+    dm_rad: np.ndarray | None = None
+    spread_rad: np.ndarray | None = None
+    direction_reference: str | None = None
+    notes: list = field(default_factory=list)
+
+    @property
+    def n_windows(self) -> int:
+        """Number of windows."""
+        return int(self.start_s.size)
+
+    @property
+    def directional(self) -> bool:
+        """Whether directions were estimated."""
+        return self.a1 is not None
+
+    def columns(self) -> dict:
+        """The per-window table of ``WAVES.csv`` (degrees only here, at the edge)."""
+        cols = {"start_time": self.start_s, "end_time": self.end_s, "hm0_m": self.hm0_m,
+                "tp_s": self.tp_s, "tm01_s": self.tm01_s, "tm02_s": self.tm02_s,
+                "hmax_m": self.hmax_m, "h13_m": self.h13_m, "tz_s": self.tz_s,
+                "f_low_hz": self.f_low_hz}
+        if self.directional:
+            cols["dp_deg"] = np.rad2deg(self.dp_rad)
+            cols["dm_deg"] = np.rad2deg(self.dm_rad)
+            cols["spread_deg"] = np.rad2deg(self.spread_rad)
+        return cols
+
+    def directional_spectrum(self, n_directions: int | None = None):
+        """``E(f, theta)`` by the maximum entropy method.
+
+        Parameters
+        ----------
+        n_directions : int, optional
+            Bins over the circle (default ``options.n_directions``); each bin holds the mean
+            of the distribution over it (evaluated on a 0.5 degree grid).
+
+        Returns
+        -------
+        dir_rad : (d,) ndarray
+            Bin centres, the direction the waves come from [rad], from 0.
+        efth : (m, k, d) ndarray
+            [m^2/Hz/rad].
+        """
+        if not self.directional:
+            raise InputError("Expected a directional result (horizontal displacements and a "
+                             "heading), got a vertical one only")
+        d = self.options.n_directions if n_directions is None else int(n_directions)
+        fine = 720 // d if 720 % d == 0 else max(1, int(np.ceil(720 / d)))
+        width = 2.0 * np.pi / d
+        th = (np.arange(d * fine) + 0.5) * (width / fine) - 0.5 * width
+        D = _dir.mem_distribution(self.a1, self.b1, self.a2, self.b2, th)
+        D = D.reshape(D.shape[:-1] + (d, fine)).mean(axis=-1)
+        D /= np.maximum(D.sum(axis=-1, keepdims=True) * width, 1e-300)
+        return np.arange(d) * width, self.spectrum[..., None] * D
+
+
+def _check_series(name: str, x, n: int) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    if x.shape != (n,):
+        raise InputError(f"Expected {name} of shape ({n},), got shape {x.shape}")
+    bad = np.flatnonzero(~np.isfinite(x))
+    if bad.size:
+        raise InputError(f"Expected finite {name}, got {x[bad[0]]} at index {bad[0]}",
+                         row=int(bad[0]))
+    return x
+
+
+def sea_state(time, vertical, *, quantity: str = "displacement", horizontal=None,
+              direction_reference: str = "true",
+              options: WaveOptions | None = None) -> SeaStateResult:
+    """Per-window spectra and sea-state parameters of one uniformly sampled record.
+
+    Parameters
+    ----------
+    time : (n,) array_like
+        Sample times [s], uniform (no gaps: split the record at gaps and call once per part,
+        then :func:`concatenate`).
+    vertical : (n,) array_like
+        Heave [m] or vertical acceleration [m/s^2], positive up (a constant or slow offset,
+        such as gravity or a bias, is removed).
+    quantity : {"displacement", "acceleration"}
+        What ``vertical`` and ``horizontal`` hold.
+    horizontal : (n, 2) array_like, optional
+        North, east (or surge, sway) in the same quantity: gives the directions.
+    direction_reference : {"true", "vessel"}
+        What the horizontals are: north/east (directions in degrees true) or surge/sway
+        (relative to the bow).
+    options : WaveOptions, optional
+
+    Returns
+    -------
+    SeaStateResult
+
+    Raises
+    ------
+    InputError
+        Shapes that disagree, non-finite values, a time base that is not uniform, or a record
+        shorter than one window.
+    """
+    from inscomp.validate.timebase import check_time
+
+    opts = WaveOptions() if options is None else options
+    if quantity not in QUANTITIES:
+        raise InputError(f"Expected quantity in {QUANTITIES}, got {quantity!r}")
+    if direction_reference not in DIRECTION_REFERENCES:
+        raise InputError(f"Expected direction_reference in {DIRECTION_REFERENCES}, got "
+                         f"{direction_reference!r}")
+    time = np.asarray(time, dtype=np.float64)
+    if time.ndim != 1 or time.size < 2:
+        raise InputError(f"Expected time of shape (n,) with n >= 2, got shape {time.shape}")
+    n = time.size
+    z = _check_series("vertical", vertical, n)
+    hz = None
+    if horizontal is not None:
+        hz = np.asarray(horizontal, dtype=np.float64)
+        if hz.shape != (n, 2):
+            raise InputError(f"Expected horizontal of shape ({n}, 2), got shape {hz.shape}")
+        _check_series("horizontal[:, 0]", hz[:, 0], n)
+        _check_series("horizontal[:, 1]", hz[:, 1], n)
+    tb = check_time(time)
+    if tb.gaps.size:
+        g = int(tb.gaps[0])
+        raise InputError(f"Expected a uniformly sampled record, got a gap of "
+                         f"{time[g + 1] - time[g]:.6g} s after t = {time[g]:.6g} s (index {g}); "
+                         f"split the record at its gaps", row=g + 1, time=float(time[g + 1]))
+    dt = tb.dt
+    fs = 1.0 / dt
+    lo, hi = opts.band_hz
+    if hi > 0.5 * fs:
+        raise InputError(f"Expected the band's upper limit {hi:g} Hz below the Nyquist "
+                         f"frequency {0.5 * fs:g} Hz of this record ({fs:g} Hz)")
+    starts, n_win = _spec.window_starts(n, fs, opts)
+    if starts.size == 0:
+        raise InputError(f"Expected a record at least one window long ({opts.window_s:g} s), "
+                         f"got {n * dt:.6g} s ({n} samples at {fs:g} Hz); give a shorter "
+                         f"window (--window-s)")
+    nper = int(round(opts.segment_s * fs))
+    if nper < 8:
+        raise InputError(f"Expected Welch segments of at least 8 samples, got {nper} "
+                         f"({opts.segment_s:g} s at {fs:g} Hz)")
+    notes = []
+    covered = int(starts[-1]) + n_win
+    if covered < n:
+        notes.append(f"the last {(n - covered) * dt:.6g} s after the last whole window were not "
+                     f"analysed")
+    idx = starts[:, None] + np.arange(n_win)[None, :]
+    Z = z[idx]
+    f, Czz = _spec.welch_spectra(Z, fs, opts)
+    w4 = (2.0 * np.pi * f) ** 4
+    if quantity == "acceleration":
+        S_a = Czz
+        with np.errstate(divide="ignore", invalid="ignore"):
+            S = np.where(f > 0, Czz / w4, 0.0)
+    else:
+        S = Czz
+        S_a = Czz * w4
+    if opts.f_low_hz is None:
+        f_low, floor = _spec.noise_cutoff(f, S_a, opts.band_hz, opts.snr)
+    else:
+        df = f[1] - f[0]
+        j = int(np.searchsorted(f, opts.f_low_hz - 1e-9 * df))
+        f_low = np.full(starts.size, f[min(j, f.size - 1)])
+        floor = np.full(starts.size, np.nan)
+    inband = (f >= lo) & (f <= hi)
+    freq = f[inband]
+    keep = (freq[None, :] >= f_low[:, None])
+    S_s = np.where(keep, _spec.smooth(S, opts.smooth_bins)[:, inband], 0.0)
+    m0_w = _par.spectral_moments(freq, S_s, (0,))[0]
+    df = f[1] - f[0]
+    margin = int(round(opts.margin_s * fs))
+    heave = _spec.band_series(z, starts, n_win, fs, f_low - 0.5 * df, hi + 0.5 * df,
+                              quantity=quantity, margin=margin)
+    m0_t = np.var(heave, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(m0_w > 0, m0_t / m0_w, np.nan)
+    spectrum = S_s * np.where(np.isfinite(scale), scale, 0.0)[:, None]
+    par = _par.spectral_parameters(freq, spectrum)
+    zc = _par.zero_crossing(heave, fs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wb = (2.0 * np.pi * freq) ** 4
+        noise_hm0 = 4.0 * np.sqrt(np.sum(np.where(keep, floor[:, None] / wb, 0.0), axis=1) * df)
+    kw = {}
+    if hz is not None:
+        X, Y = hz[:, 0][idx], hz[:, 1][idx]
+        sm = opts.smooth_bins
+
+        def _c(a, b):
+            return _spec.smooth(_spec.cross_spectra(a, b, fs, opts), sm)[:, inband]
+
+        C_zz = _spec.smooth(Czz, sm)[:, inband]
+        C_xx = np.real(_c(X, X))
+        C_yy = np.real(_c(Y, Y))
+        co = _dir.fourier_coefficients(C_zz, C_xx, C_yy, _c(Z, X), _c(Z, Y), _c(X, Y))
+        co = {k: np.where(keep, v, 0.0) for k, v in co.items()}
+        dpar = _dir.direction_parameters(freq, spectrum, co["a1"], co["b1"])
+        kw = dict(co, **dpar, direction_reference=direction_reference)
+    t0 = time[starts]
+    return SeaStateResult(
+        start_s=t0, end_s=t0 + n_win * dt, freq_hz=freq, spectrum=spectrum, f_low_hz=f_low,
+        noise_floor=floor, noise_hm0_m=noise_hm0, hm0_m=par["hm0_m"], tp_s=par["tp_s"],
+        tm01_s=par["tm01_s"], tm02_s=par["tm02_s"], hmax_m=zc["hmax_m"], h13_m=zc["h13_m"],
+        tz_s=zc["tz_s"], n_waves=zc["n_waves"], welch_scale=scale, heave_m=heave, fs_hz=fs,
+        quantity=quantity, options=opts, notes=notes, **kw)
+
+
+def concatenate(results) -> SeaStateResult:
+    """The windows of several results of the same settings and rate, in time order.
+
+    Parameters
+    ----------
+    results : sequence of SeaStateResult
+        From the parts of one record (e.g. split at its gaps), with equal ``options``,
+        ``fs_hz``, ``quantity`` and directional or not.
+
+    Returns
+    -------
+    SeaStateResult
+
+    Raises
+    ------
+    InputError
+        No result, or results that cannot be joined.
+    """
+    results = list(results)
+    if not results:
+        raise InputError("Expected at least one result, got none")
+    first = results[0]
+    if len(results) == 1:
+        return first
+    for r in results[1:]:
+        if (r.options != first.options or r.quantity != first.quantity
+                or r.directional != first.directional or not np.isclose(r.fs_hz, first.fs_hz)
+                or r.freq_hz.shape != first.freq_hz.shape):
+            raise InputError("Expected parts analysed with the same settings and sample rate")
+    order = np.argsort(np.concatenate([r.start_s for r in results]), kind="stable")
+    kw = {}
+    for name in ("start_s", "end_s", "spectrum", "f_low_hz", "noise_floor", "noise_hm0_m",
+                 "hm0_m", "tp_s", "tm01_s", "tm02_s", "hmax_m", "h13_m", "tz_s", "n_waves",
+                 "welch_scale", "heave_m", "a1", "b1", "a2", "b2", "dp_rad", "dm_rad",
+                 "spread_rad"):
+        vals = [getattr(r, name) for r in results]
+        kw[name] = None if vals[0] is None else np.concatenate(vals, axis=0)[order]
+    notes = [n for r in results for n in r.notes]
+    return SeaStateResult(freq_hz=first.freq_hz, fs_hz=first.fs_hz, quantity=first.quantity,
+                          options=first.options, direction_reference=first.direction_reference,
+                          notes=notes, **kw)
