@@ -1,0 +1,336 @@
+"""``motion``: attitude, heave, surge and sway of any point of a body, realtime or delayed.
+
+Conventions of the output (``docs/motion.md``):
+
+- attitude: roll, pitch, yaw of body FRD in a local level NED frame, z-y-x; without a
+  magnetometer the heading origin is the body's heading at the first sample (vqf's: its own);
+- ``heave`` positive **up**, ``surge`` forward along the instantaneous heading, ``sway`` to
+  starboard, each the displacement of the chosen point about its mean position (in realtime
+  the mean so far: the wave model has no mean, the lever-arm term's mean is a running mean
+  over the VRU's ``stats_tau_s``; delayed: about the record's mean); velocities in the same
+  axes [m/s].
+
+The point is the IMU moved by the lever arm ``l_b`` (body FRD, from the IMU to the point):
+``r_P = r_IMU + C_nb l_b`` and ``v_P = v_IMU + C_nb (omega_nb_b x l_b)``.
+
+Displacement methods: ``vru`` (the VRU's wave-model displacement; delayed: the two-filter
+average, then a zero-phase high-pass at 0.35 times the sea's mean frequency) and ``fft``
+(delayed only: the Earth-frame acceleration ``C_nb f_b + g`` double-integrated in the
+frequency domain over the band from half the peak frequency of the vertical acceleration
+to 2 Hz -- the usual non-causal baseline).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from inscomp.constants import G0
+from inscomp.errors import ConfigError, InputError
+
+__all__ = ["MotionOptions", "MotionResult", "DISPLACEMENT_METHODS", "OUTPUT_COLUMNS", "motion",
+           "fft_displacement", "lever_arm_motion", "to_vessel_axes", "rpy_from_q"]
+
+DISPLACEMENT_METHODS = ("vru", "fft")
+#: The columns of ``inscomp motion``'s output, in order.
+OUTPUT_COLUMNS = ("time", "roll_deg", "pitch_deg", "yaw_deg", "surge_m", "sway_m", "heave_m",
+                  "v_surge", "v_sway", "v_heave")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionOptions:
+    """What ``motion`` computes.
+
+    Parameters
+    ----------
+    mode : {"realtime", "delayed"}
+    attitude : {"vru", "vqf", "vqf-smoothed"}
+        Orientation method (default ``vru``, chosen by measurement: ``docs/motion.md``).
+    displacement : {"vru", "fft"}
+        Displacement method (default ``vru``; ``fft`` is delayed only).
+    lever_arm_m : (3,) tuple
+        From the IMU to the point whose motion is wanted, body FRD [m].
+    delay_s : float
+        Look-ahead of the delayed VRU [s].
+    settings : VruSettings, optional
+        The VRU's noise model (default: from ``profile``).
+    profile : str or SensorProfile, optional
+        Sensor profile for the VRU's noise model (default ``industrial-mems``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the option and what was expected.
+    """
+
+    mode: str = "realtime"
+    attitude: str = "vru"
+    displacement: str = "vru"
+    lever_arm_m: tuple = (0.0, 0.0, 0.0)
+    delay_s: float = 240.0
+    settings: object = None
+    profile: object = None
+
+    def __post_init__(self):
+        from inscomp.motion.orientation import MODES, ORIENTATION_METHODS
+
+        if self.mode not in MODES:
+            raise ConfigError(f"Expected --mode in {', '.join(MODES)}, got {self.mode!r}")
+        if self.attitude not in ORIENTATION_METHODS:
+            raise ConfigError(f"Expected --attitude in {', '.join(ORIENTATION_METHODS)}, got "
+                              f"{self.attitude!r}")
+        if self.attitude == "vqf-smoothed" and self.mode != "delayed":
+            raise ConfigError("--attitude vqf-smoothed is a smoother: expected --mode delayed")
+        if self.displacement not in DISPLACEMENT_METHODS:
+            raise ConfigError(f"Expected --displacement in {', '.join(DISPLACEMENT_METHODS)}, "
+                              f"got {self.displacement!r}")
+        if self.displacement == "fft" and self.mode != "delayed":
+            raise ConfigError("--displacement fft is not causal: expected --mode delayed")
+        arm = np.asarray(self.lever_arm_m, dtype=np.float64)
+        if arm.shape != (3,) or not np.all(np.isfinite(arm)):
+            raise ConfigError(f"Expected --lever-arm-m as 3 finite numbers x,y,z [m], got "
+                              f"{self.lever_arm_m!r}")
+        object.__setattr__(self, "lever_arm_m", tuple(float(a) for a in arm))
+        if not (isinstance(self.delay_s, (int, float)) and self.delay_s > 0):
+            raise ConfigError(f"Expected a delay > 0 s, got {self.delay_s!r}")
+
+    def vru_settings(self):
+        from inscomp.motion.vru import vru_settings
+
+        return self.settings if self.settings is not None else vru_settings(self.profile)
+
+
+@dataclass(frozen=True, eq=False)
+class MotionResult:
+    """Motion of a point of the body.
+
+    Attributes
+    ----------
+    q_nb : (n, 4) ndarray
+        Attitude [w, x, y, z].
+    rpy : (n, 3) ndarray
+        Roll, pitch, yaw [rad].
+    r_n, v_n : (n, 3) ndarray
+        Displacement of the point about its mean [m] and its velocity [m/s], level frame
+        (north, east, down up to the heading origin).
+    surge, sway, heave, v_surge, v_sway, v_heave : (n,) ndarray
+        [m, m/s]: forward along the heading, to starboard, up.
+    omega0 : float
+        The sea's mean angular frequency the VRU found [rad/s] (NaN when it did not run).
+    options : MotionOptions
+    """
+
+    q_nb: np.ndarray
+    rpy: np.ndarray
+    r_n: np.ndarray
+    v_n: np.ndarray
+    surge: np.ndarray
+    sway: np.ndarray
+    heave: np.ndarray
+    v_surge: np.ndarray
+    v_sway: np.ndarray
+    v_heave: np.ndarray
+    omega0: float
+    options: MotionOptions = field(default_factory=MotionOptions)
+
+    def columns(self, time) -> dict:
+        """The output table: :data:`OUTPUT_COLUMNS` (``time`` as given)."""
+        return {"time": time, "roll_deg": np.rad2deg(self.rpy[:, 0]),
+                "pitch_deg": np.rad2deg(self.rpy[:, 1]), "yaw_deg": np.rad2deg(self.rpy[:, 2]),
+                "surge_m": self.surge, "sway_m": self.sway, "heave_m": self.heave,
+                "v_surge": self.v_surge, "v_sway": self.v_sway, "v_heave": self.v_heave}
+
+
+def rpy_from_q(q):
+    """Roll, pitch, yaw [rad] ``(n, 3)`` of ``q_nb`` ``(n, 4)`` (z-y-x)."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - x * z), -1.0, 1.0))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return np.stack([roll, pitch, yaw], axis=1)
+
+
+def _dcm(q):
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    C = np.empty((q.shape[0], 3, 3))
+    C[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    C[:, 0, 1] = 2 * (x * y - w * z)
+    C[:, 0, 2] = 2 * (x * z + w * y)
+    C[:, 1, 0] = 2 * (x * y + w * z)
+    C[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    C[:, 1, 2] = 2 * (y * z - w * x)
+    C[:, 2, 0] = 2 * (x * z - w * y)
+    C[:, 2, 1] = 2 * (y * z + w * x)
+    C[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return C
+
+
+def lever_arm_motion(q_nb, omega_b, lever_b, *, mean=None, tau_samples: float | None = None):
+    """The lever-arm terms of a point: ``C_nb l_b`` about its mean and ``C_nb (omega x l_b)``.
+
+    Parameters
+    ----------
+    q_nb : (n, 4) ndarray
+    omega_b : (n, 3) ndarray
+        Angular rate [rad/s] (the body's rate relative to the level frame; the gyros' rate
+        differs from it by the Earth's rate and the biases, ~1e-4 rad/s).
+    lever_b : (3,) array_like
+        [m], body FRD.
+    mean : {"record", "running"}
+        About the record's mean, or about a causal running mean (an exponential mean over
+        ``tau_samples`` samples, started at the first value).
+
+    Returns
+    -------
+    dr_n, dv_n : (n, 3) ndarray
+        [m, m/s].
+    """
+    l_b = np.asarray(lever_b, dtype=np.float64)
+    C = _dcm(q_nb)
+    arm = C @ l_b
+    dv = np.einsum("kij,kj->ki", C, np.cross(omega_b, l_b))
+    if mean == "record":
+        arm = arm - arm.mean(axis=0)
+    else:
+        from scipy.signal import lfilter
+
+        a = 1.0 / max(1.0, float(tau_samples))
+        zi = (1.0 - a) * arm[0]
+        run = np.column_stack([lfilter([a], [1.0, -(1.0 - a)], arm[:, j],
+                                       zi=np.array([zi[j]]))[0] for j in range(3)])
+        arm = arm - run
+    return arm, dv
+
+
+def to_vessel_axes(x_n, yaw):
+    """Level-frame horizontal vectors as forward (surge) and starboard (sway) along ``yaw``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return x_n[:, 0] * c + x_n[:, 1] * s, -x_n[:, 0] * s + x_n[:, 1] * c
+
+
+def fft_displacement(a_n, dt: float, *, f_lo_hz: float | None = None, f_hi_hz: float = 2.0):
+    """Non-causal double integration in the frequency domain (the usual baseline).
+
+    Parameters
+    ----------
+    a_n : (n, 3) ndarray
+        Earth-frame acceleration [m/s^2] (gravity removed).
+    dt : float
+        Sample interval [s].
+    f_lo_hz : float, optional
+        Lower edge of the band [Hz]; default half the peak frequency of the vertical
+        acceleration's spectrum between 0.03 and 1 Hz.
+    f_hi_hz : float
+        Upper edge [Hz].
+
+    Returns
+    -------
+    r_n, v_n : (n, 3) ndarray
+        Displacement [m] and velocity [m/s], zero outside the band.
+    """
+    n = a_n.shape[0]
+    m = 1 << int(math.ceil(math.log2(max(2, n))))
+    x = a_n - a_n.mean(axis=0)
+    A = np.fft.rfft(x, n=m, axis=0)
+    f = np.fft.rfftfreq(m, dt)
+    if f_lo_hz is None:
+        P = np.abs(A[:, 2]) ** 2
+        band = (f > 0.03) & (f < 1.0)
+        fp = f[band][np.argmax(P[band])] if band.any() else 0.1
+        f_lo_hz = 0.5 * fp
+    keep = (f >= f_lo_hz) & (f <= f_hi_hz)
+    w = 2.0 * np.pi * np.where(keep, f, 1.0)
+    V = np.where(keep[:, None], A / (1j * w[:, None]), 0.0)
+    X = np.where(keep[:, None], -A / (w[:, None] ** 2), 0.0)
+    return np.fft.irfft(X, n=m, axis=0)[:n], np.fft.irfft(V, n=m, axis=0)[:n]
+
+
+def _zero_phase_highpass(x, dt: float, f_c: float):
+    from scipy.signal import butter, sosfiltfilt
+
+    if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or x.shape[0] < 30:
+        return x - x.mean(axis=0)
+    sos = butter(2, f_c, "highpass", fs=1.0 / dt, output="sos")
+    return sosfiltfilt(sos, x, axis=0)
+
+
+def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag_b=None
+           ) -> MotionResult:
+    """Attitude and displacement of a point of a body from its IMU.
+
+    Parameters
+    ----------
+    f_b : (n, 3) array_like
+        Specific force [m/s^2], body FRD (a level sensor at rest reads ``[0, 0, -g]``).
+    omega_b : (n, 3) array_like
+        Angular rate [rad/s], body FRD.
+    dt : float
+        Sample interval [s] (> 0).
+    options : MotionOptions, optional
+    mag_b : (n, 3) array_like, optional
+        Magnetometer, body FRD (the vqf attitudes use it for the heading).
+
+    Returns
+    -------
+    MotionResult
+
+    Raises
+    ------
+    InputError
+        Arrays of the wrong shape, non-finite values, or fewer than 2 samples.
+    ConfigError
+        Bad options.
+    """
+    from inscomp.motion.orientation import orientation
+    from inscomp.motion.vru import HP_FACTOR, run_vru, vru_delayed
+
+    opts = MotionOptions() if options is None else options
+    f_b = np.ascontiguousarray(f_b, dtype=np.float64)
+    omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
+    for name, a in (("f_b", f_b), ("omega_b", omega_b)):
+        if a.ndim != 2 or a.shape[1] != 3:
+            raise InputError(f"Expected {name} of shape (n, 3), got {a.shape}")
+        bad = ~np.isfinite(a).all(axis=1)
+        if bad.any():
+            raise InputError(f"Expected finite {name}, got NaN or inf at sample "
+                             f"{int(np.argmax(bad))}")
+    if f_b.shape != omega_b.shape or f_b.shape[0] < 2:
+        raise InputError(f"Expected f_b and omega_b of the same shape (n >= 2, 3), got "
+                         f"{f_b.shape} and {omega_b.shape}")
+    if not (math.isfinite(dt) and dt > 0):
+        raise InputError(f"Expected a sample interval > 0 s, got {dt!r}")
+    st = opts.vru_settings()
+    delayed = opts.mode == "delayed"
+    fw = run_vru(f_b, omega_b, dt, st)
+    vru_out = vru_delayed(f_b, omega_b, dt, st, delay_s=opts.delay_s, forward=fw)[0] \
+        if delayed and (opts.attitude == "vru" or opts.displacement == "vru") else fw
+    if opts.attitude == "vru":
+        q = vru_out.q_nb
+    else:
+        q = orientation(f_b, omega_b, dt, method=opts.attitude, mode=opts.mode, mag_b=mag_b)
+    omega0 = fw.omega0
+    if opts.displacement == "vru":
+        r_n, v_n = vru_out.p_n.copy(), vru_out.v_n.copy()
+    else:
+        C = _dcm(q)
+        a_n = np.einsum("kij,kj->ki", C, f_b)
+        a_n[:, 2] += G0
+        r_n, v_n = fft_displacement(a_n, dt)
+    tau = st.stats_tau_s / dt
+    if any(opts.lever_arm_m):
+        dr, dv = lever_arm_motion(q, omega_b, opts.lever_arm_m,
+                                  mean="record" if delayed else "running", tau_samples=tau)
+        r_n = r_n + dr
+        v_n = v_n + dv
+    if delayed and opts.displacement == "vru":
+        f_c = HP_FACTOR * omega0 / (2.0 * np.pi)
+        r_n = _zero_phase_highpass(r_n, dt, f_c)
+        v_n = _zero_phase_highpass(v_n, dt, f_c)
+    rpy = rpy_from_q(q)
+    surge, sway = to_vessel_axes(r_n, rpy[:, 2])
+    v_surge, v_sway = to_vessel_axes(v_n, rpy[:, 2])
+    return MotionResult(q_nb=q, rpy=rpy, r_n=r_n, v_n=v_n, surge=surge, sway=sway,
+                        heave=-r_n[:, 2], v_surge=v_surge, v_sway=v_sway, v_heave=-v_n[:, 2],
+                        omega0=omega0, options=opts)
