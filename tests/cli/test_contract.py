@@ -378,6 +378,47 @@ def test_allan_contract(cli, data):
         check_contract(cli, work, args)
 
 
+@FUZZ
+@given(data=st.data())
+def test_waves_contract(cli, data):
+    with workdir() as work:
+        name, raw = data.draw(st.one_of(csv_input(gyro=data.draw(st.booleans())),
+                                        parquet_input()))
+        (work / name).write_bytes(raw)
+        args = ["waves", work / name, "--window-s",
+                data.draw(st.sampled_from(["5", "8", "10", "20", "1200", "0", "-1", "abc"]))]
+        if data.draw(st.booleans()):
+            args += ["--band", data.draw(st.sampled_from(["0.2:2", "0.03:0.8", "2:0.2", "0.1:80",
+                                                          "x", "-1:1"]))]
+        if data.draw(st.integers(0, 2)) == 0:
+            args += ["--overlap", data.draw(st.sampled_from(["0", "0.5", "1", "-0.1", "nan"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--welch-segment-s", data.draw(_NUMBER)]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--f-low-hz", data.draw(_NUMBER)]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--segment", data.draw(st.sampled_from(["2:18", "5:", ":3", "9:1", "x"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--input", data.draw(st.sampled_from(["auto", "motion", "accel", "imu",
+                                                           "bogus"]))]
+        if data.draw(st.integers(0, 4)) == 0:
+            args += ["--direction", data.draw(st.sampled_from(["true", "vessel", "none", "up"]))]
+        args += data.draw(input_options())
+        if data.draw(st.booleans()):
+            args += ["--out", _outputs(data.draw, work, name, ".csv")]
+        if data.draw(st.booleans()):
+            args += ["--spectra", _outputs(data.draw, work, name,
+                                           data.draw(st.sampled_from([".nc", ".txt"])))]
+        if data.draw(st.integers(0, 3)) == 0:
+            kind = data.draw(st.sampled_from(["new", "input_folder", "user_folder"]))
+            rep = {"new": work / "rep", "input_folder": work, "user_folder": work / "mine"}[kind]
+            if kind == "user_folder":
+                rep.mkdir(exist_ok=True)
+                (rep / "notes.txt").write_text("mine\n")
+            args += ["--report", rep]
+        check_contract(cli, work, args + ["-q"])
+
+
 @pytest.fixture(scope="module")
 def nav_files(cli, tmp_path_factory) -> tuple[bytes, bytes]:
     """The first 60 s of the agv-terminal simulation: imu.csv and gnss.csv."""

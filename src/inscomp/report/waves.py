@@ -102,32 +102,32 @@ def fig_parameters(res, *, truth: dict | None = None):
     return fig
 
 
-def fig_heave(res, *, truth=None, max_points: int = 20000):
-    """The band-limited heave of the windows (min/max envelope when long).
+def fig_heave(res, *, truth=None, max_points: int = 200_000):
+    """The band-limited heave of the windows (a min/max envelope when long).
 
     Parameters
     ----------
     res : SeaStateResult
     truth : tuple (time_s, heave_m), optional
         A reference heave, drawn in black for the first window.
+    max_points : int
+        Samples drawn as a line; above that, the minimum and maximum of each group.
     """
     fig, ax = figure(2, 1, height_in=4.8, sharex=False)
     fs = res.fs_hz
     n = res.heave_m.shape[1]
     t0 = res.start_s[0]
     a = ax[0, 0]
-    for i in range(res.n_windows):
-        t = res.start_s[i] - t0 + np.arange(n) / fs
-        y = res.heave_m[i]
-        if n > max_points // max(1, res.n_windows):
-            k = max(1, n // max(1, max_points // max(1, res.n_windows) // 2))
-            cut = (n // k) * k
-            tb = t[:cut].reshape(-1, k)[:, 0]
-            lo = y[:cut].reshape(-1, k).min(axis=1)
-            hi = y[:cut].reshape(-1, k).max(axis=1)
-            a.fill_between(tb / 3600.0, lo, hi, color="C0", lw=0)
-        else:
-            a.plot(t / 3600.0, y, lw=0.5, color="C0")
+    t = (res.start_s[:, None] - t0 + np.arange(n)[None, :] / fs).ravel()
+    y = res.heave_m.ravel()
+    if y.size > max_points:
+        k = int(np.ceil(y.size / (max_points // 2)))
+        cut = (y.size // k) * k
+        tb = t[:cut].reshape(-1, k)[:, 0]
+        a.fill_between(tb / 3600.0, y[:cut].reshape(-1, k).min(axis=1),
+                       y[:cut].reshape(-1, k).max(axis=1), color="C0", lw=0.4, edgecolor="C0")
+    else:
+        a.plot(t / 3600.0, y, lw=0.4, color="C0")
     a.set_xlabel("time from the first window [h]")
     a.set_ylabel("heave [m]")
     a.set_title("Band-limited heave of every window", fontsize=10)

@@ -13,11 +13,11 @@ samples, time on the last axis (the windows are views of one record, see
    at the price of resolution.
 2. **Cut-off** (:func:`noise_cutoff`): the accelerometer's noise floor ``N`` is the median of
    the *acceleration* spectrum ``S_a = omega^4 S`` below the band (from two bins above zero
-   up to ``band_hz[0]``), where the waves' acceleration vanishes. Lifted by ``1 / omega^4``
-   it rises towards low frequencies and would read as swell; the cut-off ``f_low`` is the
-   lowest frequency reached going down from the acceleration peak while ``S_a >= snr * N``
-   (default ``snr = 2``: the waves' acceleration equals the noise there). Bins below
-   ``f_low`` are set to zero.
+   up to ``band_hz[0]``, at least two bins), where the waves' acceleration vanishes. Lifted
+   by ``1 / omega^4`` it rises towards low frequencies and would read as swell; the cut-off
+   ``f_low`` is the lowest frequency reached going down from the acceleration peak while
+   ``S_a >= snr * N`` (default ``snr = 2``: the waves' acceleration equals the noise
+   there). Bins below ``f_low`` are set to zero.
 3. **Heave series** (:func:`band_series`): each window, extended on both sides by
    ``margin_s`` of the neighbouring samples (mirrored at the ends of the record), is
    detrended, tapered over the extensions only, transformed, kept in ``[f_low, f_high]``
@@ -269,16 +269,19 @@ def noise_cutoff(f: np.ndarray, S_a: np.ndarray, band_hz, snr: float):
     Returns
     -------
     f_low : (m,) ndarray
-        Cut-off [Hz], at least ``band_hz[0]`` (the band's lower limit where no floor could be
-        estimated: fewer than 2 bins below the band).
+        Cut-off [Hz], at least ``band_hz[0]`` and two bins (the band's lower limit where no
+        floor could be estimated). The floor is taken from the bins from ``2 df`` up to the
+        band, or up to ``4 df`` where the band starts lower.
     floor : (m,) ndarray
         Noise floor [(m/s^2)^2/Hz] (NaN where not estimated).
     """
     m = S_a.shape[0]
     df = f[1] - f[0]
     lo, hi = band_hz
-    below = (f >= 2.0 * df - 1e-12 * df) & (f < lo)
-    inb = np.flatnonzero((f >= lo) & (f <= hi))
+    eps = 1e-9 * df
+    # the lowest two bins are shaped by the per-segment detrend: never below 2 df
+    below = (f >= 2.0 * df - eps) & (f < max(lo, 4.0 * df) - eps)
+    inb = np.flatnonzero((f >= max(lo, 2.0 * df) - eps) & (f <= hi + eps))
     if inb.size == 0:
         return np.full(m, lo), np.full(m, np.nan)
     if np.count_nonzero(below) < 2:
