@@ -331,7 +331,11 @@ class BatchFolder:
             self._save_manifest()
 
     def close(self) -> None:
-        """Release the lock."""
+        """Remove what is left in the work area (logs cut short by an interruption) and
+        release the lock."""
+        if self._lock_file and self.work.is_dir():
+            for child in self.work.iterdir():
+                _remove(child)
         if self._lock_file:
             self._lock_file.close()
             self._lock_file = None

@@ -16,7 +16,9 @@ from __future__ import annotations
 import importlib.util
 import logging
 import os
+import signal
 import sys
+import threading
 import time
 from contextlib import contextmanager
 
@@ -113,11 +115,28 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
         dashboard = client.dashboard_link if "dashboard" in services else None
     else:
         bokeh = importlib.util.find_spec("bokeh") is not None
-        cluster = distributed.LocalCluster(n_workers=workers or cores(), threads_per_worker=1,
-                                           processes=True, host="127.0.0.1",
-                                           dashboard_address=":0",
-                                           silence_logs=logging.ERROR)
-        client = distributed.Client(cluster, set_as_default=False)
+        # Ctrl-C is the driver's to handle (it stops the cluster and writes the summary), and
+        # reaches every process of the terminal's group: SIGINT is ignored while the cluster
+        # starts, which its worker processes inherit for their whole life (a Ctrl-C in that
+        # second or two is lost; the next one stops the batch). A worker restarted later
+        # ignores SIGINT through the preload (dask_setup).
+        main = threading.current_thread() is threading.main_thread()
+        try:
+            handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            try:
+                cluster = distributed.LocalCluster(n_workers=workers or cores(),
+                                                   threads_per_worker=1, processes=True,
+                                                   host="127.0.0.1", dashboard_address=":0",
+                                                   silence_logs=logging.ERROR,
+                                                   preload=["inscomp.batch.task"])
+            finally:
+                if main:
+                    signal.signal(signal.SIGINT, handler)
+            client = distributed.Client(cluster, set_as_default=False)
+        except BaseException:
+            if cluster is not None:
+                cluster.close()
+            raise
         dashboard = client.dashboard_link if bokeh else None
     try:
         yield client, dashboard

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from inscomp.batch.keys import file_values, task_key
 
-__all__ = ["Task", "execute", "loaded_kernels"]
+__all__ = ["Task", "execute", "loaded_kernels", "dask_setup"]
 
 # The commands use process-wide state (the working folder, stderr, the warnings filters):
 # a worker started with several threads runs one log at a time.
@@ -151,3 +151,14 @@ def execute(task: Task, runner, digest: str, work_root: str, cwd: str) -> dict:
             shutil.rmtree(work, ignore_errors=True)
             res["work"] = None
         return res
+
+
+def dask_setup(worker) -> None:
+    """Dask preload of the local cluster's workers (``preload=["inscomp.batch.task"]``):
+    Ctrl-C reaches every process of the terminal's group, but it is the driver's to handle
+    (it stops the cluster and writes the summary), so the workers ignore SIGINT instead of
+    printing a traceback each."""
+    import signal
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
