@@ -24,9 +24,9 @@ EXIT_BAD_INPUT = 2
 
 def _register_groups():
     """The commands of every group, in the order ``inscomp --help`` lists them."""
-    from inscomp.cli import batch, io, nav, sensors, stream, thesis, waves
+    from inscomp.cli import batch, io, motion, nav, sensors, stream, thesis, waves
 
-    for group in (thesis, sensors, stream, nav, io, waves, batch):
+    for group in (thesis, sensors, stream, nav, motion, io, waves, batch):
         group.register(app)
 
 

@@ -1,0 +1,194 @@
+"""``inscomp motion``: attitude, heave, surge and sway of any point of a vessel or a buoy.
+
+Registered on the main app by :func:`register`; the work is in :mod:`inscomp.motion`, the
+page in :mod:`inscomp.report.motion`. Heavy modules are imported inside the command.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from inscomp.outputs import writes
+
+__all__ = ["register", "read_motion_imu"]
+
+
+def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
+                    accel_unit: str | None = None, gyro_unit: str | None = None,
+                    imu_frame: str = "frd", mag_cols: str | None = None):
+    """The IMU samples of ``inscomp motion``, validated, in body FRD and SI.
+
+    Returns
+    -------
+    time : (n,) ndarray
+        [s].
+    time_out : (n,) array
+        The time column as the file wrote it.
+    f_b, omega_b : (n, 3) ndarray
+        [m/s^2, rad/s], FRD.
+    mag_b : (n, 3) ndarray or None
+    dt : float
+        The nominal sample interval [s].
+
+    Raises
+    ------
+    InputError
+        Missing columns, non-finite values, time not increasing, a gap or a step off the
+        nominal one by more than 25 %, naming the column, the line and the time.
+    ConfigError
+        A bad option.
+    """
+    import numpy as np
+
+    from inscomp.cli.nav import parse_mapping
+    from inscomp.errors import ConfigError, InputError
+    from inscomp.io import read_nav_imu, read_table
+    from inscomp.records import nominal_dt
+    from inscomp.validate import check_finite
+
+    if imu_frame not in ("frd", "flu"):
+        raise ConfigError(f"Expected --imu-frame frd or flu, got {imu_frame!r}")
+    rec, _, _ = read_nav_imu(imu, columns=parse_mapping(imu_cols, "--imu-cols"),
+                             time_unit=time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
+    check_finite(rec.f_b, rec.columns, rec.time, row_offset=rec.row_offset)
+    check_finite(rec.omega_ib_b, ("gx", "gy", "gz"), rec.time, row_offset=rec.row_offset)
+    t = np.asarray(rec.time, dtype=np.float64)
+    if t.size < 2:
+        raise InputError(f"{imu}: expected at least 2 IMU samples, got {t.size}", path=str(imu))
+    d = np.diff(t)
+    if np.any(d <= 0):
+        i = int(np.argmax(d <= 0)) + 1
+        raise InputError(f"{imu}: column 'time': expected strictly increasing time, got "
+                         f"{t[i]!r} after {t[i - 1]!r} at {rec.where(i)}", column="time",
+                         time=float(t[i]))
+    dt = nominal_dt(t)
+    off = np.abs(d - dt) > 0.25 * dt
+    if off.any():
+        i = int(np.argmax(off)) + 1
+        raise InputError(f"{imu}: column 'time': expected a regular step of {dt:.6g} s (+/- 25 "
+                         f"%), got {d[i - 1]:.6g} s at {rec.where(i)}; motion needs gap-free "
+                         f"samples (fill short gaps with inscomp convert)", column="time",
+                         time=float(t[i]))
+    sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
+    f_b = np.asarray(rec.f_b, dtype=np.float64) * sign
+    omega_b = np.asarray(rec.omega_ib_b, dtype=np.float64) * sign
+    mag_b = None
+    if mag_cols:
+        names = [c.strip() for c in mag_cols.split(",")]
+        if len(names) != 3 or not all(names):
+            raise ConfigError(f"Expected --mag-cols as three column names mx,my,mz, got "
+                              f"{mag_cols!r}")
+        tab = read_table(imu, columns=names)
+        mag_b = np.column_stack([tab[c].to_numpy(np.float64) for c in names])
+        if mag_b.shape[0] != t.size:
+            raise InputError(f"{imu}: expected the magnetometer columns {names} on every IMU "
+                             f"row, got {mag_b.shape[0]} rows for {t.size} samples")
+        check_finite(mag_b, tuple(names), t, row_offset=rec.row_offset)
+        mag_b = mag_b * sign
+    time_out = rec.time_raw if rec.time_raw is not None else t
+    return t, time_out, f_b, omega_b, mag_b, dt
+
+
+def _reference(path: Path | None, n: int):
+    if path is None:
+        return None
+    import numpy as np
+
+    from inscomp.errors import InputError
+    from inscomp.io import read_table
+    from inscomp.motion import OUTPUT_COLUMNS
+
+    tab = read_table(path)
+    cols = {c: tab[c].to_numpy(np.float64) for c in OUTPUT_COLUMNS[1:] if c in tab.columns}
+    if not cols:
+        raise InputError(f"{path}: expected reference columns among {list(OUTPUT_COLUMNS[1:])}, "
+                         f"got {list(tab.columns)}", path=str(path))
+    if len(tab) != n:
+        raise InputError(f"{path}: expected one reference row per IMU sample ({n}), got "
+                         f"{len(tab)}", path=str(path))
+    return cols
+
+
+@writes(files=("out",), folders=("report",), together=True)
+def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (time, ax, ay, az, "
+                                                       "gx, gy, gz in s, m/s^2, rad/s, body "
+                                                       "FRD), an RTKLIB raw log or a ROS bag."),
+           out: Path = typer.Option(..., "--out", help="Output MOTION.csv: time, roll_deg, "
+                                                       "pitch_deg, yaw_deg, surge_m, sway_m, "
+                                                       "heave_m, v_surge, v_sway, v_heave."),
+           mode: str = typer.Option("realtime", "--mode",
+                                    help="realtime (causal) or delayed (two-filter smoother, "
+                                         "--delay-s of look-ahead)."),
+           attitude: str = typer.Option("vru", "--attitude",
+                                        help="vru (inscomp's VRU), vqf (VQF realtime, "
+                                             "offlineVQF delayed) or vqf-smoothed (delayed)."),
+           displacement: str = typer.Option("vru", "--displacement",
+                                            help="vru (the VRU's wave model) or fft (delayed: "
+                                                 "non-causal FFT double integration)."),
+           lever_arm_m: str | None = typer.Option(None, "--lever-arm-m",
+                                                     help="X,Y,Z [m] from the IMU to the point "
+                                                          "whose motion is wanted, body FRD."),
+           profile: str = typer.Option("industrial-mems", "--profile",
+                                       help="Sensor profile of the IMU (noise model of the "
+                                            "VRU): industrial-mems, consumer-mems, ... or a "
+                                            "TOML file."),
+           delay_s: float = typer.Option(240.0, "--delay-s",
+                                         help="Look-ahead of --mode delayed [s]."),
+           imu_frame: str = typer.Option("frd", "--imu-frame",
+                                         help="frd (z down) or flu (z up, converted at the "
+                                              "edge)."),
+           mag_cols: str | None = typer.Option(None, "--mag-cols",
+                                                  help="Magnetometer columns mx,my,mz (heading "
+                                                       "for --attitude vqf)."),
+           imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
+                                                        help="Column mapping NAME=COLUMN for "
+                                                             "time, ax, ay, az, gx, gy, gz."),
+           time_unit: str = typer.Option("s", "--time-unit", help="s, ms, us or ns."),
+           accel_unit: str | None = typer.Option(None, "--accel-unit", help="m/s2, g or mg."),
+           gyro_unit: str | None = typer.Option(None, "--gyro-unit", help="rad/s or deg/s."),
+           report: Path | None = typer.Option(None, "--report", help="Folder for an HTML report."),
+           reference: Path | None = typer.Option(None, "--reference",
+                                                    help="Reference CSV with some of the output "
+                                                         "columns (e.g. a simulation's "
+                                                         "truth.csv), scored in the report."),
+           quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
+    """Vessel or buoy motion: roll, pitch, yaw, heave, surge and sway of any point."""
+    import math
+
+    from inscomp.cli.nav import parse_triple
+    from inscomp.errors import ConfigError
+    from inscomp.io import write_table
+    from inscomp.motion import MotionOptions
+    from inscomp.motion import motion as _motion
+    from inscomp.motion.vru import vru_settings
+
+    if not (math.isfinite(delay_s) and delay_s > 0):
+        raise ConfigError(f"Expected --delay-s > 0 s, got {delay_s!r}")
+    opts = MotionOptions(mode=mode, attitude=attitude, displacement=displacement,
+                         lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
+                         delay_s=delay_s, settings=vru_settings(profile))
+    if mag_cols and attitude == "vru" and not quiet:
+        typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
+                   "magnetometer is used by --attitude vqf", err=True)
+    t, time_out, f_b, omega_b, mag_b, dt = read_motion_imu(
+        imu, imu_cols=imu_cols, time_unit=time_unit, accel_unit=accel_unit,
+        gyro_unit=gyro_unit, imu_frame=imu_frame, mag_cols=mag_cols)
+    ref = _reference(reference, t.size)
+    res = _motion(f_b, omega_b, dt, opts, mag_b=mag_b)
+    cols = res.columns(time_out)
+    write_table(out, cols)
+    if report is not None:
+        from inscomp.report.motion import motion_report
+
+        motion_report(report, t, res, source=str(imu), reference=ref)
+    if not quiet:
+        f0 = res.omega0 / (2 * math.pi)
+        typer.echo(f"wrote {out} ({t.size} rows, {opts.mode}; sea mean period "
+                   f"{1 / f0 if f0 > 0 else float('nan'):.1f} s)", err=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``motion`` command to ``app``."""
+    app.command()(motion)
