@@ -14,7 +14,8 @@ import typer
 
 from inscomp.errors import about_file
 
-__all__ = ["Stages", "stages", "Quiet", "input_options", "read_input", "parse_band"]
+__all__ = ["Stages", "stages", "Quiet", "input_options", "read_input", "parse_band",
+           "RunProgress", "open_input", "echo_notes", "PROGRESS_AFTER_S"]
 
 
 class Stages:
@@ -52,6 +53,87 @@ class Stages:
 def stages(names, quiet):
     with Stages(names, quiet) as s:
         yield s
+
+
+#: Seconds a run goes on before its progress bar appears (``INSCOMP_PROGRESS_AFTER_S``).
+PROGRESS_AFTER_S = 2.0
+
+
+class RunProgress:
+    """A progress bar on stderr for a run over a file in chunks: the pass, the share of the
+    file read, rows per second and the time left.
+
+    Shown only on a terminal, not with ``--quiet``, and only once the run has lasted
+    :data:`PROGRESS_AFTER_S` (a short run prints nothing); rich is imported only then.
+
+    Parameters
+    ----------
+    size : int
+        Bytes of the file (the chunks report how far they have read).
+    passes : list of str
+        The passes of the run, in order.
+    quiet : bool
+    """
+
+    def __init__(self, size: int, passes, quiet: bool):
+        import os
+        import time
+
+        self.size = max(int(size), 1)
+        self.passes = list(passes)
+        self.enabled = not quiet and sys.stderr.isatty()
+        self.after = float(os.environ.get("INSCOMP_PROGRESS_AFTER_S", PROGRESS_AFTER_S))
+        self._clock = time.monotonic
+        self.t0 = self._clock()
+        self._pass = -1
+        self._rows = 0
+        self._pass_t0 = self.t0
+        self._progress = None
+        self._task = None
+
+    def __call__(self, index: int, chunk) -> None:
+        if index != self._pass:
+            self._pass, self._rows, self._pass_t0 = index, 0, self._clock()
+        self._rows += chunk.n
+        if not self.enabled:
+            return
+        now = self._clock()
+        if self._progress is None:
+            if now - self.t0 < self.after:
+                return
+            self._start()
+        rate = self._rows / max(now - self._pass_t0, 1e-9)
+        name = self.passes[index] if index < len(self.passes) else ""
+        label = f"{name} ({index + 1}/{len(self.passes)})" if len(self.passes) > 1 else name
+        done = index * self.size + min(chunk.position, self.size)
+        self._progress.update(self._task, completed=done, description=label,
+                              rate=f"{rate / 1e6:.2f} M rows/s")
+
+    def _start(self) -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            Progress,
+            TaskProgressColumn,
+            TextColumn,
+            TimeRemainingColumn,
+        )
+
+        self._progress = Progress(TextColumn("{task.description:<18}"), BarColumn(),
+                                  TaskProgressColumn(), TextColumn("{task.fields[rate]}"),
+                                  TimeRemainingColumn(), console=Console(stderr=True),
+                                  transient=True)
+        self._progress.start()
+        self._task = self._progress.add_task("", total=self.size * len(self.passes),
+                                             rate="")
+
+    def __enter__(self) -> RunProgress:
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        if self._progress is not None:
+            self._progress.stop()
+        return False
 
 
 # ---- common input options ----------------------------------------------------------------
@@ -123,6 +205,41 @@ def input_options(fn):
 
     wrapper.__signature__ = sig.replace(parameters=params + extra)
     return wrapper
+
+
+def _read_options(inp: dict, gyro: dict) -> tuple[dict, dict]:
+    """The reader's and the policies' arguments of the common input options."""
+    names = [c.strip() for c in inp["columns"].split(",")] if inp["columns"] else None
+    read = dict(**gyro, time_col=inp["time_col"], accel_cols=inp["accel_cols"],
+                accel_unit=inp["accel_unit"], time_unit=inp["time_unit"], names=names,
+                profile=inp["profile"], on_bad_line=inp["on_bad_line"],
+                time_offset_s=inp["time_offset_s"])
+    policies = dict(on_gap=inp["on_gap"], on_jitter=inp["on_jitter"],
+                    on_unsorted=inp["on_unsorted"], on_duplicate=inp["on_duplicate"],
+                    on_repeat=inp["on_repeat"], on_saturation=inp["on_saturation"],
+                    **({} if inp["max_fill_s"] is None else {"max_gap_s": inp["max_fill_s"]}))
+    return read, policies
+
+
+def open_input(path: Path, inp: dict, **gyro):
+    """An IMU table to be read and validated chunk by chunk with the common input options
+    (:class:`inscomp.validate.ValidatedChunks`); raises
+    :class:`~inscomp.io.WholeFileNeeded` for what only :func:`read_input` reads."""
+    from inscomp.validate.chunked import ValidatedChunks
+
+    read, policies = _read_options(inp, gyro)
+    with about_file(path, "a CSV or Parquet table"):
+        return ValidatedChunks(path, read=read, **policies)
+
+
+def echo_notes(notes, warnings, quiet: bool) -> None:
+    """A run's notes and warnings on stderr (not with --quiet)."""
+    if quiet:
+        return
+    for note in notes:
+        typer.echo(f"inscomp: note: {note}", err=True)
+    for warning in warnings:
+        typer.echo(f"inscomp: warning: {warning}", err=True)
 
 
 def read_input(path: Path, inp: dict, quiet: bool, **gyro):

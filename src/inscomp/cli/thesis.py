@@ -172,6 +172,18 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
     opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=parse_band(band) if band else None,
                           keep_filtered=report is not None, tune_q=tune_q)
     refs = _parse_refs(reference_cols)
+    if report is None and not tune_q:
+        from inscomp.io.chunked import WholeFileNeeded
+
+        try:
+            rows = _process_chunked(file, out, inp, method=method, cal=cal, opts=opts,
+                                    online=online, quiet=quiet)
+        except WholeFileNeeded:
+            pass    # a form only the whole-file reader reads: read it whole, below
+        else:
+            if not quiet:
+                typer.echo(f"wrote {out} ({rows} rows)", err=True)
+            return
     with stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
         val = read_input(file, inp, quiet)
         st.next("process")
@@ -198,6 +210,53 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
             process_report(report, val, results, source=str(file), reference=reference)
     if not quiet:
         typer.echo(f"wrote {out} ({len(next(iter(cols.values())))} rows)", err=True)
+
+
+def _process_chunked(file: Path, out: Path, inp: dict, *, method, cal, opts, online,
+                     quiet) -> int:
+    """``process`` through the file in chunks (:class:`~inscomp.thesis.pipeline.ChunkedProcess`),
+    the output written as it comes under its temporary name; returns the rows written."""
+    from contextlib import ExitStack
+
+    from inscomp.cli.common import RunProgress, echo_notes, open_input
+    from inscomp.io import TableWriter
+    from inscomp.thesis.pipeline import ChunkedProcess
+
+    src = open_input(file, inp)
+    run = ChunkedProcess(src, method=method, calibration=cal, options=opts, online=online)
+    axes = src.reader.axes
+    shown_notes = False
+
+    def notes():
+        nonlocal shown_notes
+        if src.summary is not None and not shown_notes:
+            shown_notes = True
+            echo_notes(src.summary.notes, src.summary.warnings, quiet)
+
+    with ExitStack() as stack:
+        prog = stack.enter_context(RunProgress(src.reader.size, run.passes, quiet))
+        writer = None
+        try:
+            with about_file(file):
+                for piece in run.run(progress=prog):
+                    notes()
+                    if writer is None:
+                        names = ["time"] + [f"{c}{a}" for a in axes for c in "vp"]
+                        if run.segments is not None and run.segments > 1:
+                            names.append("segment")
+                        writer = stack.enter_context(TableWriter(out, names, background=True))
+                    cols = {"time": piece.time_raw}
+                    for j, a in enumerate(axes):
+                        cols[f"v{a}"] = piece.v[:, j]
+                        cols[f"p{a}"] = piece.x[:, j]
+                    if len(writer.names) > len(cols):
+                        import numpy as np
+
+                        cols["segment"] = np.full(piece.v.shape[0], piece.segment, np.int64)
+                    writer.write(cols)
+        finally:
+            notes()
+        return 0 if writer is None else writer.rows
 
 
 def _parse_refs(items) -> dict:

@@ -312,34 +312,34 @@ class ChunkedTable:
         line = self.first_line       # file line of the next line
         row = 0                      # rows delivered
         blank_tail = False           # blank lines seen after the last row so far
-        for body, position, final in self._blocks():
-            n_lines = _count_lines(body)
-            drop = skipped[(skipped >= line) & (skipped < line + n_lines)]
+        for body, position, _final in self._blocks():
+            drop = skipped[:0]
+            if skipped.size:
+                n_lines = _count_lines(body)
+                drop = skipped[(skipped >= line) & (skipped < line + n_lines)]
             kept = body if not drop.size else _drop_lines(body, line, drop)
-            core = kept.rstrip(b"\r\n")
-            if core and blank_tail:
-                raise WholeFileNeeded("a blank line between rows")
-            if len(core) < len(kept) and kept[len(core):].lstrip(b"\r\n") == b"" and \
-                    _count_lines(kept[len(core):]) > 1:
-                blank_tail = True    # blank lines after the rows of this block
-            if not core:
-                line += n_lines
-                if kept:
-                    blank_tail = True
+            end = len(kept)
+            while end and kept[end - 1] in (10, 13):
+                end -= 1                 # the line ends after the last row (no copy)
+            tail_lines = _count_lines(kept[end:])
+            if end == 0:             # nothing but dropped lines and blank ones
+                blank_tail = blank_tail or tail_lines > 0
+                line += tail_lines + len(drop)
                 continue
-            if b'"' in core:
-                raise WholeFileNeeded("quotes in the rows")
-            if core[:1] in (b"\n", b"\r") or b"\n\n" in core or b"\n\r" in core or \
-                    b"\r\r" in core:
+            if blank_tail:
                 raise WholeFileNeeded("a blank line between rows")
+            blank_tail = tail_lines > 1  # blank lines after the rows of this block
+            if b'"' in kept:
+                raise WholeFileNeeded("quotes in the rows")
             try:
-                tab = pacsv.read_csv(pa.py_buffer(core + b"\n"), read_options=read_opts,
-                                     parse_options=parse_opts, convert_options=conv)
+                # a blank line inside is a row of empty fields: its empty time sends the
+                # file to the whole-file reader below
+                tab = pacsv.read_csv(pa.py_buffer(memoryview(kept)[:end]),
+                                     read_options=read_opts, parse_options=parse_opts,
+                                     convert_options=conv)
             except pa.ArrowException as exc:
                 raise WholeFileNeeded(f"a line the parser refuses: {exc}") from None
             m = tab.num_rows
-            if m != _count_lines(core):
-                raise WholeFileNeeded("rows and lines disagree")
             for c in trailing:
                 if tab.column(c).null_count != m:
                     raise WholeFileNeeded("a value after the last column")
@@ -350,15 +350,17 @@ class ChunkedTable:
                     raise WholeFileNeeded("an empty time field")
                 raw[c] = _ltrim_spaces(col)
             numbers = {c: _float_numpy(tab.column(c)) for c in self.columns if c not in text}
+            n_body = m + max(tail_lines - 1, 0) + len(drop)
             lines = None
             if skipped.size:
-                span = np.arange(line, line + n_lines, dtype=np.int64)
+                if n_body != n_lines:
+                    raise WholeFileNeeded("rows and lines disagree")
+                span = np.arange(line, line + n_body, dtype=np.int64)
                 lines = np.setdiff1d(span, drop, assume_unique=True)[:m]
             yield TableChunk(start=row, numbers=numbers, raw=raw, line0=line if lines is None
                              else int(lines[0]), lines=lines, position=position)
             row += m
-            line += n_lines
-            del final
+            line += n_body
         self.n_rows = row
 
     # -- Parquet ---------------------------------------------------------------------------

@@ -407,6 +407,10 @@ class ImuChunks:
                         line0=tc.line0, lines=tc.lines, position=tc.position)
 
     def __iter__(self):
+        with reading(self.source, _WHAT):
+            yield from self._chunks()
+
+    def _chunks(self):
         iso = None
         n = 0
         first_raw = last_raw = None
@@ -424,6 +428,8 @@ class ImuChunks:
             n += chunk.n
             yield chunk
         self.n = n
+        if n == 0:
+            raise InputError("expected data rows after the header, got none")
         if n < 2:
             raise InputError(f"expected at least 2 data rows, got {n}", column=self.time_col)
         self._finish(iso, first_raw, last_raw, last_line)

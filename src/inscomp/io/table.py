@@ -1269,21 +1269,30 @@ class TableWriter:
         Output file, CSV (``.csv``, ``.csv.gz``) or Parquet by its suffix.
     names : sequence of str
         The column names, in order.
+    background : bool
+        Convert and write the chunks in a thread of their own (pyarrow formats and
+        compresses without the interpreter's lock), so that the next chunk is computed
+        meanwhile; at most two chunks wait. An error of the writer is raised by the next
+        :meth:`write` or at the end of the block.
 
     Attributes
     ----------
     rows : int
-        Rows written so far.
+        Rows written so far (handed to the writer, with ``background``).
     """
 
-    def __init__(self, path, names: Sequence[str]):
+    def __init__(self, path, names: Sequence[str], *, background: bool = False):
         self.path = Path(path)
         self.names = [str(n) for n in names]
         self.rows = 0
+        self.background = background
         self._atomic = None
         self._writer = None
         self._sink = None
         self._schema = None
+        self._queue = None
+        self._thread = None
+        self._error = None
         if not is_parquet(self.path):
             bad = [n for n in self.names if any(ch in n for ch in ',"\n')]
             if bad:
@@ -1293,6 +1302,14 @@ class TableWriter:
     def __enter__(self) -> TableWriter:
         self._atomic = atomic_path(self.path)
         self.tmp = self._atomic.__enter__()
+        if self.background:
+            import queue
+            import threading
+
+            self._queue = queue.Queue(maxsize=2)
+            self._thread = threading.Thread(target=self._work, name="inscomp-writer",
+                                            daemon=True)
+            self._thread.start()
         return self
 
     def _open(self, schema) -> None:
@@ -1312,24 +1329,55 @@ class TableWriter:
         opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
         self._writer = pacsv.CSVWriter(self._sink, schema, write_options=opts)
 
-    def write(self, columns: Mapping[str, np.ndarray]) -> None:
-        """Append rows: one array per column, in the order of ``names``, of equal length."""
+    def _put(self, columns) -> None:
         import pyarrow as pa
 
         arrays = [_arrow_column(v) for v in columns.values()]
-        names = [str(k) for k in columns]
-        if names != self.names:
-            raise ValueError(f"Expected the columns {self.names}, got {names}")
-        table = pa.Table.from_arrays(arrays, names=names)
+        table = pa.Table.from_arrays(arrays, names=self.names)
         if self._writer is None:
             self._open(table.schema)
         elif table.schema != self._schema:
             table = table.cast(self._schema)
         self._writer.write_table(table) if is_parquet(self.path) else self._writer.write(table)
-        self.rows += table.num_rows
+
+    def _work(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            if self._error is not None:
+                continue
+            try:
+                self._put(item)
+            except BaseException as exc:  # handed to the caller's thread
+                self._error = exc
+
+    def write(self, columns: Mapping[str, np.ndarray]) -> None:
+        """Append rows: one array per column, in the order of ``names``, of equal length
+        (not changed afterwards, with ``background``)."""
+        names = [str(k) for k in columns]
+        if names != self.names:
+            raise ValueError(f"Expected the columns {self.names}, got {names}")
+        n = len(next(iter(columns.values()))) if columns else 0
+        if self._thread is None:
+            self._put(columns)
+        else:
+            if self._error is not None:
+                raise self._error
+            self._queue.put(dict(columns))
+        self.rows += n
+
+    def _stop(self) -> None:
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()
+            self._thread = None
 
     def __exit__(self, exc_type, exc, tb):
         try:
+            self._stop()
+            if self._error is not None and exc_type is None:
+                raise self._error
             if self._writer is None and exc_type is None:
                 import pyarrow as pa
 
@@ -1338,7 +1386,12 @@ class TableWriter:
                 self._writer.close()
             if self._sink is not None:
                 self._sink.close()
-        except BaseException:
+        except BaseException as err:
             if exc_type is None:
-                raise
+                return self._atomic.__exit__(type(err), err, err.__traceback__) or \
+                    _reraise(err)
         return self._atomic.__exit__(exc_type, exc, tb)
+
+
+def _reraise(err: BaseException):
+    raise err

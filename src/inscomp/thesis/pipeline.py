@@ -32,7 +32,7 @@ from inscomp.errors import ConfigError
 from inscomp.records import ImuRecord
 from inscomp.thesis.calibration import Calibration, default_kalman
 from inscomp.thesis.compensate import DriftState, ThesisGains, ThesisLawState, run_drift, run_law
-from inscomp.thesis.harmonic import harmonic_periodic, model_for
+from inscomp.thesis.harmonic import HarmonicState, harmonic_periodic, model_for
 from inscomp.thesis.integrate import rule_code
 from inscomp.thesis.kalman import (
     MODELS,
@@ -44,7 +44,8 @@ from inscomp.thesis.kalman import (
 )
 from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, Spectrum, dominant_frequency
 
-__all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process", "check_f0"]
+__all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process", "check_f0",
+           "SegmentProcessor", "NOISE_SAMPLES"]
 
 METHODS = ("none", "constant", "periodic-thesis", "periodic")
 #: Longest period [samples] of the periodic methods (their data table holds one period: a
@@ -145,20 +146,6 @@ class ProcessResult:
     settings: dict = field(default_factory=dict)
 
 
-def _kalman_for(record: ImuRecord, dt: float, cal: Calibration | None,
-                opts: ProcessOptions) -> KalmanModel:
-    if cal is not None:
-        km = cal.kalman()
-    else:
-        km = default_kalman(noise_variance_moving(record.f_b), dt, opts.kalman_model,
-                            opts.cutoff_hz)
-    if opts.tune_q:
-        _, r = km.arrays(len(record.axes))
-        q = [tune_q(record.f_b[:, j], dt, float(r[j]), km.model) for j in range(len(record.axes))]
-        km = KalmanModel(model=km.model, q=tuple(q), r=tuple(float(v) for v in r))
-    return km
-
-
 def check_f0(f0_hz: float, dt: float, duration_s: float | None = None) -> float:
     """A given dominant frequency that the periodic methods can use at interval ``dt``.
 
@@ -184,19 +171,13 @@ def check_f0(f0_hz: float, dt: float, duration_s: float | None = None) -> float:
     return f0
 
 
-def _f0(a: np.ndarray, dt: float, opts: ProcessOptions) -> tuple[float, Spectrum | None]:
-    if opts.f0_hz is not None:
-        return check_f0(opts.f0_hz, dt, a.shape[0] * dt), None
-    fs = 1.0 / dt
-    lo, hi = (None, min(DEFAULT_F_MAX_HZ, 0.5 * fs)) if opts.band_hz is None else opts.band_hz
-    spec = dominant_frequency(a, fs, f_min=lo, f_max=hi)
-    return spec.f0_hz, spec
-
-
 def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = None,
             calibration: Calibration | None = None,
             options: ProcessOptions | None = None) -> ProcessResult:
     """Velocity and position of a (validated) record by one compensation method.
+
+    The record is one chunk of :class:`SegmentProcessor`, which computes the same numbers
+    from the record given in chunks of any size (what ``inscomp process`` runs on a file).
 
     Parameters
     ----------
@@ -219,65 +200,453 @@ def process(record: ImuRecord, *, method: str = "periodic", dt: float | None = N
     ConfigError
         Unknown method, ``"constant"`` without a calibration, or a calibration for other axes.
     """
-    if method not in METHODS:
-        raise ConfigError(f"Expected method in {METHODS}, got {method!r}")
-    opts = ProcessOptions() if options is None else options
     dt = record.dt if dt is None else float(dt)
-    k = len(record.axes)
-    cal = None if calibration is None else calibration.for_axes(record.axes)
-    if method == "constant" and cal is None:
-        raise ConfigError("method 'constant' needs a calibration from a stationary record "
-                          "(inscomp calibrate, then --calibration CAL.json)")
-    settings: dict = {"method": method, "dt_s": dt, "n": record.n, "axes": list(record.axes),
-                      "options": {k_: (asdict(v) if isinstance(v, ThesisGains) else v)
-                                  for k_, v in asdict(opts).items()},
-                      "calibration": None if cal is None else cal.to_dict()}
-    z = record.f_b
-    if method == "periodic":
-        r = np.asarray(cal.noise_var) if cal is not None else noise_variance_moving(z)
-        f0, spec = _f0(z, dt, opts)
-        # without a calibration the first sample is the (causal) bias guess; its
-        # uncertainty (sigma_bias0 = 0.5 m/s^2) lets the filter correct it
-        bias0 = cal.bias if cal is not None else z[0]
-        model = model_for(f0, r, dt, harmonics=opts.harmonics,
-                          amp_bandwidth_hz=opts.amp_bandwidth_ratio * f0,
-                          bias_bandwidth_hz=opts.bias_bandwidth_hz, bias0=bias0)
-        v, x, _, _ = harmonic_periodic(z, dt, model, keep_bias=False)
-        settings["harmonic_model"] = asdict(model)
-        settings["f0_hz"] = f0
-        a_f = None
-        if opts.keep_filtered:
-            a_f, _ = kalman_filter(z, dt, _kalman_for(record, dt, cal, opts))
-        return ProcessResult(method, record.axes, dt, v, x, a_f, spec, settings)
+    opts = ProcessOptions() if options is None else options
+    proc = SegmentProcessor(method, record.axes, dt, calibration=calibration, options=opts)
+    spec = None
+    if method in ("periodic", "periodic-thesis"):
+        if opts.f0_hz is not None:
+            check_f0(opts.f0_hz, dt, record.n * dt)
+        else:
+            spec = dominant_frequency(record.f_b, 1.0 / dt, **_band(dt, opts))
+        proc.spectrum = spec
+    v1, x1, a1 = proc.push(record.f_b)
+    v2, x2, a2 = proc.finish()
+    v, x = (v1, x1) if not v2.shape[0] else (np.concatenate([v1, v2]), np.concatenate([x1, x2]))
+    a_f = None
+    if opts.keep_filtered:
+        a_f = a1 if not a2.shape[0] else np.concatenate([a1, a2])
+    return ProcessResult(method, record.axes, dt, v, x, a_f, spec, proc.settings())
 
-    params = _kalman_for(record, dt, cal, opts)
-    q, r = params.arrays(k)
-    settings["kalman"] = {"model": params.model, "q": q.tolist(), "r": r.tolist()}
-    if cal is not None:
-        d_v, d_p = cal.gains(dt)
-    else:
-        d_v = d_p = np.zeros(k)
-    settings["d_v"] = list(map(float, d_v))
-    settings["d_p"] = list(map(float, d_p))
-    if method in ("none", "constant"):
-        v = np.empty_like(z)
-        x = np.empty_like(z)
-        gv, gp = (d_v, d_p) if method == "constant" else (np.zeros(k), np.zeros(k))
-        a_out = np.empty_like(z) if opts.keep_filtered else None
-        run_drift(z, dt, params, new_state(k, params, dt), opts.rule, gv, gp, DriftState.new(k),
-                  v, x, a_out)
-        return ProcessResult(method, record.axes, dt, v, x, a_out, None, settings)
-    # periodic-thesis: the FFT of the measured acceleration (the denoising filter leaves the
-    # band searched untouched), then the filter and the law in one pass
-    f0, spec = _f0(z, dt, opts)
-    period = int(round(1.0 / (f0 * dt)))
-    gains = opts.gains if opts.gains is not None else ThesisGains.table2(record.axes)
-    settings["f0_hz"] = f0
-    settings["period_samples"] = period
-    settings["gains"] = asdict(gains)
-    v = np.empty_like(z)
-    x = np.empty_like(z)
-    run_law(z, dt, params, new_state(k, params, dt), opts.rule, period, gains, d_v, d_p,
-            ThesisLawState.new(k, period), v, x)
-    a_f = kalman_filter(z, dt, params)[0] if opts.keep_filtered else None
-    return ProcessResult(method, record.axes, dt, v, x, a_f, spec, settings)
+
+def _band(dt: float, opts: ProcessOptions) -> dict:
+    """``f_min``, ``f_max`` of the dominant frequency's search at step ``dt``."""
+    if opts.band_hz is None:
+        return {"f_min": None, "f_max": min(DEFAULT_F_MAX_HZ, 0.5 / dt)}
+    return {"f_min": opts.band_hz[0], "f_max": opts.band_hz[1]}
+
+
+#: Samples whose first differences give the measurement noise without a calibration
+#: (:func:`inscomp.thesis.kalman.noise_variance_moving` looks at these only).
+NOISE_SAMPLES = 1 << 20
+
+
+class SegmentProcessor:
+    """:func:`process` of one record (one segment) given chunk by chunk.
+
+    The kernels keep their state between chunks, so the velocity and position of the
+    concatenated chunks are those of :func:`process` on the whole record, bit for bit,
+    whatever the chunks. What :func:`process` takes from the whole record is given or
+    gathered first: the dominant frequency (``spectrum``, from a first pass with
+    :class:`~inscomp.thesis.spectrum.SpectrumAccumulator`, unless ``options.f0_hz``); the
+    measurement noise without a calibration (from the first :data:`NOISE_SAMPLES` samples,
+    held back until they have arrived); the whole record for ``options.tune_q`` (held back
+    to the end).
+
+    Parameters
+    ----------
+    method, calibration, options
+        As for :func:`process`.
+    axes : tuple of str
+        The record's axes.
+    dt : float
+        Sample interval [s].
+    spectrum : Spectrum, optional
+        The dominant frequency of the whole record (periodic methods without ``f0_hz``);
+        may be set as the attribute ``spectrum`` before the first chunk.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`process`.
+    """
+
+    def __init__(self, method: str, axes, dt: float, *, calibration: Calibration | None = None,
+                 options: ProcessOptions | None = None, spectrum: Spectrum | None = None):
+        if method not in METHODS:
+            raise ConfigError(f"Expected method in {METHODS}, got {method!r}")
+        self.method = method
+        self.axes = tuple(axes)
+        self.k = len(self.axes)
+        self.dt = float(dt)
+        self.opts = ProcessOptions() if options is None else options
+        self.cal = None if calibration is None else calibration.for_axes(self.axes)
+        if method == "constant" and self.cal is None:
+            raise ConfigError("method 'constant' needs a calibration from a stationary record "
+                              "(inscomp calibrate, then --calibration CAL.json)")
+        self.spectrum = spectrum
+        self.n = 0
+        self._held: list = []
+        self._held_n = 0
+        self._ready = False
+
+    # -- set-up, once the noise is known -----------------------------------------------------
+    def _need(self) -> int | None:
+        """Samples to hold before starting (None: all of them)."""
+        if self.opts.tune_q:
+            return None
+        if self.cal is not None:
+            return 1
+        return NOISE_SAMPLES
+
+    def _setup(self, z: np.ndarray, whole: bool) -> None:
+        """The filters and states, from the first samples ``z`` (the whole record when
+        ``whole``)."""
+        dt, k, cal, opts = self.dt, self.k, self.cal, self.opts
+        st: dict = {"method": self.method, "dt_s": dt, "axes": list(self.axes),
+                    "options": {k_: (asdict(v) if isinstance(v, ThesisGains) else v)
+                                for k_, v in asdict(opts).items()},
+                    "calibration": None if cal is None else cal.to_dict()}
+        self._settings = st
+        if self.method == "periodic":
+            r = np.asarray(cal.noise_var) if cal is not None else noise_variance_moving(z)
+            f0 = self._f0()
+            bias0 = cal.bias if cal is not None else z[0]
+            self.model = model_for(f0, r, dt, harmonics=opts.harmonics,
+                                   amp_bandwidth_hz=opts.amp_bandwidth_ratio * f0,
+                                   bias_bandwidth_hz=opts.bias_bandwidth_hz, bias0=bias0)
+            self.harm = HarmonicState.new(self.model, dt)
+            st["harmonic_model"] = asdict(self.model)
+            st["f0_hz"] = f0
+            if opts.keep_filtered:
+                self.kf_params = self._kalman(z)
+                self.kf_state = new_state(k, self.kf_params, dt)
+            return
+        params = self._kalman(z)
+        self.kf_params = params
+        self.kf_state = new_state(k, params, dt)
+        q, r = params.arrays(k)
+        st["kalman"] = {"model": params.model, "q": q.tolist(), "r": r.tolist()}
+        if cal is not None:
+            d_v, d_p = cal.gains(dt)
+        else:
+            d_v = d_p = np.zeros(k)
+        self.d_v, self.d_p = d_v, d_p
+        st["d_v"] = list(map(float, d_v))
+        st["d_p"] = list(map(float, d_p))
+        if self.method in ("none", "constant"):
+            self.gv, self.gp = (d_v, d_p) if self.method == "constant" else (np.zeros(k),
+                                                                             np.zeros(k))
+            self.drift = DriftState.new(k)
+            return
+        f0 = self._f0()
+        self.period = int(round(1.0 / (f0 * dt)))
+        self.gains = opts.gains if opts.gains is not None else ThesisGains.table2(self.axes)
+        st["f0_hz"] = f0
+        st["period_samples"] = self.period
+        st["gains"] = asdict(self.gains)
+        self.law = ThesisLawState.new(k, self.period)
+        if opts.keep_filtered:
+            self.af_state = new_state(k, params, dt)
+
+    def _kalman(self, z: np.ndarray) -> KalmanModel:
+        """The denoising filter: the calibration's, else for the noise of ``z``; its ``q``
+        tuned on the whole record with ``tune_q``."""
+        cal, opts, dt = self.cal, self.opts, self.dt
+        if cal is not None:
+            km = cal.kalman()
+        else:
+            km = default_kalman(noise_variance_moving(z), dt, opts.kalman_model, opts.cutoff_hz)
+        if opts.tune_q:
+            _, r = km.arrays(self.k)
+            q = [tune_q(z[:, j], dt, float(r[j]), km.model) for j in range(self.k)]
+            km = KalmanModel(model=km.model, q=tuple(q), r=tuple(float(v) for v in r))
+        return km
+
+    def _f0(self) -> float:
+        if self.opts.f0_hz is not None:
+            return check_f0(self.opts.f0_hz, self.dt)
+        if self.spectrum is None:
+            raise ConfigError(f"Expected the spectrum of the record (or options.f0_hz) for "
+                              f"method {self.method!r}")
+        return self.spectrum.f0_hz
+
+    # -- chunks ------------------------------------------------------------------------------
+    def push(self, f_b: np.ndarray):
+        """Process the next samples ``(m, k)`` [m/s^2]; returns the velocity [m/s], the
+        position [m] and (``keep_filtered``) the filtered acceleration [m/s^2] of the samples
+        ready, in order (fewer than ``m`` while the first samples are held)."""
+        z = np.ascontiguousarray(f_b, dtype=np.float64)
+        if z.ndim != 2 or z.shape[1] != self.k:
+            raise ConfigError(f"Expected samples of shape (m, {self.k}), got {z.shape}")
+        self.n += z.shape[0]
+        if not self._ready:
+            need = self._need()
+            self._held.append(z)
+            self._held_n += z.shape[0]
+            if need is None or self._held_n < need:
+                return self._empty()
+            return self._start(whole=False)
+        return self._run(z)
+
+    def finish(self):
+        """The samples still held (a record shorter than the samples the set-up needs);
+        then :meth:`settings` is complete."""
+        if not self._ready:
+            if not self._held_n:
+                raise ConfigError("Expected samples to process, got none")
+            return self._start(whole=True)
+        return self._empty()
+
+    def _start(self, *, whole: bool):
+        z = np.concatenate(self._held) if len(self._held) > 1 else self._held[0]
+        self._held, self._held_n = [], 0
+        self._setup(z[:NOISE_SAMPLES] if not self.opts.tune_q else z, whole)
+        self._ready = True
+        return self._run(z)
+
+    def _empty(self):
+        e = np.zeros((0, self.k))
+        return e, e, e
+
+    def _run(self, z: np.ndarray):
+        dt, k, opts = self.dt, self.k, self.opts
+        a_out = None
+        if self.method == "periodic":
+            v, x, _, _ = harmonic_periodic(z, dt, self.model, state=self.harm, keep_bias=False)
+            if opts.keep_filtered:
+                a_out, _ = kalman_filter(z, dt, self.kf_params, state=self.kf_state)
+        elif self.method in ("none", "constant"):
+            v = np.empty_like(z)
+            x = np.empty_like(z)
+            a_out = np.empty_like(z) if opts.keep_filtered else None
+            run_drift(z, dt, self.kf_params, self.kf_state, opts.rule, self.gv, self.gp,
+                      self.drift, v, x, a_out)
+        else:
+            v = np.empty_like(z)
+            x = np.empty_like(z)
+            run_law(z, dt, self.kf_params, self.kf_state, opts.rule, self.period, self.gains,
+                    self.d_v, self.d_p, self.law, v, x)
+            if opts.keep_filtered:
+                a_out, _ = kalman_filter(z, dt, self.kf_params, state=self.af_state)
+        return v, x, (a_out if a_out is not None else np.zeros((0, k)))
+
+    def settings(self) -> dict:
+        """Every parameter used, for the report and for reproducing the run (complete after
+        :meth:`finish`; raises ConfigError for a given ``f0_hz`` whose period is longer
+        than the record)."""
+        if self.opts.f0_hz is not None:
+            check_f0(self.opts.f0_hz, self.dt, self.n * self.dt)
+        st = dict(self._settings)
+        st["n"] = self.n
+        order = ["method", "dt_s", "n", "axes", "options", "calibration"]
+        return {**{key: st[key] for key in order}, **{key: v for key, v in st.items()
+                                                       if key not in order}}
+
+
+@dataclass
+class OutputChunk:
+    """The velocity and position of the next user's samples of a segment (filled samples
+    left out), with their time as the file holds it.
+
+    Attributes
+    ----------
+    segment : int
+    time_raw : pyarrow.Array
+    v, x : (m, k) ndarray
+        [m/s], [m].
+    position : int
+        Bytes of the file read so far, for progress.
+    """
+
+    segment: int
+    time_raw: object
+    v: np.ndarray
+    x: np.ndarray
+    position: int = 0
+
+
+class _Aligner:
+    """The keep masks and raw times of samples whose results have not come out yet."""
+
+    def __init__(self):
+        self.keep: list = []
+        self.raw: list = []
+
+    def add(self, keep, raw, n: int) -> None:
+        self.keep.append(np.ones(n, bool) if keep is None else keep)
+        self.raw.append(raw)
+
+    def take(self, p: int):
+        """The keep mask of the next ``p`` samples and the raw times of those kept."""
+        import pyarrow as pa
+
+        if len(self.keep) == 1 and self.keep[0].shape[0] == p:
+            keep, raw = self.keep[0], self.raw[0]
+            self.keep, self.raw = [], []
+            return keep, raw
+        keep = np.concatenate(self.keep)
+        raw = pa.concat_arrays(self.raw) if len(self.raw) > 1 else self.raw[0]
+        c = int(np.count_nonzero(keep[:p]))
+        self.keep = [keep[p:]] if keep.shape[0] > p else []
+        self.raw = [raw.slice(c)] if keep.shape[0] > p else []
+        return keep[:p], raw.slice(0, c)
+
+
+class ChunkedProcess:
+    """:func:`process` of every segment of a file read and validated in chunks: what
+    ``inscomp process`` runs, in memory bounded by the chunk.
+
+    :meth:`run` passes over the file as often as the method needs: once for the causal
+    methods; for the periodic methods without ``f0_hz`` first to find the dominant
+    frequency of each segment (:class:`~inscomp.thesis.spectrum.SpectrumAccumulator`, with
+    the validation), then to process; a validation pass first where the kernels' step or
+    the segments depend on the whole record (``on_jitter="nominal"``, ``on_gap="split"``).
+    The outputs of the last pass come out as :class:`OutputChunk` objects; their
+    concatenation per segment is the ``v``, ``x`` of :func:`process` (or, ``online``, of
+    :func:`inscomp.thesis.online.process_online`) of the validated segment, kept samples
+    only, bit for bit.
+
+    Errors come in the order of the whole-record path: the reader's and validation's at the
+    end of the first pass, then those of processing (a calibration for other axes, a
+    frequency the record cannot hold), segment by segment.
+
+    Parameters
+    ----------
+    source : inscomp.validate.ValidatedChunks
+        The file, read and validated in chunks.
+    method, calibration, options
+        As for :func:`process`.
+    online : bool
+        The causal on-line form (:class:`~inscomp.thesis.online.OnlineProcessor`).
+    online_options : OnlineOptions, optional
+
+    Attributes
+    ----------
+    passes : list of str
+        The passes :meth:`run` makes: ``"check"``, ``"spectrum"``, ``"process"``.
+    spectra : list of Spectrum
+        Per segment, after the spectrum pass.
+    settings : list of dict
+        Per segment, after :meth:`run`.
+    """
+
+    def __init__(self, source, *, method: str, calibration: Calibration | None = None,
+                 options: ProcessOptions | None = None, online: bool = False,
+                 online_options=None):
+        if method not in METHODS:
+            raise ConfigError(f"Expected method in {METHODS}, got {method!r}")
+        self.source = source
+        self.method = method
+        self.cal = calibration
+        self.opts = ProcessOptions() if options is None else options
+        self.online = online
+        self.online_options = online_options
+        pol = source.policies
+        spec = method in ("periodic", "periodic-thesis") and self.opts.f0_hz is None and \
+            not online
+        nominal = pol.get("on_jitter", "error") == "nominal"
+        split = pol.get("on_gap", "error") == "split"
+        self.passes = (["check"] if nominal or (split and not spec) else []) + \
+            (["spectrum"] if spec else []) + ["process"]
+        self.spectra: list = []
+        self.settings: list = []
+        self.segments = None
+
+    def run(self, progress=None):
+        """Make the passes; yield the :class:`OutputChunk` objects of the last.
+
+        ``progress(pass_index, chunk)`` is called for every validated chunk."""
+        for i, name in enumerate(self.passes):
+            if name == "process":
+                yield from self._process(i, progress)
+            else:
+                self._first(i, name, progress)
+
+    def _first(self, index, name, progress) -> None:
+        src = self.source
+        accs: list = []
+        for chunk in src:
+            if progress is not None:
+                progress(index, chunk)
+            if name != "spectrum" or src.failed:
+                continue
+            while len(accs) <= chunk.segment:
+                from inscomp.thesis.spectrum import SpectrumAccumulator
+
+                dt = src.dt
+                accs.append(SpectrumAccumulator(chunk.f_b.shape[1], 1.0 / dt,
+                                                **_band(dt, self.opts)))
+            accs[chunk.segment].push(chunk.f_b)
+        self.segments = len(src.summary.segments)
+        if name == "spectrum":
+            self.spectra = [acc.result() for acc in accs]
+
+    def _processor(self, seg: int, axes):
+        dt = self.source.dt
+        if self.online:
+            from inscomp.thesis.online import OnlineProcessor
+
+            return OnlineProcessor(self.method, axes, dt, calibration=self.cal,
+                                   options=self.opts, online=self.online_options)
+        spec = self.spectra[seg] if self.spectra else None
+        return SegmentProcessor(self.method, axes, dt, calibration=self.cal, options=self.opts,
+                                spectrum=spec)
+
+    def _process(self, index, progress):
+        src = self.source
+        axes = src.reader.axes
+        error = None
+        proc, seg, align = None, -1, _Aligner()
+
+        def out(v, x, position):
+            if not v.shape[0]:
+                return None
+            keep, raw = align.take(v.shape[0])
+            if not keep.all():
+                v, x = v[keep], x[keep]
+            return OutputChunk(seg, raw, v, x, position)
+
+        def close(position):
+            nonlocal error
+            res = proc.finish()
+            piece = out(res[0], res[1], position)
+            try:
+                self.settings.append(self._settings(proc))
+            except ConfigError as exc:
+                error = error or exc
+            return piece
+
+        position = 0
+        for chunk in src:
+            position = chunk.position
+            if progress is not None:
+                progress(index, chunk)
+            if src.failed or error is not None:
+                continue
+            if chunk.segment != seg:
+                if proc is not None:
+                    piece = close(position)
+                    if piece is not None and error is None:
+                        yield piece
+                seg, align = chunk.segment, _Aligner()
+                try:
+                    proc = self._processor(seg, axes)
+                except ConfigError as exc:
+                    error, proc = exc, None
+                    continue
+            align.add(chunk.keep, chunk.time_raw, chunk.n)
+            try:
+                res = proc.push(chunk.f_b)
+            except ConfigError as exc:
+                error = exc
+                continue
+            piece = out(res[0], res[1], position)
+            if piece is not None:
+                yield piece
+        if proc is not None and error is None:
+            piece = close(position)
+            if piece is not None and error is None:
+                yield piece
+        if self.segments is None:
+            self.segments = len(src.summary.segments)
+        if error is not None:
+            raise error
+
+    def _settings(self, proc) -> dict:
+        if self.online:
+            st = proc.settings()
+            st.update({"form": "online", "n": proc.n_in, "events": proc.events,
+                       "f0_hz": proc.f0_hz if proc.locked else None})
+            return st
+        return proc.settings()
