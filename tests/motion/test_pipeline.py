@@ -1,0 +1,104 @@
+"""motion(): frames at the vqf edge, the lever arm, the FFT baseline, options and bad input."""
+
+import numpy as np
+import pytest
+
+from inscomp.constants import G0
+from inscomp.errors import ConfigError, InputError
+from inscomp.motion import MotionOptions, motion
+from inscomp.motion.orientation import q_vqf_to_nb, vqf_orientation
+from inscomp.motion.pipeline import fft_displacement, rpy_from_q
+from inscomp.sim import sea
+
+
+def _tilted(roll_deg, pitch_deg, n=3000):
+    r, p = np.deg2rad(roll_deg), np.deg2rad(pitch_deg)
+    f = -G0 * np.array([-np.sin(p), np.sin(r) * np.cos(p), np.cos(r) * np.cos(p)])
+    return np.tile(f, (n, 1)), np.zeros((n, 3))
+
+
+@pytest.mark.parametrize("offline", [False, True])
+def test_vqf_at_the_frd_ned_edge_reads_a_tilted_sensor(offline):
+    f, w = _tilted(12.0, -5.0)
+    rpy = rpy_from_q(vqf_orientation(f, w, 0.01, offline=offline))
+    np.testing.assert_allclose(np.rad2deg(rpy[-1, :2]), [12.0, -5.0], atol=0.01)   # deg
+
+
+def test_the_edge_rotations_are_half_turns():
+    q = np.array([[np.cos(0.3), np.sin(0.3), 0.0, 0.0]])
+    np.testing.assert_allclose(q_vqf_to_nb(q_vqf_to_nb(q)), q, atol=1e-15)
+
+
+def test_fft_double_integration_of_a_sinusoid():
+    dt, n = 0.05, 8192
+    t = np.arange(n) * dt
+    w = 2 * np.pi * 0.1
+    # an exact number of periods in the record: the FFT's own assumption
+    w = 2 * np.pi * round(0.1 * n * dt) / (n * dt)
+    x = 0.7 * np.sin(w * t)
+    a = np.zeros((n, 3))
+    a[:, 2] = -0.7 * w * w * np.sin(w * t)
+    r, v = fft_displacement(a, dt, f_lo_hz=0.02)
+    np.testing.assert_allclose(r[:, 2], x, atol=1e-9)                      # m
+    np.testing.assert_allclose(v[:, 2], 0.7 * w * np.cos(w * t), atol=1e-9)  # m/s
+
+
+def test_lever_arm_gives_the_motion_of_another_point():
+    """The IMU 8 m forward, 3 m to starboard and 4 m above the centre of gravity: with the
+    lever arm back to it, motion gives the centre's heave, surge and sway (its truth is the
+    run of the same sea with the IMU there)."""
+    kw = dict(duration_s=300.0, rate_hz=50.0, profile="industrial-mems")
+    st = sea.SeaState(hs_m=2.5, tp_s=9.0, direction_deg=240.0)
+    arm = (8.0, 3.0, -4.0)
+    at_imu = sea.simulate_sea(st, sea.Vessel(imu_lever_arm_m=arm), rng=np.random.default_rng(5),
+                              **kw)
+    at_cog = sea.simulate_sea(st, sea.Vessel(), rng=np.random.default_rng(5), errors=False, **kw)
+    keep = (at_imu.time > 60) & (at_imu.time < at_imu.time[-1] - 60)
+    hs = 4.0 * np.std(at_cog.truth["heave_m"])
+    for mode in ("realtime", "delayed"):
+        c = motion(at_imu.f_b, at_imu.omega_ib_b, 0.02,
+                   MotionOptions(mode=mode, lever_arm_m=tuple(-a for a in arm))
+                   ).columns(at_imu.time)
+        e_cog = np.sqrt(np.mean((c["heave_m"] - at_cog.truth["heave_m"])[keep] ** 2))
+        e_imu = np.sqrt(np.mean((c["heave_m"] - at_imu.truth["heave_m"])[keep] ** 2))
+        assert e_cog < 0.05 * hs, mode                   # the centre's heave, within 5 % Hs
+        assert e_imu > 2 * e_cog, mode                   # and not the IMU's
+        if mode == "delayed":      # (realtime surge and sway are far rougher: docs/motion.md)
+            e_sway = np.sqrt(np.mean((c["sway_m"] - at_cog.truth["sway_m"])[keep] ** 2))
+            assert e_sway < 0.05 * hs
+
+
+@pytest.mark.parametrize("kw,match", [
+    (dict(mode="later"), "--mode"),
+    (dict(attitude="madgwick"), "--attitude"),
+    (dict(attitude="vqf-smoothed"), "expected --mode delayed"),
+    (dict(displacement="fft"), "not causal"),
+    (dict(lever_arm_m=(1.0, 2.0)), "--lever-arm-m"),
+])
+def test_bad_options_name_themselves(kw, match):
+    with pytest.raises(ConfigError, match=match):
+        MotionOptions(**kw)
+
+
+def test_bad_samples_are_refused_with_the_sample_index():
+    f, w = _tilted(0.0, 0.0, 100)
+    f[37, 1] = np.nan
+    with pytest.raises(InputError, match="sample 37"):
+        motion(f, w, 0.01)
+    with pytest.raises(InputError, match=r"shape \(n, 3\)"):
+        motion(f[:, :2], w, 0.01)
+
+
+@pytest.mark.parametrize("mode,att,disp", [("realtime", "vqf", "vru"),
+                                           ("delayed", "vqf", "fft"),
+                                           ("delayed", "vqf-smoothed", "vru")])
+def test_every_method_runs_and_keeps_the_columns(mode, att, disp):
+    sim = sea.simulate_sea(sea.SeaState(hs_m=1.0, tp_s=7.0), sea.Buoy(), duration_s=120.0,
+                           rate_hz=20.0, profile="industrial-mems", rng=np.random.default_rng(1))
+    res = motion(sim.f_b, sim.omega_ib_b, 0.05,
+                 MotionOptions(mode=mode, attitude=att, displacement=disp))
+    cols = res.columns(sim.time)
+    assert list(cols) == ["time", "roll_deg", "pitch_deg", "yaw_deg", "surge_m", "sway_m",
+                          "heave_m", "v_surge", "v_sway", "v_heave"]
+    keep = sim.time > 60
+    assert np.sqrt(np.mean((cols["roll_deg"] - sim.truth["roll_deg"])[keep] ** 2)) < 1.0  # deg
