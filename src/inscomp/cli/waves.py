@@ -2,9 +2,10 @@
 
 Registered on the main app by :func:`register`. It reads a ``MOTION.csv`` (heave, and
 surge/sway for the directions), an accelerometer-only log taken as level (``--accel-cols
-z=NAME`` and the other common input options), or a raw 6-DOF IMU log (through ``inscomp
-motion``'s library first, where that stage exists), calls :func:`inscomp.waves.sea_state`
-and writes ``WAVES.csv``, ``SPEC.nc`` and a report, all together or none.
+z=NAME`` and the other common input options), or a raw 6-DOF IMU log (through
+:func:`inscomp.motion.motion` first, with the options of ``inscomp motion``), calls
+:func:`inscomp.waves.sea_state` and writes ``WAVES.csv``, ``SPEC.nc`` and a report, all
+together or none.
 """
 
 from __future__ import annotations
@@ -90,7 +91,42 @@ def _parts_accel(file: Path, inp: dict, quiet: bool):
     return parts, val.notes
 
 
-def _run(file, kind, inp, direction, span, opts, quiet):
+def _parts_imu(file: Path, inp: dict, direction: str, mo: dict):
+    """Heave (and surge/sway or north/east) of a raw 6-DOF log through ``inscomp.motion``."""
+    import numpy as np
+
+    from inscomp.cli.motion import read_motion_imu
+    from inscomp.cli.nav import parse_triple
+    from inscomp.motion import MotionOptions, motion
+    from inscomp.motion.vru import vru_settings
+
+    if direction == "true" and not (mo["mag_cols"] and mo["attitude"] == "vqf"):
+        raise InputError(f"{file}: --direction true: expected a heading, from a magnetometer "
+                         f"(--mag-cols mx,my,mz with --attitude vqf); the VRU's heading is "
+                         f"gyro-only (its north is where it started): use --direction vessel")
+    opts = MotionOptions(mode=mo["mode"], attitude=mo["attitude"],
+                         displacement=mo["displacement"],
+                         lever_arm_m=parse_triple(mo["lever_arm_m"], "--lever-arm-m"),
+                         delay_s=mo["delay_s"],
+                         settings=vru_settings(inp["profile"] or "industrial-mems"))
+    with about_file(file, "an IMU log"):
+        t, _, f_b, omega_b, mag_b, dt = read_motion_imu(
+            file, imu_cols=mo["imu_cols"], time_unit=inp["time_unit"],
+            accel_unit=None if inp["accel_unit"] == "m/s2" else inp["accel_unit"],
+            gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"], mag_cols=mo["mag_cols"])
+        res = motion(f_b, omega_b, dt, opts, mag_b=mag_b)
+    if direction == "none":
+        hz, ref = None, "vessel"
+    elif direction == "true":
+        hz, ref = res.r_n[:, :2], "true"
+    else:
+        hz, ref = np.column_stack([res.surge, res.sway]), "vessel"
+    note = (f"motion: {opts.mode}, attitude {opts.attitude}, displacement {opts.displacement}"
+            + (f", lever arm {opts.lever_arm_m} m" if any(opts.lever_arm_m) else ""))
+    return [(t, res.heave, hz)], [note], ref
+
+
+def _run(file, kind, inp, direction, span, opts, quiet, mo):
     """Parts -> one SeaStateResult (the windows of all parts)."""
     from inscomp.waves import concatenate, sea_state
 
@@ -118,11 +154,11 @@ def _run(file, kind, inp, direction, span, opts, quiet):
         if not _motion_available():
             raise InputError(
                 f"{file}: a raw 6-DOF IMU log (gyro columns gx, gy, gz) must go through "
-                f"`inscomp motion` first, which this version of inscomp does not have yet; give "
-                f"the MOTION.csv of another tool (time, heave_m, surge_m, sway_m, yaw_deg), or "
-                f"take the accelerometer as level with --accel-cols z=NAME (--input accel)")
-        raise InputError(f"{file}: the motion stage is present but inscomp waves does not call "
-                         f"it yet; run `inscomp motion` and give its MOTION.csv")
+                f"`inscomp motion` first, which this version of inscomp does not have; give "
+                f"a MOTION.csv (time, heave_m, surge_m, sway_m, yaw_deg), or take the "
+                f"accelerometer as level with --accel-cols z=NAME (--input accel)")
+        parts, notes, reference = _parts_imu(file, inp, direction, mo)
+        quantity = "displacement"
     else:
         raise ConfigError(f"Expected --input in {', '.join(INPUT_KINDS)}, got {kind!r}")
     results = []
@@ -208,6 +244,29 @@ def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer lo
                                         help="Directions of a MOTION.csv: auto (degrees true "
                                              "with yaw_deg, else relative to the vessel), true, "
                                              "vessel or none."),
+          mode: str = typer.Option("delayed", "--mode",
+                                   help="6-DOF logs: motion's mode, delayed (default: sea "
+                                        "states are an offline product) or realtime."),
+          attitude: str = typer.Option("vru", "--attitude",
+                                       help="6-DOF logs: motion's attitude, vru, vqf or "
+                                            "vqf-smoothed."),
+          displacement: str = typer.Option("vru", "--displacement",
+                                           help="6-DOF logs: motion's displacement, vru or fft."),
+          lever_arm_m: str | None = typer.Option(None, "--lever-arm-m",
+                                                    help="6-DOF logs: X,Y,Z [m] from the IMU to "
+                                                         "the point measured, body FRD."),
+          delay_s: float = typer.Option(240.0, "--delay-s",
+                                        help="6-DOF logs: look-ahead of --mode delayed [s]."),
+          imu_frame: str = typer.Option("frd", "--imu-frame",
+                                        help="6-DOF logs: frd (z down) or flu (z up)."),
+          mag_cols: str | None = typer.Option(None, "--mag-cols",
+                                                 help="6-DOF logs: magnetometer columns "
+                                                      "mx,my,mz (heading for --attitude vqf)."),
+          imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
+                                                       help="6-DOF logs: column mapping "
+                                                            "NAME=COLUMN for time, ax .. gz."),
+          gyro_unit: str | None = typer.Option(None, "--gyro-unit",
+                                                  help="6-DOF logs: rad/s or deg/s."),
           out: Path | None = typer.Option(None, "--out", help="WAVES.csv: one row per window."),
           spectra: Path | None = typer.Option(None, "--spectra",
                                                  help="SPEC.nc: CF netCDF spectra that "
@@ -225,6 +284,9 @@ def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer lo
         raise ConfigError(f"Expected --direction auto, true, vessel or none, got {direction!r}")
     if spectra is not None and spectra.suffix.lower() != ".nc":
         raise ConfigError(f"Expected --spectra FILE.nc (netCDF), got {str(spectra)!r}")
+    mo = {"mode": mode, "attitude": attitude, "displacement": displacement,
+          "lever_arm_m": lever_arm_m, "delay_s": delay_s, "imu_frame": imu_frame,
+          "mag_cols": mag_cols, "imu_cols": imu_cols, "gyro_unit": gyro_unit}
     opts = WaveOptions(window_s=window_s, overlap=overlap, band_hz=parse_band(band),
                        segment_s=welch_segment_s, f_low_hz=f_low_hz)
     span = _span(segment)
@@ -233,7 +295,7 @@ def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer lo
     with stages(steps, quiet) as st:
         kind = _detect(file, input_kind, inp)
         st.next("waves")
-        res, notes, quantity = _run(file, kind, inp, direction, span, opts, quiet)
+        res, notes, quantity = _run(file, kind, inp, direction, span, opts, quiet, mo)
         if not quiet:
             for note in notes:
                 typer.echo(f"inscomp: note: {note}", err=True)
@@ -256,7 +318,8 @@ def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer lo
     _print_table(res, out or "--out WAVES.csv")
     if not quiet:
         what = {"motion": "heave of a motion table", "accel": "vertical acceleration / omega^4 "
-                "(accelerometer taken as level)"}[kind]
+                "(accelerometer taken as level)",
+                "imu": f"heave of inscomp motion ({mode})"}[kind]
         dirs = ""
         if res.directional:
             dirs = ("; directions coming from, degrees true" if res.direction_reference == "true"

@@ -1,0 +1,178 @@
+"""inscomp waves end to end: the three inputs, the files it writes (together or none), the
+directions' reference, and its clear errors."""
+
+import numpy as np
+import pytest
+
+from inscomp.constants import G0
+
+FROM_DEG, YAW_DEG = 250.0, 30.0
+
+
+def _sea(seed=0, duration=2500.0, fs=2.0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0, duration, 1 / fs)
+    f = np.linspace(0.06, 0.3, 300)
+    amp = 0.1 * np.exp(-0.5 * ((f - 0.1) / 0.02) ** 2)
+    ph = rng.uniform(0, 2 * np.pi, f.size)
+    travel = np.deg2rad(FROM_DEG) + np.pi + rng.normal(0, 0.3, f.size)
+    chi = np.outer(t, 2 * np.pi * f) + ph
+    w2 = (2 * np.pi * f) ** 2
+    return {"t": t, "heave": np.cos(chi) @ amp, "north": np.sin(chi) @ (amp * np.cos(travel)),
+            "east": np.sin(chi) @ (amp * np.sin(travel)), "a_up": -np.cos(chi) @ (amp * w2)}
+
+
+def _write(path, cols):
+    names = list(cols)
+    data = np.column_stack([cols[k] for k in names])
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.9g")
+    return path
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("waves")
+    s = _sea()
+    y = np.deg2rad(YAW_DEG)
+    surge = s["north"] * np.cos(y) + s["east"] * np.sin(y)
+    sway = -s["north"] * np.sin(y) + s["east"] * np.cos(y)
+    n = s["t"].size
+    zero = np.zeros(n)
+    motion = _write(d / "motion.csv", {
+        "time": s["t"], "roll_deg": zero, "pitch_deg": zero, "yaw_deg": np.full(n, YAW_DEG),
+        "surge_m": surge, "sway_m": sway, "heave_m": s["heave"], "v_surge": zero,
+        "v_sway": zero, "v_heave": zero})
+    rng = np.random.default_rng(1)
+    acc = {"time": s["t"], "ax": 0.01 * rng.normal(size=n), "ay": 0.01 * rng.normal(size=n),
+           "az": -G0 - s["a_up"] + 0.001 * rng.normal(size=n)}
+    accel = _write(d / "accel.csv", acc)
+    imu = _write(d / "imu.csv", {**acc, "gx": zero, "gy": zero, "gz": zero})
+    short = _write(d / "short.csv", {k: v[:1000] for k, v in acc.items()})
+    keep = np.ones(n, bool)
+    keep[3000:3010] = False
+    gappy = _write(d / "gappy.csv", {"time": s["t"][keep], "heave_m": s["heave"][keep]})
+    return {"motion": motion, "accel": accel, "imu": imu, "short": short, "gappy": gappy}
+
+
+def test_motion_csv_gives_every_output(cli, files, tmp_path):
+    from inscomp.io import read_table
+
+    out, spec, rep = tmp_path / "waves.csv", tmp_path / "spec.nc", tmp_path / "rep"
+    code, stdout, err = cli("waves", files["motion"], "--out", out, "--spectra", spec,
+                            "--report", rep)
+    assert code == 0, err
+    w = read_table(out)
+    assert list(w.columns) == ["start_time", "end_time", "hm0_m", "tp_s", "tm01_s", "tm02_s",
+                               "hmax_m", "h13_m", "tz_s", "f_low_hz", "dp_deg", "dm_deg",
+                               "spread_deg"]
+    assert len(w) == 2
+    np.testing.assert_allclose(w["end_time"] - w["start_time"], 1200.0)      # [s]
+    np.testing.assert_allclose(w["tp_s"], 10.0, rtol=0.05)                    # [s]
+    d = (w["dm_deg"].to_numpy() - FROM_DEG + 180) % 360 - 180
+    assert np.all(np.abs(d) < 3.0)                                           # degrees true
+    assert spec.stat().st_size > 0
+    for name in ("index.html", "spectra.png", "parameters.png", "heave.png", "directions.png"):
+        assert (rep / name).exists(), name
+    assert "Hm0 [m]" in stdout and "Dm [deg]" in stdout
+    assert "degrees true" in err
+
+
+def test_directions_relative_to_the_vessel(cli, files, tmp_path):
+    from inscomp.io import read_table
+
+    out = tmp_path / "rel.csv"
+    code, _, err = cli("waves", files["motion"], "--direction", "vessel", "--out", out, "-q")
+    assert code == 0, err
+    d = (read_table(out)["dm_deg"].to_numpy() - (FROM_DEG - YAW_DEG) + 180) % 360 - 180
+    assert np.all(np.abs(d) < 3.0)                                           # from the bow
+
+
+def test_level_accelerometer_agrees_with_the_heave(cli, files, tmp_path):
+    from inscomp.io import read_table
+
+    a, m = tmp_path / "a.csv", tmp_path / "m.csv"
+    assert cli("waves", files["accel"], "--accel-cols", "z=az", "--out", a, "-q").code == 0
+    assert cli("waves", files["motion"], "--direction", "none", "--out", m, "-q").code == 0
+    wa, wm = read_table(a), read_table(m)
+    assert "dm_deg" not in wa.columns and "dm_deg" not in wm.columns
+    for k in ("hm0_m", "tp_s", "tm02_s", "h13_m", "tz_s"):
+        np.testing.assert_allclose(wa[k], wm[k], rtol=0.02, err_msg=k)
+
+
+@pytest.mark.slow
+def test_a_six_dof_log_goes_through_motion(cli, tmp_path):
+    """A simulated buoy's raw IMU (industrial MEMS, 10 Hz): inscomp motion (delayed) then
+    waves: Hm0 within 5 % of the window's true 4 std(heave), Tp within 8 % of the sea's."""
+    from inscomp.io import read_table
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("duration_s = 1300.0\nimu_rate_hz = 10.0\n")
+    sim = tmp_path / "sim"
+    assert cli("simulate", "buoy-jonswap", "--config", cfg, "--seed", "2", "--out", sim,
+               "-q").code == 0
+    out = tmp_path / "w.csv"
+    code, _, err = cli("waves", sim / "imu.csv", "--out", out, "-q")
+    assert code == 0, err
+    w = read_table(out)
+    truth = read_table(sim / "truth.csv")["heave_m"].to_numpy()[:12000]
+    assert w["hm0_m"][0] == pytest.approx(4 * truth.std(), rel=0.05)                # [m]
+    assert w["tp_s"][0] == pytest.approx(10.0, rel=0.08)                            # [s]
+    assert "spread_deg" in w.columns                     # relative to the buoy's x axis
+    code, _, err = cli("waves", sim / "imu.csv", "--direction", "true", "--out", out)
+    assert code == 2 and "--mag-cols" in err
+
+
+@pytest.mark.parametrize("args,match", [
+    (("short", "--accel-cols", "z=az"), "at least one window long"),
+    (("accel", "--accel-cols", "x=ax"), "expected a vertical axis"),
+    (("gappy",), "got a gap of 5.5 s"),
+    (("accel", "--band", "0.03:5"), "below the Nyquist frequency 1 Hz"),
+    (("accel", "--overlap", "1"), r"overlap: expected a fraction in \[0, 1\)"),
+    (("motion", "--segment", "5:1"), "START < END"),
+    (("accel", "--direction", "true"), "no heading"),
+])
+def test_bad_input_gets_one_clear_error(cli, files, tmp_path, args, match):
+    out = tmp_path / "w.csv"
+    code, _, err = cli("waves", files[args[0]], *args[1:], "--out", out)
+    assert code == 2, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("inscomp: error:")]
+    assert len(lines) == 1 and __import__("re").search(match, lines[0]), err
+    assert not out.exists()
+
+
+def test_gaps_split_into_parts(cli, files, tmp_path):
+    from inscomp.io import read_table
+
+    out = tmp_path / "w.csv"
+    code, _, err = cli("waves", files["gappy"], "--on-gap", "split", "--out", out)
+    assert code == 0, err
+    w = read_table(out)
+    assert len(w) == 1 and w["start_time"][0] == 0.0     # the part after the gap is too short
+    assert "split at 1 gap" in err
+
+
+def test_outputs_appear_together_or_not_at_all(cli, files, tmp_path):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    out, spec = tmp_path / "w.csv", tmp_path / "s.nc"
+    code, _, err = cli("waves", files["motion"], "--out", out, "--spectra", spec,
+                       "--report", mine)
+    assert code == 2 and "inscomp did not make" in err
+    assert not out.exists() and not spec.exists()
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+
+
+@pytest.mark.slow
+def test_flume_record_through_the_command_line(cli, shared_data, tmp_path):
+    from inscomp.io import read_table
+
+    path = shared_data / "flume" / "4021_1.csv"
+    if not path.exists():
+        pytest.skip(f"{path} absent")
+    out = tmp_path / "w.csv"
+    code, _, err = cli("waves", path, "--time-col", "Time [s]", "--accel-cols",
+                       "z=ACC_Heave_SB [m/s2]", "--segment", "30:", "--window-s", "22",
+                       "--band", "0.3:3", "--out", out, "-q")
+    assert code == 0, err
+    assert read_table(out)["tz_s"][0] == pytest.approx(1.269, rel=0.01)            # [s]
