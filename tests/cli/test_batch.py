@@ -296,7 +296,9 @@ def test_usage_errors_of_commands_and_folders(tmp_path, cli):
 def test_help_lists_the_batchable_commands(cli):
     r = cli("batch", "--help")
     assert r.code == 0
-    assert "Commands: calibrate, process, navigate, convert." in r.out
+    listed = r.out.split("Commands: ", 1)[1].split(".", 1)[0].split(", ")
+    assert {"calibrate", "process", "navigate", "convert", "motion", "waves"} <= set(listed)
+    assert not {"spectrum", "stream", "demo", "simulate", "inspect", "batch"} & set(listed)
     r = cli("batch", "navigate", "--help")
     assert r.code == 0
     assert "--gnss-pattern" in r.out and "--smooth" in r.out and "--scheduler" in r.out

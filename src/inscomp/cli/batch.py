@@ -46,8 +46,9 @@ class _Spec:
     callback: object
     params: dict            # name -> typer ParamMeta
     input: str              # the parameter that takes the log
-    files: tuple            # other file parameters: fixed for all, or --NAME-pattern
+    files: tuple            # other input files: fixed for all, or --NAME-pattern
     report: bool            # has a --report folder
+    unused: tuple = ()      # other outputs (waves --spectra): not written by batch
 
     @property
     def ext(self) -> str | None:
@@ -57,6 +58,19 @@ class _Spec:
 def _is_path(annotation) -> bool:
     return annotation is Path or (getattr(annotation, "__args__", None) is not None
                                   and Path in annotation.__args__)
+
+
+def _declared_outputs(callback) -> tuple[tuple, tuple]:
+    """The output files and folders a command declares with :func:`inscomp.outputs.writes`
+    (read from its wrapper), or by the convention ``out`` and ``report``."""
+    try:
+        found = inspect.getclosurevars(callback).nonlocals
+    except TypeError:
+        found = {}
+    files, folders = found.get("files"), found.get("folders")
+    if isinstance(files, tuple) and isinstance(folders, tuple):
+        return files, folders
+    return ("out",), ("report",)
 
 
 def batchable(app) -> dict:
@@ -72,10 +86,12 @@ def batchable(app) -> dict:
             continue
         params = get_params_from_function(info.callback)
         out = params.get("out")
-        if out is None or not _is_path(out.annotation) or out.default.default is not ...:
+        out_files, out_folders = _declared_outputs(info.callback)
+        if out is None or not _is_path(out.annotation) or "out" not in out_files:
             continue
         args = [n for n, p in params.items() if isinstance(p.default, ArgumentInfo)]
-        paths = [n for n, p in params.items() if _is_path(p.annotation) and n != "out"]
+        outputs = set(out_files) | set(out_folders)
+        paths = [n for n, p in params.items() if _is_path(p.annotation) and n not in outputs]
         if args:
             if len(args) != 1 or args[0] not in paths:
                 continue
@@ -85,8 +101,11 @@ def batchable(app) -> dict:
             if not required:
                 continue
             inp = required[0]
-        files = tuple(n for n in paths if n not in (inp, "report"))
-        specs[name] = _Spec(name, info.callback, params, inp, files, "report" in params)
+        files = tuple(n for n in paths if n != inp)
+        report = "report" in params and "report" in out_folders
+        unused = tuple(n for n in params if n in outputs and n != "out"
+                       and not (report and n == "report"))
+        specs[name] = _Spec(name, info.callback, params, inp, files, report, unused)
     return specs
 
 
@@ -134,7 +153,7 @@ def _batch_signature(spec: _Spec) -> inspect.Signature:
     taken = {p.name for p in own}
     theirs = []
     for name, meta in spec.params.items():
-        if name in (spec.input, "out", "report", "quiet"):
+        if name in (spec.input, "out", "report", "quiet", *spec.unused):
             continue
         if name in taken:  # pragma: no cover - a future command's option named like batch's
             raise RuntimeError(f"{spec.name}'s option {name} clashes with batch's own")
@@ -227,7 +246,9 @@ class CommandRunner:
         set_command_line(self.command_line)
         err = io.StringIO()
         error = None
-        with contextlib.redirect_stderr(err), warnings.catch_warnings(record=True) as caught:
+        # what the command prints on stdout (waves' table) is in its output file already
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err), \
+                warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
                 self.callback(**params)
@@ -302,9 +323,43 @@ def _duration(first: dict, last: dict) -> float | None:
     return t1 - t0 if t0 is not None and t1 is not None else None
 
 
+def _count_rows(path: Path) -> int:
+    """Data rows of a written CSV: its lines but the header."""
+    n, last = 0, b"\n"
+    with open(path, "rb") as f:
+        while block := f.read(1 << 20):
+            n += block.count(b"\n")
+            last = block[-1:]
+    return max(0, n - 1 + (last != b"\n"))
+
+
 def _table_figures(out, report, params, lines):
     rows, first, last = _table_tail(out)
+    if rows is None and not any(_WROTE.match(ln) for ln in lines):
+        rows = _count_rows(out)
     return {"duration_s": _duration(first, last)}, rows
+
+
+def _waves_figures(out, report, params, lines):
+    """The sea state of the window with the highest Hm0, and the highest wave of all."""
+    import csv
+
+    if out.suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(out).to_pylist()
+    else:
+        with open(out, newline="", encoding="utf-8") as f:
+            table = list(csv.DictReader(f))
+    figs = {}
+    windows = [w for w in table if _float(w.get("hm0_m")) is not None]
+    if windows:
+        top = max(windows, key=lambda w: _float(w["hm0_m"]))
+        figs = {"hm0_m": _float(top["hm0_m"]), "tp_s": _float(top.get("tp_s")),
+                "tm02_s": _float(top.get("tm02_s")),
+                "hmax_m": max((_float(w.get("hmax_m")) for w in windows
+                               if _float(w.get("hmax_m")) is not None), default=None)}
+    return figs, len(table)
 
 
 def _process_figures(out, report, params, lines):
@@ -368,11 +423,16 @@ def _figure_columns(command: str):
                 Figure("filter_max_m", "outage error, filter, max [m]", 2),
                 Figure("smoother_rms_m", "outage error, smoother, RMS [m]", 2),
                 Figure("smoother_max_m", "outage error, smoother, max [m]", 2)]
+    if command == "waves":
+        return [Figure("hm0_m", "Hm0, highest window [m]", 2),
+                Figure("tp_s", "Tp of that window [s]", 1),
+                Figure("tm02_s", "Tm02 of that window [s]", 1),
+                Figure("hmax_m", "Hmax, all windows [m]", 2)]
     return [duration]
 
 
 _FIGURES = {"process": _process_figures, "calibrate": _calibrate_figures,
-            "navigate": _navigate_figures}
+            "navigate": _navigate_figures, "waves": _waves_figures}
 
 
 # ---- the command ------------------------------------------------------------------------
@@ -436,7 +496,8 @@ def _run(spec: _Spec, kw: dict, command_line: list[str]) -> int:
                               f"{spec.name} needs a {_dash(n)} file for each log")
     paths = expand_inputs(inputs)
     names = output_names(paths)
-    shared = {**params, **{n: None for n in patterns}, **({"report": None} if spec.report else {})}
+    shared = {**params, **{n: None for n in patterns}, **{n: None for n in spec.unused},
+              **({"report": None} if spec.report else {})}
     settings = _settings(spec, {**params, **{f"{n}_pattern": p for n, p in patterns.items()}},
                          ext, report)
     digest = settings_digest(settings)
