@@ -19,6 +19,39 @@ def _state_of(params) -> list:
     return [] if out is None else [Path(out).with_name(Path(out).name + ".state")]
 
 
+def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_arm_m, imu_frame,
+                   gyro_unit, imu_cols, accel_unit, time_unit, profile, quiet) -> None:
+    """``stream --method motion``: :func:`inscomp.motion.online.run_motion_stream`."""
+    import sys
+
+    from inscomp.cli.nav import parse_mapping, parse_triple
+    from inscomp.errors import ConfigError
+    from inscomp.motion.online import run_motion_stream
+    from inscomp.motion.vru import vru_settings
+    from inscomp.thesis.stream import open_source
+
+    if resume:
+        raise ConfigError("--resume is not available for --method motion (it keeps no state "
+                          "file); start again without --resume")
+    settings = vru_settings(profile)
+    arm = parse_triple(lever_arm_m, "--lever-arm-m")
+    source = open_source(input, baud)
+    fh = sys.stdout if out is None else open(out, "w", newline="")  # noqa: SIM115
+    try:
+        summary = run_motion_stream(
+            source, out_fh=fh, emit=emit,
+            columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
+            imu_cols=parse_mapping(imu_cols, "--imu-cols"), time_unit=time_unit,
+            accel_unit=accel_unit, gyro_unit=gyro_unit, imu_frame=imu_frame,
+            delimiter=delimiter, settings=settings, lever_arm_m=arm)
+    finally:
+        if out is not None:
+            fh.close()
+    if not quiet:
+        typer.echo(f"inscomp stream: end of input; {summary['samples']} samples in "
+                   f"{summary['wall_s']:.2f} s (motion, realtime, {emit})", err=True)
+
+
 def register(app: typer.Typer) -> None:
     """Add the ``stream`` command to ``app``."""
 
@@ -29,7 +62,20 @@ def register(app: typer.Typer) -> None:
                                                        "device such as /dev/ttyUSB0."),
         baud: int = typer.Option(115200, "--baud", help="Baud rate of a serial device."),
         method: str = typer.Option("constant", "--method",
-                                   help="none, constant, periodic-thesis or periodic."),
+                                   help="none, constant, periodic-thesis, periodic, or motion "
+                                        "(6-DOF input: attitude, heave, surge, sway in "
+                                        "realtime)."),
+        emit: str = typer.Option("csv", "--emit",
+                                 help="motion: csv (the columns of inscomp motion) or tss1 "
+                                      "(the TSS1 heave/roll/pitch sentence)."),
+        lever_arm_m: str | None = typer.Option(None, "--lever-arm-m",
+                                                  help="motion: X,Y,Z [m] from the IMU to the "
+                                                       "point, body FRD."),
+        imu_frame: str = typer.Option("frd", "--imu-frame", help="motion: frd or flu."),
+        gyro_unit: str = typer.Option("rad/s", "--gyro-unit", help="motion: rad/s or deg/s."),
+        imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
+                                                     help="motion: NAME=COLUMN for time, ax, "
+                                                          "ay, az, gx, gy, gz."),
         calibration: Path | None = typer.Option(None, "--calibration",
                                                    help="Calibration JSON from inscomp calibrate."),
         out: Path | None = typer.Option(None, "--out",
@@ -87,8 +133,18 @@ def register(app: typer.Typer) -> None:
         from inscomp.thesis.pipeline import METHODS, ProcessOptions
         from inscomp.thesis.stream import StreamConfig, open_source, run_stream
 
+        if method == "motion":
+            _motion_stream(input=input, baud=baud, out=out, resume=resume, columns=columns,
+                           delimiter=delimiter, emit=emit, lever_arm_m=lever_arm_m,
+                           imu_frame=imu_frame, gyro_unit=gyro_unit, imu_cols=imu_cols,
+                           accel_unit=accel_unit, time_unit=time_unit, profile=profile,
+                           quiet=quiet)
+            return
+        if emit != "csv":
+            raise ConfigError("--emit tss1 needs --method motion (heave, roll and pitch)")
         if method not in METHODS:
-            raise ConfigError(f"Expected --method in {', '.join(METHODS)}, got {shown(method)}")
+            raise ConfigError(f"Expected --method in {', '.join(METHODS + ('motion',))}, got "
+                              f"{shown(method)}")
         if resume and out is None:
             raise ConfigError("--resume needs --out (the state is saved beside it)")
         if not baud > 0:

@@ -1,0 +1,333 @@
+"""Live motion: the causal processor of ``inscomp stream --method motion`` and the TSS1 sentence.
+
+:class:`MotionProcessor` runs ``motion``'s realtime mode chunk by chunk, the VRU's state and
+the lever arm's running mean carried between chunks, so that any chunking gives the numbers of
+``inscomp motion --mode realtime`` on the same samples, bit for bit (the kernel is the batch
+one; the rest is elementwise).
+
+:func:`run_motion_stream` reads lines in the CSV layout of ``inscomp motion``'s input (a header
+line first, or ``columns``) from a source of :func:`inscomp.thesis.stream.open_source`
+(standard input, a file, a serial port), checks them as they come (field count, numbers,
+finite values, strictly increasing time on the nominal step of the first
+:data:`inscomp.records.DT_STEPS` steps, +/- 25 %) and writes, flushed per batch of lines, the
+rows of ``inscomp motion`` or TSS1 sentences. At a bad line it writes every row before it and
+raises an :class:`~inscomp.errors.InputError` naming the line. (Unlike the thesis methods it
+keeps no state file: ``--resume`` is refused.)
+
+TSS1 (Teledyne TSS; the sounder sentence multibeam echosounders read), one per sample::
+
+    :aabbbb shhhhxsrrrr spppp<CR><LF>
+
+``aa`` horizontal acceleration magnitude, hex, 0.03835 m/s^2 per bit (0..9.81 m/s^2);
+``bbbb`` vertical acceleration, positive up, 16-bit two's complement hex, 0.000625 m/s^2 per
+bit; heave [cm] positive up; status ``u`` (unaided, settling: the first 60 s) or ``U``
+(unaided, stable); roll [0.01 deg] positive port up (= starboard down, as inscomp's roll);
+pitch [0.01 deg] positive bow up; each with its sign character (space or ``-``).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from inscomp.constants import G0
+from inscomp.errors import InputError, shown
+
+__all__ = ["MotionProcessor", "tss1_sentence", "run_motion_stream", "STREAM_COLUMNS"]
+
+#: Input columns of a motion stream (canonical names).
+STREAM_COLUMNS = ("time", "ax", "ay", "az", "gx", "gy", "gz")
+#: The TSS1 status is "settling" for this long [s].
+SETTLING_S = 60.0
+
+
+class MotionProcessor:
+    """Realtime motion, chunk by chunk.
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s].
+    settings : VruSettings, optional
+    lever_arm_m : (3,) tuple
+        From the IMU to the point, body FRD [m].
+    """
+
+    def __init__(self, dt: float, *, settings=None, lever_arm_m=(0.0, 0.0, 0.0)):
+        from inscomp.motion.vru import VruState, vru_settings
+
+        self.dt = float(dt)
+        self.settings = vru_settings() if settings is None else settings
+        self.lever = np.asarray(lever_arm_m, dtype=np.float64)
+        self.state = VruState()
+        self.arm_zi = None           # the lever arm's running mean (lfilter state)
+        self.count = 0
+
+    def push(self, f_b, omega_b) -> dict:
+        """Process the next samples; returns the output columns (``OUTPUT_COLUMNS`` but
+        ``time``) and ``a_n`` (the level-frame acceleration [m/s^2], for TSS1)."""
+        from scipy.signal import lfilter
+
+        from inscomp.motion.pipeline import _dcm, rpy_from_q, to_vessel_axes
+        from inscomp.motion.vru import run_vru
+
+        f_b = np.ascontiguousarray(f_b, dtype=np.float64)
+        omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
+        out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
+        q = out.q_nb
+        r_n, v_n = out.p_n.copy(), out.v_n.copy()
+        C = _dcm(q)
+        if np.any(self.lever):
+            arm = C @ self.lever
+            a = 1.0 / max(1.0, self.settings.stats_tau_s / self.dt)
+            if self.arm_zi is None:
+                self.arm_zi = (1.0 - a) * arm[0]
+            run = np.empty_like(arm)
+            for j in range(3):
+                run[:, j], zf = lfilter([a], [1.0, -(1.0 - a)], arm[:, j],
+                                        zi=np.array([self.arm_zi[j]]))
+                self.arm_zi[j] = zf[0]
+            r_n = r_n + arm - run
+            v_n = v_n + np.einsum("kij,kj->ki", C, np.cross(omega_b, self.lever))
+        rpy = rpy_from_q(q)
+        surge, sway = to_vessel_axes(r_n, rpy[:, 2])
+        v_surge, v_sway = to_vessel_axes(v_n, rpy[:, 2])
+        a_n = np.einsum("kij,kj->ki", C, f_b)
+        a_n[:, 2] += G0
+        self.count += f_b.shape[0]
+        return {"roll_deg": np.rad2deg(rpy[:, 0]), "pitch_deg": np.rad2deg(rpy[:, 1]),
+                "yaw_deg": np.rad2deg(rpy[:, 2]), "surge_m": surge, "sway_m": sway,
+                "heave_m": -r_n[:, 2], "v_surge": v_surge, "v_sway": v_sway,
+                "v_heave": -v_n[:, 2], "a_n": a_n}
+
+
+def _signed(value: float, scale: float, limit: int) -> str:
+    k = int(round(value * scale))
+    k = max(-limit, min(limit, k))
+    return ("-" if k < 0 else " ") + f"{abs(k):04d}"
+
+
+def tss1_sentence(*, heave_m: float, roll_deg: float, pitch_deg: float, a_h: float,
+                  a_up: float, settled: bool) -> str:
+    """One TSS1 sentence (with its CR LF) from heave [m, up], roll and pitch [deg, inscomp's
+    signs], the horizontal acceleration magnitude and the vertical acceleration [m/s^2, up]."""
+    aa = max(0, min(255, int(round(abs(a_h) / 0.03835))))
+    bb = max(-32768, min(32767, int(round(a_up / 0.000625)))) & 0xFFFF
+    return (f":{aa:02X}{bb:04X} {_signed(heave_m, 100.0, 9999)}{'U' if settled else 'u'}"
+            f"{_signed(roll_deg, 100.0, 8999)} {_signed(pitch_deg, 100.0, 8999)}\r\n")
+
+
+def _rows_csv(texts, cols) -> str:
+    from inscomp.motion.pipeline import OUTPUT_COLUMNS
+
+    names = OUTPUT_COLUMNS[1:]
+    arr = np.column_stack([cols[c] for c in names])
+    return "".join(t + "," + ",".join(repr(float(v)) for v in row) + "\n"
+                   for t, row in zip(texts, arr, strict=True))
+
+
+def _rows_tss1(times, t0, cols) -> str:
+    a = cols["a_n"]
+    out = []
+    for i in range(len(times)):
+        out.append(tss1_sentence(heave_m=cols["heave_m"][i], roll_deg=cols["roll_deg"][i],
+                                 pitch_deg=cols["pitch_deg"][i],
+                                 a_h=math.hypot(a[i, 0], a[i, 1]), a_up=-a[i, 2],
+                                 settled=times[i] - t0 >= SETTLING_S))
+    return "".join(out)
+
+
+def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_cols=None,
+                      time_unit: str = "s", accel_unit: str = "m/s2", gyro_unit: str = "rad/s",
+                      imu_frame: str = "frd", delimiter: str = ",", settings=None,
+                      lever_arm_m=(0.0, 0.0, 0.0)) -> dict:
+    """Process a live stream of 6-DOF samples until its end; returns a summary dict.
+
+    Parameters
+    ----------
+    source
+        From :func:`inscomp.thesis.stream.open_source`.
+    out_fh : text file
+        Where rows (``emit="csv"``: a header, then ``inscomp motion``'s columns, time as the
+        input wrote it) or TSS1 sentences (``emit="tss1"``) go; flushed per batch.
+    columns : sequence of str, optional
+        Column names of lines without a header.
+    imu_cols : dict, optional
+        Canonical name (``time, ax, ..., gz``) -> the stream's column.
+    time_unit, accel_unit, gyro_unit : str
+        Units of the input (``s|ms|us|ns``, ``m/s2|g|mg``, ``rad/s|deg/s``).
+    imu_frame : {"frd", "flu"}
+    settings : VruSettings, optional
+    lever_arm_m : (3,) tuple
+
+    Raises
+    ------
+    InputError
+        At a bad line, after every row before it is written: the line and what was expected.
+    """
+    from inscomp.errors import ConfigError
+    from inscomp.motion.pipeline import OUTPUT_COLUMNS
+    from inscomp.records import DT_STEPS, nominal_dt
+    from inscomp.units import ACCEL_UNITS, TIME_UNITS
+
+    if emit not in ("csv", "tss1"):
+        raise ConfigError(f"Expected --emit csv or tss1, got {shown(emit)}")
+    gyro_units = {"rad/s": 1.0, "deg/s": math.pi / 180.0}
+    for what, unit, table in (("--time-unit", time_unit, TIME_UNITS),
+                              ("--accel-unit", accel_unit, ACCEL_UNITS),
+                              ("--gyro-unit", gyro_unit, gyro_units)):
+        if unit not in table:
+            raise ConfigError(f"Expected {what} in {sorted(table)}, got {shown(unit)}")
+    if imu_frame not in ("frd", "flu"):
+        raise ConfigError(f"Expected --imu-frame frd or flu, got {shown(imu_frame)}")
+    mapping = {c: c for c in STREAM_COLUMNS}
+    mapping.update(imu_cols or {})
+    sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
+    scale_t = TIME_UNITS[time_unit]
+    scale_a, scale_g = ACCEL_UNITS[accel_unit], gyro_units[gyro_unit]
+    name = source.name
+    names = list(columns) if columns else None
+    idx = None
+    line_no = 0
+    head = []            # (text, t, f, w, line) before the step is known
+    proc = None
+    dt = None
+    last_t = None
+    t0 = None
+    n_out = 0
+    wall0 = _time.perf_counter()
+
+    def setup(cols):
+        missing = [mapping[c] for c in STREAM_COLUMNS if mapping[c] not in cols]
+        if missing:
+            raise InputError(f"{name}: expected the columns {[mapping[c] for c in STREAM_COLUMNS]}"
+                             f" (or --imu-cols NAME=COLUMN), got {cols}; missing {missing}",
+                             path=name, column=missing[0])
+        return [cols.index(mapping[c]) for c in STREAM_COLUMNS]
+
+    if names is not None:
+        idx = setup(names)
+
+    def flush(samples):
+        nonlocal proc, n_out
+        if not samples:
+            return
+        f = np.array([s[2] for s in samples])
+        w = np.array([s[3] for s in samples])
+        cols = proc.push(f, w)
+        if emit == "csv":
+            out_fh.write(_rows_csv([s[0] for s in samples], cols))
+        else:
+            out_fh.write(_rows_tss1([s[1] for s in samples], t0, cols))
+        out_fh.flush()
+        n_out += len(samples)
+
+    def start(samples):
+        nonlocal proc, dt, t0
+        dt = nominal_dt(np.array([s[1] for s in samples]))
+        t0 = samples[0][1]
+        proc = MotionProcessor(dt, settings=settings, lever_arm_m=lever_arm_m)
+        if emit == "csv":
+            out_fh.write(",".join(OUTPUT_COLUMNS) + "\n")
+        good = []
+        for i, s in enumerate(samples):
+            if i and abs((s[1] - samples[i - 1][1]) - dt) > 0.25 * dt:
+                flush(good)
+                raise _step_error(s, samples[i - 1][1])
+            good.append(s)
+        flush(good)
+
+    def _step_error(s, prev):
+        return InputError(f"{name}: column '{mapping['time']}': expected a step of "
+                          f"{dt:.6g} s (+/- 25 %) after {prev!r}, got {s[1] - prev:.6g} s at "
+                          f"line {s[4]}", path=name, row=s[4], time=s[1])
+
+    error = None
+    try:
+        while error is None:
+            lines = source.lines()
+            if lines is None:
+                break
+            batch = []
+            for raw in lines:
+                line_no += 1
+                try:
+                    text = raw.decode("utf-8").strip().lstrip("\ufeff")
+                except UnicodeDecodeError:
+                    error = InputError(f"{name}: line {line_no}: expected text (UTF-8), got "
+                                       f"{shown(raw)}", path=name, row=line_no)
+                    break
+                if not text or text.startswith("#"):
+                    continue
+                fields = [x.strip() for x in text.split(delimiter)]
+                if names is None:
+                    names = [x.strip('"') for x in fields]
+                    idx = setup(names)
+                    continue
+                if fields == names:
+                    continue
+                if len(fields) != len(names):
+                    error = InputError(f"{name}: line {line_no}: expected {len(names)} fields "
+                                       f"({delimiter.join(names)}), got {len(fields)}: "
+                                       f"{shown(text)}", path=name, row=line_no)
+                    break
+                try:
+                    vals = [float(fields[i]) for i in idx]
+                except ValueError:
+                    bad = next(i for i in idx if not _is_float(fields[i]))
+                    error = InputError(f"{name}: column '{names[bad]}': expected a number, got "
+                                       f"{shown(fields[bad])} at line {line_no}", path=name,
+                                       row=line_no, column=names[bad])
+                    break
+                if not all(math.isfinite(v) for v in vals):
+                    error = InputError(f"{name}: line {line_no}: expected finite numbers, got "
+                                       f"{shown(text)}", path=name, row=line_no)
+                    break
+                t = vals[0] * scale_t
+                if last_t is not None and not t > last_t:
+                    error = InputError(f"{name}: column '{mapping['time']}': expected "
+                                       f"increasing time, got {t!r} after {last_t!r} at line "
+                                       f"{line_no}", path=name, row=line_no, time=t)
+                    break
+                s = (fields[idx[0]], t, np.array(vals[1:4]) * scale_a * sign,
+                     np.array(vals[4:7]) * scale_g * sign, line_no)
+                if proc is not None and abs((t - last_t) - dt) > 0.25 * dt:
+                    error = _step_error(s, last_t)
+                    break
+                last_t = t
+                batch.append(s)
+            if proc is None:
+                head.extend(batch)
+                if len(head) > DT_STEPS:
+                    try:
+                        start(head)
+                    except InputError as exc:
+                        error = exc
+                    head = []
+            else:
+                flush(batch)
+        if proc is None and head and error is None:
+            if len(head) < 2:
+                raise InputError(f"{name}: expected at least 2 samples, got {len(head)}",
+                                 path=name)
+            start(head)
+        elif proc is None and len(head) >= 2:
+            try:
+                start(head)           # the good samples before the bad line
+            except InputError:
+                pass
+    finally:
+        source.close()
+    if error is not None:
+        raise error
+    return {"samples": n_out, "wall_s": _time.perf_counter() - wall0, "dt": dt}
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
