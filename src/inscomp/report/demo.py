@@ -29,7 +29,10 @@ from inscomp.thesis.kalman import KalmanModel, kalman_filter, kalman_smooth, q_f
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, process
 from inscomp.validate import validate_record
 
-__all__ = ["run_demo", "TARGETS"]
+__all__ = ["run_demo", "TARGETS", "BUOY_DEMO"]
+
+#: The simulated buoy of the sea-state section: the buoy-jonswap scenario, 40 min at 10 Hz.
+BUOY_DEMO = {"duration_s": 2400.0, "imu_rate_hz": 10.0}
 
 #: Targets of the thesis-pipeline issue on the thesis-oscillating scenario.
 TARGETS = {
@@ -259,6 +262,7 @@ def run_demo(out, *, seed: int = 0, quiet: bool = False) -> dict:
                      for m in ("random-walk", "constant-jerk")]
                   + [[f"{m} RTS smoother"] + kal[m]["smoother_rms_m_s2"]
                      for m in ("random-walk", "constant-jerk")])
+    metrics["sea_state"] = _buoy_sea_state(rep, seed=seed + 2)
     rep.add_settings({"seed": seed, "calibration": cal.to_dict(),
                       "process_settings": {m: r.settings for m, r in res.items()}})
     from inscomp.io import write_table
@@ -269,3 +273,92 @@ def run_demo(out, *, seed: int = 0, quiet: bool = False) -> dict:
     rep.add_file("data/thesis-oscillating.csv", lambda p: write_table(p, osc_sim.columns))
     rep.write(out)
     return metrics
+
+
+def _buoy_sea_state(rep: Report, *, seed: int) -> dict:
+    """The sea-state section: a simulated buoy (``buoy-jonswap``) through ``inscomp motion``
+    (delayed) and ``inscomp waves``, per window against the simulation's truth."""
+    from inscomp.motion import MotionOptions, motion
+    from inscomp.report.waves import fig_parameters, fig_spectra
+    from inscomp.sim import sea
+    from inscomp.waves import sea_state
+
+    cfg = sea.load_scenario("buoy-jonswap")
+    st = sea.SeaState(**cfg["sea"])
+    buoy = sea.Buoy(**{k: tuple(v) if k == "imu_lever_arm_m" else v
+                       for k, v in cfg["buoy"].items()})
+    sim = sea.simulate_sea(st, buoy, duration_s=BUOY_DEMO["duration_s"],
+                           rate_hz=BUOY_DEMO["imu_rate_hz"], profile=cfg["profile"],
+                           rng=np.random.default_rng(seed), latitude_deg=cfg["latitude_deg"])
+    dt = 1.0 / BUOY_DEMO["imu_rate_hz"]
+    mo = motion(sim.f_b, sim.omega_ib_b, dt, MotionOptions(mode="delayed",
+                                                           profile=cfg["profile"]))
+    # the motion stage's heading is gyro-only (its north is where it started): a buoy's
+    # compass gives the heading; here the simulation's true heading turns surge/sway to
+    # north/east, as a compass would
+    yaw = np.deg2rad(sim.truth["yaw_deg"])
+    c, s_ = np.cos(yaw), np.sin(yaw)
+    ne = np.column_stack([mo.surge * c - mo.sway * s_, mo.surge * s_ + mo.sway * c])
+    res = sea_state(sim.time, mo.heave, horizontal=ne, direction_reference="true")
+    truth = sea_state(sim.time, sim.truth["heave_m"])
+    comps = sim.components
+    n = res.heave_m.shape[1]
+    band = res.options.band_hz
+    heave = sim.truth["heave_m"]
+    t_hm0, t_tm02, t_dm = [], [], []
+    for k in range(res.n_windows):
+        h = heave[k * n:(k + 1) * n] - heave[k * n:(k + 1) * n].mean()
+        P = np.abs(np.fft.rfft(h)) ** 2
+        f = np.fft.rfftfreq(h.size, dt)
+        b = (f >= band[0]) & (f <= band[1])
+        t_hm0.append(4.0 * float(h.std()))
+        t_tm02.append(float(np.sqrt(P[b].sum() / (P * f * f)[b].sum())))
+        inb = (comps.f_hz >= res.f_low_hz[k]) & (comps.f_hz <= band[1])
+        z = np.sum(comps.amplitude_m[inb] ** 2 * np.exp(1j * (comps.travel[inb] + np.pi)))
+        t_dm.append(float(np.mod(np.rad2deg(np.angle(z)), 360.0)))
+    rows, windows = [], []
+    for k in range(res.n_windows):
+        w = {"start_s": float(res.start_s[k]), "hm0_m": float(res.hm0_m[k]),
+             "hm0_truth_m": t_hm0[k], "tp_s": float(res.tp_s[k]), "tp_truth_s": st.tp_s,
+             "tp_true_heave_s": float(truth.tp_s[k]), "tm02_s": float(res.tm02_s[k]),
+             "tm02_truth_s": t_tm02[k], "hmax_m": float(res.hmax_m[k]),
+             "hmax_true_heave_m": float(truth.hmax_m[k]), "dm_deg": float(np.rad2deg(
+                 res.dm_rad[k])), "dm_truth_deg": t_dm[k],
+             "spread_deg": float(np.rad2deg(res.spread_rad[k])),
+             "f_low_hz": float(res.f_low_hz[k])}
+        windows.append(w)
+        rows.append([f"{w['start_s']:.0f}", f"{w['hm0_m']:.2f}", f"{w['hm0_truth_m']:.2f}",
+                     f"{w['tp_s']:.1f}", f"{w['tp_true_heave_s']:.1f}",
+                     f"{w['tp_truth_s']:.1f}", f"{w['tm02_s']:.2f}", f"{w['tm02_truth_s']:.2f}",
+                     f"{w['hmax_m']:.2f}", f"{w['hmax_true_heave_m']:.2f}",
+                     f"{w['dm_deg']:.0f}", f"{w['dm_truth_deg']:.0f}", f"{w['f_low_hz']:.3f}"])
+    rep.add_text("Sea state of a simulated wave buoy",
+                 f"The buoy-jonswap scenario (a 0.9 m buoy, JONSWAP Hs {st.hs_m:g} m, Tp "
+                 f"{st.tp_s:g} s, γ {st.gamma:g}, waves from {st.direction_deg:g}°, cos-2s "
+                 f"spreading s = {st.spreading_s:g}; {cfg['profile']} IMU with its errors), "
+                 f"{BUOY_DEMO['duration_s'] / 60:.0f} min at {BUOY_DEMO['imu_rate_hz']:g} Hz, "
+                 f"through inscomp motion (delayed) and inscomp waves (20-min windows). The "
+                 f"truth beside each number: Hm0 = 4 std of the window's true heave; Tp of the "
+                 f"generating spectrum and of the same analysis of the true heave; Tm02 of the "
+                 f"true heave's periodogram over the band; Dm, the energy-weighted direction "
+                 f"the sea's components come from. Directions are degrees true: surge and sway of "
+                 f"the motion stage turned to north and east with a compass heading (the "
+                 f"simulation's true heading; the motion stage's own heading is gyro-only).")
+    rep.add_table("Sea state per window: inscomp against the truth",
+                  ["start [s]", "Hm0 [m]", "truth [m]", "Tp [s]", "true heave [s]",
+                   "generating [s]", "Tm02 [s]", "truth [s]", "Hmax [m]", "true heave [m]",
+                   "Dm [deg]", "truth [deg]", "f_low [Hz]"], rows)
+    f_t = np.linspace(res.freq_hz[0], res.freq_hz[-1], 600)
+    rep.add_figure("sea_spectrum", fig_spectra(
+        res, truth=(f_t, sea.spectrum_density(f_t, st), "generating JONSWAP spectrum"),
+        title="Buoy heave spectrum per window (inscomp motion + waves) and the generating one"),
+        "Sea state: the buoy's spectra per 20-min window against the generating spectrum")
+    rep.add_figure("sea_parameters", fig_parameters(res, truth={
+        "hm0_m": np.array(t_hm0), "tp_s": np.full(res.n_windows, st.tp_s),
+        "tm02_s": np.array(t_tm02), "dm_deg": np.array(t_dm)}),
+        "Sea state: parameters per window, the truth as black marks")
+    return {"scenario": "buoy-jonswap", "seed": seed, **BUOY_DEMO,
+            "sea": {"hs_m": st.hs_m, "tp_s": st.tp_s, "gamma": st.gamma,
+                    "direction_deg": st.direction_deg, "spreading_s": st.spreading_s},
+            "profile": cfg["profile"], "windows": windows}
+

@@ -1,0 +1,167 @@
+"""``inscomp waves`` over 24 h of a 20 Hz buoy log (72 windows of 20 min), end to end.
+
+Generates the records once (one hour of ``sim.sea``'s buoy-jonswap at 20 Hz, repeated 24
+times on a continuous time base: 1 728 000 rows): the raw 6-DOF IMU log (``imu.csv``,
+``time, ax, ay, az, gx, gy, gz``), its truth as a ``MOTION.csv`` and the same IMU log read as
+a level accelerometer. Then runs, ``--repeat`` times, each in a fresh interpreter (start-up,
+reading, motion, waves and writing ``WAVES.csv`` + ``SPEC.nc`` included):
+
+* ``inscomp waves imu.csv``                    (6-DOF: ``inscomp motion`` delayed, then waves)
+* ``inscomp waves motion.csv``                 (heave, surge, sway, yaw of a motion table)
+* ``inscomp waves imu.csv --accel-cols z=az``  (accelerometer taken as level)
+* the baseline: a bare script that reads ``imu.csv`` with pyarrow and runs one
+  ``scipy.signal.welch`` per window on ``az`` (no cut-off, no parameters, no files).
+
+``--accuracy`` instead measures the error of Hm0 and Tp against Hs on a consumer-MEMS and an
+industrial-MEMS buoy (docs/waves.md): Hs 0.05-2 m at Tp 8 s, gamma 3.3, two windows each.
+
+    python benchmarks/bench_waves.py               # the 24 h timings (about 3 min)
+    python benchmarks/bench_waves.py --accuracy    # error against Hs (about 2 min)
+
+Target (issue 13): <= 5 s end to end for the 24 h log, including motion.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+BASELINE = r"""
+import sys, numpy as np, pyarrow.csv as pc
+from scipy.signal import welch
+t = pc.read_csv(sys.argv[1], convert_options=pc.ConvertOptions(include_columns=["time", "az"]))
+az = t.column("az").to_numpy()
+fs = 20.0; n = int(1200 * fs)
+w = az[: (az.size // n) * n].reshape(-1, n)
+f, S = welch(w, fs=fs, nperseg=4000, noverlap=3000, axis=-1)
+print(S.shape)
+"""
+
+
+def _records(folder: Path, hours: int) -> dict:
+    from inscomp.io import write_table
+    from inscomp.sim import sea
+
+    cfg = folder / "hour.toml"
+    cfg.write_text("duration_s = 3600.0\nimu_rate_hz = 20.0\n")
+    sim = sea.simulate("buoy-jonswap", seed=1, config=cfg)
+    n = sim.time.size
+    dt = 1.0 / 20.0
+    time_ = np.arange(n * hours) * dt + dt
+    imu = {"time": time_}
+    for j, a in enumerate("xyz"):
+        imu[f"a{a}"] = np.tile(sim.f_b[:, j], hours)
+    for j, a in enumerate("xyz"):
+        imu[f"g{a}"] = np.tile(sim.omega_ib_b[:, j], hours)
+    write_table(folder / "imu.csv", imu)
+    mot = {"time": time_}
+    for k in ("roll_deg", "pitch_deg", "yaw_deg", "surge_m", "sway_m", "heave_m", "v_surge",
+              "v_sway", "v_heave"):
+        mot[k] = np.tile(sim.truth[k], hours)
+    write_table(folder / "motion.csv", mot)
+    (folder / "baseline.py").write_text(BASELINE)
+    return {"rows": time_.size}
+
+
+def _run(args) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def timings(hours: int, repeat: int) -> None:
+    with tempfile.TemporaryDirectory(prefix="bench-waves-") as d:
+        d = Path(d)
+        t0 = time.perf_counter()
+        info = _records(d, hours)
+        print(f"records: {info['rows']} rows ({hours} h at 20 Hz, {hours * 3} windows), "
+              f"made in {time.perf_counter() - t0:.0f} s")
+        exe = [sys.executable, "-m", "inscomp.cli"]
+        cases = {
+            "6-DOF log: motion (delayed) + waves": exe + ["waves", str(d / "imu.csv"), "--out",
+                                                         str(d / "w1.csv"), "--spectra",
+                                                         str(d / "s1.nc"), "-q"],
+            "MOTION.csv (directional)": exe + ["waves", str(d / "motion.csv"), "--out",
+                                               str(d / "w2.csv"), "--spectra",
+                                               str(d / "s2.nc"), "-q"],
+            "level accelerometer (az)": exe + ["waves", str(d / "imu.csv"), "--accel-cols",
+                                               "z=az", "--out", str(d / "w3.csv"), "--spectra",
+                                               str(d / "s3.nc"), "-q"],
+            "baseline: pyarrow read + scipy welch": [sys.executable, str(d / "baseline.py"),
+                                                     str(d / "imu.csv")],
+        }
+        _run(exe + ["waves", str(d / "motion.csv"), "-q"])          # warm numba caches
+        _run(exe + ["waves", str(d / "imu.csv"), "-q"])
+        times = {k: [] for k in cases}
+        for _ in range(repeat):
+            for k, cmd in cases.items():
+                times[k].append(_run(cmd))
+        base = min(times["baseline: pyarrow read + scipy welch"])
+        print(f"{'case':<40} {'best [s]':>9} {'median [s]':>11} {'x baseline':>11}")
+        for k, v in times.items():
+            print(f"{k:<40} {min(v):9.2f} {statistics.median(v):11.2f} {min(v) / base:11.2f}")
+        # where the time goes, in process (the 6-DOF case)
+        from inscomp.cli.motion import read_motion_imu
+        from inscomp.motion import MotionOptions, motion
+        from inscomp.waves import WaveOptions, sea_state, write_spectra
+
+        t0 = time.perf_counter()
+        t, _, f_b, w_b, _, dt = read_motion_imu(d / "imu.csv")
+        t1 = time.perf_counter()
+        res = motion(f_b, w_b, dt, MotionOptions(mode="delayed"))
+        t2 = time.perf_counter()
+        hz = np.column_stack([res.surge, res.sway])
+        r = sea_state(t, res.heave, horizontal=hz, direction_reference="vessel",
+                      options=WaveOptions())
+        t3 = time.perf_counter()
+        write_spectra(d / "s4.nc", r)
+        t4 = time.perf_counter()
+        print(f"in process: read {t1 - t0:.2f} s, motion {t2 - t1:.2f} s, sea_state "
+              f"{t3 - t2:.2f} s ({r.n_windows} windows), SPEC.nc {t4 - t3:.2f} s")
+
+
+def accuracy() -> None:
+    sys.path.insert(0, str(HERE.parent / "tests"))
+    from inscomp_testing.seas import make_buoy_record, realised_window
+
+    from inscomp.waves import sea_state
+
+    print(f"{'profile':<16} {'Hs [m]':>7} {'Hm0 err [%]':>12} {'Tp err [%]':>11} "
+          f"{'f_low [Hz]':>10} {'noise Hm0 [m]':>13}")
+    for profile in ("consumer-mems", "industrial-mems"):
+        for i, hs in enumerate((0.05, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0)):
+            rec = make_buoy_record(hs=hs, tp=8.0, gamma=3.3, seed=100 + i, profile=profile,
+                                   n_components=512)
+            r = sea_state(rec["time"], rec["a_up"], quantity="acceleration")
+            n = r.heave_m.shape[1]
+            for k in range(r.n_windows):
+                hm0, _ = realised_window(rec["truth"]["heave_m"][k * n:(k + 1) * n], 10.0,
+                                         r.options.band_hz)
+                print(f"{profile:<16} {hs:7.2f} {100 * (r.hm0_m[k] / hm0 - 1):12.1f} "
+                      f"{100 * (r.tp_s[k] / 8.0 - 1):11.1f} {r.f_low_hz[k]:10.3f} "
+                      f"{r.noise_hm0_m[k]:13.4f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--hours", type=int, default=24)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--accuracy", action="store_true")
+    a = ap.parse_args()
+    if a.accuracy:
+        accuracy()
+    else:
+        timings(a.hours, a.repeat)
+
+
+if __name__ == "__main__":
+    main()
