@@ -419,6 +419,44 @@ def test_waves_contract(cli, data):
         check_contract(cli, work, args + ["-q"])
 
 
+@FUZZ
+@given(data=st.data())
+def test_motion_contract(cli, data):
+    with workdir() as work:
+        name, raw = data.draw(st.one_of(csv_input(gyro=True), csv_input(gyro=False)))
+        (work / name).write_bytes(raw)
+        args = ["motion", "--imu", work / name,
+                "--out", _outputs(data.draw, work, name, data.draw(st.sampled_from(
+                    [".csv", ".parquet"])))]
+        if data.draw(st.booleans()):
+            args += ["--mode", data.draw(st.sampled_from(["realtime", "delayed", "later"]))]
+        if data.draw(st.integers(0, 2)) == 0:
+            args += ["--attitude", data.draw(st.sampled_from(["vru", "vqf", "vqf-smoothed",
+                                                              "kalman"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--displacement", data.draw(st.sampled_from(["vru", "fft", "none"]))]
+        if data.draw(st.integers(0, 2)) == 0:
+            args += ["--lever-arm-m", data.draw(st.sampled_from(["0,0,0", "8,0,-4", "1,2",
+                                                                 "a,b,c", "nan,0,0"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--imu-frame", data.draw(st.sampled_from(["frd", "flu", "enu"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--delay-s", data.draw(_NUMBER)]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--profile", data.draw(st.sampled_from(["industrial-mems", "cxl10lp3",
+                                                             "nonesuch"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            args += ["--mag-cols", data.draw(st.sampled_from(["ax,ay,az", "mx,my", "q,r,s"]))]
+        if data.draw(st.integers(0, 3)) == 0:
+            kind = data.draw(st.sampled_from(["new", "input_folder", "user_folder"]))
+            rep = {"new": work / "rep", "input_folder": work, "user_folder": work / "mine"}[kind]
+            if kind == "user_folder":
+                rep.mkdir(exist_ok=True)
+                (rep / "notes.txt").write_text("mine\n")
+            args += ["--report", rep]
+        check_contract(cli, work, args + ["-q"])
+
+
 @pytest.fixture(scope="module")
 def nav_files(cli, tmp_path_factory) -> tuple[bytes, bytes]:
     """The first 60 s of the agv-terminal simulation: imu.csv and gnss.csv."""
@@ -616,7 +654,8 @@ def test_an_unexpected_error_is_one_line_asking_for_a_report_and_debug_shows_it(
     def bug(*a, **k):
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(pl, "process", bug)
+    monkeypatch.setattr(pl, "process", bug)                # the whole-record path
+    monkeypatch.setattr(pl.SegmentProcessor, "push", bug)  # the path through the file in chunks
     code, _, err = cli("process", work / "rec.csv", "--method", "none", "--out", work / "o.csv")
     assert code == 1 and err.count("\n") == 1
     assert ("internal error: ZeroDivisionError: float division by zero" in err

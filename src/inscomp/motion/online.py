@@ -89,7 +89,7 @@ class MotionProcessor:
                 run[:, j], zf = lfilter([a], [1.0, -(1.0 - a)], arm[:, j],
                                         zi=np.array([self.arm_zi[j]]))
                 self.arm_zi[j] = zf[0]
-            r_n = r_n + arm - run
+            r_n = r_n + (arm - run)
             v_n = v_n + np.einsum("kij,kj->ki", C, np.cross(omega_b, self.lever))
         rpy = rpy_from_q(q)
         surge, sway = to_vessel_axes(r_n, rpy[:, 2])

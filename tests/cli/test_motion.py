@@ -1,0 +1,93 @@
+"""``inscomp motion`` end to end: a simulated vessel in, MOTION.csv and a report out; the FLU
+edge; bad input named with exit 2."""
+
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+
+@pytest.fixture(scope="module")
+def vessel(cli, tmp_path_factory):
+    d = tmp_path_factory.mktemp("vessel")
+    cfg = d / "short.toml"
+    cfg.write_text("duration_s = 240.0\nimu_rate_hz = 25.0\n")
+    code, _, err = cli("simulate", "vessel-jonswap", "--config", str(cfg), "--seed", "2",
+                       "--out", str(d / "sim"), "-q")
+    assert code == 0, err
+    return d / "sim"
+
+
+def test_motion_writes_the_columns_and_follows_the_truth(cli, vessel, tmp_path):
+    out = tmp_path / "motion.csv"
+    code, _, err = cli("motion", "--imu", str(vessel / "imu.csv"), "--out", str(out),
+                       "--report", str(tmp_path / "rep"), "--reference",
+                       str(vessel / "truth.csv"))
+    assert code == 0, err
+    m = pd.read_csv(out)
+    tr = pd.read_csv(vessel / "truth.csv")
+    assert list(m.columns) == ["time", "roll_deg", "pitch_deg", "yaw_deg", "surge_m", "sway_m",
+                               "heave_m", "v_surge", "v_sway", "v_heave"]
+    np.testing.assert_array_equal(m["time"], tr["time"])
+    keep = m["time"] > 60
+    for c, tol in (("roll_deg", 0.1), ("pitch_deg", 0.1)):
+        assert np.sqrt(np.mean((m[c] - tr[c])[keep] ** 2)) < tol, c            # deg
+    hs = 4 * tr["heave_m"].std()
+    assert np.sqrt(np.mean((m["heave_m"] - tr["heave_m"])[keep] ** 2)) < 0.05 * hs  # m
+    html = (tmp_path / "rep" / "index.html").read_text()
+    assert "Errors against the reference" in html and "heave_m" in html
+    assert {p.name for p in (tmp_path / "rep").iterdir()} >= {"attitude.png",
+                                                              "displacement.png", "spectra.png"}
+
+
+def test_a_z_up_sensor_is_turned_at_the_edge(cli, vessel, tmp_path):
+    imu = pd.read_csv(vessel / "imu.csv")
+    flu = imu.copy()
+    for c in ("ay", "az", "gy", "gz"):
+        flu[c] = -flu[c]
+    flu.to_csv(tmp_path / "flu.csv", index=False)
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert cli("motion", "--imu", str(vessel / "imu.csv"), "--out", str(a), "-q")[0] == 0
+    assert cli("motion", "--imu", str(tmp_path / "flu.csv"), "--imu-frame", "flu", "--out",
+               str(b), "-q")[0] == 0
+    pd.testing.assert_frame_equal(pd.read_csv(a), pd.read_csv(b), atol=1e-12, rtol=0)
+
+
+def test_delayed_mode_and_the_vqf_attitudes_run(cli, vessel, tmp_path):
+    for args in (["--mode", "delayed"], ["--attitude", "vqf"],
+                 ["--mode", "delayed", "--attitude", "vqf-smoothed", "--displacement", "fft"]):
+        out = tmp_path / "o.csv"
+        code, _, err = cli("motion", "--imu", str(vessel / "imu.csv"), "--out", str(out),
+                           *args, "-q")
+        assert code == 0, (args, err)
+        assert len(pd.read_csv(out)) == len(pd.read_csv(vessel / "imu.csv"))
+
+
+@pytest.mark.parametrize("edit,args,message", [
+    ("drop_gz", [], r"gz"),
+    ("jump", [], r"column 'time': expected a regular step of 0\.04 s"),
+    ("nan", [], r"NaN|finite"),
+    (None, ["--lever-arm-m", "1,2"], r"--lever-arm-m as three numbers"),
+    (None, ["--mode", "later"], r"--mode"),
+    (None, ["--displacement", "fft"], r"not causal"),
+    (None, ["--imu-frame", "enu"], r"--imu-frame frd or flu"),
+    (None, ["--profile", "cxl10lp3"], r"gyro"),
+    (None, ["--delay-s", "0"], r"--delay-s > 0"),
+])
+def test_bad_input_is_one_line_and_exit_2(cli, vessel, tmp_path, edit, args, message):
+    imu = pd.read_csv(vessel / "imu.csv").iloc[:2000]
+    if edit == "drop_gz":
+        imu = imu.drop(columns=["gz"])
+    elif edit == "jump":
+        imu.loc[1500:, "time"] += 3.0
+    elif edit == "nan":
+        imu.loc[700, "ay"] = np.nan
+    imu.to_csv(tmp_path / "imu.csv", index=False)
+    out = tmp_path / "m.csv"
+    code, _, err = cli("motion", "--imu", str(tmp_path / "imu.csv"), "--out", str(out), *args)
+    assert code == 2, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("inscomp: error:"), err
+    assert re.search(message, lines[0]), lines[0]
+    assert not out.exists()
