@@ -132,6 +132,23 @@ def convert_command(
         fmt = detect_format(file)
     kind = kind or ("gnss" if fmt in ("nmea", "ubx", "pos") else "imu")
     notes: list = []
+    if kind == "imu" and fmt in ("table", "rtklib"):
+        from inscomp.io.chunked import WholeFileNeeded
+
+        try:
+            n, cols, notes = _convert_chunked(
+                file, out, quiet, time_col=time_col, accel_cols=accel_cols,
+                accel_unit=accel_unit, time_unit=time_unit, gyro_cols=_split(gyro_cols),
+                gyro_unit=gyro_unit, names=_split(columns), on_bad_line=on_bad_line,
+                profile=profile, time_offset_s=time_offset_s)
+        except WholeFileNeeded:
+            pass            # a form only the whole-file reader reads: read it whole, below
+        else:
+            if not quiet:
+                typer.echo(f"wrote {out} ({n} rows, {', '.join(cols)})", err=True)
+                for note in notes:
+                    typer.echo(f"note: {note}", err=True)
+            return
     if kind == "imu":
         if fmt in ("table", "rtklib"):  # a raw RTKLIB log is a headerless table
             from inscomp.io import read_imu
@@ -142,8 +159,11 @@ def convert_command(
                            names=_split(columns), on_bad_line=on_bad_line, profile=profile,
                            time_offset_s=time_offset_s)
             # the checks that do not need a policy: finite values, full scale, sanity
-            val = validate_record(rec, on_jitter="nominal", on_gap="split",
-                                  on_unsorted="sort", on_duplicate="drop")
+            from inscomp.errors import about_file
+
+            with about_file(file, "a CSV or Parquet table"):
+                val = validate_record(rec, on_jitter="nominal", on_gap="split",
+                                      on_unsorted="sort", on_duplicate="drop")
             notes = list(rec.read_notes) + val.warnings
         elif fmt == "rosbag":
             from inscomp.io import read_bag_imu
@@ -183,6 +203,46 @@ def convert_command(
         typer.echo(f"wrote {out} ({n} rows, {', '.join(cols)})", err=True)
         for note in notes:
             typer.echo(f"note: {note}", err=True)
+
+
+def _convert_chunked(file: Path, out: Path, quiet: bool, **read) -> tuple[int, list, list]:
+    """``convert`` of an IMU table through the file in chunks: each chunk written as it is
+    read, checked meanwhile as in memory (finite values, full scale, sanity: the policies
+    are those of the whole-record path, which a time going back sends to it); (rows,
+    columns, notes)."""
+    from inscomp.cli.common import RunProgress
+    from inscomp.io import ImuChunks, TableWriter
+    from inscomp.records import AXES
+    from inscomp.validate.chunked import ChunkValidator
+
+    reader = ImuChunks(file, **read)
+    check = ChunkValidator(reader, on_jitter="nominal", on_gap="split", on_unsorted="sort",
+                           on_duplicate="drop")
+    names = ["time"] + [f"a{a}" for a in reader.axes]
+    gyro = reader.gyro_unit is not None
+    if gyro:
+        names += [f"g{a}" for a in AXES]
+    with RunProgress(reader.size, ["convert"], quiet) as prog, TableWriter(
+            out, names, background=True) as w:
+        for chunk in reader:
+            prog(0, chunk)
+            check.push(chunk)
+            if check.failed:
+                continue
+            cols = {"time": chunk.time}
+            for j, a in enumerate(reader.axes):
+                cols[f"a{a}"] = chunk.f_b[:, j]
+            if gyro:
+                for j, a in enumerate(AXES):
+                    cols[f"g{a}"] = chunk.omega_ib_b[:, j]
+            w.write(cols)
+        check.finish()
+        from inscomp.errors import about_file
+
+        with about_file(file, "a CSV or Parquet table"):
+            summary = check.summary()
+        n = w.rows
+    return n, names, list(reader.read_notes) + summary.warnings
 
 
 def gnss_columns(g) -> dict:

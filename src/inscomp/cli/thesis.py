@@ -81,20 +81,107 @@ def calibrate(stationary: Path = typer.Argument(..., help="CSV/Parquet of the se
     from inscomp.thesis.calibration import parse_segment
 
     seg = parse_segment(segment)
-    with stages(["read", "calibrate", "write"], quiet) as st:
-        val = read_input(stationary, inp, quiet)
-        st.next("calibrate")
-        with about_file(stationary):
-            cal = _calibrate(val.record, segment=seg, model=kalman_model, cutoff_hz=cutoff_hz,
-                             rule=rule)
-        st.next("write")
+    from inscomp.io.chunked import WholeFileNeeded
+
+    try:
+        cal = _calibrate_chunked(stationary, inp, quiet, segment=seg, model=kalman_model,
+                                 cutoff_hz=cutoff_hz, rule=rule)
+    except WholeFileNeeded:
+        cal = None      # a form only the whole-file reader reads: read it whole
+    if cal is not None:
         cal.save(out)
+    else:
+        with stages(["read", "calibrate", "write"], quiet) as st:
+            val = read_input(stationary, inp, quiet)
+            st.next("calibrate")
+            with about_file(stationary):
+                cal = _calibrate(val.record, segment=seg, model=kalman_model,
+                                 cutoff_hz=cutoff_hz, rule=rule)
+            st.next("write")
+            cal.save(out)
     if not quiet:
         for warning in cal.notes:
             typer.echo(f"inscomp: warning: {warning}", err=True)
         for a, dv, dp, b in zip(cal.axes, cal.d_v, cal.d_p, cal.bias, strict=True):
             typer.echo(f"{a}: d_v = {dv:+.7f} m/s per step, d_p = {dp:+.7f} m per step "
                        f"(bias {b:+.5f} m/s^2)", err=True)
+
+
+def _one_segment(summary) -> None:
+    """The error of ``Validated.record`` for a record that a policy split."""
+    from inscomp.errors import InputError
+
+    if len(summary.segments) != 1:
+        raise InputError(f"Expected one segment, got {len(summary.segments)}")
+
+
+def _check_pass(src, prog, index: int) -> None:
+    """A pass that only validates (the kernels' step of on_jitter='nominal')."""
+    for chunk in src:
+        prog(index, chunk)
+
+
+def _calibrate_chunked(file: Path, inp: dict, quiet: bool, *, segment, model, cutoff_hz, rule):
+    """``calibrate`` through the file in chunks (:class:`~inscomp.thesis.calibration.Calibrator`:
+    three passes, a validation pass before them for on_jitter='nominal')."""
+    from inscomp.cli.common import RunProgress, echo_notes, open_input
+    from inscomp.thesis.calibration import Calibrator
+
+    src = open_input(file, inp)
+    r = src.reader
+    first = ["check"] if inp["on_jitter"] == "nominal" else []
+    names = first + ["segment and noise", "velocity slope", "position slope"]
+    with RunProgress(r.size, names, quiet) as prog:
+        if first:
+            _check_pass(src, prog, 0)
+        cb = Calibrator(axes=r.axes, columns=r.columns, source=r.source, segment=segment,
+                        model=model, cutoff_hz=cutoff_hz, rule=rule)
+        for p in range(Calibrator.PASSES):
+            for chunk in src:
+                prog(len(first) + p, chunk)
+                if not src.failed and chunk.segment == 0:
+                    cb.push(p, chunk.time, chunk.f_b)
+            if p == 0:
+                echo_notes(src.summary.notes, src.summary.warnings, quiet)
+            with about_file(file):
+                if p == 0:
+                    _one_segment(src.summary)
+                cb.end_pass(p)
+        return cb.result()
+
+
+def _spectrum_chunked(file: Path, inp: dict, quiet: bool, band: str | None):
+    """``spectrum`` through the file in chunks: the record decimated as it comes
+    (:class:`~inscomp.thesis.spectrum.SpectrumAccumulator`); (spectrum, dt, axes)."""
+    from inscomp.cli.common import RunProgress, echo_notes, open_input
+    from inscomp.errors import ConfigError
+    from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, SpectrumAccumulator
+
+    src = open_input(file, inp)
+    first = ["check"] if inp["on_jitter"] == "nominal" else []
+    band_error, lo_hi = None, None
+    try:
+        lo_hi = parse_band(band) if band else None
+    except ConfigError as exc:
+        band_error = exc
+    acc = None
+    with RunProgress(src.reader.size, first + ["spectrum"], quiet) as prog:
+        if first:
+            _check_pass(src, prog, 0)
+        for chunk in src:
+            prog(len(first), chunk)
+            if src.failed or chunk.segment or band_error is not None:
+                continue
+            if acc is None:
+                lo, hi = lo_hi if lo_hi else (None, min(DEFAULT_F_MAX_HZ, 0.5 / src.dt))
+                acc = SpectrumAccumulator(chunk.f_b.shape[1], 1.0 / src.dt, f_min=lo, f_max=hi)
+            acc.push(chunk.f_b)
+    echo_notes(src.summary.notes, src.summary.warnings, quiet)
+    _one_segment(src.summary)
+    if band_error is not None:
+        raise band_error
+    with about_file(file):
+        return acc.result(), src.summary.dt, src.reader.axes
 
 
 # ---- spectrum ----------------------------------------------------------------------------
@@ -107,24 +194,29 @@ def spectrum(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations
                                                      "band)."),
              quiet: bool = Quiet, inp: dict = None):
     """Dominant frequency and period by FFT (the thesis's figure 15)."""
-    from inscomp.thesis.spectrum import dominant_frequency
+    from inscomp.io.chunked import WholeFileNeeded
 
-    val = read_input(file, inp, quiet or as_json)
-    rec = val.record
-    from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ
+    try:
+        spec, _dt, axes = _spectrum_chunked(file, inp, quiet or as_json, band)
+    except WholeFileNeeded:
+        # a form only the whole-file reader reads: read it whole
+        from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, dominant_frequency
 
-    # the band process --method periodic* searches, unless told
-    lo, hi = parse_band(band) if band else (None, min(DEFAULT_F_MAX_HZ, 0.5 / val.dt))
-    with about_file(file):
-        spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
+        val = read_input(file, inp, quiet or as_json)
+        rec = val.record
+        axes = rec.axes
+        # the band process --method periodic* searches, unless told
+        lo, hi = parse_band(band) if band else (None, min(DEFAULT_F_MAX_HZ, 0.5 / val.dt))
+        with about_file(file):
+            spec = dominant_frequency(rec.f_b, 1.0 / val.dt, f_min=lo, f_max=hi)
     d = spec.as_dict()
-    d["axes"] = list(rec.axes)
+    d["axes"] = list(axes)
     if as_json:
         typer.echo(json.dumps(d))
     else:
         typer.echo(f"dominant frequency {spec.f0_hz:.6f} Hz, period {spec.period_s:.4f} s "
                    f"= {spec.period_samples} samples at {spec.fs_hz:g} Hz")
-        for a, m in zip(rec.axes, spec.magnitude, strict=True):
+        for a, m in zip(axes, spec.magnitude, strict=True):
             typer.echo(f"  {a}: amplitude {m:.6g} m/s^2 at f0")
 
 

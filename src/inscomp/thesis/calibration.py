@@ -36,14 +36,13 @@ import numpy as np
 
 from inscomp.constants import G0
 from inscomp.errors import ConfigError, InputError
-from inscomp.records import ImuRecord, nominal_dt
+from inscomp.records import DT_STEPS, ImuRecord, nominal_dt
 from inscomp.thesis.compensate import constant
 from inscomp.thesis.integrate import rule_code
-from inscomp.thesis.kalman import KalmanModel, kalman_filter, noise_variance, q_for_cutoff
-from inscomp.validate.stationary import rest_warnings
+from inscomp.thesis.kalman import KalmanModel, kalman_filter, q_for_cutoff
 
-__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment",
-           "DEFAULT_CUTOFF_RATIO", "MAX_BIAS_M_S2"]
+__all__ = ["Calibration", "Calibrator", "calibrate", "default_kalman", "parse_segment",
+           "DEFAULT_CUTOFF_RATIO", "MAX_BIAS_M_S2", "SUM_BLOCK"]
 
 #: Largest accelerometer bias [m/s^2] a calibration may hold (16 g: the widest full scale of
 #: common MEMS accelerometers; gravity on an axis is part of the bias in the thesis pipeline).
@@ -260,18 +259,15 @@ def parse_segment(text: str | None) -> tuple[float, float] | None:
     return start, end
 
 
-def _slope_per_step(y: np.ndarray) -> np.ndarray:
-    """Least-squares slope of each column of ``y`` against the sample index."""
-    n = y.shape[0]
-    i = np.arange(n, dtype=np.float64) - 0.5 * (n - 1)
-    return (i @ y) / (i @ i)
-
-
 def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
               kalman: KalmanModel | None = None, model: str = "random-walk",
               cutoff_hz: float | None = None, rule: str = "trapezoidal",
               min_duration_s: float = 5.0) -> Calibration:
     """Constant drift gains ``d_v``, ``d_p`` and noise from a stationary record.
+
+    The record is one chunk of :class:`Calibrator`, which computes the same numbers from
+    the record given in chunks of any size, in three passes (what ``inscomp calibrate``
+    runs on a file).
 
     Parameters
     ----------
@@ -300,45 +296,227 @@ def calibrate(record: ImuRecord, *, segment: tuple[float, float] | None = None,
         If the segment is outside the record or shorter than ``min_duration_s``.
     """
     rule_code(rule)   # an unknown rule fails before any work
-    t0 = record.time[0]
-    rel = record.time - t0
-    if segment is None:
-        start, end = 0.0, math.inf
-    else:
-        start, end = segment
-    span = float(rel[-1])
-    step = nominal_dt(rel) if rel.size > 1 else 0.0
-    if start > span or (math.isfinite(end) and end > span + step):
-        raise InputError(f"Expected --segment {start:g}:{end:g} s within the record, which spans "
-                         f"0 to {span:.6g} s from its first sample (leave END empty for the "
-                         f"end of the record)", column="time")
-    sel = (rel >= start) & (rel <= end)
-    n = int(sel.sum())
-    if n < 2:
-        raise InputError(f"Expected samples in the segment {start:g}:{end:g} s, got {n} "
-                         f"(the record spans 0 to {rel[-1]:g} s)", column="time")
-    idx = np.flatnonzero(sel)
-    rec = record.select(slice(int(idx[0]), int(idx[-1]) + 1))
-    dt = nominal_dt(rec.time)
-    duration = rec.time[-1] - rec.time[0]
-    if duration < min_duration_s:
-        raise InputError(f"Expected a stationary segment of at least {min_duration_s:g} s, got "
-                         f"{duration:g} s", column="time")
-    f = rec.f_b
-    k = f.shape[1]
-    r = noise_variance(f)
-    params = kalman if kalman is not None else default_kalman(r, dt, model, cutoff_hz)
-    a, _ = kalman_filter(f, dt, params)
-    # step 2: uncompensated velocity, LS slope per step
-    v, _, _ = constant(a, dt, rule=rule)
-    d_v = -_slope_per_step(v)
-    # step 3: with d_v fed back, LS slope of the position per step
-    _, x, _ = constant(a, dt, d_v=d_v, rule=rule)
-    d_p = -_slope_per_step(x)
-    q_arr, r_arr = params.arrays(k)
-    columns = rec.columns or tuple(f"a{a}" for a in rec.axes)
-    return Calibration(axes=rec.axes, dt=dt, d_v=tuple(d_v), d_p=tuple(d_p),
-                       noise_var=tuple(r_arr), kalman_model=params.model, kalman_q=tuple(q_arr),
-                       rule=rule, duration_s=float(duration),
-                       segment_s=(float(rec.time[0] - t0), float(rec.time[-1] - t0)),
-                       source=rec.source, notes=tuple(rest_warnings(f, dt, columns)))
+    c = Calibrator(axes=record.axes, columns=record.columns, source=record.source,
+                   segment=segment, kalman=kalman, model=model, cutoff_hz=cutoff_hz, rule=rule,
+                   min_duration_s=min_duration_s)
+    for p in range(Calibrator.PASSES):
+        c.push(p, record.time, record.f_b)
+        c.end_pass(p)
+    return c.result()
+
+
+#: Samples summed at a time: the sums of :class:`Calibrator` are made of the sums of these
+#: blocks from the segment's first sample, so that they do not depend on the chunks.
+SUM_BLOCK = 1 << 16
+
+
+class _BlockSums:
+    """Sums over the samples of a segment, block by block of :data:`SUM_BLOCK` samples
+    from its start: ``fn(values, i0)`` of each block added in order."""
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.buf: list = []
+        self.n_buf = 0
+        self.i0 = 0
+        self.total = None
+
+    def push(self, x: np.ndarray) -> None:
+        if not x.shape[0]:
+            return
+        self.buf.append(x)
+        self.n_buf += x.shape[0]
+        if self.n_buf < SUM_BLOCK:
+            return
+        allx = np.concatenate(self.buf) if len(self.buf) > 1 else self.buf[0]
+        full = (allx.shape[0] // SUM_BLOCK) * SUM_BLOCK
+        for a in range(0, full, SUM_BLOCK):
+            self._add(allx[a:a + SUM_BLOCK])
+        rest = allx[full:]
+        self.buf, self.n_buf = ([rest] if rest.shape[0] else []), rest.shape[0]
+
+    def _add(self, block: np.ndarray) -> None:
+        s = self.fn(block, self.i0)
+        self.total = s if self.total is None else self.total + s
+        self.i0 += block.shape[0]
+
+    def finish(self):
+        if self.n_buf:
+            self._add(np.concatenate(self.buf) if len(self.buf) > 1 else self.buf[0])
+            self.buf, self.n_buf = [], 0
+        return self.total
+
+
+class Calibrator:
+    """:func:`calibrate` of a record given chunk by chunk, in :data:`PASSES` passes.
+
+    Pass 0 finds the segment, the noise of its samples (a straight line removed) and the
+    rest test's window statistics; pass 1 filters and integrates the segment and takes
+    ``d_v`` from the slope of its velocity; pass 2 integrates again with ``d_v`` fed back
+    and takes ``d_p`` from the slope of the position. The sums are made over fixed blocks
+    (:data:`SUM_BLOCK`), and the kernels keep their state between chunks, so the result is
+    the same for any chunks. Memory: a chunk, two numbers per channel and 0.2 s window (the
+    rest test), nothing else that grows with the record.
+
+    Parameters
+    ----------
+    axes, columns : tuple of str
+        The record's axes and their column names.
+    source : str
+        The file.
+    segment, kalman, model, cutoff_hz, rule, min_duration_s
+        As for :func:`calibrate`.
+    """
+
+    PASSES = 3
+
+    def __init__(self, *, axes, columns, source: str = "", segment=None, kalman=None,
+                 model: str = "random-walk", cutoff_hz: float | None = None,
+                 rule: str = "trapezoidal", min_duration_s: float = 5.0):
+        self.axes = tuple(axes)
+        self.columns = tuple(columns) or tuple(f"a{a}" for a in self.axes)
+        self.source = source
+        self.k = len(self.axes)
+        self.start, self.end = (0.0, math.inf) if segment is None else segment
+        self.kalman, self.model, self.cutoff_hz = kalman, model, cutoff_hz
+        self.rule, self.min_duration_s = rule, min_duration_s
+        self._i = 0                    # index of the next sample of the pass
+        self.t0 = None                 # the record's first time [s]
+        self._rel_head: list = []      # rel. times of the record's start (the nominal step)
+        self.span = 0.0                # last time from the first [s]
+        self.i0 = self.i1 = None       # the segment's first and last sample
+        self.seg_t = [None, None]      # their times [s]
+        self._seg_head: list = []      # the segment's first times (its step)
+        self._seg_head_n = 0
+        self.f0 = None
+        self._held: list = []          # segment samples before the rest test knows its step
+        self.rest = None
+        self._noise = _BlockSums(self._noise_sums)
+
+    # -- pass 0: segment, noise, rest --------------------------------------------------------
+    def _noise_sums(self, u: np.ndarray, i0: int) -> np.ndarray:
+        i = i0 + np.arange(u.shape[0], dtype=np.float64)
+        return np.stack([u.sum(axis=0), i @ u, np.einsum("ij,ij->j", u, u)])
+
+    def push(self, pass_index: int, time: np.ndarray, f: np.ndarray) -> None:
+        """The next samples of pass ``pass_index``: times [s] ``(m,)``, ``f`` ``(m, k)``."""
+        m = time.shape[0]
+        if not m:
+            return
+        i, self._i = self._i, self._i + m
+        if pass_index:
+            a = max(self.i0 - i, 0)
+            b = min(self.i1 + 1 - i, m)
+            if a < b:
+                self._integrate(pass_index, f[a:b])
+            return
+        if self.t0 is None:
+            self.t0 = time[0]
+        rel = time - self.t0
+        if sum(r.shape[0] for r in self._rel_head) < DT_STEPS + 1:
+            self._rel_head.append(rel[: DT_STEPS + 1])
+        self.span = float(rel[-1])
+        sel = np.flatnonzero((rel >= self.start) & (rel <= self.end))
+        if not sel.size:
+            return
+        if self.i0 is None:
+            self.i0 = i + int(sel[0])
+            self.seg_t[0] = time[sel[0]]
+            self.f0 = f[sel[0]].copy()
+        self.i1 = i + int(sel[-1])
+        self.seg_t[1] = time[sel[-1]]
+        fs = f[sel[0]:sel[-1] + 1]
+        self._noise.push(fs - self.f0)
+        if self._seg_head_n < DT_STEPS + 1:
+            self._seg_head.append(time[sel[0]:sel[-1] + 1][: DT_STEPS + 1 - self._seg_head_n])
+            self._seg_head_n += self._seg_head[-1].shape[0]
+        if self.rest is None:
+            self._held.append(fs)
+            if self._seg_head_n >= DT_STEPS + 1:
+                self._start_rest()
+        else:
+            self.rest.push(fs)
+
+    def _start_rest(self) -> None:
+        from inscomp.validate.stationary import RestStream
+
+        self.dt = nominal_dt(np.concatenate(self._seg_head))
+        self.rest = RestStream(self.k, self.dt)
+        for x in self._held:
+            self.rest.push(x)
+        self._held = []
+
+    def end_pass(self, pass_index: int) -> None:
+        """The end of a pass: after pass 0 the checks of :func:`calibrate` (raising its
+        errors) and the noise; after pass 1 ``d_v``."""
+        self._i = 0
+        if pass_index == 0:
+            self._end_scan()
+        elif pass_index == 1:
+            self.d_v = -self._slope.finish() / self._ii
+            self._pass_state(2)
+        else:
+            self.d_p = -self._slope.finish() / self._ii
+
+    def _end_scan(self) -> None:
+        rule_code(self.rule)
+        start, end, span = self.start, self.end, self.span
+        rel = np.concatenate(self._rel_head) if self._rel_head else np.zeros(0)
+        step = nominal_dt(rel) if rel.size > 1 else 0.0
+        if start > span or (math.isfinite(end) and end > span + step):
+            raise InputError(f"Expected --segment {start:g}:{end:g} s within the record, which "
+                             f"spans 0 to {span:.6g} s from its first sample (leave END empty "
+                             f"for the end of the record)", column="time")
+        n = 0 if self.i0 is None else self.i1 - self.i0 + 1
+        if n < 2:
+            raise InputError(f"Expected samples in the segment {start:g}:{end:g} s, got {n} "
+                             f"(the record spans 0 to {span:g} s)", column="time")
+        self.n = n
+        if self.rest is None:
+            self._start_rest()
+        duration = self.seg_t[1] - self.seg_t[0]
+        if duration < self.min_duration_s:
+            raise InputError(f"Expected a stationary segment of at least "
+                             f"{self.min_duration_s:g} s, got {duration:g} s", column="time")
+        self.duration = duration
+        su, siu, suu = self._noise.finish()
+        nf = float(n)
+        si = float(n * (n - 1) // 2)
+        sii = float((n - 1) * n * (2 * n - 1) // 6)
+        b = (nf * siu - si * su) / (nf * sii - si * si)
+        a = (su - b * si) / nf
+        rss = np.maximum(suu - a * su - b * siu, 0.0)
+        r = rss / (nf - 2.0)
+        self.params = self.kalman if self.kalman is not None else \
+            default_kalman(r, self.dt, self.model, self.cutoff_hz)
+        self._ii = float((n - 1) * n * (n + 1)) / 12.0     # sum of the centred indices squared
+        self._pass_state(1)
+
+    # -- passes 1 and 2: filter, integrate, slope -------------------------------------------
+    def _pass_state(self, pass_index: int) -> None:
+        from inscomp.thesis.compensate import DriftState
+        from inscomp.thesis.kalman import new_state
+
+        self.kf_state = new_state(self.k, self.params, self.dt)
+        self.drift = DriftState.new(self.k)
+        half = 0.5 * (self.n - 1)
+        self._slope = _BlockSums(
+            lambda y, i0: (i0 + np.arange(y.shape[0], dtype=np.float64) - half) @ y)
+        self._gain_v = np.zeros(self.k) if pass_index == 1 else self.d_v
+
+    def _integrate(self, pass_index: int, f: np.ndarray) -> None:
+        a, _ = kalman_filter(f, self.dt, self.params, state=self.kf_state)
+        v, x, _ = constant(a, self.dt, d_v=self._gain_v, rule=self.rule, state=self.drift)
+        self._slope.push(v if pass_index == 1 else x)
+
+    def result(self) -> Calibration:
+        """The :class:`Calibration`, after the three passes."""
+        q_arr, r_arr = self.params.arrays(self.k)
+        return Calibration(axes=self.axes, dt=self.dt, d_v=tuple(self.d_v),
+                           d_p=tuple(self.d_p), noise_var=tuple(r_arr),
+                           kalman_model=self.params.model, kalman_q=tuple(q_arr),
+                           rule=self.rule, duration_s=float(self.duration),
+                           segment_s=(float(self.seg_t[0] - self.t0),
+                                      float(self.seg_t[1] - self.t0)),
+                           source=self.source,
+                           notes=tuple(self.rest.warnings(self.columns)))

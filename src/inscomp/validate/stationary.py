@@ -15,7 +15,8 @@ import numpy as np
 
 from inscomp.records import AXES
 
-__all__ = ["Stationary", "StationaryStream", "find_stationary", "rest_warnings"]
+__all__ = ["Stationary", "StationaryStream", "RestStream", "find_stationary",
+           "rest_warnings"]
 
 _LEVEL = 0.95            # |f_z| > 0.95 |f|: level
 # rest test (see rest_warnings): window length [s], and how many times the spread of the
@@ -362,25 +363,66 @@ def rest_warnings(values: np.ndarray, dt: float, columns, kind: str = "accel") -
     """
     x = np.asarray(values, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
-    n, c = x.shape
-    w = max(4, int(round(_REST_WINDOW_S / dt)))
-    m = n // w
-    if m < 8:
-        return []
-    blocks = x[: m * w].reshape(m, w, c)
-    means = blocks.mean(axis=1)
-    i = np.arange(m) - 0.5 * (m - 1)
-    centred = means - means.mean(axis=0)
-    resid = centred - np.outer(i, (i @ centred) / (i @ i))
-    spread = resid.std(axis=0)
-    noise = np.median(blocks.std(axis=1), axis=0) / np.sqrt(w)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(noise > 0, spread / noise, np.inf)
-    moving = (ratio > _REST_RATIO) & (spread > _REST_FLOOR[kind])
-    if not moving.any():
-        return []
-    unit = "m/s^2" if kind == "accel" else "rad/s"
-    what = ", ".join(f"{columns[j]} ({spread[j]:.2g} {unit}, {ratio[j]:.0f}x noise)"
-                     for j in np.flatnonzero(moving))
-    return [f"the record does not look at rest: its 0.2 s means wander more than noise in "
-            f"{what}; a stationary record is needed here (choose a still part with --segment)"]
+    st = RestStream(x.shape[1], dt)
+    st.push(x)
+    return st.warnings(columns, kind)
+
+
+class RestStream:
+    """:func:`rest_warnings` over samples given chunk by chunk.
+
+    Keeps the mean and the standard deviation of every 0.2 s window (two numbers per
+    channel and window: 2.4 bytes per sample of 3 channels at 100 Hz) and the samples of an
+    unfinished window; :meth:`warnings` equals ``rest_warnings`` of all the samples.
+
+    Parameters
+    ----------
+    c : int
+        Channels.
+    dt : float
+        Sample interval [s].
+    """
+
+    def __init__(self, c: int, dt: float):
+        self.c = c
+        self.w = max(4, int(round(_REST_WINDOW_S / dt)))
+        self._means: list = []
+        self._stds: list = []
+        self._tail = np.zeros((0, c))
+
+    def push(self, x: np.ndarray) -> None:
+        """The next samples ``(m, c)``."""
+        x = np.asarray(x, dtype=np.float64)
+        x = x[:, None] if x.ndim == 1 else x
+        if self._tail.shape[0]:
+            x = np.concatenate([self._tail, x])
+        m = x.shape[0] // self.w
+        if m:
+            blocks = x[: m * self.w].reshape(m, self.w, self.c)
+            self._means.append(blocks.mean(axis=1))
+            self._stds.append(blocks.std(axis=1))
+        self._tail = x[m * self.w:].copy()
+
+    def warnings(self, columns, kind: str = "accel") -> list[str]:
+        """The warning of :func:`rest_warnings`, or none."""
+        w = self.w
+        means = np.concatenate(self._means) if self._means else np.zeros((0, self.c))
+        m = means.shape[0]
+        if m < 8:
+            return []
+        stds = np.concatenate(self._stds)
+        i = np.arange(m) - 0.5 * (m - 1)
+        centred = means - means.mean(axis=0)
+        resid = centred - np.outer(i, (i @ centred) / (i @ i))
+        spread = resid.std(axis=0)
+        noise = np.median(stds, axis=0) / np.sqrt(w)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(noise > 0, spread / noise, np.inf)
+        moving = (ratio > _REST_RATIO) & (spread > _REST_FLOOR[kind])
+        if not moving.any():
+            return []
+        unit = "m/s^2" if kind == "accel" else "rad/s"
+        what = ", ".join(f"{columns[j]} ({spread[j]:.2g} {unit}, {ratio[j]:.0f}x noise)"
+                         for j in np.flatnonzero(moving))
+        return [f"the record does not look at rest: its 0.2 s means wander more than noise in "
+                f"{what}; a stationary record is needed here (choose a still part with --segment)"]
