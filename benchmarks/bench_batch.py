@@ -96,6 +96,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--logs", type=int, default=8)
     ap.add_argument("--minutes", type=float, default=30.0)
+    ap.add_argument("--short", type=int, default=32, help="short logs for the overhead")
+    ap.add_argument("--short-seconds", type=float, default=20.0)
     a = ap.parse_args()
 
     from distributed import Client, LocalCluster
@@ -106,7 +108,8 @@ def main() -> None:
         logs = _make_logs(tmp, a.logs, a.minutes)
         size_mb = sum(p.stat().st_size for p in logs) / 1e6
         print(f"{a.logs} logs of {a.minutes:g} min at 100 Hz ({size_mb:.0f} MB of CSV) made in "
-              f"{time.perf_counter() - t:.1f} s; {os.cpu_count()} cores\n")
+              f"{time.perf_counter() - t:.1f} s; {os.cpu_count()} cores, load average "
+              f"{os.getloadavg()[0]:.1f} (other users' work shares the cores)\n")
 
         own, cold1, cold2, warm1, warm2, naive2, resume = [], [], [], [], [], [], []
         first_cold = None
@@ -146,6 +149,25 @@ def main() -> None:
                   f"per log (2 at a time) {naive2[-1]:.2f} s, resume {resume[-1]:.2f} s",
                   flush=True)
 
+        # the overhead again on many short logs, where the command's own time is small
+        (tmp / "short").mkdir()
+        short = _make_logs(tmp / "short", a.short, a.short_seconds / 60.0)
+        s_own, s_warm = [], []
+        for _ in range(a.repeat):        # own time first, with no cluster in this process
+            s_own.append(sum(_timed(lambda p=p: _cli("process", p, "--method", "periodic",
+                                                     "--out", tmp / "w.csv", "-q"))
+                             for p in short))
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
+            with Client(cluster):
+                _batch(short, tmp / "s1", "--scheduler", cluster.scheduler_address)
+                for _ in range(a.repeat):
+                    s_warm.append(_batch(short, tmp / "s1", "--scheduler",
+                                         cluster.scheduler_address))
+        s_over = [(w - o) / len(short) * 1e3 for w, o in zip(s_warm, s_own, strict=True)]
+        print(f"  {len(short)} logs of {a.short_seconds:g} s: own {_span(s_own)} s, warm batch, "
+              f"1 worker {_span(s_warm)} s")
+
         n = a.logs
         over = [(w - o) / n * 1e3 for w, o in zip(warm1, own, strict=True)]
         warm_ratio = [w1 / w2 for w1, w2 in zip(warm1, warm2, strict=True)]
@@ -164,8 +186,11 @@ def main() -> None:
               f"{'met' if statistics.median(warm_ratio) >= 1.6 else 'NOT met'} warm, "
               f"{'met' if statistics.median(cold_ratio) >= 1.6 else 'not met'} cold)")
         print(f"overhead per log beyond the command's own time (warm, 1 worker): "
-              f"{_span(over)} ms (target ≤ 50 ms: "
-              f"{'met' if statistics.median(over) <= 50 else 'NOT met'})")
+              f"{_span(over)} ms on the {a.minutes:g}-min logs, {_span(s_over)} ms on "
+              f"{len(short)} logs of {a.short_seconds:g} s (target ≤ 50 ms: "
+              f"{'met' if statistics.median(s_over) <= 50 else 'NOT met'} on the short logs, "
+              f"{'met' if statistics.median(over) <= 50 else 'not met'} on the long ones)")
+        print(f"load average at the end {os.getloadavg()[0]:.1f}")
         print("\nkernels per worker (first cold runs): log, worker, seconds, numba signatures "
               "compiled or loaded during the log")
         for k, recs in first_cold.items():

@@ -16,6 +16,7 @@ import html
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import quote
 
 __all__ = ["Figure", "BASE_COLUMNS", "TAIL_COLUMNS", "summary_columns", "write_csv",
            "write_parquet", "write_index"]
@@ -127,7 +128,8 @@ def write_index(path: Path, rows: list[dict], figures, *, title: str, command_li
         if r.get("report"):
             link = f"{r['report']}/index.html"
         name = esc(r["name"])
-        cell = f"<a href='{esc(link)}'>{name}</a>" if link and r["status"] != "failed" else name
+        href = esc(quote(link)) if link else ""
+        cell = f"<a href='{href}'>{name}</a>" if link and r["status"] != "failed" else name
         notes = r.get("error") if r["status"] == "failed" else r.get("notes")
         tds = [f"<td class='t' title='{esc(r['input'])}'>{cell}</td>",
                f"<td class='t'>{esc(r['status'])}</td>",

@@ -71,6 +71,24 @@ def loaded_kernels() -> int:
     return n
 
 
+_THREADS_LIMITED = []
+
+
+def _one_thread() -> None:
+    """Arrow's thread pools at one thread, once per process: a worker is one core (more
+    cores are more workers), and two workers that each spread over every core only slow
+    each other down. Results do not depend on it."""
+    if _THREADS_LIMITED:
+        return
+    _THREADS_LIMITED.append(True)
+    try:
+        import pyarrow as pa
+    except ImportError:  # pragma: no cover - a dependency
+        return
+    pa.set_cpu_count(1)
+    pa.set_io_thread_count(1)
+
+
 def _worker_name() -> str:
     try:
         from distributed import get_worker
@@ -107,6 +125,7 @@ def execute(task: Task, runner, digest: str, work_root: str, cwd: str) -> dict:
         fields; ``work``, the folder to move the outputs from.
     """
     with _ONE_AT_A_TIME:
+        _one_thread()
         t0 = time.perf_counter()
         res = {"index": task.index, "name": task.name, "input": task.input, "status": "failed",
                "key": None, "error": None, "worker": _worker_name(), "work": None}
