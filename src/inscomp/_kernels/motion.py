@@ -271,7 +271,46 @@ def _expm2(a, b, c, d):
 
 
 @njit(cache=True)
-def _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2):
+def _nonzeros(B, c, cols, vals, cnt):
+    """The non-zeros of the leading ``c x c`` block of ``B`` by row (``cnt[i]`` in row i)."""
+    nz = 0
+    for i in range(c):
+        cnt[i] = 0
+        for j in range(c):
+            v = B[i, j]
+            if v != 0.0:
+                cols[nz] = j
+                vals[nz] = v
+                nz += 1
+                cnt[i] += 1
+
+
+@njit(cache=True)
+def _sparse_times(A, B, out, c, cols, vals, cnt):
+    """``out = A @ B`` on the leading ``c x c`` blocks, ``B`` sparse (its non-zeros by row)."""
+    _nonzeros(B, c, cols, vals, cnt)
+    for i in range(c):
+        for m in range(c):
+            out[i, m] = 0.0
+    start = 0
+    for k in range(c):
+        for q in range(start, start + cnt[k]):
+            j, v = cols[q], vals[q]
+            for i in range(c):
+                a = A[i, k]
+                if a != 0.0:
+                    out[i, j] += a * v
+        start += cnt[k]
+
+
+@njit(cache=True)
+def _sparse_square(A, out, c, cols, vals, cnt):
+    """``out = A @ A`` on the leading ``c x c`` blocks (``A`` sparse)."""
+    _sparse_times(A, A, out, c, cols, vals, cnt)
+
+
+@njit(cache=True)
+def _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2, cols, vals, cnt):
     """``P <- Phi P Phi^T + Q_d`` over an interval ``T`` with mean ``C`` and ``f_n``; the
     wave model of each axis (``wave[i] = (omega_0, zeta, q)``) exactly."""
     F[:, :] = 0.0
@@ -295,11 +334,12 @@ def _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2):
     for i in range(NS_CORE):
         for j in range(NS_CORE):
             F[i, j] *= T
-    work[:, :] = F @ F
-    work2[:, :] = work @ F
+    c = NS_CORE
+    _sparse_square(F, work, c, cols, vals, cnt)
+    _sparse_times(work, F, work2, c, cols, vals, cnt)
     Phi[:, :] = 0.0
-    for i in range(NS_CORE):
-        for j in range(NS_CORE):
+    for i in range(c):
+        for j in range(c):
             Phi[i, j] = F[i, j] + 0.5 * work[i, j] + work2[i, j] / 6.0
         Phi[i, i] += 1.0
     # wave model per axis: x1' = x2, x2' = -w0^2 x1 - 2 zeta w0 x2 + w
@@ -308,9 +348,33 @@ def _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2):
         e00, e01, e10, e11 = _expm2(0.0, T, -w0 * w0 * T, -2.0 * z * w0 * T)
         a, b = ERR_WI + i, ERR_WD + i
         Phi[a, a], Phi[a, b], Phi[b, a], Phi[b, b] = e00, e01, e10, e11
-    # P <- Phi P Phi^T: the wave part is 2x2 blocks, the core dense
-    work[:, :] = Phi @ P
-    P[:, :] = work @ Phi.T
+    # P <- Phi P Phi^T over the non-zeros of Phi (a few per row)
+    nz = 0
+    for i in range(NS):
+        cnt[i] = 0
+        for j in range(NS):
+            v = Phi[i, j]
+            if v != 0.0:
+                cols[nz] = j
+                vals[nz] = v
+                nz += 1
+                cnt[i] += 1
+    start = 0
+    for i in range(NS):
+        for m in range(NS):
+            acc = 0.0
+            for q in range(start, start + cnt[i]):
+                acc += vals[q] * P[cols[q], m]
+            work[i, m] = acc
+        start += cnt[i]
+    start = 0
+    for i in range(NS):
+        for m in range(NS):
+            acc = 0.0
+            for q in range(start, start + cnt[i]):
+                acc += work[m, cols[q]] * vals[q]
+            P[m, i] = acc
+        start += cnt[i]
     qg = prm[PRM_GYR_PSD] * T
     qa = prm[PRM_ACC_PSD] * T
     for i in range(3):
@@ -360,6 +424,9 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
     Phi = np.empty((NS, NS))
     work = np.empty((NS, NS))
     work2 = np.empty((NS, NS))
+    cols = np.empty(NS * NS, dtype=np.int64)
+    vals = np.empty(NS * NS)
+    cnt = np.empty(NS, dtype=np.int64)
     dx = np.empty(NS)
     Ph = np.empty(NS)
     Kg = np.empty(NS)
@@ -368,15 +435,23 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
     hrow = np.empty(NS)
     rmeas = np.empty(3)
     zeta = prm[PRM_ZETA]
+    have_c = False
     m_steps = int(prm[PRM_UPDATE_STEPS])
     T = m_steps * dt
     alpha = min(1.0, T / prm[PRM_STATS_TAU])
     zupt_r = prm[PRM_ZUPT_SD] ** 2
+    rest_on = prm[PRM_REST_TIME] < 1e8
+    rest_gyr, rest_acc = prm[PRM_REST_GYR], prm[PRM_REST_ACC]
     for k in range(n):
         if fst[FST_COUNT] == 0.0:
             _init(f_b[k], nom, P, fst, prm)
+            have_c = False
         q0, q1, q2, q3 = nom[0], nom[1], nom[2], nom[3]
-        _dcm(q0, q1, q2, q3, Co)
+        if not have_c:
+            _dcm(q0, q1, q2, q3, C)
+        for i in range(3):
+            for j in range(3):
+                Co[i, j] = C[i, j]
         wx = w_b[k, 0] - nom[NOM_BG]
         wy = w_b[k, 1] - nom[NOM_BG + 1]
         wz = w_b[k, 2] - nom[NOM_BG + 2]
@@ -405,6 +480,7 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
         n3 *= nn
         nom[0], nom[1], nom[2], nom[3] = n0, n1, n2, n3
         _dcm(n0, n1, n2, n3, C)
+        have_c = True
         for i in range(3):
             for j in range(3):
                 Cm[i, j] = 0.5 * (C[i, j] + Co[i, j])
@@ -427,13 +503,13 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
         fst[FST_SUM_F + 2] += fn2
         fst[FST_COUNT] += 1.0
         fst[FST_STEPS] += 1.0
-        # rest detection
-        wn = math.sqrt(wx * wx + wy * wy + wz * wz)
-        fnorm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if wn < prm[PRM_REST_GYR] and abs(fnorm - G0) < prm[PRM_REST_ACC]:
-            fst[FST_REST] += dt
-        else:
-            fst[FST_REST] = 0.0
+        if rest_on:
+            wn = math.sqrt(wx * wx + wy * wy + wz * wz)
+            fnorm = math.sqrt(fx * fx + fy * fy + fz * fz)
+            if wn < rest_gyr and abs(fnorm - G0) < rest_acc:
+                fst[FST_REST] += dt
+            else:
+                fst[FST_REST] = 0.0
         if fst[FST_STEPS] >= m_steps:
             inv = 1.0 / fst[FST_STEPS]
             for i in range(3):
@@ -463,7 +539,7 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
                 wave[i, 1] = zeta
                 wave[i, 2] = 4.0 * zeta * w0 * sp * sp
                 rmeas[i] = rs * sp * sp
-            _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2)
+            _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2, cols, vals, cnt)
             for i in range(3):
                 a, b = ERR_WI + i, ERR_WD + i
                 x1, x2 = nom[NOM_WI + i], nom[NOM_WD + i]
@@ -493,7 +569,7 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
                     for j in range(3):
                         hrow[ERR_BA + j] = -Cm[i, j]
                     _update_row(P, dx, hrow, fm[i], racc, Ph, Kg, c3)
-            if fst[FST_REST] >= prm[PRM_REST_TIME]:
+            if rest_on and fst[FST_REST] >= prm[PRM_REST_TIME]:
                 for i in range(3):
                     # at rest the velocity and the mean velocity are both zero
                     _update2(P, dx, ERR_VEL + i, -1, nom[NOM_V + i], zupt_r, Ph, Kg, c3)
@@ -508,6 +584,7 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
             m3 = q3 + p0 * q2 - p1 * q1 + p2 * q0
             nn = 1.0 / math.sqrt(m0 * m0 + m1 * m1 + m2 * m2 + m3 * m3)
             nom[0], nom[1], nom[2], nom[3] = m0 * nn, m1 * nn, m2 * nn, m3 * nn
+            have_c = False
             for i in range(3):
                 nom[NOM_V + i] -= dx[ERR_VEL + i]
                 nom[NOM_P + i] -= dx[ERR_POS + i]
@@ -518,10 +595,13 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
             for i in range(3):
                 nom[NOM_WI + i] -= dx[ERR_WI + i]
                 nom[NOM_WD + i] -= dx[ERR_WD + i]
-            # keep P symmetric
+            # keep P symmetric, and free of subnormal numbers (the decoupled heading leaves
+            # cross-covariances that decay towards 1e-308, where arithmetic is ~100x slower)
             for i in range(NS):
                 for j in range(i + 1, NS):
                     s = 0.5 * (P[i, j] + P[j, i])
+                    if abs(s) < 1e-150:
+                        s = 0.0
                     P[i, j] = s
                     P[j, i] = s
             fst[FST_STEPS] = 0.0

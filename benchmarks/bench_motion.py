@@ -1,0 +1,103 @@
+"""Throughput of inscomp motion against vqf's batch mode, in the same process, one core.
+
+    python benchmarks/bench_motion.py [--quick]
+
+1. Orientation: inscomp's VRU kernel (:func:`inscomp.motion.run_vru`, 23-state error-state
+   filter, updates at 4 Hz) against vqf's ``VQF.updateBatch`` (6D) and ``offlineVQF`` on the
+   same samples: a simulated vessel at 50 Hz, tiled to ``N`` samples.
+2. The whole ``motion()`` (arrays in, every output column out), realtime and delayed.
+3. ``inscomp motion`` end to end (read the CSV, validate, motion, write MOTION.csv), in a
+   fresh interpreter, against reading and writing the same table alone.
+
+Each figure is the best of ``--repeat`` runs after a warm-up (the JIT compiled once). The
+ratios to vqf are the robust figures on a shared machine. No timing is asserted in the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def best(fn, repeat: int) -> float:
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="0.5 M samples instead of 2 M")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    from vqf import VQF, offlineVQF
+
+    from inscomp.motion import MotionOptions, motion, run_vru, vru_settings
+    from inscomp.motion.orientation import frd_to_flu
+    from inscomp.sim import sea
+
+    n = 500_000 if args.quick else 2_000_000
+    sim = sea.simulate_sea(sea.SeaState(hs_m=2.5, tp_s=9.0), sea.Vessel(), duration_s=400.0,
+                           rate_hz=50.0, profile="industrial-mems", rng=np.random.default_rng(0))
+    reps = -(-n // sim.time.size)
+    f = np.ascontiguousarray(np.tile(sim.f_b, (reps, 1))[:n])
+    w = np.ascontiguousarray(np.tile(sim.omega_ib_b, (reps, 1))[:n])
+    dt = 0.02
+    st = vru_settings()
+    run_vru(f[:1000], w[:1000], dt, st)                                   # compile
+    acc, gyr = frd_to_flu(f), frd_to_flu(w)
+    rows = []
+
+    t_vru = best(lambda: run_vru(f, w, dt, st), args.repeat)
+    t_vqf = best(lambda: VQF(dt).updateBatch(gyr, acc), args.repeat)
+    t_off = best(lambda: offlineVQF(gyr, acc, None, dt), max(1, args.repeat - 1))
+    rows.append(("orientation: inscomp VRU kernel", n / t_vru))
+    rows.append(("orientation: vqf VQF.updateBatch (6D)", n / t_vqf))
+    rows.append(("orientation: vqf offlineVQF (6D)", n / t_off))
+    t_rt = best(lambda: motion(f, w, dt), args.repeat)
+    t_dl = best(lambda: motion(f, w, dt, MotionOptions(mode="delayed")), max(1, args.repeat - 1))
+    rows.append(("motion(), realtime", n / t_rt))
+    rows.append(("motion(), delayed", n / t_dl))
+    # end to end through the command line, in a fresh interpreter
+    with tempfile.TemporaryDirectory() as d:
+        from inscomp.io import write_table
+
+        imu = Path(d) / "imu.csv"
+        m = min(n, 1_000_000)
+        write_table(imu, {"time": np.arange(m) * dt, "ax": f[:m, 0], "ay": f[:m, 1],
+                          "az": f[:m, 2], "gx": w[:m, 0], "gy": w[:m, 1], "gz": w[:m, 2]})
+        cmd = [sys.executable, "-m", "inscomp.cli", "motion", "--imu", str(imu), "--out",
+               str(Path(d) / "m.csv"), "-q"]
+        subprocess.run(cmd, check=True)                                   # warm caches
+        t_cli = best(lambda: subprocess.run(cmd, check=True), max(1, args.repeat - 1))
+        io_code = "\n".join([
+            "from inscomp.io import read_table, write_table",
+            f"t = read_table({str(imu)!r})",
+            "cols = {c: t[c].to_numpy() for c in t.columns}",
+            "cols.update({c + '2': cols[c] for c in ('ax', 'ay', 'az')})   # 10 columns out",
+            f"write_table({str(Path(d) / 'copy.csv')!r}, cols)"])
+        t_io = best(lambda: subprocess.run([sys.executable, "-c", io_code], check=True),
+                    max(1, args.repeat - 1))
+        rows.append((f"inscomp motion end to end (CSV in and out, {m} rows)", m / t_cli))
+        rows.append(("  of which reading and writing the tables alone", m / t_io))
+    print(f"{n} samples ({reps} x a {sim.time.size}-sample vessel record at 50 Hz), best of "
+          f"{args.repeat}\n")
+    print("| what | samples/s |")
+    print("|---|---|")
+    for name, r in rows:
+        print(f"| {name} | {r / 1e6:.2f} M/s |")
+    print(f"\nVRU / VQF batch: {t_vqf / t_vru:.2f}x; motion() realtime / VQF batch: "
+          f"{t_vqf / t_rt:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
