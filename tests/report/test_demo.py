@@ -18,7 +18,7 @@ pytestmark = pytest.mark.slow
 
 FIGURES = ["fig08_measured", "fig10_no_compensation", "fig11_constant", "fig12_constant_x",
            "fig13_constant_y", "fig14_constant_z", "fig15_fft", "fig16_periodic_x",
-           "fig17_periodic_y", "fig18_periodic_z"]
+           "fig17_periodic_y", "fig18_periodic_z", "sea_spectrum", "sea_parameters"]
 PNG = b"\x89PNG\r\n\x1a\n"
 #: README, "Simulated thesis experiments (inscomp demo, seed 0)": max position error after the
 #: first two periods [m], as printed there (the tolerance is half the last digit shown)
@@ -55,7 +55,8 @@ def test_the_metrics_returned_are_the_metrics_written(demo):
     out, metrics = demo
     assert json.loads((out / "metrics.json").read_text()) == _as_json(metrics)
     assert set(metrics) == {"scenario", "error_window", "methods", "spectrum", "calibration",
-                            "thesis_table1", "integration_rules", "kalman", "targets"}
+                            "thesis_table1", "integration_rules", "kalman", "targets",
+                            "sea_state"}
     assert metrics["scenario"]["seed"] == 0
     assert set(metrics["methods"]) == set(METHODS)
     for m in METHODS:
@@ -130,3 +131,18 @@ def test_another_seed_gives_the_readme_picture(tmp_path):
     assert 0.135 <= _worst(metrics, "periodic-thesis") < 0.205             # m
     assert 3.5 <= _worst(metrics, "constant") < 7.5                        # m
     assert json.loads((tmp_path / "demo" / "metrics.json").read_text()) == _as_json(metrics)
+
+
+def test_the_buoy_sea_state_stands_beside_its_truth(demo):
+    """The sea-state section (buoy-jonswap through motion delayed and waves): two windows,
+    each estimate beside its truth; Hm0 within 5 % (the motion stage's delayed heave), Tp
+    within 2 % of the true heave's, Tm02 within 3 %, Dm within 5 deg of the realised."""
+    _, metrics = demo
+    ws = metrics["sea_state"]["windows"]
+    assert len(ws) == 2
+    for w in ws:
+        assert w["hm0_m"] == pytest.approx(w["hm0_truth_m"], rel=0.05)              # [m]
+        assert w["tp_s"] == pytest.approx(w["tp_true_heave_s"], rel=0.02)           # [s]
+        assert w["tm02_s"] == pytest.approx(w["tm02_truth_s"], rel=0.03)            # [s]
+        assert abs((w["dm_deg"] - w["dm_truth_deg"] + 180) % 360 - 180) < 5.0      # [deg]
+
