@@ -304,27 +304,44 @@ def test_help_lists_the_batchable_commands(cli):
     assert "--gnss-pattern" in r.out and "--smooth" in r.out and "--scheduler" in r.out
 
 
+def _nav_run(folder: Path, seed: int) -> Path:
+    """60 s of a level IMU at rest (100 Hz, FRD: f_b = [0, 0, -g]) and GNSS at 1 Hz."""
+    import numpy as np
+
+    folder.mkdir()
+    rng = np.random.default_rng(seed)
+    n = 6000
+    noise = {k: rng.normal(0.0, 0.01 if k[0] == "a" else 1e-3, n)
+             for k in ("ax", "ay", "az", "gx", "gy", "gz")}
+    noise["az"] = noise["az"] - 9.80665
+    write_table(folder / "imu.csv", {"time": np.arange(n) * 0.01, **noise})
+    tg = np.arange(60.0)
+    write_table(folder / "gnss.csv", {"time": tg, "lat_deg": np.full(60, 35.1),
+                                      "lon_deg": np.full(60, 129.0),
+                                      "height_m": np.full(60, 10.0)})
+    return folder
+
+
 @pytest.mark.slow
 def test_navigate_finds_gnss_beside_each_imu_log(tmp_path, cli):
-    runs = [tmp_path / "run1", tmp_path / "run2"]
-    assert cli("simulate", "agv-terminal", "--seed", 1, "--out", runs[0], "-q").code == 0
-    runs[1].mkdir()
-    for name in ("imu.csv", "gnss.csv"):                # a second vehicle: the same log
-        shutil.copyfile(runs[0] / name, runs[1] / name)
+    runs = [_nav_run(tmp_path / "run1", 1), _nav_run(tmp_path / "run2", 2)]
     (tmp_path / "run3").mkdir()
     shutil.copyfile(runs[0] / "imu.csv", tmp_path / "run3" / "imu.csv")     # no GNSS beside
     out = tmp_path / "nav"
+    opts = ["--heading-deg", "0", "--outage", "20:35", "--smooth"]
     r = cli("batch", "navigate", str(tmp_path / "run*" / "imu.csv"), "--gnss-pattern",
-            "gnss.csv", "--outage", "40:55", "--out", out, "--workers", "2", "-q")
+            "gnss.csv", *opts, "--out", out, "--workers", "2", "-q")
     assert r.code == 1, r.err
     rows = _summary(out)
     assert [row["status"] for row in rows] == ["ok", "ok", "failed"]
     assert "expected one file for --gnss" in rows[2]["error"]
     assert [row["output"] for row in rows[:2]] == ["run1__imu.csv", "run2__imu.csv"]
     ref = tmp_path / "ref.csv"
-    assert cli("navigate", "--imu", runs[0] / "imu.csv", "--gnss", runs[0] / "gnss.csv",
-               "--outage", "40:55", "--out", ref, "-q").code == 0
-    for row in rows[:2]:
+    for run, row in zip(runs, rows, strict=False):
+        assert cli("navigate", "--imu", run / "imu.csv", "--gnss", run / "gnss.csv", *opts,
+                   "--out", ref, "-q").code == 0
         assert (out / row["output"]).read_bytes() == ref.read_bytes()
-        assert float(row["filter_max_m"]) > 0 and float(row["sd_h_final_m"]) > 0
-        assert float(row["filter_max_m"]) >= float(row["filter_rms_m"])
+        assert row["rows"] == "5999"
+        assert 0 < float(row["filter_rms_m"]) <= float(row["filter_max_m"])
+        assert 0 < float(row["smoother_rms_m"]) <= float(row["smoother_max_m"])
+        assert float(row["sd_h_final_m"]) > 0
