@@ -131,9 +131,8 @@ def timings(hours: int, repeat: int) -> None:
 
 def accuracy() -> None:
     sys.path.insert(0, str(HERE.parent / "tests"))
-    from inscomp_testing.seas import make_buoy_record, realised_window
-
     from inscomp.waves import sea_state
+    from inscomp_testing.seas import make_buoy_record, realised_window
 
     print(f"{'profile':<16} {'Hs [m]':>7} {'Hm0 err [%]':>12} {'Tp err [%]':>11} "
           f"{'f_low [Hz]':>10} {'noise Hm0 [m]':>13}")

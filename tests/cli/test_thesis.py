@@ -2,6 +2,7 @@
 the demo, the end-to-end chain, and bad input (exit 2, one line)."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -115,3 +116,256 @@ def test_help_lists_the_commands(cli):
     for cmd in ("simulate", "calibrate", "spectrum", "process", "demo"):
         assert cmd in r.out
 
+
+
+# ---- through the file in chunks: the same outputs as the whole-record path ------------------
+# ``process``, ``calibrate``, ``spectrum`` and ``convert`` read a table in chunks
+# (``inscomp.io.chunked``); the whole-record path (``load_imu`` then the library) still serves
+# what the chunks leave to it. Forcing it here gives the reference of every comparison.
+
+def _whole_path(cli, module, name, *args):
+    """``inscomp ARGS`` with the chunked function ``module.name`` refusing the file, so that
+    the command takes its whole-record path."""
+    from unittest import mock
+
+    from inscomp.io.chunked import WholeFileNeeded
+
+    def refuse(*a, **k):
+        raise WholeFileNeeded("test: the whole-record path")
+
+    with mock.patch.object(module, name, refuse):
+        return cli(*args)
+
+
+def _small_chunks(block_bytes, batch_rows):
+    """The readers' chunks made small (a few rows of text, a few rows of Parquet)."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import inscomp.io.chunked as ch
+
+    stack = ExitStack()
+    stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", block_bytes))
+    stack.enter_context(mock.patch.object(ch, "BATCH_ROWS", batch_rows))
+    return stack
+
+
+def _signal_table(path, n, seed, *, defects=()):
+    """A wave-like 3-axis record at 100 Hz with a bias, as CSV, .csv.gz or Parquet; the
+    defects a policy repairs: a gap, a repeated time stamp, an irregular step."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rng = np.random.default_rng(seed)
+    t = 1000.0 + np.arange(n) * 0.01
+    for kind, at in defects:
+        i = max(1, min(n - 2, int(at * n)))
+        if kind == "gap":
+            t[i:] += 0.03
+        elif kind == "dup":
+            t[i] = t[i - 1]
+        elif kind == "jitter":
+            t[i] += 0.004
+    f = np.stack([0.5 * np.sin(2 * np.pi * 0.2 * t + j) + 0.1 + 0.01 * rng.standard_normal(n)
+                  for j in range(3)], axis=1)
+    if path.suffix == ".parquet":
+        pq.write_table(pa.table({"time": t, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2]}), path)
+        return
+    text = "time,ax,ay,az\n" + "".join(f"{a!r},{b!r},{c!r},{d!r}\n"
+                                        for a, b, c, d in zip(t.tolist(), *f.T.tolist(),
+                                                              strict=True))
+    if path.name.endswith(".gz"):
+        import gzip
+
+        path.write_bytes(gzip.compress(text.encode()))
+    else:
+        path.write_text(text)
+
+
+def _same_output(a, b):
+    if a.suffix == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        ta, tb = pq.read_table(a), pq.read_table(b)
+        assert ta.schema == tb.schema and ta.num_rows == tb.num_rows
+        for name in ta.column_names:      # bit for bit, NaN included (Table.equals: NaN != NaN)
+            ca, cb = ta[name].combine_chunks(), tb[name].combine_chunks()
+            if pa.types.is_floating(ca.type):
+                xa, xb = ca.to_numpy(zero_copy_only=False), cb.to_numpy(zero_copy_only=False)
+                assert xa.tobytes() == xb.tobytes(), name
+            else:
+                assert ca.equals(cb), name
+    else:
+        assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.fixture(scope="module")
+def cal_file(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cal")
+    from inscomp.cli import main
+
+    st = d / "st.csv"
+    for args in (("simulate", "thesis-stationary", "--seed", "5", "--out", str(st)),
+                 ("calibrate", str(st), "--out", str(d / "cal.json"), "-q")):
+        with pytest.raises(SystemExit) as e:
+            main(list(args))
+        assert e.value.code == 0
+    return d / "cal.json"
+
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+POLICIES = [(), ("--on-gap", "interpolate"), ("--on-gap", "split"),
+            ("--on-duplicate", "drop"), ("--on-jitter", "nominal")]
+
+
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(method=st.sampled_from(["none", "constant", "periodic", "periodic-thesis"]),
+       with_cal=st.booleans(), f0=st.sampled_from([None, "0.2"]), online=st.booleans(),
+       suffix=st.sampled_from([".csv", ".csv.gz", ".parquet"]),
+       defects=st.lists(st.tuples(st.sampled_from(["gap", "dup", "jitter"]),
+                                  st.floats(0.05, 0.95)), max_size=2),
+       policy=st.integers(0, len(POLICIES) - 1), n=st.integers(3000, 9000),
+       block=st.integers(100, 60_000), rows=st.integers(1, 4000), seed=st.integers(0, 99))
+def test_process_in_chunks_writes_what_the_whole_record_path_writes(
+        tmp_path, cli, cal_file, method, with_cal, f0, online, suffix, defects, policy, n,
+        block, rows, seed):
+    """Any chunks, any method, any repairing policy: the same file, bit for bit (CSV:
+    the same bytes; Parquet: the same table and types), or the same error."""
+    import tempfile
+
+    import inscomp.cli.thesis as T
+
+    if method == "constant":
+        with_cal = True
+    tmp_path = Path(tempfile.mkdtemp(dir=tmp_path))      # one folder per example
+    src = tmp_path / f"in{suffix}"
+    _signal_table(src, n, seed, defects=defects)
+    args = ["--method", method, *POLICIES[policy], "-q"]
+    if with_cal:
+        args += ["--calibration", str(cal_file)]
+    if f0:
+        args += ["--f0-hz", f0]
+    if online:
+        args += ["--online"]
+    out_c, out_w = tmp_path / f"c{suffix}", tmp_path / f"w{suffix}"
+    with _small_chunks(block, rows):
+        rc = cli("process", src, "--out", out_c, *args)
+    rw = _whole_path(cli, T, "_process_chunked", "process", src, "--out", out_w, *args)
+    assert (rc.code, rc.err) == (rw.code, rw.err)
+    if rw.code == 0:
+        _same_output(out_c, out_w)
+    else:
+        assert not out_c.exists() and not out_w.exists()
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize("method", ["none", "periodic"])
+@pytest.mark.parametrize("bad", ["nan", "back"])
+def test_a_bad_row_in_the_last_chunk_leaves_no_output(tmp_path, cli, method, suffix, bad):
+    """The output is written under its temporary name as the chunks come; the last row
+    is bad: exit 2, the error of the whole-record path, no output, no temporary file."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    n = 6000
+    src = tmp_path / f"in{suffix}"
+    _signal_table(src, n, 1)
+    if suffix == ".csv":
+        lines = src.read_text().splitlines()
+        last = lines[-1].split(",")
+        if bad == "nan":
+            last[2] = "nan"
+        else:
+            last[0] = lines[-3].split(",")[0]
+        src.write_text("\n".join(lines[:-1] + [",".join(last)]) + "\n")
+        where = f"line {n + 1}"
+    else:
+        t = pq.read_table(src).to_pydict()
+        if bad == "nan":
+            t["ay"][-1] = float("nan")
+        else:
+            t["time"][-1] = t["time"][-3]
+        pq.write_table(pa.table(t), src)
+        where = f"index {n - 1}"
+    out = tmp_path / f"out{suffix}"
+    with _small_chunks(4096, 500):
+        r = cli("process", src, "--method", method, "--out", out)
+    assert r.code == 2
+    assert where in r.err and r.err.count("\n") == 1, r.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [src.name]
+
+
+@settings(max_examples=6, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(suffix=st.sampled_from([".csv", ".parquet"]), block=st.integers(100, 50_000),
+       rows=st.integers(1, 3000), policy=st.integers(0, len(POLICIES) - 1),
+       segment=st.sampled_from([None, "5:50", "10:"]))
+def test_calibrate_spectrum_convert_in_chunks_as_whole(tmp_path, cli, suffix, block, rows,
+                                                       policy, segment):
+    import tempfile
+
+    import inscomp.cli.io as IO
+    import inscomp.cli.thesis as T
+
+    tmp_path = Path(tempfile.mkdtemp(dir=tmp_path))      # one folder per example
+    src = tmp_path / f"in{suffix}"
+    _signal_table(src, 8000, 3, defects=[("gap", 0.5)] if policy in (1, 2) else [])
+    pol = list(POLICIES[policy])
+    seg = ["--segment", segment] if segment else []
+    with _small_chunks(block, rows):
+        rc = cli("calibrate", src, "--out", tmp_path / "c.json", *pol, *seg)
+        sc = cli("spectrum", src, "--json", *pol)
+        vc = cli("convert", src, "--out", tmp_path / f"c{suffix}")
+    rw = _whole_path(cli, T, "_calibrate_chunked", "calibrate", src, "--out",
+                     tmp_path / "w.json", *pol, *seg)
+    sw = _whole_path(cli, T, "_spectrum_chunked", "spectrum", src, "--json", *pol)
+    vw = _whole_path(cli, IO, "_convert_chunked", "convert", src, "--out", tmp_path / f"w{suffix}")
+    assert (rc.code, rc.err) == (rw.code, rw.err)
+    if rw.code == 0:
+        assert (tmp_path / "c.json").read_text() == (tmp_path / "w.json").read_text()
+    assert (sc.code, sc.out, sc.err) == (sw.code, sw.out, sw.err)
+    assert (vc.code, vc.err.replace(f"c{suffix}", "OUT")) == \
+        (vw.code, vw.err.replace(f"w{suffix}", "OUT"))   # each names its own output
+    if vw.code == 0:
+        _same_output(tmp_path / f"c{suffix}", tmp_path / f"w{suffix}")
+
+
+@pytest.mark.posix
+def test_progress_bar_on_a_terminal_only(tmp_path, cli_process):
+    """On a terminal a run that lasts (here: at once) shows its progress, rows/s and the
+    time left; with --quiet, or when stderr is not a terminal, nothing."""
+    import os
+    import subprocess
+
+    src = tmp_path / "in.csv"
+    _signal_table(src, 20_000, 1)
+    env = dict(os.environ, INSCOMP_PROGRESS_AFTER_S="0", COLUMNS="120")
+    args = ["process", src, "--method", "none", "--out", tmp_path / "o.csv"]
+
+    def on_pty(*extra):
+        master, slave = os.openpty()
+        p = cli_process.start(*args, *extra, stderr=slave, stdout=subprocess.DEVNULL, env=env)
+        os.close(slave)
+        chunks = []
+        while True:
+            try:
+                data = os.read(master, 65536)
+            except OSError:
+                break
+            if not data:
+                break
+            chunks.append(data)
+        p.wait(timeout=120)
+        os.close(master)
+        return p.returncode, b"".join(chunks).decode(errors="replace")
+
+    code, shown = on_pty()
+    assert code == 0 and "rows/s" in shown and "wrote" in shown
+    code, shown = on_pty("--quiet")
+    assert code == 0 and shown == ""
+    r = cli_process.run(*args, env=env)
+    assert r.code == 0 and "rows/s" not in r.err and r.err.startswith("wrote")

@@ -306,13 +306,13 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
 
 def _process_chunked(file: Path, out: Path, inp: dict, *, method, cal, opts, online,
                      quiet) -> int:
-    """``process`` through the file in chunks (:class:`~inscomp.thesis.pipeline.ChunkedProcess`),
+    """``process`` through the file in chunks (:class:`~inscomp.thesis.chunked.ChunkedProcess`),
     the output written as it comes under its temporary name; returns the rows written."""
     from contextlib import ExitStack
 
     from inscomp.cli.common import RunProgress, echo_notes, open_input
     from inscomp.io import TableWriter
-    from inscomp.thesis.pipeline import ChunkedProcess
+    from inscomp.thesis.chunked import ChunkedProcess
 
     src = open_input(file, inp)
     run = ChunkedProcess(src, method=method, calibration=cal, options=opts, online=online)
