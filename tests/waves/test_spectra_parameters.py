@@ -135,3 +135,24 @@ def test_zero_crossing_heights_of_two_waves():
     assert z["hmax_m"][0] == pytest.approx(2.0, rel=1e-3)
     assert z["h13_m"][0] == pytest.approx(2.0, rel=1e-3)
     assert z["tz_s"][0] == pytest.approx(8.0, rel=1e-2)
+
+
+@pytest.mark.parametrize("n, fs", [(6000, 4.0), (4801, 2.56)])   # even and odd segments
+def test_segment_ffts_give_scipys_welch_and_csd(rng, n, fs):
+    """The one-pass transforms (trend removed by one projection) against scipy's
+    welch/csd with its per-segment linear detrend, on windows with a trend and an offset."""
+    opts = WaveOptions(segment_s=256.0 / fs if n % 2 == 0 else 255.0 / fs)
+    t = np.arange(n) / fs
+    x = np.stack([np.sin(2 * np.pi * 0.1 * t) + 0.02 * t + 3.0 + 0.1 * rng.standard_normal(n)
+                  for _ in range(2)])
+    y = np.roll(x, 7, axis=-1) + 0.2 * rng.standard_normal(x.shape)
+    f, X = sp.segment_ffts(x, fs, opts)
+    Y = sp.segment_ffts(y, fs, opts)[1]
+    nper = int(round(opts.segment_s * fs))
+    f_ref, S_ref = sp.welch_spectra(x, fs, opts)
+    np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-12)  # Hz
+    S = np.real(sp.welch_from_ffts(X, X, nper))
+    np.testing.assert_allclose(S, S_ref, rtol=1e-9, atol=1e-12 * S_ref.max())  # u^2/Hz
+    C = sp.welch_from_ffts(X, Y, nper)
+    C_ref = sp.cross_spectra(x, y, fs, opts)
+    np.testing.assert_allclose(C, C_ref, rtol=1e-9, atol=1e-12 * np.abs(C_ref).max())  # u^2/Hz

@@ -82,7 +82,7 @@ def read_motion(path, *, time_col: str = "time", time_unit: str = "s",
         Missing columns, bad time, non-finite values, a gap (with ``on_gap="error"``), or
         ``direction="true"`` without ``yaw_deg``.
     """
-    from inscomp.io import parse_time, read_table, table_columns
+    from inscomp.io import column_kinds, parse_time, read_table, table_columns
     from inscomp.validate.timebase import check_finite, check_time
 
     if on_gap not in GAP_POLICIES:
@@ -105,7 +105,9 @@ def read_motion(path, *, time_col: str = "time", time_unit: str = "s",
         ref = "vessel" if direction == "vessel" or "yaw_deg" not in names else "true"
     want = [time_col, "heave_m"] + (["surge_m", "sway_m"] if horizontal else []) + \
         (["yaw_deg"] if ref == "true" else [])
-    df = read_table(path, columns=want, text_columns=[time_col], on_bad_line=on_bad_line)
+    # numbers are read as numbers (fast); a time column of text (ISO date-times) as text
+    text = [] if column_kinds(path).get(time_col) == "number" else [time_col]
+    df = read_table(path, columns=want, text_columns=text, on_bad_line=on_bad_line)
     first = int(df.attrs.get("first_line", 0) or 0)
     lines = df.attrs.get("lines")
     time = parse_time(df[time_col].to_numpy(), time_unit, column=time_col, first_line=first,

@@ -251,7 +251,8 @@ def sea_state(time, vertical, *, quantity: str = "displacement", horizontal=None
                      f"analysed")
     idx = starts[:, None] + np.arange(n_win)[None, :]
     Z = z[idx]
-    f, Czz = _spec.welch_spectra(Z, fs, opts)
+    f, FZ = _spec.segment_ffts(Z, fs, opts)
+    Czz = np.real(_spec.welch_from_ffts(FZ, FZ, nper))
     w4 = (2.0 * np.pi * f) ** 4
     if quantity == "acceleration":
         S_a = Czz
@@ -287,16 +288,17 @@ def sea_state(time, vertical, *, quantity: str = "displacement", horizontal=None
         noise_hm0 = 4.0 * np.sqrt(np.sum(np.where(keep, floor[:, None] / wb, 0.0), axis=1) * df)
     kw = {}
     if hz is not None:
-        X, Y = hz[:, 0][idx], hz[:, 1][idx]
+        FX = _spec.segment_ffts(hz[:, 0][idx], fs, opts)[1]
+        FY = _spec.segment_ffts(hz[:, 1][idx], fs, opts)[1]
         sm = opts.smooth_bins
 
         def _c(a, b):
-            return _spec.smooth(_spec.cross_spectra(a, b, fs, opts), sm)[:, inband]
+            return _spec.smooth(_spec.welch_from_ffts(a, b, nper), sm)[:, inband]
 
         C_zz = _spec.smooth(Czz, sm)[:, inband]
-        C_xx = np.real(_c(X, X))
-        C_yy = np.real(_c(Y, Y))
-        co = _dir.fourier_coefficients(C_zz, C_xx, C_yy, _c(Z, X), _c(Z, Y), _c(X, Y))
+        C_xx = np.real(_c(FX, FX))
+        C_yy = np.real(_c(FY, FY))
+        co = _dir.fourier_coefficients(C_zz, C_xx, C_yy, _c(FZ, FX), _c(FZ, FY), _c(FX, FY))
         co = {k: np.where(keep, v, 0.0) for k, v in co.items()}
         dpar = _dir.direction_parameters(freq, spectrum, co["a1"], co["b1"])
         kw = dict(co, **dpar, direction_reference=direction_reference)

@@ -35,7 +35,7 @@ import numpy as np
 from inscomp.errors import ConfigError
 
 __all__ = ["WaveOptions", "QUANTITIES", "window_starts", "welch_spectra", "cross_spectra",
-           "smooth", "noise_cutoff", "band_series"]
+           "segment_ffts", "welch_from_ffts", "smooth", "noise_cutoff", "band_series"]
 
 #: What the vertical (and horizontal) input holds: displacement [m] or acceleration [m/s^2].
 QUANTITIES = ("displacement", "acceleration")
@@ -225,6 +225,69 @@ def cross_spectra(x: np.ndarray, y: np.ndarray, fs: float, options: WaveOptions)
     nper, nover = _segment(fs, options)
     return csd(x, y, fs=fs, window="hann", nperseg=nper, noverlap=nover, detrend="linear",
                scaling="density", axis=-1)[1]
+
+
+def segment_ffts(x: np.ndarray, fs: float, options: WaveOptions):
+    """The Welch segments' transforms of each window, once, for all its (cross-)spectra.
+
+    The same segments, linear detrend, Hann taper and scaling as :func:`welch_spectra`
+    (``scipy.signal.welch``), whose linear detrend (a least-squares fit per segment) costs
+    twenty times the transforms: here the trend is removed by one projection of all
+    segments on the centred time. :func:`welch_from_ffts` of two of these equals
+    :func:`cross_spectra` (and of one, :func:`welch_spectra`) to rounding
+    (``tests/waves/test_spectra_parameters.py``).
+
+    Parameters
+    ----------
+    x : (m, n) ndarray
+        Windows [u].
+    fs : float
+        Sample rate [Hz].
+    options : WaveOptions
+
+    Returns
+    -------
+    f : (k,) ndarray
+        Frequencies [Hz].
+    X : (m, s, k) complex ndarray
+        Transforms of the ``s`` segments, scaled so that ``welch_from_ffts(X, X)`` is the
+        one-sided density [u^2/Hz].
+    """
+    from numpy.lib.stride_tricks import sliding_window_view
+    from scipy.signal import get_window
+
+    nper, nover = _segment(fs, options)
+    step = nper - nover
+    seg = sliding_window_view(x, nper, axis=-1)[..., ::step, :]
+    tt = np.arange(nper, dtype=np.float64) - 0.5 * (nper - 1)
+    y = seg - seg.mean(axis=-1, keepdims=True)
+    y = y - ((y @ tt) / (tt @ tt))[..., None] * tt
+    w = get_window("hann", nper)
+    X = np.fft.rfft(y * w, axis=-1) * np.sqrt(1.0 / (fs * np.sum(w * w)))
+    return np.fft.rfftfreq(nper, 1.0 / fs), X
+
+
+def welch_from_ffts(X: np.ndarray, Y: np.ndarray, nper: int | None = None) -> np.ndarray:
+    """One-sided Welch (cross-)density ``conj(X) Y``, averaged over segments.
+
+    Parameters
+    ----------
+    X, Y : (m, s, k) complex ndarray
+        From :func:`segment_ffts` (the same windows and settings).
+    nper : int, optional
+        Segment length in samples (to know whether the last bin is the Nyquist one; default:
+        even, ``2 (k - 1)``).
+
+    Returns
+    -------
+    (m, k) complex ndarray
+    """
+    P = np.mean(np.conj(X) * Y, axis=-2)
+    k = P.shape[-1]
+    n = 2 * (k - 1) if nper is None else nper
+    hi = k - 1 if n % 2 == 0 else k
+    P[..., 1:hi] *= 2.0
+    return P
 
 
 def smooth(S: np.ndarray, bins: int) -> np.ndarray:
