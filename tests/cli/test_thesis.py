@@ -28,6 +28,11 @@ def test_demo_writes_metrics_figures_and_page(tmp_path, cli):
     html = (out / "index.html").read_text()
     assert "Table 1" in html and "Table 2" in html and "fig16_periodic_x.png" in html
     assert set(m["methods"]) == {"none", "constant", "periodic-thesis", "periodic"}
+    for mode in ("realtime", "delayed"):                                  # the vessel section
+        v = m["vessel_motion"][mode]
+        assert v["met"], mode
+        assert f"heave {v['heave_pct_hs']:.2f} % of Hs" in printed
+    assert (out / "vessel_motion.png").stat().st_size > 10_000
     assert m["targets"]["constant_leaves_metre_level"]["met"]
     assert m["targets"]["best_method"]["met"]
     worst = lambda k: max(a["max_abs_m"] for a in m["methods"][k]["position_error"].values())  # noqa: E731

@@ -10,7 +10,7 @@ import pytest
 
 from inscomp.io import read_table
 from inscomp.outputs import MANIFEST
-from inscomp.report.demo import TARGETS, run_demo
+from inscomp.report.demo import MOTION_TARGETS, TARGETS, VESSEL_DEMO, run_demo
 from inscomp.thesis.calibration import Calibration
 from inscomp.thesis.pipeline import METHODS
 
@@ -18,7 +18,8 @@ pytestmark = pytest.mark.slow
 
 FIGURES = ["fig08_measured", "fig10_no_compensation", "fig11_constant", "fig12_constant_x",
            "fig13_constant_y", "fig14_constant_z", "fig15_fft", "fig16_periodic_x",
-           "fig17_periodic_y", "fig18_periodic_z", "sea_spectrum", "sea_parameters"]
+           "fig17_periodic_y", "fig18_periodic_z", "vessel_motion", "sea_spectrum",
+           "sea_parameters"]
 PNG = b"\x89PNG\r\n\x1a\n"
 #: README, "Simulated thesis experiments (inscomp demo, seed 0)": max position error after the
 #: first two periods [m], as printed there (the tolerance is half the last digit shown)
@@ -56,7 +57,7 @@ def test_the_metrics_returned_are_the_metrics_written(demo):
     assert json.loads((out / "metrics.json").read_text()) == _as_json(metrics)
     assert set(metrics) == {"scenario", "error_window", "methods", "spectrum", "calibration",
                             "thesis_table1", "integration_rules", "kalman", "targets",
-                            "sea_state"}
+                            "vessel_motion", "sea_state"}
     assert metrics["scenario"]["seed"] == 0
     assert set(metrics["methods"]) == set(METHODS)
     for m in METHODS:
@@ -146,3 +147,27 @@ def test_the_buoy_sea_state_stands_beside_its_truth(demo):
         assert w["tm02_s"] == pytest.approx(w["tm02_truth_s"], rel=0.03)            # [s]
         assert abs((w["dm_deg"] - w["dm_truth_deg"] + 180) % 360 - 180) < 5.0      # [deg]
 
+
+
+def test_the_vessel_motion_stands_beside_its_truth(demo):
+    """The vessel section (vessel-jonswap through inscomp motion, both modes): roll, pitch and
+    heave against the truth after the first 60 s, within the motion issue's targets (realtime
+    0.1 deg and 5 % of Hs, delayed 0.05 deg and 2.5 %); delayed at least as good as realtime in
+    heave; the verdict is the one the numbers give."""
+    out, metrics = demo
+    v = metrics["vessel_motion"]
+    assert v["scenario"] == "vessel-jonswap"
+    assert v["duration_s"] == VESSEL_DEMO["duration_s"]
+    assert v["imu_rate_hz"] == VESSEL_DEMO["imu_rate_hz"]
+    for mode, (att_deg, heave_pct) in MOTION_TARGETS.items():
+        m = v[mode]
+        assert m["rms"]["roll_deg"] <= att_deg and m["rms"]["pitch_deg"] <= att_deg, mode
+        assert m["heave_pct_hs"] == pytest.approx(100.0 * m["rms"]["heave_m"]
+                                                  / v["sea"]["hs_m"], rel=1e-12)
+        assert 0.0 < m["heave_pct_hs"] <= heave_pct, mode                 # [% of Hs]
+        assert m["met"] is True
+        for k in ("roll_deg", "pitch_deg", "heave_m", "surge_m", "sway_m"):
+            assert m["rms"][k] > 0.0, (mode, k)                          # a real comparison
+    assert v["delayed"]["rms"]["heave_m"] <= v["realtime"]["rms"]["heave_m"]     # [m]
+    html = (out / "index.html").read_text()
+    assert "Vessel motion" in html and "vessel_motion.png" in html

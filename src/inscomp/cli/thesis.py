@@ -399,6 +399,11 @@ def demo(out: Path = typer.Option(Path("inscomp-demo"), "--out",
     for method, m in metrics["methods"].items():
         worst = max(a["max_abs_m"] for a in m["position_error"].values())
         typer.echo(f"  {method:<16} max position error {worst:.4f} m")
+    for mode in ("realtime", "delayed"):
+        v = metrics["vessel_motion"][mode]
+        typer.echo(f"  vessel {mode:<9} roll {v['rms']['roll_deg']:.3f} deg, pitch "
+                   f"{v['rms']['pitch_deg']:.3f} deg, heave {v['heave_pct_hs']:.2f} % of Hs "
+                   f"(RMS error)")
 
 
 def register(app: typer.Typer) -> None:

@@ -29,10 +29,15 @@ from inscomp.thesis.kalman import KalmanModel, kalman_filter, kalman_smooth, q_f
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, process
 from inscomp.validate import validate_record
 
-__all__ = ["run_demo", "TARGETS", "BUOY_DEMO"]
+__all__ = ["run_demo", "TARGETS", "BUOY_DEMO", "VESSEL_DEMO", "MOTION_TARGETS"]
 
 #: The simulated buoy of the sea-state section: the buoy-jonswap scenario, 40 min at 10 Hz.
 BUOY_DEMO = {"duration_s": 2400.0, "imu_rate_hz": 10.0}
+
+#: The simulated vessel of the motion section: the vessel-jonswap scenario, 10 min at 25 Hz.
+VESSEL_DEMO = {"duration_s": 600.0, "imu_rate_hz": 25.0}
+#: Targets of the motion issue after the first 60 s: roll/pitch RMS [deg], heave RMS [% Hs].
+MOTION_TARGETS = {"realtime": (0.1, 5.0), "delayed": (0.05, 2.5)}
 
 #: Targets of the thesis-pipeline issue on the thesis-oscillating scenario.
 TARGETS = {
@@ -262,6 +267,7 @@ def run_demo(out, *, seed: int = 0, quiet: bool = False) -> dict:
                      for m in ("random-walk", "constant-jerk")]
                   + [[f"{m} RTS smoother"] + kal[m]["smoother_rms_m_s2"]
                      for m in ("random-walk", "constant-jerk")])
+    metrics["vessel_motion"] = _vessel_motion(rep, seed=seed + 3)
     metrics["sea_state"] = _buoy_sea_state(rep, seed=seed + 2)
     rep.add_settings({"seed": seed, "calibration": cal.to_dict(),
                       "process_settings": {m: r.settings for m, r in res.items()}})
@@ -273,6 +279,68 @@ def run_demo(out, *, seed: int = 0, quiet: bool = False) -> dict:
     rep.add_file("data/thesis-oscillating.csv", lambda p: write_table(p, osc_sim.columns))
     rep.write(out)
     return metrics
+
+
+def _vessel_motion(rep: Report, *, seed: int) -> dict:
+    """The vessel section: ``vessel-jonswap`` through ``inscomp motion`` in both modes,
+    attitude and heave against the simulation's truth."""
+    from inscomp.motion import MotionOptions, motion
+    from inscomp.sim import sea
+
+    cfg = sea.load_scenario("vessel-jonswap")
+    st = sea.SeaState(**cfg["sea"])
+    vessel = sea.Vessel(**{k: tuple(v) if k == "imu_lever_arm_m" else v
+                           for k, v in cfg["vessel"].items()})
+    sim = sea.simulate_sea(st, vessel, duration_s=VESSEL_DEMO["duration_s"],
+                           rate_hz=VESSEL_DEMO["imu_rate_hz"], profile=cfg["profile"],
+                           rng=np.random.default_rng(seed), latitude_deg=cfg["latitude_deg"])
+    dt = 1.0 / VESSEL_DEMO["imu_rate_hz"]
+    tr = sim.truth
+    keep = (sim.time > 60.0) & (sim.time < sim.time[-1] - 60.0)
+    out, rows, cols = {}, [], {}
+    for mode in ("realtime", "delayed"):
+        c = motion(sim.f_b, sim.omega_ib_b, dt,
+                   MotionOptions(mode=mode, profile=cfg["profile"])).columns(sim.time)
+        cols[mode] = c
+        rms = {k: float(np.sqrt(np.mean((c[k] - tr[k])[keep] ** 2)))
+               for k in ("roll_deg", "pitch_deg", "heave_m", "surge_m", "sway_m")}
+        att, heave = MOTION_TARGETS[mode]
+        pct = 100.0 * rms["heave_m"] / st.hs_m
+        met = max(rms["roll_deg"], rms["pitch_deg"]) <= att and pct <= heave
+        out[mode] = {"rms": rms, "heave_pct_hs": pct, "target_deg": att,
+                     "target_heave_pct_hs": heave, "met": bool(met)}
+        rows.append([mode, f"{rms['roll_deg']:.3f}", f"{rms['pitch_deg']:.3f}",
+                     f"{100 * rms['heave_m']:.1f}", f"{pct:.2f}", f"{100 * rms['surge_m']:.1f}",
+                     f"{100 * rms['sway_m']:.1f}", f"<= {att:g} deg, <= {heave:g} % Hs",
+                     "yes" if met else "no"])
+    rep.add_text("Vessel motion from a 6-DOF IMU",
+                 f"The vessel-jonswap scenario: a 60 m vessel on station in a JONSWAP sea (Hs "
+                 f"{st.hs_m:g} m, Tp {st.tp_s:g} s, waves from {st.direction_deg:g}°, spreading "
+                 f"s = {st.spreading_s:g}), its {cfg['profile']} IMU 8 m forward of and 4 m "
+                 f"above the centre of gravity, {VESSEL_DEMO['duration_s'] / 60:.0f} min at "
+                 f"{VESSEL_DEMO['imu_rate_hz']:g} Hz, through inscomp motion in both modes "
+                 f"(inscomp's VRU; delayed: two-filter smoother with a 240 s look-ahead). RMS "
+                 f"errors against the truth of the IMU's point after the first 60 s (and "
+                 f"before the last 60 s).")
+    rep.add_table("Vessel motion: RMS error against the truth",
+                  ["mode", "roll [deg]", "pitch [deg]", "heave [cm]", "heave [% Hs]",
+                   "surge [cm]", "sway [cm]", "target", "met"], rows)
+    from inscomp.report.html import figure
+
+    fig, ax = figure(3, 1, width_in=9.0, height_in=7.5)
+    win = (sim.time >= 300.0) & (sim.time <= 360.0)
+    for a, k, unit in zip(ax[:, 0], ("roll_deg", "pitch_deg", "heave_m"),
+                          ("roll [deg]", "pitch [deg]", "heave [m]"), strict=True):
+        a.plot(sim.time[win], tr[k][win], color="k", lw=1.6, label="truth")
+        a.plot(sim.time[win], cols["realtime"][k][win], lw=0.9, label="realtime")
+        a.plot(sim.time[win], cols["delayed"][k][win], "--", lw=0.9, label="delayed")
+        a.set_ylabel(unit)
+    ax[0, 0].legend(loc="upper right")
+    ax[-1, 0].set_xlabel("time [s]")
+    rep.add_figure("vessel_motion", fig, "Vessel motion: roll, pitch and heave against the truth "
+                                         "(60 s of the record), both modes")
+    return {"scenario": "vessel-jonswap", "seed": seed, **VESSEL_DEMO,
+            "sea": {"hs_m": st.hs_m, "tp_s": st.tp_s}, "profile": cfg["profile"], **out}
 
 
 def _buoy_sea_state(rep: Report, *, seed: int) -> dict:
