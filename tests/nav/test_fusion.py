@@ -54,6 +54,8 @@ def _nav_error(est, ref):
 
 
 def test_error_model_matches_the_mechanization():
+    """Every column of F (21 states: biases and scale factors) against the nonlinear
+    mechanization of a perturbed state."""
     # fast aircraft-like motion at 60 deg latitude exercises every block of F
     lat, h = np.deg2rad(60.0), 500.0
     v_n = np.array([150.0, -200.0, 5.0])
@@ -62,32 +64,40 @@ def test_error_model_matches_the_mechanization():
     C = rot.euler_to_dcm(rpy)
     f_n = np.array([0.5, -0.3, -earth.normal_gravity(lat, h)])
     f_b = C.T @ f_n
-    w_b = C.T @ (earth.omega_ie_n(lat) + earth.omega_en_n(lat, h, v_n))
+    # a rate of the body besides the navigation frame's, so that the gyro scale factors show
+    w_b = C.T @ (earth.omega_ie_n(lat) + earth.omega_en_n(lat, h, v_n)) + [0.0, 0.0, 0.004]
+    lay = ke.state_layout(scale_factors=True)
     prm = ke.pack_params(lever_arm_b=0.0, accel_psd=0.0, gyro_psd=0.0, accel_bias_f=-1.0 / 300.0,
                          accel_bias_psd=0.0, gyro_bias_f=-1.0 / 300.0, gyro_bias_psd=0.0,
                          gate_pos=0.0, gate_vel=0.0, cov_interval_s=1.0, coning=True,
-                         sculling=True, yaw_sd=0.0, gate_reset_s=0.0, use_velocity=True)
-    Fb, dd = np.empty((9, 3, 3)), np.empty(6)
-    ke.build_F(nav0, f_n, C, prm, Fb, dd)
-    F = np.zeros((15, 15))
+                         sculling=True, yaw_sd=0.0, gate_reset_s=0.0, use_velocity=True,
+                         layout=lay, sa_f=-1.0 / 3600.0, sg_f=-1.0 / 3600.0)
+    Fb, dd = np.empty((11, 3, 3)), np.empty(ke.NS_MAX - 9)
+    ke.build_F(nav0, f_n, C, f_b, w_b, prm, False, Fb, dd)
+    F = np.zeros((21, 21))
     F[0:3, 0:3], F[0:3, 3:6] = Fb[0], np.eye(3)
     F[3:6, 0:3], F[3:6, 3:6], F[3:6, 6:9], F[3:6, 9:12] = Fb[1], Fb[2], Fb[3], Fb[4]
     F[6:9, 0:3], F[6:9, 3:6], F[6:9, 6:9], F[6:9, 12:15] = Fb[5], Fb[6], Fb[7], Fb[8]
-    F[9:15, 9:15] = np.diag(dd)
+    F[3:6, 15:18], F[6:9, 18:21] = Fb[9], Fb[10]
+    F[9:21, 9:21] = np.diag(dd[:12])
     T = 1.0
     Phi = expm(F * T)
     ref = _propagate(nav0, f_b, w_b, T, 1000)
-    scale = [10.0] * 3 + [0.1] * 3 + [1e-3] * 3 + [1e-2] * 3 + [1e-4] * 3
-    for j in range(15):
-        dx = np.zeros(15)
+    scale = [10.0] * 3 + [0.1] * 3 + [1e-3] * 3 + [1e-2] * 3 + [1e-4] * 3 + [1e-3] * 3 + [1e-2] * 3
+    for j in range(21):
+        dx = np.zeros(21)
         dx[j] = scale[j]
-        db = ke.error_blocks(dx)[3]
-        est = _propagate(_perturb(nav0, dx), f_b - db[:3], w_b - db[3:], T, 1000)
+        db = dx[9:15]
+        ds = dx[15:21]
+        # estimated sensors: (meas - b_est) / (1 + s_est) with the truth b = s = 0
+        est = _propagate(_perturb(nav0, dx[:15]), (f_b - db[:3]) / (1 + ds[:3]),
+                         (w_b - db[3:]) / (1 + ds[3:]), T, 1000)
         got = _nav_error(est, ref)
         pred = Phi[:9] @ dx
-        # columns of position and velocity are linear to 1e-6, attitude and biases to 1 %
-        tol = 1e-6 if j < 6 else 1e-2
-        assert np.max(np.abs(got - pred)) < tol * np.max(np.abs(pred)), fusion.STATE_NAMES[j]
+        # columns of position and velocity are linear to 1e-6, the others to 1 % (2 % for the
+        # gyro scale factors: F is taken at the start of a body turning 0.23 deg in 1 s)
+        tol = 1e-6 if j < 6 else (2e-2 if j >= 18 else 1e-2)
+        assert np.max(np.abs(got - pred)) < tol * np.max(np.abs(pred)), lay.names()[j]
 
 
 # ---------------------------------------------------------------------------------------
@@ -130,7 +140,9 @@ def _gnss_record(g, *, outlier=None):
                       sd_pos=g.sd_pos, sd_vel=g.sd_vel)
 
 
-def _one_run(truth, profile, seed, *, use=None, outlier=None, store=False, gnss_spec=None):
+def _one_run(truth, profile, seed, *, use=None, outlier=None, store=False, gnss_spec=None,
+             config=None):
+    config = config or {}
     rng = np.random.default_rng(seed)
     imu = navsim.apply_imu_errors(truth, profile, rng)
     spec = gnss_spec or navsim.GnssSpec(rate_hz=1.0, sd_horizontal_m=0.5, sd_vertical_m=1.0,
@@ -150,7 +162,8 @@ def _one_run(truth, profile, seed, *, use=None, outlier=None, store=False, gnss_
         time=float(truth.time[0]), bias_accel=imu.bias_accel[0] + db[:3],
         bias_gyro=imu.bias_gyro[0] + db[3:], sd=sd0)
     cfg = fusion.FusionConfig(profile=profile, lever_arm_b=_LEVER, noise_scale=1.0,
-                              sd_pos_floor_m=1e-3, sd_vel_floor_m_s=1e-3)
+                              sd_pos_floor_m=1e-3, sd_vel_floor_m_s=1e-3,
+                              bias_model="gauss-markov", **config)
     res = fusion.fuse(time=imu.time, dtheta_b=imu.omega_ib_b * dt[:, None],
                       dv_b=imu.f_b * dt[:, None], gnss=gr, initial=init, config=cfg, use=use,
                       store=store)
@@ -335,38 +348,40 @@ duration_s = 75.0
 
 
 def test_kernel_in_chunks_equals_one_call(truth):
-    """The same kernel serves batch and streaming: its state arrays carry everything."""
+    """The same kernel serves batch and streaming: its state arrays carry everything, so
+    any chunking gives the bits of one call (forward, smoother, and with the store and the
+    outputs spilled to temporary files)."""
     profile = _mc_profile()
     rng = np.random.default_rng(9)
     imu = navsim.apply_imu_errors(truth, profile, rng)
     g = navsim.simulate_gnss(truth, navsim.GnssSpec(rate_hz=1.0), _LEVER, rng)
     gr = _gnss_record(g)
-    cfg = fusion.FusionConfig(profile=profile, lever_arm_b=_LEVER)
-    lla, vel, rp, rv, u = fusion._gnss_arrays(gr, cfg, None)
-    crs = np.full(gr.m, np.nan)
+    cfg = fusion.FusionConfig(profile=profile, lever_arm_b=_LEVER, vehicle="car", states=21,
+                              time_offset=True)
     dt = np.diff(truth.time)
-    dth = np.ascontiguousarray(imu.omega_ib_b * dt[:, None])
-    dv = np.ascontiguousarray(imu.f_b * dt[:, None])
-
-    def fresh():
-        nav = ks.new_nav_state(truth.lat[0], truth.lon[0], truth.height[0], np.zeros(3),
-                               rot.euler_to_quat(truth.rpy[0]))
-        return (nav, np.zeros(ke.BIAS_SIZE), np.diag(np.full(ke.NS, 1e-2)),
-                ke.new_filter_state(0.0, True))
-
-    def run(a, b, state):
-        nav, bias, P, fst = state
-        o = ke.RunOutputs.new(b - a, gr.m, False)
-        k = ke.run(imu.time[a:b], dt[a:b], dth[a:b], dv[a:b], gr.time, lla, vel, rp, rv, u, crs,
-                   nav, bias, P, fst, cfg.params(), *o[:9], False, *o[9:])
-        return [x[:k] for x in o[:5]], list(o[5:9])
-
-    one, g_one = run(0, dt.size, fresh())
-    state = fresh()
-    first, g1 = run(0, 3333, state)
-    second, g2 = run(3333, dt.size, state)
-    for x, y0, y1 in zip(one, first, second, strict=True):
-        assert np.array_equal(x, np.concatenate([y0, y1]))
-    done = g1[2][:, 0] != 0
-    assert np.array_equal(g_one[1][done], g1[1][done])
-    assert np.array_equal(g_one[1][~done], g2[1][~done])
+    nav0 = sd.NavState(lat=truth.lat[0], lon=truth.lon[0], height=truth.height[0],
+                       q_nb=rot.euler_to_quat(truth.rpy[0]))
+    init = fusion.InitialState(nav=nav0, time=0.0, sd=np.full(15, 0.1))
+    kw = dict(time=imu.time, dtheta_b=imu.omega_ib_b * dt[:, None], dv_b=imu.f_b * dt[:, None],
+              gnss=gr, initial=init, config=cfg, store=True, rate_hz=100.0)
+    one = fusion.fuse(**kw)
+    s_one = fusion.smooth(one)
+    for chunk, spill in ((3333, False), (997, True), (1, False)):
+        if chunk == 1:   # a few thousand one-sample calls are slow: only the start
+            kw2 = dict(kw, time=imu.time[:1500], dtheta_b=kw["dtheta_b"][:1500],
+                       dv_b=kw["dv_b"][:1500])
+            ref = fusion.fuse(**kw2)
+            got = fusion.fuse(**kw2, chunk_samples=chunk, spill=spill)
+        else:
+            ref = one
+            got = fusion.fuse(**kw, chunk_samples=chunk, spill=spill)
+        for name in ("time", "lat", "lon", "height", "v_n", "q_nb", "sd", "nom", "flags",
+                     "constraint_nis", "cov", "gnss_nis", "gnss_status", "gnss_innovation"):
+            assert np.array_equal(np.asarray(getattr(got, name)), np.asarray(getattr(ref, name)),
+                                  equal_nan=True), (chunk, name)
+        assert got.store.spilled == spill
+        if chunk != 1:
+            s_got = fusion.smooth(got)
+            for name in ("lat", "lon", "height", "v_n", "q_nb", "sd", "nom", "cov"):
+                assert np.array_equal(np.asarray(getattr(s_got, name)),
+                                      np.asarray(getattr(s_one, name))), (chunk, name)

@@ -13,7 +13,9 @@ from pathlib import Path
 
 import typer
 
-__all__ = ["register", "parse_triple", "parse_mapping"]
+__all__ = ["register", "parse_triple", "parse_mapping", "read_heading"]
+
+ROBUST = ("scaled", "huber", "both", "none")
 
 
 def parse_triple(text: str | None, name: str, default=(0.0, 0.0, 0.0)) -> tuple:
@@ -116,14 +118,60 @@ def navigate_command(
         gnss_time_unit: str = typer.Option("s", "--gnss-time-unit", help="s, ms, us or ns (CSV)."),
         gnss_angle_unit: str = typer.Option("deg", "--gnss-angle-unit", help="deg or rad (CSV)."),
         truth: Path | None = typer.Option(None, "--truth",
-                                             help="Truth CSV (time, lat_deg, lon_deg, height_m) "
-                                                  "to plot errors against in the report."),
+                                             help="Truth CSV (time, lat_deg, lon_deg, height_m[, "
+                                                  "vn, ve, vd]) to plot errors against in the "
+                                                  "report; NEES columns in the output."),
+        vehicle: str = typer.Option("none", "--vehicle",
+                                    help="Vehicle constraints: car, agv (NHC with estimated "
+                                         "mounting angles, ZUPT/ZARU), ship (log speed), "
+                                         "pedestrian (ZUPT when standing), none."),
+        axle_m: str | None = typer.Option(None, "--axle-m",
+                                             help="Rear axle (the point NHC and the odometer "
+                                                  "apply to) X,Y,Z (m) from the IMU, body "
+                                                  "frame."),
+        odometer: Path | None = typer.Option(None, "--odometer",
+                                                help="Wheel speed / speed log: CSV or Parquet "
+                                                     "(time, speed_m_s[, sd_m_s][, source]), "
+                                                     "forward speed (m/s), IMU time base."),
+        gnss_heading_col: str | None = typer.Option(None, "--gnss-heading-col",
+                                                       help="Column of a GNSS table holding a "
+                                                            "dual-antenna heading (deg, of the "
+                                                            "body x axis)."),
+        gnss_heading_sd_deg: float = typer.Option(0.5, "--gnss-heading-sd-deg",
+                                                  help="1-sigma of the dual-antenna heading "
+                                                       "(deg)."),
+        states: int = typer.Option(15, "--states",
+                                   help="15, or 21 with accelerometer and gyro scale factors."),
+        time_offset_state: bool = typer.Option(False, "--time-offset-state",
+                                               help="Estimate the IMU-GNSS time offset."),
+        velocity_latency_state: bool = typer.Option(False, "--velocity-latency-state",
+                                                    help="Estimate a further latency of the "
+                                                         "GNSS velocities."),
+        robust: str = typer.Option("none", "--robust",
+                                   help="GNSS measurement model: none (default), scaled "
+                                        "(innovation-scaled R), huber (Huber weights) or both; "
+                                        "the NIS gate stays."),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary on stderr.")):
-    """Loosely coupled GNSS/INS: align, fuse (15-state ESKF), smooth, score, report."""
-    from inscomp.errors import InputError
+    """Loosely coupled GNSS/INS: align, fuse (ESKF, 15-26 states), smooth, score, report."""
+    from inscomp.errors import ConfigError, InputError
     from inscomp.io import read_gnss, read_nav_imu, read_table, write_table
     from inscomp.nav import NavOptions, nav_columns, navigate, outage_windows, score_withheld
+    from inscomp.nav.vehicle import VEHICLES
     from inscomp.report.nav import navigation_report
+
+    # options first: a bad value is reported before any file is read
+    if vehicle not in VEHICLES:
+        raise ConfigError(f"Expected --vehicle in {'|'.join(VEHICLES)}, got {vehicle!r}")
+    if states not in (15, 21):
+        raise ConfigError(f"Expected --states 15 or 21, got {states!r}")
+    if robust not in ROBUST:
+        raise ConfigError(f"Expected --robust in {'|'.join(ROBUST)}, got {robust!r}")
+    if not (gnss_heading_sd_deg > 0 and gnss_heading_sd_deg < 180):
+        raise ConfigError(f"Expected --gnss-heading-sd-deg in (0, 180), got "
+                          f"{gnss_heading_sd_deg!r}")
+    axle = parse_triple(axle_m, "--axle-m")
+    if not all(abs(v) < 1e3 for v in axle) or not all(v == v for v in axle):
+        raise ConfigError(f"Expected --axle-m as three finite numbers (m), got {axle_m!r}")
 
     rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
                               columns=parse_mapping(imu_cols, "--imu-cols"),
@@ -138,20 +186,43 @@ def navigate_command(
             typer.echo(f"inscomp: warning: {imu}: {warning}", err=True)
     g = read_gnss(gnss, fmt=gnss_format, columns=parse_mapping(gnss_cols, "--gnss-cols"),
                   time_unit=gnss_time_unit, angle_unit=gnss_angle_unit)
+    heading = None
+    if gnss_heading_col is not None:
+        heading = read_heading(gnss, gnss_heading_col, g.m, gnss_format)
+    odo = None
+    if odometer is not None:
+        from inscomp.nav.odometer import read_odometer
+
+        odo = read_odometer(odometer)
     windows = outage_windows(outage or (), outage_every or (),
                              duration_s=float(rec.time[-1] - rec.time[0]))
+    fus = {"huber_probability": 0.99 if robust in ("huber", "both") else 0.0}
+    if robust in ("scaled", "both"):
+        fus["adaptive_r_tau_s"] = 30.0
     opts = NavOptions(profile=profile, imu_rpy_deg=parse_triple(imu_rpy_deg, "--imu-rpy-deg"),
                       lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
                       sampling=sampling or ("point" if fmt == "rtklib" else "mean"),
                       outages=tuple(windows), smooth=smooth, heading_deg=heading_deg,
                       min_quality=min_quality, outage_compensation=outage_compensation,
-                      imu_time_offset_s=imu_time_offset_s)
+                      imu_time_offset_s=imu_time_offset_s, vehicle=vehicle, axle_m=axle,
+                      states=states, time_offset_state=time_offset_state,
+                      heading_sd_deg=gnss_heading_sd_deg,
+                      fusion={**fus, "velocity_latency": velocity_latency_state})
     truth_cols = None
     if truth is not None:
-        df = read_table(truth, columns=["time", "lat_deg", "lon_deg", "height_m"])
-        truth_cols = {c: df[c].to_numpy() for c in df.columns}
-    res = navigate(rec, g, opts, imu_notes=notes)
-    write_table(out, nav_columns(res))
+        df = read_table(truth)
+        missing = [c for c in ("time", "lat_deg", "lon_deg", "height_m") if c not in df.columns]
+        if missing:
+            raise InputError(f"{truth}: expected the columns time, lat_deg, lon_deg, height_m, "
+                             f"got {list(df.columns)}")
+        keep = [c for c in ("time", "lat_deg", "lon_deg", "height_m", "vn", "ve", "vd")
+                if c in df.columns]
+        try:
+            truth_cols = {c: df[c].to_numpy(dtype=float) for c in keep}
+        except (TypeError, ValueError):
+            raise InputError(f"{truth}: expected numbers in {keep}") from None
+    res = navigate(rec, g, opts, imu_notes=notes, odometer=odo, gnss_heading=heading)
+    write_table(out, nav_columns(res, truth=truth_cols))
     if report is not None:
         navigation_report(res, report, truth=truth_cols)
     if not quiet:
@@ -172,8 +243,53 @@ def navigate_command(
                     typer.echo(f"  {label}: horizontal error at {s.n} withheld {qn} epochs: RMS "
                                f"{s.rms_m:.3f} m, 95 % {s.p95_m:.3f} m, max {s.max_m:.3f} m",
                                err=True)
+        from inscomp.nav.consistency import nis_summary
+
+        for r in nis_summary(res.forward):
+            typer.echo(f"  NIS {r.kind} ({r.dof} dof, {r.n} updates): median {r.median:.2f} "
+                       f"(chi2: {r.expected_median:.2f}, band {r.band[0]:.2f}-{r.band[1]:.2f}),"
+                       f" {r.gated_pct:.1f} % gated", err=True)
         if report is not None:
             typer.echo(f"wrote {report}/index.html", err=True)
+
+
+def read_heading(path, column: str, m: int, fmt: str = "auto"):
+    """The dual-antenna heading column ``column`` [deg] of a GNSS table, in radians, one per
+    epoch of the GNSS record read from it (``m`` epochs; NaN: none).
+
+    Raises
+    ------
+    ConfigError
+        If the GNSS file is not a table, or has no such column.
+    InputError
+        If the column holds other than numbers or its length is not the record's.
+    """
+    import numpy as np
+
+    from inscomp.errors import ConfigError, InputError
+    from inscomp.io import read_table
+    from inscomp.io.formats import detect_format
+
+    kind = fmt if fmt != "auto" else detect_format(path, what="a GNSS solution")
+    if kind not in ("table", "csv"):
+        raise ConfigError(f"Expected --gnss-heading-col with a GNSS table (CSV or Parquet), got "
+                          f"a {kind} file: {path}")
+    df = read_table(path)
+    if column not in df.columns:
+        raise ConfigError(f"Expected --gnss-heading-col to name a column of {path}, got "
+                          f"{column!r} (columns: {', '.join(map(str, df.columns))})")
+    try:
+        h = df[column].to_numpy(dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: column {column!r}: expected a heading in degrees") from None
+    if h.shape != (m,):
+        raise InputError(f"{path}: column {column!r}: expected {m} values, got {h.shape[0]}")
+    bad = ~np.isfinite(h) & ~np.isnan(h)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InputError(f"{path}: column {column!r}: expected finite headings, got {h[i]!r} "
+                         f"at row {i}")
+    return np.deg2rad(h)
 
 
 def register(app) -> None:

@@ -32,7 +32,12 @@ Built-in scenarios (``inscomp/sim/scenarios/*.toml``, commented there):
 
 ``agv-terminal``
     An automated guided vehicle in a container terminal: a route of straights, 90 degree
-    turns and stops at up to 6 m/s, with 30-60 s GNSS outages under the cranes.
+    turns and stops at up to 6 m/s, with 30-60 s GNSS outages under the cranes; wheel
+    encoders.
+``car-urban``
+    A car in town: stops at lights, turns, up to 50 km/h, the IMU turned a few degrees
+    against the car and mounted ahead of the rear axle, a wheel speed with a scale-factor
+    error.
 ``ship-waves``
     A ship at cruising speed, rolling, pitching and heaving in 0.1-0.2 Hz waves.
 """
@@ -50,11 +55,11 @@ from inscomp.nav import earth
 from inscomp.sensors.profiles import SensorProfile, SensorSpec, load_profile
 
 __all__ = ["SCENARIOS", "SEGMENT_KINDS", "Segment", "Waves", "Route", "TruthSignals",
-           "ImuLog", "GnssLog", "Simulation", "load_scenario", "route_from_config",
-           "simulate_truth", "apply_imu_errors", "simulate_gnss", "simulate",
-           "simulate_to_dir"]
+           "ImuLog", "GnssLog", "OdometerSpec", "OdometerLog", "Simulation", "load_scenario",
+           "route_from_config", "simulate_truth", "apply_imu_errors", "simulate_gnss",
+           "simulate_odometer", "simulate", "simulate_to_dir"]
 
-SCENARIOS = ("agv-terminal", "ship-waves")
+SCENARIOS = ("agv-terminal", "car-urban", "ship-waves")
 SEGMENT_KINDS = ("wait", "straight", "speed", "turn", "stop")
 
 
@@ -283,6 +288,12 @@ class TruthSignals:
         Ideal angle increments over ``(t[k-1], t[k]]`` [rad].
     dv_b : (n - 1, 3) ndarray
         Ideal velocity increments [m/s].
+    speed : (n,) ndarray, optional
+        Forward speed of the vehicle's reference point [m/s] (what an ideal odometer reads).
+
+    With an IMU mounted off the reference point or turned against the vehicle
+    (:func:`simulate_truth` ``imu_offset_v``, ``imu_rpy``), position, velocity, attitude and
+    rates are the IMU's (its sensor axes are the body frame).
     """
 
     time: np.ndarray
@@ -294,18 +305,22 @@ class TruthSignals:
     omega_nb_b: np.ndarray
     dtheta_b: np.ndarray
     dv_b: np.ndarray
+    speed: np.ndarray | None = None
 
 
-def _attitude_motion(route: Route, t, psi, psi_dot):
+def _attitude_motion(route: Route, t, psi, psi_dot, psi_ddot=None):
     """Roll, pitch, yaw, their first derivatives, heave d (down), d', d'' and sway y, y',
-    y'' (starboard)."""
+    y'' (starboard); with ``psi_ddot`` also the second derivatives of roll, pitch, yaw."""
     n = t.shape[0]
     rpy = np.zeros((n, 3))
     rpy_dot = np.zeros((n, 3))
+    rpy_ddot = np.zeros((n, 3))
     d = np.zeros((3, n))
     y = np.zeros((3, n))
     rpy[:, 2] = psi
     rpy_dot[:, 2] = psi_dot
+    if psi_ddot is not None:
+        rpy_ddot[:, 2] = psi_ddot
     w = route.waves
     if w is not None:
         ph = np.deg2rad(w.phase_deg)
@@ -315,6 +330,7 @@ def _attitude_motion(route: Route, t, psi, psi_dot):
             om = 2.0 * np.pi * f
             rpy[:, j] += a * np.sin(om * t + ph[j])
             rpy_dot[:, j] += a * om * np.cos(om * t + ph[j])
+            rpy_ddot[:, j] -= a * om * om * np.sin(om * t + ph[j])
         om = 2.0 * np.pi * w.heave_hz
         # heave is positive up; d is the downward displacement
         d[0] = -w.heave_amp_m * np.sin(om * t + ph[3])
@@ -324,6 +340,8 @@ def _attitude_motion(route: Route, t, psi, psi_dot):
         y[0] = w.sway_amp_m * np.sin(om * t + ph[4])
         y[1] = w.sway_amp_m * om * np.cos(om * t + ph[4])
         y[2] = -w.sway_amp_m * om * om * np.sin(om * t + ph[4])
+    if psi_ddot is not None:
+        return rpy, rpy_dot, d, y, rpy_ddot
     return rpy, rpy_dot, d, y
 
 
@@ -334,8 +352,28 @@ def _euler_rates_to_body(rpy, rpy_dot):
     return np.stack([rd - yd * sp, pd * cr + yd * sr * cp, -pd * sr + yd * cr * cp], axis=1)
 
 
-def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthSignals:
+def _euler_accels_to_body(rpy, rpy_dot, rpy_ddot):
+    """Time derivative of :func:`_euler_rates_to_body` (the body's angular acceleration
+    relative to NED, in the body frame) [rad/s^2]."""
+    r, p = rpy[:, 0], rpy[:, 1]
+    rd, pd, yd = rpy_dot[:, 0], rpy_dot[:, 1], rpy_dot[:, 2]
+    rdd, pdd, ydd = rpy_ddot[:, 0], rpy_ddot[:, 1], rpy_ddot[:, 2]
+    sr, cr, sp, cp = np.sin(r), np.cos(r), np.sin(p), np.cos(p)
+    return np.stack([rdd - ydd * sp - yd * cp * pd,
+                     pdd * cr - pd * sr * rd + ydd * sr * cp + yd * (cr * rd * cp - sr * sp * pd),
+                     -pdd * sr - pd * cr * rd + ydd * cr * cp - yd * (sr * rd * cp + cr * sp * pd)],
+                    axis=1)
+
+
+def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8, imu_offset_v=None,
+                   imu_rpy=None) -> TruthSignals:
     """Truth trajectory and ideal IMU increments of a route.
+
+    The route is driven by the vehicle's reference point (the middle of the rear axle of a
+    car: no lateral or vertical velocity in the vehicle frame without waves). The IMU sits at
+    ``imu_offset_v`` from it and its axes are turned by ``imu_rpy`` against the vehicle's:
+    its velocity is ``v + C_nv (omega_nv x l)`` and its acceleration
+    ``a + C_nv (omega_nv' x l + omega_nv x (omega_nv x l))``, exactly.
 
     Parameters
     ----------
@@ -345,6 +383,11 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
         IMU rate [Hz] (> 0).
     substeps : int
         Fine-grid points per IMU interval (even, >= 2) for Simpson's rule.
+    imu_offset_v : (3,) array_like, optional
+        IMU relative to the reference point, vehicle frame (FRD) [m].
+    imu_rpy : (3,) array_like, optional
+        Roll, pitch, yaw of the IMU's axes relative to the vehicle [rad] (``C_vs =
+        R_z R_y R_x``).
 
     Returns
     -------
@@ -355,10 +398,17 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
     ConfigError
         If ``rate_hz`` or ``substeps`` are not valid.
     """
-    from inscomp.nav.rotations import euler_to_dcm
+    from inscomp.nav.rotations import dcm_to_euler, euler_to_dcm
 
     if not rate_hz > 0:
         raise ConfigError(f"Expected rate_hz > 0, got {rate_hz!r}")
+    l_v = np.zeros(3) if imu_offset_v is None else np.asarray(imu_offset_v, dtype=np.float64)
+    mount = np.zeros(3) if imu_rpy is None else np.asarray(imu_rpy, dtype=np.float64)
+    if l_v.shape != (3,) or mount.shape != (3,) or not np.all(np.isfinite(np.r_[l_v, mount])):
+        raise ConfigError(f"Expected imu_offset_v and imu_rpy of 3 finite numbers, got "
+                          f"{imu_offset_v!r} and {imu_rpy!r}")
+    offset, turned = bool(np.any(l_v)), bool(np.any(mount))
+    C_vs = euler_to_dcm(mount)
     if substeps < 2 or substeps % 2:
         raise ConfigError(f"Expected an even substeps >= 2, got {substeps!r}")
     n_int = int(round(route.duration_s * rate_hz))
@@ -376,6 +426,7 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
     out_w = np.empty((n_int + 1, 3))
     dth = np.empty((n_int, 3))
     dvb = np.empty((n_int, 3))
+    out_u = np.empty(n_int + 1)
     lat, lon = route.lat0, route.lon0
     heave0 = _attitude_motion(route, np.zeros(1), np.zeros(1), np.zeros(1))[2][0, 0]
     simpson = np.ones(m + 1)
@@ -386,7 +437,7 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
         b = min(n_int, a + chunk)
         tf = (a * m + np.arange((b - a) * m + 1)) * h_f
         u, u_dot, psi, psi_dot, psi_ddot = route.kinematics(tf)
-        rpy, rpy_dot, d, y = _attitude_motion(route, tf, psi, psi_dot)
+        rpy, rpy_dot, d, y, rpy_ddot = _attitude_motion(route, tf, psi, psi_dot, psi_ddot)
         cps, sps = np.cos(psi), np.sin(psi)
         # along the course u, across it (starboard) the sway y: v = u e + y' s, with
         # e = [cos, sin], s = [-sin, cos], de/dt = psi' s, ds/dt = -psi' e
@@ -395,6 +446,15 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
         a_s = u * psi_dot + y[2]
         a_n = np.stack([a_e * cps - a_s * sps, a_e * sps + a_s * cps, d[2]], axis=1)
         height = route.height0 - (d[0] - heave0)
+        C_nb = euler_to_dcm(rpy)
+        w_nb_b = _euler_rates_to_body(rpy, rpy_dot)
+        if offset:   # the IMU's point: the reference point plus the rotating lever arm
+            w_dot = _euler_accels_to_body(rpy, rpy_dot, rpy_ddot)
+            wl = np.cross(w_nb_b, l_v)
+            v = v + np.einsum("kij,kj->ki", C_nb, wl)
+            a_n = a_n + np.einsum("kij,kj->ki", C_nb, np.cross(w_dot, l_v)
+                                  + np.cross(w_nb_b, wl))
+            height = height - C_nb[:, 2, :] @ l_v
         # latitude and longitude: trapezoidal on the fine grid, radii iterated once
         latf = np.full(tf.shape, lat)
         for _ in range(2):
@@ -407,11 +467,13 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
         w_ie = earth.omega_ie_n(latf)
         w_en = earth.omega_en_n(latf, height, v)
         g_n = earth.gravity_n(latf, height)
-        C_nb = euler_to_dcm(rpy)
-        w_nb_b = _euler_rates_to_body(rpy, rpy_dot)
         w_ib_b = w_nb_b + np.einsum("kji,kj->ki", C_nb, w_ie + w_en)
         f_n = a_n + np.cross(2.0 * w_ie + w_en, v) - g_n
         f_b = np.einsum("kji,kj->ki", C_nb, f_n)
+        if turned:   # to the IMU's axes
+            w_ib_b = w_ib_b @ C_vs
+            f_b = f_b @ C_vs
+            w_nb_b = w_nb_b @ C_vs
         # Simpson over each IMU interval
         idx = np.arange(b - a)[:, None] * m + np.arange(m + 1)[None, :]
         dth[a:b] = np.einsum("kj,kjc->kc", np.broadcast_to(simpson, idx.shape), w_ib_b[idx])
@@ -422,12 +484,17 @@ def simulate_truth(route: Route, *, rate_hz: float, substeps: int = 8) -> TruthS
         out_lla[rows, 1] = (lonf[sel] + np.pi) % (2 * np.pi) - np.pi
         out_lla[rows, 2] = height[sel]
         out_v[rows] = v[sel]
-        out_rpy[rows] = rpy[sel]
+        if turned:
+            out_rpy[rows] = dcm_to_euler(C_nb[sel] @ C_vs)
+        else:
+            out_rpy[rows] = rpy[sel]
         out_w[rows] = w_nb_b[sel]
+        out_u[rows] = u[sel]
         lat, lon = latf[-1], lonf[-1]
     out_rpy[:, 2] = (out_rpy[:, 2] + np.pi) % (2 * np.pi) - np.pi
     return TruthSignals(time=time, lat=out_lla[:, 0], lon=out_lla[:, 1], height=out_lla[:, 2],
-                        v_n=out_v, rpy=out_rpy, omega_nb_b=out_w, dtheta_b=dth, dv_b=dvb)
+                        v_n=out_v, rpy=out_rpy, omega_nb_b=out_w, dtheta_b=dth, dv_b=dvb,
+                        speed=out_u)
 
 
 # ---------------------------------------------------------------------------------------
@@ -630,6 +697,64 @@ def simulate_gnss(truth: TruthSignals, spec: GnssSpec, lever_arm_b, rng) -> Gnss
 
 
 # ---------------------------------------------------------------------------------------
+# Odometer
+# ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, kw_only=True)
+class OdometerSpec:
+    """Wheel-speed sensor (or speed log) of a scenario.
+
+    Parameters
+    ----------
+    rate_hz : float
+        Sample rate [Hz] (> 0).
+    sd_m_s : float
+        1-sigma white noise [m/s] (>= 0).
+    scale_factor_error : float
+        True scale-factor error ``k`` [-]: the sensor reads ``(1 + k) u`` (a tyre radius that
+        is not the nominal one).
+    resolution_m_s : float
+        Quantisation step [m/s] (>= 0; 0: none).
+    """
+
+    rate_hz: float = 10.0
+    sd_m_s: float = 0.02
+    scale_factor_error: float = 0.0
+    resolution_m_s: float = 0.0
+
+    def __post_init__(self):
+        for name, lo in (("rate_hz", 0.0), ("sd_m_s", -1e-300), ("resolution_m_s", -1e-300)):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > lo):
+                bound = "> 0" if lo == 0 else ">= 0"
+                raise ConfigError(f"[odometer] {name}: expected a number {bound}, got {v!r}")
+        v = self.scale_factor_error
+        if not (isinstance(v, (int, float)) and np.isfinite(v) and abs(v) < 0.5):
+            raise ConfigError(f"[odometer] scale_factor_error: expected a number in (-0.5, 0.5), "
+                              f"got {v!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class OdometerLog:
+    """Simulated forward speeds of the reference point: time [s], speed [m/s]."""
+
+    time: np.ndarray
+    speed_m_s: np.ndarray
+
+
+def simulate_odometer(route: Route, spec: OdometerSpec, rng, *, duration_s: float) -> OdometerLog:
+    """Forward speeds of the route's reference point at ``spec.rate_hz``, with the scale
+    factor, white noise and quantisation of ``spec`` (no negative speed at rest)."""
+    t = np.arange(1, int(np.floor(duration_s * spec.rate_hz)) + 1) / spec.rate_hz
+    u = route.kinematics(t)[0]
+    s = (1.0 + spec.scale_factor_error) * u + rng.normal(size=t.size) * spec.sd_m_s
+    s = np.where(u > 0.0, s, 0.0)   # a wheel at rest reads zero
+    if spec.resolution_m_s > 0:
+        s = np.round(s / spec.resolution_m_s) * spec.resolution_m_s
+    return OdometerLog(time=t, speed_m_s=s)
+
+
+# ---------------------------------------------------------------------------------------
 # Scenarios
 # ---------------------------------------------------------------------------------------
 
@@ -658,7 +783,8 @@ def load_scenario(name: str, config=None) -> dict:
 
 
 _TOP = {"description", "seed", "imu_rate_hz", "profile", "lat0_deg", "lon0_deg", "height0_m",
-        "heading0_deg", "speed0_m_s", "lever_arm_m", "imu_errors", "gnss", "route", "waves"}
+        "heading0_deg", "speed0_m_s", "lever_arm_m", "imu_errors", "gnss", "route", "waves",
+        "imu_offset_m", "imu_mount_rpy_deg", "odometer"}
 
 
 def route_from_config(cfg: dict, where: str = "scenario") -> Route:
@@ -700,7 +826,9 @@ def route_from_config(cfg: dict, where: str = "scenario") -> Route:
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
-    """A simulated run: truth, IMU, GNSS and the settings used."""
+    """A simulated run: truth, IMU, GNSS, odometer (or None) and the settings used;
+    ``axle_b`` is the vehicle's reference point from the IMU in the IMU's axes [m] (what
+    ``inscomp navigate --axle-m`` takes)."""
 
     truth: TruthSignals
     imu: ImuLog
@@ -708,6 +836,8 @@ class Simulation:
     lever_arm_b: np.ndarray
     profile: SensorProfile
     config: dict = field(default_factory=dict)
+    odometer: OdometerLog | None = None
+    axle_b: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def simulate(name: str, *, seed: int | None = None, config=None,
@@ -739,7 +869,15 @@ def simulate(name: str, *, seed: int | None = None, config=None,
     rng = _toml.rng(seed, cfg)
     cfg["seed"] = int(cfg["seed"] if seed is None else seed)   # the seed this run used
     profile = load_profile(cfg["profile"])
-    truth = simulate_truth(route, rate_hz=float(cfg["imu_rate_hz"]))
+    vec = {}
+    for key in ("imu_offset_m", "imu_mount_rpy_deg"):
+        v = np.asarray(cfg.get(key, [0.0, 0.0, 0.0]), dtype=np.float64)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise ConfigError(f"{where}: {key}: expected 3 numbers, got {cfg.get(key)!r}")
+        vec[key] = v
+    mount = np.deg2rad(vec["imu_mount_rpy_deg"])
+    truth = simulate_truth(route, rate_hz=float(cfg["imu_rate_hz"]),
+                           imu_offset_v=vec["imu_offset_m"], imu_rpy=mount)
     imu = apply_imu_errors(truth, profile, rng,
                            errors=bool(cfg["imu_errors"] if errors is None else errors))
     g = cfg["gnss"]
@@ -752,8 +890,18 @@ def simulate(name: str, *, seed: int | None = None, config=None,
     if lever.shape != (3,):
         raise ConfigError(f"{where}: lever_arm_m: expected 3 numbers, got {cfg['lever_arm_m']!r}")
     gnss = simulate_gnss(truth, spec, lever, rng)
+    odo = None
+    if cfg.get("odometer"):
+        try:
+            ospec = OdometerSpec(**cfg["odometer"])
+        except TypeError as exc:
+            raise ConfigError(f"{where}: [odometer]: {exc}") from None
+        odo = simulate_odometer(route, ospec, rng, duration_s=route.duration_s)
+    from inscomp.nav.rotations import euler_to_dcm
+
+    axle_b = -(euler_to_dcm(mount).T @ vec["imu_offset_m"])
     return Simulation(truth=truth, imu=imu, gnss=gnss, lever_arm_b=lever, profile=profile,
-                      config=cfg)
+                      config=cfg, odometer=odo, axle_b=axle_b)
 
 
 def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=None,
@@ -788,7 +936,9 @@ def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=N
     Columns: ``imu.csv`` ``time, ax, ay, az, gx, gy, gz`` [s, m/s^2, rad/s] (body FRD,
     interval means); ``gnss.csv`` ``time, lat_deg, lon_deg, height_m, vn, ve, vd, sd_n,
     sd_e, sd_d`` (antenna); ``truth.csv`` ``time, lat_deg, lon_deg, height_m, vn, ve, vd,
-    roll_deg, pitch_deg, yaw_deg`` (IMU) and the true sensor biases ``bax..bgz``.
+    roll_deg, pitch_deg, yaw_deg`` (IMU), the true sensor biases ``bax..bgz`` and the
+    reference point's forward speed ``speed_m_s``; with an odometer, ``odometer.csv``
+    ``time, speed_m_s, source``.
     """
     import sys
 
@@ -801,8 +951,9 @@ def simulate_to_dir(scenario: str, out_dir, *, seed: int | None = None, config=N
         _write_sim(sim, tmp)
     if not quiet:
         imu, g = sim.imu, sim.gnss
+        odo = f", odometer.csv ({sim.odometer.time.size} epochs)" if sim.odometer else ""
         print(f"wrote {out}/imu.csv ({imu.time.size} samples), gnss.csv ({g.time.size} epochs), "
-              f"truth.csv", file=sys.stderr)
+              f"truth.csv{odo}", file=sys.stderr)
     return out
 
 
@@ -829,4 +980,10 @@ def _write_sim(sim, out: Path) -> None:
         cols[f"ba{a}"] = bias_a[:, j]
     for j, a in enumerate("xyz"):
         cols[f"bg{a}"] = bias_g[:, j]
+    if tr.speed is not None:
+        cols["speed_m_s"] = tr.speed
     write_table(out / "truth.csv", cols)
+    if sim.odometer is not None:
+        o = sim.odometer
+        write_table(out / "odometer.csv", {"time": o.time, "speed_m_s": o.speed_m_s,
+                                           "source": np.full(o.time.size, "wheel")})
