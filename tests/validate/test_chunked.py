@@ -7,6 +7,8 @@ of every segment bit for bit (filled ones too), the same keep masks, step, notes
 and saturation counts, or the same error, word for word.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -161,3 +163,52 @@ def test_stationary_stream_strided_as_whole(sizes):
     np.testing.assert_array_equal(got.level, whole.level)
     assert (got.magnitude, got.level_fraction, got.z_sign, got.rate_at_rest) == \
         (whole.magnitude, whole.level_fraction, whole.z_sign, whole.rate_at_rest)
+
+
+def _chunk_fields(c):
+    return (c.segment, c.start, c.time.tobytes(), c.f_b.tobytes(),
+            None if c.omega_ib_b is None else c.omega_ib_b.tobytes(),
+            None if c.keep is None else c.keep.tobytes(), c.time_raw.to_pylist(), c.position)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_kept_pass_reads_back_the_same_chunks(tmp_path, suffix):
+    """keep_next_pass: the second pass reads the first's chunks from the temporary file, the
+    same bits (a gap filled: keep masks and raw times of the user's samples only)."""
+    import pandas as pd
+
+    from inscomp.validate.chunked import ValidatedChunks
+
+    rng = np.random.default_rng(7)
+    t = np.delete(np.arange(3000) * 0.01, [1200, 1201])
+    df = pd.DataFrame({"time": t, "ax": rng.normal(size=t.size), "ay": rng.normal(size=t.size),
+                       "az": 9.8 + rng.normal(size=t.size)})
+    path = tmp_path / f"rec{suffix}"
+    df.to_parquet(path) if suffix == ".parquet" else df.to_csv(path, index=False)
+    src = ValidatedChunks(path, read={"block_bytes": 20_000, "batch_rows": 700},
+                          on_gap="interpolate")
+    src.keep_next_pass()
+    first = [_chunk_fields(c) for c in src]
+    folder = src._spill.folder.name
+    assert src._spill.complete and len(first) > 3
+    again = [_chunk_fields(c) for c in src]
+    assert again == first
+    src.close()
+    assert not Path(folder).exists()
+    plain = ValidatedChunks(path, read={"block_bytes": 20_000, "batch_rows": 700},
+                            on_gap="interpolate")
+    assert [_chunk_fields(c) for c in plain] == first
+
+
+def test_a_failed_pass_keeps_nothing(tmp_path):
+    from inscomp.validate.chunked import ValidatedChunks
+
+    t = np.arange(2000) * 0.01
+    t[1500] = t[1499]
+    path = tmp_path / "rec.csv"
+    path.write_text("time,ax,ay,az\n" + "".join(f"{x!r},0.1,0.2,9.8\n" for x in t.tolist()))
+    src = ValidatedChunks(path, read={"block_bytes": 10_000})
+    src.keep_next_pass()
+    with pytest.raises(InputError, match="expected strictly increasing time"):
+        list(src)
+    assert src._spill is None

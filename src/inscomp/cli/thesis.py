@@ -124,6 +124,8 @@ def _check_pass(src, prog, index: int) -> None:
 def _calibrate_chunked(file: Path, inp: dict, quiet: bool, *, segment, model, cutoff_hz, rule):
     """``calibrate`` through the file in chunks (:class:`~inscomp.thesis.calibration.Calibrator`:
     three passes, a validation pass before them for on_jitter='nominal')."""
+    from contextlib import closing
+
     from inscomp.cli.common import RunProgress, echo_notes, open_input
     from inscomp.thesis.calibration import Calibrator
 
@@ -131,7 +133,8 @@ def _calibrate_chunked(file: Path, inp: dict, quiet: bool, *, segment, model, cu
     r = src.reader
     first = ["check"] if inp["on_jitter"] == "nominal" else []
     names = first + ["segment and noise", "velocity slope", "position slope"]
-    with RunProgress(r.size, names, quiet) as prog:
+    src.keep_next_pass()        # the file read and validated once, the other passes kept
+    with RunProgress(r.size, names, quiet) as prog, closing(src):
         if first:
             _check_pass(src, prog, 0)
         cb = Calibrator(axes=r.axes, columns=r.columns, source=r.source, segment=segment,

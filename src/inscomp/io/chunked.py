@@ -442,10 +442,9 @@ class ChunkedTable:
 
 def _float_numpy(col) -> np.ndarray:
     """A float64 Arrow column as a numpy array, nulls as NaN."""
-    arr = col.combine_chunks() if hasattr(col, "combine_chunks") else col
-    if arr.null_count:
-        return arr.to_numpy(zero_copy_only=False)
-    return np.asarray(arr.to_numpy(zero_copy_only=False), dtype=np.float64)
+    from inscomp.io.table import _to_numpy
+
+    return np.asarray(_to_numpy(col), dtype=np.float64)
 
 
 def _ltrim_spaces(col):
@@ -486,6 +485,7 @@ def chunk_seconds(raw, unit: str, *, iso: bool) -> np.ndarray:
     """
     import pyarrow as pa
 
+    from inscomp.io.table import _to_numpy
     from inscomp.units import TIME_UNITS
 
     text = pa.types.is_string(raw.type) or pa.types.is_large_string(raw.type)
@@ -497,7 +497,7 @@ def chunk_seconds(raw, unit: str, *, iso: bool) -> np.ndarray:
                 ns = raw.cast(target).cast(pa.int64())
             except pa.ArrowException:
                 continue
-            return ns.to_numpy(zero_copy_only=False).astype(np.float64) * 1e-9
+            return _to_numpy(ns).astype(np.float64) * 1e-9
         import pandas as pd
 
         series = pd.Series(raw.to_numpy(zero_copy_only=False), dtype=object)
@@ -509,12 +509,12 @@ def chunk_seconds(raw, unit: str, *, iso: bool) -> np.ndarray:
         return ns.astype(np.float64) * 1e-9
     if text:
         try:
-            t = raw.cast(pa.float64()).to_numpy(zero_copy_only=False)
+            t = _to_numpy(raw.cast(pa.float64()))
         except pa.ArrowException:
             raise WholeFileNeeded("a time that is not a number") from None
     elif pa.types.is_timestamp(raw.type):
         raise WholeFileNeeded("timestamps without their seconds")
     else:
-        t = np.asarray(raw.to_numpy(zero_copy_only=False)).astype(np.float64)
+        t = _to_numpy(raw).astype(np.float64)
     factor = TIME_UNITS[unit]
     return t * factor if factor != 1.0 else t

@@ -604,12 +604,35 @@ def _arrow_numbers(col, name: str) -> np.ndarray:
 
 
 def _to_numpy(col) -> np.ndarray:
-    """An Arrow array or chunked array as numpy (nulls of floats as NaN)."""
+    """An Arrow array or chunked array as numpy (nulls of floats as NaN).
+
+    Numbers without nulls are viewed where they lie (read-only), floats with nulls filled
+    with NaN first: pyarrow's general conversion would import pandas (a third of a second)
+    for the same values."""
     import pyarrow as pa
 
     if isinstance(col, pa.ChunkedArray):
-        return np.asarray(col.to_numpy())
+        col = col.chunk(0) if col.num_chunks == 1 else col.combine_chunks()
+    t = col.type
+    if col.null_count and pa.types.is_floating(t):
+        col = col.fill_null(float("nan"))
+    if not col.null_count and (pa.types.is_floating(t) or pa.types.is_integer(t)):
+        kind = "f" if pa.types.is_floating(t) else \
+            ("i" if pa.types.is_signed_integer(t) else "u")
+        dtype = np.dtype(f"{kind}{t.bit_width // 8}")
+        return np.frombuffer(col.buffers()[1], dtype, count=len(col),
+                             offset=col.offset * dtype.itemsize)
     return np.asarray(col.to_numpy(zero_copy_only=False))
+
+
+def _numbers_arrow(values: np.ndarray):
+    """A numpy array of numbers (bool, int, float: NaN as a value) as an Arrow array of its
+    type, sharing its memory where it is contiguous (``pa.array`` would import pandas)."""
+    import pyarrow as pa
+
+    values = np.ascontiguousarray(values)
+    typ = pa.from_numpy_dtype(values.dtype)
+    return pa.Array.from_buffers(typ, values.shape[0], [None, pa.py_buffer(values)])
 
 
 def _arrow_time_array(col, name: str):
@@ -1228,6 +1251,8 @@ def _arrow_column(values):
             return pa.array(values, from_pandas=True)
         except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, ValueError):
             return pa.array([None if v is None else str(v) for v in values])
+    if values.ndim == 1 and values.dtype.kind in "iuf" and values.dtype.byteorder in "=|":
+        return _numbers_arrow(values)
     return pa.array(values)
 
 

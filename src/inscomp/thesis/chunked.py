@@ -130,12 +130,20 @@ class ChunkedProcess:
     def run(self, progress=None):
         """Make the passes; yield the :class:`OutputChunk` objects of the last.
 
-        ``progress(pass_index, chunk)`` is called for every validated chunk."""
-        for i, name in enumerate(self.passes):
-            if name == "process":
-                yield from self._process(i, progress)
-            else:
-                self._first(i, name, progress)
+        ``progress(pass_index, chunk)`` is called for every validated chunk. With more than
+        one pass, the first keeps its validated chunks in a temporary file for the others
+        (:meth:`~inscomp.validate.ValidatedChunks.keep_next_pass`): the file is read and
+        validated once."""
+        if len(self.passes) > 1:
+            self.source.keep_next_pass()
+        try:
+            for i, name in enumerate(self.passes):
+                if name == "process":
+                    yield from self._process(i, progress)
+                else:
+                    self._first(i, name, progress)
+        finally:
+            self.source.close()
 
     def _first(self, index, name, progress) -> None:
         src = self.source

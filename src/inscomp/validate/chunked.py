@@ -28,6 +28,7 @@ the whole record in memory: :func:`~inscomp.validate.load_imu`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -656,6 +657,24 @@ class ValidatedChunks:
         ChunkValidator(self.reader, **policies)   # the policies are checked now
         self.summary: StreamSummary | None = None
         self.validator: ChunkValidator | None = None
+        self._spill: _Spill | None = None
+        self._spilling = False
+
+    def keep_next_pass(self) -> None:
+        """Keep the validated chunks of the next pass in a temporary file
+        (:class:`_Spill`), so that the passes after it read them back instead of reading
+        and validating the file again: the same chunks, bit for bit, at the cost of a
+        copy. Where the temporary folder lacks the room (or a write fails), nothing is
+        kept and the passes read the file as before."""
+        if self._spill is None:
+            self._spilling = True
+
+    def close(self) -> None:
+        """Remove the kept pass, if any."""
+        self._spilling = False
+        if self._spill is not None:
+            self._spill.discard()
+            self._spill = None
 
     @property
     def dt(self) -> float | None:
@@ -670,14 +689,140 @@ class ValidatedChunks:
         return self.validator is not None and self.validator.failed
 
     def __iter__(self):
+        if self._spill is not None and self._spill.complete:
+            yield from self._spill
+            return
         dt = self.summary.dt if self.summary is not None else None
         v = ChunkValidator(self.reader, dt=dt, **self.policies)
         self.validator = v
-        with about_file(self.path, "a CSV or Parquet table"):
-            for chunk in self.reader:
-                yield from v.push(chunk)
-            yield from v.finish()
-            self.summary = v.summary()
+        spill = None
+        if self._spilling:
+            self._spilling = False
+            spill = self._spill = _Spill.open(self.reader)
+        try:
+            with about_file(self.path, "a CSV or Parquet table"):
+                for chunk in self.reader:
+                    for c in v.push(chunk):
+                        if spill is not None and not v.failed:
+                            spill = spill.add(c)
+                        yield c
+                for c in v.finish():
+                    if spill is not None and not v.failed:
+                        spill = spill.add(c)
+                    yield c
+                self.summary = v.summary()
+            if spill is not None:
+                spill.finish()
+        finally:
+            if self._spill is not None and not self._spill.complete:
+                self.close()
+
+
+class _Spill:
+    """Validated chunks in a temporary file, read back in order (see
+    :meth:`ValidatedChunks.keep_next_pass`).
+
+    The samples go as raw bytes (``time``, ``f_b``, ``omega_ib_b``, ``keep``) to one file,
+    the raw time column as an Arrow IPC stream to another (its type as the reader gave it:
+    text, numbers or timestamps, unchanged); the other fields of each chunk stay in memory
+    (a few numbers per chunk). Both files are removed by :meth:`discard` or when the process
+    ends (the folder is a :class:`tempfile.TemporaryDirectory`).
+    """
+
+    #: Bytes per row assumed for the room check (numbers, keep mask and time text).
+    ROW_BYTES = 80
+
+    def __init__(self, folder):
+        self.folder = folder
+        base = Path(folder.name)
+        self.data = open(base / "samples.bin", "wb")  # noqa: SIM115 -- closed by finish
+        self.raw_path = base / "time.arrows"
+        self.raw_sink = None
+        self.raw_writer = None
+        self.index: list = []
+        self.complete = False
+
+    @classmethod
+    def open(cls, reader) -> _Spill | None:
+        """A new spill, or None where the temporary folder has not the room for the record
+        (rows known for Parquet; else estimated from the file's size)."""
+        import shutil
+        import tempfile
+
+        try:
+            folder = tempfile.TemporaryDirectory(prefix="inscomp-pass-")
+            rows = reader.n_rows if reader.n_rows else reader.size // 8
+            free = shutil.disk_usage(folder.name).free
+        except OSError:
+            return None
+        if rows * cls.ROW_BYTES > free // 2:
+            folder.cleanup()
+            return None
+        return cls(folder)
+
+    def add(self, c: ValidChunk) -> _Spill | None:
+        """Write one chunk; None (and nothing kept) where a write fails."""
+        import pyarrow as pa
+
+        try:
+            if self.raw_writer is None:
+                self.raw_sink = pa.OSFile(str(self.raw_path), "wb")
+                self.raw_writer = pa.ipc.new_stream(
+                    self.raw_sink, pa.schema([("time", c.time_raw.type)]))
+            self.data.write(np.ascontiguousarray(c.time, np.float64).data)
+            self.data.write(np.ascontiguousarray(c.f_b, np.float64).data)
+            if c.omega_ib_b is not None:
+                self.data.write(np.ascontiguousarray(c.omega_ib_b, np.float64).data)
+            if c.keep is not None:
+                self.data.write(np.ascontiguousarray(c.keep, np.bool_).data)
+            raw = c.time_raw
+            if isinstance(raw, pa.ChunkedArray):
+                raw = raw.combine_chunks()
+            self.raw_writer.write_batch(pa.record_batch([raw], names=["time"]))
+        except (OSError, pa.ArrowException):
+            self.discard()
+            return None
+        self.index.append((c.segment, c.start, c.n, c.f_b.shape[1], c.omega_ib_b is not None,
+                           c.keep is not None, c.position))
+        return self
+
+    def finish(self) -> None:
+        try:
+            self.data.close()
+            if self.raw_writer is not None:
+                self.raw_writer.close()
+                self.raw_sink.close()
+        except OSError:
+            self.discard()
+            return
+        self.complete = True
+
+    def discard(self) -> None:
+        self.complete = False
+        for fh in (self.data, self.raw_writer, self.raw_sink):
+            try:
+                if fh is not None:
+                    fh.close()
+            except Exception:  # noqa: BLE001, S110 -- removing a temporary file
+                pass
+        self.folder.cleanup()
+
+    def __iter__(self):
+        import pyarrow as pa
+
+        if not self.index:
+            return
+        with open(Path(self.folder.name) / "samples.bin", "rb") as data, \
+                pa.OSFile(str(self.raw_path), "rb") as raw_src:
+            raws = pa.ipc.open_stream(raw_src)
+            for seg, start, n, k, has_w, has_keep, position in self.index:
+                t = np.fromfile(data, np.float64, n)
+                f = np.fromfile(data, np.float64, n * k).reshape(n, k)
+                w = np.fromfile(data, np.float64, n * 3).reshape(n, 3) if has_w else None
+                keep = np.fromfile(data, np.bool_, n) if has_keep else None
+                raw = raws.read_next_batch().column(0)
+                yield ValidChunk(segment=seg, start=start, time=t, f_b=f, omega_ib_b=w,
+                                 keep=keep, time_raw=raw, position=position)
 
 
 class RecordChunks:
