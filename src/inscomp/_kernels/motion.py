@@ -189,67 +189,95 @@ def _init(f, nom, P, fst, prm):
         fst[FST_MSA + i] = (s0 * w0 * w0) ** 2
 
 
-@njit(cache=True)
-def _update2(P, dx, a, b, resid, R, Ph, K, c3):
-    """Sequential update with the measurement ``x[a] - x[b] = resid`` (``b < 0``: ``x[a]``).
+@njit(cache=True, inline="always")
+def _gain_update(P, dx, Ph, s, inn, c3):
+    """The update with one scalar measurement, given ``Ph = P h^T`` and ``s = h P h^T + R``,
+    on the upper triangle of ``P`` (the measurement updates read and write only that;
+    :func:`_mirror` restores the lower one after them).
 
-    The gain never turns the heading: its rows of ``phi_z`` and of the gyro bias along the
-    vertical (``c3``, the n-frame down axis in the body) are zeroed, since a displacement or
-    a rest tells nothing about yaw (the wave accelerations would otherwise make it look
-    observable). With that gain the covariance is updated in Joseph form.
+    The gain never turns the heading: ``K = Ph / s - delta``, where ``delta`` takes out its
+    entries of ``phi_z`` and of the gyro bias along the vertical (``c3``, the n-frame down
+    axis in the body), since a displacement or a rest tells nothing about yaw (the wave
+    accelerations would otherwise make it look observable). With that gain the Joseph form
+    ``P - K Ph^T - Ph K^T + s K K^T`` is exactly ``P - Ph Ph^T / s + s delta delta^T``
+    (``delta`` has four non-zeros): a rank-one downdate and a 4 x 4 block.
     """
+    inv = 1.0 / s
+    dz = Ph[ERR_ATT + 2] * inv
+    kb = (Ph[ERR_BG] * c3[0] + Ph[ERR_BG + 1] * c3[1] + Ph[ERR_BG + 2] * c3[2]) * inv
+    for i in range(NS):
+        dx[i] += Ph[i] * inv * inn
+    dx[ERR_ATT + 2] -= dz * inn
+    for j in range(3):
+        dx[ERR_BG + j] -= kb * c3[j] * inn
+    for i in range(NS):
+        pi = Ph[i] * inv
+        for m in range(i, NS):
+            P[i, m] -= pi * Ph[m]
+    idx = (ERR_ATT + 2, ERR_BG, ERR_BG + 1, ERR_BG + 2)         # increasing: upper entries
+    dl = (dz, kb * c3[0], kb * c3[1], kb * c3[2])
+    for i in range(4):
+        for m in range(i, 4):
+            P[idx[i], idx[m]] += s * dl[i] * dl[m]
+
+
+@njit(cache=True, inline="always")
+def _col(P, a, sign, Ph):
+    """``Ph += sign P[:, a]`` read from the upper triangle."""
+    for i in range(a):
+        Ph[i] += sign * P[i, a]
+    for i in range(a, NS):
+        Ph[i] += sign * P[a, i]
+
+
+@njit(cache=True)
+def _mirror(P):
+    """The lower triangle from the upper one, both free of subnormal numbers (the decoupled
+    heading leaves cross-covariances that decay towards 1e-308, where arithmetic is ~100x
+    slower)."""
+    for i in range(NS):
+        for j in range(i + 1, NS):
+            v = P[i, j]
+            if abs(v) < 1e-150:
+                v = 0.0
+                P[i, j] = 0.0
+            P[j, i] = v
+
+
+@njit(cache=True)
+def _update2(P, dx, a, b, resid, R, Ph, c3):
+    """Sequential update with the measurement ``x[a] - x[b] = resid`` (``b < 0``: ``x[a]``),
+    the heading kept out of the gain (:func:`_gain_update`; upper triangle)."""
+    Ph[:] = 0.0
+    _col(P, a, 1.0, Ph)
     if b >= 0:
-        s = P[a, a] - 2.0 * P[a, b] + P[b, b] + R
+        _col(P, b, -1.0, Ph)
+        s = Ph[a] - Ph[b] + R
         inn = resid - (dx[a] - dx[b])
-        for i in range(NS):
-            Ph[i] = P[i, a] - P[i, b]
     else:
-        s = P[a, a] + R
+        s = Ph[a] + R
         inn = resid - dx[a]
-        for i in range(NS):
-            Ph[i] = P[i, a]
     if s <= 0.0:
         return
-    for i in range(NS):
-        K[i] = Ph[i] / s
-    K[ERR_ATT + 2] = 0.0
-    kb = K[ERR_BG] * c3[0] + K[ERR_BG + 1] * c3[1] + K[ERR_BG + 2] * c3[2]
-    for i in range(3):
-        K[ERR_BG + i] -= kb * c3[i]
-    for i in range(NS):
-        dx[i] += K[i] * inn
-    # Joseph: P - K Ph^T - Ph K^T + K K^T s
-    for i in range(NS):
-        for m in range(NS):
-            P[i, m] += -K[i] * Ph[m] - Ph[i] * K[m] + K[i] * K[m] * s
+    _gain_update(P, dx, Ph, s, inn, c3)
 
 
 @njit(cache=True)
-def _update_row(P, dx, h, resid, R, Ph, K, c3):
+def _update_row(P, dx, h, resid, R, Ph, c3):
     """Sequential update with the measurement ``h . x = resid`` (a dense row ``h``), the
-    heading projection of :func:`_update2`, Joseph form."""
+    heading kept out of the gain (:func:`_gain_update`; upper triangle)."""
+    Ph[:] = 0.0
+    for j in range(NS):
+        if h[j] != 0.0:
+            _col(P, j, h[j], Ph)
     s = R
     inn = resid
     for i in range(NS):
-        acc = 0.0
-        for j in range(NS):
-            acc += P[i, j] * h[j]
-        Ph[i] = acc
-        s += h[i] * acc
+        s += h[i] * Ph[i]
         inn -= h[i] * dx[i]
     if s <= 0.0:
         return
-    for i in range(NS):
-        K[i] = Ph[i] / s
-    K[ERR_ATT + 2] = 0.0
-    kb = K[ERR_BG] * c3[0] + K[ERR_BG + 1] * c3[1] + K[ERR_BG + 2] * c3[2]
-    for i in range(3):
-        K[ERR_BG + i] -= kb * c3[i]
-    for i in range(NS):
-        dx[i] += K[i] * inn
-    for i in range(NS):
-        for m in range(NS):
-            P[i, m] += -K[i] * Ph[m] - Ph[i] * K[m] + K[i] * K[m] * s
+    _gain_update(P, dx, Ph, s, inn, c3)
 
 
 @njit(cache=True, inline="always")
@@ -271,110 +299,107 @@ def _expm2(a, b, c, d):
 
 
 @njit(cache=True)
-def _nonzeros(B, c, cols, vals, cnt):
-    """The non-zeros of the leading ``c x c`` block of ``B`` by row (``cnt[i]`` in row i)."""
-    nz = 0
-    for i in range(c):
-        cnt[i] = 0
-        for j in range(c):
-            v = B[i, j]
-            if v != 0.0:
-                cols[nz] = j
-                vals[nz] = v
-                nz += 1
-                cnt[i] += 1
+def _phi_left(X, Cm, fm, T, ew):
+    """``X <- Phi X`` in place, ``Phi`` the transition over ``T`` in closed form.
+
+    With ``A = F T`` (``F`` of the module docstring, ``Fx`` the tilt block of ``[f_n x]``,
+    ``C2`` the first two rows of ``C``), ``A^4 = 0`` (the chain ``b_g -> phi -> dv -> dp``),
+    so ``Phi = I + A + A^2 / 2 + A^3 / 6`` exactly::
+
+        phi_{N,E} <- b_g: T C2
+        dv <- phi: T Fx,  <- b_a: -T C,  <- b_g: T^2/2 Fx C2
+        dp <- dv: T,  <- v_bar: -T,  <- phi: T^2/2 Fx,  <- b_a: -T^2/2 C,  <- b_g: T^3/6 Fx C2
+
+    and the wave model of axis ``i`` is ``ew[i] = (e00, e01, e10, e11)``. Column by column:
+    ``Z = C2 X_bg`` and ``Y = C X_ba`` once, then the rows that move (the others are
+    unchanged), the later blocks first so that each reads the old rows.
+    """
+    h = 0.5 * T
+    t2 = 0.5 * T * T
+    t3 = T / 3.0
+    f0, f1, f2 = fm[0], fm[1], fm[2]
+    for m in range(NS):
+        g0, g1, g2 = X[ERR_BG, m], X[ERR_BG + 1, m], X[ERR_BG + 2, m]
+        b0, b1, b2 = X[ERR_BA, m], X[ERR_BA + 1, m], X[ERR_BA + 2, m]
+        z0 = Cm[0, 0] * g0 + Cm[0, 1] * g1 + Cm[0, 2] * g2
+        z1 = Cm[1, 0] * g0 + Cm[1, 1] * g1 + Cm[1, 2] * g2
+        y0 = Cm[0, 0] * b0 + Cm[0, 1] * b1 + Cm[0, 2] * b2
+        y1 = Cm[1, 0] * b0 + Cm[1, 1] * b1 + Cm[1, 2] * b2
+        y2 = Cm[2, 0] * b0 + Cm[2, 1] * b1 + Cm[2, 2] * b2
+        a0, a1 = X[ERR_ATT, m], X[ERR_ATT + 1, m]
+        v0, v1, v2 = X[ERR_VEL, m], X[ERR_VEL + 1, m], X[ERR_VEL + 2, m]
+        # Fx rows over (phi_N, phi_E): (0, -f2), (f2, 0), (-f1, f0)
+        u0, u1 = a0 + t3 * z0, a1 + t3 * z1
+        X[ERR_POS, m] += T * (v0 - X[ERR_VBAR, m]) + t2 * (-f2 * u1 - y0)
+        X[ERR_POS + 1, m] += T * (v1 - X[ERR_VBAR + 1, m]) + t2 * (f2 * u0 - y1)
+        X[ERR_POS + 2, m] += T * v2 + t2 * (-f1 * u0 + f0 * u1 - y2)
+        s0, s1 = a0 + h * z0, a1 + h * z1
+        X[ERR_VEL, m] = v0 + T * (-f2 * s1 - y0)
+        X[ERR_VEL + 1, m] = v1 + T * (f2 * s0 - y1)
+        X[ERR_VEL + 2, m] = v2 + T * (-f1 * s0 + f0 * s1 - y2)
+        X[ERR_ATT, m] = a0 + T * z0
+        X[ERR_ATT + 1, m] = a1 + T * z1
+        for i in range(3):
+            w1, w2 = X[ERR_WI + i, m], X[ERR_WD + i, m]
+            X[ERR_WI + i, m] = ew[i, 0] * w1 + ew[i, 1] * w2
+            X[ERR_WD + i, m] = ew[i, 2] * w1 + ew[i, 3] * w2
 
 
 @njit(cache=True)
-def _sparse_times(A, B, out, c, cols, vals, cnt):
-    """``out = A @ B`` on the leading ``c x c`` blocks, ``B`` sparse (its non-zeros by row)."""
-    _nonzeros(B, c, cols, vals, cnt)
-    for i in range(c):
-        for m in range(c):
-            out[i, m] = 0.0
-    start = 0
-    for k in range(c):
-        for q in range(start, start + cnt[k]):
-            j, v = cols[q], vals[q]
-            for i in range(c):
-                a = A[i, k]
-                if a != 0.0:
-                    out[i, j] += a * v
-        start += cnt[k]
+def _phi_right(X, Cm, fm, T, ew):
+    """``X <- X Phi^T`` in place: :func:`_phi_left` on the rows (``(Phi X^T)^T``), each row
+    read contiguously."""
+    h = 0.5 * T
+    t2 = 0.5 * T * T
+    t3 = T / 3.0
+    f0, f1, f2 = fm[0], fm[1], fm[2]
+    for m in range(NS):
+        g0, g1, g2 = X[m, ERR_BG], X[m, ERR_BG + 1], X[m, ERR_BG + 2]
+        b0, b1, b2 = X[m, ERR_BA], X[m, ERR_BA + 1], X[m, ERR_BA + 2]
+        z0 = Cm[0, 0] * g0 + Cm[0, 1] * g1 + Cm[0, 2] * g2
+        z1 = Cm[1, 0] * g0 + Cm[1, 1] * g1 + Cm[1, 2] * g2
+        y0 = Cm[0, 0] * b0 + Cm[0, 1] * b1 + Cm[0, 2] * b2
+        y1 = Cm[1, 0] * b0 + Cm[1, 1] * b1 + Cm[1, 2] * b2
+        y2 = Cm[2, 0] * b0 + Cm[2, 1] * b1 + Cm[2, 2] * b2
+        a0, a1 = X[m, ERR_ATT], X[m, ERR_ATT + 1]
+        v0, v1, v2 = X[m, ERR_VEL], X[m, ERR_VEL + 1], X[m, ERR_VEL + 2]
+        u0, u1 = a0 + t3 * z0, a1 + t3 * z1
+        X[m, ERR_POS] += T * (v0 - X[m, ERR_VBAR]) + t2 * (-f2 * u1 - y0)
+        X[m, ERR_POS + 1] += T * (v1 - X[m, ERR_VBAR + 1]) + t2 * (f2 * u0 - y1)
+        X[m, ERR_POS + 2] += T * v2 + t2 * (-f1 * u0 + f0 * u1 - y2)
+        s0, s1 = a0 + h * z0, a1 + h * z1
+        X[m, ERR_VEL] = v0 + T * (-f2 * s1 - y0)
+        X[m, ERR_VEL + 1] = v1 + T * (f2 * s0 - y1)
+        X[m, ERR_VEL + 2] = v2 + T * (-f1 * s0 + f0 * s1 - y2)
+        X[m, ERR_ATT] = a0 + T * z0
+        X[m, ERR_ATT + 1] = a1 + T * z1
+        for i in range(3):
+            w1, w2 = X[m, ERR_WI + i], X[m, ERR_WD + i]
+            X[m, ERR_WI + i] = ew[i, 0] * w1 + ew[i, 1] * w2
+            X[m, ERR_WD + i] = ew[i, 2] * w1 + ew[i, 3] * w2
 
 
 @njit(cache=True)
-def _sparse_square(A, out, c, cols, vals, cnt):
-    """``out = A @ A`` on the leading ``c x c`` blocks (``A`` sparse)."""
-    _sparse_times(A, A, out, c, cols, vals, cnt)
-
-
-@njit(cache=True)
-def _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2, cols, vals, cnt):
+def _propagate(P, Cm, fm, T, prm, wave, ew):
     """``P <- Phi P Phi^T + Q_d`` over an interval ``T`` with mean ``C`` and ``f_n``; the
-    wave model of each axis (``wave[i] = (omega_0, zeta, q)``) exactly."""
-    F[:, :] = 0.0
-    # heading-free: a heading error turns the whole horizontal solution, which the wave
-    # measurements (a zero-mean displacement) do not see, so phi_z is decoupled
-    for i in range(3):
-        for j in range(3):
-            if i < 2:
-                F[ERR_ATT + i, ERR_BG + j] = Cm[i, j]
-            F[ERR_VEL + i, ERR_BA + j] = -Cm[i, j]
-    # [f_n x] on the tilt
-    F[ERR_VEL + 0, ERR_ATT + 1] = -fm[2]
-    F[ERR_VEL + 1, ERR_ATT + 0] = fm[2]
-    F[ERR_VEL + 2, ERR_ATT + 0] = -fm[1]
-    F[ERR_VEL + 2, ERR_ATT + 1] = fm[0]
-    for i in range(3):
-        F[ERR_POS + i, ERR_VEL + i] = 1.0
-    F[ERR_POS + 0, ERR_VBAR + 0] = -1.0
-    F[ERR_POS + 1, ERR_VBAR + 1] = -1.0
-    # core: Phi = I + A + A^2/2 + A^3/6, A = F T
-    for i in range(NS_CORE):
-        for j in range(NS_CORE):
-            F[i, j] *= T
-    c = NS_CORE
-    _sparse_square(F, work, c, cols, vals, cnt)
-    _sparse_times(work, F, work2, c, cols, vals, cnt)
-    Phi[:, :] = 0.0
-    for i in range(c):
-        for j in range(c):
-            Phi[i, j] = F[i, j] + 0.5 * work[i, j] + work2[i, j] / 6.0
-        Phi[i, i] += 1.0
-    # wave model per axis: x1' = x2, x2' = -w0^2 x1 - 2 zeta w0 x2 + w
+    wave model of each axis (``wave[i] = (omega_0, zeta, q)``) exactly; ``ew`` receives its
+    transition (``(e00, e01, e10, e11)`` per axis).
+
+    ``Phi P Phi^T``: :func:`_phi_left` then :func:`_phi_right` (some 2 x 1 100
+    multiply-adds instead of a dense 23-state product).
+    """
     for i in range(3):
         w0, z = wave[i, 0], wave[i, 1]
-        e00, e01, e10, e11 = _expm2(0.0, T, -w0 * w0 * T, -2.0 * z * w0 * T)
-        a, b = ERR_WI + i, ERR_WD + i
-        Phi[a, a], Phi[a, b], Phi[b, a], Phi[b, b] = e00, e01, e10, e11
-    # P <- Phi P Phi^T over the non-zeros of Phi (a few per row)
-    nz = 0
-    for i in range(NS):
-        cnt[i] = 0
-        for j in range(NS):
-            v = Phi[i, j]
-            if v != 0.0:
-                cols[nz] = j
-                vals[nz] = v
-                nz += 1
-                cnt[i] += 1
-    start = 0
-    for i in range(NS):
-        for m in range(NS):
-            acc = 0.0
-            for q in range(start, start + cnt[i]):
-                acc += vals[q] * P[cols[q], m]
-            work[i, m] = acc
-        start += cnt[i]
-    start = 0
-    for i in range(NS):
-        for m in range(NS):
-            acc = 0.0
-            for q in range(start, start + cnt[i]):
-                acc += work[m, cols[q]] * vals[q]
-            P[m, i] = acc
-        start += cnt[i]
+        if i > 0 and w0 == wave[i - 1, 0] and z == wave[i - 1, 1]:
+            for j in range(4):
+                ew[i, j] = ew[i - 1, j]
+        else:
+            ew[i, 0], ew[i, 1], ew[i, 2], ew[i, 3] = _expm2(0.0, T, -w0 * w0 * T,
+                                                            -2.0 * z * w0 * T)
+    # the two products round differently: the upper triangle is taken as the result (the
+    # updates use only that; _mirror makes P symmetric after them)
+    _phi_left(P, Cm, fm, T, ew)
+    _phi_right(P, Cm, fm, T, ew)
     qg = prm[PRM_GYR_PSD] * T
     qa = prm[PRM_ACC_PSD] * T
     for i in range(3):
@@ -394,7 +419,6 @@ def _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2, cols, vals, cnt):
         P[b, b] += qw * T
     for i in range(2):
         P[ERR_VBAR + i, ERR_VBAR + i] += prm[PRM_VBAR_PSD] * T
-    return Phi
 
 
 @njit(cache=True)
@@ -415,23 +439,23 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
     out : (n, OUT_SIZE) ndarray
         Written.
     """
-    n = f_b.shape[0]
+    _run(f_b, w_b, 0, f_b.shape[0], 1, 1.0, dt, prm, nom, P, fst, out)
+
+
+@njit(cache=True)
+def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
+    """The VRU over the samples ``first, first + step, ...`` (``n`` of them), the angular
+    rate times ``w_sign`` (a backward run: ``step = w_sign = -1``); row ``j`` of ``out`` after
+    the ``j``-th. Work arrays are allocated once per call, none per sample."""
     C = np.empty((3, 3))
     Co = np.empty((3, 3))
     Cm = np.empty((3, 3))
     fm = np.empty(3)
-    F = np.empty((NS, NS))
-    Phi = np.empty((NS, NS))
-    work = np.empty((NS, NS))
-    work2 = np.empty((NS, NS))
-    cols = np.empty(NS * NS, dtype=np.int64)
-    vals = np.empty(NS * NS)
-    cnt = np.empty(NS, dtype=np.int64)
     dx = np.empty(NS)
     Ph = np.empty(NS)
-    Kg = np.empty(NS)
     c3 = np.empty(3)
     wave = np.empty((3, 3))
+    ew = np.empty((3, 4))
     hrow = np.empty(NS)
     rmeas = np.empty(3)
     zeta = prm[PRM_ZETA]
@@ -442,7 +466,8 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
     zupt_r = prm[PRM_ZUPT_SD] ** 2
     rest_on = prm[PRM_REST_TIME] < 1e8
     rest_gyr, rest_acc = prm[PRM_REST_GYR], prm[PRM_REST_ACC]
-    for k in range(n):
+    for jj in range(n):
+        k = first + jj * step
         if fst[FST_COUNT] == 0.0:
             _init(f_b[k], nom, P, fst, prm)
             have_c = False
@@ -452,22 +477,23 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
         for i in range(3):
             for j in range(3):
                 Co[i, j] = C[i, j]
-        wx = w_b[k, 0] - nom[NOM_BG]
-        wy = w_b[k, 1] - nom[NOM_BG + 1]
-        wz = w_b[k, 2] - nom[NOM_BG + 2]
+        wx = w_sign * w_b[k, 0] - nom[NOM_BG]
+        wy = w_sign * w_b[k, 1] - nom[NOM_BG + 1]
+        wz = w_sign * w_b[k, 2] - nom[NOM_BG + 2]
         fx = f_b[k, 0] - nom[NOM_BA]
         fy = f_b[k, 1] - nom[NOM_BA + 1]
         fz = f_b[k, 2] - nom[NOM_BA + 2]
         # q <- q (x) exp(omega dt / 2)
         ax, ay, az = wx * dt, wy * dt, wz * dt
         ang2 = ax * ax + ay * ay + az * az
-        if ang2 > 1e-12:
+        if ang2 > 1e-4:
             ang = math.sqrt(ang2)
             s = math.sin(0.5 * ang) / ang
             c = math.cos(0.5 * ang)
         else:
-            s = 0.5 - ang2 / 48.0
-            c = 1.0 - ang2 / 8.0
+            # series to the 4th order (the next terms < 3e-17 below 0.01 rad per sample)
+            s = 0.5 - ang2 * (1.0 / 48.0 - ang2 / 3840.0)
+            c = 1.0 - ang2 * (0.125 - ang2 / 384.0)
         r0, r1, r2, r3 = c, ax * s, ay * s, az * s
         n0 = q0 * r0 - q1 * r1 - q2 * r2 - q3 * r3
         n1 = q0 * r1 + q1 * r0 + q2 * r3 - q3 * r2
@@ -539,19 +565,18 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
                 wave[i, 1] = zeta
                 wave[i, 2] = 4.0 * zeta * w0 * sp * sp
                 rmeas[i] = rs * sp * sp
-            _propagate(P, Cm, fm, T, prm, wave, F, Phi, work, work2, cols, vals, cnt)
+            _propagate(P, Cm, fm, T, prm, wave, ew)
             for i in range(3):
-                a, b = ERR_WI + i, ERR_WD + i
                 x1, x2 = nom[NOM_WI + i], nom[NOM_WD + i]
-                nom[NOM_WI + i] = Phi[a, a] * x1 + Phi[a, b] * x2
-                nom[NOM_WD + i] = Phi[b, a] * x1 + Phi[b, b] * x2
+                nom[NOM_WI + i] = ew[i, 0] * x1 + ew[i, 1] * x2
+                nom[NOM_WD + i] = ew[i, 2] * x1 + ew[i, 3] * x2
             dx[:] = 0.0
             for i in range(3):
                 c3[i] = C[2, i]
             # the INS displacement is the wave model's (a band-pass process: no mean)
             for i in range(3):
                 _update2(P, dx, ERR_POS + i, ERR_WD + i, nom[NOM_P + i] - nom[NOM_WD + i],
-                         rmeas[i], Ph, Kg, c3)
+                         rmeas[i], Ph, c3)
             # the mean horizontal acceleration over the interval is small (zero-mean motion):
             # VQF's inertial-frame low-pass, weighted by the running acceleration variance
             beta = min(1.0, T / prm[PRM_ACC_TAU])
@@ -568,13 +593,14 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
                         hrow[ERR_ATT + 0] = fm[2]
                     for j in range(3):
                         hrow[ERR_BA + j] = -Cm[i, j]
-                    _update_row(P, dx, hrow, fm[i], racc, Ph, Kg, c3)
+                    _update_row(P, dx, hrow, fm[i], racc, Ph, c3)
             if rest_on and fst[FST_REST] >= prm[PRM_REST_TIME]:
                 for i in range(3):
                     # at rest the velocity and the mean velocity are both zero
-                    _update2(P, dx, ERR_VEL + i, -1, nom[NOM_V + i], zupt_r, Ph, Kg, c3)
+                    _update2(P, dx, ERR_VEL + i, -1, nom[NOM_V + i], zupt_r, Ph, c3)
                 for i in range(2):
-                    _update2(P, dx, ERR_VBAR + i, -1, nom[NOM_VBAR + i], zupt_r, Ph, Kg, c3)
+                    _update2(P, dx, ERR_VBAR + i, -1, nom[NOM_VBAR + i], zupt_r, Ph, c3)
+            _mirror(P)
             # feedback: q <- q(phi) (x) q  (C_true = (I + [phi x]) C_est)
             p0, p1, p2 = 0.5 * dx[ERR_ATT], 0.5 * dx[ERR_ATT + 1], 0.5 * dx[ERR_ATT + 2]
             q0, q1, q2, q3 = nom[0], nom[1], nom[2], nom[3]
@@ -595,24 +621,192 @@ def vru_run(f_b, w_b, dt, prm, nom, P, fst, out):
             for i in range(3):
                 nom[NOM_WI + i] -= dx[ERR_WI + i]
                 nom[NOM_WD + i] -= dx[ERR_WD + i]
-            # keep P symmetric, and free of subnormal numbers (the decoupled heading leaves
-            # cross-covariances that decay towards 1e-308, where arithmetic is ~100x slower)
-            for i in range(NS):
-                for j in range(i + 1, NS):
-                    s = 0.5 * (P[i, j] + P[j, i])
-                    if abs(s) < 1e-150:
-                        s = 0.0
-                    P[i, j] = s
-                    P[j, i] = s
             fst[FST_STEPS] = 0.0
             for i in range(12):
                 fst[FST_SUM_C + i] = 0.0
-        out[k, OUT_Q] = nom[0]
-        out[k, OUT_Q + 1] = nom[1]
-        out[k, OUT_Q + 2] = nom[2]
-        out[k, OUT_Q + 3] = nom[3]
+        out[jj, OUT_Q] = nom[0]
+        out[jj, OUT_Q + 1] = nom[1]
+        out[jj, OUT_Q + 2] = nom[2]
+        out[jj, OUT_Q + 3] = nom[3]
         for i in range(3):
-            out[k, OUT_P + i] = nom[NOM_P + i]
-            out[k, OUT_V + i] = nom[NOM_V + i] - (nom[NOM_VBAR + i] if i < 2 else 0.0)
-            out[k, OUT_VAR_ATT + i] = P[ERR_ATT + i, ERR_ATT + i]
-            out[k, OUT_VAR_POS + i] = P[ERR_POS + i, ERR_POS + i]
+            out[jj, OUT_P + i] = nom[NOM_P + i]
+            out[jj, OUT_V + i] = nom[NOM_V + i] - (nom[NOM_VBAR + i] if i < 2 else 0.0)
+            out[jj, OUT_VAR_ATT + i] = P[ERR_ATT + i, ERR_ATT + i]
+            out[jj, OUT_VAR_POS + i] = P[ERR_POS + i, ERR_POS + i]
+
+
+@njit(cache=True, inline="always")
+def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
+    """Hamilton product ``a (x) b`` of [w, x, y, z] quaternions."""
+    return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0)
+
+
+@njit(cache=True)
+def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out):
+    """The delayed VRU: backward runs over blocks, each fused with the forward run.
+
+    Block ``[a, a + half)`` is smoothed by a fresh VRU run backwards in time from
+    ``a + 2 half`` (the record's end at most) down to ``a``: its output after backward
+    sample ``j`` is the state at the sample before, so the backward estimate at ``a + i`` is
+    its row ``L - 2 - i`` (``L`` samples in the run; the last row for the run's first sample).
+    Then, per block:
+
+    - attitude: the backward heading origin turned onto the forward one (the mean direction
+      of the heading differences over the block), then the forward attitude turned towards
+      it by the fraction ``1 - w_f`` of their difference, ``w_f = var_b / (var_f + var_b)``
+      of the tilt variances (the two-filter weight);
+    - displacement and velocity: the average of both runs (the backward ones turned by the
+      same heading; a backward velocity changes sign);
+    - variances: ``var_f var_b / (var_f + var_b)``.
+
+    Parameters
+    ----------
+    f_b, w_b : (n, 3) ndarray
+        As for :func:`vru_run`.
+    dt : float
+    prm : (PRM_SIZE,) ndarray
+    half : int
+        Samples per block (>= 1); the look-ahead is ``2 half`` samples.
+    fwd : (n, OUT_SIZE) ndarray
+        The forward run (:func:`vru_run` from a fresh state).
+    out : (n, OUT_SIZE) ndarray
+        Written: the fused rows.
+    """
+    n = f_b.shape[0]
+    ob = np.empty((min(n, 2 * half), OUT_SIZE))
+    nom = np.empty(NOM_SIZE)
+    P = np.empty((NS, NS))
+    fst = np.empty(FST_SIZE)
+    for a in range(0, n, half):
+        b = min(n, a + half)
+        end = min(n, b + half)
+        L = end - a
+        nom[:] = 0.0
+        P[:, :] = 0.0
+        fst[:] = 0.0
+        _run(f_b, w_b, end - 1, L, -1, -1.0, dt, prm, nom, P, fst, ob)
+        sc = 0.0
+        ss = 0.0
+        for i in range(b - a):
+            j = L - 2 - i if i < L - 1 else 0
+            e0, _, _, e3 = _qmul(ob[j, 0], ob[j, 1], ob[j, 2], ob[j, 3], fwd[a + i, 0],
+                                 -fwd[a + i, 1], -fwd[a + i, 2], -fwd[a + i, 3])
+            yaw = 2.0 * math.atan2(e3, e0)
+            sc += math.cos(yaw)
+            ss += math.sin(yaw)
+        d = math.atan2(ss, sc)
+        z0, z3 = math.cos(-0.5 * d), math.sin(-0.5 * d)
+        cy, sy = math.cos(-d), math.sin(-d)
+        for i in range(b - a):
+            j = L - 2 - i if i < L - 1 else 0
+            k = a + i
+            f0, f1, f2, f3 = fwd[k, 0], fwd[k, 1], fwd[k, 2], fwd[k, 3]
+            vb0, vb1 = ob[j, OUT_VAR_ATT], ob[j, OUT_VAR_ATT + 1]
+            vf0, vf1 = fwd[k, OUT_VAR_ATT], fwd[k, OUT_VAR_ATT + 1]
+            w_f = 0.5 * (vb0 + vb1) / max(0.5 * (vb0 + vb1 + vf0 + vf1), 1e-300)
+            g0, g1, g2, g3 = _qmul(z0, 0.0, 0.0, z3, ob[j, 0], ob[j, 1], ob[j, 2], ob[j, 3])
+            e0, e1, e2, e3 = _qmul(g0, g1, g2, g3, f0, -f1, -f2, -f3)
+            if e0 < 0.0:
+                e0, e1, e2, e3 = -e0, -e1, -e2, -e3
+            s = math.sqrt(e1 * e1 + e2 * e2 + e3 * e3)
+            ang = 2.0 * math.asin(min(s, 1.0))
+            inv = 1.0 / max(s, 1e-300)
+            hh = 0.5 * (1.0 - w_f) * ang
+            ch, sh = math.cos(hh), math.sin(hh) * inv
+            out[k, 0], out[k, 1], out[k, 2], out[k, 3] = _qmul(ch, sh * e1, sh * e2, sh * e3,
+                                                               f0, f1, f2, f3)
+            for c0, sign in ((OUT_P, 1.0), (OUT_V, -1.0)):
+                x, y = sign * ob[j, c0], sign * ob[j, c0 + 1]
+                out[k, c0] = 0.5 * (fwd[k, c0] + cy * x - sy * y)
+                out[k, c0 + 1] = 0.5 * (fwd[k, c0 + 1] + sy * x + cy * y)
+                out[k, c0 + 2] = 0.5 * (fwd[k, c0 + 2] + sign * ob[j, c0 + 2])
+            for c in range(OUT_VAR_ATT, OUT_SIZE):
+                vf, vb = fwd[k, c], ob[j, c]
+                out[k, c] = vf * vb / max(vf + vb, 1e-300)
+
+
+COL_SIZE = 9
+#: Columns of :func:`vessel_columns`' ``out``: roll, pitch, yaw [rad]; surge, sway, heave
+#: [m]; their rates [m/s].
+COL_RPY, COL_SURGE, COL_SWAY, COL_HEAVE, COL_V_SURGE, COL_V_SWAY, COL_V_HEAVE = \
+    0, 3, 4, 5, 6, 7, 8
+
+
+@njit(cache=True)
+def vessel_columns(q, r_n, v_n, out):
+    """Roll, pitch, yaw (z-y-x) of ``q_nb`` and the level-frame displacement and velocity as
+    surge (forward along the yaw), sway (to starboard) and heave (up), one pass.
+
+    Parameters
+    ----------
+    q : (n, 4) ndarray
+        ``q_nb`` [w, x, y, z].
+    r_n, v_n : (n, 3) ndarray
+        [m], [m/s], north, east, down of the level frame.
+    out : (n, COL_SIZE) ndarray
+        Written (the layout above).
+    """
+    for k in range(q.shape[0]):
+        w, x, y, z = q[k, 0], q[k, 1], q[k, 2], q[k, 3]
+        out[k, COL_RPY] = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+        out[k, COL_RPY + 1] = math.asin(min(1.0, max(-1.0, 2.0 * (w * y - x * z))))
+        out[k, COL_RPY + 2] = yaw = math.atan2(2.0 * (w * z + x * y),
+                                               1.0 - 2.0 * (y * y + z * z))
+        c, s = math.cos(yaw), math.sin(yaw)
+        out[k, COL_SURGE] = r_n[k, 0] * c + r_n[k, 1] * s
+        out[k, COL_SWAY] = -r_n[k, 0] * s + r_n[k, 1] * c
+        out[k, COL_HEAVE] = -r_n[k, 2]
+        out[k, COL_V_SURGE] = v_n[k, 0] * c + v_n[k, 1] * s
+        out[k, COL_V_SWAY] = -v_n[k, 0] * s + v_n[k, 1] * c
+        out[k, COL_V_HEAVE] = -v_n[k, 2]
+
+
+@njit(cache=True)
+def _sos_pass(sos, zi, ext, y, z, backward):
+    """``y = sosfilt(sos, ext, zi=zi * ext[0])`` on each column (transposed direct form II,
+    as scipy), over the rows forwards or backwards (``y`` then in the order filtered: row
+    ``L - 1 - k`` of ``ext`` gives row ``k``)."""
+    ns = sos.shape[0]
+    L, m = ext.shape
+    first = L - 1 if backward else 0
+    for c in range(m):
+        for s in range(ns):
+            z[s, 0, c] = zi[s, 0] * ext[first, c]
+            z[s, 1, c] = zi[s, 1] * ext[first, c]
+    for k in range(L):
+        kk = L - 1 - k if backward else k
+        for c in range(m):
+            v = ext[kk, c]
+            for s in range(ns):
+                u = sos[s, 0] * v + z[s, 0, c]
+                z[s, 0, c] = sos[s, 1] * v - sos[s, 4] * u + z[s, 1, c]
+                z[s, 1, c] = sos[s, 2] * v - sos[s, 5] * u
+                v = u
+            y[k, c] = v
+
+
+@njit(cache=True)
+def sos_filtfilt(x, sos, zi, edge, out):
+    """Zero-phase filtering of each column of ``x`` (n, m) into ``out`` (n, m): scipy's
+    ``sosfiltfilt(sos, x, axis=0)`` with its defaults (odd extension by ``edge`` samples,
+    ``edge < n``; steady-state initial conditions ``zi`` of ``sosfilt_zi``), the columns
+    side by side (each row of ``x`` read once)."""
+    n, m = x.shape
+    L = n + 2 * edge
+    ext = np.empty((L, m))
+    y = np.empty((L, m))
+    z = np.empty((sos.shape[0], 2, m))
+    for k in range(edge):
+        for c in range(m):
+            ext[k, c] = 2.0 * x[0, c] - x[edge - k, c]
+            ext[edge + n + k, c] = 2.0 * x[n - 1, c] - x[n - 2 - k, c]
+    for k in range(n):
+        for c in range(m):
+            ext[edge + k, c] = x[k, c]
+    _sos_pass(sos, zi, ext, y, z, False)
+    # backwards over the forward output; its row k is then row L - 1 - k of the result
+    _sos_pass(sos, zi, y, ext, z, True)
+    for k in range(n):
+        for c in range(m):
+            out[k, c] = ext[L - 1 - edge - k, c]

@@ -70,14 +70,14 @@ class MotionProcessor:
         ``time``) and ``a_n`` (the level-frame acceleration [m/s^2], for TSS1)."""
         from scipy.signal import lfilter
 
-        from inscomp.motion.pipeline import _dcm, rpy_from_q, to_vessel_axes
+        from inscomp.motion.pipeline import _dcm, vessel_columns
         from inscomp.motion.vru import run_vru
 
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
         omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
         q = out.q_nb
-        r_n, v_n = out.p_n.copy(), out.v_n.copy()
+        r_n, v_n = out.p_n, out.v_n
         C = _dcm(q)
         if np.any(self.lever):
             arm = C @ self.lever
@@ -91,16 +91,14 @@ class MotionProcessor:
                 self.arm_zi[j] = zf[0]
             r_n = r_n + (arm - run)
             v_n = v_n + np.einsum("kij,kj->ki", C, np.cross(omega_b, self.lever))
-        rpy = rpy_from_q(q)
-        surge, sway = to_vessel_axes(r_n, rpy[:, 2])
-        v_surge, v_sway = to_vessel_axes(v_n, rpy[:, 2])
+        rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(q, r_n, v_n)
         a_n = np.einsum("kij,kj->ki", C, f_b)
         a_n[:, 2] += G0
         self.count += f_b.shape[0]
         return {"roll_deg": np.rad2deg(rpy[:, 0]), "pitch_deg": np.rad2deg(rpy[:, 1]),
                 "yaw_deg": np.rad2deg(rpy[:, 2]), "surge_m": surge, "sway_m": sway,
-                "heave_m": -r_n[:, 2], "v_surge": v_surge, "v_sway": v_sway,
-                "v_heave": -v_n[:, 2], "a_n": a_n}
+                "heave_m": heave, "v_surge": v_surge, "v_sway": v_sway,
+                "v_heave": v_heave, "a_n": a_n}
 
 
 def _signed(value: float, scale: float, limit: int) -> str:

@@ -31,7 +31,8 @@ from inscomp.constants import G0
 from inscomp.errors import ConfigError, InputError
 
 __all__ = ["MotionOptions", "MotionResult", "DISPLACEMENT_METHODS", "OUTPUT_COLUMNS", "motion",
-           "fft_displacement", "lever_arm_motion", "to_vessel_axes", "rpy_from_q"]
+           "fft_displacement", "lever_arm_motion", "to_vessel_axes", "rpy_from_q",
+           "vessel_columns"]
 
 DISPLACEMENT_METHODS = ("vru", "fft")
 #: The columns of ``inscomp motion``'s output, in order.
@@ -145,11 +146,33 @@ class MotionResult:
 
 def rpy_from_q(q):
     """Roll, pitch, yaw [rad] ``(n, 3)`` of ``q_nb`` ``(n, 4)`` (z-y-x)."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2.0 * (w * y - x * z), -1.0, 1.0))
-    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return np.stack([roll, pitch, yaw], axis=1)
+    q = np.asarray(q, dtype=np.float64)
+    return vessel_columns(q, np.zeros((q.shape[0], 3)), np.zeros((q.shape[0], 3)))[0]
+
+
+def vessel_columns(q_nb, r_n, v_n):
+    """Attitude and the vessel-axes displacement of a point, one pass (numba).
+
+    Parameters
+    ----------
+    q_nb : (n, 4) ndarray
+    r_n, v_n : (n, 3) ndarray
+        Displacement [m] and velocity [m/s] in the level frame (north, east, down).
+
+    Returns
+    -------
+    rpy : (n, 3) ndarray
+        Roll, pitch, yaw [rad] (z-y-x).
+    surge, sway, heave, v_surge, v_sway, v_heave : (n,) ndarray
+        [m, m/s]: forward along the yaw, to starboard, up.
+    """
+    from inscomp._kernels import motion as _k
+
+    out = np.empty((q_nb.shape[0], _k.COL_SIZE))
+    _k.vessel_columns(q_nb, r_n, v_n, out)
+    return (out[:, _k.COL_RPY:_k.COL_RPY + 3], out[:, _k.COL_SURGE], out[:, _k.COL_SWAY],
+            out[:, _k.COL_HEAVE], out[:, _k.COL_V_SURGE], out[:, _k.COL_V_SWAY],
+            out[:, _k.COL_V_HEAVE])
 
 
 def _dcm(q):
@@ -248,12 +271,18 @@ def fft_displacement(a_n, dt: float, *, f_lo_hz: float | None = None, f_hi_hz: f
 
 
 def _zero_phase_highpass(x, dt: float, f_c: float):
-    from scipy.signal import butter, sosfiltfilt
+    """A 2nd-order Butterworth high-pass at ``f_c`` [Hz], forward and backward (scipy's
+    ``sosfiltfilt`` with its defaults, in one numba pass over the columns)."""
+    from scipy.signal import butter, sosfilt_zi
+
+    from inscomp._kernels.motion import sos_filtfilt
 
     if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or x.shape[0] < 30:
         return x - x.mean(axis=0)
     sos = butter(2, f_c, "highpass", fs=1.0 / dt, output="sos")
-    return sosfiltfilt(sos, x, axis=0)
+    out = np.empty(x.shape)
+    sos_filtfilt(x, sos, sosfilt_zi(sos), 9, out)     # scipy's pad: 3 x (2 sections + 1)
+    return out
 
 
 def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag_b=None
@@ -303,16 +332,17 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
         raise InputError(f"Expected a sample interval > 0 s, got {dt!r}")
     st = opts.vru_settings()
     delayed = opts.mode == "delayed"
-    fw = run_vru(f_b, omega_b, dt, st)
-    vru_out = vru_delayed(f_b, omega_b, dt, st, delay_s=opts.delay_s, forward=fw)[0] \
-        if delayed and (opts.attitude == "vru" or opts.displacement == "vru") else fw
+    if delayed and (opts.attitude == "vru" or opts.displacement == "vru"):
+        vru_out, fw = vru_delayed(f_b, omega_b, dt, st, delay_s=opts.delay_s)
+    else:
+        vru_out = fw = run_vru(f_b, omega_b, dt, st)
     if opts.attitude == "vru":
         q = vru_out.q_nb
     else:
         q = orientation(f_b, omega_b, dt, method=opts.attitude, mode=opts.mode, mag_b=mag_b)
     omega0 = fw.omega0
     if opts.displacement == "vru":
-        r_n, v_n = vru_out.p_n.copy(), vru_out.v_n.copy()
+        r_n, v_n = vru_out.p_n, vru_out.v_n            # views of the kernel's own output
     else:
         C = _dcm(q)
         a_n = np.einsum("kij,kj->ki", C, f_b)
@@ -328,9 +358,7 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
         f_c = HP_FACTOR * omega0 / (2.0 * np.pi)
         r_n = _zero_phase_highpass(r_n, dt, f_c)
         v_n = _zero_phase_highpass(v_n, dt, f_c)
-    rpy = rpy_from_q(q)
-    surge, sway = to_vessel_axes(r_n, rpy[:, 2])
-    v_surge, v_sway = to_vessel_axes(v_n, rpy[:, 2])
+    rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(q, r_n, v_n)
     return MotionResult(q_nb=q, rpy=rpy, r_n=r_n, v_n=v_n, surge=surge, sway=sway,
-                        heave=-r_n[:, 2], v_surge=v_surge, v_sway=v_sway, v_heave=-v_n[:, 2],
+                        heave=heave, v_surge=v_surge, v_sway=v_sway, v_heave=v_heave,
                         omega0=omega0, options=opts)

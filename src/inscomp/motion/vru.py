@@ -12,7 +12,8 @@ filter run backwards in time over blocks (each block of ``delay_s / 2`` seconds 
 the samples of the next ``delay_s / 2`` seconds), fused with the forward run by the inverse
 of their covariances (tilt) and averaged (displacement, a zero-phase combination), then a
 zero-phase high-pass at 0.35 times the sea's mean frequency removes what the double
-integration left below the sea's band.
+integration left below the sea's band. The block loop and the fusion run in numba
+(:func:`inscomp._kernels.motion.vru_delayed_run`): no Python per block.
 """
 
 from __future__ import annotations
@@ -223,9 +224,14 @@ def run_vru(f_b, omega_b, dt: float, settings: VruSettings, state: VruState | No
     st = VruState() if state is None else state
     out = np.empty((f_b.shape[0], _k.OUT_SIZE))
     _k.vru_run(f_b, omega_b, float(dt), settings.params(dt), st.nom, st.P, st.fst, out)
+    return _output(out, st.omega0)
+
+
+def _output(out, omega0: float) -> VruOutput:
+    """The kernel's ``out`` rows as a :class:`VruOutput` (views)."""
     return VruOutput(q_nb=out[:, _k.OUT_Q:_k.OUT_Q + 4], p_n=out[:, _k.OUT_P:_k.OUT_P + 3],
                      v_n=out[:, _k.OUT_V:_k.OUT_V + 3],
-                     var_tilt=out[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2], omega0=st.omega0)
+                     var_tilt=out[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2], omega0=omega0)
 
 
 def _qmul(a, b):
@@ -275,21 +281,6 @@ def fuse_attitude(q_f, q_b, w_f):
     return _qmul(rot, q_f), -d
 
 
-def _rotate_z(x, ang):
-    c, s = math.cos(ang), math.sin(ang)
-    out = x.copy()
-    out[:, 0] = c * x[:, 0] - s * x[:, 1]
-    out[:, 1] = s * x[:, 0] + c * x[:, 1]
-    return out
-
-
-def _back(x, k, sign=1.0):
-    """A backward run's output in forward order: after backward sample j the state is that
-    at t[j-1], so shift by one sample; the first ``k`` rows."""
-    x = sign * x[::-1]
-    return np.vstack([x[1:], x[-1:]])[:k]
-
-
 def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: float = 240.0,
                 forward: VruOutput | None = None) -> tuple[VruOutput, VruOutput]:
     """The delayed VRU: forward run, backward runs over blocks, two-filter fusion.
@@ -320,25 +311,20 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
     n = f_b.shape[0]
     if not delay_s > 0:
         raise ConfigError(f"Expected a delay > 0 s, got {delay_s!r}")
-    fw = run_vru(f_b, omega_b, dt, settings) if forward is None else forward
+    st = VruState()
+    if forward is None:
+        fwd = np.empty((n, _k.OUT_SIZE))
+        _k.vru_run(f_b, omega_b, float(dt), settings.params(dt), st.nom, st.P, st.fst, fwd)
+        omega0 = st.omega0
+    else:
+        fwd = np.empty((n, _k.OUT_SIZE))
+        fwd[:, _k.OUT_Q:_k.OUT_Q + 4] = forward.q_nb
+        fwd[:, _k.OUT_P:_k.OUT_P + 3] = forward.p_n
+        fwd[:, _k.OUT_V:_k.OUT_V + 3] = forward.v_n
+        fwd[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2] = forward.var_tilt
+        fwd[:, _k.OUT_VAR_ATT + 2:] = 0.0
+        omega0 = forward.omega0
     half = n if not math.isfinite(delay_s) else max(1, int(round(delay_s / 2.0 / dt)))
-    q = np.empty((n, 4))
-    p = np.empty((n, 3))
-    v = np.empty((n, 3))
-    var = np.empty((n, 2))
-    for a in range(0, n, half):
-        b = min(n, a + half)
-        end = min(n, b + half)
-        seg = slice(a, end)
-        ob = run_vru(np.ascontiguousarray(f_b[seg][::-1]),
-                     np.ascontiguousarray(-omega_b[seg][::-1]), dt, settings)
-        k = b - a
-        q_b, p_b = _back(ob.q_nb, k), _back(ob.p_n, k)
-        v_b, var_b = _back(ob.v_n, k, -1.0), _back(ob.var_tilt, k)
-        var_f = fw.var_tilt[a:b]
-        w_f = np.mean(var_b, axis=1) / np.maximum(np.mean(var_b + var_f, axis=1), 1e-300)
-        q[a:b], yaw_off = fuse_attitude(fw.q_nb[a:b], q_b, w_f)
-        p[a:b] = 0.5 * (fw.p_n[a:b] + _rotate_z(p_b, yaw_off))
-        v[a:b] = 0.5 * (fw.v_n[a:b] + _rotate_z(v_b, yaw_off))
-        var[a:b] = var_f * var_b / np.maximum(var_f + var_b, 1e-300)
-    return VruOutput(q_nb=q, p_n=p, v_n=v, var_tilt=var, omega0=fw.omega0), fw
+    out = np.empty((n, _k.OUT_SIZE))
+    _k.vru_delayed_run(f_b, omega_b, float(dt), settings.params(dt), min(half, n), fwd, out)
+    return _output(out, omega0), _output(fwd, omega0)
