@@ -1,6 +1,6 @@
 """Throughput of the navigation kernels against pure numpy/Python references, one core.
 
-    python benchmarks/bench_nav.py [--quick]
+    python benchmarks/bench_nav.py [--quick] [--only strapdown|eskf|constraints]
 
 1. Strapdown mechanization with coning and sculling corrections
    (:func:`inscomp._kernels.strapdown.mechanize`) against the same equations written with
@@ -8,6 +8,12 @@
 2. The 15-state error-state Kalman filter (:func:`inscomp.nav.fusion.fuse`) with the covariance
    propagated at 100 Hz and GNSS position/velocity updates at 1 Hz, at IMU rates of 100,
    400 and 1000 Hz, against a numpy reference (dense 15 x 15 products, Joseph update).
+
+3. The filter with vehicle constraints (``--vehicle car``: NHC at 10 Hz, the stationary
+   detector on every sample, ZUPT/ZARU while parked, the mounting-angle states) and a wheel
+   speed at 20 Hz on the simulated ``car-urban`` drive (IMU 100 Hz, P at 100 Hz, GNSS 2 Hz),
+   15 and 21 states, against the plain 15-state filter on the same drive in the same
+   process (the baseline of the ratio).
 
 Each reference runs in the same process on a shorter record; the script checks that it
 gives the kernel's numbers before it prints samples per second and the ratio. No timing is
@@ -291,16 +297,59 @@ def bench_eskf(seconds: float, ref_seconds: float, repeat: int) -> None:
               f"   (same result: {np.linalg.norm(dpos):.1e} m, sigma {dsd:.1e})")
 
 
+def bench_constraints(repeat: int, laps: int) -> None:
+    from inscomp.nav.odometer import Odometer
+    from inscomp.sim import navsim
+
+    sim = navsim.simulate("car-urban", seed=0)
+    tr, imu, g = sim.truth, sim.imu, sim.gnss
+    gr = GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                    sd_pos=g.sd_pos, sd_vel=g.sd_vel)
+    odo = Odometer(time=sim.odometer.time, speed_m_s=sim.odometer.speed_m_s)
+    t_imu = imu.time
+    dt = np.diff(np.concatenate(([tr.time[0]], t_imu)))
+    dth, dv = imu.omega_ib_b * dt[:, None], imu.f_b * dt[:, None]
+    prof = sim.profile
+    init = fusion.InitialState(
+        nav=sd.NavState(lat=tr.lat[0], lon=tr.lon[0], height=tr.height[0],
+                        q_nb=rot.euler_to_quat(tr.rpy[0])), time=float(tr.time[0]),
+        sd=np.concatenate([[0.5] * 3, [0.05] * 3, [0.01] * 3, prof.accel.turn_on_bias,
+                           prof.gyro.turn_on_bias]))
+    n = dt.size
+
+    def run(cfg, odometer):
+        def kernel():
+            for _ in range(laps):   # the same drive again: a fresh filter per lap
+                fusion.fuse(time=t_imu, dtheta_b=dth, dv_b=dv, gnss=gr, initial=init,
+                            config=cfg, odometer=odometer, rate_hz=100.0)
+        kernel()
+        return laps * n / _best(kernel, repeat)
+
+    base = run(fusion.FusionConfig(profile=prof, lever_arm_b=sim.lever_arm_b), None)
+    print(f"ESKF baseline (15 states, GNSS only), car-urban  {base / 1e6:8.2f} M samples/s")
+    for states in (15, 21):
+        cfg = fusion.FusionConfig(profile=prof, lever_arm_b=sim.lever_arm_b, vehicle="car",
+                                  axle_b=sim.axle_b, states=states)
+        rate = run(cfg, odo)
+        print(f"ESKF --vehicle car + odometer, {states} states     {rate / 1e6:8.2f} M samples/s"
+              f"   ratio to the baseline {rate / base:5.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="Shorter runs.")
+    ap.add_argument("--only", choices=("strapdown", "eskf", "constraints"),
+                    help="Run one part only.")
     args = ap.parse_args()
     q = args.quick
-    bench_strapdown(n=1_000_000 if q else 5_000_000, n_ref=10_000 if q else 50_000,
-                    repeat=3 if q else 5)
-    bench_eskf(seconds=120.0 if q else 600.0, ref_seconds=10.0 if q else 30.0,
-               repeat=3 if q else 5)
-
+    if args.only in (None, "strapdown"):
+        bench_strapdown(n=1_000_000 if q else 5_000_000, n_ref=10_000 if q else 50_000,
+                        repeat=3 if q else 5)
+    if args.only in (None, "eskf"):
+        bench_eskf(seconds=120.0 if q else 600.0, ref_seconds=10.0 if q else 30.0,
+                   repeat=3 if q else 5)
+    if args.only in (None, "constraints"):
+        bench_constraints(repeat=3 if q else 5, laps=1 if q else 4)
 
 if __name__ == "__main__":
     main()

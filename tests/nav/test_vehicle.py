@@ -1,0 +1,129 @@
+"""Vehicle constraints and aiding (``--vehicle``, ``--odometer``) on simulated drives with
+truth: each of NHC, ZUPT and the odometer cuts the error of a GNSS outage, seeded Monte
+Carlo, the constraints' NIS near their chi-square median."""
+
+import numpy as np
+import pytest
+
+from inscomp.errors import ConfigError
+from inscomp.nav import chain as nv
+from inscomp.nav import earth
+from inscomp.nav.consistency import nis_summary
+from inscomp.nav.odometer import Odometer
+from inscomp.nav.vehicle import PRESETS, VehicleModel, vehicle_model
+from inscomp.records import GnssRecord, ImuRecord
+from inscomp.sim import navsim
+
+# a short drive of car-urban: parked, a straight, a right turn, a straight, a stop
+_DRIVE = """
+[gnss]
+outages_s = []
+[[route]]
+kind = "wait"
+duration_s = 25.0
+[[route]]
+kind = "speed"
+duration_s = 6.0
+to_m_s = 10.0
+[[route]]
+kind = "straight"
+duration_s = 25.0
+[[route]]
+kind = "turn"
+duration_s = 8.0
+angle_deg = 90.0
+[[route]]
+kind = "straight"
+duration_s = 30.0
+[[route]]
+kind = "stop"
+duration_s = 6.0
+[[route]]
+kind = "wait"
+duration_s = 30.0
+[[route]]
+kind = "speed"
+duration_s = 6.0
+to_m_s = 8.0
+[[route]]
+kind = "straight"
+duration_s = 10.0
+"""
+MOVING = (60.0, 94.0)     # s: an outage while driving (after the turn)
+STOPPED = (100.0, 130.0)  # s: an outage while parked (engine on)
+
+
+@pytest.fixture(scope="module")
+def drives(tmp_path_factory):
+    cfg = tmp_path_factory.mktemp("veh") / "drive.toml"
+    cfg.write_text(_DRIVE)
+    return [navsim.simulate("car-urban", seed=s, config=cfg) for s in (0, 1, 2)]
+
+
+def _max_error(sim, window, *, vehicle="none", odometer=False, **fusion):
+    rec = ImuRecord(time=sim.imu.time, f_b=sim.imu.f_b, omega_ib_b=sim.imu.omega_ib_b)
+    g = sim.gnss
+    gr = GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                    sd_pos=g.sd_pos, sd_vel=g.sd_vel)
+    odo = (Odometer(time=sim.odometer.time, speed_m_s=sim.odometer.speed_m_s)
+           if odometer else None)
+    if isinstance(vehicle, VehicleModel):
+        fusion["vehicle"] = vehicle
+        vehicle = vehicle.name
+    res = nv.navigate(rec, gr, nv.NavOptions(profile=sim.profile, outages=(window,),
+                                             lever_arm_m=tuple(sim.lever_arm_b),
+                                             axle_m=tuple(sim.axle_b), vehicle=vehicle,
+                                             fusion=fusion), odometer=odo)
+    f, tr = res.forward, sim.truth
+    k = np.clip(np.searchsorted(tr.time, f.time - 1e-9), 0, tr.time.size - 1)
+    e = earth.dlla_to_ned(f.lat - tr.lat[k], f.lon - tr.lon[k], f.height - tr.height[k],
+                          tr.lat[k], tr.height[k])
+    m = (f.time - res.t0 >= window[0]) & (f.time - res.t0 < window[1])
+    return float(np.max(np.hypot(e[m, 0], e[m, 1]))), res
+
+
+def test_nhc_cuts_the_error_of_an_outage_while_driving(drives):
+    none = [_max_error(s, MOVING)[0] for s in drives]
+    car = []
+    for s in drives:
+        err, res = _max_error(s, MOVING, vehicle=vehicle_model("car", zupt=False))
+        car.append(err)
+        rows = {r.kind: r for r in nis_summary(res.forward)}
+        assert rows["NHC"].n > 500
+        # the simulated car never skids: its NHC NIS lies below the chi2(2) median 1.39 (the
+        # 0.1 m/s of the preset is for real roads), never above
+        assert rows["NHC"].median < 1.39
+    # measured: none 314 / 108 / 127 m (the heading is barely observable before the turn),
+    # NHC 4.3 / 17.9 / 8.9 m; NHC NIS median 0.01-0.02
+    assert np.mean(car) < 0.2 * np.mean(none)  # m
+
+
+def test_odometer_cuts_the_error_further(drives):
+    car = [_max_error(s, MOVING, vehicle="car")[0] for s in drives]
+    odo = [_max_error(s, MOVING, vehicle="car", odometer=True)[0] for s in drives]
+    # measured: car 14.2 / 18.1 / 9.6 m, with the wheel speed 0.04 / 0.63 / 1.43 m
+    assert np.mean(odo) < 0.2 * np.mean(car)  # m
+    assert np.max(odo) < 2.5  # m
+
+
+def test_zupt_holds_a_parked_car(drives):
+    without = [_max_error(s, STOPPED, vehicle=vehicle_model("car", zupt=False))[0]
+               for s in drives]
+    zupt = [_max_error(s, STOPPED, vehicle="car")[0] for s in drives]
+    # measured: NHC alone 1.08 / 1.81 / 1.82 m, with ZUPT 0.09 / 0.09 / 0.14 m, 30 s parked
+    assert np.max(zupt) < 0.3  # m
+    assert np.mean(zupt) < 0.3 * np.mean(without)  # m
+
+
+def test_presets_say_what_they_assume_and_when_not_to_use_them():
+    for name, model in PRESETS.items():
+        assert model.name == name
+        assert model.assumes and model.not_for
+    assert "ferry" in PRESETS["car"].not_for
+    assert PRESETS["ship"].zupt is False and PRESETS["ship"].nhc is False
+    with pytest.raises(ConfigError, match="Expected --vehicle in"):
+        vehicle_model("bicycle")
+    with pytest.raises(ConfigError, match="Expected vehicle settings among"):
+        vehicle_model("car", nhc_sdd=0.1)
+    with pytest.raises(ConfigError, match="Expected vehicle zupt_sd_m_s > 0"):
+        vehicle_model("car", zupt_sd_m_s=0.0)
