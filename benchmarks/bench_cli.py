@@ -70,7 +70,9 @@ for c in ("x", "y", "z"):
 del t
 out = pa.table(cols)
 if parquet:
-    pq.write_table(out, dst)
+    # inscomp's writer settings (no dictionary for float columns), so that the ratio
+    # measures inscomp's overhead and not a writer option
+    pq.write_table(out, dst, use_dictionary=False)
 else:
     import pyarrow.csv as pacsv
     opts = pacsv.WriteOptions(include_header=False, quoting_style="none")

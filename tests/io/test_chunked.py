@@ -186,3 +186,55 @@ def test_parquet_batches_read_as_a_whole(tmp_path, kind, rows):
                     time_offset_s=0.0)
     new = ImuChunks(p, time_unit=unit, batch_rows=rows).record()
     _compare(new, old)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".csv.gz", ".parquet"])
+def test_table_writer_pieces_write_the_bytes_of_one_writer(tmp_path, suffix):
+    """A large CSV chunk is formatted in pieces by threads (and a Parquet float column
+    written without a dictionary): the file reads back as the columns, and a CSV holds the
+    bytes of pyarrow's CSVWriter on the whole chunks (text, NaN, integers, tiny and huge
+    numbers)."""
+    import gzip
+
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    from inscomp.io.table import _CSV_PIECE_ROWS, TableWriter
+
+    rng = np.random.default_rng(3)
+    n = 2 * _CSV_PIECE_ROWS + 7
+    cols = {"time": pa.array([repr(i / 100) for i in range(n)]),
+            "v": rng.normal(size=n) * 1e-7,
+            "p": np.where(rng.random(n) < 0.01, np.nan, rng.normal(size=n) * 1e5),
+            "segment": np.arange(n) // 1000}
+    small = {k: v[:10] for k, v in cols.items()}
+    path = tmp_path / f"out{suffix}"
+    with TableWriter(path, list(cols), background=True) as w:
+        w.write(cols)
+        w.write(small)
+        w.write(cols)
+    tab = pa.table(cols)
+    if suffix == ".parquet":
+        back = pq.read_table(path)
+        want = pa.concat_tables([tab, pa.table(small), tab])
+        for name in cols:     # Table.equals calls NaN unequal: compare the bits
+            a, b = back.column(name).combine_chunks(), want.column(name).combine_chunks()
+            if name in ("v", "p"):
+                assert a.to_numpy().tobytes() == b.to_numpy().tobytes()
+            else:
+                assert a.equals(b)
+        meta = pq.ParquetFile(path).metadata.row_group(0)
+        assert "RLE_DICTIONARY" not in meta.column(1).encodings
+        assert "RLE_DICTIONARY" in meta.column(3).encodings
+        return
+    sink = pa.BufferOutputStream()
+    sink.write(b"time,v,p,segment\n")
+    ref = pacsv.CSVWriter(sink, tab.schema,
+                          write_options=pacsv.WriteOptions(include_header=False,
+                                                           quoting_style="none"))
+    for t in (tab, pa.table(small), tab):
+        ref.write(t)
+    ref.close()
+    got = gzip.open(path).read() if suffix.endswith(".gz") else path.read_bytes()
+    assert got == sink.getvalue().to_pybytes()
