@@ -9,11 +9,12 @@
    propagated at 100 Hz and GNSS position/velocity updates at 1 Hz, at IMU rates of 100,
    400 and 1000 Hz, against a numpy reference (dense 15 x 15 products, Joseph update).
 
-3. The filter with vehicle constraints (``--vehicle car``: NHC at 10 Hz, the stationary
-   detector on every sample, ZUPT/ZARU while parked, the mounting-angle states) and a wheel
-   speed at 20 Hz on the simulated ``car-urban`` drive (IMU 100 Hz, P at 100 Hz, GNSS 2 Hz),
-   15 and 21 states, against the plain 15-state filter on the same drive in the same
-   process (the baseline of the ratio).
+3. The filter with vehicle constraints (``--vehicle car`` as ``navigate`` runs it: NHC at
+   10 Hz, the stationary detector on every sample, ZUPT/ZARU while parked, the
+   mounting-angle states, P at 20 Hz and at every measurement) and a wheel speed at 20 Hz
+   on the simulated ``car-urban`` drive (IMU 100 Hz, GNSS 2 Hz), 15 and 21 states, against
+   the plain 15-state filter (P at 100 Hz) on the same drive in the same process (the
+   baseline of the ratio).
 
 Each reference runs in the same process on a shorter record; the script checks that it
 gives the kernel's numbers before it prints samples per second and the ratio. No timing is
@@ -299,6 +300,7 @@ def bench_eskf(seconds: float, ref_seconds: float, repeat: int) -> None:
 
 def bench_constraints(repeat: int, laps: int) -> None:
     from inscomp.nav.odometer import Odometer
+    from inscomp.nav.vehicle import PRESETS
     from inscomp.sim import navsim
 
     sim = navsim.simulate("car-urban", seed=0)
@@ -328,8 +330,10 @@ def bench_constraints(repeat: int, laps: int) -> None:
     base = run(fusion.FusionConfig(profile=prof, lever_arm_b=sim.lever_arm_b), None)
     print(f"ESKF baseline (15 states, GNSS only), car-urban  {base / 1e6:8.2f} M samples/s")
     for states in (15, 21):
+        # the settings navigate() uses with --vehicle car (P at 20 Hz and at each measurement)
         cfg = fusion.FusionConfig(profile=prof, lever_arm_b=sim.lever_arm_b, vehicle="car",
-                                  axle_b=sim.axle_b, states=states)
+                                  axle_b=sim.axle_b, states=states,
+                                  **dict(PRESETS["car"].filter_settings))
         rate = run(cfg, odo)
         print(f"ESKF --vehicle car + odometer, {states} states     {rate / 1e6:8.2f} M samples/s"
               f"   ratio to the baseline {rate / base:5.2f}")

@@ -136,6 +136,39 @@ def test_column_mapping_and_units_give_the_same_solution(sim_dir, tmp_path, cli)
     assert np.max(np.abs(ra["yaw_deg"] - rb["yaw_deg"])) < 1e-6  # deg
 
 
+def test_navigate_with_a_vehicle_and_a_wheel_speed(sim_dir, tmp_path, cli):
+    out = tmp_path / "nav.csv"
+    assert (sim_dir / "odometer.csv").exists()
+    code, _, err = cli("navigate", "--imu", sim_dir / "imu.csv", "--gnss", sim_dir / "gnss.csv",
+                       "--lever-arm-m", "0.8,0,-2.2", "--outage", "50:65", "--vehicle", "agv",
+                       "--odometer", sim_dir / "odometer.csv", "--out", out)
+    assert code == 0, err
+    assert "vehicle agv: NHC" in err and "NIS GNSS position" in err and "NIS NHC" in err
+    nav = read_table(out)
+    for col in ("mount_pitch_deg", "mount_yaw_deg", "odo_scale_ppm", "stationary", "nis_pos",
+                "nis_vel", "nis_odo", "nis_nhc", "nis_zupt"):
+        assert col in nav.columns, col
+    t = nav["time"].to_numpy() - nav["time"].iloc[0]
+    parked = (t > 1.0) & (t < 18.0)  # s: the route waits 20 s
+    assert nav["stationary"].to_numpy()[parked].mean() > 0.9
+    assert nav["stationary"].to_numpy()[(t > 30.0) & (t < 45.0)].max() == 0  # driving
+    assert abs(nav["odo_scale_ppm"].iloc[-1] - 5000.0) < 3000.0  # ppm: the wheels read 0.5 % high
+
+
+def test_vehicle_options_are_checked_before_reading(sim_dir, tmp_path, cli):
+    out = tmp_path / "nav.csv"
+    base = ["navigate", "--imu", sim_dir / "imu.csv", "--gnss", sim_dir / "gnss.csv", "--out",
+            out]
+    for extra, text in ((["--vehicle", "bicycle"], "Expected --vehicle in"),
+                        (["--states", "18"], "Expected --states 15 or 21"),
+                        (["--robust", "maybe"], "Expected --robust in"),
+                        (["--odometer", tmp_path / "absent.csv"], "absent.csv")):
+        code, _, err = cli(*base, *extra)
+        lines = err.strip().splitlines()
+        assert code == 2 and len(lines) == 1 and text in lines[0], err
+    assert not out.exists()
+
+
 @pytest.mark.slow
 def test_navigate_on_the_raw_formats_of_the_real_walk(shared_data, tmp_path, cli):
     """The rtklibexplorer walk (``tests/nav/test_walk_data.py``) as its logger and RTKLIB

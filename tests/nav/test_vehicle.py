@@ -94,14 +94,14 @@ def test_nhc_cuts_the_error_of_an_outage_while_driving(drives):
         # 0.1 m/s of the preset is for real roads), never above
         assert rows["NHC"].median < 1.39
     # measured: none 314 / 108 / 127 m (the heading is barely observable before the turn),
-    # NHC 4.3 / 17.9 / 8.9 m; NHC NIS median 0.01-0.02
+    # NHC 3.3 / 17.3 / 9.5 m; NHC NIS median 0.01-0.02
     assert np.mean(car) < 0.2 * np.mean(none)  # m
 
 
 def test_odometer_cuts_the_error_further(drives):
     car = [_max_error(s, MOVING, vehicle="car")[0] for s in drives]
     odo = [_max_error(s, MOVING, vehicle="car", odometer=True)[0] for s in drives]
-    # measured: car 14.2 / 18.1 / 9.6 m, with the wheel speed 0.04 / 0.63 / 1.43 m
+    # measured: car 13.4 / 17.5 / 10.2 m, with the wheel speed 0.05 / 0.61 / 1.44 m
     assert np.mean(odo) < 0.2 * np.mean(car)  # m
     assert np.max(odo) < 2.5  # m
 
@@ -110,7 +110,7 @@ def test_zupt_holds_a_parked_car(drives):
     without = [_max_error(s, STOPPED, vehicle=vehicle_model("car", zupt=False))[0]
                for s in drives]
     zupt = [_max_error(s, STOPPED, vehicle="car")[0] for s in drives]
-    # measured: NHC alone 1.08 / 1.81 / 1.82 m, with ZUPT 0.09 / 0.09 / 0.14 m, 30 s parked
+    # measured: NHC alone 1.08 / 1.82 / 1.83 m, with ZUPT 0.09 / 0.09 / 0.14 m, 30 s parked
     assert np.max(zupt) < 0.3  # m
     assert np.mean(zupt) < 0.3 * np.mean(without)  # m
 

@@ -76,10 +76,11 @@ class VehicleModel:
     odometer_scale_sd : float
         Initial 1-sigma of the odometer's scale factor error [-] (> 0).
     filter_settings : tuple of (str, value) pairs
-        :class:`~inscomp.nav.fusion.FusionConfig` settings the preset brings (an explicit
-        setting wins): the constrained presets use the profile's own process noise
-        (``noise_scale`` 1, random-walk biases), since the constraints, not an inflated
-        model, carry the filter through an outage.
+        :class:`~inscomp.nav.fusion.FusionConfig` settings the preset brings, applied by
+        :func:`~inscomp.nav.chain.navigate` (an explicit setting wins; a ``FusionConfig``
+        made by hand takes them as keywords): the constrained presets use the profile's
+        own process noise (``noise_scale`` 1, random-walk biases), since the constraints,
+        not an inflated model, carry the filter through an outage.
     description, assumes, not_for : str
         What the preset is, what it assumes, when it must not be used.
 
@@ -139,10 +140,13 @@ class VehicleModel:
 #: Filter settings of the constrained presets (measured on ``agv-terminal`` and ``car-urban``,
 #: ``docs/navigation.md``): the profile's own white noise, random-walk biases, the tilt
 #: covariance turned with a heading reset, a course sets the heading only below 10 deg/s
-#: of turn, re-acquisition by consistency, decimetre/metre floors of float/code fixes.
+#: of turn, re-acquisition by consistency, decimetre/metre floors of float/code fixes, the
+#: covariance propagated at 20 Hz (and at every measurement; a land vehicle's dynamics are
+#: slow against it: the same outage errors as at 100 Hz, 0.95 against 0.94 m on car-urban).
 VEHICLE_FILTER = (("noise_scale", 1.0), ("bias_model", "random-walk"), ("turn_tilt", True),
                   ("course_max_rate_deg_s", 10.0), ("reacquire_consistent", True),
-                  ("sd_float_floor_m", 0.2), ("sd_code_floor_m", 1.0))
+                  ("sd_float_floor_m", 0.2), ("sd_code_floor_m", 1.0),
+                  ("cov_interval_s", 0.05))
 
 PRESETS = {
     "none": VehicleModel(
