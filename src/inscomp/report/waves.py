@@ -97,6 +97,8 @@ def fig_parameters(res, *, truth: dict | None = None):
         a.set_ylim(0, 360)
         a.set_yticks([0, 90, 180, 270, 360])
         a.legend(fontsize=8, ncol=3, loc="upper left")
+    for a in ax[:, 0]:        # the windows' span (one window: its own length, not a point)
+        a.set_xlim(h[0], h[-1] + res.options.window_s / 3600.0)
     ax[-1, 0].set_xlabel(f"time from the first window [h] (window centres; t0 = {t0:.1f} s)")
     fig.suptitle("Sea-state parameters per window", fontsize=10)
     return fig
