@@ -127,3 +127,45 @@ def test_presets_say_what_they_assume_and_when_not_to_use_them():
         vehicle_model("car", nhc_sdd=0.1)
     with pytest.raises(ConfigError, match="Expected vehicle zupt_sd_m_s > 0"):
         vehicle_model("car", zupt_sd_m_s=0.0)
+
+
+def _records(sim, time_shift_s=0.0):
+    rec = ImuRecord(time=sim.imu.time + time_shift_s, f_b=sim.imu.f_b,
+                    omega_ib_b=sim.imu.omega_ib_b)
+    g = sim.gnss
+    gr = GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                    sd_pos=g.sd_pos, sd_vel=g.sd_vel)
+    return rec, gr
+
+
+def test_time_offset_state_finds_a_late_imu(drives):
+    sim = drives[0]
+    rec, gr = _records(sim, time_shift_s=0.08)  # s: IMU stamps 80 ms late
+    opts = nv.NavOptions(profile=sim.profile, lever_arm_m=tuple(sim.lever_arm_b),
+                         time_offset_state=True)
+    res = nv.navigate(rec, gr, opts)
+    est = res.forward.time_offset[-1]
+    # measured: -0.081 s (the offset is added to the IMU stamps)
+    assert abs(est - -0.08) < 0.02  # s
+    assert any("time offset" in n for n in res.notes)
+
+
+def test_dual_antenna_heading_sets_and_holds_the_heading(drives):
+    sim = drives[1]
+    rec, gr = _records(sim)
+    rng = np.random.default_rng(5)
+    yaw = np.interp(gr.time, sim.truth.time, np.unwrap(sim.truth.rpy[:, 2]))
+    heading = yaw + rng.normal(0.0, np.deg2rad(0.5), yaw.size)  # rad, 0.5 deg noise
+    res = nv.navigate(rec, gr, nv.NavOptions(profile=sim.profile,
+                                             lever_arm_m=tuple(sim.lever_arm_b)),
+                      gnss_heading=heading)
+    f = res.forward
+    rows = {r.kind: r for r in nis_summary(f)}
+    assert rows["GNSS heading"].n > 0.9 * gr.m
+    # measured: median 0.45 (chi2(1): 0.45, band of 291 draws 0.34-0.59)
+    assert rows["GNSS heading"].in_band
+    k = np.clip(np.searchsorted(sim.truth.time, f.time - 1e-9), 0, sim.truth.time.size - 1)
+    dyaw = np.angle(np.exp(1j * (f.rpy[:, 2] - sim.truth.rpy[k, 2])))
+    # the heading is known from the first epoch, before the car moves (no course needed);
+    # measured: 0.20 deg at most after 5 s; without the heading 72 deg before the car moves
+    assert np.max(np.abs(np.rad2deg(dyaw[f.time - res.t0 > 5.0]))) < 0.5  # deg
