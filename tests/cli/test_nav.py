@@ -64,6 +64,9 @@ def test_navigate_end_to_end(sim_dir, tmp_path, cli):
     assert np.max(np.hypot(e[t > 30, 0], e[t > 30, 1])) < 1.0  # m, smoothed through the outage
     assert (tmp_path / "rep" / "index.html").exists()
     assert (tmp_path / "rep" / "track.png").exists()
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "NIS per kind of update" in page and "GNSS position" in page
+    assert "NEES of the solution against the truth" in page
 
 
 def test_navigate_errors_are_one_line_and_leave_no_file(sim_dir, tmp_path, cli):

@@ -1,10 +1,13 @@
-"""The report of ``inscomp navigate``: track, errors and 1-sigma envelopes, outages shaded."""
+"""The report of ``inscomp navigate``: track, errors and 1-sigma envelopes, outages shaded,
+the filter's NIS per kind of update against its chi-square band (and the NEES against a
+truth)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from inscomp.errors import InputError
+from inscomp.nav.consistency import nees, nis_summary
 from inscomp.nav.outages import withheld_mask
 from inscomp.nav.score import antenna_positions, score_withheld
 
@@ -59,6 +62,27 @@ def navigation_report(result, folder, *, truth=None, title="inscomp navigate"):
             rep.add_table("Horizontal error at withheld GNSS epochs",
                           ["solution", "epochs", "n", "RMS [m]", "median [m]", "95 % [m]",
                            "max [m]"], rows)
+    # consistency: NIS per kind of update (and NEES against a truth)
+    nis_rows = [[r.kind, r.dof, r.n, r.median, r.expected_median,
+                 f"{r.band[0]:.2f}-{r.band[1]:.2f}", "yes" if r.in_band else "no",
+                 r.gated_pct, r.weighted_pct] for r in nis_summary(fwd)]
+    if nis_rows:
+        rep.add_table("Consistency of the forward filter: NIS per kind of update",
+                      ["update", "dof", "n", "median NIS", "chi2 median", "95 % band",
+                       "in band", "gated [%]", "down-weighted [%]"], nis_rows)
+    if truth is not None:
+        ne = nees(sol, truth)
+        ne_rows = []
+        for key, name in (("pos", "position"), ("vel", "velocity")):
+            v = ne.get(key)
+            if v is not None and np.isfinite(v).any():
+                v = v[np.isfinite(v)]
+                ne_rows.append([name, 3, v.size, float(np.median(v)), float(np.mean(v)), 2.366,
+                                3.0])
+        if ne_rows:
+            rep.add_table("NEES of the solution against the truth",
+                          ["state", "dof", "epochs", "median", "mean", "chi2 median",
+                           "chi2 mean"], ne_rows)
     # track
     fig, ax = rep.figure(1, 1, width_in=7.0, height_in=6.5, sharex=False)
     a = ax[0, 0]
