@@ -158,6 +158,30 @@ def test_navigate_with_a_vehicle_and_a_wheel_speed(sim_dir, tmp_path, cli):
     assert abs(nav["odo_scale_ppm"].iloc[-1] - 5000.0) < 3000.0  # ppm: the wheels read 0.5 % high
 
 
+def test_navigate_with_a_dual_antenna_heading_column(sim_dir, tmp_path, cli):
+    g = read_table(sim_dir / "gnss.csv")
+    truth = read_table(sim_dir / "truth.csv")
+    yaw = np.unwrap(np.deg2rad(truth["yaw_deg"].to_numpy()))
+    g["heading_deg"] = np.rad2deg(np.interp(g["time"], truth["time"], yaw))
+    g_path = tmp_path / "gnss_heading.csv"
+    g.to_csv(g_path, index=False, float_format="%.17g")
+    out = tmp_path / "nav.csv"
+    base = ["navigate", "--imu", sim_dir / "imu.csv", "--gnss", g_path, "--lever-arm-m",
+            "0.8,0,-2.2", "--out", out]
+    code, _, err = cli(*base, "--gnss-heading-col", "heading_deg")
+    assert code == 0, err
+    assert "dual-antenna heading (" in err and "NIS GNSS heading" in err
+    nav = read_table(out)
+    t = nav["time"].to_numpy()
+    dyaw = np.rad2deg(np.angle(np.exp(1j * (np.deg2rad(nav["yaw_deg"].to_numpy())
+                                            - np.interp(t, truth["time"], yaw)))))
+    assert np.max(np.abs(dyaw[t > t[0] + 5.0])) < 1.0  # deg, known before the AGV moves
+    bad = tmp_path / "bad.csv"
+    code, _, err = cli(*base[:-1], bad, "--gnss-heading-col", "hdg")
+    assert code == 2 and "Expected --gnss-heading-col to name a column" in err, err
+    assert not bad.exists()
+
+
 def test_vehicle_options_are_checked_before_reading(sim_dir, tmp_path, cli):
     out = tmp_path / "nav.csv"
     base = ["navigate", "--imu", sim_dir / "imu.csv", "--gnss", sim_dir / "gnss.csv", "--out",
