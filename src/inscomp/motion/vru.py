@@ -71,8 +71,8 @@ class VruSettings:
     gyro_bias_sd: float
     accel_bias_sd: float
     update_s: float = 0.25
-    stats_tau_s: float = 120.0
-    zeta: float = 0.25
+    stats_tau_s: float = 30.0
+    zeta: float = 0.15
     r_scale: float = 0.1
     vbar_psd: float = 1e-6
     rest: bool = False
