@@ -97,9 +97,14 @@ def sim_table(quick: bool):
         a_n = np.einsum("kij,kj->ki", _dcm(dl.q_nb), sim.f_b)
         a_n[:, 2] += 9.80665
         h["FFT double integration"] = -fft_displacement(a_n, dt)[0][:, 2]
-        heave = {k: 100.0 * _rms((v - t["heave_m"])[keep]) / hs_real for k, v in h.items()}
+        # % of the sea's Hs (the measure); the body's own heave height beside it
+        heave = {k: 100.0 * _rms((v - t["heave_m"])[keep]) / hs for k, v in h.items()}
+        heave_body = {k: 100.0 * _rms((v - t["heave_m"])[keep]) / hs_real for k, v in h.items()}
         out.append({"body": kind, "hs_m": hs, "tp_s": tp, "attitude_deg": r,
-                    "heave_pct_hs": heave})
+                    "heave_pct_hs": heave, "heave_pct_body_heave": heave_body,
+                    "heave_rms_error_m": {k: _rms((v - t["heave_m"])[keep])
+                                          for k, v in h.items()},
+                    "body_heave_hs_m": hs_real})
         print(f"  {kind} Hs {hs} Tp {tp}: " + " ".join(f"{k} {v:.3f}" for k, v in r.items())
               + " | " + " ".join(f"{k} {v:.2f}%" for k, v in heave.items()), file=sys.stderr)
     return out
@@ -146,13 +151,14 @@ def main(argv=None):
     print("| **max** | | | " + " | ".join(
         f"**{max(s['attitude_deg'][k] for s in sims):.3f}**" for k in names) + " |")
     hn = list(sims[0]["heave_pct_hs"])
-    print("\n### Simulated vessels and buoys: heave RMS error [% of Hs]\n")
-    print("| body | Hs [m] | Tp [s] | " + " | ".join(hn) + " |")
-    print("|---|---|---|" + "---|" * len(hn))
+    print("\n### Simulated vessels and buoys: heave RMS error [% of the sea's Hs] (and [cm])\n")
+    print("| body | Hs [m] | Tp [s] | body's heave 4 sigma [m] | " + " | ".join(hn) + " |")
+    print("|---|---|---|---|" + "---|" * len(hn))
     for s in sims:
-        print(f"| {s['body']} | {s['hs_m']:g} | {s['tp_s']:g} | "
-              + " | ".join(f"{s['heave_pct_hs'][k]:.2f}" for k in hn) + " |")
-    print("| **max** | | | " + " | ".join(
+        print(f"| {s['body']} | {s['hs_m']:g} | {s['tp_s']:g} | {s['body_heave_hs_m']:.2f} | "
+              + " | ".join(f"{s['heave_pct_hs'][k]:.2f} ({100 * s['heave_rms_error_m'][k]:.1f})"
+                           for k in hn) + " |")
+    print("| **max** | | | | " + " | ".join(
         f"**{max(s['heave_pct_hs'][k] for s in sims):.2f}**" for k in hn) + " |")
     print(f"\n({time.perf_counter() - t0:.0f} s)")
     if args.json:
