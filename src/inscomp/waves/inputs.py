@@ -50,6 +50,30 @@ def is_motion_table(columns) -> bool:
     return "heave_m" in list(columns)
 
 
+def _columnar(path, want, on_bad_line):
+    """The number columns ``want`` through :class:`~inscomp.io.ChunkedTable` (pyarrow, every
+    core), with the first data line and the line of each row where dropped lines interrupt
+    them; None where only the whole-file reader reads the file (which then words any error
+    as before)."""
+    from inscomp.io import ChunkedTable, WholeFileNeeded
+
+    try:
+        tab = ChunkedTable(path, columns=want, on_bad_line=on_bad_line)
+        parts = {c: [] for c in want}
+        lines = []
+        for chunk in tab:
+            for c in want:
+                parts[c].append(chunk.numbers[c])
+            lines.append(chunk.line_numbers())
+    except WholeFileNeeded:
+        return None
+    cols = {c: np.concatenate(v) if v else np.zeros(0) for c, v in parts.items()}
+    rows = None
+    if tab.skipped.size and lines and all(x is not None for x in lines):
+        rows = np.concatenate(lines)
+    return cols, int(tab.first_line or 0), rows
+
+
 def read_motion(path, *, time_col: str = "time", time_unit: str = "s",
                 direction: str = "auto", on_gap: str = "error", max_fill_s: float = 10.0,
                 on_bad_line: str = "error") -> MotionSeries:
@@ -105,14 +129,21 @@ def read_motion(path, *, time_col: str = "time", time_unit: str = "s",
         ref = "vessel" if direction == "vessel" or "yaw_deg" not in names else "true"
     want = [time_col, "heave_m"] + (["surge_m", "sway_m"] if horizontal else []) + \
         (["yaw_deg"] if ref == "true" else [])
-    # numbers are read as numbers (fast); a time column of text (ISO date-times) as text
-    text = [] if column_kinds(path).get(time_col) == "number" else [time_col]
-    df = read_table(path, columns=want, text_columns=text, on_bad_line=on_bad_line)
-    first = int(df.attrs.get("first_line", 0) or 0)
-    lines = df.attrs.get("lines")
-    time = parse_time(df[time_col].to_numpy(), time_unit, column=time_col, first_line=first,
+    # numbers are read as numbers, by pyarrow where it can; a time column of text (ISO
+    # date-times) as text by the whole-file reader
+    numeric = column_kinds(path).get(time_col) == "number"
+    cols = _columnar(path, want, on_bad_line) if numeric else None
+    if cols is None:
+        df = read_table(path, columns=want, text_columns=[] if numeric else [time_col],
+                        on_bad_line=on_bad_line)
+        first = int(df.attrs.get("first_line", 0) or 0)
+        lines = df.attrs.get("lines")
+        cols = {c: df[c].to_numpy() for c in want}
+    else:
+        cols, first, lines = cols
+    time = parse_time(cols[time_col], time_unit, column=time_col, first_line=first,
                       lines=lines)
-    vals = np.column_stack([df[c].to_numpy(np.float64) for c in want[1:]])
+    vals = np.column_stack([np.asarray(cols[c], np.float64) for c in want[1:]])
     check_finite(vals, want[1:], time, row_offset=first, lines=lines)
     tb = check_time(time, column=time_col, row_offset=first, lines=lines)
     heave = vals[:, 0]

@@ -254,16 +254,19 @@ def segment_ffts(x: np.ndarray, fs: float, options: WaveOptions):
         one-sided density [u^2/Hz].
     """
     from numpy.lib.stride_tricks import sliding_window_view
-    from scipy.signal import get_window
 
     nper, nover = _segment(fs, options)
     step = nper - nover
     seg = sliding_window_view(x, nper, axis=-1)[..., ::step, :]
     tt = np.arange(nper, dtype=np.float64) - 0.5 * (nper - 1)
-    y = seg - seg.mean(axis=-1, keepdims=True)
-    y = y - ((y @ tt) / (tt @ tt))[..., None] * tt
-    w = get_window("hann", nper)
-    X = np.fft.rfft(y * w, axis=-1) * np.sqrt(1.0 / (fs * np.sum(w * w)))
+    y = seg - seg.mean(axis=-1, keepdims=True)          # the one copy of the segments
+    y -= ((y @ tt) / (tt @ tt))[..., None] * tt
+    # scipy's get_window("hann", nper): the periodic Hann window (scipy.signal itself costs
+    # a second of imports)
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nper) / nper)
+    y *= w
+    X = np.fft.rfft(y, axis=-1)
+    X *= np.sqrt(1.0 / (fs * np.sum(w * w)))
     return np.fft.rfftfreq(nper, 1.0 / fs), X
 
 
