@@ -212,3 +212,27 @@ def test_a_failed_pass_keeps_nothing(tmp_path):
     with pytest.raises(InputError, match="expected strictly increasing time"):
         list(src)
     assert src._spill is None
+
+
+def test_reading_ahead_gives_the_chunks_and_the_error_of_a_pass(tmp_path):
+    """ahead(): the chunks of iter() in order, the pass's error after them, and a pass left
+    early stops its thread."""
+    import threading
+
+    from inscomp.validate.chunked import ValidatedChunks
+
+    t = np.arange(3000) * 0.01
+    path = tmp_path / "rec.csv"
+    path.write_text("time,ax,ay,az\n" + "".join(f"{x!r},0.1,0.2,9.8\n" for x in t.tolist()))
+    src = ValidatedChunks(path, read={"block_bytes": 10_000})
+    assert [_chunk_fields(c) for c in src.ahead()] == [_chunk_fields(c) for c in src]
+    for _c in src.ahead():
+        break
+    assert not any(th.name == "inscomp-read" for th in threading.enumerate())
+    t[2500] = t[2499]
+    path.write_text("time,ax,ay,az\n" + "".join(f"{x!r},0.1,0.2,9.8\n" for x in t.tolist()))
+    seen = []
+    with pytest.raises(InputError, match="expected strictly increasing time"):
+        for c in ValidatedChunks(path, read={"block_bytes": 10_000}).ahead():
+            seen.append(c.n)
+    assert sum(seen) > 2000

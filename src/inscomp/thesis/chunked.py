@@ -148,7 +148,7 @@ class ChunkedProcess:
     def _first(self, index, name, progress) -> None:
         src = self.source
         accs: list = []
-        for chunk in src:
+        for chunk in src.ahead():
             if progress is not None:
                 progress(index, chunk)
             if name != "spectrum" or src.failed:
@@ -196,7 +196,7 @@ class ChunkedProcess:
             return piece
 
         position = 0
-        for chunk in src:
+        for chunk in src.ahead():
             position = chunk.position
             if progress is not None:
                 progress(index, chunk)

@@ -669,6 +669,56 @@ class ValidatedChunks:
         if self._spill is None:
             self._spilling = True
 
+    def ahead(self, depth: int = 2):
+        """Iterate (a pass, as ``iter(self)``) with the reading and validation in a thread
+        of their own, at most ``depth`` chunks ahead of the caller: pyarrow parses and
+        numpy validates while the caller computes (the kernels, the first kernel's loading).
+        The chunks, their order and the errors (raised where the pass raises them) are
+        those of ``iter(self)``; :attr:`failed` may turn true a few chunks early, as the
+        pass will end in an error anyway."""
+        import queue
+        import threading
+
+        q: queue.Queue = queue.Queue(maxsize=max(1, int(depth)))
+        stop = threading.Event()
+        end = object()
+
+        def put(item) -> bool:
+            while not stop.is_set():
+                try:
+                    q.put(item, timeout=0.1)
+                    return True
+                except queue.Full:
+                    continue
+            return False
+
+        def produce():
+            chunks = iter(self)
+            try:
+                for chunk in chunks:
+                    if not put((chunk, None)):
+                        return
+                item = (end, None)
+            except BaseException as exc:  # handed to the caller's thread, in order
+                item = (end, exc)
+            finally:
+                chunks.close()
+            put(item)
+
+        thread = threading.Thread(target=produce, name="inscomp-read", daemon=True)
+        thread.start()
+        try:
+            while True:
+                chunk, exc = q.get()
+                if chunk is end:
+                    if exc is not None:
+                        raise exc
+                    return
+                yield chunk
+        finally:
+            stop.set()
+            thread.join()
+
     def close(self) -> None:
         """Remove the kept pass, if any."""
         self._spilling = False
@@ -711,8 +761,13 @@ class ValidatedChunks:
                         spill = spill.add(c)
                     yield c
                 self.summary = v.summary()
-            if spill is not None:
+            # the later passes validate at the summary's step: the kept chunks are theirs
+            # only where this pass filled its gaps at the same step (on_jitter="nominal")
+            if spill is not None and self.summary.dt == v.dt:
                 spill.finish()
+            elif spill is not None:
+                self.close()
+                self._spilling = True       # the next pass, at the summary's step
         finally:
             if self._spill is not None and not self._spill.complete:
                 self.close()
@@ -726,10 +781,12 @@ class _Spill:
     the raw time column as an Arrow IPC stream to another (its type as the reader gave it:
     text, numbers or timestamps, unchanged); the other fields of each chunk stay in memory
     (a few numbers per chunk). Both files are removed by :meth:`discard` or when the process
-    ends (the folder is a :class:`tempfile.TemporaryDirectory`).
+    ends (the folder is a :class:`tempfile.TemporaryDirectory`). Nothing is kept where the
+    file would take more than half the free room of the temporary folder.
     """
 
-    #: Bytes per row assumed for the room check (numbers, keep mask and time text).
+    #: Bytes per row of a Parquet table assumed for the room check (time, three axes, keep
+    #: mask, time as read; the gyro's three more).
     ROW_BYTES = 80
 
     def __init__(self, folder):
@@ -751,11 +808,13 @@ class _Spill:
 
         try:
             folder = tempfile.TemporaryDirectory(prefix="inscomp-pass-")
-            rows = reader.n_rows if reader.n_rows else reader.size // 8
+            # Parquet: its rows; text: twice its size (a line of numbers holds at least half
+            # as many bytes as its samples and time text take here)
+            need = reader.n_rows * cls.ROW_BYTES if reader.n_rows else 2 * reader.size
             free = shutil.disk_usage(folder.name).free
         except OSError:
             return None
-        if rows * cls.ROW_BYTES > free // 2:
+        if need > free // 2:
             folder.cleanup()
             return None
         return cls(folder)
