@@ -31,7 +31,10 @@ version ``P - K A^T - A K^T + K S K^T`` with ``A = P H^T``, valid for any gain):
 
 * GNSS position and velocity of the antenna (3 each), dual-antenna heading (1), each gated
   by its NIS and robustly weighted (Huber: ``R`` times ``NIS / k^2`` above ``k^2``), their
-  ``R`` scaled by an on-line estimate of its size (innovation-scaled ``R``, never below 1);
+  ``R`` scaled by an on-line estimate of its size (innovation-scaled ``R``, within
+  ``PRM_ADAPT_MIN`` and ``PRM_ADAPT_MAX``); a fix accepted after a run of rejections is a
+  forced linear update (``PRM_REACQ_RESET`` 1.0: a reset onto the fix instead, which cuts
+  the smoother);
 * odometer forward speed (1) with its scale factor, at its own epochs;
 * non-holonomic constraints (2: lateral and vertical velocity of the vehicle's reference
   point in the vehicle frame are zero) every ``nhc_interval`` while moving;
