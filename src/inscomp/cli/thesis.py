@@ -21,8 +21,8 @@ __all__ = ["register"]
 # ---- simulate ----------------------------------------------------------------------------
 @writes(together=True)
 def simulate(scenario: str = typer.Argument(..., help="thesis-stationary, thesis-oscillating, "
-                                                      "agv-terminal, ship-waves, vessel-jonswap "
-                                                      "or buoy-jonswap."),
+                                                      "agv-terminal, car-urban, ship-waves, "
+                                                      "vessel-jonswap or buoy-jonswap."),
              out: Path = typer.Option(..., "--out", help="Output CSV (thesis scenarios) or "
                                                          "folder (navigation scenarios)."),
              seed: int | None = typer.Option(None, "--seed", min=0, help="Noise seed."),
