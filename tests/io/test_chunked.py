@@ -189,21 +189,20 @@ def test_parquet_batches_read_as_a_whole(tmp_path, kind, rows):
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".csv.gz", ".parquet"])
-def test_table_writer_pieces_write_the_bytes_of_one_writer(tmp_path, suffix):
-    """A large CSV chunk is formatted in pieces by threads (and a Parquet float column
-    written without a dictionary): the file reads back as the columns, and a CSV holds the
-    bytes of pyarrow's CSVWriter on the whole chunks (text, NaN, integers, tiny and huge
-    numbers)."""
+def test_table_writer_writes_the_bytes_of_one_writer(tmp_path, suffix):
+    """TableWriter in its thread: the file reads back as the columns (a Parquet float column
+    written without a dictionary), and a CSV holds the bytes of pyarrow's CSVWriter on the
+    same chunks (text, NaN, integers, tiny and huge numbers)."""
     import gzip
 
     import pyarrow as pa
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
-    from inscomp.io.table import _CSV_PIECE_ROWS, TableWriter
+    from inscomp.io.table import TableWriter
 
     rng = np.random.default_rng(3)
-    n = 2 * _CSV_PIECE_ROWS + 7
+    n = 70_007
     cols = {"time": pa.array([repr(i / 100) for i in range(n)]),
             "v": rng.normal(size=n) * 1e-7,
             "p": np.where(rng.random(n) < 0.01, np.nan, rng.normal(size=n) * 1e5),

@@ -48,7 +48,6 @@ and rename it into place when complete.
 from __future__ import annotations
 
 import csv
-import os
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -1280,10 +1279,6 @@ def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:
     return Path(path)
 
 
-#: Rows below which a CSV chunk is formatted in one piece (:meth:`TableWriter.write`).
-_CSV_PIECE_ROWS = 1 << 15
-
-
 class TableWriter:
     """Write a table chunk by chunk, as :func:`write_table` writes it whole.
 
@@ -1319,7 +1314,6 @@ class TableWriter:
         self._atomic = None
         self._writer = None
         self._sink = None
-        self._pool = None
         self._schema = None
         self._queue = None
         self._thread = None
@@ -1375,35 +1369,8 @@ class TableWriter:
             table = table.cast(self._schema)
         if is_parquet(self.path):
             self._writer.write_table(table)
-        elif table.num_rows >= 2 * _CSV_PIECE_ROWS and (os.cpu_count() or 1) > 1:
-            self._write_csv_pieces(table)
         else:
             self._writer.write(table)
-
-    def _write_csv_pieces(self, table) -> None:
-        """The rows of ``table`` formatted as CSV in pieces by threads of their own (Arrow
-        formats numbers without the interpreter's lock, in one thread per call), written in
-        order: the bytes of :meth:`pyarrow.csv.CSVWriter.write` on the whole table."""
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
-
-        if self._pool is None:
-            from concurrent.futures import ThreadPoolExecutor
-
-            self._pool = ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1),
-                                            thread_name_prefix="inscomp-csv")
-        k = self._pool._max_workers
-        n = table.num_rows
-        bounds = [n * i // k for i in range(k + 1)]
-        opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
-
-        def fmt(a, b):
-            out = pa.BufferOutputStream()
-            pacsv.write_csv(table.slice(a, b - a), out, write_options=opts)
-            return out.getvalue()
-
-        for fut in [self._pool.submit(fmt, bounds[i], bounds[i + 1]) for i in range(k)]:
-            self._sink.write(fut.result())
 
     def _work(self) -> None:
         while True:
@@ -1441,8 +1408,6 @@ class TableWriter:
     def __exit__(self, exc_type, exc, tb):
         try:
             self._stop()
-            if self._pool is not None:
-                self._pool.shutdown()
             if self._error is not None and exc_type is None:
                 raise self._error
             if self._writer is None and exc_type is None:
