@@ -16,6 +16,7 @@ ratios to vqf are the robust figures on a shared machine. No timing is asserted 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -24,13 +25,20 @@ from pathlib import Path
 
 import numpy as np
 
+#: CPU seconds of the best run of each in-process figure, by name (beside the wall clock:
+#: on a shared machine the wall clock counts the other processes' time too)
+CPU: dict = {}
 
-def best(fn, repeat: int) -> float:
-    ts = []
+
+def best(fn, repeat: int, name: str | None = None) -> float:
+    ts, cs = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         ts.append(time.perf_counter() - t0)
+        cs.append(time.process_time() - c0)
+    if name:
+        CPU[name] = min(cs)
     return min(ts)
 
 
@@ -46,6 +54,7 @@ def main(argv=None):
     from inscomp.sim import sea
 
     n = 500_000 if args.quick else 2_000_000
+    load0 = f"{os.getloadavg()[0]:.2f}"
     sim = sea.simulate_sea(sea.SeaState(hs_m=2.5, tp_s=9.0), sea.Vessel(), duration_s=400.0,
                            rate_hz=50.0, profile="industrial-mems", rng=np.random.default_rng(0))
     reps = -(-n // sim.time.size)
@@ -57,14 +66,17 @@ def main(argv=None):
     acc, gyr = frd_to_flu(f), frd_to_flu(w)
     rows = []
 
-    t_vru = best(lambda: run_vru(f, w, dt, st), args.repeat)
-    t_vqf = best(lambda: VQF(dt).updateBatch(gyr, acc), args.repeat)
-    t_off = best(lambda: offlineVQF(gyr, acc, None, dt), max(1, args.repeat - 1))
+    t_vru = best(lambda: run_vru(f, w, dt, st), args.repeat, "orientation: inscomp VRU kernel")
+    t_vqf = best(lambda: VQF(dt).updateBatch(gyr, acc), args.repeat,
+                 "orientation: vqf VQF.updateBatch (6D)")
+    t_off = best(lambda: offlineVQF(gyr, acc, None, dt), max(1, args.repeat - 1),
+                 "orientation: vqf offlineVQF (6D)")
     rows.append(("orientation: inscomp VRU kernel", n / t_vru))
     rows.append(("orientation: vqf VQF.updateBatch (6D)", n / t_vqf))
     rows.append(("orientation: vqf offlineVQF (6D)", n / t_off))
-    t_rt = best(lambda: motion(f, w, dt), args.repeat)
-    t_dl = best(lambda: motion(f, w, dt, MotionOptions(mode="delayed")), max(1, args.repeat - 1))
+    t_rt = best(lambda: motion(f, w, dt), args.repeat, "motion(), realtime")
+    t_dl = best(lambda: motion(f, w, dt, MotionOptions(mode="delayed")), max(1, args.repeat - 1),
+                "motion(), delayed")
     rows.append(("motion(), realtime", n / t_rt))
     rows.append(("motion(), delayed", n / t_dl))
     # end to end through the command line, in a fresh interpreter
@@ -91,10 +103,13 @@ def main(argv=None):
         rows.append(("  of which reading and writing the tables alone", m / t_io))
     print(f"{n} samples ({reps} x a {sim.time.size}-sample vessel record at 50 Hz), best of "
           f"{args.repeat}\n")
-    print("| what | samples/s |")
-    print("|---|---|")
+    print(f"load average before / after: {load0} / {os.getloadavg()[0]:.2f} on "
+          f"{os.cpu_count()} cores\n")
+    print("| what | samples/s (wall clock) | samples/s (CPU time) |")
+    print("|---|---|---|")
     for name, r in rows:
-        print(f"| {name} | {r / 1e6:.2f} M/s |")
+        cpu = f"{n / CPU[name] / 1e6:.2f} M/s" if name in CPU else ""
+        print(f"| {name} | {r / 1e6:.2f} M/s | {cpu} |")
     print(f"\nVRU / VQF batch: {t_vqf / t_vru:.2f}x; motion() realtime / VQF batch: "
           f"{t_vqf / t_rt:.2f}x")
 

@@ -64,8 +64,11 @@ Filter state ``fst`` (``FST_SIZE`` float64)::
 
 Output per sample ``out`` ``(n, OUT_SIZE)``::
 
-    0..3 q_nb   4..6 p_n [m]   7..9 v_n - [v_bar, 0] [m/s]   10..12 variance of phi [rad^2]
-    13..15 variance of dp [m^2] (both of the last update)
+    0..3 q_nb   4..6 p_n [m]   7..9 v_n - [v_bar, 0] [m/s]   10..11 variance of the tilt
+    errors phi_N, phi_E [rad^2] (of the last update)
+
+(12 columns, 96 bytes a sample: on a long record the output's pages cost as much as the
+filter, so nothing else is kept.)
 """
 
 from __future__ import annotations
@@ -107,9 +110,9 @@ FST_SIZE = 26
 FST_COUNT, FST_STEPS, FST_SUM_C, FST_SUM_F, FST_REST, FST_MSP, FST_MSV, FST_MSA, FST_MSAF = \
     0, 1, 2, 11, 14, 15, 18, 21, 24
 
-OUT_SIZE = 16
+OUT_SIZE = 12
 #: Columns of ``out``.
-OUT_Q, OUT_P, OUT_V, OUT_VAR_ATT, OUT_VAR_POS = 0, 4, 7, 10, 13
+OUT_Q, OUT_P, OUT_V, OUT_VAR_ATT = 0, 4, 7, 10
 
 
 _PRM_NAMES = ("gyr_psd", "acc_psd", "gyr_bias_psd", "acc_bias_psd", "vbar_psd", "update_steps",
@@ -631,8 +634,8 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
         for i in range(3):
             out[jj, OUT_P + i] = nom[NOM_P + i]
             out[jj, OUT_V + i] = nom[NOM_V + i] - (nom[NOM_VBAR + i] if i < 2 else 0.0)
-            out[jj, OUT_VAR_ATT + i] = P[ERR_ATT + i, ERR_ATT + i]
-            out[jj, OUT_VAR_POS + i] = P[ERR_POS + i, ERR_POS + i]
+        out[jj, OUT_VAR_ATT] = P[ERR_ATT, ERR_ATT]
+        out[jj, OUT_VAR_ATT + 1] = P[ERR_ATT + 1, ERR_ATT + 1]
 
 
 @njit(cache=True, inline="always")
@@ -671,7 +674,8 @@ def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out):
     fwd : (n, OUT_SIZE) ndarray
         The forward run (:func:`vru_run` from a fresh state).
     out : (n, OUT_SIZE) ndarray
-        Written: the fused rows.
+        Written: the fused rows. It may be ``fwd`` itself (each row is read before it is
+        written, and a block's backward run reads no row of ``fwd``).
     """
     n = f_b.shape[0]
     ob = np.empty((min(n, 2 * half), OUT_SIZE))

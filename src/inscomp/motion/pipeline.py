@@ -333,14 +333,14 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
     st = opts.vru_settings()
     delayed = opts.mode == "delayed"
     if delayed and (opts.attitude == "vru" or opts.displacement == "vru"):
-        vru_out, fw = vru_delayed(f_b, omega_b, dt, st, delay_s=opts.delay_s)
+        vru_out = vru_delayed(f_b, omega_b, dt, st, delay_s=opts.delay_s, keep_forward=False)[0]
     else:
-        vru_out = fw = run_vru(f_b, omega_b, dt, st)
+        vru_out = run_vru(f_b, omega_b, dt, st)
     if opts.attitude == "vru":
         q = vru_out.q_nb
     else:
         q = orientation(f_b, omega_b, dt, method=opts.attitude, mode=opts.mode, mag_b=mag_b)
-    omega0 = fw.omega0
+    omega0 = vru_out.omega0
     if opts.displacement == "vru":
         r_n, v_n = vru_out.p_n, vru_out.v_n            # views of the kernel's own output
     else:

@@ -282,7 +282,8 @@ def fuse_attitude(q_f, q_b, w_f):
 
 
 def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: float = 240.0,
-                forward: VruOutput | None = None) -> tuple[VruOutput, VruOutput]:
+                forward: VruOutput | None = None, keep_forward: bool = True
+                ) -> tuple[VruOutput, VruOutput | None]:
     """The delayed VRU: forward run, backward runs over blocks, two-filter fusion.
 
     Parameters
@@ -297,6 +298,9 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
         that starts ``delay_s / 2`` after its end (``inf``: one backward run over the record).
     forward : VruOutput, optional
         The forward run, if already made.
+    keep_forward : bool
+        Return the forward run too (else ``None``: the fusion is written over it, one
+        ``(n, OUT_SIZE)`` array the less).
 
     Returns
     -------
@@ -304,7 +308,7 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
         Fused attitude; displacement and velocity the average of both runs (before the
         zero-phase high-pass, which :mod:`inscomp.motion.pipeline` applies with the rest of
         the displacement).
-    forward : VruOutput
+    forward : VruOutput or None
     """
     f_b = np.ascontiguousarray(f_b, dtype=np.float64)
     omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
@@ -322,9 +326,8 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
         fwd[:, _k.OUT_P:_k.OUT_P + 3] = forward.p_n
         fwd[:, _k.OUT_V:_k.OUT_V + 3] = forward.v_n
         fwd[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2] = forward.var_tilt
-        fwd[:, _k.OUT_VAR_ATT + 2:] = 0.0
         omega0 = forward.omega0
     half = n if not math.isfinite(delay_s) else max(1, int(round(delay_s / 2.0 / dt)))
-    out = np.empty((n, _k.OUT_SIZE))
+    out = np.empty((n, _k.OUT_SIZE)) if keep_forward else fwd
     _k.vru_delayed_run(f_b, omega_b, float(dt), settings.params(dt), min(half, n), fwd, out)
-    return _output(out, omega0), _output(fwd, omega0)
+    return _output(out, omega0), (_output(fwd, omega0) if keep_forward else None)
