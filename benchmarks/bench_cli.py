@@ -13,8 +13,10 @@ Each command runs in a fresh interpreter under a small launcher that reports the
 of the child (interpreter start included) and its peak resident memory
 (``getrusage(RUSAGE_CHILDREN).ru_maxrss``: the launcher has that one child). Printed: best
 and median wall times, their ratio, peak RSS and the RSS per sample above the baseline's.
-``--memory`` adds the 48 h Parquet (peak RSS against 24 h) and ``--days7`` a 7-day Parquet
-file (60 M rows). Also printed: ``inscomp --help`` and a small file's ``process`` (kernels
+``--memory`` adds the 48 h Parquet (peak RSS against 24 h, and one comparison with the
+baseline) and ``--days7`` (``--long``) a 7-day Parquet file (60 M rows). The CPU time
+(user + sys of the child) is printed beside the wall time: on a shared machine it is the
+steadier figure. Also printed: ``inscomp --help`` and a small file's ``process`` (kernels
 cached).
 
     python benchmarks/bench_cli.py                  # 24 h Parquet, 2 M CSV, .csv.gz
@@ -88,8 +90,9 @@ import json, resource, subprocess, sys, time
 t0 = time.perf_counter()
 r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 wall = time.perf_counter() - t0
-rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-print(json.dumps({"wall": wall, "rss": rss, "rc": r.returncode,
+use = resource.getrusage(resource.RUSAGE_CHILDREN)
+rss, cpu = use.ru_maxrss * 1024, use.ru_utime + use.ru_stime
+print(json.dumps({"wall": wall, "cpu": cpu, "rss": rss, "rc": r.returncode,
                   "err": r.stderr.decode(errors="replace")[-2000:]}))
 '''
 
@@ -162,17 +165,25 @@ def compare(name: str, src: Path, n: int, cal: Path, work: Path, repeat: int) ->
         ins.append(launch(inscomp_cmd(src, dst_i, cal)))
     wb = [r["wall"] for r in base]
     wi = [r["wall"] for r in ins]
+    cb = [r["cpu"] for r in base]
+    ci = [r["cpu"] for r in ins]
     rb = max(r["rss"] for r in base)
     ri = max(r["rss"] for r in ins)
     res = {"name": name, "n": n, "base_best": min(wb), "base_median": statistics.median(wb),
            "inscomp_best": min(wi), "inscomp_median": statistics.median(wi),
            "ratio_best": min(wi) / min(wb),
            "ratio_median": statistics.median(i / b for i, b in zip(wi, wb, strict=True)),
+           "cpu_base_best": min(cb), "cpu_inscomp_best": min(ci),
+           "cpu_ratio_best": min(ci) / min(cb),
+           "load": os.getloadavg()[0],
            "rss_base": rb, "rss_inscomp": ri, "rss_per_sample_above": (ri - rb) / n}
     print(f"  {name:<28} inscomp {res['inscomp_best']:6.2f} s (median "
           f"{res['inscomp_median']:6.2f})  baseline {res['base_best']:6.2f} s (median "
           f"{res['base_median']:6.2f})  ratio {res['ratio_best']:.3f} (pairs: median "
           f"{res['ratio_median']:.3f})", flush=True)
+    print(f"  {'':<28} CPU (user + sys) inscomp {min(ci):6.2f} s, baseline {min(cb):6.2f} s: "
+          f"ratio {min(ci) / min(cb):.3f}; load average {res['load']:.1f} on "
+          f"{os.cpu_count()} CPUs", flush=True)
     print(f"  {'':<28} peak RSS inscomp {ri / 1e6:7.1f} MB, baseline {rb / 1e6:7.1f} MB: "
           f"{res['rss_per_sample_above']:+.1f} B/sample above the baseline", flush=True)
     return res
@@ -194,7 +205,8 @@ def main(argv=None) -> int:
     ap.add_argument("--csv-rows", type=int, default=2_000_000, help="CSV rows (2 M)")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each command (3)")
     ap.add_argument("--memory", action="store_true", help="also the 48 h Parquet (RSS)")
-    ap.add_argument("--days7", action="store_true", help="also a 7-day Parquet (RSS)")
+    ap.add_argument("--days7", "--long", action="store_true",
+                    help="also a 7-day Parquet (RSS; slow)")
     ap.add_argument("--no-gz", action="store_true", help="skip the .csv.gz comparison")
     ap.add_argument("--workdir", type=Path, default=None, help="keep the files here")
     ap.add_argument("--json", type=Path, default=None, help="write the figures as JSON")
@@ -255,6 +267,9 @@ def main(argv=None) -> int:
             r24 = rss_only(f"Parquet {args.hours:g} h", files["pq"][0], n24, cal, work)
             figures["memory"] = [r24]
             if args.memory:
+                figures["results"].append(compare(
+                    f"Parquet {2 * args.hours:g} h ({2 * n24 / 1e6:.2f} M rows)",
+                    files["pq48"][0], 2 * n24, cal, work, 1))
                 r48 = rss_only(f"Parquet {2 * args.hours:g} h", files["pq48"][0], 2 * n24,
                                cal, work)
                 figures["memory"].append(r48)
