@@ -80,6 +80,46 @@ def test_expanded_joseph_form_equals_the_textbook_one_for_any_gain():
         assert np.array_equal(Pk, Pk.T)
 
 
+@pytest.mark.parametrize("m", [1, 2, 3])
+def test_sparse_update_equals_the_dense_reference(m):
+    """The filter's update (``_innovation_cov_cols`` over H's non-zero columns, the regrouped
+    Joseph form ``_joseph``) against the dense expanded form it replaced and the textbook
+    ``(I - K H) P (I - K H)^T + K R K^T``: ``A``, ``S`` the same bits, ``P`` to 1e-13 of its
+    largest entry, exactly symmetric and positive definite; consider states included."""
+    rng = np.random.default_rng(7 + m)
+    ns = 24
+    L = rng.normal(size=(ns, ns))
+    P = L @ L.T * 1e-2 + np.diag(rng.uniform(0.1, 2.0, ns))
+    P = 0.5 * (P + P.T)
+    H = np.zeros((3, ns))
+    cols = rng.choice(ns, size=7, replace=False)
+    H[:m, cols] = rng.normal(size=(m, cols.size))
+    R = np.array([0.3, 0.7, 1.5])
+    y = rng.normal(size=3)
+    for first_free in (ns, 6):
+        A0, S0, A1, S1 = (np.zeros((ns, 3)), np.zeros((3, 3)), np.zeros((ns, 3)), np.zeros((3, 3)))
+        ke._innovation_cov(P, H, m, R, A0, S0)
+        nz = np.empty(ns, np.int64)
+        nnz = ke._columns(H, m, nz)
+        assert list(nz[:nnz]) == sorted(cols)
+        ke._innovation_cov_cols(P, H, m, R, A1, S1, nz, nnz)
+        assert np.array_equal(A0, A1) and np.array_equal(S0, S1)
+        Si = np.zeros((3, 3))
+        assert ke._inv_small(S0, m, Si)
+        P0, P1 = P.copy(), P.copy()
+        K0, KS0, dx0 = np.zeros((ns, 3)), np.zeros((ns, 3)), np.zeros(ns)
+        K1, KS1, dx1 = np.zeros((ns, 3)), np.zeros((ns, 3)), np.zeros(ns)
+        ke._apply_update(P0, A0, S0, Si, y, m, K0, KS0, dx0, first_free)
+        ke._joseph(P1, A1, S1, Si, y, m, K1, KS1, dx1, first_free, np.empty((6, ns)))
+        assert np.array_equal(dx0, dx1) and np.array_equal(K0, K1)
+        assert np.max(np.abs(P1 - P0)) < 1e-13 * np.max(np.abs(P0))
+        assert np.array_equal(P1, P1.T)
+        IKH = np.eye(ns) - K1[:, :m] @ H[:m]
+        ref = IKH @ P @ IKH.T + K1[:, :m] @ np.diag(R[:m]) @ K1[:, :m].T
+        assert np.allclose(P1, ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+        assert np.linalg.eigvalsh(P1).min() > 0.0
+
+
 def test_small_inverses():
     rng = np.random.default_rng(1)
     for m in (1, 2, 3):

@@ -665,6 +665,19 @@ def propagate_cov(P, Fb, dd, T, C, prm, W1, Phi, store_phi, hold):
 # Updates
 # ---------------------------------------------------------------------------------------
 
+class _Work(NamedTuple):
+    """Scratch of the updates, allocated once per :func:`run` (none per update): ``Rl``
+    (3,) the scaled ``R``, ``nz`` (ns,) int the non-zero columns of ``H``, ``KAt`` (6, ns)
+    ``K^T`` and ``A^T``, ``q4`` (2, 4) quaternions of the feedback, ``vw`` (5, 3, 3) the
+    vehicle velocity's matrices."""
+
+    Rl: np.ndarray
+    nz: np.ndarray
+    KAt: np.ndarray
+    q4: np.ndarray
+    vw: np.ndarray
+
+
 @njit(cache=True)
 def _inv_small(S, m, Si):
     """Inverse of the symmetric positive-definite ``S[:m, :m]`` (m <= 3) into ``Si``;
@@ -777,6 +790,105 @@ def _apply_update(P, A, S, Si, y, m, K, KS, dx, first_free):
 
 
 @njit(cache=True, inline="always")
+def _columns(H, m, nz):
+    """The columns of ``H[:m]`` holding a non-zero entry, ascending, into ``nz``; returns
+    their number."""
+    c = 0
+    for k in range(H.shape[1]):
+        for r in range(m):
+            if H[r, k] != 0.0:
+                nz[c] = k
+                c += 1
+                break
+    return c
+
+
+@njit(cache=True)
+def _innovation_cov_cols(P, H, m, R, A, S, nz, nnz):
+    """:func:`_innovation_cov` over the non-zero columns ``nz[:nnz]`` of ``H`` only
+    (``O(ns nnz m)`` instead of ``O(ns^2 m)``); the same sums in the same order, so the
+    same bits."""
+    ns = P.shape[0]
+    for i in range(ns):
+        for r in range(m):
+            s = 0.0
+            for q in range(nnz):
+                k = nz[q]
+                hk = H[r, k]
+                if hk != 0.0:
+                    s += P[i, k] * hk
+            A[i, r] = s
+    for r in range(m):
+        for c in range(m):
+            s = 0.0
+            for q in range(nnz):
+                k = nz[q]
+                hk = H[r, k]
+                if hk != 0.0:
+                    s += hk * A[k, c]
+            S[r, c] = s
+    for r in range(m):
+        for c in range(r + 1, m):
+            v = 0.5 * (S[r, c] + S[c, r])
+            S[r, c] = v
+            S[c, r] = v
+        S[r, r] += R[r]
+
+
+@njit(cache=True)
+def _joseph(P, A, S, Si, y, m, K, KS, dx, first_free, KAt):
+    """Gain ``K = A S^-1`` (rows from ``first_free`` on zeroed), correction ``dx = K y`` and
+    Joseph's form as ``P <- P + D K^T + K D^T`` with ``D = K S / 2 - A`` (the expanded form
+    of :func:`_apply_update` regrouped: ``m`` products fewer per entry, valid for any gain).
+    Each entry ``sum_r (D_ir K_jr + K_ir D_jr)`` is the same sum for ``(i, j)`` and ``(j,
+    i)`` (addition commutes), so ``P`` stays exactly symmetric with whole rows computed
+    over the contiguous copies ``KAt`` (6, ns): ``K^T`` and ``D^T``."""
+    ns = P.shape[0]
+    for i in range(ns):
+        for r in range(m):
+            s = 0.0
+            if i < first_free:
+                for c in range(m):
+                    s += A[i, c] * Si[c, r]
+            K[i, r] = s
+    for i in range(ns):
+        s = 0.0
+        for r in range(m):
+            s += K[i, r] * y[r]
+        dx[i] = s
+        for r in range(m):
+            s2 = 0.0
+            for c in range(m):
+                s2 += K[i, c] * S[c, r]
+            KS[i, r] = s2
+            KAt[r, i] = K[i, r]
+            KAt[3 + r, i] = 0.5 * s2 - A[i, r]
+    k0, d0 = KAt[0], KAt[3]
+    if m == 1:
+        for i in range(ns):
+            Pi = P[i]
+            a, b = d0[i], k0[i]
+            for j in range(ns):
+                Pi[j] = Pi[j] + (a * k0[j] + b * d0[j])
+        return
+    k1, d1 = KAt[1], KAt[4]
+    if m == 2:
+        for i in range(ns):
+            Pi = P[i]
+            a0, b0, a1, b1 = d0[i], k0[i], d1[i], k1[i]
+            for j in range(ns):
+                Pi[j] = Pi[j] + ((a0 * k0[j] + b0 * d0[j]) + (a1 * k1[j] + b1 * d1[j]))
+        return
+    k2, d2 = KAt[2], KAt[5]
+    for i in range(ns):
+        Pi = P[i]
+        a0, b0, a1, b1, a2, b2 = d0[i], k0[i], d1[i], k1[i], d2[i], k2[i]
+        for j in range(ns):
+            Pi[j] = Pi[j] + (((a0 * k0[j] + b0 * d0[j]) + (a1 * k1[j] + b1 * d1[j]))
+                             + (a2 * k2[j] + b2 * d2[j]))
+
+
+@njit(cache=True, inline="always")
 def _robust(nis, m, prm):
     """Huber factor on R for a NIS of ``m`` dof: 1 below ``k^2``, ``nis / k^2`` above."""
     k2 = prm[PRM_HUBER_1 + m - 1]
@@ -786,14 +898,16 @@ def _robust(nis, m, prm):
 
 
 @njit(cache=True)
-def _measure(P, H, m, y, R, lam, gate, forced, prm, first_free, A, S, Si, K, KS, dx, out):
+def _measure(P, H, m, y, R, lam, gate, forced, prm, first_free, A, S, Si, K, KS, dx, out, wk):
     """One gated, robustly weighted update of ``m`` dof with ``R`` (m,) times the scale
     ``lam``. ``out`` receives [nis, accepted (1/0), robust factor, S diagonal (3)]; returns
-    whether ``dx`` holds a correction to feed back."""
-    Rl = np.empty(3)
+    whether ``dx`` holds a correction to feed back. ``wk``: the scratch of :class:`_Work`
+    (nothing is allocated here); ``A = P H^T`` is summed over the non-zero columns of ``H``
+    only."""
+    Rl, nz = wk.Rl, wk.nz
     for r in range(m):
         Rl[r] = R[r] * lam
-    _innovation_cov(P, H, m, Rl, A, S)
+    _innovation_cov_cols(P, H, m, Rl, A, S, nz, _columns(H, m, nz))
     for r in range(m):
         out[3 + r] = S[r, r]
     if not _inv_small(S, m, Si):
@@ -816,7 +930,7 @@ def _measure(P, H, m, y, R, lam, gate, forced, prm, first_free, A, S, Si, K, KS,
             return False
     out[1] = 1.0
     out[2] = w
-    _apply_update(P, A, S, Si, y, m, K, KS, dx, first_free)
+    _joseph(P, A, S, Si, y, m, K, KS, dx, first_free, wk.KAt)
     return True
 
 
@@ -844,7 +958,7 @@ def _adapt(fst, kind, t, nis, m, prm):
 
 
 @njit(cache=True)
-def _reacquire(P, H, y, R, lam, gate, block, nav, A, S, Si, dx, res):
+def _reacquire(P, H, y, R, lam, gate, block, nav, A, S, Si, dx, res, wk):
     """Re-acquisition of a fix far outside the gate (the filter, not the fix, is off: after
     an outage): instead of a linear update with a covariance that does not cover the error
     (its gain would spread the innovation into the attitude and the biases through
@@ -853,10 +967,10 @@ def _reacquire(P, H, y, R, lam, gate, block, nav, A, S, Si, dx, res):
     restarts there (``nav`` is not touched here). Returns False (nothing done) if the fix
     is within the gate."""
     ns = P.shape[0]
-    Rl = np.empty(3)
+    Rl, nz = wk.Rl, wk.nz
     for r in range(3):
         Rl[r] = R[r] * lam
-    _innovation_cov(P, H, 3, Rl, A, S)
+    _innovation_cov_cols(P, H, 3, Rl, A, S, nz, _columns(H, 3, nz))
     for r in range(3):
         res[3 + r] = S[r, r]
     if not _inv_small(S, 3, Si):
@@ -899,7 +1013,8 @@ def _consistent(fst, iy, i_s, y, prm):
 
 
 @njit(cache=True)
-def _feedback(nav, nom, dx, prm):
+def _feedback(nav, nom, dx, prm, wk):
+    """Closed-loop feedback of the correction ``dx`` into ``nav`` and ``nom``."""
     lat, h = nav[0], nav[2]
     R_M, R_N = _radii(lat)
     nav[0] = lat - dx[0] / (R_M + h)
@@ -908,8 +1023,8 @@ def _feedback(nav, nom, dx, prm):
     nav[3] -= dx[3]
     nav[4] -= dx[4]
     nav[5] -= dx[5]
-    qc = np.empty(4)
-    tmp = np.empty(4)
+    qc = wk.q4[0]
+    tmp = wk.q4[1]
     rotvec_quat(dx[6], dx[7], dx[8], qc)
     quat_mul(qc, nav[6:10], tmp)
     nav[6:10] = tmp
@@ -984,9 +1099,15 @@ def vehicle_velocity(nav, C, v_n, w_b, nom, prm, Hv, vv):
 
     ``v_b = C^T v_n + w_b x l`` (``l`` the lever arm IMU -> reference point), ``v_v = C_vb
     v_b`` with ``C_bv = R_z(yaw_m) R_y(pitch_m)`` the mounting (``nom[NOM_MOUNT]``)."""
+    _vehicle_velocity(nav, C, v_n, w_b, nom, prm, Hv, vv, np.empty((5, 3, 3)))
+
+
+@njit(cache=True)
+def _vehicle_velocity(nav, C, v_n, w_b, nom, prm, Hv, vv, vw):
+    """:func:`vehicle_velocity` with its scratch ``vw`` (5, 3, 3) given (no allocation)."""
     ns = Hv.shape[1]
     l0, l1, l2 = prm[PRM_AXLE], prm[PRM_AXLE + 1], prm[PRM_AXLE + 2]
-    vb = np.empty(3)
+    vb = vw[4, 0]
     for i in range(3):
         vb[i] = C[0, i] * v_n[0] + C[1, i] * v_n[1] + C[2, i] * v_n[2]
     vb[0] += w_b[1] * l2 - w_b[2] * l1
@@ -1003,7 +1124,7 @@ def vehicle_velocity(nav, C, v_n, w_b, nom, prm, Hv, vv):
     vv[1] = u1
     vv[2] = sa * u0 + ca * u2
     # M = C_vb = R_y^T R_z^T
-    M = np.empty((3, 3))
+    M = vw[0]
     M[0, 0] = ca * cb
     M[0, 1] = ca * sb
     M[0, 2] = -sa
@@ -1017,13 +1138,13 @@ def vehicle_velocity(nav, C, v_n, w_b, nom, prm, Hv, vv):
         for j in range(ns):
             Hv[r, j] = 0.0
     # dv_b = C^T dv - C^T [v_n x] phi + [l x] (db_g + diag(w) ds_g)
-    MC = np.empty((3, 3))   # M C^T
+    MC = vw[1]   # M C^T
     for r in range(3):
         for c in range(3):
             MC[r, c] = M[r, 0] * C[c, 0] + M[r, 1] * C[c, 1] + M[r, 2] * C[c, 2]
-    vx = np.empty((3, 3))
+    vx = vw[2]
     _skew(v_n[0], v_n[1], v_n[2], vx)
-    lx = np.empty((3, 3))
+    lx = vw[3]
     _skew(l0, l1, l2, lx)
     isg = int(prm[PRM_IX_SG])
     for r in range(3):
@@ -1238,6 +1359,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
     dth = np.empty(3)
     dvc = np.empty(3)
     isf = np.empty(6)
+    wk = _Work(np.empty(3), np.empty(ns, np.int64), np.empty((6, ns)), np.empty((2, 4)),
+               np.empty((5, 3, 3)))
     for j in range(6):
         isf[j] = 1.0 / (1.0 + nom[NOM_SA + j])
     g = int(fst[FST_NEXT_GNSS])
@@ -1426,12 +1549,12 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 gate = 0.0 if no_yaw else prm[PRM_GATE_POS]
                 if forced and not no_yaw and prm[PRM_REACQ_RESET] != 0.0 and _reacquire(
                         P, H, y, R, fst[FST_LAM_POS], prm[PRM_GATE_POS], 0, nav, A, S,
-                        Si, dx, res):
+                        Si, dx, res, wk):
                     ok = True
                     flag |= FLAG_CUT
                 else:
                     ok = _measure(P, H, 3, y, R, fst[FST_LAM_POS], gate, forced or no_yaw, prm,
-                                  first_free, A, S, Si, K, KS, dx, res)
+                                  first_free, A, S, Si, K, KS, dx, res, wk)
                 for j in range(3):
                     g_innov[g, j] = y[j]
                     g_sdiag[g, j] = res[3 + j]
@@ -1445,7 +1568,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                     _adapt(fst, 0, g_time[g], res[0], 3, prm)
                 flag = _after_update(ok, forced, res[2], g, 0, g_time[g], fst, FST_REJ_POS,
                                      nav, nom, dx, dx_tot, g_status, flag, FLAG_POS,
-                                     FLAG_POS_REJ, prm)
+                                     FLAG_POS_REJ, prm, wk)
             else:
                 g_status[g, 0] = ST_UNUSED
             # velocity: antenna velocity
@@ -1462,12 +1585,12 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 gate = 0.0 if no_yaw else prm[PRM_GATE_VEL]
                 if forced and not no_yaw and prm[PRM_REACQ_RESET] != 0.0 and _reacquire(
                         P, H, y, R, fst[FST_LAM_VEL], prm[PRM_GATE_VEL], 3, nav, A, S,
-                        Si, dx, res):
+                        Si, dx, res, wk):
                     ok = True
                     flag |= FLAG_CUT
                 else:
                     ok = _measure(P, H, 3, y, R, fst[FST_LAM_VEL], gate, forced or no_yaw, prm,
-                                  first_free, A, S, Si, K, KS, dx, res)
+                                  first_free, A, S, Si, K, KS, dx, res, wk)
                 for j in range(3):
                     g_innov[g, 3 + j] = y[j]
                     g_sdiag[g, 3 + j] = res[3 + j]
@@ -1481,7 +1604,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                     _adapt(fst, 1, g_time[g], res[0], 3, prm)
                 flag = _after_update(ok, forced, res[2], g, 1, g_time[g], fst, FST_REJ_VEL,
                                      nav, nom, dx, dx_tot, g_status, flag, FLAG_VEL,
-                                     FLAG_VEL_REJ, prm)
+                                     FLAG_VEL_REJ, prm, wk)
             else:
                 g_status[g, 1] = ST_UNUSED
             # dual-antenna heading of the body's x axis
@@ -1502,7 +1625,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                     forced = (fst[FST_REJ_HEAD] >= 0.0
                               and g_time[g] - fst[FST_REJ_HEAD] >= prm[PRM_GATE_RESET])
                     ok = _measure(P, H, 1, y, R, fst[FST_LAM_HEAD], prm[PRM_GATE_HEAD], forced,
-                                  prm, first_free, A, S, Si, K, KS, dx, res)
+                                  prm, first_free, A, S, Si, K, KS, dx, res, wk)
                     g_innov[g, 6] = y[0]
                     g_sdiag[g, 6] = res[3]
                     g_nis[g, 2] = res[0]
@@ -1511,7 +1634,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                         _adapt(fst, 2, g_time[g], res[0], 1, prm)
                     flag = _after_update(ok, forced, res[2], g, 2, g_time[g], fst, FST_REJ_HEAD,
                                          nav, nom, dx, dx_tot, g_status, flag, FLAG_HEAD, 0,
-                                         prm)
+                                         prm, wk)
                 else:
                     g_status[g, 2] = ST_UNUSED
             else:
@@ -1527,7 +1650,8 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
             quat_dcm(nav[6:10], C)
             for j in range(3):
                 vlag[j] = nav[3 + j] - nav[16 + j] * lag
-            vehicle_velocity(nav, C, vlag, fst[FST_RATE:FST_RATE + 3], nom, prm, Hv, vv)
+            _vehicle_velocity(nav, C, vlag, fst[FST_RATE:FST_RATE + 3], nom, prm, Hv, vv,
+                              wk.vw)
             kk = 1.0 + nom[NOM_ODO]
             y[0] = kk * vv[0] - d_speed[od]
             for j in range(ns):
@@ -1537,13 +1661,13 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
             forced = (fst[FST_REJ_ODO] >= 0.0
                       and d_time[od] - fst[FST_REJ_ODO] >= prm[PRM_GATE_RESET])
             ok = _measure(P, H, 1, y, R, fst[FST_LAM_ODO], prm[PRM_GATE_ODO], forced, prm,
-                          first_free, A, S, Si, K, KS, dx, res)
+                          first_free, A, S, Si, K, KS, dx, res, wk)
             d_innov[od] = y[0]
             d_nis[od] = res[0]
             if not forced:
                 _adapt(fst, 3, d_time[od], res[0], 1, prm)
             if ok:
-                _feedback(nav, nom, dx, prm)
+                _feedback(nav, nom, dx, prm, wk)
                 for i in range(ns):
                     dx_tot[i] += dx[i]
                 d_status[od] = ST_FORCED if forced else (ST_OK if res[2] == 1.0 else ST_WEIGHTED)
@@ -1564,10 +1688,10 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 y[i] = nav[3 + i]
                 R[i] = prm[PRM_ZUPT_VAR]
             ok = _measure(P, H, 3, y, R, 1.0, prm[PRM_GATE_ZUPT], False, prm, first_free, A, S,
-                          Si, K, KS, dx, res)
+                          Si, K, KS, dx, res, wk)
             o_cnis[nodes, CNIS_ZUPT] = res[0]
             if ok:
-                _feedback(nav, nom, dx, prm)
+                _feedback(nav, nom, dx, prm, wk)
                 for i in range(ns):
                     dx_tot[i] += dx[i]
                 flag |= FLAG_ZUPT
@@ -1586,10 +1710,10 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                 y[i] = wm - (C[0, i] * we0 + C[2, i] * we2)
                 R[i] = prm[PRM_ZARU_PSD] / tz
             ok = _measure(P, H, 3, y, R, 1.0, prm[PRM_GATE_ZUPT], False, prm, first_free, A, S,
-                          Si, K, KS, dx, res)
+                          Si, K, KS, dx, res, wk)
             o_cnis[nodes, CNIS_ZARU] = res[0]
             if ok:
-                _feedback(nav, nom, dx, prm)
+                _feedback(nav, nom, dx, prm, wk)
                 for i in range(ns):
                     dx_tot[i] += dx[i]
             fst[FST_ZW] = fst[FST_ZW + 1] = fst[FST_ZW + 2] = 0.0
@@ -1599,7 +1723,7 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
         elif use_nhc and not still and not no_yaw \
                 and t_k - fst[FST_T_NHC] >= prm[PRM_NHC_INTERVAL] * (1.0 - 1e-9):
             quat_dcm(nav[6:10], C)
-            vehicle_velocity(nav, C, nav[3:6], w_b, nom, prm, Hv, vv)
+            _vehicle_velocity(nav, C, nav[3:6], w_b, nom, prm, Hv, vv, wk.vw)
             for i in range(2):
                 for j in range(ns):
                     H[i, j] = Hv[1 + i, j]
@@ -1607,10 +1731,10 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
             R[0] = prm[PRM_NHC_VAR_Y]
             R[1] = prm[PRM_NHC_VAR_Z]
             ok = _measure(P, H, 2, y, R, 1.0, prm[PRM_GATE_NHC], False, prm, first_free, A, S,
-                          Si, K, KS, dx, res)
+                          Si, K, KS, dx, res, wk)
             o_cnis[nodes, CNIS_NHC] = res[0]
             if ok:
-                _feedback(nav, nom, dx, prm)
+                _feedback(nav, nom, dx, prm, wk)
                 for i in range(ns):
                     dx_tot[i] += dx[i]
                 flag |= FLAG_NHC
@@ -1668,13 +1792,13 @@ def cov_block(cov, first: int) -> np.ndarray:
 
 @njit(cache=True)
 def _after_update(ok, forced, w, g, col, t, fst, fi, nav, nom, dx, dx_tot, g_status, flag,
-                  f_ok, f_rej, prm):
+                  f_ok, f_rej, prm, wk):
     """Bookkeeping of one GNSS update (column ``col``: 0 position, 1 velocity, 2 heading):
     feed an accepted correction back, or start the rejection clock ``fst[fi]``; returns
     ``flag``."""
     ns = dx.shape[0]
     if ok:
-        _feedback(nav, nom, dx, prm)
+        _feedback(nav, nom, dx, prm, wk)
         for i in range(ns):
             dx_tot[i] += dx[i]
         g_status[g, col] = ST_FORCED if forced else (ST_OK if w == 1.0 else ST_WEIGHTED)
