@@ -148,7 +148,10 @@ def test_the_zero_phase_biquads_are_scipys_sosfiltfilt_bit_for_bit(n):
     sos = butter(2, 0.04, "highpass", fs=20.0, output="sos")
     out = np.empty_like(x)
     k.sos_filtfilt(x, sos, sosfilt_zi(sos), 9, out)
-    np.testing.assert_array_equal(out, sosfiltfilt(sos, x, axis=0))
+    want = sosfiltfilt(sos, x, axis=0)
+    np.testing.assert_array_equal(out, want)
+    k.sos_filtfilt(x, sos, sosfilt_zi(sos), 9, x)                     # in place
+    np.testing.assert_array_equal(x, want)
 
 
 def test_the_vessel_columns_are_the_euler_angles_and_the_turned_displacement():

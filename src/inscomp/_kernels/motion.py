@@ -766,51 +766,67 @@ def vessel_columns(q, r_n, v_n, out):
         out[k, COL_V_HEAVE] = -v_n[k, 2]
 
 
-@njit(cache=True)
-def _sos_pass(sos, zi, ext, y, z, backward):
-    """``y = sosfilt(sos, ext, zi=zi * ext[0])`` on each column (transposed direct form II,
-    as scipy), over the rows forwards or backwards (``y`` then in the order filtered: row
-    ``L - 1 - k`` of ``ext`` gives row ``k``)."""
-    ns = sos.shape[0]
-    L, m = ext.shape
-    first = L - 1 if backward else 0
-    for c in range(m):
-        for s in range(ns):
-            z[s, 0, c] = zi[s, 0] * ext[first, c]
-            z[s, 1, c] = zi[s, 1] * ext[first, c]
-    for k in range(L):
-        kk = L - 1 - k if backward else k
-        for c in range(m):
-            v = ext[kk, c]
-            for s in range(ns):
-                u = sos[s, 0] * v + z[s, 0, c]
-                z[s, 0, c] = sos[s, 1] * v - sos[s, 4] * u + z[s, 1, c]
-                z[s, 1, c] = sos[s, 2] * v - sos[s, 5] * u
-                v = u
-            y[k, c] = v
+@njit(cache=True, inline="always")
+def _biquads(sos, z, v):
+    """One row ``v`` (m,) through the sections ``sos`` in place (transposed direct form II,
+    as scipy's ``sosfilt``), their states ``z`` (sections, 2, m)."""
+    for c in range(v.shape[0]):
+        u = v[c]
+        for s in range(sos.shape[0]):
+            w = sos[s, 0] * u + z[s, 0, c]
+            z[s, 0, c] = sos[s, 1] * u - sos[s, 4] * w + z[s, 1, c]
+            z[s, 1, c] = sos[s, 2] * u - sos[s, 5] * w
+            u = w
+        v[c] = u
 
 
 @njit(cache=True)
 def sos_filtfilt(x, sos, zi, edge, out):
     """Zero-phase filtering of each column of ``x`` (n, m) into ``out`` (n, m): scipy's
     ``sosfiltfilt(sos, x, axis=0)`` with its defaults (odd extension by ``edge`` samples,
-    ``edge < n``; steady-state initial conditions ``zi`` of ``sosfilt_zi``), the columns
-    side by side (each row of ``x`` read once)."""
+    ``1 <= edge < n``; steady-state initial conditions ``zi`` of ``sosfilt_zi``), the same
+    numbers bit for bit.
+
+    ``out`` may be ``x`` itself: the forward pass writes each row after reading it (the odd
+    extension's rows are taken first), the backward pass runs over ``out`` from its end; no
+    array of the record's size is allocated.
+    """
     n, m = x.shape
-    L = n + 2 * edge
-    ext = np.empty((L, m))
-    y = np.empty((L, m))
     z = np.empty((sos.shape[0], 2, m))
+    head = np.empty((edge, m))
+    tail = np.empty((edge, m))
+    v = np.empty(m)
     for k in range(edge):
         for c in range(m):
-            ext[k, c] = 2.0 * x[0, c] - x[edge - k, c]
-            ext[edge + n + k, c] = 2.0 * x[n - 1, c] - x[n - 2 - k, c]
+            head[k, c] = 2.0 * x[0, c] - x[edge - k, c]
+            tail[k, c] = 2.0 * x[n - 1, c] - x[n - 2 - k, c]
+    # forwards over head, x, tail, from the steady state of the first extended sample
+    for s in range(sos.shape[0]):
+        for c in range(m):
+            z[s, 0, c] = zi[s, 0] * head[0, c]
+            z[s, 1, c] = zi[s, 1] * head[0, c]
+    for k in range(edge):
+        _biquads(sos, z, head[k])
     for k in range(n):
         for c in range(m):
-            ext[edge + k, c] = x[k, c]
-    _sos_pass(sos, zi, ext, y, z, False)
-    # backwards over the forward output; its row k is then row L - 1 - k of the result
-    _sos_pass(sos, zi, y, ext, z, True)
-    for k in range(n):
+            v[c] = x[k, c]
+        _biquads(sos, z, v)
         for c in range(m):
-            out[k, c] = ext[L - 1 - edge - k, c]
+            out[k, c] = v[c]
+    for k in range(edge):
+        _biquads(sos, z, tail[k])
+    # backwards from the last forward output; the head's backward outputs are not needed
+    for s in range(sos.shape[0]):
+        for c in range(m):
+            z[s, 0, c] = zi[s, 0] * tail[edge - 1, c]
+            z[s, 1, c] = zi[s, 1] * tail[edge - 1, c]
+    for k in range(edge - 1, -1, -1):
+        for c in range(m):
+            v[c] = tail[k, c]
+        _biquads(sos, z, v)
+    for k in range(n - 1, -1, -1):
+        for c in range(m):
+            v[c] = out[k, c]
+        _biquads(sos, z, v)
+        for c in range(m):
+            out[k, c] = v[c]

@@ -270,9 +270,10 @@ def fft_displacement(a_n, dt: float, *, f_lo_hz: float | None = None, f_hi_hz: f
     return np.fft.irfft(X, n=m, axis=0)[:n], np.fft.irfft(V, n=m, axis=0)[:n]
 
 
-def _zero_phase_highpass(x, dt: float, f_c: float):
+def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     """A 2nd-order Butterworth high-pass at ``f_c`` [Hz], forward and backward (scipy's
-    ``sosfiltfilt`` with its defaults, in one numba pass over the columns)."""
+    ``sosfiltfilt`` with its defaults, in one numba pass over the columns; ``in_place``:
+    written over ``x``)."""
     from scipy.signal import butter, sosfilt_zi
 
     from inscomp._kernels.motion import sos_filtfilt
@@ -280,7 +281,7 @@ def _zero_phase_highpass(x, dt: float, f_c: float):
     if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or x.shape[0] < 30:
         return x - x.mean(axis=0)
     sos = butter(2, f_c, "highpass", fs=1.0 / dt, output="sos")
-    out = np.empty(x.shape)
+    out = x if in_place else np.empty(x.shape)
     sos_filtfilt(x, sos, sosfilt_zi(sos), 9, out)     # scipy's pad: 3 x (2 sections + 1)
     return out
 
@@ -356,8 +357,10 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
         v_n = v_n + dv
     if delayed and opts.displacement == "vru":
         f_c = HP_FACTOR * omega0 / (2.0 * np.pi)
-        r_n = _zero_phase_highpass(r_n, dt, f_c)
-        v_n = _zero_phase_highpass(v_n, dt, f_c)
+        # over the kernel's own output (or the sums with the lever arm): nothing else
+        # holds them
+        r_n = _zero_phase_highpass(r_n, dt, f_c, in_place=True)
+        v_n = _zero_phase_highpass(v_n, dt, f_c, in_place=True)
     rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(q, r_n, v_n)
     return MotionResult(q_nb=q, rpy=rpy, r_n=r_n, v_n=v_n, surge=surge, sway=sway,
                         heave=heave, v_surge=v_surge, v_sway=v_sway, v_heave=v_heave,
