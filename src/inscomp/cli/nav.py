@@ -9,6 +9,7 @@ code 2; outputs are written only once everything is computed, each atomically.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import typer
@@ -173,16 +174,25 @@ def navigate_command(
     if not all(abs(v) < 1e3 for v in axle) or not all(v == v for v in axle):
         raise ConfigError(f"Expected --axle-m as three finite numbers (m), got {axle_m!r}")
 
-    rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag,
-                              columns=parse_mapping(imu_cols, "--imu-cols"),
-                              time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
+    imu_map = parse_mapping(imu_cols, "--imu-cols")
+    chunked = _imu_table_chunks(imu, imu_format, imu_tag, imu_map, imu_time_unit, accel_unit,
+                                gyro_unit)
+    if chunked is not None:
+        # through the file in chunks: the first chunk stands for the record in the
+        # warnings, the record's span is read first where outage windows need it
+        rec, fmt, notes = _ChunkedImu(chunked, need_span=bool(outage or outage_every)), \
+            "table", []
+    else:
+        rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag, columns=imu_map,
+                                       time_unit=imu_time_unit, accel_unit=accel_unit,
+                                       gyro_unit=gyro_unit)
     if not quiet:
         from inscomp.validate import sanity_warnings
 
         units = dict(accel_unit=accel_unit or ("g" if fmt == "rtklib" else "m/s2"),
                      gyro_unit=gyro_unit or ("deg/s" if fmt == "rtklib" else "rad/s"),
                      time_unit=imu_time_unit if fmt == "table" else "s")
-        for warning in sanity_warnings(rec, **units):
+        for warning in sanity_warnings(rec.first() if chunked is not None else rec, **units):
             typer.echo(f"inscomp: warning: {imu}: {warning}", err=True)
     g = read_gnss(gnss, fmt=gnss_format, columns=parse_mapping(gnss_cols, "--gnss-cols"),
                   time_unit=gnss_time_unit, angle_unit=gnss_angle_unit)
@@ -195,7 +205,8 @@ def navigate_command(
 
         odo = read_odometer(odometer)
     windows = outage_windows(outage or (), outage_every or (),
-                             duration_s=float(rec.time[-1] - rec.time[0]))
+                             duration_s=rec.duration_s() if chunked is not None else
+                             float(rec.time[-1] - rec.time[0]))
     fus = {"huber_probability": 0.99 if robust in ("huber", "both") else 0.0}
     if robust in ("scaled", "both"):
         fus["adaptive_r_tau_s"] = 30.0
@@ -207,7 +218,8 @@ def navigate_command(
                       imu_time_offset_s=imu_time_offset_s, vehicle=vehicle, axle_m=axle,
                       states=states, time_offset_state=time_offset_state,
                       heading_sd_deg=gnss_heading_sd_deg,
-                      fusion={**fus, "velocity_latency": velocity_latency_state})
+                      fusion={**fus, "velocity_latency": velocity_latency_state},
+                      spill=True if chunked is not None else None)
     truth_cols = None
     if truth is not None:
         df = read_table(truth)
@@ -222,7 +234,10 @@ def navigate_command(
         except (TypeError, ValueError):
             raise InputError(f"{truth}: expected numbers in {keep}") from None
     res = navigate(rec, g, opts, imu_notes=notes, odometer=odo, gnss_heading=heading)
-    write_table(out, nav_columns(res, truth=truth_cols))
+    if chunked is None:
+        write_table(out, nav_columns(res, truth=truth_cols))
+    else:
+        _write_chunked(out, res, truth_cols, rec.chunk_rows)
     if report is not None:
         navigation_report(res, report, truth=truth_cols)
     if not quiet:
@@ -251,6 +266,145 @@ def navigate_command(
                        f" {r.gated_pct:.1f} % gated", err=True)
         if report is not None:
             typer.echo(f"wrote {report}/index.html", err=True)
+
+
+#: Rows of NAV.csv computed and written at a time by the chunked path.
+WRITE_ROWS = 100_000
+
+
+def _imu_table_chunks(path, fmt, tag, mapping, time_unit, accel_unit, gyro_unit):
+    """An :class:`~inscomp.io.ImuChunks` reader of a plain IMU table, or None where the
+    whole-file reader must read it (a raw RTKLIB log, a ROS bag, a form the chunked reader
+    leaves to the whole-file one)."""
+    from inscomp.errors import InputError
+    from inscomp.io import ImuChunks, WholeFileNeeded
+    from inscomp.io.formats import _IMU_DEFAULT, detect_format
+
+    path = Path(path)
+    if tag is not None or fmt not in ("auto", "table", "csv") or not path.exists():
+        return None
+    if fmt == "auto" and detect_format(path, what="an IMU log") != "table":
+        return None
+    cols = dict(_IMU_DEFAULT)
+    for k, v in mapping.items():
+        if k not in _IMU_DEFAULT:
+            raise InputError(f"Expected IMU column names from {list(_IMU_DEFAULT)}, got {k!r}")
+        cols[k] = v
+    try:
+        reader = ImuChunks(path, time_col=cols["time"],
+                           accel_cols=[cols[a] for a in ("ax", "ay", "az")],
+                           accel_unit=accel_unit or "m/s2", time_unit=time_unit,
+                           gyro_cols=[cols[c] for c in ("gx", "gy", "gz")],
+                           gyro_unit=gyro_unit or "rad/s")
+    except WholeFileNeeded:
+        return None
+    if len(reader.axes) != 3:
+        raise InputError(f"{path}: expected 3 accelerometer axes for navigation, got "
+                         f"{len(reader.axes)}")
+    return reader
+
+
+class _ChunkedImu:
+    """The samples of an :class:`~inscomp.io.ImuChunks` reader as consecutive
+    :class:`~inscomp.records.ImuRecord` pieces of at least 2 samples (what
+    :func:`inscomp.nav.navigate` takes instead of one record), each naming its rows as the
+    whole record would."""
+
+    def __init__(self, reader, *, need_span: bool):
+        self.reader = reader
+        self.source = reader.source
+        self.chunk_rows = WRITE_ROWS
+        self._span = None
+        self._first = None
+        if need_span:
+            t0 = t1 = None
+            for c in reader:
+                if c.n:
+                    t0 = float(c.time[0]) if t0 is None else t0
+                    t1 = float(c.time[-1])
+            self._span = (t0, t1)
+
+    def duration_s(self) -> float:
+        """The record's duration [s] (infinite where the span was not read: no window to
+        check against it)."""
+        if self._span is None or self._span[0] is None:
+            return float("inf")
+        return self._span[1] - self._span[0]
+
+    def first(self):
+        """The first piece, for the sanity warnings."""
+        if self._first is None:
+            self._first = next(iter(self))
+        return self._first
+
+    def _record(self, parts):
+        from inscomp.records import ImuRecord
+
+        r = self.reader
+        start = parts[0].start
+        if len(parts) == 1:
+            c = parts[0]
+            t, f, w = c.time, c.f_b, c.omega_ib_b
+        else:
+            import numpy as np
+
+            t = np.concatenate([c.time for c in parts])
+            f = np.concatenate([c.f_b for c in parts])
+            w = np.concatenate([c.omega_ib_b for c in parts])
+        line0 = parts[0].line0
+        if not line0:
+            return _piece_class()(time=t, f_b=f, axes=r.axes, omega_ib_b=w,
+                                  columns=r.columns, source=r.source, index0=start)
+        return ImuRecord(time=t, f_b=f, axes=r.axes, omega_ib_b=w, columns=r.columns,
+                         row_offset=line0, source=r.source)
+
+    def __iter__(self):
+        held = []   # the last piece, held back until the next has 2 samples or more
+        for c in self.reader:
+            if c.n == 0:
+                continue
+            if held and (c.n >= 2 and sum(p.n for p in held) >= 2):
+                yield self._record(held)
+                held = []
+            held.append(c)
+        if held:   # the reader has raised already if the record has fewer than 2 samples
+            yield self._record(held)
+
+
+@functools.cache
+def _piece_class():
+    """:class:`~inscomp.records.ImuRecord` of a piece of a Parquet record, its rows named
+    by their index in the whole (built on first use: ``records`` is imported late)."""
+    from dataclasses import dataclass
+
+    from inscomp.records import ImuRecord
+
+    @dataclass(frozen=True, eq=False)
+    class Piece(ImuRecord):
+        index0: int = 0
+
+        def where(self, i: int) -> str:
+            return f"index {i + self.index0} (t = {self.time[i]:.6g} s)"
+
+    return Piece
+
+
+def _write_chunked(out, res, truth, rows: int) -> None:
+    """``NAV.csv`` written ``rows`` epochs at a time under its temporary name (the same
+    bytes as :func:`~inscomp.io.write_table` of the whole table)."""
+    from inscomp.io import TableWriter
+    from inscomp.nav.chain import nav_columns, nees_columns
+
+    ne = None if truth is None else nees_columns(res, truth)
+    n = res.forward.time.size
+    first = nav_columns(res, ne, rows=slice(0, min(n, rows)))
+    spilled = [r for r in (res.forward, res.smoothed) if r is not None]
+    with TableWriter(out, list(first)) as writer:
+        writer.write(first)
+        for a in range(rows, n, rows):
+            writer.write(nav_columns(res, ne, rows=slice(a, min(n, a + rows))))
+            for r in spilled:   # what was read of a spilled solution leaves RAM
+                r.release()
 
 
 def read_heading(path, column: str, m: int, fmt: str = "auto"):

@@ -30,11 +30,9 @@ OUTAGE_COMPENSATIONS = ("none", "constant", "periodic")
 
 def _check_imu(rec, *, max_gap_s: float) -> float:
     """Finite values, strictly increasing time, no gap above ``max_gap_s``; the median step."""
-    from inscomp.validate import check_finite
 
-    check_finite(rec.f_b, rec.columns, rec.time, row_offset=rec.row_offset)
-    check_finite(rec.omega_ib_b, ("gx", "gy", "gz"), rec.time, row_offset=rec.row_offset)
-    check_finite(rec.time, ["time"], None, row_offset=rec.row_offset)
+    _check_imu_values(rec)
+    i0 = 0 if rec.row_offset else getattr(rec, "index0", 0)
     d = np.diff(rec.time)
     if np.any(d <= 0):
         i = int(np.argmax(d <= 0)) + 1
@@ -42,13 +40,13 @@ def _check_imu(rec, *, max_gap_s: float) -> float:
                 else f"{rec.time[i]!r} after {rec.time[i - 1]!r}")
         raise InputError(f"{rec.source}: column 'time': expected strictly increasing time, got "
                          f"{what} at {rec.where(i)}", column="time",
-                         row=i + rec.row_offset if rec.row_offset else i, time=float(rec.time[i]))
+                         row=i + (rec.row_offset or i0), time=float(rec.time[i]))
     big = d > max_gap_s
     if big.any():
         i = int(np.argmax(big)) + 1
         raise InputError(f"{rec.source}: column 'time': expected IMU steps of at most "
                          f"{max_gap_s:g} s, got a gap of {d[i - 1]:.6g} s at {rec.where(i)}",
-                         column="time", row=i + rec.row_offset if rec.row_offset else i,
+                         column="time", row=i + (rec.row_offset or i0),
                          time=float(rec.time[i]))
     return float(np.median(d))
 
@@ -229,17 +227,25 @@ class NavResult:
         return self.smoothed if self.smoothed is not None else self.forward
 
 
-def _check_finite_solution(sol, source: str) -> None:
-    """A solution that became NaN or infinite is an error, never an output."""
-    ok = (np.isfinite(sol.lat) & np.isfinite(sol.lon) & np.isfinite(sol.height)
-          & np.isfinite(sol.v_n).all(axis=1) & np.isfinite(sol.q_nb).all(axis=1)
-          & (np.abs(sol.q_nb).sum(axis=1) > 0))
-    if not ok.all():
-        i = int(np.argmin(ok))
-        raise InputError(f"{source}: expected a navigation solution that stays finite, got NaN or "
-                         f"infinite values from t = {sol.time[i] - sol.time[0]:.6g} s after the "
-                         f"start (the inputs near that time are not usable: check them with "
-                         f"inscomp inspect)", time=float(sol.time[i]))
+def _check_finite_solution(sol, source: str, rows: int = 1 << 18) -> None:
+    """A solution that became NaN or infinite is an error, never an output (checked
+    ``rows`` epochs at a time: a spilled solution is read once, its pages dropped after)."""
+    for a in range(0, sol.time.size, rows):
+        sl = slice(a, a + rows)
+        q = sol.q_nb[sl]
+        ok = (np.isfinite(sol.lat[sl]) & np.isfinite(sol.lon[sl]) & np.isfinite(sol.height[sl])
+              & np.isfinite(sol.v_n[sl]).all(axis=1) & np.isfinite(q).all(axis=1)
+              & (np.abs(q).sum(axis=1) > 0))
+        sol.release()
+        if not ok.all():
+            i = a + int(np.argmin(ok))
+            break
+    else:
+        return
+    raise InputError(f"{source}: expected a navigation solution that stays finite, got NaN or "
+                     f"infinite values from t = {sol.time[i] - sol.time[0]:.6g} s after the "
+                     f"start (the inputs near that time are not usable: check them with "
+                     f"inscomp inspect)", time=float(sol.time[i]))
 
 
 def _rotate(x, C):
@@ -286,11 +292,14 @@ def _imu_chunks(imu, chunk: int, max_gap_s: float):
 
 
 def _check_imu_values(rec) -> None:
+    """Finite values; a piece of a record reported by index (``index0``, its first sample's
+    index in the whole) names the rows of the whole."""
     from inscomp.validate import check_finite
 
-    check_finite(rec.f_b, rec.columns, rec.time, row_offset=rec.row_offset)
-    check_finite(rec.omega_ib_b, ("gx", "gy", "gz"), rec.time, row_offset=rec.row_offset)
-    check_finite(rec.time, ["time"], None, row_offset=rec.row_offset)
+    kw = dict(row_offset=rec.row_offset, index_offset=getattr(rec, "index0", 0))
+    check_finite(rec.f_b, rec.columns, rec.time, **kw)
+    check_finite(rec.omega_ib_b, ("gx", "gy", "gz"), rec.time, **kw)
+    check_finite(rec.time, ["time"], None, **kw)
 
 
 def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=(), odometer=None,
@@ -668,7 +677,7 @@ def _compensate_outages(res, gnss, windows, t0: float, method: str):
 # Output
 # ---------------------------------------------------------------------------------------
 
-def nav_columns(result: NavResult, truth=None) -> dict:
+def nav_columns(result: NavResult, truth=None, *, rows: slice | None = None) -> dict:
     """Columns of ``NAV.csv``: time, position, velocity, attitude, their 1-sigma, the
     estimated sensor and vehicle quantities, consistency.
 
@@ -684,11 +693,18 @@ def nav_columns(result: NavResult, truth=None) -> dict:
     ``nis_nhc`` (2 dof), ``nis_zupt`` (3 dof) (NaN where none); with ``truth`` (columns
     ``time, lat_deg, lon_deg, height_m[, vn, ve, vd]``) the NEES of the solution's position
     and velocity, ``nees_pos``, ``nees_vel`` (3 dof).
+
+    ``rows`` (a slice of the epochs) gives the rows of those epochs only, the same numbers
+    as the whole table's rows (the columns present are decided on the whole record), so a
+    long solution can be written piece by piece; ``truth``, if given, is then a dict of the
+    whole record's ``nees_pos``/``nees_vel`` (:func:`nees_columns`).
     """
     from inscomp._kernels import eskf as _k
 
-    sol = result.solution
-    fwd = result.forward
+    full = result.forward
+    sl = slice(0, full.time.size) if rows is None else slice(*rows.indices(full.time.size))
+    sol = result.solution.rows(sl)
+    fwd = full.rows(sl)
     lay = fwd.layout
     rpy = np.rad2deg(sol.rpy)
     srpy = np.rad2deg(sol.sd_rpy)
@@ -723,8 +739,8 @@ def nav_columns(result: NavResult, truth=None) -> dict:
         col = np.full(N, np.nan)
         ok = np.isin(status, (1, 2, 3, 5)) & np.isfinite(values)
         if ok.any():
-            k = np.searchsorted(fwd.time, times[ok], side="left")
-            keep = k < N
+            k = np.searchsorted(full.time, times[ok], side="left") - sl.start
+            keep = (k >= 0) & (k < N)
             col[k[keep]] = values[ok][keep]
         return col
 
@@ -734,15 +750,24 @@ def nav_columns(result: NavResult, truth=None) -> dict:
         cols["nis_heading"] = at_nodes(g.time, fwd.gnss_nis[:, 2], fwd.gnss_status[:, 2])
     if result.odometer is not None:
         cols["nis_odo"] = at_nodes(result.odometer.time, fwd.odo_nis, fwd.odo_status)
-    if fwd.layout.mount >= 0 and np.isfinite(fwd.constraint_nis[:, _k.CNIS_NHC]).any():
-        cols["nis_nhc"] = np.asarray(fwd.constraint_nis[:, _k.CNIS_NHC])
-    if np.isfinite(fwd.constraint_nis[:, _k.CNIS_ZUPT]).any():
-        cols["nis_zupt"] = np.asarray(fwd.constraint_nis[:, _k.CNIS_ZUPT])
+    if fwd.layout.mount >= 0 and np.isfinite(full.constraint_nis[:, _k.CNIS_NHC]).any():
+        cols["nis_nhc"] = np.array(fwd.constraint_nis[:, _k.CNIS_NHC])
+    if np.isfinite(full.constraint_nis[:, _k.CNIS_ZUPT]).any():
+        cols["nis_zupt"] = np.array(fwd.constraint_nis[:, _k.CNIS_ZUPT])
     if truth is not None:
-        from inscomp.nav.consistency import nees
-
-        ne = nees(sol, truth)
-        cols["nees_pos"] = ne["pos"]
-        if "vel" in ne:
-            cols["nees_vel"] = ne["vel"]
+        ne = nees_columns(result, truth) if rows is None else truth
+        for k, v in ne.items():
+            cols[k] = v if rows is None else np.asarray(v[sl])
     return cols
+
+
+def nees_columns(result: NavResult, truth) -> dict:
+    """``nees_pos`` and, with velocities in ``truth``, ``nees_vel`` of the solution (whole
+    record) against ``truth`` (see :func:`nav_columns`)."""
+    from inscomp.nav.consistency import nees
+
+    ne = nees(result.solution, truth)
+    out = {"nees_pos": ne["pos"]}
+    if "vel" in ne:
+        out["nees_vel"] = ne["vel"]
+    return out

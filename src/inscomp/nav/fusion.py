@@ -432,19 +432,61 @@ class _Alloc:
             fh.close()   # the mapping keeps the (unnamed) file alive
 
 
+def _release(*arrays) -> None:
+    """Drop this process's resident pages of memory-mapped arrays (the data stay in their
+    file): a spilled array then holds RAM only while it is read. RAM arrays: nothing."""
+    import mmap
+
+    advice = getattr(mmap, "MADV_DONTNEED", None)
+    if advice is None:  # pragma: no cover - not on Linux
+        return
+    for a in arrays:
+        m = getattr(a, "_mmap", None)
+        if m is not None:
+            try:
+                m.madvise(advice)
+            except (OSError, ValueError):  # pragma: no cover - closed or not supported
+                pass
+
+
 class _Grow:
-    """Row-wise growing columns (node outputs), in RAM or spilled."""
+    """Row-wise growing columns (node outputs), in RAM or spilled: once the allocator spills,
+    each column is appended to a temporary file of its own (nothing of it stays in RAM) and
+    memory-mapped at the end."""
 
     def __init__(self, alloc):
         self.alloc = alloc
         self.parts: list = []
+        self.files: list | None = None
         self.n = 0
 
+    def _to_files(self, arrays) -> None:
+        if self.files is None:
+            self.files = [tempfile.TemporaryFile(dir=self.alloc.folder) for _ in arrays]
+        for fh, a in zip(self.files, arrays, strict=True):
+            np.ascontiguousarray(a).tofile(fh)
+
     def append(self, arrays):
-        self.parts.append([np.array(a) for a in arrays])
+        if self.alloc.spill:
+            for p in self.parts:   # spilling began after these
+                self._to_files(p)
+            self.parts = []
+            self._to_files(arrays)
+        else:
+            self.parts.append([np.array(a) for a in arrays])
         self.n += len(arrays[0])
 
     def finish(self, templates):
+        if self.files is not None:
+            out = []
+            for fh, tpl in zip(self.files, templates, strict=True):
+                fh.flush()
+                shape = (self.n,) + tpl.shape[1:]
+                out.append(np.memmap(fh, dtype=tpl.dtype, mode="r+", shape=shape) if self.n
+                           else np.empty(shape, tpl.dtype))
+                fh.close()   # the mapping keeps the (unnamed) file alive
+            self.files = None
+            return out
         if self.parts and len(self.parts) == 1 and not self.alloc.spill:
             return self.parts[0]
         out = []
@@ -557,6 +599,24 @@ class FusionResult:
     @property
     def state_names(self) -> tuple:
         return self.layout.names()
+
+    #: The per-epoch attributes (axis 0 of length N).
+    PER_EPOCH = ("time", "lat", "lon", "height", "v_n", "q_nb", "sd", "nom", "flags",
+                 "constraint_nis", "cov")
+
+    def rows(self, index: slice) -> FusionResult:
+        """The epochs ``index`` (a slice) of the solution; the per-GNSS and per-odometer
+        arrays whole, no smoother store. Views where the arrays allow (memory-mapped
+        arrays stay on disk until read)."""
+        from dataclasses import replace
+
+        return replace(self, store=None, **{k: getattr(self, k)[index] for k in self.PER_EPOCH})
+
+    def release(self) -> None:
+        """Drop the resident pages of the spilled (memory-mapped) per-epoch arrays: read
+        again, they come back from their files (nothing changes for arrays in RAM)."""
+        _release(*(getattr(self, k) for k in self.PER_EPOCH))
+
 
     @property
     def P_pos(self) -> np.ndarray:
@@ -817,6 +877,7 @@ class FusionRun:
         if self.store:
             self.stored.append(tuple(a[:k] for a in o.store_arrays()))
             self.stored_bytes += k * self.node_bytes
+            _release(*o.store_arrays())
         return k
 
     def result(self) -> FusionResult:
@@ -964,6 +1025,8 @@ def smooth(result: FusionResult) -> FusionResult:
         nm = np.array(result.nom[sl])
         nm[:, inom] -= e[:, ie]
         nom[sl] = nm
+        _release(prior, post, phi, dx, lat, lon, height, v_n, q_nb, sd, nom, cov)
+        result.release()
         b = a
     return FusionResult(time=result.time, lat=lat, lon=lon, height=height, v_n=v_n, q_nb=q_nb,
                         sd=sd, nom=nom, flags=result.flags, constraint_nis=result.constraint_nis,
