@@ -172,3 +172,21 @@ def test_the_vessel_columns_are_the_euler_angles_and_the_turned_displacement():
         np.testing.assert_allclose(got, want, atol=1e-14)                   # m, m/s
     np.testing.assert_array_equal(heave, -r[:, 2])
     np.testing.assert_array_equal(v_heave, -v[:, 2])
+
+
+@pytest.mark.parametrize("f_c, fs", [(0.01, 20.0), (0.05, 10.0), (0.2, 100.0), (4.0, 10.0)])
+def test_closed_form_butterworth_is_scipys(f_c, fs):
+    """motion's 2nd-order high-pass section and its step state against scipy's butter and
+    sosfilt_zi (to rounding), and the filter they make against sosfiltfilt."""
+    from inscomp.motion.pipeline import butter2_highpass
+
+    sos, zi = butter2_highpass(f_c, 1.0 / fs)
+    want = butter(2, f_c, "highpass", fs=fs, output="sos")
+    np.testing.assert_allclose(sos, want, rtol=1e-12, atol=1e-15)
+    # scipy solves for the state numerically (its b sums to ~1e-11, not 0, at low f_c);
+    # the closed form is the exact high-pass's
+    np.testing.assert_allclose(zi, sosfilt_zi(want), rtol=1e-9, atol=1e-15)
+    x = np.random.default_rng(2).standard_normal((500, 2)) + 3.0
+    out = np.empty_like(x)
+    k.sos_filtfilt(x, sos, zi, 9, out)
+    np.testing.assert_allclose(out, sosfiltfilt(want, x, axis=0), rtol=0, atol=1e-10)  # [u]

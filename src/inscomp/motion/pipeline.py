@@ -274,16 +274,43 @@ def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     """A 2nd-order Butterworth high-pass at ``f_c`` [Hz], forward and backward (scipy's
     ``sosfiltfilt`` with its defaults, in one numba pass over the columns; ``in_place``:
     written over ``x``)."""
-    from scipy.signal import butter, sosfilt_zi
-
     from inscomp._kernels.motion import sos_filtfilt
 
     if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or x.shape[0] < 30:
         return x - x.mean(axis=0)
-    sos = butter(2, f_c, "highpass", fs=1.0 / dt, output="sos")
+    sos, zi = butter2_highpass(f_c, dt)
     out = x if in_place else np.empty(x.shape)
-    sos_filtfilt(x, sos, sosfilt_zi(sos), 9, out)     # scipy's pad: 3 x (2 sections + 1)
+    sos_filtfilt(x, sos, zi, 9, out)     # scipy's pad: 3 x (2 sections + 1)
     return out
+
+
+def butter2_highpass(f_c: float, dt: float):
+    """The 2nd-order Butterworth high-pass as one second-order section, with the section's
+    state for a step input (``scipy.signal.butter(2, f_c, "highpass", fs=1/dt,
+    output="sos")`` and ``sosfilt_zi`` of it, in closed form: the bilinear transform with
+    pre-warping; scipy.signal costs half a second of imports).
+
+    Parameters
+    ----------
+    f_c : float
+        Cut-off [Hz], ``0 < f_c < 1 / (2 dt)``.
+    dt : float
+        Sample interval [s].
+
+    Returns
+    -------
+    sos : (1, 6) ndarray
+        ``[b0, b1, b2, 1, a1, a2]``.
+    zi : (1, 2) ndarray
+        The transposed direct form II state at rest under a constant input of 1 (a
+        high-pass has zero gain at DC: ``[b1 + b2, b2]``).
+    """
+    k = math.tan(math.pi * f_c * dt)
+    r2 = math.sqrt(2.0)
+    g = 1.0 / (1.0 + r2 * k + k * k)
+    sos = np.array([[g, -2.0 * g, g, 1.0, 2.0 * (k * k - 1.0) * g, (1.0 - r2 * k + k * k) * g]])
+    zi = np.array([[sos[0, 1] + sos[0, 2], sos[0, 2]]])
+    return sos, zi
 
 
 def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag_b=None
