@@ -219,7 +219,8 @@ def navigate_command(
                       states=states, time_offset_state=time_offset_state,
                       heading_sd_deg=gnss_heading_sd_deg,
                       fusion={**fus, "velocity_latency": velocity_latency_state},
-                      spill=True if chunked is not None else None)
+                      spill=True if chunked is not None else None,
+                      **({"chunk_samples": FILTER_ROWS} if chunked is not None else {}))
     truth_cols = None
     if truth is not None:
         df = read_table(truth)
@@ -270,6 +271,9 @@ def navigate_command(
 
 #: Rows of NAV.csv computed and written at a time by the chunked path.
 WRITE_ROWS = 100_000
+#: IMU samples per filter run of the chunked path (its spilled outputs, and the smoother's
+#: store of 5.5 kB per epoch, are resident while one run writes them).
+FILTER_ROWS = 50_000
 
 
 def _imu_table_chunks(path, fmt, tag, mapping, time_unit, accel_unit, gyro_unit):

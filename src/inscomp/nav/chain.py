@@ -750,15 +750,27 @@ def nav_columns(result: NavResult, truth=None, *, rows: slice | None = None) -> 
         cols["nis_heading"] = at_nodes(g.time, fwd.gnss_nis[:, 2], fwd.gnss_status[:, 2])
     if result.odometer is not None:
         cols["nis_odo"] = at_nodes(result.odometer.time, fwd.odo_nis, fwd.odo_status)
-    if fwd.layout.mount >= 0 and np.isfinite(full.constraint_nis[:, _k.CNIS_NHC]).any():
+    if fwd.layout.mount >= 0 and _any_finite(full, _k.CNIS_NHC):
         cols["nis_nhc"] = np.array(fwd.constraint_nis[:, _k.CNIS_NHC])
-    if np.isfinite(full.constraint_nis[:, _k.CNIS_ZUPT]).any():
+    if _any_finite(full, _k.CNIS_ZUPT):
         cols["nis_zupt"] = np.array(fwd.constraint_nis[:, _k.CNIS_ZUPT])
     if truth is not None:
         ne = nees_columns(result, truth) if rows is None else truth
         for k, v in ne.items():
             cols[k] = v if rows is None else np.asarray(v[sl])
     return cols
+
+
+def _any_finite(fwd, col: int, rows: int = 1 << 18) -> bool:
+    """Whether column ``col`` of the constraint NIS holds a number, read ``rows`` epochs at a
+    time (a spilled solution's pages dropped after each)."""
+    c = fwd.constraint_nis
+    for a in range(0, c.shape[0], rows):
+        found = bool(np.isfinite(c[a:a + rows, col]).any())
+        fwd.release()
+        if found:
+            return True
+    return False
 
 
 def nees_columns(result: NavResult, truth) -> dict:
