@@ -123,3 +123,21 @@ def test_a_nan_in_the_last_parquet_row_is_named_by_its_index(sim, tmp_path, cli)
     assert rc.code == 2 and rw.code == 2
     assert f"index {t.num_rows - 1}" in rc.err and rc.err == rw.err, (rc.err, rw.err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["imu.parquet"]
+
+
+def test_a_form_left_to_the_whole_file_reader_late_in_the_file_falls_back(sim, tmp_path, cli):
+    """A quoted value near the end: the chunked reader gives up there (``WholeFileNeeded``),
+    and the command starts again on the whole-record path: its output, nothing else."""
+    lines = (sim / "imu.csv").read_text().splitlines()
+    row = lines[-5].split(",")
+    row[1] = f'"{row[1]}"'
+    src = tmp_path / "imu.csv"
+    src.write_text("\n".join(lines[:-5] + [",".join(row)] + lines[-4:]) + "\n")
+    out_c, out_w = tmp_path / "c.csv", tmp_path / "w.csv"
+    with _chunks(2000, 500, 700):
+        rc = cli(*_args(sim, "imu.csv", out_c, True)[:2], src, *_args(sim, "x", out_c, True)[3:])
+    rw = _whole(cli, *_args(sim, "imu.csv", out_w, True)[:2], src,
+                *_args(sim, "x", out_w, True)[3:])
+    assert (rc.code, rc.err) == (rw.code, rw.err) and rw.code == 0, rc.err
+    assert out_c.read_bytes() == out_w.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.csv", "imu.csv", "w.csv"]

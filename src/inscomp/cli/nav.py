@@ -175,17 +175,25 @@ def navigate_command(
         raise ConfigError(f"Expected --axle-m as three finite numbers (m), got {axle_m!r}")
 
     imu_map = parse_mapping(imu_cols, "--imu-cols")
+    from inscomp.io import WholeFileNeeded
+
+    def read_whole():
+        return read_nav_imu(imu, fmt=imu_format, tag=imu_tag, columns=imu_map,
+                            time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
+
     chunked = _imu_table_chunks(imu, imu_format, imu_tag, imu_map, imu_time_unit, accel_unit,
                                 gyro_unit)
     if chunked is not None:
         # through the file in chunks: the first chunk stands for the record in the
         # warnings, the record's span is read first where outage windows need it
-        rec, fmt, notes = _ChunkedImu(chunked, need_span=bool(outage or outage_every)), \
-            "table", []
-    else:
-        rec, notes, fmt = read_nav_imu(imu, fmt=imu_format, tag=imu_tag, columns=imu_map,
-                                       time_unit=imu_time_unit, accel_unit=accel_unit,
-                                       gyro_unit=gyro_unit)
+        try:
+            rec, fmt, notes = _ChunkedImu(chunked, need_span=bool(outage or outage_every)), \
+                "table", []
+            rec.first()
+        except WholeFileNeeded:   # a form only the whole-file reader reads
+            chunked = None
+    if chunked is None:
+        rec, notes, fmt = read_whole()
     if not quiet:
         from inscomp.validate import sanity_warnings
 
@@ -234,7 +242,15 @@ def navigate_command(
             truth_cols = {c: df[c].to_numpy(dtype=float) for c in keep}
         except (TypeError, ValueError):
             raise InputError(f"{truth}: expected numbers in {keep}") from None
-    res = navigate(rec, g, opts, imu_notes=notes, odometer=odo, gnss_heading=heading)
+    try:
+        res = navigate(rec, g, opts, imu_notes=notes, odometer=odo, gnss_heading=heading)
+    except WholeFileNeeded:   # found further on in the file (nothing is written yet)
+        from dataclasses import replace
+
+        chunked = None
+        rec, notes, _ = read_whole()
+        opts = replace(opts, spill=None, chunk_samples=NavOptions().chunk_samples)
+        res = navigate(rec, g, opts, imu_notes=notes, odometer=odo, gnss_heading=heading)
     if chunked is None:
         write_table(out, nav_columns(res, truth=truth_cols))
     else:
