@@ -105,3 +105,29 @@ def test_wavespectra_reads_spec_nc_and_agrees_with_waves_csv(rng, tmp_path, dire
         np.testing.assert_allclose(spec.dspr().values, np.rad2deg(r.spread_rad), atol=1.0)
         assert raw["dir"].attrs["standard_name"] == "sea_surface_wave_from_direction"
         assert "true north" in raw.attrs["direction_convention"]
+
+
+@pytest.mark.parametrize("directional", [False, True])
+def test_spec_nc_is_what_xarray_would_write(rng, tmp_path, directional):
+    """write_spectra's own netCDF-3 writer against to_dataset(...).to_netcdf (scipy engine):
+    the same variables, values, types and attributes read back, decoded or not (float
+    attributes stay float64: scipy's writer alone would round them to float32)."""
+    import xarray as xr
+
+    from inscomp.waves import to_dataset
+
+    t, z, xy, _, _ = _sea(rng, 250.0, spread_s=np.deg2rad(25.0), duration=2400.0, n=200)
+    r = sea_state(t, z, horizontal=xy if directional else None)
+    extra = {"command_line": "inscomp waves x.csv", "count": 3, "rate": 0.1 + 0.2}
+    ours = write_spectra(tmp_path / "ours.nc", r, attrs=extra)
+    theirs = tmp_path / "theirs.nc"
+    to_dataset(r, attrs=extra).to_netcdf(theirs, engine="scipy", format="NETCDF3_64BIT")
+    for decode in (False, True):
+        with xr.open_dataset(ours, decode_times=decode) as a, \
+                xr.open_dataset(theirs, decode_times=decode) as b:
+            xr.testing.assert_identical(a, b)
+            for v in b.variables:
+                assert a[v].encoding.get("dtype") == b[v].encoding.get("dtype"), v
+            assert a.attrs["rate"] == 0.1 + 0.2                   # float64 kept
+            assert {k: type(v) for k, v in a.attrs.items()} == \
+                {k: type(v) for k, v in b.attrs.items()}

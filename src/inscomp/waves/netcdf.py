@@ -20,7 +20,8 @@ variable           dimensions              content
 is not absolute (seconds since the logger started) reads as 1970-01-01 plus those seconds.
 ``wavespectra.read_netcdf(path)`` reads ``efth``; ``read_netcdf(path, specname="ef")`` the
 frequency spectrum of any file. The file is netCDF-3 (64-bit offset), written through
-scipy, so that no HDF5 library is needed.
+scipy, so that no HDF5 library is needed; :func:`to_dataset` gives the same content as an
+:class:`xarray.Dataset`.
 """
 
 from __future__ import annotations
@@ -48,21 +49,9 @@ CF_NAMES = {
 }
 
 
-def to_dataset(result, *, attrs: dict | None = None):
-    """The result as an :class:`xarray.Dataset` (the file's content).
-
-    Parameters
-    ----------
-    result : SeaStateResult
-    attrs : dict, optional
-        Further global attributes (the command line, the source file).
-
-    Returns
-    -------
-    xarray.Dataset
-    """
-    import xarray as xr
-
+def _content(result, attrs: dict | None):
+    """The file's coordinates, variables (``name: (dims, values, attrs)``) and global
+    attributes, for :func:`to_dataset` and :func:`write_spectra` alike."""
     r = result
     opts = r.options
     time_attrs = {"standard_name": "time", "long_name": "start of the window",
@@ -73,9 +62,9 @@ def to_dataset(result, *, attrs: dict | None = None):
                        {"standard_name": "sea_surface_wave_frequency", "units": "Hz",
                         "long_name": "frequency (centre of the Welch bin)"})}
     data = {
+        # no units: a bounds variable has its coordinate's (CF 7.1; xarray drops them too)
         "time_bnds": (("time", "nv"), np.stack([r.start_s, r.end_s], axis=1),
-                      {"long_name": "start and end of the window",
-                       "units": "seconds since 1970-01-01 00:00:00"}),
+                      {"long_name": "start and end of the window"}),
         "ef": (("time", "freq"), r.spectrum,
                {"standard_name": "sea_surface_wave_variance_spectral_density", "units": "m2 s",
                 "long_name": "frequency spectrum of the heave (zero below f_low)"}),
@@ -127,6 +116,25 @@ def to_dataset(result, *, attrs: dict | None = None):
                                      else "the vessel's bow")) if r.directional else "none",
          "sample_rate_hz": r.fs_hz}
     g.update(attrs or {})
+    return coords, data, g
+
+
+def to_dataset(result, *, attrs: dict | None = None):
+    """The result as an :class:`xarray.Dataset` (what ``SPEC.nc`` holds).
+
+    Parameters
+    ----------
+    result : SeaStateResult
+    attrs : dict, optional
+        Further global attributes (the command line, the source file).
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    import xarray as xr
+
+    coords, data, g = _content(result, attrs)
     return xr.Dataset(data_vars=data, coords=coords, attrs=g)
 
 
@@ -146,8 +154,55 @@ def write_spectra(path, result, *, attrs: dict | None = None) -> Path:
     """
     from inscomp.outputs import atomic_path
 
-    ds = to_dataset(result, attrs=attrs)
+    coords, data, g = _content(result, attrs)
     path = Path(path)
     with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
+        _write_netcdf3(tmp, coords, data, g)
     return path
+
+
+def _write_netcdf3(path, coords: dict, data: dict, attrs: dict) -> None:
+    """The file ``xarray.Dataset(data, coords, attrs).to_netcdf(path, engine="scipy",
+    format="NETCDF3_64BIT")`` writes (the same dimensions, variables, types and attributes,
+    ``_FillValue = NaN`` on floating variables as xarray sets it), through
+    :class:`scipy.io.netcdf_file` directly: building the Dataset makes xarray look for array
+    libraries and import dask and pandas, a second of a 24 h run
+    (``tests/waves/test_directional_netcdf.py`` reads both back alike)."""
+    from scipy.io import netcdf_file
+
+    variables = {**coords, **data}
+    sizes: dict = {}
+    for dims, values, _ in variables.values():
+        for d, n in zip((dims,) if isinstance(dims, str) else dims, np.shape(values),
+                        strict=True):
+            sizes.setdefault(d, n)
+    with netcdf_file(str(path), "w", version=2) as f:
+        for k, v in attrs.items():
+            setattr(f, k, _attribute(v))
+        for d, n in sizes.items():
+            f.createDimension(d, n)
+        for name, (dims, values, va) in variables.items():
+            dims = (dims,) if isinstance(dims, str) else tuple(dims)
+            a = np.asarray(values)
+            if a.dtype.kind == "f":
+                a = a.astype(">f8")
+            elif a.dtype.kind in "iu":
+                a = a.astype(">i4")
+            var = f.createVariable(name, a.dtype, dims)
+            if a.dtype.kind == "f":
+                var._FillValue = np.nan
+            for k, v in va.items():
+                setattr(var, k, _attribute(v))
+            var[...] = a
+
+
+def _attribute(value):
+    """An attribute's value as xarray writes it: a float as float64 (scipy's writer would
+    round a Python float to float32), an integer as int32 (netCDF-3 has no int64)."""
+    if isinstance(value, bool | np.bool_):
+        return np.int8(value)
+    if isinstance(value, float | np.floating):
+        return np.float64(value)
+    if isinstance(value, int | np.integer):
+        return np.int32(value)
+    return value
