@@ -115,3 +115,19 @@ def test_accel_cols_parsing():
     assert parse_accel_cols("z=up,x=fwd", ["up", "fwd"]) == {"x": "fwd", "z": "up"}
     with pytest.raises(InputError, match="mapped twice"):
         parse_accel_cols(["x=a", "x=b"], ["a", "b"])
+
+
+
+def test_without_the_time_text_the_samples_are_the_same(tmp_path):
+    """read_imu(keep_time_raw=False): the same samples, no time text kept."""
+    p = tmp_path / "imu.csv"
+    t = 0.01 * np.arange(1, 2001)
+    rows = [f"{a!r},{0.1 * a!r},{-9.8 + a * 1e-3!r},{a * 1e-4!r}" for a in t.tolist()]
+    p.write_text("time,ax,ay,az\n" + "\n".join(rows) + "\n")
+    kept = read_imu(p)
+    bare = read_imu(p, keep_time_raw=False)
+    assert kept.time_raw is not None and len(kept.time_raw) == 2000
+    assert bare.time_raw is None
+    assert bare.time.tobytes() == kept.time.tobytes()
+    assert bare.f_b.tobytes() == kept.f_b.tobytes()
+    assert (bare.row_offset, bare.lines) == (kept.row_offset, kept.lines)

@@ -17,7 +17,8 @@ __all__ = ["register", "read_motion_imu"]
 
 def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
                     accel_unit: str | None = None, gyro_unit: str | None = None,
-                    imu_frame: str = "frd", mag_cols: str | None = None):
+                    imu_frame: str = "frd", mag_cols: str | None = None,
+                    keep_time_raw: bool = True):
     """The IMU samples of ``inscomp motion``, validated, in body FRD and SI.
 
     Returns
@@ -25,7 +26,7 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
     time : (n,) ndarray
         [s].
     time_out : (n,) array
-        The time column as the file wrote it.
+        The time column as the file wrote it (the seconds with ``keep_time_raw=False``).
     f_b, omega_b : (n, 3) ndarray
         [m/s^2, rad/s], FRD.
     mag_b : (n, 3) ndarray or None
@@ -51,7 +52,8 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
     if imu_frame not in ("frd", "flu"):
         raise ConfigError(f"Expected --imu-frame frd or flu, got {imu_frame!r}")
     rec, _, _ = read_nav_imu(imu, columns=parse_mapping(imu_cols, "--imu-cols"),
-                             time_unit=time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
+                             time_unit=time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit,
+                             keep_time_raw=keep_time_raw)
     check_finite(rec.f_b, rec.columns, rec.time, row_offset=rec.row_offset)
     check_finite(rec.omega_ib_b, ("gx", "gy", "gz"), rec.time, row_offset=rec.row_offset)
     t = np.asarray(rec.time, dtype=np.float64)

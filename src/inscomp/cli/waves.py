@@ -113,7 +113,8 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict):
         t, _, f_b, omega_b, mag_b, dt = read_motion_imu(
             file, imu_cols=mo["imu_cols"], time_unit=inp["time_unit"],
             accel_unit=None if inp["accel_unit"] == "m/s2" else inp["accel_unit"],
-            gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"], mag_cols=mo["mag_cols"])
+            gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"], mag_cols=mo["mag_cols"],
+            keep_time_raw=False)    # waves writes window times of its own
         res = motion(f_b, omega_b, dt, opts, mag_b=mag_b)
     if direction == "none":
         hz, ref = None, "vessel"

@@ -173,7 +173,8 @@ def read_gnss(path, *, fmt: str = "auto", columns: Mapping[str, str] | None = No
 
 
 def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: str = "s",
-                 accel_unit: str | None = None, gyro_unit: str | None = None):
+                 accel_unit: str | None = None, gyro_unit: str | None = None,
+                 keep_time_raw: bool = True):
     """Read an IMU log with gyros for navigation, in any format that holds one.
 
     Parameters
@@ -195,6 +196,8 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         Default ``m/s2`` for a table, ``g`` for raw logs.
     gyro_unit : {"rad/s", "deg/s"}, optional
         Default ``rad/s`` for a table, ``deg/s`` for raw logs.
+    keep_time_raw : bool
+        For a table: as for :func:`inscomp.io.read_imu`.
 
     Returns
     -------
@@ -248,7 +251,7 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
                    accel_cols=[mapping[a] for a in ("ax", "ay", "az")],
                    accel_unit=accel_unit or "m/s2", time_unit=time_unit,
                    gyro_cols=[mapping[g] for g in ("gx", "gy", "gz")],
-                   gyro_unit=gyro_unit or "rad/s")
+                   gyro_unit=gyro_unit or "rad/s", keep_time_raw=keep_time_raw)
     if rec.f_b.shape[1] != 3:
         raise InputError(f"{path}: expected 3 accelerometer axes for navigation, got "
                          f"{rec.f_b.shape[1]}")

@@ -100,7 +100,7 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
              gyro_unit: str = "rad/s", names: Sequence[str] | None = None,
              header: str | bool = "auto", delimiter: str | None = None,
              on_bad_line: str = "error", profile=None,
-             time_offset_s: float = 0.0) -> ImuRecord:
+             time_offset_s: float = 0.0, keep_time_raw: bool = True) -> ImuRecord:
     """Read an accelerometer (optionally gyro) table into an :class:`ImuRecord`.
 
     Parameters
@@ -135,6 +135,10 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
         kept on the record so that validation checks saturation against its full scale.
     time_offset_s : float
         Added to the time [s] (e.g. 18.0 to move UTC date-times onto GPS time).
+    keep_time_raw : bool
+        Keep the time column as the file wrote it (``time_raw``). A caller that writes no
+        time of its own passes False: a text column is then never turned into Python
+        strings (the columnar reader's record has ``time_raw=None``).
 
     Returns
     -------
@@ -160,7 +164,7 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
               time_offset_s=time_offset_s)
     with reading(path, _WHAT):
         try:
-            return ImuChunks(path, profile=prof, **kw).record()
+            return ImuChunks(path, profile=prof, **kw).record(time_raw=keep_time_raw)
         except WholeFileNeeded:
             return _read_imu(Path(path), source=str(path), prof=prof, **kw)
 
@@ -470,16 +474,16 @@ class ImuChunks:
                     gyro_columns=self.gyro_columns, read_notes=self.read_notes,
                     read_warnings=self.read_warnings, profile=self.profile)
 
-    def record(self) -> ImuFileRecord:
+    def record(self, *, time_raw: bool = True) -> ImuFileRecord:
         """All the samples as the :class:`~inscomp.records.ImuFileRecord` that
-        :func:`read_imu` returns."""
+        :func:`read_imu` returns (``time_raw=False``: without the time as written)."""
         import pyarrow as pa
 
         chunks = list(self)
         time = np.concatenate([c.time for c in chunks])
         f_b = np.concatenate([c.f_b for c in chunks])
         omega = None if self._gyro is None else np.concatenate([c.omega_ib_b for c in chunks])
-        raw = pa.chunked_array([c.time_raw for c in chunks])
+        raw = pa.chunked_array([c.time_raw for c in chunks]) if time_raw else None
         first = self.first_line
         lines = None
         if self.table.skipped.size and first:
@@ -489,7 +493,8 @@ class ImuChunks:
                 lines = None
         return ImuFileRecord(time=time, f_b=f_b, omega_ib_b=omega,
                              row_offset=0 if lines is not None else first,
-                             time_raw=_raw_numpy(raw), lines=lines, **self.meta())
+                             time_raw=None if raw is None else _raw_numpy(raw), lines=lines,
+                             **self.meta())
 
 
 def _raw_numpy(raw) -> np.ndarray:
