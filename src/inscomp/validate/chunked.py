@@ -38,14 +38,11 @@ from inscomp.io.imu import ImuChunk, ImuChunks
 from inscomp.records import DT_STEPS, MAX_FILL_S, nominal_dt
 from inscomp.validate.policies import (
     _MAX_FILLED,
-    DUPLICATE_POLICIES,
-    GAP_POLICIES,
-    ORDER_POLICIES,
-    REPEAT_POLICIES,
+    check_policies,
 )
 from inscomp.validate.sanity import SanityStream
-from inscomp.validate.saturation import SATURATION_POLICIES, SaturationStream, _ranges
-from inscomp.validate.timebase import _CHUNK, JITTER_POLICIES, _place, _row, check_finite
+from inscomp.validate.saturation import SaturationStream, _ranges
+from inscomp.validate.timebase import _CHUNK, _place, _row, check_finite
 
 __all__ = ["ValidChunk", "StreamSummary", "ChunkValidator", "ValidatedChunks", "RecordChunks",
            "validate_chunks"]
@@ -189,24 +186,10 @@ class ChunkValidator:
                  accel_range=None, gyro_range=None, on_saturation: str = "flag",
                  sanity: bool = True, accel_unit: str | None = None, on_repeat: str = "keep",
                  dt: float | None = None):
-        for name, value, allowed in (("on_gap", on_gap, GAP_POLICIES),
-                                     ("on_unsorted", on_unsorted, ORDER_POLICIES),
-                                     ("on_duplicate", on_duplicate, DUPLICATE_POLICIES),
-                                     ("on_jitter", on_jitter, JITTER_POLICIES),
-                                     ("on_saturation", on_saturation, SATURATION_POLICIES),
-                                     ("on_repeat", on_repeat, REPEAT_POLICIES)):
-            if value not in allowed:
-                raise InputError(f"Expected {name} in {allowed}, got {shown(value)}")
-        if max_gap_s is None:
-            max_gap_s = MAX_FILL_S
-        try:
-            max_gap_s = float(max_gap_s)
-        except (TypeError, ValueError):
-            raise InputError(f"Expected max_gap_s (--max-fill-s) as a number of seconds >= 0, "
-                             f"got {shown(max_gap_s)}") from None
-        if not (np.isfinite(max_gap_s) and max_gap_s >= 0):
-            raise InputError(f"Expected max_gap_s (--max-fill-s) as a finite number of seconds "
-                             f">= 0, got {shown(max_gap_s)}")
+        max_gap_s = check_policies(on_gap=on_gap, on_unsorted=on_unsorted,
+                                   on_duplicate=on_duplicate, on_jitter=on_jitter,
+                                   on_saturation=on_saturation, on_repeat=on_repeat,
+                                   max_gap_s=max_gap_s)
         self.reader = reader
         self.on_gap, self.on_unsorted, self.on_duplicate = on_gap, on_unsorted, on_duplicate
         self.on_jitter, self.on_repeat = on_jitter, on_repeat

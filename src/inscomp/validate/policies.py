@@ -134,6 +134,37 @@ def _reindex(record: ImuRecord, index: np.ndarray) -> ImuRecord:
         source=record.source, lines=None if lines is None else lines[index], **meta)
 
 
+def check_policies(*, on_gap, on_unsorted, on_duplicate, on_jitter, on_saturation, on_repeat,
+                   max_gap_s) -> float:
+    """The policies of :func:`validate_record` (and of its chunked form) checked; returns
+    ``max_gap_s`` as a float [s] (None: :data:`~inscomp.records.MAX_FILL_S`).
+
+    Raises
+    ------
+    InputError
+        An unknown policy, or a ``max_gap_s`` that is not a finite number >= 0.
+    """
+    for name, value, allowed in (("on_gap", on_gap, GAP_POLICIES),
+                                 ("on_unsorted", on_unsorted, ORDER_POLICIES),
+                                 ("on_duplicate", on_duplicate, DUPLICATE_POLICIES),
+                                 ("on_jitter", on_jitter, JITTER_POLICIES),
+                                 ("on_saturation", on_saturation, SATURATION_POLICIES),
+                                 ("on_repeat", on_repeat, REPEAT_POLICIES)):
+        if value not in allowed:
+            raise InputError(f"Expected {name} in {allowed}, got {shown(value)}")
+    if max_gap_s is None:
+        max_gap_s = MAX_FILL_S
+    try:
+        max_gap_s = float(max_gap_s)
+    except (TypeError, ValueError):
+        raise InputError(f"Expected max_gap_s (--max-fill-s) as a number of seconds >= 0, got "
+                         f"{shown(max_gap_s)}") from None
+    if not (np.isfinite(max_gap_s) and max_gap_s >= 0):
+        raise InputError(f"Expected max_gap_s (--max-fill-s) as a finite number of seconds >= 0, "
+                         f"got {shown(max_gap_s)}")
+    return max_gap_s
+
+
 def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor: float = 1.5,
                     jitter_rtol: float = 0.25, max_gap_s: float | None = MAX_FILL_S,
                     on_unsorted: str = "error", on_duplicate: str = "error",
@@ -189,24 +220,10 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
         saturated sample that the policy does not allow, or a value beyond full scale,
         naming the column and the first bad row.
     """
-    for name, value, allowed in (("on_gap", on_gap, GAP_POLICIES),
-                                 ("on_unsorted", on_unsorted, ORDER_POLICIES),
-                                 ("on_duplicate", on_duplicate, DUPLICATE_POLICIES),
-                                 ("on_jitter", on_jitter, JITTER_POLICIES),
-                                 ("on_saturation", on_saturation, SATURATION_POLICIES),
-                                 ("on_repeat", on_repeat, REPEAT_POLICIES)):
-        if value not in allowed:
-            raise InputError(f"Expected {name} in {allowed}, got {shown(value)}")
-    if max_gap_s is None:
-        max_gap_s = MAX_FILL_S
-    try:
-        max_gap_s = float(max_gap_s)
-    except (TypeError, ValueError):
-        raise InputError(f"Expected max_gap_s (--max-fill-s) as a number of seconds >= 0, got "
-                         f"{shown(max_gap_s)}") from None
-    if not (np.isfinite(max_gap_s) and max_gap_s >= 0):
-        raise InputError(f"Expected max_gap_s (--max-fill-s) as a finite number of seconds >= 0, "
-                         f"got {shown(max_gap_s)}")
+    max_gap_s = check_policies(on_gap=on_gap, on_unsorted=on_unsorted,
+                               on_duplicate=on_duplicate, on_jitter=on_jitter,
+                               on_saturation=on_saturation, on_repeat=on_repeat,
+                               max_gap_s=max_gap_s)
     notes = list(getattr(record, "read_notes", ()))
     time_col = getattr(record, "time_col", "time")
     lines = _lines_of(record)
