@@ -756,12 +756,12 @@ def _nis(y, Si, m):
     return nis
 
 
-@njit(cache=True)
-def _apply_update(P, A, S, Si, y, m, K, KS, dx, first_free):
-    """Gain ``K = A S^-1``, correction ``dx = K y`` and Joseph's form in expanded form
-    ``P <- P - K A^T - A K^T + K S K^T``; the rows of ``K`` from ``first_free`` on are
-    zeroed first (consider states; ``first_free`` >= ns: none)."""
-    ns = P.shape[0]
+@njit(cache=True, inline="always")
+def _gain(A, S, Si, y, m, K, KS, dx, first_free):
+    """Gain ``K = A S^-1`` (rows from ``first_free`` on zeroed: consider states), correction
+    ``dx = K y`` and ``KS = K S`` (``K`` is ``(ns, 3)``), for :func:`_apply_update` and
+    :func:`_joseph`."""
+    ns = K.shape[0]
     for i in range(ns):
         for r in range(m):
             s = 0.0
@@ -779,6 +779,15 @@ def _apply_update(P, A, S, Si, y, m, K, KS, dx, first_free):
             for c in range(m):
                 s2 += K[i, c] * S[c, r]
             KS[i, r] = s2
+
+
+@njit(cache=True)
+def _apply_update(P, A, S, Si, y, m, K, KS, dx, first_free):
+    """Gain ``K = A S^-1``, correction ``dx = K y`` and Joseph's form in expanded form
+    ``P <- P - K A^T - A K^T + K S K^T``; the rows of ``K`` from ``first_free`` on are
+    zeroed first (consider states; ``first_free`` >= ns: none)."""
+    ns = P.shape[0]
+    _gain(A, S, Si, y, m, K, KS, dx, first_free)
     for i in range(ns):
         for j in range(i, ns):
             s = 0.0
@@ -844,25 +853,11 @@ def _joseph(P, A, S, Si, y, m, K, KS, dx, first_free, KAt):
     i)`` (addition commutes), so ``P`` stays exactly symmetric with whole rows computed
     over the contiguous copies ``KAt`` (6, ns): ``K^T`` and ``D^T``."""
     ns = P.shape[0]
+    _gain(A, S, Si, y, m, K, KS, dx, first_free)
     for i in range(ns):
         for r in range(m):
-            s = 0.0
-            if i < first_free:
-                for c in range(m):
-                    s += A[i, c] * Si[c, r]
-            K[i, r] = s
-    for i in range(ns):
-        s = 0.0
-        for r in range(m):
-            s += K[i, r] * y[r]
-        dx[i] = s
-        for r in range(m):
-            s2 = 0.0
-            for c in range(m):
-                s2 += K[i, c] * S[c, r]
-            KS[i, r] = s2
             KAt[r, i] = K[i, r]
-            KAt[3 + r, i] = 0.5 * s2 - A[i, r]
+            KAt[3 + r, i] = 0.5 * KS[i, r] - A[i, r]
     k0, d0 = KAt[0], KAt[3]
     if m == 1:
         for i in range(ns):
