@@ -58,3 +58,39 @@ def test_empty_band_is_refused():
 def test_too_short_is_refused():
     with pytest.raises(InputError, match="at least 16 samples"):
         dominant_frequency(np.zeros(8), FS)
+
+
+def test_the_newton_polish_finds_the_peak_scipys_brent_search_finds(rng):
+    """The polish (safeguarded Newton on the DTFT power's analytic derivatives) against the
+    bounded Brent search it replaced, on windowed records of one to three axes, noise from
+    far below to far above the tone, and a second tone at times."""
+    from scipy.optimize import minimize_scalar
+
+    from inscomp._kernels.accel import detrend_hann
+    from inscomp.thesis.spectrum import _dtft_power, _polish
+
+    for _ in range(60):
+        fs = FS / int(rng.integers(1, 13))
+        m = int(rng.integers(64, 12000))
+        t = np.arange(m) / fs
+        f_true = rng.uniform(2 * fs / m, 0.4 * fs)
+        noise = 10 ** rng.uniform(-2, 1.5)
+        rows = []
+        for _ in range(int(rng.integers(1, 4))):
+            row = np.sin(2 * np.pi * f_true * t + rng.uniform(0, 6)) + noise * rng.normal(size=m)
+            if rng.random() < 0.3:   # a second, weaker tone somewhere
+                row += 0.5 * np.sin(2 * np.pi * rng.uniform(0.01, 0.4 * fs) * t)
+            rows.append(row)
+        y = np.array(rows)
+        detrend_hann(y)
+        df = fs / m
+        f_grid = np.fft.rfftfreq(m, 1 / fs)
+        power = (np.abs(np.fft.rfft(y, axis=1)) ** 2).sum(axis=0)
+        f0 = f_grid[int(np.argmax(power[1:])) + 1] + rng.uniform(-0.3, 0.3) * df
+        a, b = f0 - 0.6 * df, f0 + 0.6 * df
+        brent = minimize_scalar(lambda f, y=y, fs=fs: -_dtft_power(y, f, fs), bounds=(a, b),
+                                method="bounded", options={"xatol": df * 1e-6}).x
+        newton = _polish(y, f0, a, b, fs, df * 1e-6)
+        assert a <= newton <= b
+        assert abs(newton - brent) < 1e-4 * df  # Hz: Brent stops within its tolerance
+        assert _dtft_power(y, newton, fs) >= _dtft_power(y, brent, fs) * (1 - 1e-12)

@@ -12,8 +12,11 @@ Method (documented choices):
    the period found on x serves every axis;
 4. the peak bin is refined by Grandke's interpolation for the Hann window (exact for a
    single tone), then polished by maximising the windowed discrete-time Fourier transform
-   around it (Brent's method), which resolves a frequency to a small fraction of a bin:
-   the thesis's 0.199967 Hz from 60 s of data is 0.2 % of the 1/60 Hz bin spacing.
+   around it (safeguarded Newton steps on the analytic first and second derivatives of the
+   power, :func:`_polish`; ``tests/thesis/test_spectrum.py`` holds it to scipy's bounded
+   Brent search, which it replaced: it spares every command scipy.optimize's import), which
+   resolves a frequency to a small fraction of a bin: the thesis's 0.199967 Hz from 60 s of
+   data is 0.2 % of the 1/60 Hz bin spacing.
 
 Long records are first low-passed and decimated to a rate of at least ``4 f_max`` (a
 third-order CIC filter: three cascaded block means), which keeps the FFT short; what lies
@@ -104,10 +107,10 @@ def _windowed(x: np.ndarray, dec: int) -> tuple[np.ndarray, float]:
 
 
 def _amplitudes(y: np.ndarray, w_sum: float, fs: float):
-    from scipy import fft
-
+    # numpy's pocketfft: the same algorithm as scipy.fft for a real transform, without
+    # scipy.fft's import (50 ms of every command's start)
     freq = np.fft.rfftfreq(y.shape[1], 1.0 / fs)
-    amp = np.abs(fft.rfft(y, axis=1))
+    amp = np.abs(np.fft.rfft(y, axis=1))
     amp *= 2.0 / w_sum
     return freq, amp.T
 
@@ -137,6 +140,55 @@ def _dtft_power(yw: np.ndarray, f: float, fs: float) -> float:
     m = yw.shape[1]
     c = yw @ np.exp(-2j * np.pi * f / fs * np.arange(m))
     return float(np.sum(np.abs(c) ** 2))
+
+
+def _dtft_power_d(yw: np.ndarray, n: np.ndarray, f: float, fs: float):
+    """The summed power ``P(f)`` of :func:`_dtft_power` and its first two derivatives in
+    ``f``: with ``S = sum_n y_n e^{-i theta n}``, ``theta = 2 pi f / fs``, ``S' = -i c S1``
+    and ``S'' = -c^2 S2`` (``c = 2 pi / fs``, ``S1, S2`` the sums weighted by ``n``, ``n^2``),
+    ``P' = 2 Re(S' S*)`` and ``P'' = 2 Re(S'' S* + |S'|^2)``."""
+    e = np.exp(-2j * np.pi * f / fs * n)
+    ye = yw * e
+    s0 = ye.sum(axis=1)
+    s1 = ye @ n
+    s2 = ye @ (n * n)
+    c = 2.0 * np.pi / fs
+    d1 = -1j * c * s1
+    d2 = -(c * c) * s2
+    p = float(np.sum(np.abs(s0) ** 2))
+    dp = float(2.0 * np.sum((d1 * s0.conj()).real))
+    ddp = float(2.0 * np.sum((d2 * s0.conj()).real + np.abs(d1) ** 2))
+    return p, dp, ddp
+
+
+def _polish(yw: np.ndarray, f0: float, a: float, b: float, fs: float, tol: float) -> float:
+    """The frequency in ``[a, b]`` that maximises the windowed DTFT power, from ``f0``.
+
+    Newton steps on ``P'(f) = 0`` while ``P`` is concave there and the step stays inside
+    the bracket; otherwise the next point is the middle of the bracket, which every
+    evaluation cuts at its point by the sign of ``P'`` (bisection on ``P'``). Stops once a
+    Newton step is below ``tol`` [Hz] (its end point is returned) or the bracket is.
+    """
+    n = np.arange(yw.shape[1], dtype=np.float64)
+    f = min(max(f0, a), b)
+    for _ in range(60):
+        _, dp, ddp = _dtft_power_d(yw, n, f, fs)
+        if dp > 0:
+            a = f
+        elif dp < 0:
+            b = f
+        else:
+            return f
+        if ddp < 0 and a < f - dp / ddp < b:
+            step = -dp / ddp
+            if abs(step) < tol:
+                return f + step
+            f += step
+        else:
+            f = 0.5 * (a + b)
+        if b - a < tol:
+            return f
+    return f
 
 
 def dominant_frequency(x: np.ndarray, fs: float, *, f_min: float | None = None,
@@ -316,13 +368,8 @@ def _dominant(y: np.ndarray, fs: float, dec: int, lo: float, hi: float,
         delta = 0.0
     f0 = min(max(float(freq[kpk] + delta * df), lo), hi)
     if m <= _POLISH_MAX:
-        from scipy.optimize import minimize_scalar
-
         # polish on the windowed DTFT (long records have bins fine enough without it)
-        res = minimize_scalar(lambda f: -_dtft_power(y, f, fs_d),
-                              bounds=(max(lo, f0 - 0.6 * df), min(hi, f0 + 0.6 * df)),
-                              method="bounded", options={"xatol": df * 1e-6})
-        f0 = float(res.x)
+        f0 = _polish(y, f0, max(lo, f0 - 0.6 * df), min(hi, f0 + 0.6 * df), fs_d, df * 1e-6)
         ph = np.exp(-2j * np.pi * f0 / fs_d * np.arange(m))
         magnitude = np.abs(y @ ph) * norm
     else:
