@@ -158,6 +158,21 @@ def test_navigate_with_a_vehicle_and_a_wheel_speed(sim_dir, tmp_path, cli):
     assert abs(nav["odo_scale_ppm"].iloc[-1] - 5000.0) < 3000.0  # ppm: the wheels read 0.5 % high
 
 
+def test_navigate_states_default_to_the_vehicle_preset(sim_dir, tmp_path, cli):
+    base = ["navigate", "--imu", sim_dir / "imu.csv", "--gnss", sim_dir / "gnss.csv",
+            "--lever-arm-m", "0.8,0,-2.2", "--quiet"]
+    scale = ["sax", "say", "saz", "sgx", "sgy", "sgz"]
+    for extra, with_scale in ((["--vehicle", "car"], True),   # the preset's 21 states
+                              (["--vehicle", "car", "--states", "15"], False),
+                              ([], False),                     # --vehicle none: 15
+                              (["--states", "21"], True)):
+        out = tmp_path / "nav.csv"
+        code, _, err = cli(*base, *extra, "--out", out)
+        assert code == 0, err
+        cols = read_table(out).columns
+        assert all((c in cols) == with_scale for c in scale), (extra, list(cols))
+
+
 def test_navigate_with_a_dual_antenna_heading_column(sim_dir, tmp_path, cli):
     g = read_table(sim_dir / "gnss.csv")
     truth = read_table(sim_dir / "truth.csv")

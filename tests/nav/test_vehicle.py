@@ -94,14 +94,17 @@ def test_nhc_cuts_the_error_of_an_outage_while_driving(drives):
         # 0.1 m/s of the preset is for real roads), never above
         assert rows["NHC"].median < 1.39
     # measured: none 314 / 108 / 127 m (the heading is barely observable before the turn),
-    # NHC 3.3 / 17.3 / 9.5 m; NHC NIS median 0.01-0.02
+    # NHC with the preset's 21 states 7.7 / 12.7 / 2.0 m (15 states: 3.3 / 17.3 / 9.5 m);
+    # NHC NIS median 0.01-0.02
     assert np.mean(car) < 0.2 * np.mean(none)  # m
 
 
 def test_odometer_cuts_the_error_further(drives):
     car = [_max_error(s, MOVING, vehicle="car")[0] for s in drives]
     odo = [_max_error(s, MOVING, vehicle="car", odometer=True)[0] for s in drives]
-    # measured: car 13.4 / 17.5 / 10.2 m, with the wheel speed 0.05 / 0.61 / 1.44 m
+    # measured (the preset's 21 states): car 17.1 / 12.7 / 1.25 m, with the wheel speed
+    # 0.69 / 1.26 / 0.67 m (15 states: 13.4 / 17.5 / 10.2 m and 0.05 / 0.61 / 1.44 m; one
+    # turn 25 s before the outage shows little of the scale factors on this short drive)
     assert np.mean(odo) < 0.2 * np.mean(car)  # m
     assert np.max(odo) < 2.5  # m
 
@@ -110,7 +113,8 @@ def test_zupt_holds_a_parked_car(drives):
     without = [_max_error(s, STOPPED, vehicle=vehicle_model("car", zupt=False))[0]
                for s in drives]
     zupt = [_max_error(s, STOPPED, vehicle="car")[0] for s in drives]
-    # measured: NHC alone 1.08 / 1.82 / 1.83 m, with ZUPT 0.09 / 0.09 / 0.14 m, 30 s parked
+    # measured (21 states): NHC alone 1.72 / 2.47 / 1.83 m, with ZUPT 0.09 / 0.07 / 0.12 m,
+    # 30 s parked (15 states: 1.08 / 1.82 / 1.83 m and 0.09 / 0.09 / 0.14 m)
     assert np.max(zupt) < 0.3  # m
     assert np.mean(zupt) < 0.3 * np.mean(without)  # m
 
@@ -127,6 +131,36 @@ def test_presets_say_what_they_assume_and_when_not_to_use_them():
         vehicle_model("car", nhc_sdd=0.1)
     with pytest.raises(ConfigError, match="Expected vehicle zupt_sd_m_s > 0"):
         vehicle_model("car", zupt_sd_m_s=0.0)
+
+
+def test_constrained_presets_bring_21_states_unless_told_otherwise(drives):
+    sim = drives[0]
+    rec, gr = _records(sim)
+
+    def run(**kw):
+        return nv.navigate(rec, gr, nv.NavOptions(profile=sim.profile,
+                                                  lever_arm_m=tuple(sim.lever_arm_b),
+                                                  axle_m=tuple(sim.axle_b), **kw))
+
+    car = run(vehicle="car")   # the preset's default: scale factors (+2 mounting states)
+    assert car.forward.layout.sa >= 0 and car.forward.layout.ns == 23
+    assert car.settings["fusion"]["states"] == 21 and car.settings["states"] == 23
+    for kw in ({"states": 15}, {"fusion": {"states": 15}},
+               {"states": 21, "fusion": {"states": 15}}):
+        told = run(vehicle="car", **kw)   # an explicit number wins (fusion= over states=)
+        assert told.forward.layout.sa < 0 and told.forward.layout.ns == 17, kw
+        assert told.settings["fusion"]["states"] == 15
+    none = run()
+    assert none.forward.layout.sa < 0 and none.forward.layout.ns == 15
+    assert none.settings["fusion"]["states"] == 15 and none.settings["states"] == 15
+    fifteen = run(states=15)   # --vehicle none: the default is 15 states, bit for bit
+    np.testing.assert_array_equal(none.forward.lat, fifteen.forward.lat)
+    np.testing.assert_array_equal(none.forward.rpy, fifteen.forward.rpy)
+    assert dict(PRESETS["agv"].filter_settings)["states"] == 21
+    for name in ("none", "ship", "pedestrian"):
+        assert "states" not in dict(PRESETS[name].filter_settings), name
+    with pytest.raises(ConfigError, match="Expected --states 15 or 21"):
+        nv.NavOptions(states=18)
 
 
 def _records(sim, time_shift_s=0.0):

@@ -141,8 +141,10 @@ def navigate_command(
         gnss_heading_sd_deg: float = typer.Option(0.5, "--gnss-heading-sd-deg",
                                                   help="1-sigma of the dual-antenna heading "
                                                        "(deg)."),
-        states: int = typer.Option(15, "--states",
-                                   help="15, or 21 with accelerometer and gyro scale factors."),
+        states: int | None = typer.Option(None, "--states",
+                                          help="15, or 21 with accelerometer and gyro scale "
+                                               "factors (default: 21 with --vehicle car or "
+                                               "agv, else 15)."),
         time_offset_state: bool = typer.Option(False, "--time-offset-state",
                                                help="Estimate the IMU-GNSS time offset."),
         velocity_latency_state: bool = typer.Option(False, "--velocity-latency-state",
@@ -163,7 +165,7 @@ def navigate_command(
     # options first: a bad value is reported before any file is read
     if vehicle not in VEHICLES:
         raise ConfigError(f"Expected --vehicle in {'|'.join(VEHICLES)}, got {vehicle!r}")
-    if states not in (15, 21):
+    if states is not None and states not in (15, 21):
         raise ConfigError(f"Expected --states 15 or 21, got {states!r}")
     if robust not in ROBUST:
         raise ConfigError(f"Expected --robust in {'|'.join(ROBUST)}, got {robust!r}")

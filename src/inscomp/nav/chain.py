@@ -95,8 +95,10 @@ class NavOptions:
     axle_m : (3,) tuple of float
         Vehicle reference point (middle of the rear axle) relative to the IMU, body frame [m]:
         where NHC and the odometer apply.
-    states : {15, 21}
-        21: with accelerometer and gyro scale factors.
+    states : {15, 21} or None
+        21: with accelerometer and gyro scale factors. None (default): what the vehicle
+        preset brings (21 for ``car`` and ``agv``, their ``filter_settings``), else 15;
+        ``fusion={"states": ...}`` wins over both.
     time_offset_state : bool
         Estimate the IMU-GNSS time offset as a state.
     heading_sd_deg : float
@@ -130,7 +132,7 @@ class NavOptions:
     imu_time_offset_s: float = 0.0
     vehicle: str = "none"
     axle_m: tuple = (0.0, 0.0, 0.0)
-    states: int = 15
+    states: int | None = None
     time_offset_state: bool = False
     heading_sd_deg: float = 0.5
     chunk_samples: int = 200_000
@@ -166,7 +168,7 @@ class NavOptions:
         if self.vehicle not in VEHICLES:
             raise ConfigError(f"Expected --vehicle in {'|'.join(VEHICLES)}, got "
                               f"{self.vehicle!r}")
-        if self.states not in (15, 21):
+        if self.states is not None and self.states not in (15, 21):
             raise ConfigError(f"Expected --states 15 or 21, got {self.states!r}")
         if not (np.isfinite(self.heading_sd_deg) and self.heading_sd_deg > 0):
             raise ConfigError(f"Expected --gnss-heading-sd-deg > 0, got {self.heading_sd_deg!r}")
@@ -451,10 +453,12 @@ def navigate(imu, gnss, options: NavOptions | None = None, *, imu_notes=(), odom
                                   cov=_levelling_cov(sd0, C_nb, al, lat0, t_head, w_head))
     fus = dict(opts.fusion)
     fus.setdefault("vehicle", opts.vehicle)
+    if opts.states is not None:   # an explicit number wins over the preset's
+        fus.setdefault("states", opts.states)
     for key, value in vehicle_model(fus["vehicle"]).filter_settings:
         fus.setdefault(key, value)
     fus.setdefault("axle_b", np.asarray(opts.axle_m, dtype=np.float64))
-    fus.setdefault("states", opts.states)
+    fus.setdefault("states", 15)
     fus.setdefault("time_offset", opts.time_offset_state)
     config = fusion.FusionConfig(profile=profile, lever_arm_b=l_b, **fus)
     course = None

@@ -80,7 +80,8 @@ class VehicleModel:
         :func:`~inscomp.nav.chain.navigate` (an explicit setting wins; a ``FusionConfig``
         made by hand takes them as keywords): the constrained presets use the profile's
         own process noise (``noise_scale`` 1, random-walk biases), since the constraints,
-        not an inflated model, carry the filter through an outage.
+        not an inflated model, carry the filter through an outage, and run 21 states
+        (the scale factors) unless ``--states`` / ``NavOptions.states`` says otherwise.
     description, assumes, not_for : str
         What the preset is, what it assumes, when it must not be used.
 
@@ -142,11 +143,19 @@ class VehicleModel:
 #: covariance turned with a heading reset, a course sets the heading only below 10 deg/s
 #: of turn, re-acquisition by consistency, decimetre/metre floors of float/code fixes, the
 #: covariance propagated at 20 Hz (and at every measurement; a land vehicle's dynamics are
-#: slow against it: the same outage errors as at 100 Hz, 0.95 against 0.94 m on car-urban).
+#: slow against it: the same outage errors as at 100 Hz, 0.95 against 0.94 m on car-urban),
+#: and 21 states (accelerometer and gyro scale factors, as KF-GINS): they lower the mean
+#: error of every measured row (60 s outages, mean of the maximum horizontal error: car-urban
+#: NHC + ZUPT 8.25 -> 7.16 m, with the odometer 1.57 -> 0.95 m; agv-terminal NHC + ZUPT
+#: 11.1 -> 10.6 m, with the odometer 0.75 -> 0.60 m): a land vehicle's turns show the gyro
+#: scale factor before an outage. An explicit ``--states`` / ``NavOptions(states=...)`` /
+#: ``fusion={"states": ...}`` wins. ``ship`` and ``pedestrian`` take none of these settings,
+#: so they stay at 15 states: nothing was measured for them (on the handheld walk of
+#: docs/navigation.md section 8, without a preset, 21 states cost the forward filter 0.47 m).
 VEHICLE_FILTER = (("noise_scale", 1.0), ("bias_model", "random-walk"), ("turn_tilt", True),
                   ("course_max_rate_deg_s", 10.0), ("reacquire_consistent", True),
                   ("sd_float_floor_m", 0.2), ("sd_code_floor_m", 1.0),
-                  ("cov_interval_s", 0.05))
+                  ("cov_interval_s", 0.05), ("states", 21))
 
 PRESETS = {
     "none": VehicleModel(
