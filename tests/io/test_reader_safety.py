@@ -495,10 +495,14 @@ def corrupted_parquet(draw):
         if op == "text":
             cols[c] = pa.array([str(v) for v in cols[c].to_pylist()])
         elif op == "nullable":
-            values = cols[c].to_pylist()
+            coded = pa.types.is_dictionary(cols[c].type)   # pyarrow builds no dictionary of
+            plain = cols[c].dictionary_decode() if coded else cols[c]   # timestamps from lists
+            values = plain.to_pylist()
             for k in draw(st.lists(st.integers(0, 11), max_size=3)):
                 values[k] = None
-            cols[c] = pa.array(values, cols[c].type)
+            cols[c] = pa.array(values, plain.type)
+            if coded:
+                cols[c] = cols[c].dictionary_encode()
         elif op == "dictionary":
             cols[c] = cols[c].dictionary_encode()
         elif op == "tz time":

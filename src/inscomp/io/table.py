@@ -48,6 +48,7 @@ and rename it into place when complete.
 from __future__ import annotations
 
 import csv
+import os
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -1279,6 +1280,26 @@ def write_table(path, columns: Mapping[str, np.ndarray]) -> Path:
     return Path(path)
 
 
+#: Rows of a CSV piece formatted at a time (:meth:`TableWriter._put`): pyarrow's in-memory
+#: sink grows slowly for large pieces (a 262 144-row piece formatted at half the speed of
+#: 8 192-row ones).
+_CSV_PIECE_ROWS = 8192
+#: Threads that format a CSV's pieces: the cores, at most 4 (measured on 2 cores: 2 M rows
+#: of seven columns in 0.83-0.93 s against 1.24 s with pyarrow's CSVWriter on one thread).
+_CSV_THREADS = max(1, min(4, os.cpu_count() or 1))
+
+
+def _csv_text(table, options):
+    """The CSV text of ``table`` (no header) as a pyarrow buffer."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    sink = pa.BufferOutputStream()
+    with pacsv.CSVWriter(sink, table.schema, write_options=options) as w:
+        w.write(table)
+    return sink.getvalue()
+
+
 class TableWriter:
     """Write a table chunk by chunk, as :func:`write_table` writes it whole.
 
@@ -1318,6 +1339,8 @@ class TableWriter:
         self._queue = None
         self._thread = None
         self._error = None
+        self._pool = None
+        self._csv_options = None
         if not is_parquet(self.path):
             bad = [n for n in self.names if any(ch in n for ch in ',"\n')]
             if bad:
@@ -1355,22 +1378,36 @@ class TableWriter:
         self._sink = (pa.CompressedOutputStream(str(self.tmp), "gzip") if is_gz(self.path)
                       else pa.OSFile(str(self.tmp), "wb"))
         self._sink.write((",".join(self.names) + "\n").encode())
-        opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
-        self._writer = pacsv.CSVWriter(self._sink, schema, write_options=opts)
+        self._csv_options = pacsv.WriteOptions(include_header=False, quoting_style="none")
 
     def _put(self, columns) -> None:
         import pyarrow as pa
 
         arrays = [_arrow_column(v) for v in columns.values()]
         table = pa.Table.from_arrays(arrays, names=self.names)
-        if self._writer is None:
+        if self._schema is None:
             self._open(table.schema)
         elif table.schema != self._schema:
             table = table.cast(self._schema)
         if is_parquet(self.path):
             self._writer.write_table(table)
+            return
+        # CSV: the text of pieces of the chunk formatted in parallel (pyarrow's number
+        # formatting, without the interpreter's lock, is most of a CSV's writing time) and
+        # written in order: the bytes of pyarrow's CSVWriter on the whole chunk, as every
+        # row's text depends on that row alone
+        pieces = [table.slice(i, _CSV_PIECE_ROWS)
+                  for i in range(0, table.num_rows, _CSV_PIECE_ROWS)]
+        if len(pieces) > 1 and _CSV_THREADS > 1:
+            if self._pool is None:
+                from concurrent.futures import ThreadPoolExecutor
+
+                self._pool = ThreadPoolExecutor(_CSV_THREADS, thread_name_prefix="inscomp-csv")
+            texts = self._pool.map(_csv_text, pieces, [self._csv_options] * len(pieces))
         else:
-            self._writer.write(table)
+            texts = (_csv_text(p, self._csv_options) for p in pieces)
+        for text in texts:
+            self._sink.write(text)
 
     def _work(self) -> None:
         while True:
@@ -1410,10 +1447,13 @@ class TableWriter:
             self._stop()
             if self._error is not None and exc_type is None:
                 raise self._error
-            if self._writer is None and exc_type is None:
+            if self._schema is None and exc_type is None:
                 import pyarrow as pa
 
                 self._open(pa.schema([(n, pa.float64()) for n in self.names]))
+            if self._pool is not None:
+                self._pool.shutdown()
+                self._pool = None
             if self._writer is not None:
                 self._writer.close()
             if self._sink is not None:
