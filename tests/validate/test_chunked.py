@@ -236,3 +236,32 @@ def test_reading_ahead_gives_the_chunks_and_the_error_of_a_pass(tmp_path):
         for c in ValidatedChunks(path, read={"block_bytes": 10_000}).ahead():
             seen.append(c.n)
     assert sum(seen) > 2000
+
+
+def test_a_prefetched_pass_is_the_next_pass_and_close_stops_it(tmp_path):
+    """prefetch(): the pass starts at once (kept, when told before), the next ahead() yields
+    the chunks of iter() and the later passes read the kept ones; close() stops a prefetched
+    pass nobody iterates and leaves no thread and no kept file."""
+    import threading
+
+    from inscomp.validate.chunked import ValidatedChunks
+
+    t = np.arange(3000) * 0.01
+    path = tmp_path / "rec.csv"
+    path.write_text("time,ax,ay,az\n" + "".join(f"{x!r},0.1,0.2,{9.8 + x}\n"
+                                                for x in t.tolist()))
+    want = [_chunk_fields(c) for c in ValidatedChunks(path, read={"block_bytes": 10_000})]
+    src = ValidatedChunks(path, read={"block_bytes": 10_000})
+    src.keep_next_pass()
+    src.prefetch(depth=8)
+    assert src.prefetching
+    assert [_chunk_fields(c) for c in src.ahead()] == want
+    assert not src.prefetching and src._spill is not None and src._spill.complete
+    assert [_chunk_fields(c) for c in src.ahead()] == want        # from the kept file
+    src.close()
+    idle = ValidatedChunks(path, read={"block_bytes": 10_000})
+    idle.keep_next_pass()
+    idle.prefetch(depth=1)
+    idle.close()
+    assert not idle.prefetching and idle._spill is None
+    assert not any(th.name == "inscomp-read" for th in threading.enumerate())

@@ -256,29 +256,51 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
                                              "the offline form (FFT of the whole record)."),
             quiet: bool = Quiet, inp: dict = None):
     """Velocity and position with no, constant or periodic drift compensation."""
-    from inscomp.io import write_table
-    from inscomp.thesis.calibration import Calibration
-    from inscomp.thesis.pipeline import METHODS, ProcessOptions
-    from inscomp.thesis.pipeline import process as _process
+    from inscomp.thesis.passes import METHODS, planned_passes
 
     if method not in METHODS:
         raise ConfigError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}")
-    cal = Calibration.load(calibration) if calibration is not None else None
-    opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=parse_band(band) if band else None,
-                          keep_filtered=report is not None, tune_q=tune_q)
+    band_hz = parse_band(band) if band else None
     refs = _parse_refs(reference_cols)
+    src = None
     if report is None and not tune_q:
+        from inscomp.cli.common import open_input
         from inscomp.io.chunked import WholeFileNeeded
 
         try:
-            rows = _process_chunked(file, out, inp, method=method, cal=cal, opts=opts,
-                                    online=online, quiet=quiet)
+            src = open_input(file, inp)
         except WholeFileNeeded:
             pass    # a form only the whole-file reader reads: read it whole, below
         else:
-            if not quiet:
-                typer.echo(f"wrote {out} ({rows} rows)", err=True)
-            return
+            # the first pass starts reading now, while the pipeline and its kernels load
+            if len(planned_passes(method, f0_hz=f0_hz, online=online,
+                                  policies=src.policies)) > 1:
+                src.keep_next_pass()
+            src.prefetch(PREFETCH_CHUNKS)
+    try:
+        from inscomp.io import write_table
+        from inscomp.thesis.calibration import Calibration
+        from inscomp.thesis.pipeline import ProcessOptions
+        from inscomp.thesis.pipeline import process as _process
+
+        cal = Calibration.load(calibration) if calibration is not None else None
+        opts = ProcessOptions(rule=rule, f0_hz=f0_hz, band_hz=band_hz,
+                              keep_filtered=report is not None, tune_q=tune_q)
+        if src is not None:
+            from inscomp.io.chunked import WholeFileNeeded
+
+            try:
+                rows = _process_chunked(src, file, out, method=method, cal=cal, opts=opts,
+                                        online=online, quiet=quiet)
+            except WholeFileNeeded:
+                pass    # a form only the whole-file reader reads: read it whole, below
+            else:
+                if not quiet:
+                    typer.echo(f"wrote {out} ({rows} rows)", err=True)
+                return
+    finally:
+        if src is not None:
+            src.close()
     with stages(["read", "process", "write"] + (["report"] if report else []), quiet) as st:
         val = read_input(file, inp, quiet)
         st.next("process")
@@ -307,17 +329,22 @@ def process(file: Path = typer.Argument(..., help="CSV/Parquet of accelerations.
         typer.echo(f"wrote {out} ({len(next(iter(cols.values())))} rows)", err=True)
 
 
-def _process_chunked(file: Path, out: Path, inp: dict, *, method, cal, opts, online,
+#: Validated chunks the first pass of ``process`` may read ahead while the kernels load
+#: (some 10 MB each: 222 000 rows of three axes).
+PREFETCH_CHUNKS = 8
+
+
+def _process_chunked(src, file: Path, out: Path, *, method, cal, opts, online,
                      quiet) -> int:
-    """``process`` through the file in chunks (:class:`~inscomp.thesis.chunked.ChunkedProcess`),
-    the output written as it comes under its temporary name; returns the rows written."""
+    """``process`` through the file in chunks (:class:`~inscomp.thesis.chunked.ChunkedProcess`)
+    of ``src`` (:func:`~inscomp.cli.common.open_input`), the output written as it comes
+    under its temporary name; returns the rows written."""
     from contextlib import ExitStack
 
-    from inscomp.cli.common import RunProgress, echo_notes, open_input
+    from inscomp.cli.common import RunProgress, echo_notes
     from inscomp.io import TableWriter
     from inscomp.thesis.chunked import ChunkedProcess
 
-    src = open_input(file, inp)
     run = ChunkedProcess(src, method=method, calibration=cal, options=opts, online=online)
     axes = src.reader.axes
     shown_notes = False

@@ -8,31 +8,31 @@ Nguyen Duy Anh's 2006 thesis, each step a module: :mod:`~inscomp.thesis.kalman` 
 inscomp's own periodic method :mod:`~inscomp.thesis.harmonic`. :func:`process` chains them
 offline, :class:`OnlineProcessor` chunk by chunk and :func:`run_stream` on a live line
 stream; every per-sample recursion is a kernel of :mod:`inscomp._kernels`.
+
+The names are loaded on first use (PEP 562): importing a module of this package (the command
+line's light :mod:`~inscomp.thesis.passes`) does not load the numba kernels behind the
+others.
 """
 
-from inscomp.thesis.calibration import Calibration, calibrate, default_kalman, parse_segment
-from inscomp.thesis.compensate import TABLE2, ThesisGains, constant, thesis_periodic
-from inscomp.thesis.harmonic import HarmonicModel, harmonic_periodic, model_for
-from inscomp.thesis.integrate import RULES, cumulative
-from inscomp.thesis.kalman import (
-    MODELS,
-    KalmanModel,
-    kalman_filter,
-    kalman_smooth,
-    noise_variance,
-    q_for_cutoff,
-    steady_state_gain,
-    tune_q,
-)
-from inscomp.thesis.online import OnlineOptions, OnlineProcessor, process_online
-from inscomp.thesis.pipeline import METHODS, ProcessOptions, ProcessResult, check_f0, process
-from inscomp.thesis.spectrum import (
-    DEFAULT_F_MAX_HZ,
-    Spectrum,
-    amplitude_spectrum,
-    dominant_frequency,
-)
-from inscomp.thesis.stream import StreamConfig, StreamSummary, open_source, run_stream
+import importlib
+
+#: Where each public name lives.
+_WHERE = {
+    "inscomp.thesis.calibration": ("Calibration", "calibrate", "default_kalman",
+                                   "parse_segment"),
+    "inscomp.thesis.compensate": ("TABLE2", "ThesisGains", "constant", "thesis_periodic"),
+    "inscomp.thesis.harmonic": ("HarmonicModel", "harmonic_periodic", "model_for"),
+    "inscomp.thesis.integrate": ("RULES", "cumulative"),
+    "inscomp.thesis.kalman": ("MODELS", "KalmanModel", "kalman_filter", "kalman_smooth",
+                              "noise_variance", "q_for_cutoff", "steady_state_gain", "tune_q"),
+    "inscomp.thesis.online": ("OnlineOptions", "OnlineProcessor", "process_online"),
+    "inscomp.thesis.pipeline": ("ProcessOptions", "ProcessResult", "check_f0", "process"),
+    "inscomp.thesis.passes": ("METHODS",),
+    "inscomp.thesis.spectrum": ("DEFAULT_F_MAX_HZ", "Spectrum", "amplitude_spectrum",
+                                "dominant_frequency"),
+    "inscomp.thesis.stream": ("StreamConfig", "StreamSummary", "open_source", "run_stream"),
+}
+_MODULE = {name: module for module, names in _WHERE.items() for name in names}
 
 __all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "TABLE2",
            "ThesisGains", "constant", "thesis_periodic", "HarmonicModel", "harmonic_periodic",
@@ -42,3 +42,16 @@ __all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "TABLE
            "ProcessResult", "check_f0", "process", "DEFAULT_F_MAX_HZ", "Spectrum",
            "amplitude_spectrum", "dominant_frequency", "StreamConfig", "StreamSummary",
            "open_source", "run_stream"]
+
+
+def __getattr__(name: str):
+    module = _MODULE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'inscomp.thesis' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

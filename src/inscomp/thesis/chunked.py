@@ -12,6 +12,7 @@ import numpy as np
 from inscomp.errors import ConfigError
 from inscomp.thesis.calibration import Calibration
 from inscomp.thesis.online import OnlineProcessor
+from inscomp.thesis.passes import planned_passes
 from inscomp.thesis.pipeline import METHODS, ProcessOptions, SegmentProcessor, _band
 from inscomp.thesis.spectrum import SpectrumAccumulator
 
@@ -116,13 +117,8 @@ class ChunkedProcess:
         self.opts = ProcessOptions() if options is None else options
         self.online = online
         self.online_options = online_options
-        pol = source.policies
-        spec = method in ("periodic", "periodic-thesis") and self.opts.f0_hz is None and \
-            not online
-        nominal = pol.get("on_jitter", "error") == "nominal"
-        split = pol.get("on_gap", "error") == "split"
-        self.passes = (["check"] if nominal or (split and not spec) else []) + \
-            (["spectrum"] if spec else []) + ["process"]
+        self.passes = planned_passes(method, f0_hz=self.opts.f0_hz, online=online,
+                                     policies=source.policies)
         self.spectra: list = []
         self.settings: list = []
         self.segments = None
@@ -134,8 +130,8 @@ class ChunkedProcess:
         one pass, the first keeps its validated chunks in a temporary file for the others
         (:meth:`~inscomp.validate.ValidatedChunks.keep_next_pass`): the file is read and
         validated once."""
-        if len(self.passes) > 1:
-            self.source.keep_next_pass()
+        if len(self.passes) > 1 and not self.source.prefetching:
+            self.source.keep_next_pass()     # (a prefetched pass was told by its caller)
         try:
             for i, name in enumerate(self.passes):
                 if name == "process":

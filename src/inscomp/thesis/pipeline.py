@@ -42,12 +42,12 @@ from inscomp.thesis.kalman import (
     noise_variance_moving,
     tune_q,
 )
+from inscomp.thesis.passes import METHODS
 from inscomp.thesis.spectrum import DEFAULT_F_MAX_HZ, Spectrum, dominant_frequency
 
 __all__ = ["METHODS", "ProcessOptions", "ProcessResult", "process", "check_f0",
            "SegmentProcessor", "NOISE_SAMPLES"]
 
-METHODS = ("none", "constant", "periodic-thesis", "periodic")
 #: Longest period [samples] of the periodic methods (their data table holds one period: a
 #: day at 100 Hz is 8.6e6).
 MAX_PERIOD_SAMPLES = 10 ** 7

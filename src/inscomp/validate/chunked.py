@@ -642,6 +642,7 @@ class ValidatedChunks:
         self.validator: ChunkValidator | None = None
         self._spill: _Spill | None = None
         self._spilling = False
+        self._prefetched: _Reader | None = None
 
     def keep_next_pass(self) -> None:
         """Keep the validated chunks of the next pass in a temporary file
@@ -652,58 +653,42 @@ class ValidatedChunks:
         if self._spill is None:
             self._spilling = True
 
+    def prefetch(self, depth: int = 2) -> None:
+        """Start the next pass now: its reading and validation in their thread, at most
+        ``depth`` chunks ahead, for the next :meth:`ahead` to yield. For a caller with its
+        own slow start (imports, the kernels' first load): pyarrow parses meanwhile. Call
+        :meth:`keep_next_pass` first where the pass is to be kept; :meth:`close` stops a
+        pass started and never iterated."""
+        if self._prefetched is None:
+            self._prefetched = _Reader(self, depth)
+
+    @property
+    def prefetching(self) -> bool:
+        """Whether :meth:`prefetch` started the next pass (its keeping decided)."""
+        return self._prefetched is not None
+
     def ahead(self, depth: int = 2):
         """Iterate (a pass, as ``iter(self)``) with the reading and validation in a thread
         of their own, at most ``depth`` chunks ahead of the caller: pyarrow parses and
         numpy validates while the caller computes (the kernels, the first kernel's loading).
         The chunks, their order and the errors (raised where the pass raises them) are
         those of ``iter(self)``; :attr:`failed` may turn true a few chunks early, as the
-        pass will end in an error anyway."""
-        import queue
-        import threading
-
-        q: queue.Queue = queue.Queue(maxsize=max(1, int(depth)))
-        stop = threading.Event()
-        end = object()
-
-        def put(item) -> bool:
-            while not stop.is_set():
-                try:
-                    q.put(item, timeout=0.1)
-                    return True
-                except queue.Full:
-                    continue
-            return False
-
-        def produce():
-            chunks = iter(self)
-            try:
-                for chunk in chunks:
-                    if not put((chunk, None)):
-                        return
-                item = (end, None)
-            except BaseException as exc:  # handed to the caller's thread, in order
-                item = (end, exc)
-            finally:
-                chunks.close()
-            put(item)
-
-        thread = threading.Thread(target=produce, name="inscomp-read", daemon=True)
-        thread.start()
+        pass will end in an error anyway. A pass started by :meth:`prefetch` is that pass
+        (with its depth)."""
+        reader, self._prefetched = self._prefetched, None
+        if reader is None:
+            reader = _Reader(self, depth)
         try:
-            while True:
-                chunk, exc = q.get()
-                if chunk is end:
-                    if exc is not None:
-                        raise exc
-                    return
-                yield chunk
+            yield from reader
         finally:
-            stop.set()
-            thread.join()
+            reader.stop()
 
     def close(self) -> None:
-        """Remove the kept pass, if any."""
+        """Stop a pass started by :meth:`prefetch` and not iterated; remove the kept pass,
+        if any."""
+        reader, self._prefetched = self._prefetched, None
+        if reader is not None:
+            reader.stop()
         self._spilling = False
         if self._spill is not None:
             self._spill.discard()
@@ -755,6 +740,62 @@ class ValidatedChunks:
             if self._spill is not None and not self._spill.complete:
                 self.close()
 
+
+
+class _Reader:
+    """A pass of :class:`ValidatedChunks` in a thread of its own, at most ``depth`` chunks
+    ahead of the iterating thread (:meth:`ValidatedChunks.ahead`); the thread starts at
+    once. Iterating yields the chunks and raises the pass's error where it ends;
+    :meth:`stop` ends the thread (and the pass) wherever it is."""
+
+    _END = object()
+
+    def __init__(self, chunks: ValidatedChunks, depth: int):
+        import queue
+        import threading
+
+        self._q: queue.Queue = queue.Queue(maxsize=max(1, int(depth)))
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._produce, args=(chunks,),
+                                        name="inscomp-read", daemon=True)
+        self._thread.start()
+
+    def _put(self, item) -> bool:
+        import queue
+
+        while not self._stop.is_set():
+            try:
+                self._q.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def _produce(self, source: ValidatedChunks) -> None:
+        chunks = iter(source)
+        try:
+            for chunk in chunks:
+                if not self._put((chunk, None)):
+                    return
+            item = (self._END, None)
+        except BaseException as exc:  # handed to the caller's thread, in order
+            item = (self._END, exc)
+        finally:
+            chunks.close()
+        self._put(item)
+
+    def __iter__(self):
+        while True:
+            chunk, exc = self._q.get()
+            if chunk is self._END:
+                if exc is not None:
+                    raise exc
+                return
+            yield chunk
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
 
 class _Spill:
     """Validated chunks in a temporary file, read back in order (see
