@@ -84,8 +84,9 @@ class ImuRecord:
         Line number in the source file of sample 0 (``0``: the data did not come from a file
         and rows are reported as 0-based indices).
     time_raw : (n,) array, optional
-        The time column exactly as the source gave it (text or integers), written back
-        unchanged by :func:`inscomp.io.write_table`.
+        The time column exactly as the source gave it (text or integers; a numpy array, or
+        the Arrow array read with ``keep_time_raw="arrow"``), written back unchanged by
+        :func:`inscomp.io.write_table`.
     source : str
         Where the samples came from, for messages and reports.
 
@@ -173,7 +174,7 @@ class ImuRecord:
             time=self.time[index], f_b=self.f_b[index], axes=self.axes,
             omega_ib_b=None if self.omega_ib_b is None else self.omega_ib_b[index],
             columns=self.columns, row_offset=offset,
-            time_raw=None if self.time_raw is None else self.time_raw[index],
+            time_raw=None if self.time_raw is None else _select_raw(self.time_raw, index),
             source=self.source)
 
 
@@ -369,3 +370,12 @@ class GnssRecord:
                           height=self.height[index], v_n=take(self.v_n), sd_pos=take(self.sd_pos),
                           sd_vel=take(self.sd_vel), quality=take(self.quality),
                           lines=take(self.lines), source=self.source)
+
+
+def _select_raw(raw, index):
+    """``raw[index]`` for a numpy or an Arrow time column (a slice, or a boolean mask)."""
+    if isinstance(raw, np.ndarray) or isinstance(index, slice):
+        return raw[index]
+    import pyarrow as pa
+
+    return raw.filter(pa.array(np.asarray(index, dtype=bool)))

@@ -131,3 +131,30 @@ def test_without_the_time_text_the_samples_are_the_same(tmp_path):
     assert bare.time.tobytes() == kept.time.tobytes()
     assert bare.f_b.tobytes() == kept.f_b.tobytes()
     assert (bare.row_offset, bare.lines) == (kept.row_offset, kept.lines)
+
+
+def test_the_time_text_kept_as_arrow_is_the_same_text(tmp_path):
+    """read_imu(keep_time_raw="arrow"): the time text as the Arrow array read (no Python
+    strings), the same samples; a slice or a mask selects it as the numpy form; written back
+    it gives the file's own text, byte for byte as the numpy form does."""
+    import pyarrow as pa
+
+    from inscomp.io import write_table
+
+    p = tmp_path / "imu.csv"
+    t = 0.01 * np.arange(1, 2001)
+    rows = [f"{a!r},{0.1 * a!r},{-9.8 + a * 1e-3!r},{a * 1e-4!r}" for a in t.tolist()]
+    p.write_text("time,ax,ay,az\n" + "\n".join(rows) + "\n")
+    kept = read_imu(p)
+    arrow = read_imu(p, keep_time_raw="arrow")
+    assert isinstance(arrow.time_raw, pa.Array)
+    assert arrow.time_raw.to_pylist() == list(kept.time_raw)
+    assert arrow.time.tobytes() == kept.time.tobytes()
+    assert arrow.f_b.tobytes() == kept.f_b.tobytes()
+    mask = np.arange(2000) % 3 == 0
+    for index in (slice(10, 500), mask):
+        assert arrow.select(index).time_raw.to_pylist() == list(kept.select(index).time_raw)
+    for rec, name in ((kept, "a.csv"), (arrow, "b.csv")):
+        write_table(tmp_path / name, {"time": rec.time_raw, "ax": rec.f_b[:, 0]})
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    assert (tmp_path / "b.csv").read_text().splitlines()[1].split(",")[0] == repr(float(t[0]))

@@ -18,7 +18,7 @@ __all__ = ["register", "read_motion_imu"]
 def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
                     accel_unit: str | None = None, gyro_unit: str | None = None,
                     imu_frame: str = "frd", mag_cols: str | None = None,
-                    keep_time_raw: bool = True):
+                    keep_time_raw: bool | str = "arrow"):
     """The IMU samples of ``inscomp motion``, validated, in body FRD and SI.
 
     Returns
@@ -26,7 +26,9 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
     time : (n,) ndarray
         [s].
     time_out : (n,) array
-        The time column as the file wrote it (the seconds with ``keep_time_raw=False``).
+        The time column as the file wrote it, for the output (an Arrow array where the
+        columnar reader read it, ``keep_time_raw="arrow"``; the seconds with
+        ``keep_time_raw=False``).
     f_b, omega_b : (n, 3) ndarray
         [m/s^2, rad/s], FRD.
     mag_b : (n, 3) ndarray or None

@@ -174,7 +174,7 @@ def read_gnss(path, *, fmt: str = "auto", columns: Mapping[str, str] | None = No
 
 def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: str = "s",
                  accel_unit: str | None = None, gyro_unit: str | None = None,
-                 keep_time_raw: bool = True):
+                 keep_time_raw: bool | str = True):
     """Read an IMU log with gyros for navigation, in any format that holds one.
 
     Parameters
@@ -196,7 +196,7 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         Default ``m/s2`` for a table, ``g`` for raw logs.
     gyro_unit : {"rad/s", "deg/s"}, optional
         Default ``rad/s`` for a table, ``deg/s`` for raw logs.
-    keep_time_raw : bool
+    keep_time_raw : bool or "arrow"
         For a table: as for :func:`inscomp.io.read_imu`.
 
     Returns

@@ -100,7 +100,7 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
              gyro_unit: str = "rad/s", names: Sequence[str] | None = None,
              header: str | bool = "auto", delimiter: str | None = None,
              on_bad_line: str = "error", profile=None,
-             time_offset_s: float = 0.0, keep_time_raw: bool = True) -> ImuRecord:
+             time_offset_s: float = 0.0, keep_time_raw: bool | str = True) -> ImuRecord:
     """Read an accelerometer (optionally gyro) table into an :class:`ImuRecord`.
 
     Parameters
@@ -135,10 +135,13 @@ def read_imu(path, *, time_col: str = "time", accel_cols=None, accel_unit: str =
         kept on the record so that validation checks saturation against its full scale.
     time_offset_s : float
         Added to the time [s] (e.g. 18.0 to move UTC date-times onto GPS time).
-    keep_time_raw : bool
+    keep_time_raw : bool or "arrow"
         Keep the time column as the file wrote it (``time_raw``). A caller that writes no
         time of its own passes False: a text column is then never turned into Python
-        strings (the columnar reader's record has ``time_raw=None``).
+        strings (the columnar reader's record has ``time_raw=None``). ``"arrow"``: where the
+        columnar reader reads the file, ``time_raw`` is the Arrow array it read (text stays
+        Arrow text, no Python strings), for a caller that writes it back unchanged with
+        :func:`~inscomp.io.write_table`; else as with True.
 
     Returns
     -------
@@ -474,9 +477,10 @@ class ImuChunks:
                     gyro_columns=self.gyro_columns, read_notes=self.read_notes,
                     read_warnings=self.read_warnings, profile=self.profile)
 
-    def record(self, *, time_raw: bool = True) -> ImuFileRecord:
+    def record(self, *, time_raw: bool | str = True) -> ImuFileRecord:
         """All the samples as the :class:`~inscomp.records.ImuFileRecord` that
-        :func:`read_imu` returns (``time_raw=False``: without the time as written)."""
+        :func:`read_imu` returns (``time_raw=False``: without the time as written;
+        ``"arrow"``: the time as written as the Arrow array read, not converted)."""
         import pyarrow as pa
 
         chunks = list(self)
@@ -493,7 +497,9 @@ class ImuChunks:
                 lines = None
         return ImuFileRecord(time=time, f_b=f_b, omega_ib_b=omega,
                              row_offset=0 if lines is not None else first,
-                             time_raw=None if raw is None else _raw_numpy(raw), lines=lines,
+                             time_raw=None if raw is None else
+                             raw.combine_chunks() if time_raw == "arrow" else _raw_numpy(raw),
+                             lines=lines,
                              **self.meta())
 
 
