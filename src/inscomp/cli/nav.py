@@ -300,18 +300,14 @@ def _imu_table_chunks(path, fmt, tag, mapping, time_unit, accel_unit, gyro_unit)
     leaves to the whole-file one)."""
     from inscomp.errors import InputError
     from inscomp.io import ImuChunks, WholeFileNeeded
-    from inscomp.io.formats import _IMU_DEFAULT, detect_format
+    from inscomp.io.formats import detect_format, imu_column_mapping
 
     path = Path(path)
     if tag is not None or fmt not in ("auto", "table", "csv") or not path.exists():
         return None
     if fmt == "auto" and detect_format(path, what="an IMU log") != "table":
         return None
-    cols = dict(_IMU_DEFAULT)
-    for k, v in mapping.items():
-        if k not in _IMU_DEFAULT:
-            raise InputError(f"Expected IMU column names from {list(_IMU_DEFAULT)}, got {k!r}")
-        cols[k] = v
+    cols = imu_column_mapping(mapping)
     try:
         reader = ImuChunks(path, time_col=cols["time"],
                            accel_cols=[cols[a] for a in ("ax", "ay", "az")],

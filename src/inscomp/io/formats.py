@@ -46,7 +46,7 @@ from inscomp.io.ubx import read_ubx
 from inscomp.records import GnssRecord
 
 __all__ = ["FORMATS", "FORMAT_NAMES", "GNSS_FORMATS", "IMU_FORMATS", "detect_format",
-           "read_gnss", "read_nav_imu"]
+           "imu_column_mapping", "read_gnss", "read_nav_imu"]
 
 #: The formats :func:`detect_format` recognises.
 FORMATS = ("table", "rtklib", "pos", "nmea", "ubx", "rosbag")
@@ -67,6 +67,23 @@ _HEAD_BYTES = 4096
 _GNSS_ALIASES = {"csv": "table", "rtklib": "pos"}
 _IMU_DEFAULT = {"time": "time", "ax": "ax", "ay": "ay", "az": "az", "gx": "gx", "gy": "gy",
                 "gz": "gz"}
+
+
+def imu_column_mapping(columns: dict | None = None) -> dict:
+    """The source column of each IMU field (``time ax ay az gx gy gz``): the field's own
+    name unless ``columns`` maps it (``--imu-cols``).
+
+    Raises
+    ------
+    InputError
+        A key that is not an IMU field.
+    """
+    mapping = dict(_IMU_DEFAULT)
+    for k, v in (columns or {}).items():
+        if k not in _IMU_DEFAULT:
+            raise InputError(f"Expected IMU column names from {list(_IMU_DEFAULT)}, got {k!r}")
+        mapping[k] = v
+    return mapping
 
 
 def detect_format(path, *, what: str = _WHAT) -> str:
@@ -242,11 +259,7 @@ def read_nav_imu(path, *, fmt: str = "auto", tag=None, columns=None, time_unit: 
         if raw.tag is None:
             notes.append("no .tag file: time is the IMU counter [s], not GPS time")
         return raw.record, notes, "rtklib"
-    mapping = dict(_IMU_DEFAULT)
-    for k, v in (columns or {}).items():
-        if k not in _IMU_DEFAULT:
-            raise InputError(f"Expected IMU column names from {list(_IMU_DEFAULT)}, got {k!r}")
-        mapping[k] = v
+    mapping = imu_column_mapping(columns)
     rec = read_imu(path, time_col=mapping["time"],
                    accel_cols=[mapping[a] for a in ("ax", "ay", "az")],
                    accel_unit=accel_unit or "m/s2", time_unit=time_unit,
