@@ -57,7 +57,7 @@ def _chunks(block_bytes, batch_rows, write_rows):
 
 
 def _whole(cli, *args):
-    with mock.patch.object(cli_nav, "_imu_table_chunks", lambda *a, **k: None):
+    with mock.patch.object(cli_nav, "imu_table_chunks", lambda *a, **k: None):
         return cli(*args)
 
 

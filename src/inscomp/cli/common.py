@@ -274,3 +274,32 @@ def parse_band(text: str):
     except ValueError:
         raise ConfigError(f"Expected --band F_MIN:F_MAX in Hz, got {text!r}") from None
     return lo, hi
+
+
+def imu_table_chunks(path, fmt, tag, mapping, time_unit, accel_unit, gyro_unit):
+    """An :class:`~inscomp.io.ImuChunks` reader of a plain 6-DOF IMU table (``navigate``,
+    ``motion``), or None where the whole-file reader must read it (a raw RTKLIB log, a ROS
+    bag, a form the chunked reader leaves to the whole-file one). ``mapping``: the
+    ``--imu-cols`` fields (:func:`~inscomp.io.formats.imu_column_mapping`)."""
+    from inscomp.errors import InputError
+    from inscomp.io import ImuChunks, WholeFileNeeded
+    from inscomp.io.formats import detect_format, imu_column_mapping
+
+    path = Path(path)
+    if tag is not None or fmt not in ("auto", "table", "csv") or not path.exists():
+        return None
+    if fmt == "auto" and detect_format(path, what="an IMU log") != "table":
+        return None
+    cols = imu_column_mapping(mapping)
+    try:
+        reader = ImuChunks(path, time_col=cols["time"],
+                           accel_cols=[cols[a] for a in ("ax", "ay", "az")],
+                           accel_unit=accel_unit or "m/s2", time_unit=time_unit,
+                           gyro_cols=[cols[c] for c in ("gx", "gy", "gz")],
+                           gyro_unit=gyro_unit or "rad/s")
+    except WholeFileNeeded:
+        return None
+    if len(reader.axes) != 3:
+        raise InputError(f"{path}: expected 3 accelerometer axes for navigation, got "
+                         f"{len(reader.axes)}")
+    return reader

@@ -6,6 +6,7 @@ page in :mod:`inscomp.report.motion`. Heavy modules are imported inside the comm
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 import typer
@@ -176,6 +177,21 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     if mag_cols and attitude == "vru" and not quiet:
         typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
                    "magnetometer is used by --attitude vqf", err=True)
+    if opts.mode == "realtime" and opts.attitude == "vru" and opts.displacement == "vru" and \
+            report is None and reference is None and not mag_cols:
+        from inscomp.io import WholeFileNeeded
+
+        try:
+            rows, omega0 = _motion_chunked(imu, out, opts, imu_cols=imu_cols,
+                                           time_unit=time_unit, accel_unit=accel_unit,
+                                           gyro_unit=gyro_unit, imu_frame=imu_frame,
+                                           quiet=quiet)
+        except WholeFileNeeded:
+            pass    # read whole, below (which also says what is wrong with the file)
+        else:
+            if not quiet:
+                _summary(out, rows, opts.mode, omega0)
+            return
     t, time_out, f_b, omega_b, mag_b, dt = read_motion_imu(
         imu, imu_cols=imu_cols, time_unit=time_unit, accel_unit=accel_unit,
         gyro_unit=gyro_unit, imu_frame=imu_frame, mag_cols=mag_cols)
@@ -188,11 +204,118 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
 
         motion_report(report, t, res, source=str(imu), reference=ref)
     if not quiet:
-        f0 = res.omega0 / (2 * math.pi)
-        typer.echo(f"wrote {out} ({t.size} rows, {opts.mode}; sea mean period "
-                   f"{1 / f0 if f0 > 0 else float('nan'):.1f} s)", err=True)
+        _summary(out, t.size, opts.mode, res.omega0)
+
+
+def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
+    import math
+
+    f0 = omega0 / (2 * math.pi)
+    typer.echo(f"wrote {out} ({rows} rows, {mode}; sea mean period "
+               f"{1 / f0 if f0 > 0 else float('nan'):.1f} s)", err=True)
+
+
+def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_unit, gyro_unit,
+                    imu_frame, quiet) -> tuple[int, float]:
+    """``motion`` realtime (VRU attitude and displacement) through a plain IMU table in
+    chunks: :class:`~inscomp.motion.online.MotionProcessor` (the bits of the whole-record
+    :func:`~inscomp.motion.motion`, for any chunking) on each chunk as it is read, the rows
+    written as they come (in memory bounded by the chunk). Returns (rows, omega0).
+
+    Raises
+    ------
+    WholeFileNeeded
+        For what the whole-file path must read, and for any problem of the samples (a value
+        not finite, time not increasing, a step off the nominal one): the whole-file path
+        then reports it as it always has, and nothing is left of the output.
+    """
+    import numpy as np
+
+    from inscomp.cli.common import RunProgress, imu_table_chunks
+    from inscomp.cli.nav import parse_mapping
+    from inscomp.errors import ConfigError
+    from inscomp.io import TableWriter, WholeFileNeeded
+    from inscomp.io.chunked import ReadAhead
+    from inscomp.motion import OUTPUT_COLUMNS
+    from inscomp.motion.online import MotionProcessor
+    from inscomp.records import DT_STEPS, nominal_dt
+
+    if imu_frame not in ("frd", "flu"):
+        raise ConfigError(f"Expected --imu-frame frd or flu, got {imu_frame!r}")
+    reader = imu_table_chunks(imu, "auto", None, parse_mapping(imu_cols, "--imu-cols"),
+                              time_unit, accel_unit, gyro_unit)
+    if reader is None:
+        raise WholeFileNeeded("not a plain IMU table")
+    sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
+    proc = None
+    last_t = None
+    ahead = ReadAhead(reader, depth=2)     # parsed while the filter runs
+    with RunProgress(reader.size, ["motion"], quiet) as prog, \
+            TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
+            _stopping(ahead):
+        # the step is that of the first DT_STEPS steps: the first chunk holds them
+        for chunk in _first_at_least(ahead, DT_STEPS + 1):
+            prog(0, chunk)
+            t, f_b, omega_b = chunk.time, chunk.f_b, chunk.omega_ib_b
+            if not (np.isfinite(t).all() and np.isfinite(f_b).all()
+                    and np.isfinite(omega_b).all()):
+                raise WholeFileNeeded("a value that is not finite")
+            if proc is None:
+                dt = nominal_dt(t)
+                proc = MotionProcessor(dt, settings=opts.vru_settings(),
+                                       lever_arm_m=opts.lever_arm_m)
+            d = np.diff(t if last_t is None else np.concatenate([[last_t], t]))
+            if np.any(d <= 0) or np.any(np.abs(d - dt) > 0.25 * dt):
+                raise WholeFileNeeded("a time step off the nominal one")
+            last_t = float(t[-1])
+            cols = proc.push(f_b * sign, omega_b * sign, a_n=False)
+            writer.write({"time": chunk.time_raw,
+                          **{c: cols[c] for c in OUTPUT_COLUMNS[1:]}})
+        if proc is None:
+            raise WholeFileNeeded("no samples")
+        rows = writer.rows
+    return rows, proc.state.omega0
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``motion`` command to ``app``."""
     app.command()(motion)
+
+
+@contextmanager
+def _stopping(ahead):
+    try:
+        yield ahead
+    finally:
+        ahead.stop()
+
+
+def _first_at_least(chunks, n: int):
+    """The chunks, the first ones merged until they hold at least ``n`` samples (or all)."""
+    held = []
+    for chunk in chunks:
+        if held is None:
+            yield chunk
+            continue
+        held.append(chunk)
+        if sum(c.n for c in held) >= n:
+            yield _merged(held)
+            held = None
+    if held:
+        yield _merged(held)
+
+
+def _merged(held):
+    """One :class:`~inscomp.io.ImuChunk` of consecutive ones."""
+    if len(held) == 1:
+        return held[0]
+    from dataclasses import replace
+
+    import numpy as np
+    import pyarrow as pa
+
+    return replace(held[0], time=np.concatenate([c.time for c in held]),
+                   f_b=np.concatenate([c.f_b for c in held]),
+                   omega_ib_b=np.concatenate([c.omega_ib_b for c in held]),
+                   time_raw=pa.concat_arrays([c.time_raw for c in held]), lines=None,
+                   position=held[-1].position)

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import typer
 
+from inscomp.cli.common import imu_table_chunks
+
 __all__ = ["register", "parse_triple", "parse_mapping", "read_heading"]
 
 ROBUST = ("scaled", "huber", "both", "none")
@@ -183,7 +185,7 @@ def navigate_command(
         return read_nav_imu(imu, fmt=imu_format, tag=imu_tag, columns=imu_map,
                             time_unit=imu_time_unit, accel_unit=accel_unit, gyro_unit=gyro_unit)
 
-    chunked = _imu_table_chunks(imu, imu_format, imu_tag, imu_map, imu_time_unit, accel_unit,
+    chunked = imu_table_chunks(imu, imu_format, imu_tag, imu_map, imu_time_unit, accel_unit,
                                 gyro_unit)
     if chunked is not None:
         # through the file in chunks: the first chunk stands for the record in the
@@ -292,34 +294,6 @@ WRITE_ROWS = 100_000
 #: IMU samples per filter run of the chunked path (its spilled outputs, and the smoother's
 #: store of 5.5 kB per epoch, are resident while one run writes them).
 FILTER_ROWS = 50_000
-
-
-def _imu_table_chunks(path, fmt, tag, mapping, time_unit, accel_unit, gyro_unit):
-    """An :class:`~inscomp.io.ImuChunks` reader of a plain IMU table, or None where the
-    whole-file reader must read it (a raw RTKLIB log, a ROS bag, a form the chunked reader
-    leaves to the whole-file one)."""
-    from inscomp.errors import InputError
-    from inscomp.io import ImuChunks, WholeFileNeeded
-    from inscomp.io.formats import detect_format, imu_column_mapping
-
-    path = Path(path)
-    if tag is not None or fmt not in ("auto", "table", "csv") or not path.exists():
-        return None
-    if fmt == "auto" and detect_format(path, what="an IMU log") != "table":
-        return None
-    cols = imu_column_mapping(mapping)
-    try:
-        reader = ImuChunks(path, time_col=cols["time"],
-                           accel_cols=[cols[a] for a in ("ax", "ay", "az")],
-                           accel_unit=accel_unit or "m/s2", time_unit=time_unit,
-                           gyro_cols=[cols[c] for c in ("gx", "gy", "gz")],
-                           gyro_unit=gyro_unit or "rad/s")
-    except WholeFileNeeded:
-        return None
-    if len(reader.axes) != 3:
-        raise InputError(f"{path}: expected 3 accelerometer axes for navigation, got "
-                         f"{len(reader.axes)}")
-    return reader
 
 
 class _ChunkedImu:

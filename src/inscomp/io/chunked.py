@@ -30,8 +30,8 @@ import numpy as np
 
 from inscomp.io._files import is_gz, is_parquet, reading
 
-__all__ = ["WholeFileNeeded", "TableChunk", "ChunkedTable", "BLOCK_BYTES", "BATCH_ROWS",
-           "NULL_TEXT", "iso_first", "chunk_seconds"]
+__all__ = ["WholeFileNeeded", "TableChunk", "ChunkedTable", "ReadAhead", "BLOCK_BYTES",
+           "BATCH_ROWS", "NULL_TEXT", "iso_first", "chunk_seconds"]
 
 #: Bytes of text parsed at a time (a block is cut at its last line end).
 BLOCK_BYTES = 1 << 24
@@ -538,3 +538,63 @@ def chunk_seconds(raw, unit: str, *, iso: bool) -> np.ndarray:
         t = _to_numpy(raw).astype(np.float64)
     factor = TIME_UNITS[unit]
     return t * factor if factor != 1.0 else t
+
+
+class ReadAhead:
+    """The items of ``chunks`` (an iterable: a reader's pass) read in a thread of their own,
+    at most ``depth`` ahead of the iterating thread; the thread starts at once. Iterating
+    yields them in order and raises the pass's error where it ends; :meth:`stop` ends the
+    thread (and closes the pass) wherever it is. pyarrow parses without the interpreter's
+    lock, so the reading overlaps the caller's computing
+    (:meth:`inscomp.validate.ValidatedChunks.ahead`, ``inscomp motion``)."""
+
+    _END = object()
+
+    def __init__(self, chunks, depth: int = 2):
+        import queue
+        import threading
+
+        self._q: queue.Queue = queue.Queue(maxsize=max(1, int(depth)))
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._produce, args=(chunks,),
+                                        name="inscomp-read", daemon=True)
+        self._thread.start()
+
+    def _put(self, item) -> bool:
+        import queue
+
+        while not self._stop.is_set():
+            try:
+                self._q.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def _produce(self, source) -> None:
+        chunks = iter(source)
+        try:
+            for chunk in chunks:
+                if not self._put((chunk, None)):
+                    return
+            item = (self._END, None)
+        except BaseException as exc:  # handed to the caller's thread, in order
+            item = (self._END, exc)
+        finally:
+            close = getattr(chunks, "close", None)
+            if close is not None:
+                close()
+        self._put(item)
+
+    def __iter__(self):
+        while True:
+            chunk, exc = self._q.get()
+            if chunk is self._END:
+                if exc is not None:
+                    raise exc
+                return
+            yield chunk
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()

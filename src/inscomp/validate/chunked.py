@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from inscomp.errors import InputError, about_file, shown
-from inscomp.io.chunked import WholeFileNeeded
+from inscomp.io.chunked import ReadAhead, WholeFileNeeded
 from inscomp.io.imu import ImuChunk, ImuChunks
 from inscomp.records import DT_STEPS, MAX_FILL_S, nominal_dt
 from inscomp.validate.policies import (
@@ -642,7 +642,7 @@ class ValidatedChunks:
         self.validator: ChunkValidator | None = None
         self._spill: _Spill | None = None
         self._spilling = False
-        self._prefetched: _Reader | None = None
+        self._prefetched: ReadAhead | None = None
 
     def keep_next_pass(self) -> None:
         """Keep the validated chunks of the next pass in a temporary file
@@ -660,7 +660,7 @@ class ValidatedChunks:
         :meth:`keep_next_pass` first where the pass is to be kept; :meth:`close` stops a
         pass started and never iterated."""
         if self._prefetched is None:
-            self._prefetched = _Reader(self, depth)
+            self._prefetched = ReadAhead(self, depth)
 
     @property
     def prefetching(self) -> bool:
@@ -677,7 +677,7 @@ class ValidatedChunks:
         (with its depth)."""
         reader, self._prefetched = self._prefetched, None
         if reader is None:
-            reader = _Reader(self, depth)
+            reader = ReadAhead(self, depth)
         try:
             yield from reader
         finally:
@@ -741,61 +741,6 @@ class ValidatedChunks:
                 self.close()
 
 
-
-class _Reader:
-    """A pass of :class:`ValidatedChunks` in a thread of its own, at most ``depth`` chunks
-    ahead of the iterating thread (:meth:`ValidatedChunks.ahead`); the thread starts at
-    once. Iterating yields the chunks and raises the pass's error where it ends;
-    :meth:`stop` ends the thread (and the pass) wherever it is."""
-
-    _END = object()
-
-    def __init__(self, chunks: ValidatedChunks, depth: int):
-        import queue
-        import threading
-
-        self._q: queue.Queue = queue.Queue(maxsize=max(1, int(depth)))
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._produce, args=(chunks,),
-                                        name="inscomp-read", daemon=True)
-        self._thread.start()
-
-    def _put(self, item) -> bool:
-        import queue
-
-        while not self._stop.is_set():
-            try:
-                self._q.put(item, timeout=0.1)
-                return True
-            except queue.Full:
-                continue
-        return False
-
-    def _produce(self, source: ValidatedChunks) -> None:
-        chunks = iter(source)
-        try:
-            for chunk in chunks:
-                if not self._put((chunk, None)):
-                    return
-            item = (self._END, None)
-        except BaseException as exc:  # handed to the caller's thread, in order
-            item = (self._END, exc)
-        finally:
-            chunks.close()
-        self._put(item)
-
-    def __iter__(self):
-        while True:
-            chunk, exc = self._q.get()
-            if chunk is self._END:
-                if exc is not None:
-                    raise exc
-                return
-            yield chunk
-
-    def stop(self) -> None:
-        self._stop.set()
-        self._thread.join()
 
 class _Spill:
     """Validated chunks in a temporary file, read back in order (see

@@ -1,0 +1,96 @@
+"""``inscomp motion`` (realtime, the VRU's attitude and displacement) through the IMU file in
+chunks: the same MOTION.csv, byte for byte, as the whole-record path, whatever the chunks;
+a bad row in the last chunk leaves no output and the whole-record path's error."""
+
+from unittest import mock
+
+import numpy as np
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import inscomp.cli.motion as cli_motion
+import inscomp.io.chunked as ch
+from inscomp.motion.online import MotionProcessor
+
+
+@pytest.fixture(scope="module")
+def buoy(cli, tmp_path_factory):
+    d = tmp_path_factory.mktemp("buoy")
+    cfg = d / "short.toml"
+    cfg.write_text("duration_s = 200.0\nimu_rate_hz = 20.0\n")
+    code, _, err = cli("simulate", "buoy-jonswap", "--config", str(cfg), "--out",
+                       str(d / "sim"), "-q")
+    assert code == 0, err
+    imu = d / "sim" / "imu.csv"
+    pq.write_table(pacsv.read_csv(imu), d / "sim" / "imu.parquet")
+    return d / "sim"
+
+
+def _run(cli, imu, out, *extra, whole=False):
+    if whole:
+        def refuse(*a, **k):
+            raise ch.WholeFileNeeded("test: the whole-record path")
+        with mock.patch.object(cli_motion, "_motion_chunked", refuse):
+            return cli("motion", "--imu", str(imu), "--out", str(out), "-q", *extra)
+    return cli("motion", "--imu", str(imu), "--out", str(out), "-q", *extra)
+
+
+@settings(max_examples=8, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(rows=st.integers(101, 1500), block=st.sampled_from([3000, 20_000, 1 << 22]),
+       fmt=st.sampled_from(["csv", "parquet"]),
+       extra=st.sampled_from([(), ("--lever-arm-m", "0.4,-0.2,1.5"),
+                              ("--imu-frame", "flu", "--profile", "consumer-mems")]))
+def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, rows, block,
+                                                   fmt, extra):
+    d = tmp_path_factory.mktemp("m")
+    imu = buoy / f"imu.{fmt}"
+    code, _, err = _run(cli, imu, d / "whole.csv", *extra, whole=True)
+    assert code == 0, err
+    pushes = []
+    push = MotionProcessor.push
+
+    def counted(self, f_b, omega_b, **kw):
+        pushes.append(f_b.shape[0])
+        return push(self, f_b, omega_b, **kw)
+
+    with mock.patch.object(ch, "BATCH_ROWS", rows), mock.patch.object(ch, "BLOCK_BYTES", block), \
+            mock.patch.object(MotionProcessor, "push", counted):
+        code, _, err = _run(cli, imu, d / "chunked.csv", *extra)
+    assert code == 0, err
+    assert (d / "chunked.csv").read_bytes() == (d / "whole.csv").read_bytes()
+    assert sum(pushes) == 4000                            # the chunked path ran, every sample
+    if fmt == "parquet" or block < 1 << 22:
+        assert len(pushes) > 1                            # in several chunks
+
+
+def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buoy, tmp_path):
+    lines = (buoy / "imu.csv").read_text().splitlines()
+    lines[-3] = lines[-3].split(",")[0] + ",nan" + "," + ",".join(lines[-3].split(",")[2:])
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    with mock.patch.object(ch, "BATCH_ROWS", 500):
+        code, _, err = _run(cli, bad, tmp_path / "out.csv")
+    _, _, whole_err = _run(cli, bad, tmp_path / "out2.csv", whole=True)
+    assert code != 0 and not (tmp_path / "out.csv").exists()
+    assert err == whole_err and "line" in err
+    assert list(tmp_path.iterdir()) == [bad]
+
+
+def test_the_chunked_run_holds_the_step_of_the_whole_record(cli, buoy, tmp_path):
+    """A step 30 % off the nominal one in a late chunk: the whole-record path's error."""
+    tab = pacsv.read_csv(buoy / "imu.csv")
+    t = tab.column("time").to_numpy().copy()
+    t[3000:] += 0.3 * (t[1] - t[0])
+    import pyarrow as pa
+
+    jump = tmp_path / "jump.parquet"
+    pq.write_table(tab.set_column(0, "time", pa.array(t)), jump)
+    with mock.patch.object(ch, "BATCH_ROWS", 700):
+        code, _, err = _run(cli, jump, tmp_path / "out.csv")
+    assert code != 0 and "expected a regular step" in err
+    assert not (tmp_path / "out.csv").exists()
+    assert np.isfinite(t).all()
