@@ -16,17 +16,9 @@ import inscomp.io.chunked as ch
 from inscomp.motion.online import MotionProcessor
 
 
-@pytest.fixture(scope="module")
-def buoy(cli, tmp_path_factory):
-    d = tmp_path_factory.mktemp("buoy")
-    cfg = d / "short.toml"
-    cfg.write_text("duration_s = 200.0\nimu_rate_hz = 20.0\n")
-    code, _, err = cli("simulate", "buoy-jonswap", "--config", str(cfg), "--out",
-                       str(d / "sim"), "-q")
-    assert code == 0, err
-    imu = d / "sim" / "imu.csv"
-    pq.write_table(pacsv.read_csv(imu), d / "sim" / "imu.parquet")
-    return d / "sim"
+@pytest.fixture
+def buoy(buoy_sim):
+    return buoy_sim
 
 
 def _run(cli, imu, out, *extra, whole=False):

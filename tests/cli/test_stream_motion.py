@@ -10,15 +10,9 @@ from inscomp.motion.online import MotionProcessor, tss1_sentence
 from inscomp.motion.vru import vru_settings
 
 
-@pytest.fixture(scope="module")
-def buoy(cli, tmp_path_factory):
-    d = tmp_path_factory.mktemp("buoy")
-    cfg = d / "short.toml"
-    cfg.write_text("duration_s = 120.0\nimu_rate_hz = 10.0\n")
-    code, _, err = cli("simulate", "buoy-jonswap", "--config", str(cfg), "--out",
-                       str(d / "sim"), "-q")
-    assert code == 0, err
-    return d / "sim" / "imu.csv"
+@pytest.fixture
+def buoy(buoy_sim):
+    return buoy_sim / "imu.csv"
 
 
 def test_stream_equals_the_batch_realtime_run(cli, buoy, tmp_path):
@@ -36,8 +30,8 @@ def test_any_chunking_gives_the_same_bits(buoy):
     f = imu[["ax", "ay", "az"]].to_numpy()
     w = imu[["gx", "gy", "gz"]].to_numpy()
     st = vru_settings()
-    one = MotionProcessor(0.1, settings=st, lever_arm_m=(0.1, 0.2, -0.3)).push(f, w)
-    p = MotionProcessor(0.1, settings=st, lever_arm_m=(0.1, 0.2, -0.3))
+    one = MotionProcessor(0.05, settings=st, lever_arm_m=(0.1, 0.2, -0.3)).push(f, w)
+    p = MotionProcessor(0.05, settings=st, lever_arm_m=(0.1, 0.2, -0.3))
     rng = np.random.default_rng(4)
     cuts = np.sort(rng.choice(np.arange(1, len(f)), 9, replace=False))
     parts = [p.push(f[a:b], w[a:b]) for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(f)],
