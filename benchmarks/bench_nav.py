@@ -332,8 +332,8 @@ def bench_constraints(repeat: int, laps: int) -> None:
     for states in (15, 21):
         # the settings navigate() uses with --vehicle car (P at 20 Hz and at each measurement)
         cfg = fusion.FusionConfig(profile=prof, lever_arm_b=sim.lever_arm_b, vehicle="car",
-                                  axle_b=sim.axle_b, states=states,
-                                  **dict(PRESETS["car"].filter_settings))
+                                  axle_b=sim.axle_b,
+                                  **{**dict(PRESETS["car"].filter_settings), "states": states})
         rate = run(cfg, odo)
         print(f"ESKF --vehicle car + odometer, {states} states     {rate / 1e6:8.2f} M samples/s"
               f"   ratio to the baseline {rate / base:5.2f}")

@@ -719,6 +719,17 @@ def _inv_small(S, m, Si):
     return True
 
 
+@njit(cache=True, inline="always")
+def _symmetric_plus_r(S, R, m):
+    """``S <- (S + S^T) / 2 + diag(R)`` on its leading ``m x m`` block."""
+    for r in range(m):
+        for c in range(r + 1, m):
+            v = 0.5 * (S[r, c] + S[c, r])
+            S[r, c] = v
+            S[c, r] = v
+        S[r, r] += R[r]
+
+
 @njit(cache=True)
 def _innovation_cov(P, H, m, R, A, S):
     """``A = P H^T`` (ns, m) and ``S = H A + R`` (m, m); ``R`` diagonal (m,)."""
@@ -739,12 +750,7 @@ def _innovation_cov(P, H, m, R, A, S):
                 if hk != 0.0:
                     s += hk * A[k, c]
             S[r, c] = s
-    for r in range(m):
-        for c in range(r + 1, m):
-            v = 0.5 * (S[r, c] + S[c, r])
-            S[r, c] = v
-            S[c, r] = v
-        S[r, r] += R[r]
+    _symmetric_plus_r(S, R, m)
 
 
 @njit(cache=True)
@@ -836,12 +842,7 @@ def _innovation_cov_cols(P, H, m, R, A, S, nz, nnz):
                 if hk != 0.0:
                     s += hk * A[k, c]
             S[r, c] = s
-    for r in range(m):
-        for c in range(r + 1, m):
-            v = 0.5 * (S[r, c] + S[c, r])
-            S[r, c] = v
-            S[c, r] = v
-        S[r, r] += R[r]
+    _symmetric_plus_r(S, R, m)
 
 
 @njit(cache=True)

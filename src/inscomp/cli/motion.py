@@ -6,7 +6,6 @@ page in :mod:`inscomp.report.motion`. Heavy modules are imported inside the comm
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from pathlib import Path
 
 import typer
@@ -14,6 +13,9 @@ import typer
 from inscomp.outputs import writes
 
 __all__ = ["register", "read_motion_imu"]
+
+#: The largest relative departure of a time step from the nominal one that motion takes.
+STEP_TOLERANCE = 0.25
 
 
 def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
@@ -69,12 +71,13 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
                          f"{t[i]!r} after {t[i - 1]!r} at {rec.where(i)}", column="time",
                          time=float(t[i]))
     dt = nominal_dt(t)
-    off = np.abs(d - dt) > 0.25 * dt
+    off = np.abs(d - dt) > STEP_TOLERANCE * dt
     if off.any():
         i = int(np.argmax(off)) + 1
-        raise InputError(f"{imu}: column 'time': expected a regular step of {dt:.6g} s (+/- 25 "
-                         f"%), got {d[i - 1]:.6g} s at {rec.where(i)}; motion needs gap-free "
-                         f"samples (fill short gaps with inscomp convert)", column="time",
+        raise InputError(f"{imu}: column 'time': expected a regular step of {dt:.6g} s (+/- "
+                         f"{100 * STEP_TOLERANCE:g} %), got {d[i - 1]:.6g} s at "
+                         f"{rec.where(i)}; motion needs gap-free samples (fill short gaps "
+                         f"with inscomp convert)", column="time",
                          time=float(t[i]))
     sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
     f_b = np.asarray(rec.f_b, dtype=np.float64) * sign
@@ -249,10 +252,9 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
     sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
     proc = None
     last_t = None
-    ahead = ReadAhead(reader, depth=2)     # parsed while the filter runs
     with RunProgress(reader.size, ["motion"], quiet) as prog, \
             TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
-            _stopping(ahead):
+            ReadAhead(reader, depth=2) as ahead:     # parsed while the filter runs
         # the step is that of the first DT_STEPS steps: the first chunk holds them
         for chunk in _first_at_least(ahead, DT_STEPS + 1):
             prog(0, chunk)
@@ -265,7 +267,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                 proc = MotionProcessor(dt, settings=opts.vru_settings(),
                                        lever_arm_m=opts.lever_arm_m)
             d = np.diff(t if last_t is None else np.concatenate([[last_t], t]))
-            if np.any(d <= 0) or np.any(np.abs(d - dt) > 0.25 * dt):
+            if np.any(d <= 0) or np.any(np.abs(d - dt) > STEP_TOLERANCE * dt):
                 raise WholeFileNeeded("a time step off the nominal one")
             last_t = float(t[-1])
             cols = proc.push(f_b * sign, omega_b * sign, a_n=False)
@@ -280,14 +282,6 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
 def register(app: typer.Typer) -> None:
     """Add the ``motion`` command to ``app``."""
     app.command()(motion)
-
-
-@contextmanager
-def _stopping(ahead):
-    try:
-        yield ahead
-    finally:
-        ahead.stop()
 
 
 def _first_at_least(chunks, n: int):

@@ -543,9 +543,9 @@ def chunk_seconds(raw, unit: str, *, iso: bool) -> np.ndarray:
 class ReadAhead:
     """The items of ``chunks`` (an iterable: a reader's pass) read in a thread of their own,
     at most ``depth`` ahead of the iterating thread; the thread starts at once. Iterating
-    yields them in order and raises the pass's error where it ends; :meth:`stop` ends the
-    thread (and closes the pass) wherever it is. pyarrow parses without the interpreter's
-    lock, so the reading overlaps the caller's computing
+    yields them in order and raises the pass's error where it ends; :meth:`stop` (or leaving
+    it as a context manager) ends the thread (and closes the pass) wherever it is. pyarrow
+    parses without the interpreter's lock, so the reading overlaps the caller's computing
     (:meth:`inscomp.validate.ValidatedChunks.ahead`, ``inscomp motion``)."""
 
     _END = object()
@@ -598,3 +598,9 @@ class ReadAhead:
     def stop(self) -> None:
         self._stop.set()
         self._thread.join()
+
+    def __enter__(self) -> ReadAhead:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

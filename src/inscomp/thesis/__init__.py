@@ -34,14 +34,7 @@ _WHERE = {
 }
 _MODULE = {name: module for module, names in _WHERE.items() for name in names}
 
-__all__ = ["Calibration", "calibrate", "default_kalman", "parse_segment", "TABLE2",
-           "ThesisGains", "constant", "thesis_periodic", "HarmonicModel", "harmonic_periodic",
-           "model_for", "RULES", "cumulative", "MODELS", "KalmanModel", "kalman_filter",
-           "kalman_smooth", "noise_variance", "q_for_cutoff", "steady_state_gain", "tune_q",
-           "OnlineOptions", "OnlineProcessor", "process_online", "METHODS", "ProcessOptions",
-           "ProcessResult", "check_f0", "process", "DEFAULT_F_MAX_HZ", "Spectrum",
-           "amplitude_spectrum", "dominant_frequency", "StreamConfig", "StreamSummary",
-           "open_source", "run_stream"]
+__all__ = [name for names in _WHERE.values() for name in names]
 
 
 def __getattr__(name: str):

@@ -678,10 +678,8 @@ class ValidatedChunks:
         reader, self._prefetched = self._prefetched, None
         if reader is None:
             reader = ReadAhead(self, depth)
-        try:
+        with reader:
             yield from reader
-        finally:
-            reader.stop()
 
     def close(self) -> None:
         """Stop a pass started by :meth:`prefetch` and not iterated; remove the kept pass,
