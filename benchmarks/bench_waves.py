@@ -2,12 +2,12 @@
 
 Generates the records once: ``sim.sea``'s buoy-jonswap at 20 Hz simulated for the whole 24 h
 in one continuous record (1 728 000 rows, about 2.5 min; an hour repeated 24 times would put
-a seam every hour, where the jump of the 6-DOF log throws ``inscomp motion`` off and the
-windows read Hm0 16 m, Tp 33 s on a 2 m sea): the raw 6-DOF IMU log (``imu.csv``,
-``time, ax, ay, az, gx, gy, gz``), its truth as a ``MOTION.csv`` and the same IMU log read as
-a level accelerometer (``--records DIR`` keeps them there for the next run). Then runs,
-``--repeat`` times, each in a fresh interpreter (start-up, reading, motion, waves and writing
-``WAVES.csv`` + ``SPEC.nc`` included):
+a seam every hour, where the jump of the 6-DOF log threw ``inscomp motion`` off before its
+fault test, and the windows read Hm0 16 m, Tp 33 s on a 2 m sea): the raw 6-DOF IMU log
+(``imu.csv``, ``time, ax, ay, az, gx, gy, gz``), its truth as a ``MOTION.csv`` and the
+same IMU log read as a level accelerometer (``--records DIR`` keeps them there for the next
+run). Then runs, ``--repeat`` times, each in a fresh interpreter (start-up, reading,
+motion, waves and writing ``WAVES.csv`` + ``SPEC.nc`` included):
 
 * ``inscomp waves imu.csv``                    (6-DOF: ``inscomp motion`` delayed, then waves)
 * ``inscomp waves motion.csv``                 (heave, surge, sway, yaw of a motion table)

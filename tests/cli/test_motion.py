@@ -84,6 +84,8 @@ def test_wrong_frame_and_units_are_warned_about(cli, vessel, tmp_path, mode):
         if expected is None:
             assert warnings == [], (name, warnings)
         else:
+            # (the VRU's own fault warning may come too: such a reading is no sea)
+            warnings = [w for w in warnings if "the VRU saw" not in w]
             assert len(warnings) == 1 and expected in warnings[0], (name, err)
             assert warnings[0].startswith(f"inscomp: warning: {path}: "), warnings[0]
         quiet = tmp_path / f"out-{name}-q.csv"
@@ -91,6 +93,26 @@ def test_wrong_frame_and_units_are_warned_about(cli, vessel, tmp_path, mode):
                            "-q", *extra)
         assert code == 0 and err == "", err
         assert out.read_bytes() == quiet.read_bytes()
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])   # the chunked and whole paths
+@pytest.mark.parametrize("amp", [2.0, 20.0])                # m/s^2: the fault test, a knock
+def test_a_knock_in_the_log_is_warned_about(cli, vessel, tmp_path, mode, amp):
+    """A knock of ``amp`` for 0.12 s at 150 s: one warning that names the time it was
+    detected (the small one within 5-15 s of it), the output still written."""
+    imu = pd.read_csv(vessel / "imu.csv")
+    k = int(np.searchsorted(imu["time"], imu["time"][0] + 150.0))
+    imu.loc[k:k + 2, "az"] += amp
+    imu.to_csv(tmp_path / "knocked.csv", index=False)
+    out = tmp_path / "o.csv"
+    code, _, err = cli("motion", "--imu", str(tmp_path / "knocked.csv"), "--mode", mode,
+                       "--out", str(out))
+    assert code == 0 and out.exists(), err
+    warnings = [line for line in err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "the VRU saw a fault in the vertical acceleration" in \
+        warnings[0], err
+    t = float(re.search(r"detected at t = ([0-9.]+) s", warnings[0]).group(1))
+    assert 150.0 <= t - imu["time"][0] <= 170.0, t                       # s
 
 
 def test_delayed_mode_and_the_vqf_attitudes_run(cli, vessel, tmp_path):

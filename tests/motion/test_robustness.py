@@ -1,5 +1,4 @@
-"""The VRU after a fault in its input: what its two guards bound, and the known defect they
-leave (a strict xfail).
+"""The VRU after a fault in its input: what its three guards bound.
 
 A single knock of 2 m/s^2 for 0.1 s (a 0.2 m/s velocity step: far less than a wave slam)
 made the realtime heave of an Hs 2 m buoy diverge for the rest of the record (RMS error
@@ -7,8 +6,9 @@ made the realtime heave of an Hs 2 m buoy diverge for the rest of the record (RM
 records did the same. Cause: the displacement the step starts ramps, and the running
 statistics of the INS's own vertical channel stretched the wave model's period to its cap
 (63 s waves) and its size to tens of metres, so that the model held the drift instead of
-removing it. Two guards in ``_kernels/motion.py``, which never act on a clean record (the
-outputs are the same bits):
+removing it. Guards in ``_kernels/motion.py``, which do not act on a clean record (the outputs are
+the same bits on the simulated records of ``compare_motion --quick`` but one delayed
+buoy's, 0.82 -> 0.81 % of Hs):
 
 - ``KNOCK_SIGMAS``: a vertical acceleration (over one update interval) beyond 6 times the
   running RMS is a knock: the statistics are held for ``stats_tau_s`` and the vertical
@@ -16,9 +16,12 @@ outputs are the same bits):
   trace two minutes later (0.03 m).
 - ``KAPPA_MSP``: the vertical mean square of displacement is held within 4 times the one of
   the measured vertical acceleration integrated twice in open loop. A knock too small to be
-  told from the waves (the 2 m/s^2 one: 3 sigma over the interval) then costs 0.94 m of RMS
-  error instead of 10.9 m, and the delayed mode recovers (0.05 m). The realtime heave still
-  does not recover: that is the xfail.
+  told from the waves (the 2 m/s^2 one: 3 sigma over the interval) then cost 0.94 m of RMS
+  error instead of 10.9 m, and the delayed mode recovered (0.05 m).
+- ``NIS_MAX``, the fault test that mends the rest: the running mean of the vertical
+  displacement's normalised squared innovation beyond 1 (clean seas stay below 0.5) grows the
+  vertical velocity's variance and holds the statistics. The small knock then costs nothing
+  two minutes later (0.02 m), and a seam of two records neither (it cost 12.7 m realtime).
 """
 
 import numpy as np
@@ -64,8 +67,24 @@ def test_a_small_knock_is_bounded(buoy):
     assert err["delayed"][1] < 0.1                           # m: 0.047 measured (0.36 unguarded)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: after a knock too small to be told from "
-                                       "the waves the VRU's realtime heave does not recover its "
-                                       "accuracy (module docstring)")
 def test_the_realtime_heave_recovers_from_a_small_knock(buoy):
-    assert knocked(buoy, 2.0)["realtime"][1] < 0.1           # m: 5 % of Hs
+    """The fault test (``NIS_MAX``) catches the velocity step the knock test misses."""
+    err = knocked(buoy, 2.0)["realtime"]
+    assert err[0] < 0.05                                     # m: the clean part, as before
+    assert err[1] < 0.05                                     # m: 0.023 measured (0.94 before)
+
+
+def test_a_seam_of_two_records_leaves_no_trace_two_minutes_later(buoy):
+    """The buoy's record joined at 400 s to itself from 100 s on (a logger restarted, files
+    joined): the attitude, the velocity and the wave phase jump at once."""
+    f_b, w_b = np.asarray(buoy.f_b), np.asarray(buoy.omega_ib_b)
+    heave = np.asarray(buoy.truth["heave_m"])
+    a, b = slice(0, 8000), slice(2000, 12000)                # 20 Hz: the seam at 400 s
+    f_s, w_s = np.concatenate([f_b[a], f_b[b]]), np.concatenate([w_b[a], w_b[b]])
+    truth = np.concatenate([heave[a], heave[b]])
+    time = np.arange(truth.size) * 0.05
+    for mode in ("realtime", "delayed"):
+        res = motion(f_s, w_s, 0.05, MotionOptions(mode=mode))
+        err = res.columns(time)["heave_m"] - truth
+        after = err[8000 + 2400:-1200]                       # from 2 min after, the end left out
+        assert np.sqrt(np.mean(after ** 2)) < 0.06, mode     # m

@@ -135,10 +135,12 @@ def test_tiled_seams_fail_the_windows_they_fall_in(buoy_record):
     assert list(whole.qc_flag) == [QC_PASS] * 3
 
 
-def test_a_six_dof_seam_through_motion_fails_from_the_seam_on():
+def test_a_six_dof_seam_through_motion():
     """The raw IMU of a buoy tiled (1500 s, three times: seams at 1500 s and 3000 s), through
-    inscomp motion (delayed): the seams kick the heave (Hm0 +20 % and +120 % here) and those
-    windows fail; the window before the first seam (and its 240 s look-ahead) passes."""
+    inscomp motion. The VRU sees both seams (its fault guards) and recovers: the delayed heave
+    has Hm0 within 5 % of the truth's in every window and passes QC (the seams used to kick
+    it, Hm0 +20 % and +120 %, and those windows failed); the realtime heave is off for a
+    minute or two after each seam (Hm0 +21 % here), and QC flags those windows."""
     from inscomp.motion import MotionOptions, motion
     from inscomp.sim import sea
 
@@ -147,10 +149,15 @@ def test_a_six_dof_seam_through_motion_fails_from_the_seam_on():
                            profile="industrial-mems", rng=np.random.default_rng(2))
     f_b, w_b = np.tile(sim.f_b, (3, 1)), np.tile(sim.omega_ib_b, (3, 1))
     t = (np.arange(f_b.shape[0]) + 1) / FS
+    truth = sea_state(t, np.tile(sim.truth["heave_m"], 3)).hm0_m
     mo = motion(f_b, w_b, 1.0 / FS, MotionOptions(mode="delayed"))
+    assert mo.faults == 2 and 1500.0 <= mo.first_fault / FS <= 1520.0      # s
     r = sea_state(t, mo.heave, horizontal=np.column_stack([mo.surge, mo.sway]),
                   direction_reference="vessel")
-    assert list(r.qc_flag) == [QC_PASS, QC_FAIL, QC_FAIL]
+    assert list(r.qc_flag) == [QC_PASS] * 3
+    np.testing.assert_allclose(r.hm0_m, truth, rtol=0.05)                 # m: 1.6-4.3 %
+    rt = sea_state(t, motion(f_b, w_b, 1.0 / FS).heave)
+    assert rt.qc_flag[0] == QC_PASS and _flagged(rt) == [1, 2]
 
 
 def test_a_sea_that_changes_within_its_window_is_suspect(buoy_record):

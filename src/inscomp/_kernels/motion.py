@@ -62,7 +62,9 @@ Filter state ``fst`` (``FST_SIZE`` float64)::
     leaky integral of 16 [m]   19 its running mean square [m^2] (15, 16, 18, 19: the open-
     loop guard of 17)   20 running mean square of v_d [m^2/s^2]   21..23 running mean
     square of the n-frame acceleration [m^2/s^4]   24 its fast horizontal mean square
-    25 seconds left of the hold of the statistics after a knock
+    25 seconds left of the hold of the statistics after a knock   26 running mean of the
+    vertical displacement's normalised squared innovation (the fault test)   27 in a fault at
+    the last update (0, 1)   28 faults seen   29 the sample count at the first
 
 Output per sample ``out`` ``(n, OUT_SIZE)``::
 
@@ -107,7 +109,7 @@ PRM_SIZE = 32
  PRM_P0_POS, PRM_P0_VBAR, PRM_P0_BG, PRM_P0_BA, PRM_SIGP0, PRM_TC0, PRM_ZETA, PRM_RACC,
  PRM_ACC_FLOOR, PRM_ACC_TAU) = range(30)
 
-FST_SIZE = 26
+FST_SIZE = 30
 #: Entries of ``fst`` (the layout above).
 FST_COUNT, FST_STEPS, FST_SUM_C, FST_SUM_F, FST_REST, FST_MSP, FST_MSV, FST_MSA, FST_MSAF = \
     0, 1, 2, 11, 14, 15, 18, 21, 24
@@ -123,6 +125,25 @@ KAPPA_MSP = 4.0
 KNOCK_SIGMAS = 6.0
 #: Seconds left of the hold of the statistics after a knock.
 FST_HOLD = 25
+#: The running mean of the normalised squared innovation of the vertical displacement.
+FST_NIS = 26
+#: Its forgetting time [s], and the mean beyond which the vertical channel is in a fault: a
+#: velocity step the knock test missed (a small knock, a seam of two records) makes the INS
+#: displacement ramp away from the wave model's. On clean simulated seas the mean stays
+#: below 0.5 (the pseudo-measurement's variance is generous); a 0.2 m/s step lifts it past
+#: 1 within 5-15 s.
+NIS_TAU_S = 5.0
+NIS_MAX = 1.0
+#: While in a fault the vertical velocity's variance grows at this rate [(m/s)^2/s] (its
+#: drift then removed within some seconds), and at its start the statistics are held as
+#: after a knock. The test runs once the statistics have settled (``stats_tau`` after the
+#: start): a filter's own start-up, which a backward run of the delayed mode makes in the
+#: middle of a sea, is no fault.
+VZ_FAULT_PSD = 0.01
+#: Whether the test above found a fault at the last update (1.0) or not; the faults seen (a
+#: knock, or the start of a fault of the test, where no hold was running); the sample count
+#: at the first (what ``motion`` tells its user).
+FST_IN_FAULT, FST_FAULTS, FST_FAULT_AT = 27, 28, 29
 
 OUT_SIZE = 12
 #: Columns of ``out``.
@@ -565,12 +586,27 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             pz = nom[NOM_P + 2]
             vz = nom[NOM_V + 2]
             az = fm[2] + G0
+            settled = fst[FST_COUNT] * dt >= prm[PRM_STATS_TAU]
             dev = az - fst[FST_AZM]
-            if fst[FST_COUNT] > 1.0 and dev * dev > KNOCK_SIGMAS ** 2 * fst[FST_MSA + 2]:
+            new_fault = False
+            if settled and dev * dev > KNOCK_SIGMAS ** 2 * fst[FST_MSA + 2]:
                 # a knock (a slam, a shock, a seam): no sea makes it; the statistics are held
                 # while its drift is removed, and the vertical velocity is given its size
+                new_fault = fst[FST_HOLD] <= 0.0
                 fst[FST_HOLD] = prm[PRM_STATS_TAU]
                 P[ERR_VEL + 2, ERR_VEL + 2] += (dev * T) ** 2
+            # the fault test (below), once the statistics have settled: at its start the
+            # statistics are held as after a knock, for a while only (the model they make
+            # must go on following the sea, or a fault of the model itself would last)
+            in_fault = settled and fst[FST_NIS] > NIS_MAX
+            if in_fault and fst[FST_IN_FAULT] == 0.0:
+                new_fault = new_fault or fst[FST_HOLD] <= 0.0
+                fst[FST_HOLD] = max(fst[FST_HOLD], prm[PRM_STATS_TAU])
+            fst[FST_IN_FAULT] = 1.0 if in_fault else 0.0
+            if new_fault:
+                if fst[FST_FAULTS] == 0.0:
+                    fst[FST_FAULT_AT] = fst[FST_COUNT]
+                fst[FST_FAULTS] += 1.0
             hold = fst[FST_HOLD] > 0.0
             if hold:
                 fst[FST_HOLD] -= T
@@ -616,6 +652,14 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
                 c3[i] = C[2, i]
             # the INS displacement is the wave model's (a band-pass process: no mean)
             for i in range(3):
+                if i == 2:
+                    # the fault test: the vertical innovation against its predicted variance
+                    a, b = ERR_POS + 2, ERR_WD + 2
+                    s_v = P[a, a] + P[b, b] - 2.0 * P[a, b] + rmeas[2]
+                    nu = nom[NOM_P + 2] - nom[NOM_WD + 2] - (dx[a] - dx[b])
+                    fst[FST_NIS] += min(1.0, T / NIS_TAU_S) * (nu * nu / s_v - fst[FST_NIS])
+                    if settled and fst[FST_NIS] > NIS_MAX:
+                        P[ERR_VEL + 2, ERR_VEL + 2] += VZ_FAULT_PSD * T
                 _update2(P, dx, ERR_POS + i, ERR_WD + i, nom[NOM_P + i] - nom[NOM_WD + i],
                          rmeas[i], Ph, c3)
             # the mean horizontal acceleration over the interval is small (zero-mean motion):

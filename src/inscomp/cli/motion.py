@@ -211,7 +211,7 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
         from inscomp.io import WholeFileNeeded
 
         try:
-            rows, omega0 = _motion_chunked(imu, out, opts, imu_cols=imu_cols,
+            rows, omega0, fault = _motion_chunked(imu, out, opts, imu_cols=imu_cols,
                                            time_unit=time_unit, accel_unit=accel_unit,
                                            gyro_unit=gyro_unit, imu_frame=imu_frame,
                                            quiet=quiet)
@@ -220,6 +220,8 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
         else:
             if not quiet:
                 _summary(out, rows, opts.mode, omega0)
+                if fault:
+                    warn_line(f"{imu}: {fault}")
             return
     t, time_out, f_b, omega_b, mag_b, dt = read_motion_imu(
         imu, imu_cols=imu_cols, time_unit=time_unit, accel_unit=accel_unit,
@@ -235,6 +237,17 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
         motion_report(report, t, res, source=str(imu), reference=ref)
     if not quiet:
         _summary(out, t.size, opts.mode, res.omega0)
+        if res.faults:
+            warn_line(f"{imu}: {fault_warning(res.faults, float(t[res.first_fault]))}")
+
+
+def fault_warning(faults: int, first_t: float) -> str:
+    """What ``motion`` (and ``waves``) say when the VRU saw faults in the vertical channel
+    (:attr:`inscomp.motion.MotionResult.faults`; ``first_t`` the time of the first [s])."""
+    what = "a fault" if faults == 1 else f"{faults} faults"
+    return (f"the VRU saw {what} in the vertical acceleration (a knock, a jump or a seam of "
+            f"two records), the first detected at t = {first_t:.1f} s: the heave is off for "
+            f"up to a few minutes after each (docs/motion.md, Limitations)")
 
 
 def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
@@ -246,11 +259,12 @@ def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
 
 
 def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_unit, gyro_unit,
-                    imu_frame, quiet) -> tuple[int, float]:
+                    imu_frame, quiet) -> tuple[int, float, str]:
     """``motion`` realtime (VRU attitude and displacement) through a plain IMU table in
     chunks: :class:`~inscomp.motion.online.MotionProcessor` (the bits of the whole-record
     :func:`~inscomp.motion.motion`, for any chunking) on each chunk as it is read, the rows
-    written as they come (in memory bounded by the chunk). Returns (rows, omega0).
+    written as they come (in memory bounded by the chunk). Returns (rows, omega0, the
+    :func:`fault_warning` or "").
 
     Raises
     ------
@@ -294,7 +308,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                     and np.isfinite(omega_b).all()):
                 raise WholeFileNeeded("a value that is not finite")
             if proc is None:
-                dt = nominal_dt(t)
+                dt, t0 = nominal_dt(t), float(t[0])
                 proc = MotionProcessor(dt, settings=opts.vru_settings(),
                                        lever_arm_m=opts.lever_arm_m)
             d = np.diff(t if last_t is None else np.concatenate([[last_t], t]))
@@ -312,7 +326,9 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
         rows = writer.rows
     for text in sanity.warnings() if sanity is not None else ():
         warn_line(f"{imu}: {text}")
-    return rows, proc.state.omega0
+    st = proc.state
+    fault = fault_warning(st.faults, t0 + st.first_fault * dt) if st.faults else ""
+    return rows, st.omega0, fault
 
 
 def register(app: typer.Typer) -> None:

@@ -119,6 +119,10 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = Fa
             keep_time_raw=False,    # waves writes window times of its own
             warn=None if quiet else warn_line)
         res = motion(f_b, omega_b, dt, opts, mag_b=mag_b)
+    if res.faults and not quiet:
+        from inscomp.cli.motion import fault_warning
+
+        warn_line(f"{file}: {fault_warning(res.faults, float(t[res.first_fault]))}")
     if direction == "none":
         hz, ref = None, "vessel"
     elif direction == "true":

@@ -121,6 +121,9 @@ class MotionResult:
     omega0 : float
         The sea's mean angular frequency the VRU found [rad/s] (NaN when it did not run).
     options : MotionOptions
+    faults, first_fault : int
+        Faults in the vertical channel the VRU saw, and the sample at which the first was
+        detected (-1 if none): :class:`~inscomp.motion.vru.VruOutput`.
     """
 
     q_nb: np.ndarray
@@ -135,6 +138,8 @@ class MotionResult:
     v_heave: np.ndarray
     omega0: float
     options: MotionOptions = field(default_factory=MotionOptions)
+    faults: int = 0
+    first_fault: int = -1
 
     def columns(self, time) -> dict:
         """The output table: :data:`OUTPUT_COLUMNS` (``time`` as given)."""
@@ -391,4 +396,5 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
     rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(q, r_n, v_n)
     return MotionResult(q_nb=q, rpy=rpy, r_n=r_n, v_n=v_n, surge=surge, sway=sway,
                         heave=heave, v_surge=v_surge, v_sway=v_sway, v_heave=v_heave,
-                        omega0=omega0, options=opts)
+                        omega0=omega0, options=opts, faults=vru_out.faults,
+                        first_fault=vru_out.first_fault)

@@ -157,6 +157,13 @@ class VruOutput:
         Variance of the tilt errors about north and east [rad^2].
     omega0 : float
         The sea's mean angular frequency the filter settled on [rad/s].
+    faults : int
+        Faults the vertical channel saw (a knock, a jump, a seam of two records: each time
+        the guards of ``_kernels/motion.py`` started to hold the sea's statistics), counted
+        from the state's first sample.
+    first_fault : int
+        The sample at which the first was detected (a knock at once, a velocity step within
+        some 5-15 s; counted from the state's first sample; -1 if none).
     """
 
     q_nb: np.ndarray
@@ -164,6 +171,8 @@ class VruOutput:
     v_n: np.ndarray
     var_tilt: np.ndarray
     omega0: float
+    faults: int = 0
+    first_fault: int = -1
 
 
 class VruState:
@@ -191,6 +200,16 @@ class VruState:
         if s.nom.shape != (_k.NOM_SIZE,) or s.fst.shape != (_k.FST_SIZE,):
             raise ValueError("not a VRU state of this layout")
         return s
+
+    @property
+    def faults(self) -> int:
+        """Faults seen since the first sample (:class:`VruOutput`)."""
+        return int(self.fst[_k.FST_FAULTS])
+
+    @property
+    def first_fault(self) -> int:
+        """The sample at which the first fault was detected (-1 if none)."""
+        return int(self.fst[_k.FST_FAULT_AT]) - 1 if self.faults else -1
 
     @property
     def omega0(self) -> float:
@@ -224,14 +243,15 @@ def run_vru(f_b, omega_b, dt: float, settings: VruSettings, state: VruState | No
     st = VruState() if state is None else state
     out = np.empty((f_b.shape[0], _k.OUT_SIZE))
     _k.vru_run(f_b, omega_b, float(dt), settings.params(dt), st.nom, st.P, st.fst, out)
-    return _output(out, st.omega0)
+    return _output(out, st.omega0, st.faults, st.first_fault)
 
 
-def _output(out, omega0: float) -> VruOutput:
+def _output(out, omega0: float, faults: int, first_fault: int) -> VruOutput:
     """The kernel's ``out`` rows as a :class:`VruOutput` (views)."""
     return VruOutput(q_nb=out[:, _k.OUT_Q:_k.OUT_Q + 4], p_n=out[:, _k.OUT_P:_k.OUT_P + 3],
                      v_n=out[:, _k.OUT_V:_k.OUT_V + 3],
-                     var_tilt=out[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2], omega0=omega0)
+                     var_tilt=out[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2], omega0=omega0,
+                     faults=faults, first_fault=first_fault)
 
 
 def _qmul(a, b):
@@ -319,15 +339,17 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
     if forward is None:
         fwd = np.empty((n, _k.OUT_SIZE))
         _k.vru_run(f_b, omega_b, float(dt), settings.params(dt), st.nom, st.P, st.fst, fwd)
-        omega0 = st.omega0
+        omega0, faults = st.omega0, (st.faults, st.first_fault)
     else:
         fwd = np.empty((n, _k.OUT_SIZE))
         fwd[:, _k.OUT_Q:_k.OUT_Q + 4] = forward.q_nb
         fwd[:, _k.OUT_P:_k.OUT_P + 3] = forward.p_n
         fwd[:, _k.OUT_V:_k.OUT_V + 3] = forward.v_n
         fwd[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2] = forward.var_tilt
-        omega0 = forward.omega0
+        omega0, faults = forward.omega0, (forward.faults, forward.first_fault)
     half = n if not math.isfinite(delay_s) else max(1, int(round(delay_s / 2.0 / dt)))
     out = np.empty((n, _k.OUT_SIZE)) if keep_forward else fwd
     _k.vru_delayed_run(f_b, omega_b, float(dt), settings.params(dt), min(half, n), fwd, out)
-    return _output(out, omega0), (_output(fwd, omega0) if keep_forward else None)
+    # the faults are the forward run's (a backward run starts in the middle of the sea)
+    return (_output(out, omega0, *faults),
+            _output(fwd, omega0, *faults) if keep_forward else None)
