@@ -92,6 +92,10 @@ def _span(values) -> str:
 
 
 def main() -> None:
+    # the children start as from a user's install, whose bytecode is cached (pip compiles
+    # it); this VM sets PYTHONDONTWRITEBYTECODE, which made every start compile
+    # inscomp's modules from source (0.05-0.1 s of a small file's run)
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--logs", type=int, default=8)

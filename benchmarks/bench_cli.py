@@ -199,6 +199,10 @@ def rss_only(name: str, src: Path, n: int, cal: Path, work: Path) -> dict:
 
 
 def main(argv=None) -> int:
+    # the children start as from a user's install, whose bytecode is cached (pip compiles
+    # it); this VM sets PYTHONDONTWRITEBYTECODE, which made every start compile
+    # inscomp's modules from source (0.05-0.1 s of a small file's run)
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hours", type=float, default=24.0, help="Parquet record [h] (24)")

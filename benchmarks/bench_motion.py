@@ -79,6 +79,10 @@ def end_to_end(d: Path, fmt: str, m: int, f, w, dt: float, repeat: int) -> list:
 
 
 def main(argv=None):
+    # the children start as from a user's install, whose bytecode is cached (pip compiles
+    # it); this VM sets PYTHONDONTWRITEBYTECODE, which made every start compile
+    # inscomp's modules from source (0.05-0.1 s of a small file's run)
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="0.5 M samples instead of 2 M")
     ap.add_argument("--repeat", type=int, default=3)

@@ -32,6 +32,7 @@ Target (issue 13): <= 5 s end to end for the 24 h log, including motion.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -186,6 +187,10 @@ def accuracy() -> None:
 
 
 def main() -> None:
+    # the children start as from a user's install, whose bytecode is cached (pip compiles
+    # it); this VM sets PYTHONDONTWRITEBYTECODE, which made every start compile
+    # inscomp's modules from source (0.05-0.1 s of a small file's run)
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--hours", type=int, default=24)
     ap.add_argument("--repeat", type=int, default=3)

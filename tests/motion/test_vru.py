@@ -84,3 +84,39 @@ def test_a_vessel_and_a_buoy_in_a_moderate_sea(body):
         for k in ("roll_deg", "pitch_deg"):
             assert _rms((c[k] - tr[k])[keep]) < att_deg, (mode, k)                  # deg
         assert 100 * _rms((c["heave_m"] - tr["heave_m"])[keep]) / hs < heave_pct, mode  # % Hs
+
+
+@pytest.mark.parametrize("threads", [2, 3, 7])
+def test_the_delayed_blocks_on_threads_give_the_bits_of_one(threads, monkeypatch):
+    """The backward runs of the delayed VRU split over threads (:mod:`inscomp._kernels.
+    threads`): the same bits as on one thread, for a number of blocks that does not divide
+    (41 blocks of 15 s), in place or not."""
+    from inscomp._kernels import threads as kt
+    from inscomp.motion.vru import vru_delayed
+
+    sim = sea.simulate_sea(sea.SeaState(hs_m=1.0, tp_s=6.0), sea.Buoy(), duration_s=610.0,
+                           rate_hz=10.0, profile="industrial-mems",
+                           rng=np.random.default_rng(8))
+    s = vru_settings()
+    monkeypatch.setattr(kt, "_limit", [1])
+    one, fwd_one = vru_delayed(sim.f_b, sim.omega_ib_b, 0.1, s, delay_s=30.0)
+    monkeypatch.setattr(kt, "_limit", [threads])
+    many, fwd_many = vru_delayed(sim.f_b, sim.omega_ib_b, 0.1, s, delay_s=30.0)
+    in_place, _ = vru_delayed(sim.f_b, sim.omega_ib_b, 0.1, s, delay_s=30.0,
+                              keep_forward=False)
+    for name in ("q_nb", "p_n", "v_n", "var_tilt"):
+        np.testing.assert_array_equal(getattr(many, name), getattr(one, name), err_msg=name)
+        np.testing.assert_array_equal(getattr(in_place, name), getattr(one, name), name)
+        np.testing.assert_array_equal(getattr(fwd_many, name), getattr(fwd_one, name), name)
+
+
+def test_the_thread_setting(monkeypatch):
+    from inscomp._kernels import threads as kt
+
+    monkeypatch.setattr(kt, "_limit", [])
+    monkeypatch.setenv(kt.ENV_VAR, "3")
+    assert kt.kernel_threads() == 3
+    monkeypatch.setenv(kt.ENV_VAR, "zero")                  # not a number: the default
+    assert 1 <= kt.kernel_threads() <= kt.MAX_THREADS
+    kt.limit_threads(1)
+    assert kt.kernel_threads() == 1

@@ -727,9 +727,11 @@ def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
             a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0)
 
 
-@njit(cache=True)
-def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out):
-    """The delayed VRU: backward runs over blocks, each fused with the forward run.
+@njit(cache=True, nogil=True)
+def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out, first, stop):
+    """The delayed VRU: backward runs over blocks, each fused with the forward run; the
+    blocks that start at ``first, first + half, ...`` below ``stop`` (the blocks are
+    independent: threads may run disjoint ranges of them at once, the GIL released).
 
     Block ``[a, a + half)`` is smoothed by a fresh VRU run backwards in time from
     ``a + 2 half`` (the record's end at most) down to ``a``: its output after backward
@@ -756,15 +758,18 @@ def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out):
     fwd : (n, OUT_SIZE) ndarray
         The forward run (:func:`vru_run` from a fresh state).
     out : (n, OUT_SIZE) ndarray
-        Written: the fused rows. It may be ``fwd`` itself (each row is read before it is
-        written, and a block's backward run reads no row of ``fwd``).
+        Written: the fused rows of the blocks run. It may be ``fwd`` itself (each row is
+        read before it is written, a block's backward run reads no row of ``fwd``, and a
+        block reads and writes only its own rows).
+    first, stop : int
+        The blocks run: those starting at multiples of ``half`` in ``[first, stop)``.
     """
     n = f_b.shape[0]
     ob = np.empty((min(n, 2 * half), OUT_SIZE))
     nom = np.empty(NOM_SIZE)
     P = np.empty((NS, NS))
     fst = np.empty(FST_SIZE)
-    for a in range(0, n, half):
+    for a in range(first, min(stop, n), half):
         b = min(n, a + half)
         end = min(n, b + half)
         L = end - a

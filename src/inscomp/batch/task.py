@@ -75,12 +75,16 @@ _THREADS_LIMITED = []
 
 
 def _one_thread() -> None:
-    """Arrow's thread pools at one thread, once per process: a worker is one core (more
+    """Arrow's thread pools and inscomp's splitting kernels (:mod:`inscomp._kernels.threads`)
+    at one thread, once per process: a worker is one core (more
     cores are more workers), and two workers that each spread over every core only slow
     each other down. Results do not depend on it."""
     if _THREADS_LIMITED:
         return
     _THREADS_LIMITED.append(True)
+    from inscomp._kernels.threads import limit_threads
+
+    limit_threads(1)
     try:
         import pyarrow as pa
     except ImportError:  # pragma: no cover - a dependency

@@ -349,7 +349,32 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
         omega0, faults = forward.omega0, (forward.faults, forward.first_fault)
     half = n if not math.isfinite(delay_s) else max(1, int(round(delay_s / 2.0 / dt)))
     out = np.empty((n, _k.OUT_SIZE)) if keep_forward else fwd
-    _k.vru_delayed_run(f_b, omega_b, float(dt), settings.params(dt), min(half, n), fwd, out)
+    _backward_blocks(f_b, omega_b, float(dt), settings.params(dt), min(half, n), fwd, out)
     # the faults are the forward run's (a backward run starts in the middle of the sea)
     return (_output(out, omega0, *faults),
             _output(fwd, omega0, *faults) if keep_forward else None)
+
+
+def _backward_blocks(f_b, omega_b, dt, prm, half, fwd, out) -> None:
+    """:func:`~inscomp._kernels.motion.vru_delayed_run` over every block, the blocks split
+    into contiguous groups on :func:`~inscomp._kernels.threads.kernel_threads` threads (the
+    kernel releases the GIL; the blocks are independent, so the numbers are those of one
+    thread, bit for bit)."""
+    from inscomp._kernels.threads import kernel_threads
+
+    n = f_b.shape[0]
+    blocks = -(-n // half)
+    threads = min(kernel_threads(), blocks)
+    # group g: the blocks [g blocks / threads, (g + 1) blocks / threads), as sample starts
+    cuts = [(g * blocks // threads) * half for g in range(threads + 1)]
+    if threads == 1:
+        _k.vru_delayed_run(f_b, omega_b, dt, prm, half, fwd, out, 0, n)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(threads - 1, thread_name_prefix="inscomp-vru") as pool:
+        jobs = [pool.submit(_k.vru_delayed_run, f_b, omega_b, dt, prm, half, fwd, out,
+                            cuts[g], cuts[g + 1]) for g in range(1, threads)]
+        _k.vru_delayed_run(f_b, omega_b, dt, prm, half, fwd, out, cuts[0], cuts[1])
+        for job in jobs:
+            job.result()
