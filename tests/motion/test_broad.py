@@ -86,7 +86,7 @@ def test_the_two_filter_smoother_over_vqf_improves_offlinevqf(scores):
 def test_inscomps_vru_is_a_ship_filter_not_a_handheld_one(scores):
     """The VRU's wave model assumes a zero-mean displacement: on handheld rotations and
     translations it stays within 3.5 deg RMS, its delayed mode below its realtime one on the
-    mean, but well above vqf (measured means 1.29 and 0.96 deg)."""
+    mean, but well above vqf (measured means 1.33 and 1.00 deg)."""
     for name, r in scores.items():
         assert r["vru realtime"] < 3.5 and r["vru delayed"] < 2.0, name   # deg
     assert _mean(scores, "vru delayed") < _mean(scores, "vru realtime")

@@ -18,10 +18,11 @@ buoy's, 0.82 -> 0.81 % of Hs):
   the measured vertical acceleration integrated twice in open loop. A knock too small to be
   told from the waves (the 2 m/s^2 one: 3 sigma over the interval) then cost 0.94 m of RMS
   error instead of 10.9 m, and the delayed mode recovered (0.05 m).
-- ``NIS_MAX``, the fault test that mends the rest: the running mean of the vertical
-  displacement's normalised squared innovation beyond 1 (clean seas stay below 0.5) grows the
-  vertical velocity's variance and holds the statistics. The small knock then costs nothing
-  two minutes later (0.02 m), and a seam of two records neither (it cost 12.7 m realtime).
+- ``NIS_MAX``, the fault test that mends the rest: the running mean (5 s) of the vertical
+  displacement's normalised innovation beyond 1.2 in size (one sign held: clean seas stay
+  below 0.65) grows the vertical velocity's variance and holds the statistics. The small
+  knock then costs nothing two minutes later (0.03 m), and a seam of two records neither
+  (0.03 m realtime; it cost 12.7 m).
 """
 
 import numpy as np
@@ -71,7 +72,7 @@ def test_the_realtime_heave_recovers_from_a_small_knock(buoy):
     """The fault test (``NIS_MAX``) catches the velocity step the knock test misses."""
     err = knocked(buoy, 2.0)["realtime"]
     assert err[0] < 0.05                                     # m: the clean part, as before
-    assert err[1] < 0.05                                     # m: 0.023 measured (0.94 before)
+    assert err[1] < 0.05                                     # m: 0.032 measured (0.94 before)
 
 
 def test_a_seam_of_two_records_leaves_no_trace_two_minutes_later(buoy):
@@ -88,3 +89,14 @@ def test_a_seam_of_two_records_leaves_no_trace_two_minutes_later(buoy):
         err = res.columns(time)["heave_m"] - truth
         after = err[8000 + 2400:-1200]                       # from 2 min after, the end left out
         assert np.sqrt(np.mean(after ** 2)) < 0.06, mode     # m
+
+
+@pytest.mark.parametrize("hs, tp, seed", [(0.5, 5.0, 11), (2.0, 9.0, 12), (4.0, 14.0, 13)])
+def test_clean_seas_report_no_fault(hs, tp, seed):
+    """No guard takes a clean sea's waves for a fault (30 min each, the highest waves
+    included): the VRU counts none, forward (what ``motion`` warns about)."""
+    sim = sea.simulate_sea(sea.SeaState(hs_m=hs, tp_s=tp), sea.Buoy(), duration_s=1800.0,
+                           rate_hz=10.0, profile="industrial-mems",
+                           rng=np.random.default_rng(seed))
+    res = motion(sim.f_b, sim.omega_ib_b, 0.1)
+    assert res.faults == 0 and res.first_fault == -1

@@ -63,7 +63,7 @@ Filter state ``fst`` (``FST_SIZE`` float64)::
     loop guard of 17)   20 running mean square of v_d [m^2/s^2]   21..23 running mean
     square of the n-frame acceleration [m^2/s^4]   24 its fast horizontal mean square
     25 seconds left of the hold of the statistics after a knock   26 running mean of the
-    vertical displacement's normalised squared innovation (the fault test)   27 in a fault at
+    vertical displacement's normalised innovation (the fault test)   27 in a fault at
     the last update (0, 1)   28 faults seen   29 the sample count at the first
 
 Output per sample ``out`` ``(n, OUT_SIZE)``::
@@ -125,15 +125,21 @@ KAPPA_MSP = 4.0
 KNOCK_SIGMAS = 6.0
 #: Seconds left of the hold of the statistics after a knock.
 FST_HOLD = 25
-#: The running mean of the normalised squared innovation of the vertical displacement.
+#: The running mean of the normalised innovation (``nu / sqrt(S)``, signed) of the vertical
+#: displacement.
 FST_NIS = 26
-#: Its forgetting time [s], and the mean beyond which the vertical channel is in a fault: a
+#: Its forgetting time [s], and the size beyond which the vertical channel is in a fault: a
 #: velocity step the knock test missed (a small knock, a seam of two records) makes the INS
-#: displacement ramp away from the wave model's. On clean simulated seas the mean stays
-#: below 0.5 (the pseudo-measurement's variance is generous); a 0.2 m/s step lifts it past
-#: 1 within 5-15 s.
+#: displacement ramp away from the wave model's, and the innovations keep one sign, where a
+#: sea's change their sign with every wave, however high the wave. On clean simulated seas
+#: the size stays below 0.65 (the 24 h buoy of bench_waves, and 10-min records of Hs 0.5-4
+#: m); after a 0.2 m/s step or a seam it passes 2.2 (studies/vru_faults.py). The squared
+#: innovations told the two apart less well: with a 5-s mean of the NIS beyond 1 as the
+#: test, the 24 h buoy's highest waves were taken for six faults, which cost its heave
+#: 0.79 m at worst instead of 0.06 m. (10 s and 1.0, or a faster growth of the variance,
+#: recovered more slowly.)
 NIS_TAU_S = 5.0
-NIS_MAX = 1.0
+NIS_MAX = 1.2
 #: While in a fault the vertical velocity's variance grows at this rate [(m/s)^2/s] (its
 #: drift then removed within some seconds), and at its start the statistics are held as
 #: after a knock. The test runs once the statistics have settled (``stats_tau`` after the
@@ -598,7 +604,7 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             # the fault test (below), once the statistics have settled: at its start the
             # statistics are held as after a knock, for a while only (the model they make
             # must go on following the sea, or a fault of the model itself would last)
-            in_fault = settled and fst[FST_NIS] > NIS_MAX
+            in_fault = settled and abs(fst[FST_NIS]) > NIS_MAX
             if in_fault and fst[FST_IN_FAULT] == 0.0:
                 new_fault = new_fault or fst[FST_HOLD] <= 0.0
                 fst[FST_HOLD] = max(fst[FST_HOLD], prm[PRM_STATS_TAU])
@@ -657,8 +663,9 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
                     a, b = ERR_POS + 2, ERR_WD + 2
                     s_v = P[a, a] + P[b, b] - 2.0 * P[a, b] + rmeas[2]
                     nu = nom[NOM_P + 2] - nom[NOM_WD + 2] - (dx[a] - dx[b])
-                    fst[FST_NIS] += min(1.0, T / NIS_TAU_S) * (nu * nu / s_v - fst[FST_NIS])
-                    if settled and fst[FST_NIS] > NIS_MAX:
+                    fst[FST_NIS] += min(1.0, T / NIS_TAU_S) * (nu / math.sqrt(s_v)
+                                                               - fst[FST_NIS])
+                    if settled and abs(fst[FST_NIS]) > NIS_MAX:
                         P[ERR_VEL + 2, ERR_VEL + 2] += VZ_FAULT_PSD * T
                 _update2(P, dx, ERR_POS + i, ERR_WD + i, nom[NOM_P + i] - nom[NOM_WD + i],
                          rmeas[i], Ph, c3)
