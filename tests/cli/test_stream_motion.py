@@ -81,3 +81,23 @@ def test_resume_and_tss1_without_motion_are_refused(cli, buoy, tmp_path):
     assert code == 2 and "--resume is not available" in err
     code, _, err = cli("stream", "--method", "constant", "--emit", "tss1", "--input", str(buoy))
     assert code == 2 and "needs --method motion" in err
+
+
+def test_a_knock_in_the_stream_is_warned_about_live(cli, buoy, tmp_path):
+    """A knock of 20 m/s^2 for 0.1 s in the stream: one warning, with the time it was
+    detected; the rows are still those of the batch run of the same samples."""
+    imu = pd.read_csv(buoy)
+    k = int(np.searchsorted(imu["time"], imu["time"][0] + 150.0))
+    imu.loc[k:k + 1, "az"] += 20.0
+    imu.to_csv(tmp_path / "knocked.csv", index=False)
+    live, batch = tmp_path / "live.csv", tmp_path / "batch.csv"
+    code, _, err = cli("stream", "--method", "motion", "--input", str(tmp_path / "knocked.csv"),
+                       "--out", str(live))
+    assert code == 0, err
+    warnings = [line for line in err.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "the VRU saw a fault" in warnings[0], err
+    t = float(re.search(r"detected at t = ([0-9.]+) s", warnings[0]).group(1)) - imu["time"][0]
+    assert 150.0 <= t <= 160.0, t                                       # s
+    assert cli("motion", "--imu", str(tmp_path / "knocked.csv"), "--out", str(batch),
+               "-q")[0] == 0
+    pd.testing.assert_frame_equal(pd.read_csv(live), pd.read_csv(batch), atol=0, rtol=0)

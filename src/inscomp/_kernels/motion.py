@@ -64,7 +64,8 @@ Filter state ``fst`` (``FST_SIZE`` float64)::
     square of the n-frame acceleration [m^2/s^4]   24 its fast horizontal mean square
     25 seconds left of the hold of the statistics after a knock   26 running mean of the
     vertical displacement's normalised innovation (the fault test)   27 in a fault at
-    the last update (0, 1)   28 faults seen   29 the sample count at the first
+    the last update (0, 1)   28 faults seen   29 the sample count at the first   30 at
+    the latest
 
 Output per sample ``out`` ``(n, OUT_SIZE)``::
 
@@ -109,7 +110,7 @@ PRM_SIZE = 32
  PRM_P0_POS, PRM_P0_VBAR, PRM_P0_BG, PRM_P0_BA, PRM_SIGP0, PRM_TC0, PRM_ZETA, PRM_RACC,
  PRM_ACC_FLOOR, PRM_ACC_TAU) = range(30)
 
-FST_SIZE = 30
+FST_SIZE = 31
 #: Entries of ``fst`` (the layout above).
 FST_COUNT, FST_STEPS, FST_SUM_C, FST_SUM_F, FST_REST, FST_MSP, FST_MSV, FST_MSA, FST_MSAF = \
     0, 1, 2, 11, 14, 15, 18, 21, 24
@@ -148,8 +149,8 @@ NIS_MAX = 1.2
 VZ_FAULT_PSD = 0.01
 #: Whether the test above found a fault at the last update (1.0) or not; the faults seen (a
 #: knock, or the start of a fault of the test, where no hold was running); the sample count
-#: at the first (what ``motion`` tells its user).
-FST_IN_FAULT, FST_FAULTS, FST_FAULT_AT = 27, 28, 29
+#: at the first and at the latest (what ``motion`` tells its user).
+FST_IN_FAULT, FST_FAULTS, FST_FAULT_AT, FST_FAULT_LAST = 27, 28, 29, 30
 
 OUT_SIZE = 12
 #: Columns of ``out``.
@@ -612,6 +613,7 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             if new_fault:
                 if fst[FST_FAULTS] == 0.0:
                     fst[FST_FAULT_AT] = fst[FST_COUNT]
+                fst[FST_FAULT_LAST] = fst[FST_COUNT]
                 fst[FST_FAULTS] += 1.0
             hold = fst[FST_HOLD] > 0.0
             if hold:

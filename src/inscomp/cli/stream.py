@@ -24,6 +24,7 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
     """``stream --method motion``: :func:`inscomp.motion.online.run_motion_stream`."""
     import sys
 
+    from inscomp.cli.common import warn_line
     from inscomp.cli.nav import parse_mapping, parse_triple
     from inscomp.errors import ConfigError
     from inscomp.motion.online import run_motion_stream
@@ -43,7 +44,8 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
             columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
             imu_cols=parse_mapping(imu_cols, "--imu-cols"), time_unit=time_unit,
             accel_unit=accel_unit, gyro_unit=gyro_unit, imu_frame=imu_frame,
-            delimiter=delimiter, settings=settings, lever_arm_m=arm)
+            delimiter=delimiter, settings=settings, lever_arm_m=arm,
+            warn=None if quiet else warn_line)
     finally:
         if out is not None:
             fh.close()

@@ -143,7 +143,7 @@ def _rows_tss1(times, t0, cols) -> str:
 def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_cols=None,
                       time_unit: str = "s", accel_unit: str = "m/s2", gyro_unit: str = "rad/s",
                       imu_frame: str = "frd", delimiter: str = ",", settings=None,
-                      lever_arm_m=(0.0, 0.0, 0.0)) -> dict:
+                      lever_arm_m=(0.0, 0.0, 0.0), warn=None) -> dict:
     """Process a live stream of 6-DOF samples until its end; returns a summary dict.
 
     Parameters
@@ -162,6 +162,9 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
     imu_frame : {"frd", "flu"}
     settings : VruSettings, optional
     lever_arm_m : (3,) tuple
+    warn : callable, optional
+        ``warn(text)`` as soon as the VRU sees a fault in the vertical acceleration (a knock,
+        a jump, a seam: :attr:`inscomp.motion.vru.VruOutput.faults`), naming its time.
 
     Raises
     ------
@@ -198,6 +201,7 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
     last_t = None
     t0 = None
     n_out = 0
+    faults = 0
     wall0 = _time.perf_counter()
 
     def setup(cols):
@@ -212,12 +216,19 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
         idx = setup(names)
 
     def flush(samples):
-        nonlocal proc, n_out
+        nonlocal proc, n_out, faults
         if not samples:
             return
         f = np.array([s[2] for s in samples])
         w = np.array([s[3] for s in samples])
         cols = proc.push(f, w)
+        if proc.state.faults > faults:
+            faults = proc.state.faults
+            if warn is not None:
+                at = t0 + proc.state.last_fault * dt
+                warn(f"{name}: the VRU saw a fault in the vertical acceleration (a knock, a "
+                     f"jump or a seam of two records), detected at t = {at:.1f} s: the heave "
+                     f"is off for up to a few minutes (docs/motion.md, Limitations)")
         if emit == "csv":
             out_fh.write(_rows_csv([s[0] for s in samples], cols))
         else:
@@ -323,7 +334,7 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
         source.close()
     if error is not None:
         raise error
-    return {"samples": n_out, "wall_s": _time.perf_counter() - wall0, "dt": dt}
+    return {"samples": n_out, "wall_s": _time.perf_counter() - wall0, "dt": dt, "faults": faults}
 
 
 def _is_float(text: str) -> bool:

@@ -212,6 +212,11 @@ class VruState:
         return int(self.fst[_k.FST_FAULT_AT]) - 1 if self.faults else -1
 
     @property
+    def last_fault(self) -> int:
+        """The sample at which the latest fault was detected (-1 if none)."""
+        return int(self.fst[_k.FST_FAULT_LAST]) - 1 if self.faults else -1
+
+    @property
     def omega0(self) -> float:
         f = self.fst
         ms_p, ms_v = f[_k.FST_MSP + 2], f[_k.FST_MSV + 2]
