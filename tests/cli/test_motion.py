@@ -113,6 +113,13 @@ def test_a_knock_in_the_log_is_warned_about(cli, vessel, tmp_path, mode, amp):
         warnings[0], err
     t = float(re.search(r"detected at t = ([0-9.]+) s", warnings[0]).group(1))
     assert 150.0 <= t - imu["time"][0] <= 170.0, t                       # s
+    if mode == "delayed":                     # the report (whole path) says so too
+        code, _, err = cli("motion", "--imu", str(tmp_path / "knocked.csv"), "--mode", mode,
+                           "--out", str(tmp_path / "r.csv"), "--report", str(tmp_path / "rep"),
+                           "-q")
+        assert code == 0, err
+        html = (tmp_path / "rep" / "index.html").read_text()
+        assert "Faults in the input" in html and "around the first fault" in html
 
 
 def test_delayed_mode_and_the_vqf_attitudes_run(cli, vessel, tmp_path):

@@ -87,6 +87,14 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
                             f"positive starboard down, pitch bow up, yaw from the heading at "
                             f"the first sample (gyro-only without a magnetometer: it drifts "
                             f"with the vertical gyro bias).")
+    first = result.first_fault if result.faults else -1
+    if first >= 0:
+        what = "a fault" if result.faults == 1 else f"{result.faults} faults"
+        rep.add_text("Faults in the input", f"The VRU saw {what} in the vertical acceleration "
+                     f"(a knock, a jump or a seam of two records), the first detected at "
+                     f"{rel[first]:.1f} s from the first sample: the heave is off for up to a "
+                     f"few minutes after each (docs/motion.md, Limitations). The figures over "
+                     f"time show the window around the first.")
     if reference:
         rows = score_motion(cols, reference, time=t)
         hs = (4.0 * float(np.std(np.asarray(reference["heave_m"], float)[rel >= 60.0]))
@@ -113,12 +121,16 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
             rep.add_table("Errors against the reference: velocity (after the first 60 s)",
                           ["column", "RMS error [cm/s]", "correlation [-]"], vel)
     # a long record drawn whole is a solid band of ink: the figures over time show a window
-    # of about twenty wave periods from the middle (the whole record when shorter)
+    # of about twenty wave periods from the middle, or around the first fault (the whole
+    # record when shorter)
     span = max(120.0, 20.0 / f0) if f0 > 0 else 300.0
     mid = 0.5 * (rel[0] + rel[-1])
+    if first >= 0:
+        mid = min(max(rel[first] + span / 4, rel[0] + span / 2), rel[-1] - span / 2)
     if rel[-1] - rel[0] > 1.5 * span:
         win = (rel >= mid - span / 2) & (rel <= mid + span / 2)
-        when = f" ({span:.0f} s from the middle of the record)"
+        when = (f" ({span:.0f} s around the first fault)" if first >= 0 else
+                f" ({span:.0f} s from the middle of the record)")
     else:
         win = np.ones(rel.size, bool)
         when = ""
