@@ -157,3 +157,22 @@ def test_the_issue_target(scores):
     best_dl = min(_mean(scores, k) for k in ("vru delayed", "vqf-smoothed"))
     assert best_rt <= 0.95 * _mean(scores, "VQF")
     assert best_dl <= 0.95 * _mean(scores, "offlineVQF")
+
+
+def test_a_start_in_motion(trials):
+    """Each trial started at its middle, mid-motion (trial 30 turning at 1.35 rad/s, |f| 7.2
+    m/s^2): the one-sample levelling is off by tens of degrees, and the VRU is given 30
+    degrees of initial tilt uncertainty instead of the 5 of a start at rest
+    (``_kernels.motion.P0_TILT_MOVING``): worst trial 11.7 deg RMS, mean 3.0 (23.6 and 5.3
+    with 5 degrees; VQF 4.1 and 1.6)."""
+    from dataclasses import replace
+
+    st = vru_settings("consumer-mems", rest=True)
+    errs = []
+    for tr in trials:
+        k = tr.f_b.shape[0] // 2
+        sub = replace(tr, f_b=tr.f_b[k:], omega_b=tr.omega_b[k:], q_ref=tr.q_ref[k:],
+                      movement=tr.movement[k:])
+        q = motion(sub.f_b, sub.omega_b, sub.dt, MotionOptions(settings=st)).q_nb
+        errs.append(inclination_rmse_deg(q, sub))
+    assert max(errs) < 15.0 and np.mean(errs) < 4.0, errs                 # deg

@@ -152,6 +152,15 @@ VZ_FAULT_PSD = 0.01
 #: at the first and at the latest (what ``motion`` tells its user).
 FST_IN_FAULT, FST_FAULTS, FST_FAULT_AT, FST_FAULT_LAST = 27, 28, 29, 30
 
+#: The initial tilt's 1-sigma [rad] when the first sample is not at rest (a start in
+#: motion: the sample's specific force is not gravity). With the 5 degrees of a start at rest
+#: the filter trusted a levelling that was off by tens of degrees: BROAD trial 30 started at
+#: its middle (turning at 1.35 rad/s, |f| 7.2 m/s^2) scored 23.6 deg RMS (VQF 3.9); with 30
+#: degrees 11.7 deg, the mean of the ten trials so started 5.3 -> 3.0 deg (45 and 60 degrees:
+#: 2.8 and 2.7, beyond where a small-angle error state means much); a simulated vessel's
+#: roll over its first 60 s 0.95 -> 0.84 deg RMS, unchanged after.
+P0_TILT_MOVING = math.radians(30.0)
+
 OUT_SIZE = 12
 #: Columns of ``out``.
 OUT_Q, OUT_P, OUT_V, OUT_VAR_ATT = 0, 4, 7, 10
@@ -197,8 +206,9 @@ def _dcm(q0, q1, q2, q3, C):
 
 
 @njit(cache=True)
-def _init(f, nom, P, fst, prm):
-    """Level the body from one specific-force sample; set the covariance."""
+def _init(f, w, nom, P, fst, prm):
+    """Level the body from one specific-force sample; set the covariance (the tilt's 1-sigma
+    ``PRM_P0_TILT`` when the sample looks at rest, ``P0_TILT_MOVING`` when not)."""
     fx, fy, fz = f[0], f[1], f[2]
     roll = math.atan2(-fy, -fz)
     pitch = math.atan2(fx, math.sqrt(fy * fy + fz * fz))
@@ -210,8 +220,11 @@ def _init(f, nom, P, fst, prm):
     nom[NOM_Q + 2] = cr * sp
     nom[NOM_Q + 3] = -sr * sp
     P[:, :] = 0.0
+    still = (math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) < prm[PRM_REST_GYR]
+             and abs(math.sqrt(fx * fx + fy * fy + fz * fz) - G0) < prm[PRM_REST_ACC])
+    p0_tilt = prm[PRM_P0_TILT] if still else max(prm[PRM_P0_TILT], P0_TILT_MOVING)
     for i in range(2):
-        P[ERR_ATT + i, ERR_ATT + i] = prm[PRM_P0_TILT] ** 2
+        P[ERR_ATT + i, ERR_ATT + i] = p0_tilt ** 2
     P[ERR_ATT + 2, ERR_ATT + 2] = prm[PRM_P0_YAW] ** 2
     s0 = prm[PRM_SIGP0]
     w0 = 1.0 / prm[PRM_TC0]
@@ -515,7 +528,7 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
     for jj in range(n):
         k = first + jj * step
         if fst[FST_COUNT] == 0.0:
-            _init(f_b[k], nom, P, fst, prm)
+            _init(f_b[k], w_b[k], nom, P, fst, prm)
             have_c = False
         q0, q1, q2, q3 = nom[0], nom[1], nom[2], nom[3]
         if not have_c:
