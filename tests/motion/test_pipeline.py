@@ -102,3 +102,25 @@ def test_every_method_runs_and_keeps_the_columns(mode, att, disp):
                           "heave_m", "v_surge", "v_sway", "v_heave"]
     keep = sim.time > 60
     assert np.sqrt(np.mean((cols["roll_deg"] - sim.truth["roll_deg"])[keep] ** 2)) < 1.0  # deg
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_delayed_heave_holds_to_the_ends_of_the_record(seed):
+    """The zero-phase high-pass's edges are blended into the input (``_zero_phase_highpass``):
+    the delayed heave over the first 30 s and the last 15 s of an Hs 2 m buoy is within
+    0.08 m RMS (0.08-0.21 m at the end before, 0.015 m inside the record), and no worse than
+    twice the realtime heave there."""
+    sim = sea.simulate_sea(sea.SeaState(hs_m=2.0, tp_s=9.0, direction_deg=300.0), sea.Buoy(),
+                           duration_s=600.0, rate_hz=50.0, profile="industrial-mems",
+                           rng=np.random.default_rng(seed))
+    h = np.asarray(sim.truth["heave_m"])
+    rt = motion(sim.f_b, sim.omega_ib_b, 0.02).heave - h
+    dl = motion(sim.f_b, sim.omega_ib_b, 0.02, MotionOptions(mode="delayed")).heave - h
+
+    def rms(e):
+        return float(np.sqrt(np.mean(e ** 2)))
+
+    for part in (slice(0, 1500), slice(-750, None)):                    # 30 s, 15 s
+        assert rms(dl[part]) < 0.08                                      # m
+    assert rms(dl[-750:]) < 2.0 * rms(rt[-750:]) + 0.01                  # m
+    assert rms(dl[3000:-3000]) < 0.02                                    # m: inside

@@ -749,6 +749,24 @@ def _qmul(a0, a1, a2, a3, b0, b1, b2, b3):
             a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1, a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0)
 
 
+#: The displacement of a VRU run is averaged in with a weight that grows with the run's age:
+#: ``SETTLE_FLOOR`` until ``SETTLE_S``, 1 from ``SETTLE_S + SETTLE_RAMP_S`` on (linear
+#: between). A fresh run's displacement is off for its first minute (0.5-0.8 m RMS over the
+#: first 30 s of an Hs 2 m sea, realtime), and the plain average of the two runs made the
+#: delayed heave's last 30 s 3-7 times worse than the realtime one's (0.15-0.21 m against
+#: 0.03-0.05 m on simulated vessels and buoys of Hs 2 m).
+SETTLE_S = 30.0
+SETTLE_RAMP_S = 60.0
+SETTLE_FLOOR = 1e-3
+
+
+@njit(cache=True, inline="always")
+def _settled_weight(age_s):
+    if age_s >= SETTLE_S + SETTLE_RAMP_S:
+        return 1.0
+    return max(SETTLE_FLOOR, (age_s - SETTLE_S) / SETTLE_RAMP_S)
+
+
 @njit(cache=True, nogil=True)
 def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out, first, stop):
     """The delayed VRU: backward runs over blocks, each fused with the forward run; the
@@ -829,11 +847,23 @@ def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out, first, stop):
             ch, sh = math.cos(hh), math.sin(hh) * inv
             out[k, 0], out[k, 1], out[k, 2], out[k, 3] = _qmul(ch, sh * e1, sh * e2, sh * e3,
                                                                f0, f1, f2, f3)
+            # each run's weight by its age at this sample: a run in its start-up (the forward
+            # one at the record's start, the last blocks' backward ones at its end) is not
+            # averaged in at full weight
+            rf = _settled_weight(k * dt)
+            rb = _settled_weight((end - 1 - k) * dt)
             for c0, sign in ((OUT_P, 1.0), (OUT_V, -1.0)):
                 x, y = sign * ob[j, c0], sign * ob[j, c0 + 1]
-                out[k, c0] = 0.5 * (fwd[k, c0] + cy * x - sy * y)
-                out[k, c0 + 1] = 0.5 * (fwd[k, c0 + 1] + sy * x + cy * y)
-                out[k, c0 + 2] = 0.5 * (fwd[k, c0 + 2] + sign * ob[j, c0 + 2])
+                bx, by, bz = cy * x - sy * y, sy * x + cy * y, sign * ob[j, c0 + 2]
+                if rf == rb:
+                    out[k, c0] = 0.5 * (fwd[k, c0] + bx)
+                    out[k, c0 + 1] = 0.5 * (fwd[k, c0 + 1] + by)
+                    out[k, c0 + 2] = 0.5 * (fwd[k, c0 + 2] + bz)
+                else:
+                    wf = rf / (rf + rb)
+                    out[k, c0] = wf * fwd[k, c0] + (1.0 - wf) * bx
+                    out[k, c0 + 1] = wf * fwd[k, c0 + 1] + (1.0 - wf) * by
+                    out[k, c0 + 2] = wf * fwd[k, c0 + 2] + (1.0 - wf) * bz
             for c in range(OUT_VAR_ATT, OUT_SIZE):
                 vf, vb = fwd[k, c], ob[j, c]
                 out[k, c] = vf * vb / max(vf + vb, 1e-300)

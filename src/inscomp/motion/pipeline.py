@@ -278,14 +278,33 @@ def fft_displacement(a_n, dt: float, *, f_lo_hz: float | None = None, f_hi_hz: f
 def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     """A 2nd-order Butterworth high-pass at ``f_c`` [Hz], forward and backward (scipy's
     ``sosfiltfilt`` with its defaults, in one numba pass over the columns; ``in_place``:
-    written over ``x``)."""
+    written over ``x``), its edges blended into the input less its local mean.
+
+    Near either end of the record the filter's output is pulled towards zero (its padding
+    takes the end sample for the baseline): over the last 15 s of a delayed heave the error
+    was 0.08-0.22 m RMS against 0.015 m inside the record (simulated vessels and buoys of Hs
+    2 m), 3-7 times the realtime heave's. Over ``1 / f_c`` from each end the output is
+    therefore turned (a raised-cosine weight, 0 at the end sample) into the input less its
+    mean over ``2 / f_c`` there: 0.025-0.09 m over the last 15 s. Inside the record the
+    numbers are those of the plain filter. (scipy's longer or even padding gained little;
+    Gustafsson's initial conditions, ``filtfilt(method="gust")``, did as well as the blend
+    but need scipy.signal, half a second of imports.)
+    """
     from inscomp._kernels.motion import sos_filtfilt
 
     if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or x.shape[0] < 30:
         return x - x.mean(axis=0)
     sos, zi = butter2_highpass(f_c, dt)
+    n = x.shape[0]
+    m = min(n // 4, int(round(1.0 / (f_c * dt))))      # the blend, from each end [samples]
+    head, tail = x[:2 * m].copy(), x[n - 2 * m:].copy()
     out = x if in_place else np.empty(x.shape)
     sos_filtfilt(x, sos, zi, 9, out)     # scipy's pad: 3 x (2 sections + 1)
+    if m > 1:
+        w = (0.5 - 0.5 * np.cos(np.pi * np.arange(m) / m))[:, None]
+        out[:m] = w * out[:m] + (1.0 - w) * (head[:m] - head.mean(axis=0))
+        out[n - m:] = (w[::-1] * out[n - m:]
+                       + (1.0 - w[::-1]) * (tail[m:] - tail.mean(axis=0)))
     return out
 
 
