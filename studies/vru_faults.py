@@ -9,6 +9,11 @@ knock A
 seam
     the record's first 600 s joined to itself from 200 s on (a logger restarted, files
     joined): the attitude, the velocity and the wave phase jump at once.
+early knock
+    30 m/s^2 for 0.1 s at 5 s (before the statistics have settled).
+bias step
+    0.01 m/s^2 (1 mg) added to the body-z specific force from 300 s on (a bias that shifts,
+    with temperature for instance).
 
 Score: the heave RMS error in % of Hs, of the clean record from 60 s, and after the fault
 from two minutes after it (the delayed mode without its last 60 s). ``docs/motion.md``
@@ -46,7 +51,7 @@ def heave_errors(f_b, w_b, truth, start, settings):
 def main():
     settings = vru_settings("industrial-mems")
     two_min = int(120 * RATE_HZ)
-    cases = ["clean", "knock 2", "knock 10", "knock 30", "seam"]
+    cases = ["clean", "knock 2", "knock 10", "knock 30", "seam", "early knock", "bias step"]
     print("heave RMS error [% of Hs], realtime / delayed; after a fault from 2 min after it\n")
     print("| Hs [m] | Tp [s] | " + " | ".join(cases) + " |")
     print("|---|---|" + "---|" * len(cases))
@@ -62,6 +67,13 @@ def main():
             f, w, h, start = f0.copy(), w0, h0, int(60 * RATE_HZ)
             if case.startswith("knock"):
                 f[k:k + 2, 2] += float(case.split()[1])
+                start = k + two_min
+            elif case == "early knock":
+                k5 = int(5 * RATE_HZ)
+                f[k5:k5 + 2, 2] += 30.0
+                start = k5 + two_min
+            elif case == "bias step":
+                f[k:, 2] += 0.01
                 start = k + two_min
             elif case == "seam":
                 a, b = slice(0, int(600 * RATE_HZ)), slice(int(200 * RATE_HZ), None)

@@ -115,7 +115,8 @@ def _rotate_z(x, ang):
 
 def test_the_delayed_kernel_is_the_numpy_two_filter_smoother():
     """The block loop in numba against its numpy composition (backward runs on reversed
-    copies, :func:`fuse_attitude`, averaged displacements), 1e-12 apart."""
+    copies, :func:`fuse_attitude`, displacements averaged with each run's age weight: 0.001
+    before ``SETTLE_S``, 1 from ``SETTLE_S + SETTLE_RAMP_S``, linear between), 1e-12 apart."""
     sim = sea.simulate_sea(sea.SeaState(hs_m=2.0, tp_s=8.0), sea.Vessel(), duration_s=100.0,
                            rate_hz=20.0, profile="industrial-mems",
                            rng=np.random.default_rng(2))
@@ -132,8 +133,13 @@ def test_the_delayed_kernel_is_the_numpy_two_filter_smoother():
         var_b = _back(ob.var_tilt, b - a)
         w_f = var_b.mean(1) / (var_b + fw.var_tilt[a:b]).mean(1)
         q[a:b], yaw = fuse_attitude(fw.q_nb[a:b], _back(ob.q_nb, b - a), w_f)
-        p[a:b] = 0.5 * (fw.p_n[a:b] + _rotate_z(_back(ob.p_n, b - a), yaw))
-        v[a:b] = 0.5 * (fw.v_n[a:b] + _rotate_z(_back(ob.v_n, b - a, -1.0), yaw))
+        kk = np.arange(a, b)
+        r_f = np.clip((kk * dt - k.SETTLE_S) / k.SETTLE_RAMP_S, k.SETTLE_FLOOR, 1.0)
+        r_b = np.clip(((seg.stop - 1 - kk) * dt - k.SETTLE_S) / k.SETTLE_RAMP_S,
+                      k.SETTLE_FLOOR, 1.0)
+        w_p = (r_f / (r_f + r_b))[:, None]
+        p[a:b] = w_p * fw.p_n[a:b] + (1 - w_p) * _rotate_z(_back(ob.p_n, b - a), yaw)
+        v[a:b] = w_p * fw.v_n[a:b] + (1 - w_p) * _rotate_z(_back(ob.v_n, b - a, -1.0), yaw)
     np.testing.assert_allclose(fused.q_nb, q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fused.p_n, p, rtol=0, atol=1e-12)                # m
     np.testing.assert_allclose(fused.v_n, v, rtol=0, atol=1e-12)                # m/s

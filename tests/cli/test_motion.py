@@ -122,6 +122,25 @@ def test_a_knock_in_the_log_is_warned_about(cli, vessel, tmp_path, mode, amp):
         assert "Faults in the input" in html       # (240 s: the figures show it all)
 
 
+def test_the_fault_time_is_the_samples_own_on_both_paths(cli, vessel, tmp_path):
+    """Time stamps off the nominal step (0.0402 s written to the millisecond, at 25 Hz): the
+    chunked path names the time of the sample at which the fault was detected, as the whole
+    path does (it named the first time plus index times the nominal step: 1.5 s early at
+    sample 8000 of such a log)."""
+    imu = pd.read_csv(vessel / "imu.csv")
+    imu["time"] = np.round(1000.0 + np.arange(len(imu)) * 0.0402, 3)
+    k = int(np.searchsorted(imu["time"], 1150.0))
+    imu.loc[k:k + 2, "az"] += 20.0
+    imu.to_csv(tmp_path / "drift.csv", index=False)
+    said = []
+    for extra in ([], ["--report", str(tmp_path / "rep")]):            # chunked, whole
+        code, _, err = cli("motion", "--imu", str(tmp_path / "drift.csv"), "--out",
+                           str(tmp_path / "o.csv"), *extra)
+        assert code == 0, err
+        said.append(float(re.search(r"detected at t = ([0-9.]+) s", err).group(1)))
+    assert said[0] == said[1] and 1150.0 <= said[0] <= 1151.0, said   # s
+
+
 def test_delayed_mode_and_the_vqf_attitudes_run(cli, vessel, tmp_path):
     for args in (["--mode", "delayed"], ["--attitude", "vqf"],
                  ["--mode", "delayed", "--attitude", "vqf-smoothed", "--displacement", "fft"]):

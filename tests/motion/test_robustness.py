@@ -20,7 +20,8 @@ buoy's, 0.82 -> 0.81 % of Hs):
   error instead of 10.9 m, and the delayed mode recovered (0.05 m).
 - ``NIS_MAX``, the fault test that mends the rest: the running mean (5 s) of the vertical
   displacement's normalised innovation beyond 1.2 in size (one sign held: clean seas stay
-  below 0.65) grows the vertical velocity's variance and holds the statistics. The small
+  below 0.65; out below 0.6) grows the vertical velocity's and accelerometer bias's
+  variances and holds the statistics. The small
   knock then costs nothing two minutes later (0.03 m), and a seam of two records neither
   (0.03 m realtime; it cost 12.7 m).
 """
@@ -100,3 +101,31 @@ def test_clean_seas_report_no_fault(hs, tp, seed):
                            rng=np.random.default_rng(seed))
     res = motion(sim.f_b, sim.omega_ib_b, 0.1)
     assert res.faults == 0 and res.first_fault == -1
+
+
+def test_a_knock_in_the_first_seconds_is_guarded(buoy):
+    """A knock of 30 m/s^2 at 5 s, before the running statistics have settled: the knock
+    test's start-up reference (``FST_KREF``) catches it (with the test gated off until 30 s
+    the heave was metres off for minutes)."""
+    f_b = np.array(buoy.f_b, copy=True)
+    f_b[100:102, 2] += 30.0                                  # 20 Hz: at 5 s
+    for mode in ("realtime", "delayed"):
+        res = motion(f_b, buoy.omega_ib_b, 0.05, MotionOptions(mode=mode))
+        err = res.columns(buoy.time)["heave_m"] - buoy.truth["heave_m"]
+        assert np.sqrt(np.mean(err[3600:-1200] ** 2)) < 0.05, mode      # m, from 3 min
+        assert res.faults == 1 and 100 <= res.first_fault <= 105, mode   # its update
+
+
+def test_a_bias_step_is_one_fault_and_is_absorbed(buoy):
+    """The vertical accelerometer's bias steps by 0.01 m/s^2 (1 mg) at 200 s and stays: one
+    fault, during which the bias's variance grows with the velocity's; two minutes later the
+    heave is as good as before (with the velocity alone to absorb it the delayed heave was
+    2.4 m off, with nine faults counted)."""
+    f_b = np.array(buoy.f_b, copy=True)
+    k = f_b.shape[0] // 3
+    f_b[k:, 2] += 0.01
+    for mode in ("realtime", "delayed"):
+        res = motion(f_b, buoy.omega_ib_b, 0.05, MotionOptions(mode=mode))
+        err = res.columns(buoy.time)["heave_m"] - buoy.truth["heave_m"]
+        assert np.sqrt(np.mean(err[k + 2400:-1200] ** 2)) < 0.05, mode  # m
+        assert res.faults <= 1, mode

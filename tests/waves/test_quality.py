@@ -138,10 +138,10 @@ def test_tiled_seams_fail_the_windows_they_fall_in(buoy_record):
 def test_a_six_dof_seam_through_motion():
     """The raw IMU of a buoy tiled (1500 s, three times: seams at 1500 s and 3000 s), through
     inscomp motion. The VRU sees both seams (its fault guards, within 10 s) and recovers: the
-    delayed heave has Hm0 within 8 % of the truth's in every window (the seams used to kick
-    it, Hm0 +20 % and +120 %, and those windows failed) and the windows with a seam are
-    suspect at worst (spike); the realtime heave is off for a minute or two after each seam
-    (Hm0 +58 % here), and QC fails those windows."""
+    delayed heave has Hm0 within 8 % of the truth's in every window (+6.4 % at worst here;
+    the seams used to kick it, Hm0 +20 % and +120 %), and QC flags the windows with a seam
+    (spike: the seam's own jump); the realtime heave is off for a minute or two after each
+    seam (Hm0 +61 % here), and QC fails those windows."""
     from inscomp.motion import MotionOptions, motion
     from inscomp.sim import sea
 
@@ -155,8 +155,8 @@ def test_a_six_dof_seam_through_motion():
     assert mo.faults == 2 and 1500.0 <= mo.first_fault / FS <= 1510.0      # s
     r = sea_state(t, mo.heave, horizontal=np.column_stack([mo.surge, mo.sway]),
                   direction_reference="vessel")
-    assert r.qc_flag[0] == QC_PASS and max(r.qc_flag) <= QC_SUSPECT
-    np.testing.assert_allclose(r.hm0_m, truth, rtol=0.08)                 # m: 1.6-6.6 %
+    assert r.qc_flag[0] == QC_PASS and _flagged(r) == [1, 2]
+    np.testing.assert_allclose(r.hm0_m, truth, rtol=0.08)                 # m: 1.5-6.4 %
     rt = sea_state(t, motion(f_b, w_b, 1.0 / FS).heave)
     assert rt.qc_flag[0] == QC_PASS and _flagged(rt) == [1, 2]
 

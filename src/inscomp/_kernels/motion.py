@@ -65,7 +65,7 @@ Filter state ``fst`` (``FST_SIZE`` float64)::
     25 seconds left of the hold of the statistics after a knock   26 running mean of the
     vertical displacement's normalised innovation (the fault test)   27 in a fault at
     the last update (0, 1)   28 faults seen   29 the sample count at the first   30 at
-    the latest
+    the latest   31 the knock test's reference in the start-up [m^2/s^4]
 
 Output per sample ``out`` ``(n, OUT_SIZE)``::
 
@@ -110,7 +110,7 @@ PRM_SIZE = 32
  PRM_P0_POS, PRM_P0_VBAR, PRM_P0_BG, PRM_P0_BA, PRM_SIGP0, PRM_TC0, PRM_ZETA, PRM_RACC,
  PRM_ACC_FLOOR, PRM_ACC_TAU) = range(30)
 
-FST_SIZE = 31
+FST_SIZE = 32
 #: Entries of ``fst`` (the layout above).
 FST_COUNT, FST_STEPS, FST_SUM_C, FST_SUM_F, FST_REST, FST_MSP, FST_MSV, FST_MSA, FST_MSAF = \
     0, 1, 2, 11, 14, 15, 18, 21, 24
@@ -147,10 +147,27 @@ NIS_MAX = 1.2
 #: start): a filter's own start-up, which a backward run of the delayed mode makes in the
 #: middle of a sea, is no fault.
 VZ_FAULT_PSD = 0.01
+#: A fault lasts until the size falls below ``FAULT_EXIT`` (hysteresis: without it a bias
+#: step crossed 1.2 again and again, nine faults for one step). While in a fault the
+#: vertical accelerometer bias's variance grows too, at ``FAULT_BA_PSD`` [(m/s^2)^2/s] along
+#: the vertical: a bias step also makes the innovations keep one sign, and with the velocity
+#: alone to explain it the test made a step of 0.01 m/s^2 cost the delayed heave 2.4 m RMS
+#: (0.015 m before the test); with the bias free to move, 0.008 m (realtime 0.03 m, against
+#: 2.5 m before the test and 13 m with it). Smaller values did as well; larger ones
+#: recovered more slowly from a seam (studies/vru_faults.py).
+FAULT_EXIT = 0.6
+FAULT_BA_PSD = 1e-6
 #: Whether the test above found a fault at the last update (1.0) or not; the faults seen (a
 #: knock, or the start of a fault of the test, where no hold was running); the sample count
 #: at the first and at the latest (what ``motion`` tells its user).
 FST_IN_FAULT, FST_FAULTS, FST_FAULT_AT, FST_FAULT_LAST = 27, 28, 29, 30
+#: The knock test's reference in the first ``stats_tau``: the mean of the squared deviations
+#: over the updates so far (the running mean square is still its initial guess then, which
+#: a sea of short steep waves exceeds: false knocks in every start-up, forward and backward;
+#: gating the test off until the statistics settled left real knocks of the first 30 s
+#: unguarded, metres of heave error for minutes). The test waits for ``KNOCK_MIN_UPDATES``.
+FST_KREF = 31
+KNOCK_MIN_UPDATES = 4
 
 #: The initial tilt's 1-sigma [rad] when the first sample is not at rest (a start in
 #: motion: the sample's specific force is not gravity). With the 5 degrees of a start at rest
@@ -609,7 +626,13 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             settled = fst[FST_COUNT] * dt >= prm[PRM_STATS_TAU]
             dev = az - fst[FST_AZM]
             new_fault = False
-            if settled and dev * dev > KNOCK_SIGMAS ** 2 * fst[FST_MSA + 2]:
+            n_upd = fst[FST_COUNT] / m_steps
+            ref = fst[FST_MSA + 2] if settled else max(fst[FST_MSA + 2], fst[FST_KREF])
+            knock = ((settled or n_upd >= KNOCK_MIN_UPDATES)
+                     and dev * dev > KNOCK_SIGMAS ** 2 * ref)
+            if not knock:
+                fst[FST_KREF] += (dev * dev - fst[FST_KREF]) / max(n_upd, 1.0)
+            if knock:
                 # a knock (a slam, a shock, a seam): no sea makes it; the statistics are held
                 # while its drift is removed, and the vertical velocity is given its size
                 new_fault = fst[FST_HOLD] <= 0.0
@@ -618,7 +641,8 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             # the fault test (below), once the statistics have settled: at its start the
             # statistics are held as after a knock, for a while only (the model they make
             # must go on following the sea, or a fault of the model itself would last)
-            in_fault = settled and abs(fst[FST_NIS]) > NIS_MAX
+            in_fault = settled and (abs(fst[FST_NIS]) > NIS_MAX or (
+                fst[FST_IN_FAULT] == 1.0 and abs(fst[FST_NIS]) > FAULT_EXIT))
             if in_fault and fst[FST_IN_FAULT] == 0.0:
                 new_fault = new_fault or fst[FST_HOLD] <= 0.0
                 fst[FST_HOLD] = max(fst[FST_HOLD], prm[PRM_STATS_TAU])
@@ -680,8 +704,13 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
                     nu = nom[NOM_P + 2] - nom[NOM_WD + 2] - (dx[a] - dx[b])
                     fst[FST_NIS] += min(1.0, T / NIS_TAU_S) * (nu / math.sqrt(s_v)
                                                                - fst[FST_NIS])
-                    if settled and abs(fst[FST_NIS]) > NIS_MAX:
+                    if settled and (abs(fst[FST_NIS]) > NIS_MAX or (
+                            fst[FST_IN_FAULT] == 1.0 and abs(fst[FST_NIS]) > FAULT_EXIT)):
                         P[ERR_VEL + 2, ERR_VEL + 2] += VZ_FAULT_PSD * T
+                        for ia in range(3):         # along the vertical, body frame
+                            for ib in range(3):
+                                P[ERR_BA + ia, ERR_BA + ib] += (FAULT_BA_PSD * T * c3[ia]
+                                                                * c3[ib])
                 _update2(P, dx, ERR_POS + i, ERR_WD + i, nom[NOM_P + i] - nom[NOM_WD + i],
                          rmeas[i], Ph, c3)
             # the mean horizontal acceleration over the interval is small (zero-mean motion):
@@ -783,7 +812,8 @@ def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out, first, stop):
       of the heading differences over the block), then the forward attitude turned towards
       it by the fraction ``1 - w_f`` of their difference, ``w_f = var_b / (var_f + var_b)``
       of the tilt variances (the two-filter weight);
-    - displacement and velocity: the average of both runs (the backward ones turned by the
+    - displacement and velocity: the average of both runs, each weighted by its age at the
+      sample (:func:`_settled_weight`; the backward ones turned by the
       same heading; a backward velocity changes sign);
     - variances: ``var_f var_b / (var_f + var_b)``.
 
@@ -855,9 +885,9 @@ def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out, first, stop):
             for c0, sign in ((OUT_P, 1.0), (OUT_V, -1.0)):
                 x, y = sign * ob[j, c0], sign * ob[j, c0 + 1]
                 bx, by, bz = cy * x - sy * y, sy * x + cy * y, sign * ob[j, c0 + 2]
-                if rf == rb:
-                    out[k, c0] = 0.5 * (fwd[k, c0] + bx)
-                    out[k, c0 + 1] = 0.5 * (fwd[k, c0 + 1] + by)
+                if rf == rb:                # (the sums in the order they had)
+                    out[k, c0] = 0.5 * (fwd[k, c0] + cy * x - sy * y)
+                    out[k, c0 + 1] = 0.5 * (fwd[k, c0 + 1] + sy * x + cy * y)
                     out[k, c0 + 2] = 0.5 * (fwd[k, c0 + 2] + bz)
                 else:
                     wf = rf / (rf + rb)

@@ -237,13 +237,14 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
         motion_report(report, t, res, source=str(imu), reference=ref)
     if not quiet:
         _summary(out, t.size, opts.mode, res.omega0)
-        if res.faults:
+        if res.faults and opts.displacement == "vru":
             warn_line(f"{imu}: {fault_warning(res.faults, float(t[res.first_fault]))}")
 
 
 def fault_warning(faults: int, first_t: float) -> str:
     """What ``motion`` (and ``waves``) say when the VRU saw faults in the vertical channel
-    (:attr:`inscomp.motion.MotionResult.faults`; ``first_t`` the time of the first [s])."""
+    (:attr:`inscomp.motion.MotionResult.faults`; ``first_t`` the time of the first [s]; said
+    only when the displacement is the VRU's)."""
     what = "a fault" if faults == 1 else f"{faults} faults"
     return (f"the VRU saw {what} in the vertical acceleration (a knock, a jump or a seam of "
             f"two records), the first detected at t = {first_t:.1f} s: the heave is off for "
@@ -297,6 +298,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
         **sanity_checks("table", imu_frame, time_unit, accel_unit, gyro_unit))
     proc = None
     last_t = None
+    first_t = None       # the time of the sample at which the first fault was detected
     with RunProgress(reader.size, ["motion"], quiet) as prog, \
             TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
             ReadAhead(reader, depth=2) as ahead:     # parsed while the filter runs
@@ -308,7 +310,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                     and np.isfinite(omega_b).all()):
                 raise WholeFileNeeded("a value that is not finite")
             if proc is None:
-                dt, t0 = nominal_dt(t), float(t[0])
+                dt = nominal_dt(t)
                 proc = MotionProcessor(dt, settings=opts.vru_settings(),
                                        lever_arm_m=opts.lever_arm_m)
             d = np.diff(t if last_t is None else np.concatenate([[last_t], t]))
@@ -318,7 +320,10 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
             f_b, omega_b = f_b * sign, omega_b * sign
             if sanity is not None:
                 sanity.push(t, f_b, omega_b)
+            rows_before = proc.count
             cols = proc.push(f_b, omega_b, a_n=False)
+            if first_t is None and proc.state.faults:
+                first_t = float(t[proc.state.first_fault - rows_before])
             writer.write({"time": chunk.time_raw,
                           **{c: cols[c] for c in OUTPUT_COLUMNS[1:]}})
         if proc is None:
@@ -327,7 +332,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
     for text in sanity.warnings() if sanity is not None else ():
         warn_line(f"{imu}: {text}")
     st = proc.state
-    fault = fault_warning(st.faults, t0 + st.first_fault * dt) if st.faults else ""
+    fault = fault_warning(st.faults, first_t) if st.faults else ""
     return rows, st.omega0, fault
 
 

@@ -50,8 +50,10 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
         if out is not None:
             fh.close()
     if not quiet:
+        faults = summary.get("faults", 0)
         typer.echo(f"inscomp stream: end of input; {summary['samples']} samples in "
-                   f"{summary['wall_s']:.2f} s (motion, realtime, {emit})", err=True)
+                   f"{summary['wall_s']:.2f} s (motion, realtime, {emit}"
+                   + (f"; {faults} fault(s) seen" if faults else "") + ")", err=True)
 
 
 def register(app: typer.Typer) -> None:

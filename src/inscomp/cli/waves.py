@@ -119,7 +119,7 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = Fa
             keep_time_raw=False,    # waves writes window times of its own
             warn=None if quiet else warn_line)
         res = motion(f_b, omega_b, dt, opts, mag_b=mag_b)
-    if res.faults and not quiet:
+    if res.faults and not quiet and opts.displacement == "vru":
         from inscomp.cli.motion import fault_warning
 
         warn_line(f"{file}: {fault_warning(res.faults, float(t[res.first_fault]))}")

@@ -221,12 +221,14 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
             return
         f = np.array([s[2] for s in samples])
         w = np.array([s[3] for s in samples])
+        before = n_out
         cols = proc.push(f, w)
         if proc.state.faults > faults:
-            faults = proc.state.faults
+            new, faults = proc.state.faults - faults, proc.state.faults
             if warn is not None:
-                at = t0 + proc.state.last_fault * dt
-                warn(f"{name}: the VRU saw a fault in the vertical acceleration (a knock, a "
+                at = samples[proc.state.last_fault - before][1]     # the sample's own time
+                what = "a fault" if new == 1 else f"{new} faults (the last)"
+                warn(f"{name}: the VRU saw {what} in the vertical acceleration (a knock, a "
                      f"jump or a seam of two records), detected at t = {at:.1f} s: the heave "
                      f"is off for up to a few minutes (docs/motion.md, Limitations)")
         if emit == "csv":

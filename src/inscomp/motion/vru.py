@@ -195,10 +195,15 @@ class VruState:
     def from_lists(cls, d: dict) -> VruState:
         s = cls()
         s.nom = np.asarray(d["nom"], dtype=np.float64)
-        s.P = np.asarray(d["P"], dtype=np.float64).reshape(_k.NS, _k.NS)
+        P = np.asarray(d["P"], dtype=np.float64)
         s.fst = np.asarray(d["fst"], dtype=np.float64)
-        if s.nom.shape != (_k.NOM_SIZE,) or s.fst.shape != (_k.FST_SIZE,):
-            raise ValueError("not a VRU state of this layout")
+        if (s.nom.shape != (_k.NOM_SIZE,) or P.shape != (_k.NS * _k.NS,)
+                or s.fst.shape != (_k.FST_SIZE,)):
+            raise ValueError(f"Expected a VRU state of this version's layout (nom "
+                             f"{_k.NOM_SIZE}, P {_k.NS * _k.NS}, fst {_k.FST_SIZE} values), got "
+                             f"{s.nom.size}, {P.size}, {s.fst.size} (a state of another "
+                             f"version: start from a fresh VruState)")
+        s.P = P.reshape(_k.NS, _k.NS)
         return s
 
     @property
@@ -330,7 +335,8 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
     Returns
     -------
     fused : VruOutput
-        Fused attitude; displacement and velocity the average of both runs (before the
+        Fused attitude; displacement and velocity the average of both runs, each weighted by
+        its age (``_kernels.motion.SETTLE_S``; before the
         zero-phase high-pass, which :mod:`inscomp.motion.pipeline` applies with the rest of
         the displacement).
     forward : VruOutput or None

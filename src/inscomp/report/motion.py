@@ -87,14 +87,13 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
                             f"positive starboard down, pitch bow up, yaw from the heading at "
                             f"the first sample (gyro-only without a magnetometer: it drifts "
                             f"with the vertical gyro bias).")
-    first = result.first_fault if result.faults else -1
+    first = result.first_fault if result.faults and o.displacement == "vru" else -1
     if first >= 0:
         what = "a fault" if result.faults == 1 else f"{result.faults} faults"
         rep.add_text("Faults in the input", f"The VRU saw {what} in the vertical acceleration "
                      f"(a knock, a jump or a seam of two records), the first detected at "
                      f"{rel[first]:.1f} s from the first sample: the heave is off for up to a "
-                     f"few minutes after each (docs/motion.md, Limitations). The figures over "
-                     f"time show the window around the first.")
+                     f"few minutes after each (docs/motion.md, Limitations).")
     if reference:
         rows = score_motion(cols, reference, time=t)
         hs = (4.0 * float(np.std(np.asarray(reference["heave_m"], float)[rel >= 60.0]))
