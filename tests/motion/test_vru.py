@@ -120,3 +120,11 @@ def test_the_thread_setting(monkeypatch):
     assert 1 <= kt.kernel_threads() <= kt.MAX_THREADS
     kt.limit_threads(1)
     assert kt.kernel_threads() == 1
+
+
+def test_the_delayed_vru_refuses_no_samples():
+    from inscomp.errors import InputError
+    from inscomp.motion.vru import vru_delayed
+
+    with pytest.raises(InputError, match=r"n >= 1"):
+        vru_delayed(np.zeros((0, 3)), np.zeros((0, 3)), 0.1, vru_settings())

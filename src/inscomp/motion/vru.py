@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from inscomp._kernels import motion as _k
-from inscomp.errors import ConfigError
+from inscomp.errors import ConfigError, InputError
 
 __all__ = ["VruSettings", "VruOutput", "VruState", "vru_settings", "run_vru", "vru_delayed",
            "HP_FACTOR"]
@@ -346,6 +346,9 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
     n = f_b.shape[0]
     if not delay_s > 0:
         raise ConfigError(f"Expected a delay > 0 s, got {delay_s!r}")
+    if n < 1 or f_b.shape != omega_b.shape or f_b.shape[1:] != (3,):
+        raise InputError(f"Expected f_b and omega_b of the same shape (n >= 1, 3), got "
+                         f"{f_b.shape} and {omega_b.shape}")
     st = VruState()
     if forward is None:
         fwd = np.empty((n, _k.OUT_SIZE))
