@@ -101,3 +101,22 @@ def test_a_knock_in_the_stream_is_warned_about_live(cli, buoy, tmp_path):
     assert cli("motion", "--imu", str(tmp_path / "knocked.csv"), "--out", str(batch),
                "-q")[0] == 0
     pd.testing.assert_frame_equal(pd.read_csv(live), pd.read_csv(batch), atol=0, rtol=0)
+
+
+def test_tss1_says_settling_after_a_fault(cli, buoy, tmp_path):
+    """A knock at 100 s: TSS1's status turns "settling" (u) for 60 s from the fault's
+    detection, and "settled" (U) after; the other fields are those without the status."""
+    imu = pd.read_csv(buoy)
+    t = imu["time"] - imu["time"][0]
+    k = int(np.searchsorted(t, 100.0))
+    imu.loc[k:k + 1, "az"] += 20.0
+    imu.to_csv(tmp_path / "knocked.csv", index=False)
+    out = tmp_path / "tss1.txt"
+    code, _, err = cli("stream", "--method", "motion", "--emit", "tss1", "--input",
+                       str(tmp_path / "knocked.csv"), "--out", str(out))
+    assert code == 0, err
+    at = float(re.search(r"detected at t = ([0-9.]+) s", err).group(1)) - imu["time"][0]
+    status = np.array([ln[13] for ln in out.read_bytes().decode().split("\r\n")[:-1]])
+    assert (status[(t > 60.0) & (t < at - 0.01)] == "U").all()
+    assert (status[(t >= at + 0.01) & (t < at + 59.9)] == "u").all()
+    assert (status[t >= at + 60.1] == "U").all() and (t >= at + 60.1).any()

@@ -129,14 +129,18 @@ def _rows_csv(texts, cols) -> str:
                    for t, row in zip(texts, arr, strict=True))
 
 
-def _rows_tss1(times, t0, cols) -> str:
+def _rows_tss1(times, t0, cols, unsettled=()) -> str:
+    """TSS1 sentences; status "settling" for the first ``SETTLING_S`` and in the spans
+    ``unsettled`` (``(start, end)`` times: after each fault the VRU saw)."""
     a = cols["a_n"]
     out = []
     for i in range(len(times)):
+        t = times[i]
+        settled = t - t0 >= SETTLING_S and not any(s <= t < e for s, e in unsettled)
         out.append(tss1_sentence(heave_m=cols["heave_m"][i], roll_deg=cols["roll_deg"][i],
                                  pitch_deg=cols["pitch_deg"][i],
                                  a_h=math.hypot(a[i, 0], a[i, 1]), a_up=-a[i, 2],
-                                 settled=times[i] - t0 >= SETTLING_S))
+                                 settled=settled))
     return "".join(out)
 
 
@@ -202,6 +206,7 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
     t0 = None
     n_out = 0
     faults = 0
+    unsettled = []       # the span after the latest fault, TSS1 status "settling"
     wall0 = _time.perf_counter()
 
     def setup(cols):
@@ -225,8 +230,10 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
         cols = proc.push(f, w)
         if proc.state.faults > faults:
             new, faults = proc.state.faults - faults, proc.state.faults
+            at = samples[proc.state.last_fault - before][1]         # the sample's own time
+            # TSS1 says "settling" again for SETTLING_S from the fault's detection
+            unsettled[:] = [(at, at + SETTLING_S)]
             if warn is not None:
-                at = samples[proc.state.last_fault - before][1]     # the sample's own time
                 what = "a fault" if new == 1 else f"{new} faults (the last)"
                 warn(f"{name}: the VRU saw {what} in the vertical acceleration (a knock, a "
                      f"jump or a seam of two records), detected at t = {at:.1f} s: the heave "
@@ -234,7 +241,7 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
         if emit == "csv":
             out_fh.write(_rows_csv([s[0] for s in samples], cols))
         else:
-            out_fh.write(_rows_tss1([s[1] for s in samples], t0, cols))
+            out_fh.write(_rows_tss1([s[1] for s in samples], t0, cols, unsettled))
         out_fh.flush()
         n_out += len(samples)
 
