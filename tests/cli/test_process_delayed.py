@@ -21,7 +21,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from inscomp_testing.chunked import same_output, signal_table, small_chunks, whole_path
+from inscomp_testing.chunked import same_run, signal_table, small_chunks, whole_path
 
 
 def _small(block_bytes, batch_rows, smoother_block=None):
@@ -85,11 +85,7 @@ def test_delayed_in_chunks_writes_what_the_whole_record_path_writes(
     with _small(block, rows, smoother_block):
         rc = cli("process", src, "--out", out_c, *args)
     rw = whole_path(cli, T, "_process_chunked", "process", src, "--out", out_w, *args)
-    assert (rc.code, rc.err) == (rw.code, rw.err)
-    if rw.code == 0:
-        same_output(out_c, out_w)
-    else:
-        assert not out_c.exists() and not out_w.exists()
+    same_run(rc, rw, out_c, out_w)
     assert list(private_tmp.iterdir()) == []
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from inscomp_testing.chunked import same_output, signal_table, small_chunks, whole_path
+from inscomp_testing.chunked import same_output, same_run, signal_table, small_chunks, whole_path
 
 
 @pytest.mark.slow
@@ -198,11 +198,7 @@ def test_process_in_chunks_writes_what_the_whole_record_path_writes(
     with small_chunks(block, rows):
         rc = cli("process", src, "--out", out_c, *args)
     rw = whole_path(cli, T, "_process_chunked", "process", src, "--out", out_w, *args)
-    assert (rc.code, rc.err) == (rw.code, rw.err)
-    if rw.code == 0:
-        same_output(out_c, out_w)
-    else:
-        assert not out_c.exists() and not out_w.exists()
+    same_run(rc, rw, out_c, out_w)
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])

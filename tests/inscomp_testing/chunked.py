@@ -57,6 +57,16 @@ def same_output(a, b):
         assert a.read_bytes() == b.read_bytes()
 
 
+def same_run(chunked, whole, out_chunked, out_whole):
+    """A chunked run and the whole-record one: the same exit code and messages, and the same
+    output bytes (:func:`same_output`), or, on an error, no output from either."""
+    assert (chunked.code, chunked.err) == (whole.code, whole.err)
+    if whole.code == 0:
+        same_output(out_chunked, out_whole)
+    else:
+        assert not out_chunked.exists() and not out_whole.exists()
+
+
 def whole_path(cli, module, name, *args):
     """``inscomp ARGS`` with the chunked function ``module.name`` refusing the file, so that
     the command takes its whole-record path."""

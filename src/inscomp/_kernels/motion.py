@@ -157,6 +157,7 @@ VZ_FAULT_PSD = 0.01
 #: recovered more slowly from a seam (studies/vru_faults.py).
 FAULT_EXIT = 0.6
 FAULT_BA_PSD = 1e-6
+
 #: Whether the test above found a fault at the last update (1.0) or not; the faults seen (a
 #: knock, or the start of a fault of the test, where no hold was running); the sample count
 #: at the first and at the latest (what ``motion`` tells its user).
@@ -168,6 +169,14 @@ FST_IN_FAULT, FST_FAULTS, FST_FAULT_AT, FST_FAULT_LAST = 27, 28, 29, 30
 #: unguarded, metres of heave error for minutes). The test waits for ``KNOCK_MIN_UPDATES``.
 FST_KREF = 31
 KNOCK_MIN_UPDATES = 4
+
+
+@njit(cache=True, inline="always")
+def _in_fault(fst, settled):
+    """The fault test on ``fst``'s running mean, with its hysteresis."""
+    size = abs(fst[FST_NIS])
+    return settled and (size > NIS_MAX or (fst[FST_IN_FAULT] == 1.0 and size > FAULT_EXIT))
+
 
 #: The initial tilt's 1-sigma [rad] when the first sample is not at rest (a start in
 #: motion: the sample's specific force is not gravity). With the 5 degrees of a start at rest
@@ -631,7 +640,7 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             knock = ((settled or n_upd >= KNOCK_MIN_UPDATES)
                      and dev * dev > KNOCK_SIGMAS ** 2 * ref)
             if not knock:
-                fst[FST_KREF] += (dev * dev - fst[FST_KREF]) / max(n_upd, 1.0)
+                fst[FST_KREF] += (dev * dev - fst[FST_KREF]) / n_upd      # n_upd >= 1
             if knock:
                 # a knock (a slam, a shock, a seam): no sea makes it; the statistics are held
                 # while its drift is removed, and the vertical velocity is given its size
@@ -641,8 +650,7 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
             # the fault test (below), once the statistics have settled: at its start the
             # statistics are held as after a knock, for a while only (the model they make
             # must go on following the sea, or a fault of the model itself would last)
-            in_fault = settled and (abs(fst[FST_NIS]) > NIS_MAX or (
-                fst[FST_IN_FAULT] == 1.0 and abs(fst[FST_NIS]) > FAULT_EXIT))
+            in_fault = _in_fault(fst, settled)
             if in_fault and fst[FST_IN_FAULT] == 0.0:
                 new_fault = new_fault or fst[FST_HOLD] <= 0.0
                 fst[FST_HOLD] = max(fst[FST_HOLD], prm[PRM_STATS_TAU])
@@ -704,8 +712,7 @@ def _run(f_b, w_b, first, n, step, w_sign, dt, prm, nom, P, fst, out):
                     nu = nom[NOM_P + 2] - nom[NOM_WD + 2] - (dx[a] - dx[b])
                     fst[FST_NIS] += min(1.0, T / NIS_TAU_S) * (nu / math.sqrt(s_v)
                                                                - fst[FST_NIS])
-                    if settled and (abs(fst[FST_NIS]) > NIS_MAX or (
-                            fst[FST_IN_FAULT] == 1.0 and abs(fst[FST_NIS]) > FAULT_EXIT)):
+                    if _in_fault(fst, settled):
                         P[ERR_VEL + 2, ERR_VEL + 2] += VZ_FAULT_PSD * T
                         for ia in range(3):         # along the vertical, body frame
                             for ib in range(3):

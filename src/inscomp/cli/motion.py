@@ -244,11 +244,10 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
 def fault_warning(faults: int, first_t: float) -> str:
     """What ``motion`` (and ``waves``) say when the VRU saw faults in the vertical channel
     (:attr:`inscomp.motion.MotionResult.faults`; ``first_t`` the time of the first [s]; said
-    only when the displacement is the VRU's)."""
-    what = "a fault" if faults == 1 else f"{faults} faults"
-    return (f"the VRU saw {what} in the vertical acceleration (a knock, a jump or a seam of "
-            f"two records), the first detected at t = {first_t:.1f} s: the heave is off for "
-            f"up to a few minutes after each (docs/motion.md, Limitations)")
+    only when the displacement is the VRU's): :func:`inscomp.motion.pipeline.fault_text`."""
+    from inscomp.motion.pipeline import fault_text
+
+    return fault_text(faults, first_t, which="first")
 
 
 def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:

@@ -176,7 +176,7 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
         At a bad line, after every row before it is written: the line and what was expected.
     """
     from inscomp.errors import ConfigError
-    from inscomp.motion.pipeline import OUTPUT_COLUMNS
+    from inscomp.motion.pipeline import OUTPUT_COLUMNS, fault_text
     from inscomp.records import DT_STEPS, nominal_dt
     from inscomp.units import ACCEL_UNITS, TIME_UNITS
 
@@ -234,10 +234,7 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
             # TSS1 says "settling" again for SETTLING_S from the fault's detection
             unsettled[:] = [(at, at + SETTLING_S)]
             if warn is not None:
-                what = "a fault" if new == 1 else f"{new} faults (the last)"
-                warn(f"{name}: the VRU saw {what} in the vertical acceleration (a knock, a "
-                     f"jump or a seam of two records), detected at t = {at:.1f} s: the heave "
-                     f"is off for up to a few minutes (docs/motion.md, Limitations)")
+                warn(f"{name}: {fault_text(new, at, which='last')}")
         if emit == "csv":
             out_fh.write(_rows_csv([s[0] for s in samples], cols))
         else:

@@ -275,6 +275,17 @@ def fft_displacement(a_n, dt: float, *, f_lo_hz: float | None = None, f_hi_hz: f
     return np.fft.irfft(X, n=m, axis=0)[:n], np.fft.irfft(V, n=m, axis=0)[:n]
 
 
+def fault_text(faults: int, t: float, *, which: str) -> str:
+    """The words for ``faults`` (>= 1) the VRU saw in the vertical acceleration, ``which``
+    (``"first"`` or ``"last"``) of them detected at ``t`` [s] (``motion``, ``waves`` and
+    ``stream`` warn with them)."""
+    what = "a fault" if faults == 1 else f"{faults} faults"
+    when = "detected" if faults == 1 and which == "last" else f"the {which} detected"
+    return (f"the VRU saw {what} in the vertical acceleration (a knock, a jump or a seam of "
+            f"two records), {when} at t = {t:.1f} s: the heave is off for up to a few "
+            f"minutes after each (docs/motion.md, Limitations)")
+
+
 def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     """A 2nd-order Butterworth high-pass at ``f_c`` [Hz], forward and backward (scipy's
     ``sosfiltfilt`` with its defaults, in one numba pass over the columns; ``in_place``:
