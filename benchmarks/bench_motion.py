@@ -10,6 +10,10 @@
    interpreter, against reading and writing the same tables alone: a 1 M-row CSV, and a day
    of a 50 Hz log (4.32 M rows) as Parquet. About 0.9 s of each run is the interpreter's,
    numba's and the CLI's fixed start-up, so the short CSV's figure is bound by it.
+4. ``--memory``: peak RSS and time of ``inscomp motion --mode delayed`` on a 50 Hz Parquet
+   log of 24 h and 48 h (``--long``: and 7 days), through the file in chunks with its record
+   in temporary files, against the whole-record path (forced) at 24 h and 48 h; one fresh
+   interpreter per run, its peak RSS from ``getrusage(RUSAGE_CHILDREN)`` in a launcher.
 
 Each figure is the best of ``--repeat`` runs after a warm-up (the JIT compiled once). The
 ratios to vqf are the robust figures on a shared machine. No timing is asserted in the tests.
@@ -78,6 +82,74 @@ def end_to_end(d: Path, fmt: str, m: int, f, w, dt: float, repeat: int) -> list:
             ("  of which reading and writing the tables alone", m / t_io)]
 
 
+LAUNCH = r'''
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+wall = time.perf_counter() - t0
+use = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"wall": wall, "cpu": use.ru_utime + use.ru_stime,
+                  "rss": use.ru_maxrss * 1024, "rc": r.returncode,
+                  "err": r.stderr.decode(errors="replace")[-2000:]}))
+'''
+
+#: ``inscomp motion`` with the chunked path refused: the whole-record path, for the memory
+#: figures' reference
+WHOLE = r'''
+import sys
+import inscomp.cli.motion as m
+from inscomp.io import WholeFileNeeded
+def refuse(*a, **k):
+    raise WholeFileNeeded("benchmark: the whole-record path")
+m._motion_chunked = refuse
+from inscomp.cli.app import main
+main(sys.argv[1:])
+'''
+
+
+def write_vessel_parquet(path: Path, m: int, f, w, dt: float) -> None:
+    """``m`` rows of the vessel record (``f``, ``w``) tiled, as a Parquet IMU table written
+    in pieces (row groups of 2^20 rows)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    names = ("time", "ax", "ay", "az", "gx", "gy", "gz")
+    k = f.shape[0]
+    with pq.ParquetWriter(path, pa.schema([(c, pa.float64()) for c in names])) as wr:
+        for r in range(0, m, 1 << 22):
+            idx = np.arange(r, min(m, r + (1 << 22)))
+            cols = [idx * dt, *(f[idx % k, j] for j in range(3)),
+                    *(w[idx % k, j] for j in range(3))]
+            wr.write_table(pa.table(dict(zip(names, cols, strict=True))),
+                           row_group_size=1 << 20)
+
+
+def memory(d: Path, f, w, dt: float, long: bool) -> list:
+    """Peak RSS and time of ``inscomp motion --mode delayed``, chunked and whole-record."""
+    import json
+
+    rows = []
+    days = (1, 2, 7) if long else (1, 2)
+    for days_ in days:
+        m = days_ * DAY_ROWS
+        imu, out = d / f"imu{days_}.parquet", d / "out.parquet"
+        write_vessel_parquet(imu, m, f, w, dt)
+        for path in ("chunked", "whole") if days_ <= 2 else ("chunked",):
+            out.unlink(missing_ok=True)
+            cli = ["motion", "--imu", str(imu), "--out", str(out), "--mode", "delayed", "-q"]
+            cmd = ([sys.executable, "-m", "inscomp.cli", *cli] if path == "chunked"
+                   else [sys.executable, "-c", WHOLE, *cli])
+            r = json.loads(subprocess.run([sys.executable, "-c", LAUNCH, *cmd], check=True,
+                                          capture_output=True, text=True).stdout)
+            if r["rc"] != 0:
+                raise SystemExit(f"inscomp motion failed: {r['err']}")
+            rows.append((f"{days_ * 24} h ({m / 1e6:.2f} M rows)", path, r["wall"], r["cpu"],
+                         r["rss"]))
+        imu.unlink()
+        out.unlink(missing_ok=True)
+    return rows
+
+
 def main(argv=None):
     # the children start as from a user's install, whose bytecode is cached (pip compiles
     # it); this VM sets PYTHONDONTWRITEBYTECODE, which made every start compile
@@ -86,6 +158,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="0.5 M samples instead of 2 M")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--memory", action="store_true",
+                    help="only the peak RSS of motion --mode delayed at 24 h and 48 h")
+    ap.add_argument("--long", action="store_true", help="with --memory: and 7 days")
     args = ap.parse_args(argv)
     from vqf import VQF, offlineVQF
 
@@ -103,6 +178,16 @@ def main(argv=None):
     dt = 0.02
     st = vru_settings()
     run_vru(f[:1000], w[:1000], dt, st)                                   # compile
+    if args.memory:
+        with tempfile.TemporaryDirectory() as d:
+            mem = memory(Path(d), sim.f_b, sim.omega_ib_b, dt, args.long)
+        print(f"inscomp motion --mode delayed, 50 Hz Parquet (6 columns + time); load average "
+              f"before / after: {load0} / {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
+        print("| record | path | wall clock | CPU time | peak RSS |")
+        print("|---|---|---|---|---|")
+        for rec, path, wall, cpu, rss in mem:
+            print(f"| {rec} | {path} | {wall:.1f} s | {cpu:.1f} s | {rss / 2**20:.0f} MB |")
+        return
     acc, gyr = frd_to_flu(f), frd_to_flu(w)
     rows = []
 

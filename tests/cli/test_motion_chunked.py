@@ -32,12 +32,13 @@ def _run(cli, imu, out, *extra, whole=False):
 
 @settings(max_examples=8, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(rows=st.integers(101, 1500), block=st.sampled_from([3000, 20_000, 1 << 22]),
+@given(rows=st.integers(101, 1500), write=st.sampled_from([77, 1 << 18]),
+       block=st.sampled_from([3000, 20_000, 1 << 22]),
        fmt=st.sampled_from(["csv", "parquet"]),
        extra=st.sampled_from([(), ("--lever-arm-m", "0.4,-0.2,1.5"),
                               ("--imu-frame", "flu", "--profile", "consumer-mems")]))
-def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, rows, block,
-                                                   fmt, extra):
+def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, rows, write,
+                                                   block, fmt, extra):
     d = tmp_path_factory.mktemp("m")
     imu = buoy / f"imu.{fmt}"
     code, _, err = _run(cli, imu, d / "whole.csv", *extra, whole=True)
@@ -49,7 +50,9 @@ def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, 
         pushes.append(f_b.shape[0])
         return push(self, f_b, omega_b, **kw)
 
-    with mock.patch.object(ch, "BATCH_ROWS", rows), mock.patch.object(ch, "BLOCK_BYTES", block), \
+    with mock.patch.object(ch, "BATCH_ROWS", rows), \
+            mock.patch.object(cli_motion, "WRITE_ROWS", write), \
+            mock.patch.object(ch, "BLOCK_BYTES", block), \
             mock.patch.object(MotionProcessor, "push", counted):
         code, _, err = _run(cli, imu, d / "chunked.csv", *extra)
     assert code == 0, err

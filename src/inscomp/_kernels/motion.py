@@ -906,6 +906,41 @@ def vru_delayed_run(f_b, w_b, dt, prm, half, fwd, out, first, stop):
                 out[k, c] = vf * vb / max(vf + vb, 1e-300)
 
 
+@njit(cache=True)
+def lever_arm_terms(q, omega_b, l_b, arm, dv):
+    """``arm = C_nb l_b`` and ``dv = C_nb (omega_b x l_b)`` of each sample.
+
+    Parameters
+    ----------
+    q : (n, 4) ndarray
+        ``q_nb`` [w, x, y, z].
+    omega_b : (n, 3) ndarray
+        Angular rate [rad/s], body FRD.
+    l_b : (3,) ndarray
+        The lever arm [m], body FRD.
+    arm, dv : (n, 3) ndarray
+        Written [m], [m/s].
+    """
+    C = np.empty((3, 3))
+    lx, ly, lz = l_b[0], l_b[1], l_b[2]
+    for k in range(q.shape[0]):
+        _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
+        wx, wy, wz = omega_b[k, 0], omega_b[k, 1], omega_b[k, 2]
+        cx, cy, cz = wy * lz - wz * ly, wz * lx - wx * lz, wx * ly - wy * lx
+        for i in range(3):
+            arm[k, i] = C[i, 0] * lx + C[i, 1] * ly + C[i, 2] * lz
+            dv[k, i] = C[i, 0] * cx + C[i, 1] * cy + C[i, 2] * cz
+
+
+@njit(cache=True)
+def column_sums(x, sums):
+    """Add the rows of ``x`` (n, m) to ``sums`` (m,), one after the other: consecutive
+    pieces of a record give the sums of the whole, bit for bit."""
+    for k in range(x.shape[0]):
+        for c in range(x.shape[1]):
+            sums[c] += x[k, c]
+
+
 COL_SIZE = 9
 #: Columns of :func:`vessel_columns`' ``out``: roll, pitch, yaw [rad]; surge, sway, heave
 #: [m]; their rates [m/s].
@@ -957,52 +992,79 @@ def _biquads(sos, z, v):
 
 
 @njit(cache=True)
-def sos_filtfilt(x, sos, zi, edge, out):
-    """Zero-phase filtering of each column of ``x`` (n, m) into ``out`` (n, m): scipy's
-    ``sosfiltfilt(sos, x, axis=0)`` with its defaults (odd extension by ``edge`` samples,
-    ``1 <= edge < n``; steady-state initial conditions ``zi`` of ``sosfilt_zi``), the same
-    numbers bit for bit.
-
-    ``out`` may be ``x`` itself: the forward pass writes each row after reading it (the odd
-    extension's rows are taken first), the backward pass runs over ``out`` from its end; no
-    array of the record's size is allocated.
-    """
-    n, m = x.shape
-    z = np.empty((sos.shape[0], 2, m))
-    head = np.empty((edge, m))
-    tail = np.empty((edge, m))
+def sos_rows(x, sos, z, out, backward):
+    """The rows of ``x`` (n, m) through the sections ``sos`` into ``out`` (which may be
+    ``x``), in order or, with ``backward``, from the last row to the first, from and into the
+    states ``z`` (sections, 2, m): a record's rows in consecutive calls give the numbers of
+    one call, bit for bit (:class:`FiltFilt`)."""
+    m = x.shape[1]
     v = np.empty(m)
-    for k in range(edge):
-        for c in range(m):
-            head[k, c] = 2.0 * x[0, c] - x[edge - k, c]
-            tail[k, c] = 2.0 * x[n - 1, c] - x[n - 2 - k, c]
-    # forwards over head, x, tail, from the steady state of the first extended sample
-    for s in range(sos.shape[0]):
-        for c in range(m):
-            z[s, 0, c] = zi[s, 0] * head[0, c]
-            z[s, 1, c] = zi[s, 1] * head[0, c]
-    for k in range(edge):
-        _biquads(sos, z, head[k])
-    for k in range(n):
+    n = x.shape[0]
+    for i in range(n):
+        k = n - 1 - i if backward else i
         for c in range(m):
             v[c] = x[k, c]
         _biquads(sos, z, v)
         for c in range(m):
             out[k, c] = v[c]
-    for k in range(edge):
-        _biquads(sos, z, tail[k])
-    # backwards from the last forward output; the head's backward outputs are not needed
-    for s in range(sos.shape[0]):
-        for c in range(m):
-            z[s, 0, c] = zi[s, 0] * tail[edge - 1, c]
-            z[s, 1, c] = zi[s, 1] * tail[edge - 1, c]
-    for k in range(edge - 1, -1, -1):
-        for c in range(m):
-            v[c] = tail[k, c]
-        _biquads(sos, z, v)
-    for k in range(n - 1, -1, -1):
-        for c in range(m):
-            v[c] = out[k, c]
-        _biquads(sos, z, v)
-        for c in range(m):
-            out[k, c] = v[c]
+
+
+class FiltFilt:
+    """Zero-phase filtering of the columns of a record given in consecutive pieces: scipy's
+    ``sosfiltfilt(sos, x, axis=0)`` with its defaults (odd extension by ``edge`` samples,
+    ``1 <= edge < n``; steady-state initial conditions ``zi`` of ``sosfilt_zi``), the same
+    numbers bit for bit, in memory bounded by the piece.
+
+    Give the record's first and last ``edge + 1`` rows (for the odd extensions), then every
+    row to :meth:`forward` in order, call :meth:`turn`, then every row to :meth:`backward`
+    from the end (the pieces in reverse order; each piece may be written over: ``out`` may be
+    ``x``). The forward pass's output is what the backward pass reads.
+
+    Parameters
+    ----------
+    first, last : (edge + 1, m) ndarray
+        The record's first and last rows, as they are before filtering.
+    sos : (sections, 6) ndarray
+    zi : (sections, 2) ndarray
+    """
+
+    def __init__(self, first, last, sos, zi):
+        edge = first.shape[0] - 1
+        m = first.shape[1]
+        # the odd extensions: 2 x[0] - x[edge - k] before the record, 2 x[n-1] - x[n-2-k]
+        # after it (k = 0 .. edge - 1)
+        self.head = 2.0 * first[0] - first[edge:0:-1]
+        self.tail = 2.0 * last[edge] - last[edge - 1::-1]
+        self.sos = np.ascontiguousarray(sos, dtype=np.float64)
+        self.zi = np.ascontiguousarray(zi, dtype=np.float64)
+        self.z = np.empty((self.sos.shape[0], 2, m))
+        self.z[:, 0, :] = self.zi[:, 0:1] * self.head[0]
+        self.z[:, 1, :] = self.zi[:, 1:2] * self.head[0]
+        sos_rows(self.head, self.sos, self.z, self.head, False)
+
+    def forward(self, x, out) -> None:
+        sos_rows(x, self.sos, self.z, out, False)
+
+    def turn(self) -> None:
+        """After the last row forwards: through the extension after the record, and the
+        backward pass's start from its last output (the head's backward outputs are not
+        needed)."""
+        tail = self.tail
+        sos_rows(tail, self.sos, self.z, tail, False)
+        self.z[:, 0, :] = self.zi[:, 0:1] * tail[-1]
+        self.z[:, 1, :] = self.zi[:, 1:2] * tail[-1]
+        sos_rows(tail, self.sos, self.z, tail, True)
+
+    def backward(self, x, out) -> None:
+        sos_rows(x, self.sos, self.z, out, True)
+
+
+def sos_filtfilt(x, sos, zi, edge, out):
+    """Zero-phase filtering of each column of ``x`` (n, m) into ``out`` (n, m), the whole
+    record at once (:class:`FiltFilt`; ``out`` may be ``x``: no array of the record's size
+    is allocated)."""
+    n = x.shape[0]
+    ff = FiltFilt(np.array(x[:edge + 1]), np.array(x[n - edge - 1:]), sos, zi)
+    ff.forward(x, out)
+    ff.turn()
+    ff.backward(out, out)

@@ -17,6 +17,9 @@ __all__ = ["register", "read_motion_imu"]
 
 #: The largest relative departure of a time step from the nominal one that motion takes.
 STEP_TOLERANCE = 0.25
+#: Rows of a piece of ``motion``'s output through the file in chunks (computed and written
+#: at a time: the writer's backlog of pieces in memory is bounded by it).
+WRITE_ROWS = 1 << 18
 
 
 def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
@@ -206,8 +209,8 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     if mag_cols and attitude == "vru" and not quiet:
         typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
                    "magnetometer is used by --attitude vqf", err=True)
-    if opts.mode == "realtime" and opts.attitude == "vru" and opts.displacement == "vru" and \
-            report is None and reference is None and not mag_cols:
+    if opts.attitude == "vru" and opts.displacement == "vru" and report is None and \
+            reference is None and not mag_cols:
         from inscomp.io import WholeFileNeeded
 
         try:
@@ -260,11 +263,17 @@ def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
 
 def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_unit, gyro_unit,
                     imu_frame, quiet) -> tuple[int, float, str]:
-    """``motion`` realtime (VRU attitude and displacement) through a plain IMU table in
-    chunks: :class:`~inscomp.motion.online.MotionProcessor` (the bits of the whole-record
-    :func:`~inscomp.motion.motion`, for any chunking) on each chunk as it is read, the rows
-    written as they come (in memory bounded by the chunk). Returns (rows, omega0, the
-    :func:`fault_warning` or "").
+    """``motion`` (VRU attitude and displacement) through a plain IMU table in chunks, in
+    memory bounded by the chunk, writing what the whole-record path writes:
+
+    - realtime: :class:`~inscomp.motion.online.MotionProcessor` (the bits of
+      :func:`~inscomp.motion.motion`, for any chunking) on each chunk as it is read, the rows
+      written as they come;
+    - delayed: :class:`~inscomp.motion.spilled.DelayedMotion` (the forward run on each chunk,
+      the samples and its rows to temporary files, the time column as read to another), then
+      its passes over the record and the rows written in order.
+
+    Returns (rows, omega0, the :func:`fault_warning` or "").
 
     Raises
     ------
@@ -273,15 +282,16 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
         not finite, time not increasing, a step off the nominal one): the whole-file path
         then reports it as it always has, and nothing is left of the output.
     """
+    import contextlib
+
     import numpy as np
 
     from inscomp.cli.common import RunProgress, imu_table_chunks
     from inscomp.cli.nav import parse_mapping
     from inscomp.errors import ConfigError
     from inscomp.io import TableWriter, WholeFileNeeded
-    from inscomp.io.chunked import ReadAhead
+    from inscomp.io.chunked import ArraySpool, ReadAhead
     from inscomp.motion import OUTPUT_COLUMNS
-    from inscomp.motion.online import MotionProcessor
     from inscomp.records import DT_STEPS, nominal_dt
     from inscomp.validate.sanity import SanityStream
 
@@ -291,6 +301,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                               time_unit, accel_unit, gyro_unit)
     if reader is None:
         raise WholeFileNeeded("not a plain IMU table")
+    delayed = opts.mode == "delayed"
     sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
     sanity = None if quiet else SanityStream(
         axes=reader.axes, columns=reader.columns, omega=True,
@@ -298,9 +309,14 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
     proc = None
     last_t = None
     first_t = None       # the time of the sample at which the first fault was detected
-    with RunProgress(reader.size, ["motion"], quiet) as prog, \
-            TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
-            ReadAhead(reader, depth=2) as ahead:     # parsed while the filter runs
+    passes = ["motion (forward)", "motion (write)"] if delayed else ["motion"]
+    with contextlib.ExitStack() as stack:
+        prog = stack.enter_context(RunProgress(reader.size, passes, quiet))
+        # realtime: the rows written as they come; delayed: after the whole file is read
+        writer = None if delayed else stack.enter_context(
+            TableWriter(out, list(OUTPUT_COLUMNS), background=True))
+        times = stack.enter_context(ArraySpool()) if delayed else None
+        ahead = stack.enter_context(ReadAhead(reader, depth=2))   # parsed meanwhile
         # the step is that of the first DT_STEPS steps: the first chunk holds them
         for chunk in _first_at_least(ahead, DT_STEPS + 1):
             prog(0, chunk)
@@ -310,8 +326,8 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                 raise WholeFileNeeded("a value that is not finite")
             if proc is None:
                 dt = nominal_dt(t)
-                proc = MotionProcessor(dt, settings=opts.vru_settings(),
-                                       lever_arm_m=opts.lever_arm_m)
+                proc = _processor(dt, opts)
+                stack.callback(getattr(proc, "close", lambda: None))
             d = np.diff(t if last_t is None else np.concatenate([[last_t], t]))
             if np.any(d <= 0) or np.any(np.abs(d - dt) > STEP_TOLERANCE * dt):
                 raise WholeFileNeeded("a time step off the nominal one")
@@ -319,20 +335,64 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
             f_b, omega_b = f_b * sign, omega_b * sign
             if sanity is not None:
                 sanity.push(t, f_b, omega_b)
-            rows_before = proc.count
-            cols = proc.push(f_b, omega_b, a_n=False)
+            rows_before = proc.count if not delayed else proc.n
+            if delayed:
+                proc.push(f_b, omega_b)
+                times.append(chunk.time_raw)
+            else:
+                for a in range(0, f_b.shape[0], WRITE_ROWS):  # the writer's backlog bounded
+                    b = a + WRITE_ROWS
+                    cols = proc.push(f_b[a:b], omega_b[a:b], a_n=False)
+                    writer.write({"time": chunk.time_raw.slice(a, WRITE_ROWS),
+                                  **{c: cols[c] for c in OUTPUT_COLUMNS[1:]}})
             if first_t is None and proc.state.faults:
                 first_t = float(t[proc.state.first_fault - rows_before])
-            writer.write({"time": chunk.time_raw,
-                          **{c: cols[c] for c in OUTPUT_COLUMNS[1:]}})
         if proc is None:
             raise WholeFileNeeded("no samples")
+        ahead.stop()
+        if delayed:
+            if proc.n < 2:
+                raise WholeFileNeeded("fewer than 2 samples")
+            proc.finish()
+            writer = stack.enter_context(TableWriter(out, list(OUTPUT_COLUMNS),
+                                                     background=True))
+            i = 0
+            for raw in times:
+                for a in range(0, len(raw), WRITE_ROWS):     # the writer's backlog bounded
+                    part = raw.slice(a, WRITE_ROWS)
+                    cols = proc.columns(i, i + len(part))
+                    i += len(part)
+                    writer.write({"time": part, **cols})
+                    prog(1, _Done(len(part), reader.size * i // proc.n))
+            omega0 = proc.omega0
+        else:
+            omega0 = proc.state.omega0
+        # the writer's block ends (the file in place) before the temporary files go
+        stack.pop_all().close()
         rows = writer.rows
     for text in sanity.warnings() if sanity is not None else ():
         warn_line(f"{imu}: {text}")
     st = proc.state
     fault = fault_warning(st.faults, first_t) if st.faults else ""
-    return rows, st.omega0, fault
+    return rows, omega0, fault
+
+
+def _processor(dt: float, opts):
+    """The chunk processor of :func:`_motion_chunked` for ``opts.mode``."""
+    if opts.mode == "delayed":
+        from inscomp.motion.spilled import DelayedMotion
+
+        return DelayedMotion(dt, opts)
+    from inscomp.motion.online import MotionProcessor
+
+    return MotionProcessor(dt, settings=opts.vru_settings(), lever_arm_m=opts.lever_arm_m)
+
+
+class _Done:
+    """What :class:`~inscomp.cli.common.RunProgress` reads of a chunk: rows and position."""
+
+    def __init__(self, n: int, position: int):
+        self.n, self.position = n, position
 
 
 def register(app: typer.Typer) -> None:

@@ -30,7 +30,8 @@ import numpy as np
 
 from inscomp.io._files import is_gz, is_parquet, reading
 
-__all__ = ["WholeFileNeeded", "TableChunk", "ChunkedTable", "ReadAhead", "BLOCK_BYTES",
+__all__ = ["WholeFileNeeded", "TableChunk", "ChunkedTable", "ReadAhead", "ArraySpool",
+           "BLOCK_BYTES",
            "BATCH_ROWS", "NULL_TEXT", "iso_first", "chunk_seconds"]
 
 #: Bytes of text parsed at a time (a block is cut at its last line end).
@@ -604,3 +605,58 @@ class ReadAhead:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+class ArraySpool:
+    """Arrow arrays (a column read in chunks: the time as the file wrote it) kept in order
+    in an anonymous temporary file as an Arrow IPC stream, and read back one by one: a
+    column of any length carried to a later pass in memory bounded by the chunk, its type
+    and values unchanged.
+
+    Parameters
+    ----------
+    folder : str or Path, optional
+        Where the file is made (default the system's temporary folder).
+    """
+
+    def __init__(self, folder=None):
+        import tempfile
+
+        self._fh = tempfile.TemporaryFile(dir=folder)  # noqa: SIM115 -- closed by close()
+        self._writer = None
+        self.count = 0
+
+    def append(self, array) -> None:
+        import pyarrow as pa
+
+        if isinstance(array, pa.ChunkedArray):
+            array = array.combine_chunks()
+        if not isinstance(array, pa.Array):
+            array = pa.array(np.asarray(array))
+        if self._writer is None:
+            self._writer = pa.ipc.new_stream(self._fh, pa.schema([("v", array.type)]))
+        self._writer.write_batch(pa.record_batch([array], names=["v"]))
+        self.count += 1
+
+    def __iter__(self):
+        """The arrays in the order appended (after the last :meth:`append`)."""
+        import pyarrow as pa
+
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+        if not self.count:
+            return
+        self._fh.flush()
+        self._fh.seek(0)
+        for batch in pa.ipc.open_stream(self._fh):
+            yield batch.column(0)
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> ArraySpool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

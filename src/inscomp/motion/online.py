@@ -69,7 +69,7 @@ class MotionProcessor:
         """Process the next samples; returns the output columns (``OUTPUT_COLUMNS`` but
         ``time``) and, with ``a_n``, ``a_n`` (the level-frame acceleration [m/s^2], for
         TSS1; its rotation matrices are a third of the work without a lever arm)."""
-        from inscomp.motion.pipeline import _dcm, vessel_columns
+        from inscomp.motion.pipeline import _dcm, lever_arm_terms, vessel_columns
         from inscomp.motion.vru import run_vru
 
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
@@ -77,11 +77,10 @@ class MotionProcessor:
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
         q = out.q_nb
         r_n, v_n = out.p_n, out.v_n
-        C = _dcm(q) if a_n or np.any(self.lever) else None
         if np.any(self.lever):
             from scipy.signal import lfilter  # (half a second of imports: only for an arm)
 
-            arm = C @ self.lever
+            arm, dv = lever_arm_terms(q, omega_b, self.lever)
             a = 1.0 / max(1.0, self.settings.stats_tau_s / self.dt)
             if self.arm_zi is None:
                 self.arm_zi = (1.0 - a) * arm[0]
@@ -91,14 +90,14 @@ class MotionProcessor:
                                         zi=np.array([self.arm_zi[j]]))
                 self.arm_zi[j] = zf[0]
             r_n = r_n + (arm - run)
-            v_n = v_n + np.einsum("kij,kj->ki", C, np.cross(omega_b, self.lever))
+            v_n = v_n + dv
         rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(q, r_n, v_n)
         self.count += f_b.shape[0]
         cols = {"roll_deg": np.rad2deg(rpy[:, 0]), "pitch_deg": np.rad2deg(rpy[:, 1]),
                 "yaw_deg": np.rad2deg(rpy[:, 2]), "surge_m": surge, "sway_m": sway,
                 "heave_m": heave, "v_surge": v_surge, "v_sway": v_sway, "v_heave": v_heave}
         if a_n:
-            acc = np.einsum("kij,kj->ki", C, f_b)
+            acc = np.einsum("kij,kj->ki", _dcm(q), f_b)
             acc[:, 2] += G0
             cols["a_n"] = acc
         return cols

@@ -207,20 +207,17 @@ def lever_arm_motion(q_nb, omega_b, lever_b, *, mean=None, tau_samples: float | 
     lever_b : (3,) array_like
         [m], body FRD.
     mean : {"record", "running"}
-        About the record's mean, or about a causal running mean (an exponential mean over
-        ``tau_samples`` samples, started at the first value).
+        About the record's mean (:func:`record_mean`), or about a causal running mean (an
+        exponential mean over ``tau_samples`` samples, started at the first value).
 
     Returns
     -------
     dr_n, dv_n : (n, 3) ndarray
         [m, m/s].
     """
-    l_b = np.asarray(lever_b, dtype=np.float64)
-    C = _dcm(q_nb)
-    arm = C @ l_b
-    dv = np.einsum("kij,kj->ki", C, np.cross(omega_b, l_b))
+    arm, dv = lever_arm_terms(q_nb, omega_b, lever_b)
     if mean == "record":
-        arm = arm - arm.mean(axis=0)
+        arm -= record_mean(arm)
     else:
         from scipy.signal import lfilter
 
@@ -230,6 +227,28 @@ def lever_arm_motion(q_nb, omega_b, lever_b, *, mean=None, tau_samples: float | 
                                        zi=np.array([zi[j]]))[0] for j in range(3)])
         arm = arm - run
     return arm, dv
+
+
+def lever_arm_terms(q_nb, omega_b, lever_b):
+    """``C_nb l_b`` [m] and ``C_nb (omega_b x l_b)`` [m/s] of each sample, ``(n, 3)`` each
+    (one numba pass: :func:`inscomp._kernels.motion.lever_arm_terms`)."""
+    from inscomp._kernels.motion import lever_arm_terms as _terms
+
+    q = np.ascontiguousarray(q_nb, dtype=np.float64)
+    arm, dv = np.empty((q.shape[0], 3)), np.empty((q.shape[0], 3))
+    _terms(q, np.ascontiguousarray(omega_b, dtype=np.float64),
+           np.ascontiguousarray(lever_b, dtype=np.float64), arm, dv)
+    return arm, dv
+
+
+def record_mean(x) -> np.ndarray:
+    """The mean of the rows of ``x`` (n, m), the rows summed one after the other (so that a
+    record read in pieces, :mod:`inscomp.motion.spilled`, has the same mean bit for bit)."""
+    from inscomp._kernels.motion import column_sums
+
+    sums = np.zeros(x.shape[1])
+    column_sums(x, sums)
+    return sums / x.shape[0]
 
 
 def to_vessel_axes(x_n, yaw):
@@ -300,23 +319,49 @@ def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     numbers are those of the plain filter. (scipy's longer or even padding gained little;
     Gustafsson's initial conditions, ``filtfilt(method="gust")``, did as well as the blend
     but need scipy.signal, half a second of imports.)
+
+    :mod:`inscomp.motion.spilled` runs the same steps over a record in pieces
+    (:func:`highpass_plan`, :class:`~inscomp._kernels.motion.FiltFilt`, :func:`blend_edges`).
     """
     from inscomp._kernels.motion import sos_filtfilt
 
-    if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or x.shape[0] < 30:
-        return x - x.mean(axis=0)
-    sos, zi = butter2_highpass(f_c, dt)
     n = x.shape[0]
-    m = min(n // 4, int(round(1.0 / (f_c * dt))))      # the blend, from each end [samples]
+    plan = highpass_plan(n, dt, f_c)
+    if plan is None:
+        return x - record_mean(x)
+    sos, zi, m = plan
     head, tail = x[:2 * m].copy(), x[n - 2 * m:].copy()
     out = x if in_place else np.empty(x.shape)
-    sos_filtfilt(x, sos, zi, 9, out)     # scipy's pad: 3 x (2 sections + 1)
-    if m > 1:
-        w = (0.5 - 0.5 * np.cos(np.pi * np.arange(m) / m))[:, None]
-        out[:m] = w * out[:m] + (1.0 - w) * (head[:m] - head.mean(axis=0))
-        out[n - m:] = (w[::-1] * out[n - m:]
-                       + (1.0 - w[::-1]) * (tail[m:] - tail.mean(axis=0)))
+    sos_filtfilt(x, sos, zi, HP_EDGE, out)
+    blend_edges(out, head, tail, m)
     return out
+
+
+#: The odd extension of the zero-phase high-pass at each end [samples]: scipy's pad,
+#: 3 x (2 sections + 1).
+HP_EDGE = 9
+
+
+def highpass_plan(n: int, dt: float, f_c: float):
+    """``(sos, zi, m)`` of :func:`_zero_phase_highpass` for ``n`` samples (``m`` the
+    samples of each blended edge), or None where the record is too short or ``f_c`` outside
+    ``(0, Nyquist)``: then the record less its mean stands for the filter's output."""
+    if not (np.isfinite(f_c) and 0 < f_c < 0.5 / dt) or n < 30:
+        return None
+    sos, zi = butter2_highpass(f_c, dt)
+    return sos, zi, min(n // 4, int(round(1.0 / (f_c * dt))))
+
+
+def blend_edges(out, head, tail, m: int) -> None:
+    """Turn the first and last ``m`` rows of the filtered ``out`` into the input less its
+    mean there (``head``, ``tail``: the input's first and last ``2 m`` rows before
+    filtering), in place: :func:`_zero_phase_highpass`."""
+    if m <= 1:
+        return
+    n = out.shape[0]
+    w = (0.5 - 0.5 * np.cos(np.pi * np.arange(m) / m))[:, None]
+    out[:m] = w * out[:m] + (1.0 - w) * (head[:m] - head.mean(axis=0))
+    out[n - m:] = w[::-1] * out[n - m:] + (1.0 - w[::-1]) * (tail[m:] - tail.mean(axis=0))
 
 
 def butter2_highpass(f_c: float, dt: float):

@@ -369,20 +369,26 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
             _output(fwd, omega0, *faults) if keep_forward else None)
 
 
-def _backward_blocks(f_b, omega_b, dt, prm, half, fwd, out) -> None:
-    """:func:`~inscomp._kernels.motion.vru_delayed_run` over every block, the blocks split
-    into contiguous groups on :func:`~inscomp._kernels.threads.kernel_threads` threads (the
+def _backward_blocks(f_b, omega_b, dt, prm, half, fwd, out, first: int = 0,
+                     stop: int | None = None) -> None:
+    """:func:`~inscomp._kernels.motion.vru_delayed_run` over the blocks that start in
+    ``[first, stop)`` (``first`` a multiple of ``half``; default every block), split into
+    contiguous groups on :func:`~inscomp._kernels.threads.kernel_threads` threads (the
     kernel releases the GIL; the blocks are independent, so the numbers are those of one
-    thread, bit for bit)."""
+    thread, bit for bit, and of any ranges that cover the blocks)."""
     from inscomp._kernels.threads import kernel_threads
 
     n = f_b.shape[0]
-    blocks = -(-n // half)
+    stop = n if stop is None else min(stop, n)
+    blocks = -(-(stop - first) // half)
+    if blocks <= 0:
+        return
     threads = min(kernel_threads(), blocks)
     # group g: the blocks [g blocks / threads, (g + 1) blocks / threads), as sample starts
-    cuts = [(g * blocks // threads) * half for g in range(threads + 1)]
+    cuts = [first + (g * blocks // threads) * half for g in range(threads + 1)]
+    cuts[-1] = stop
     if threads == 1:
-        _k.vru_delayed_run(f_b, omega_b, dt, prm, half, fwd, out, 0, n)
+        _k.vru_delayed_run(f_b, omega_b, dt, prm, half, fwd, out, first, stop)
         return
     from concurrent.futures import ThreadPoolExecutor
 

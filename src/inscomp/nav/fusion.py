@@ -54,6 +54,7 @@ import numpy as np
 
 from inscomp._kernels import eskf as _k
 from inscomp._kernels import strapdown as _ks
+from inscomp._spill import release as _release
 from inscomp.errors import ConfigError, InputError
 from inscomp.nav.strapdown import NavState
 from inscomp.nav.vehicle import VehicleModel, vehicle_model
@@ -463,23 +464,6 @@ class _Alloc:
             return np.memmap(fh, dtype=dtype, mode="w+", shape=tuple(shape))
         finally:
             fh.close()   # the mapping keeps the (unnamed) file alive
-
-
-def _release(*arrays) -> None:
-    """Drop this process's resident pages of memory-mapped arrays (the data stay in their
-    file): a spilled array then holds RAM only while it is read. RAM arrays: nothing."""
-    import mmap
-
-    advice = getattr(mmap, "MADV_DONTNEED", None)
-    if advice is None:  # pragma: no cover - not on Linux
-        return
-    for a in arrays:
-        m = getattr(a, "_mmap", None)
-        if m is not None:
-            try:
-                m.madvise(advice)
-            except (OSError, ValueError):  # pragma: no cover - closed or not supported
-                pass
 
 
 class _Grow:

@@ -1,0 +1,99 @@
+"""Temporary files for records larger than memory: rows appended to an anonymous file, then
+memory-mapped, and the mapped pages given back once a pass is done with them.
+
+The files have no name once made (:func:`tempfile.TemporaryFile`), so nothing is left behind
+whatever ends the process. A memory-mapped array holds RAM only for the pages read or written
+since they were last released (:func:`release`, :func:`release_rows`): the data stay in the
+file (and the OS's page cache, which it may evict), so a pass over a mapped record in pieces
+runs in memory bounded by the piece.
+"""
+
+from __future__ import annotations
+
+import mmap
+import tempfile
+
+import numpy as np
+
+__all__ = ["TempRows", "release", "release_rows"]
+
+
+class TempRows:
+    """Rows of ``width`` float64 values appended to an anonymous temporary file.
+
+    Parameters
+    ----------
+    width : int
+        Values per row.
+    folder : str or Path, optional
+        Where the file is made (default: the system's temporary folder, ``TMPDIR``).
+    """
+
+    def __init__(self, width: int, folder=None):
+        self.width = int(width)
+        self.n = 0
+        self._fh = tempfile.TemporaryFile(dir=folder)  # noqa: SIM115 -- closed by close()
+        self._map = None
+
+    def append(self, rows) -> None:
+        """Add ``rows`` (k, width) at the end."""
+        a = np.ascontiguousarray(rows, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != self.width:
+            raise ValueError(f"Expected rows of {self.width} values, got shape {a.shape}")
+        a.tofile(self._fh)
+        self.n += a.shape[0]
+
+    def map(self) -> np.ndarray:
+        """The rows as an ``(n, width)`` array on the file (read and written in place; at
+        least one row)."""
+        if self._map is None:
+            self._fh.flush()
+            self._map = np.memmap(self._fh, dtype=np.float64, mode="r+",
+                                  shape=(self.n, self.width))
+        return self._map
+
+    def close(self) -> None:
+        """Unmap and remove the file (its data are lost)."""
+        m, self._map = self._map, None
+        if m is not None:
+            mm = getattr(m, "_mmap", None)
+            del m
+            if mm is not None:
+                try:
+                    mm.close()
+                except (BufferError, ValueError):  # pragma: no cover - a view still held
+                    pass
+        self._fh.close()
+
+
+def release(*arrays) -> None:
+    """Drop this process's resident pages of memory-mapped arrays (the data stay in their
+    file): a mapped array then holds RAM only while it is read. Arrays in RAM: nothing."""
+    advice = getattr(mmap, "MADV_DONTNEED", None)
+    if advice is None:  # pragma: no cover - not on Linux
+        return
+    for a in arrays:
+        m = getattr(a, "_mmap", None)
+        if m is not None:
+            try:
+                m.madvise(advice)
+            except (OSError, ValueError):  # pragma: no cover - closed or not supported
+                pass
+
+
+def release_rows(a, start: int, stop: int) -> None:
+    """:func:`release` for the pages of rows ``[start, stop)`` of a memory-mapped array
+    ``a`` mapped from the start of its file (:meth:`TempRows.map`); the pages it shares with
+    the rows beside come back from the file when those are read."""
+    m = getattr(a, "_mmap", None)
+    advice = getattr(mmap, "MADV_DONTNEED", None)
+    if m is None or advice is None or stop <= start:
+        return
+    row = a.strides[0]
+    lo = (start * row // mmap.PAGESIZE) * mmap.PAGESIZE
+    hi = min(len(m), stop * row)
+    if hi > lo:
+        try:
+            m.madvise(advice, lo, hi - lo)
+        except (OSError, ValueError):  # pragma: no cover - closed or not supported
+            pass

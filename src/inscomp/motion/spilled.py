@@ -1,0 +1,223 @@
+"""``motion``'s delayed mode over a record given in chunks, in memory bounded by the chunk.
+
+:class:`DelayedMotion` gives the numbers of :func:`inscomp.motion.motion` with
+``mode="delayed"`` (the VRU's attitude and displacement, any lever arm), bit for bit, for a
+record of any length:
+
+1. :meth:`~DelayedMotion.push` runs the forward VRU on each chunk as it comes (its state
+   carried, as the realtime mode's) and appends the samples and the forward rows to
+   temporary files (:class:`inscomp._spill.TempRows`: 48 + 96 bytes a sample);
+2. :meth:`~DelayedMotion.finish` maps the files and takes the rest of the whole-record
+   steps in windows of rows, each window's pages given back once it is done: the backward
+   runs over their blocks and the fusion (written over the forward rows, as the whole-record
+   path writes them), the lever arm (its record mean summed over the windows in order), the
+   zero-phase high-pass forwards over the windows and backwards over them in reverse
+   (:class:`inscomp._kernels.motion.FiltFilt`), its blended edges;
+3. :meth:`~DelayedMotion.columns` gives the output rows of any range, for the writer.
+
+Memory: a window of rows (:data:`WINDOW_ROWS`, at least a block of ``delay_s / 2`` per
+thread) and each backward run's rows (``delay_s`` of samples, 96 bytes each, per thread);
+disk: 144 bytes a sample, in anonymous temporary files (nothing is left behind).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from inscomp._kernels import motion as _k
+from inscomp._spill import TempRows, release_rows
+from inscomp.errors import ConfigError
+
+__all__ = ["DelayedMotion", "WINDOW_ROWS"]
+
+#: Rows of a window of :meth:`DelayedMotion.finish` (rounded up to whole blocks of the
+#: backward runs for their pass).
+WINDOW_ROWS = 1 << 18
+
+
+class DelayedMotion:
+    """:func:`inscomp.motion.motion` delayed, over a record pushed in chunks.
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s].
+    options : MotionOptions
+        ``mode="delayed"``, ``attitude="vru"``, ``displacement="vru"`` (any lever arm and
+        delay).
+    folder : str or Path, optional
+        Where the temporary files are made (default the system's, ``TMPDIR``).
+
+    Raises
+    ------
+    ConfigError
+        Options this class does not compute (the vqf attitudes and the FFT displacement
+        need the whole record in memory: :func:`~inscomp.motion.motion`).
+    """
+
+    def __init__(self, dt: float, options, *, folder=None):
+        from inscomp.motion.vru import VruState
+
+        if (options.mode, options.attitude, options.displacement) != ("delayed", "vru", "vru"):
+            raise ConfigError(f"DelayedMotion computes mode delayed with the VRU's attitude and "
+                              f"displacement, got mode {options.mode!r}, attitude "
+                              f"{options.attitude!r}, displacement {options.displacement!r}")
+        self.dt = float(dt)
+        self.options = options
+        self.settings = options.vru_settings()
+        self.prm = self.settings.params(self.dt)
+        self.state = VruState()
+        self.omega0 = float("nan")
+        self._files = []
+        try:
+            self._f, self._w, self._fwd = (TempRows(3, folder), TempRows(3, folder),
+                                           TempRows(_k.OUT_SIZE, folder))
+        except BaseException:
+            self.close()
+            raise
+        self._files = [self._f, self._w, self._fwd]
+        self._out = None
+        self.n = 0
+
+    # -- the forward pass -------------------------------------------------------------
+
+    def push(self, f_b, omega_b) -> None:
+        """The next samples (body FRD, SI, finite, on the record's step)."""
+        f_b = np.ascontiguousarray(f_b, dtype=np.float64)
+        omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
+        st = self.state
+        for a in range(0, f_b.shape[0], WINDOW_ROWS):     # the forward rows a window at a time
+            f, w = f_b[a:a + WINDOW_ROWS], omega_b[a:a + WINDOW_ROWS]
+            fwd = np.empty((f.shape[0], _k.OUT_SIZE))
+            _k.vru_run(f, w, self.dt, self.prm, st.nom, st.P, st.fst, fwd)
+            self._fwd.append(fwd)
+        self._f.append(f_b)
+        self._w.append(omega_b)
+        self.n += f_b.shape[0]
+
+    @property
+    def faults(self) -> int:
+        """Faults the forward run saw so far (:attr:`inscomp.motion.MotionResult.faults`)."""
+        return self.state.faults
+
+    @property
+    def first_fault(self) -> int:
+        """The sample at which the first was detected (-1 if none)."""
+        return self.state.first_fault
+
+    # -- the passes over the mapped record --------------------------------------------
+
+    def finish(self) -> DelayedMotion:
+        """The backward runs, the fusion, the lever arm and the high-pass over the whole
+        record (after the last :meth:`push`; at least 2 samples)."""
+        from inscomp.motion.pipeline import HP_EDGE, blend_edges, highpass_plan
+        from inscomp.motion.vru import HP_FACTOR, _backward_blocks
+
+        n, dt = self.n, self.dt
+        if n < 2:
+            raise ValueError(f"Expected at least 2 samples, got {n}")
+        f, w, fwd = self._f.map(), self._w.map(), self._fwd.map()
+        self.omega0 = self.state.omega0
+        delay = self.options.delay_s
+        half = n if not math.isfinite(delay) else max(1, int(round(delay / 2.0 / dt)))
+        half = min(half, n)
+        # 1. backward runs over the blocks, fused over the forward rows (a block reads the
+        #    samples of its own rows and of the next half)
+        win = half * max(1, -(-WINDOW_ROWS // half))
+        for a in range(0, n, win):
+            b = min(n, a + win)
+            _backward_blocks(f, w, dt, self.prm, half, fwd, fwd, a, b)
+            release_rows(f, a, min(n, b + half))
+            release_rows(w, a, min(n, b + half))
+            release_rows(fwd, a, b)
+        # 2. the lever arm about the record's mean (motion(): r + (arm - mean), v + dv)
+        arm_b = np.asarray(self.options.lever_arm_m, dtype=np.float64)
+        P, V = slice(_k.OUT_P, _k.OUT_P + 3), slice(_k.OUT_V, _k.OUT_V + 3)
+        if np.any(arm_b):
+            sums = np.zeros(3)
+            for a, b in _windows(n):
+                arm, _ = _lever(fwd[a:b], w[a:b], arm_b)
+                _k.column_sums(arm, sums)
+                release_rows(fwd, a, b)
+                release_rows(w, a, b)
+            mean = sums / n
+            for a, b in _windows(n):
+                arm, dv = _lever(fwd[a:b], w[a:b], arm_b)
+                fwd[a:b, P] = fwd[a:b, P] + (arm - mean)
+                fwd[a:b, V] = fwd[a:b, V] + dv
+                release_rows(fwd, a, b)
+                release_rows(w, a, b)
+        release_rows(f, 0, n)
+        # 3. the zero-phase high-pass of the displacement and of the velocity
+        f_c = HP_FACTOR * self.omega0 / (2.0 * np.pi)
+        plan = highpass_plan(n, dt, f_c)
+        for cols in (P, V):
+            x = fwd[:, cols]
+            if plan is None:
+                sums = np.zeros(3)
+                for a, b in _windows(n):
+                    _k.column_sums(x[a:b], sums)
+                    release_rows(fwd, a, b)
+                mean = sums / n
+                for a, b in _windows(n):
+                    x[a:b] = x[a:b] - mean
+                    release_rows(fwd, a, b)
+                continue
+            sos, zi, m = plan
+            head, tail = x[:2 * m].copy(), x[n - 2 * m:].copy()
+            ff = _k.FiltFilt(np.array(x[:HP_EDGE + 1]), np.array(x[n - HP_EDGE - 1:]), sos, zi)
+            for a, b in _windows(n):
+                ff.forward(x[a:b], x[a:b])
+                release_rows(fwd, a, b)
+            ff.turn()
+            for a, b in reversed(list(_windows(n))):
+                ff.backward(x[a:b], x[a:b])
+                release_rows(fwd, a, b)
+            if m > 1:
+                ends = np.concatenate([x[:m], x[n - m:]])
+                blend_edges(ends, head, tail, m)
+                x[:m], x[n - m:] = ends[:m], ends[m:]
+        self._out = fwd
+        return self
+
+    def columns(self, start: int, stop: int) -> dict:
+        """The output columns of rows ``[start, stop)`` (:data:`inscomp.motion.OUTPUT_COLUMNS`
+        but ``time``), after :meth:`finish`; their pages are given back."""
+        from inscomp.motion.pipeline import vessel_columns
+
+        fwd = self._out
+        q = fwd[start:stop, _k.OUT_Q:_k.OUT_Q + 4]
+        rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(
+            q, fwd[start:stop, _k.OUT_P:_k.OUT_P + 3], fwd[start:stop, _k.OUT_V:_k.OUT_V + 3])
+        cols = {"roll_deg": np.rad2deg(rpy[:, 0]), "pitch_deg": np.rad2deg(rpy[:, 1]),
+                "yaw_deg": np.rad2deg(rpy[:, 2]), "surge_m": surge, "sway_m": sway,
+                "heave_m": heave, "v_surge": v_surge, "v_sway": v_sway, "v_heave": v_heave}
+        release_rows(fwd, start, stop)
+        return cols
+
+    def close(self) -> None:
+        """Remove the temporary files."""
+        self._out = None
+        for t in self._files:
+            t.close()
+        self._files = []
+
+    def __enter__(self) -> DelayedMotion:
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        self.close()
+        return False
+
+
+def _windows(n: int):
+    for a in range(0, n, WINDOW_ROWS):
+        yield a, min(n, a + WINDOW_ROWS)
+
+
+def _lever(rows, w, arm_b):
+    from inscomp.motion.pipeline import lever_arm_terms
+
+    return lever_arm_terms(rows[:, _k.OUT_Q:_k.OUT_Q + 4], w, arm_b)

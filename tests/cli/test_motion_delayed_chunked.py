@@ -1,0 +1,106 @@
+"""``inscomp motion --mode delayed`` (the VRU's attitude and displacement) through the IMU
+file in chunks, its record in temporary files (:mod:`inscomp.motion.spilled`): the same
+MOTION.csv, byte for byte, as the whole-record path, whatever the reader's chunks, the
+windows of the passes and the threads; a bad row in the last chunk leaves no output and the
+whole-record path's error; nothing is left in the temporary folder."""
+
+from unittest import mock
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import inscomp.cli.motion as cli_motion
+import inscomp.io.chunked as ch
+import inscomp.motion.spilled as spilled
+from inscomp.motion.spilled import DelayedMotion
+
+
+@pytest.fixture
+def buoy(buoy_sim):
+    return buoy_sim
+
+
+def _run(cli, imu, out, *extra, whole=False):
+    args = ("motion", "--imu", str(imu), "--out", str(out), "-q", "--mode", "delayed", *extra)
+    if whole:
+        def refuse(*a, **k):
+            raise ch.WholeFileNeeded("test: the whole-record path")
+        with mock.patch.object(cli_motion, "_motion_chunked", refuse):
+            return cli(*args)
+    return cli(*args)
+
+
+@settings(max_examples=10, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(rows=st.integers(101, 1500), write=st.sampled_from([77, 1 << 18]),
+       window=st.sampled_from([37, 300, 1000, 1 << 18]),
+       threads=st.sampled_from(["1", "3"]), fmt=st.sampled_from(["csv", "parquet"]),
+       extra=st.sampled_from([(), ("--delay-s", "30"), ("--delay-s", "17.3"),
+                              ("--lever-arm-m", "0.4,-0.2,1.5", "--delay-s", "40"),
+                              ("--imu-frame", "flu", "--profile", "consumer-mems")]))
+def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, monkeypatch,
+                                                   rows, write, window, threads, fmt, extra):
+    d = tmp_path_factory.mktemp("m")
+    imu = buoy / f"imu.{fmt}"
+    code, _, err = _run(cli, imu, d / "whole.csv", *extra, whole=True)
+    assert code == 0, err
+    pushes = []
+    push = DelayedMotion.push
+
+    def counted(self, f_b, omega_b):
+        pushes.append(f_b.shape[0])
+        return push(self, f_b, omega_b)
+
+    monkeypatch.setenv("INSCOMP_THREADS", threads)
+    tmp = tmp_path_factory.mktemp("tmp")
+    monkeypatch.setenv("TMPDIR", str(tmp))
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", None)          # TMPDIR read again
+    with mock.patch.object(ch, "BATCH_ROWS", rows), \
+            mock.patch.object(cli_motion, "WRITE_ROWS", write), \
+            mock.patch.object(ch, "BLOCK_BYTES", 20_000), \
+            mock.patch.object(spilled, "WINDOW_ROWS", window), \
+            mock.patch.object(DelayedMotion, "push", counted):
+        code, _, err = _run(cli, imu, d / "chunked.csv", *extra)
+    assert code == 0, err
+    assert (d / "chunked.csv").read_bytes() == (d / "whole.csv").read_bytes()
+    assert sum(pushes) == 4000 and len(pushes) > 1       # the chunked path ran, in chunks
+    assert list(tmp.iterdir()) == []                     # its temporary files are gone
+
+
+def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buoy, tmp_path):
+    lines = (buoy / "imu.csv").read_text().splitlines()
+    lines[-3] = lines[-3].split(",")[0] + ",nan" + "," + ",".join(lines[-3].split(",")[2:])
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    with mock.patch.object(ch, "BATCH_ROWS", 500), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, bad, tmp_path / "out.csv")
+    _, _, whole_err = _run(cli, bad, tmp_path / "out2.csv", whole=True)
+    assert code != 0 and not (tmp_path / "out.csv").exists()
+    assert err == whole_err and "line" in err
+    assert list(tmp_path.iterdir()) == [bad]
+
+
+def test_the_fault_warning_names_the_time_of_the_whole_record_path(cli, buoy, tmp_path):
+    """A knock (a velocity step of the vertical channel): the chunked delayed run warns of it
+    with the sample's own time, as the whole-record path does, and writes the same rows."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    tab = pacsv.read_csv(buoy / "imu.csv")
+    az = tab.column("az").to_numpy().copy()
+    az[2000:2004] += 20.0                     # 0.2 s of 20 m/s^2 at t = 100 s: a 4 m/s step
+    knock = tmp_path / "knock.csv"
+    pacsv.write_csv(tab.set_column(tab.schema.get_field_index("az"), "az", pa.array(az)), knock)
+    args = ("motion", "--imu", str(knock), "--mode", "delayed", "--out")
+    with mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = cli(*args, str(tmp_path / "a.csv"))
+    with mock.patch.object(cli_motion, "_motion_chunked",
+                           mock.Mock(side_effect=ch.WholeFileNeeded("test"))):
+        code2, _, err2 = cli(*args, str(tmp_path / "b.csv"))
+    assert code == 0 and code2 == 0, err + err2
+    faults = [x for x in err.splitlines() if "VRU saw" in x]
+    assert len(faults) == 1 and "t = 100." in faults[0]
+    assert faults == [x for x in err2.splitlines() if "VRU saw" in x]
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
