@@ -671,3 +671,22 @@ def test_a_report_of_an_online_run_that_never_locked(work, cli):
                                            work / "rep"])
     assert code == 0, err
     assert "never locked" in (work / "rep" / "index.html").read_text()
+
+
+def test_a_bad_value_is_quoted_as_the_file_wrote_it(work, cli):
+    """Found by hand: a CSV whose fields read ``np.float64(0.1)`` (numpy 2's repr written by a
+    careless script) was refused with "got '0.1'": the message's clean-up of numpy reprs
+    rewrote the user's own text into a number, which is what the reader had refused. The
+    quoted value is now the file's, spaces included; numpy reprs of inscomp's own numbers are
+    still shown as plain numbers."""
+    from inscomp.cli.app import _plain
+
+    rows = _base_rows().decode().splitlines()
+    t, ax, rest = rows[1].split(",", 2)
+    rows[1] = f"np.float64({t}),{ax},{rest}"
+    (work / "repr.csv").write_text("\n".join(rows) + "\n")
+    code, _, err = cli("process", work / "repr.csv", "--method", "none", "--out", work / "o.csv")
+    assert code == 2 and f"got 'np.float64({t})' at line 2" in err, err
+    assert not (work / "o.csv").exists()
+    assert _plain("got 'a  b' (np.float64(0.25) expected), <a.b.Foo object at 0x7f3a>") == \
+        "got 'a  b' (0.25 expected), Foo"

@@ -43,14 +43,28 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
     typer.echo(f"inscomp: warning: {_plain(message)}", err=True)
 
 
+#: A quoted value in a message (``errors.shown``: Python's repr of the user's text), opened
+#: and closed by a quote that is not inside a word (an apostrophe is)
+_QUOTED = r"""(?<!\w)(?:'(?:[^'\\]|\\.)*'|"(?:[^"\\]|\\.)*")(?!\w)"""
+
+
 def _plain(text: str) -> str:
     """A message without Python internals: numpy scalar reprs as plain numbers, object reprs
-    as their type's name, one line."""
+    as their type's name, one line. Quoted values -- the user's own text, such as a field
+    that reads ``np.float64(0.5)`` or two spaces -- are left exactly as they are."""
     import re
 
-    text = re.sub(r"np\.(?:float|int|uint|bool|str)_?\d*\(([^()]*)\)", r"\1", str(text))
-    text = re.sub(r"<(?:[\w.]+\.)?(\w+) object at 0x[0-9a-fA-F]+>", r"\1", text)
-    return " ".join(text.split())
+    def internals(part: str) -> str:
+        part = re.sub(r"np\.(?:float|int|uint|bool|str)_?\d*\(([^()]*)\)", r"\1", part)
+        part = re.sub(r"<(?:[\w.]+\.)?(\w+) object at 0x[0-9a-fA-F]+>", r"\1", part)
+        return re.sub(r"\s+", " ", part)
+
+    text, out, at = str(text), [], 0
+    for m in re.finditer(_QUOTED, text):
+        out += [internals(text[at:m.start()]), m.group(0)]
+        at = m.end()
+    out.append(internals(text[at:]))
+    return "".join(out).strip()
 
 
 def _os_error_text(exc: OSError) -> str:
