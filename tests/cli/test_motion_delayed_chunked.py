@@ -4,8 +4,10 @@ MOTION.csv, byte for byte, as the whole-record path, whatever the reader's chunk
 windows of the passes and the threads; a bad row in the last chunk leaves no output and the
 whole-record path's error; nothing is left in the temporary folder."""
 
+import sys
 from unittest import mock
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -31,6 +33,7 @@ def _run(cli, imu, out, *extra, whole=False):
     return cli(*args)
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @settings(max_examples=10, deadline=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(rows=st.integers(101, 1500), write=st.sampled_from([77, 1 << 18]),
@@ -66,7 +69,18 @@ def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, 
     assert code == 0, err
     assert (d / "chunked.csv").read_bytes() == (d / "whole.csv").read_bytes()
     assert sum(pushes) == 4000 and len(pushes) > 1       # the chunked path ran, in chunks
-    assert list(tmp.iterdir()) == []                     # its temporary files are gone
+    assert _open_in(tmp) == []                           # its temporary files are gone
+
+
+def _open_in(folder) -> list:
+    """This process's open files and mappings in ``folder``, removed ones included (an
+    anonymous temporary file has no name in the folder: only /proc shows it)."""
+    from pathlib import Path
+
+    where = str(folder)
+    fds = [str(p.readlink()) for p in Path("/proc/self/fd").iterdir() if p.exists()]
+    maps = Path("/proc/self/maps").read_text().splitlines()
+    return [x for x in fds + maps if where in x] + [str(p) for p in Path(folder).iterdir()]
 
 
 def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buoy, tmp_path):
@@ -104,3 +118,53 @@ def test_the_fault_warning_names_the_time_of_the_whole_record_path(cli, buoy, tm
     assert len(faults) == 1 and "t = 100." in faults[0]
     assert faults == [x for x in err2.splitlines() if "VRU saw" in x]
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+def test_the_temporary_files_are_seen_while_open_and_gone_after(tmp_path, monkeypatch):
+    """The check of the test above can fail: while a DelayedMotion is open its files show in
+    /proc, and after close they do not."""
+    import tempfile
+
+    from inscomp.motion import MotionOptions
+
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    dm = DelayedMotion(0.1, MotionOptions(mode="delayed"))
+    dm.push(np.tile([0.0, 0.0, -9.81], (50, 1)), np.zeros((50, 3)))
+    dm.finish()
+    if sys.platform.startswith("linux"):
+        assert len(_open_in(tmp_path)) >= 3
+    dm.close()
+    if sys.platform.startswith("linux"):
+        assert _open_in(tmp_path) == []
+
+
+def test_delayed_motion_refuses_what_motion_refuses_and_a_closed_record():
+    from inscomp.errors import InputError
+    from inscomp.motion import MotionOptions
+
+    with pytest.raises(InputError, match="sample interval"):
+        DelayedMotion(0.0, MotionOptions(mode="delayed"))
+    with DelayedMotion(0.1, MotionOptions(mode="delayed")) as dm:
+        f = np.tile([0.0, 0.0, -9.81], (20, 1))
+        f[7, 2] = np.nan
+        with pytest.raises(InputError, match="finite f_b, got NaN or inf at sample 7"):
+            dm.push(f, np.zeros((20, 3)))
+        assert dm.count == 0                                  # nothing of it kept
+        dm.push(np.tile([0.0, 0.0, -9.81], (20, 1)), np.zeros((20, 3)))
+        dm.finish()
+        with pytest.raises(ValueError, match="push after finish"):
+            dm.push(np.tile([0.0, 0.0, -9.81], (5, 1)), np.zeros((5, 3)))
+        with pytest.raises(ValueError, match="twice"):
+            dm.finish()
+
+
+def test_a_delay_longer_than_the_record_is_one_backward_run(cli, buoy, tmp_path):
+    """--delay-s of the record's length or more (1e308 included, which raised an
+    OverflowError): one backward run over the record, the same on both paths."""
+    for delay in ("400", "1e308"):
+        code, _, err = _run(cli, buoy / "imu.csv", tmp_path / "a.csv", "--delay-s", delay)
+        code2, _, err2 = _run(cli, buoy / "imu.csv", tmp_path / "b.csv", "--delay-s", delay,
+                              whole=True)
+        assert code == 0 and code2 == 0, err + err2
+        assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()

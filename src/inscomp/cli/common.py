@@ -88,26 +88,31 @@ class RunProgress:
         self._pass = -1
         self._rows = 0
         self._pass_t0 = self.t0
+        self._last = self.t0
         self._progress = None
         self._task = None
 
     def __call__(self, index: int, chunk) -> None:
+        now = self._clock()
         if index != self._pass:
-            self._pass, self._rows, self._pass_t0 = index, 0, self._clock()
+            # the pass began when the previous one last reported (its first chunk has been
+            # read since), or when the run did: its first chunk's rows are not counted as
+            # read in no time
+            self._pass, self._rows, self._pass_t0 = index, 0, self._last
+        self._last = now
         self._rows += chunk.n
         if not self.enabled:
             return
-        now = self._clock()
         if self._progress is None:
             if now - self.t0 < self.after:
                 return
             self._start()
-        rate = self._rows / max(now - self._pass_t0, 1e-9)
+        rate = f"{self._rows / max(now - self._pass_t0, 1e-9) / 1e6:.2f} M rows/s"
         name = self.passes[index] if index < len(self.passes) else ""
         label = f"{name} ({index + 1}/{len(self.passes)})" if len(self.passes) > 1 else name
         done = index * self.size + min(chunk.position, self.size)
         self._progress.update(self._task, completed=done, description=label,
-                              rate=f"{rate / 1e6:.2f} M rows/s")
+                              rate=rate)
 
     def _start(self) -> None:
         from rich.console import Console

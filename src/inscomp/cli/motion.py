@@ -309,7 +309,8 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
     proc = None
     last_t = None
     first_t = None       # the time of the sample at which the first fault was detected
-    passes = ["motion (forward)", "motion (write)"] if delayed else ["motion"]
+    passes = ["motion (forward)", "motion (smooth)", "motion (write)"] if delayed else \
+        ["motion"]
     with contextlib.ExitStack() as stack:
         prog = stack.enter_context(RunProgress(reader.size, passes, quiet))
         # realtime: the rows written as they come; delayed: after the whole file is read
@@ -335,7 +336,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
             f_b, omega_b = f_b * sign, omega_b * sign
             if sanity is not None:
                 sanity.push(t, f_b, omega_b)
-            rows_before = proc.count if not delayed else proc.n
+            rows_before = proc.count
             if delayed:
                 proc.push(f_b, omega_b)
                 times.append(chunk.time_raw)
@@ -351,9 +352,16 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
             raise WholeFileNeeded("no samples")
         ahead.stop()
         if delayed:
-            if proc.n < 2:
+            if proc.count < 2:
                 raise WholeFileNeeded("fewer than 2 samples")
-            proc.finish()
+            smoothed = [0]                 # rows' worth of the passes done, for the rate
+
+            def smoothing(share: float) -> None:
+                rows_done = int(share * proc.count)
+                prog(1, _Done(rows_done - smoothed[0], int(reader.size * share)))
+                smoothed[0] = rows_done
+
+            proc.finish(smoothing)
             writer = stack.enter_context(TableWriter(out, list(OUTPUT_COLUMNS),
                                                      background=True))
             i = 0
@@ -363,7 +371,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                     cols = proc.columns(i, i + len(part))
                     i += len(part)
                     writer.write({"time": part, **cols})
-                    prog(1, _Done(len(part), reader.size * i // proc.n))
+                    prog(2, _Done(len(part), reader.size * i // proc.count))
             omega0 = proc.omega0
         else:
             omega0 = proc.state.omega0

@@ -305,6 +305,11 @@ def fault_text(faults: int, t: float, *, which: str) -> str:
             f"minutes after each (docs/motion.md, Limitations)")
 
 
+#: The odd extension of the zero-phase high-pass at each end [samples]: scipy's pad,
+#: 3 x (2 sections + 1).
+HP_EDGE = 9
+
+
 def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     """A 2nd-order Butterworth high-pass at ``f_c`` [Hz], forward and backward (scipy's
     ``sosfiltfilt`` with its defaults, in one numba pass over the columns; ``in_place``:
@@ -335,11 +340,6 @@ def _zero_phase_highpass(x, dt: float, f_c: float, *, in_place: bool = False):
     sos_filtfilt(x, sos, zi, HP_EDGE, out)
     blend_edges(out, head, tail, m)
     return out
-
-
-#: The odd extension of the zero-phase high-pass at each end [samples]: scipy's pad,
-#: 3 x (2 sections + 1).
-HP_EDGE = 9
 
 
 def highpass_plan(n: int, dt: float, f_c: float):

@@ -16,8 +16,9 @@ record of any length:
 3. :meth:`~DelayedMotion.columns` gives the output rows of any range, for the writer.
 
 Memory: a window of rows (:data:`WINDOW_ROWS`, at least a block of ``delay_s / 2`` per
-thread) and each backward run's rows (``delay_s`` of samples, 96 bytes each, per thread);
-disk: 144 bytes a sample, in anonymous temporary files (nothing is left behind).
+thread) and each backward run's rows (``delay_s`` of samples, 96 bytes each, per thread): it
+is bounded by the delay, not the record, and a delay of the record's length or more holds
+the record; disk: 144 bytes a sample, in anonymous temporary files (nothing is left behind).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import numpy as np
 
 from inscomp._kernels import motion as _k
 from inscomp._spill import TempRows, release_rows
-from inscomp.errors import ConfigError
+from inscomp.errors import ConfigError, InputError
 
 __all__ = ["DelayedMotion", "WINDOW_ROWS"]
 
@@ -64,29 +65,51 @@ class DelayedMotion:
             raise ConfigError(f"DelayedMotion computes mode delayed with the VRU's attitude and "
                               f"displacement, got mode {options.mode!r}, attitude "
                               f"{options.attitude!r}, displacement {options.displacement!r}")
+        if not (math.isfinite(dt) and dt > 0):
+            raise InputError(f"Expected a sample interval > 0 s, got {dt!r}")
         self.dt = float(dt)
         self.options = options
         self.settings = options.vru_settings()
         self.prm = self.settings.params(self.dt)
         self.state = VruState()
         self.omega0 = float("nan")
+        self.count = 0
+        self._out = None
+        self._finished = False
         self._files = []
         try:
-            self._f, self._w, self._fwd = (TempRows(3, folder), TempRows(3, folder),
-                                           TempRows(_k.OUT_SIZE, folder))
+            for width in (3, 3, _k.OUT_SIZE):
+                self._files.append(TempRows(width, folder))
         except BaseException:
             self.close()
             raise
-        self._files = [self._f, self._w, self._fwd]
-        self._out = None
-        self.n = 0
+        self._f, self._w, self._fwd = self._files
 
     # -- the forward pass -------------------------------------------------------------
 
     def push(self, f_b, omega_b) -> None:
-        """The next samples (body FRD, SI, finite, on the record's step)."""
+        """The next samples (body FRD, SI, on the record's step).
+
+        Raises
+        ------
+        InputError
+            Arrays of another shape than ``(k, 3)`` each, or a value that is not finite
+            (nothing of the chunk is kept).
+        ValueError
+            After :meth:`finish`.
+        """
+        if self._finished:
+            raise ValueError("DelayedMotion: push after finish (the record is closed)")
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
         omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
+        for name, a in (("f_b", f_b), ("omega_b", omega_b)):
+            if a.ndim != 2 or a.shape[1] != 3 or a.shape != f_b.shape:
+                raise InputError(f"Expected f_b and omega_b of the same shape (k, 3), got "
+                                 f"{f_b.shape} and {omega_b.shape}")
+            bad = ~np.isfinite(a).all(axis=1)
+            if bad.any():
+                raise InputError(f"Expected finite {name}, got NaN or inf at sample "
+                                 f"{self.count + int(np.argmax(bad))}")
         st = self.state
         for a in range(0, f_b.shape[0], WINDOW_ROWS):     # the forward rows a window at a time
             f, w = f_b[a:a + WINDOW_ROWS], omega_b[a:a + WINDOW_ROWS]
@@ -95,7 +118,7 @@ class DelayedMotion:
             self._fwd.append(fwd)
         self._f.append(f_b)
         self._w.append(omega_b)
-        self.n += f_b.shape[0]
+        self.count += f_b.shape[0]
 
     @property
     def faults(self) -> int:
@@ -109,31 +132,52 @@ class DelayedMotion:
 
     # -- the passes over the mapped record --------------------------------------------
 
-    def finish(self) -> DelayedMotion:
+    def finish(self, progress=None) -> DelayedMotion:
         """The backward runs, the fusion, the lever arm and the high-pass over the whole
-        record (after the last :meth:`push`; at least 2 samples)."""
-        from inscomp.motion.pipeline import HP_EDGE, blend_edges, highpass_plan
-        from inscomp.motion.vru import HP_FACTOR, _backward_blocks
+        record, after the last :meth:`push`.
 
-        n, dt = self.n, self.dt
+        ``progress``, if given, is called with the share of these passes done (0 to 1) after
+        each window.
+
+        Raises
+        ------
+        ValueError
+            Fewer than 2 samples, or a second call.
+        """
+        from inscomp.motion.pipeline import HP_EDGE, blend_edges, highpass_plan
+        from inscomp.motion.vru import HP_FACTOR, backward_blocks, block_samples
+
+        n, dt = self.count, self.dt
+        if self._finished:
+            raise ValueError("DelayedMotion: finish called twice")
         if n < 2:
             raise ValueError(f"Expected at least 2 samples, got {n}")
+        self._finished = True
         f, w, fwd = self._f.map(), self._w.map(), self._fwd.map()
         self.omega0 = self.state.omega0
-        delay = self.options.delay_s
-        half = n if not math.isfinite(delay) else max(1, int(round(delay / 2.0 / dt)))
-        half = min(half, n)
+        half = block_samples(self.options.delay_s, dt, n)
+        arm_b = np.asarray(self.options.lever_arm_m, dtype=np.float64)
+        # the passes over the record, for the progress: the backward runs (weighed as 4),
+        # the lever arm's two, the high-pass's two
+        work = 4 + (2 if np.any(arm_b) else 0) + 2
+        done = [0.0]
+
+        def step(weight: float, rows: int) -> None:
+            done[0] += weight * rows / n
+            if progress is not None:
+                progress(min(1.0, done[0] / work))
+
         # 1. backward runs over the blocks, fused over the forward rows (a block reads the
         #    samples of its own rows and of the next half)
         win = half * max(1, -(-WINDOW_ROWS // half))
         for a in range(0, n, win):
             b = min(n, a + win)
-            _backward_blocks(f, w, dt, self.prm, half, fwd, fwd, a, b)
+            backward_blocks(f, w, dt, self.prm, half, fwd, fwd, a, b)
             release_rows(f, a, min(n, b + half))
             release_rows(w, a, min(n, b + half))
             release_rows(fwd, a, b)
+            step(4, b - a)
         # 2. the lever arm about the record's mean (motion(): r + (arm - mean), v + dv)
-        arm_b = np.asarray(self.options.lever_arm_m, dtype=np.float64)
         P, V = slice(_k.OUT_P, _k.OUT_P + 3), slice(_k.OUT_V, _k.OUT_V + 3)
         if np.any(arm_b):
             sums = np.zeros(3)
@@ -142,6 +186,7 @@ class DelayedMotion:
                 _k.column_sums(arm, sums)
                 release_rows(fwd, a, b)
                 release_rows(w, a, b)
+                step(1, b - a)
             mean = sums / n
             for a, b in _windows(n):
                 arm, dv = _lever(fwd[a:b], w[a:b], arm_b)
@@ -149,36 +194,43 @@ class DelayedMotion:
                 fwd[a:b, V] = fwd[a:b, V] + dv
                 release_rows(fwd, a, b)
                 release_rows(w, a, b)
+                step(1, b - a)
         release_rows(f, 0, n)
-        # 3. the zero-phase high-pass of the displacement and of the velocity
-        f_c = HP_FACTOR * self.omega0 / (2.0 * np.pi)
-        plan = highpass_plan(n, dt, f_c)
-        for cols in (P, V):
-            x = fwd[:, cols]
-            if plan is None:
-                sums = np.zeros(3)
-                for a, b in _windows(n):
-                    _k.column_sums(x[a:b], sums)
-                    release_rows(fwd, a, b)
-                mean = sums / n
-                for a, b in _windows(n):
-                    x[a:b] = x[a:b] - mean
-                    release_rows(fwd, a, b)
-                continue
+        # 3. the zero-phase high-pass of the displacement and the velocity (motion() filters
+        #    each on its own; the columns are independent, so one pass over the six gives
+        #    the same numbers), the blend of its edges for each
+        assert V.start == P.stop                      # the six columns side by side
+        x = fwd[:, P.start:V.stop]
+        plan = highpass_plan(n, dt, HP_FACTOR * self.omega0 / (2.0 * np.pi))
+        if plan is None:
+            sums = np.zeros(6)
+            for a, b in _windows(n):
+                _k.column_sums(x[a:b], sums)
+                release_rows(fwd, a, b)
+                step(1, b - a)
+            mean = sums / n
+            for a, b in _windows(n):
+                x[a:b] = x[a:b] - mean
+                release_rows(fwd, a, b)
+                step(1, b - a)
+        else:
             sos, zi, m = plan
             head, tail = x[:2 * m].copy(), x[n - 2 * m:].copy()
             ff = _k.FiltFilt(np.array(x[:HP_EDGE + 1]), np.array(x[n - HP_EDGE - 1:]), sos, zi)
             for a, b in _windows(n):
                 ff.forward(x[a:b], x[a:b])
                 release_rows(fwd, a, b)
+                step(1, b - a)
             ff.turn()
             for a, b in reversed(list(_windows(n))):
                 ff.backward(x[a:b], x[a:b])
                 release_rows(fwd, a, b)
+                step(1, b - a)
             if m > 1:
-                ends = np.concatenate([x[:m], x[n - m:]])
-                blend_edges(ends, head, tail, m)
-                x[:m], x[n - m:] = ends[:m], ends[m:]
+                for c in (slice(0, 3), slice(3, 6)):       # as motion() blends each
+                    ends = np.concatenate([x[:m, c], x[n - m:, c]])
+                    blend_edges(ends, head[:, c].copy(), tail[:, c].copy(), m)
+                    x[:m, c], x[n - m:, c] = ends[:m], ends[m:]
         self._out = fwd
         return self
 
@@ -188,6 +240,8 @@ class DelayedMotion:
         from inscomp.motion.pipeline import vessel_columns
 
         fwd = self._out
+        if fwd is None:
+            raise ValueError("DelayedMotion: columns before finish")
         q = fwd[start:stop, _k.OUT_Q:_k.OUT_Q + 4]
         rpy, surge, sway, heave, v_surge, v_sway, v_heave = vessel_columns(
             q, fwd[start:stop, _k.OUT_P:_k.OUT_P + 3], fwd[start:stop, _k.OUT_V:_k.OUT_V + 3])

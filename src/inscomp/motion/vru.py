@@ -27,7 +27,7 @@ from inscomp._kernels import motion as _k
 from inscomp.errors import ConfigError, InputError
 
 __all__ = ["VruSettings", "VruOutput", "VruState", "vru_settings", "run_vru", "vru_delayed",
-           "HP_FACTOR"]
+           "backward_blocks", "block_samples", "HP_FACTOR"]
 
 #: The zero-phase high-pass of the delayed displacement, as a fraction of the mean frequency.
 HP_FACTOR = 0.35
@@ -361,16 +361,24 @@ def vru_delayed(f_b, omega_b, dt: float, settings: VruSettings, *, delay_s: floa
         fwd[:, _k.OUT_V:_k.OUT_V + 3] = forward.v_n
         fwd[:, _k.OUT_VAR_ATT:_k.OUT_VAR_ATT + 2] = forward.var_tilt
         omega0, faults = forward.omega0, (forward.faults, forward.first_fault)
-    half = n if not math.isfinite(delay_s) else max(1, int(round(delay_s / 2.0 / dt)))
     out = np.empty((n, _k.OUT_SIZE)) if keep_forward else fwd
-    _backward_blocks(f_b, omega_b, float(dt), settings.params(dt), min(half, n), fwd, out)
+    backward_blocks(f_b, omega_b, float(dt), settings.params(dt), block_samples(delay_s, dt, n),
+                    fwd, out)
     # the faults are the forward run's (a backward run starts in the middle of the sea)
     return (_output(out, omega0, *faults),
             _output(fwd, omega0, *faults) if keep_forward else None)
 
 
-def _backward_blocks(f_b, omega_b, dt, prm, half, fwd, out, first: int = 0,
-                     stop: int | None = None) -> None:
+def block_samples(delay_s: float, dt: float, n: int) -> int:
+    """Samples of a block of the delayed VRU: ``delay_s / 2`` of them, at least 1 and at most
+    the record's ``n`` (a delay of the record's length or more, ``inf`` included: one
+    backward run over the record)."""
+    half = delay_s / 2.0 / dt
+    return n if not half < n else max(1, int(round(half)))
+
+
+def backward_blocks(f_b, omega_b, dt, prm, half, fwd, out, first: int = 0,
+                    stop: int | None = None) -> None:
     """:func:`~inscomp._kernels.motion.vru_delayed_run` over the blocks that start in
     ``[first, stop)`` (``first`` a multiple of ``half``; default every block), split into
     contiguous groups on :func:`~inscomp._kernels.threads.kernel_threads` threads (the
