@@ -134,6 +134,50 @@ def test_a_six_dof_log_goes_through_motion(cli, tmp_path):
     assert code == 2 and "--mag-cols" in err
 
 
+@pytest.mark.parametrize("extra", [(), ("--mode", "realtime"),
+                                   ("--lever-arm-m", "0.3,0,-1", "--delay-s", "60")])
+def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_outputs(
+        cli, buoy_sim, tmp_path, extra):
+    """The raw IMU's motion through the file in chunks (cli.motion.motion_pieces) and through
+    the whole-record path (forced) give the same WAVES.csv and spectra, byte for byte, and the
+    same warnings; the chunked path ran, in several chunks."""
+    from unittest import mock
+
+    import inscomp.cli.motion as cli_motion
+    import inscomp.io.chunked as ch
+    from inscomp.motion.spilled import DelayedMotion
+
+    imu = buoy_sim / "imu.csv"
+    args = ("waves", imu, "--window-s", "100", "--welch-segment-s", "25", *extra)
+    from inscomp.motion.online import MotionProcessor
+
+    pushes = []
+
+    def counting(cls):
+        push = cls.push
+
+        def counted(self, f_b, omega_b, **kw):
+            pushes.append(f_b.shape[0])
+            return push(self, f_b, omega_b, **kw)
+        return mock.patch.object(cls, "push", counted)
+
+    with mock.patch.object(ch, "BLOCK_BYTES", 20_000), counting(DelayedMotion), \
+            counting(MotionProcessor):
+        code, _, err = cli(*args, "--out", tmp_path / "a.csv", "--spectra", tmp_path / "a.nc")
+    with mock.patch.object(cli_motion, "motion_pieces",
+                           mock.Mock(side_effect=ch.WholeFileNeeded("test"))):
+        code2, _, err2 = cli(*args, "--out", tmp_path / "b.csv", "--spectra", tmp_path / "b.nc")
+    assert code == 0 and code2 == 0, err + err2
+    assert sum(pushes) == 4000 and len(pushes) > 1
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        a.attrs.pop("history"), b.attrs.pop("history")     # (the command lines differ)
+        xr.testing.assert_identical(a, b)
+    assert err.replace("a.csv", "b.csv").replace("a.nc", "b.nc") == err2
+
+
 @pytest.mark.parametrize("args,match", [
     (("short", "--accel-cols", "z=az"), "at least one window long"),
     (("accel", "--accel-cols", "x=ax"), "expected a vertical axis"),

@@ -13,7 +13,7 @@ import typer
 from inscomp.cli.common import warn_line
 from inscomp.outputs import writes
 
-__all__ = ["register", "read_motion_imu"]
+__all__ = ["register", "read_motion_imu", "motion_pieces", "ChunkedRun"]
 
 #: The largest relative departure of a time step from the nominal one that motion takes.
 STEP_TOLERANCE = 0.25
@@ -263,33 +263,81 @@ def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
 
 def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_unit, gyro_unit,
                     imu_frame, quiet) -> tuple[int, float, str]:
-    """``motion`` (VRU attitude and displacement) through a plain IMU table in chunks, in
-    memory bounded by the chunk, writing what the whole-record path writes:
+    """``motion`` (VRU attitude and displacement) through a plain IMU table in chunks
+    (:func:`motion_pieces`), the pieces written as they come. Returns (rows, omega0, the
+    :func:`fault_warning` or "").
+
+    Raises
+    ------
+    WholeFileNeeded
+        As :func:`motion_pieces`: nothing is left of the output.
+    """
+    import contextlib
+
+    from inscomp.io import TableWriter
+    from inscomp.motion import OUTPUT_COLUMNS
+
+    run = ChunkedRun()
+    with TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
+            contextlib.closing(motion_pieces(imu, opts, run, imu_cols=imu_cols,
+                                             time_unit=time_unit, accel_unit=accel_unit,
+                                             gyro_unit=gyro_unit, imu_frame=imu_frame,
+                                             quiet=quiet)) as pieces:
+        for _, raw, cols in pieces:
+            writer.write({"time": raw, **cols})
+    return writer.rows, run.omega0, run.fault
+
+
+class ChunkedRun:
+    """What a run of :func:`motion_pieces` found, once it has ended.
+
+    Attributes
+    ----------
+    omega0 : float
+        The sea's mean angular frequency the VRU found [rad/s].
+    fault : str
+        The :func:`fault_warning` of the faults the VRU saw, or "".
+    """
+
+    def __init__(self):
+        self.omega0 = float("nan")
+        self.fault = ""
+
+
+def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, accel_unit,
+                  gyro_unit, imu_frame, quiet, seconds: bool = False):
+    """``motion``'s output (VRU attitude and displacement) through a plain IMU table in
+    chunks, in memory bounded by the chunk, the numbers of the whole-record path bit for bit:
 
     - realtime: :class:`~inscomp.motion.online.MotionProcessor` (the bits of
-      :func:`~inscomp.motion.motion`, for any chunking) on each chunk as it is read, the rows
-      written as they come;
+      :func:`~inscomp.motion.motion`, for any chunking) on each piece as it is read;
     - delayed: :class:`~inscomp.motion.spilled.DelayedMotion` (the forward run on each chunk,
       the samples and its rows to temporary files, the time column as read to another), then
-      its passes over the record and the rows written in order.
+      its passes over the record, then the pieces in order.
 
-    Returns (rows, omega0, the :func:`fault_warning` or "").
+    A generator (close it, e.g. with :func:`contextlib.closing`, for its temporary files to
+    go at once): yields ``(t, time_raw, columns)`` per piece of at most :data:`WRITE_ROWS`
+    rows, ``t`` the seconds (with ``seconds``, else None), ``time_raw`` the time column as the
+    file wrote it (an Arrow array), ``columns`` :data:`~inscomp.motion.OUTPUT_COLUMNS` but
+    ``time``. The sanity warnings are printed at the end (unless ``quiet``); ``run`` holds
+    what the run found.
 
     Raises
     ------
     WholeFileNeeded
         For what the whole-file path must read, and for any problem of the samples (a value
         not finite, time not increasing, a step off the nominal one): the whole-file path
-        then reports it as it always has, and nothing is left of the output.
+        then reports it as it always has. Realtime pieces may have been given before.
     """
     import contextlib
+    import itertools
 
     import numpy as np
 
     from inscomp.cli.common import RunProgress, imu_table_chunks
     from inscomp.cli.nav import parse_mapping
     from inscomp.errors import ConfigError
-    from inscomp.io import TableWriter, WholeFileNeeded
+    from inscomp.io import WholeFileNeeded
     from inscomp.io.chunked import ArraySpool, ReadAhead
     from inscomp.motion import OUTPUT_COLUMNS
     from inscomp.records import DT_STEPS, nominal_dt
@@ -313,10 +361,9 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
         ["motion"]
     with contextlib.ExitStack() as stack:
         prog = stack.enter_context(RunProgress(reader.size, passes, quiet))
-        # realtime: the rows written as they come; delayed: after the whole file is read
-        writer = None if delayed else stack.enter_context(
-            TableWriter(out, list(OUTPUT_COLUMNS), background=True))
+        # realtime: the pieces as they come; delayed: after the whole file is read
         times = stack.enter_context(ArraySpool()) if delayed else None
+        secs = stack.enter_context(ArraySpool()) if delayed and seconds else None
         ahead = stack.enter_context(ReadAhead(reader, depth=2))   # parsed meanwhile
         # the step is that of the first DT_STEPS steps: the first chunk holds them
         for chunk in _first_at_least(ahead, DT_STEPS + 1):
@@ -340,12 +387,14 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
             if delayed:
                 proc.push(f_b, omega_b)
                 times.append(chunk.time_raw)
+                if secs is not None:
+                    secs.append(t)
             else:
                 for a in range(0, f_b.shape[0], WRITE_ROWS):  # the writer's backlog bounded
                     b = a + WRITE_ROWS
                     cols = proc.push(f_b[a:b], omega_b[a:b], a_n=False)
-                    writer.write({"time": chunk.time_raw.slice(a, WRITE_ROWS),
-                                  **{c: cols[c] for c in OUTPUT_COLUMNS[1:]}})
+                    yield (t[a:b] if seconds else None, chunk.time_raw.slice(a, WRITE_ROWS),
+                           {c: cols[c] for c in OUTPUT_COLUMNS[1:]})
             if first_t is None and proc.state.faults:
                 first_t = float(t[proc.state.first_fault - rows_before])
         if proc is None:
@@ -362,27 +411,23 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                 smoothed[0] = rows_done
 
             proc.finish(smoothing)
-            writer = stack.enter_context(TableWriter(out, list(OUTPUT_COLUMNS),
-                                                     background=True))
             i = 0
-            for raw in times:
+            for raw, sec in zip(times, secs if secs is not None else itertools.repeat(None),
+                                strict=False):
                 for a in range(0, len(raw), WRITE_ROWS):     # the writer's backlog bounded
                     part = raw.slice(a, WRITE_ROWS)
+                    t_part = None if sec is None else sec.slice(a, WRITE_ROWS).to_numpy()
                     cols = proc.columns(i, i + len(part))
                     i += len(part)
-                    writer.write({"time": part, **cols})
+                    yield t_part, part, cols
                     prog(2, _Done(len(part), reader.size * i // proc.count))
-            omega0 = proc.omega0
+            run.omega0 = proc.omega0
         else:
-            omega0 = proc.state.omega0
-        # the writer's block ends (the file in place) before the temporary files go
-        stack.pop_all().close()
-        rows = writer.rows
+            run.omega0 = proc.state.omega0
     for text in sanity.warnings() if sanity is not None else ():
         warn_line(f"{imu}: {text}")
     st = proc.state
-    fault = fault_warning(st.faults, first_t) if st.faults else ""
-    return rows, omega0, fault
+    run.fault = fault_warning(st.faults, first_t) if st.faults else ""
 
 
 def _processor(dt: float, opts):

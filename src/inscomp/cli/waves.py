@@ -111,10 +111,19 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = Fa
                          lever_arm_m=parse_triple(mo["lever_arm_m"], "--lever-arm-m"),
                          delay_s=mo["delay_s"],
                          settings=vru_settings(inp["profile"] or "industrial-mems"))
+    accel_unit = None if inp["accel_unit"] == "m/s2" else inp["accel_unit"]
+    note = (f"motion: {opts.mode}, attitude {opts.attitude}, displacement {opts.displacement}"
+            + (f", lever arm {opts.lever_arm_m} m" if any(opts.lever_arm_m) else ""))
+    ref = "true" if direction == "true" else "vessel"
+    if opts.attitude == "vru" and opts.displacement == "vru" and not mo["mag_cols"]:
+        got = _imu_chunked(file, opts, mo, inp["time_unit"], accel_unit, quiet)
+        if got is not None:
+            t, heave, surge, sway = got
+            hz = None if direction == "none" else np.column_stack([surge, sway])
+            return [(t, heave, hz)], [note], ref
     with about_file(file, "an IMU log"):
         t, _, f_b, omega_b, mag_b, dt = read_motion_imu(
-            file, imu_cols=mo["imu_cols"], time_unit=inp["time_unit"],
-            accel_unit=None if inp["accel_unit"] == "m/s2" else inp["accel_unit"],
+            file, imu_cols=mo["imu_cols"], time_unit=inp["time_unit"], accel_unit=accel_unit,
             gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"], mag_cols=mo["mag_cols"],
             keep_time_raw=False,    # waves writes window times of its own
             warn=None if quiet else warn_line)
@@ -124,14 +133,41 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = Fa
 
         warn_line(f"{file}: {fault_warning(res.faults, float(t[res.first_fault]))}")
     if direction == "none":
-        hz, ref = None, "vessel"
+        hz = None
     elif direction == "true":
-        hz, ref = res.r_n[:, :2], "true"
+        hz = res.r_n[:, :2]
     else:
-        hz, ref = np.column_stack([res.surge, res.sway]), "vessel"
-    note = (f"motion: {opts.mode}, attitude {opts.attitude}, displacement {opts.displacement}"
-            + (f", lever arm {opts.lever_arm_m} m" if any(opts.lever_arm_m) else ""))
+        hz = np.column_stack([res.surge, res.sway])
     return [(t, res.heave, hz)], [note], ref
+
+
+def _imu_chunked(file: Path, opts, mo: dict, time_unit: str, accel_unit, quiet: bool):
+    """Time, heave, surge and sway of ``inscomp motion`` (the VRU's) through a plain IMU
+    table in chunks (:func:`inscomp.cli.motion.motion_pieces`: the numbers of the
+    whole-record path, bit for bit, in memory bounded by the chunk but for these four
+    columns), or None for what the whole-record path must read (which then reports any
+    problem of the file as it always has)."""
+    import contextlib
+
+    import numpy as np
+
+    from inscomp.cli.motion import ChunkedRun, motion_pieces
+    from inscomp.io import WholeFileNeeded
+
+    run = ChunkedRun()
+    parts: list = []
+    try:
+        with about_file(file, "an IMU log"), contextlib.closing(motion_pieces(
+                file, opts, run, imu_cols=mo["imu_cols"], time_unit=time_unit,
+                accel_unit=accel_unit, gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"],
+                quiet=quiet, seconds=True)) as pieces:
+            for t, _, cols in pieces:
+                parts.append((t, cols["heave_m"], cols["surge_m"], cols["sway_m"]))
+    except WholeFileNeeded:
+        return None
+    if run.fault and not quiet:
+        warn_line(f"{file}: {run.fault}")
+    return tuple(np.concatenate([p[j] for p in parts]) for j in range(4))
 
 
 def _run(file, kind, inp, direction, span, opts, quiet, mo):
