@@ -1,7 +1,9 @@
 """``inscomp motion`` (realtime, the VRU's attitude and displacement) through the IMU file in
 chunks: the same MOTION.csv, byte for byte, as the whole-record path, whatever the chunks;
-a bad row in the last chunk leaves no output and the whole-record path's error."""
+a bad row in the last chunk leaves no output and the whole-record path's error (realtime
+and delayed: the delayed mode's own tests are in test_motion_delayed_chunked.py)."""
 
+from contextlib import ExitStack
 from unittest import mock
 
 import numpy as np
@@ -14,6 +16,7 @@ from hypothesis import strategies as st
 import inscomp.cli.motion as cli_motion
 import inscomp.io.chunked as ch
 from inscomp.motion.online import MotionProcessor
+from inscomp_testing.chunked import counted_pushes
 
 
 @pytest.fixture
@@ -43,17 +46,11 @@ def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, 
     imu = buoy / f"imu.{fmt}"
     code, _, err = _run(cli, imu, d / "whole.csv", *extra, whole=True)
     assert code == 0, err
-    pushes = []
-    push = MotionProcessor.push
-
-    def counted(self, f_b, omega_b, **kw):
-        pushes.append(f_b.shape[0])
-        return push(self, f_b, omega_b, **kw)
-
-    with mock.patch.object(ch, "BATCH_ROWS", rows), \
-            mock.patch.object(cli_motion, "WRITE_ROWS", write), \
-            mock.patch.object(ch, "BLOCK_BYTES", block), \
-            mock.patch.object(MotionProcessor, "push", counted):
+    with ExitStack() as stack:
+        pushes = counted_pushes(stack, MotionProcessor)
+        stack.enter_context(mock.patch.object(ch, "BATCH_ROWS", rows))
+        stack.enter_context(mock.patch.object(cli_motion, "WRITE_ROWS", write))
+        stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", block))
         code, _, err = _run(cli, imu, d / "chunked.csv", *extra)
     assert code == 0, err
     assert (d / "chunked.csv").read_bytes() == (d / "whole.csv").read_bytes()
@@ -62,14 +59,16 @@ def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, 
         assert len(pushes) > 1                            # in several chunks
 
 
-def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buoy, tmp_path):
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buoy, tmp_path,
+                                                                       mode):
     lines = (buoy / "imu.csv").read_text().splitlines()
     lines[-3] = lines[-3].split(",")[0] + ",nan" + "," + ",".join(lines[-3].split(",")[2:])
     bad = tmp_path / "bad.csv"
     bad.write_text("\n".join(lines) + "\n")
-    with mock.patch.object(ch, "BATCH_ROWS", 500):
-        code, _, err = _run(cli, bad, tmp_path / "out.csv")
-    _, _, whole_err = _run(cli, bad, tmp_path / "out2.csv", whole=True)
+    with mock.patch.object(ch, "BATCH_ROWS", 500), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, bad, tmp_path / "out.csv", "--mode", mode)
+    _, _, whole_err = _run(cli, bad, tmp_path / "out2.csv", "--mode", mode, whole=True)
     assert code != 0 and not (tmp_path / "out.csv").exists()
     assert err == whole_err and "line" in err
     assert list(tmp_path.iterdir()) == [bad]

@@ -1,10 +1,11 @@
 """``inscomp motion --mode delayed`` (the VRU's attitude and displacement) through the IMU
 file in chunks, its record in temporary files (:mod:`inscomp.motion.spilled`): the same
 MOTION.csv, byte for byte, as the whole-record path, whatever the reader's chunks, the
-windows of the passes and the threads; a bad row in the last chunk leaves no output and the
-whole-record path's error; nothing is left in the temporary folder."""
+windows of the passes and the threads; nothing is left in the temporary folder (a bad row in
+the last chunk: test_motion_chunked.py)."""
 
 import sys
+from contextlib import ExitStack
 from unittest import mock
 
 import numpy as np
@@ -16,6 +17,7 @@ import inscomp.cli.motion as cli_motion
 import inscomp.io.chunked as ch
 import inscomp.motion.spilled as spilled
 from inscomp.motion.spilled import DelayedMotion
+from inscomp_testing.chunked import counted_pushes
 
 
 @pytest.fixture
@@ -48,23 +50,17 @@ def test_chunks_give_the_bytes_of_the_whole_record(cli, buoy, tmp_path_factory, 
     imu = buoy / f"imu.{fmt}"
     code, _, err = _run(cli, imu, d / "whole.csv", *extra, whole=True)
     assert code == 0, err
-    pushes = []
-    push = DelayedMotion.push
-
-    def counted(self, f_b, omega_b):
-        pushes.append(f_b.shape[0])
-        return push(self, f_b, omega_b)
-
     monkeypatch.setenv("INSCOMP_THREADS", threads)
     tmp = tmp_path_factory.mktemp("tmp")
     monkeypatch.setenv("TMPDIR", str(tmp))
     import tempfile
     monkeypatch.setattr(tempfile, "tempdir", None)          # TMPDIR read again
-    with mock.patch.object(ch, "BATCH_ROWS", rows), \
-            mock.patch.object(cli_motion, "WRITE_ROWS", write), \
-            mock.patch.object(ch, "BLOCK_BYTES", 20_000), \
-            mock.patch.object(spilled, "WINDOW_ROWS", window), \
-            mock.patch.object(DelayedMotion, "push", counted):
+    with ExitStack() as stack:
+        pushes = counted_pushes(stack, DelayedMotion)
+        for target, name, value in ((ch, "BATCH_ROWS", rows), (cli_motion, "WRITE_ROWS", write),
+                                    (ch, "BLOCK_BYTES", 20_000),
+                                    (spilled, "WINDOW_ROWS", window)):
+            stack.enter_context(mock.patch.object(target, name, value))
         code, _, err = _run(cli, imu, d / "chunked.csv", *extra)
     assert code == 0, err
     assert (d / "chunked.csv").read_bytes() == (d / "whole.csv").read_bytes()
@@ -81,19 +77,6 @@ def _open_in(folder) -> list:
     fds = [str(p.readlink()) for p in Path("/proc/self/fd").iterdir() if p.exists()]
     maps = Path("/proc/self/maps").read_text().splitlines()
     return [x for x in fds + maps if where in x] + [str(p) for p in Path(folder).iterdir()]
-
-
-def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buoy, tmp_path):
-    lines = (buoy / "imu.csv").read_text().splitlines()
-    lines[-3] = lines[-3].split(",")[0] + ",nan" + "," + ",".join(lines[-3].split(",")[2:])
-    bad = tmp_path / "bad.csv"
-    bad.write_text("\n".join(lines) + "\n")
-    with mock.patch.object(ch, "BATCH_ROWS", 500), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
-        code, _, err = _run(cli, bad, tmp_path / "out.csv")
-    _, _, whole_err = _run(cli, bad, tmp_path / "out2.csv", whole=True)
-    assert code != 0 and not (tmp_path / "out.csv").exists()
-    assert err == whole_err and "line" in err
-    assert list(tmp_path.iterdir()) == [bad]
 
 
 def test_the_fault_warning_names_the_time_of_the_whole_record_path(cli, buoy, tmp_path):

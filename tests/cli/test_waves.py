@@ -141,28 +141,22 @@ def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_output
     """The raw IMU's motion through the file in chunks (cli.motion.motion_pieces) and through
     the whole-record path (forced) give the same WAVES.csv and spectra, byte for byte, and the
     same warnings; the chunked path ran, in several chunks."""
+    from contextlib import ExitStack
     from unittest import mock
+
+    import xarray as xr
 
     import inscomp.cli.motion as cli_motion
     import inscomp.io.chunked as ch
+    from inscomp.motion.online import MotionProcessor
     from inscomp.motion.spilled import DelayedMotion
+    from inscomp_testing.chunked import counted_pushes
 
     imu = buoy_sim / "imu.csv"
     args = ("waves", imu, "--window-s", "100", "--welch-segment-s", "25", *extra)
-    from inscomp.motion.online import MotionProcessor
-
-    pushes = []
-
-    def counting(cls):
-        push = cls.push
-
-        def counted(self, f_b, omega_b, **kw):
-            pushes.append(f_b.shape[0])
-            return push(self, f_b, omega_b, **kw)
-        return mock.patch.object(cls, "push", counted)
-
-    with mock.patch.object(ch, "BLOCK_BYTES", 20_000), counting(DelayedMotion), \
-            counting(MotionProcessor):
+    with ExitStack() as stack:
+        pushes = counted_pushes(stack, DelayedMotion, MotionProcessor)
+        stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", 20_000))
         code, _, err = cli(*args, "--out", tmp_path / "a.csv", "--spectra", tmp_path / "a.nc")
     with mock.patch.object(cli_motion, "motion_pieces",
                            mock.Mock(side_effect=ch.WholeFileNeeded("test"))):
@@ -170,8 +164,6 @@ def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_output
     assert code == 0 and code2 == 0, err + err2
     assert sum(pushes) == 4000 and len(pushes) > 1
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
-    import xarray as xr
-
     with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
         a.attrs.pop("history"), b.attrs.pop("history")     # (the command lines differ)
         xr.testing.assert_identical(a, b)

@@ -87,3 +87,16 @@ def small_chunks(block_bytes, batch_rows) -> ExitStack:
     stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", block_bytes))
     stack.enter_context(mock.patch.object(ch, "BATCH_ROWS", batch_rows))
     return stack
+
+
+def counted_pushes(stack: ExitStack, *classes) -> list:
+    """Patch the ``push`` of each class (a chunk processor) for the ``stack``'s life, to
+    record the rows of every chunk it is given; returns the list they are appended to (the
+    proof that a chunked path ran, and in how many chunks)."""
+    pushes: list = []
+    for cls in classes:
+        def counted(self, f_b, *args, _push=cls.push, **kw):
+            pushes.append(len(f_b))
+            return _push(self, f_b, *args, **kw)
+        stack.enter_context(mock.patch.object(cls, "push", counted))
+    return pushes
