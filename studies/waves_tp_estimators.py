@@ -18,15 +18,17 @@ Result (2026-12-17; 4 seeds per sea, 8 windows each; docs/waves.md quotes it):
 seas                      peak (Tp)     S^4 (Young)  S^5 (Tp5)    S^8
 ========================  ============  ===========  ===========  ===========
 gamma = 1, worst |error|  16.2 %        9.8 %        9.8 %        10.6 %
-gamma = 1, mean error     -0.4 %        -5.3 %       -4.4 %       -3.0 %
+gamma = 1, mean error     -0.3 %        -5.3 %       -4.4 %       -3.0 %
 gamma >= 2, worst |error| 3.4 %         3.8 %        3.6 %        3.4 %
+gamma >= 2, mean error    -0.4 %        -0.8 %       -0.6 %       -0.5 %
 ========================  ============  ===========  ===========  ===========
 
-The weighted estimators halve the scatter of a flat peak but sit 3-5 % below the generating
-Tp there (the spectrum is skewed: more energy above its peak than below), and their worst
-window is still 9.8 %: the window's own spectrum has its energy there (the true heave's Tp of
-that window is as far off). No estimator of one 20-minute window meets 8 % on these seas, so
-``inscomp waves`` keeps the standard Tp (the one Datawell and NDBC report).
+On the flat peaks the weighted estimators cut the worst error by 40 % (16.2 to 9.8 %) but sit
+3-5 % below the generating Tp on the mean (the spectrum has more energy above its peak than
+below), and their worst window still misses 8 %. None of them meets the target on one
+20-minute window of these seas, so ``inscomp waves`` keeps the standard Tp (the one Datawell
+and NDBC report). (The accuracy table of docs/waves.md, 11.8 % worst for gamma = 1, is over
+the 14 windows of tests/waves/test_seastate.py; these are 16 windows of three other seas.)
 """
 
 from __future__ import annotations

@@ -690,3 +690,8 @@ def test_a_bad_value_is_quoted_as_the_file_wrote_it(work, cli):
     assert not (work / "o.csv").exists()
     assert _plain("got 'a  b' (np.float64(0.25) expected), <a.b.Foo object at 0x7f3a>") == \
         "got 'a  b' (0.25 expected), Foo"
+    # one line: a line break in a quoted name is written as \n; numpy's string repr unwrapped,
+    # but not inside the user's quoted text
+    assert _plain("column 'a\nx':\n  expected") == "column 'a\\nx': expected"
+    assert _plain("got [np.str_('a')] and \"np.str_('x')\" ") == \
+        "got ['a'] and \"np.str_('x')\""

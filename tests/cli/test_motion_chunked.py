@@ -70,7 +70,7 @@ def test_a_bad_row_in_the_last_chunk_leaves_nothing_and_the_usual_error(cli, buo
         code, _, err = _run(cli, bad, tmp_path / "out.csv", "--mode", mode)
     _, _, whole_err = _run(cli, bad, tmp_path / "out2.csv", "--mode", mode, whole=True)
     assert code != 0 and not (tmp_path / "out.csv").exists()
-    assert err == whole_err and "line" in err
+    assert err == whole_err and "line" in err and str(bad) in err
     assert list(tmp_path.iterdir()) == [bad]
 
 

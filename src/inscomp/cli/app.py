@@ -46,12 +46,16 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
 #: A quoted value in a message (``errors.shown``: Python's repr of the user's text), opened
 #: and closed by a quote that is not inside a word (an apostrophe is)
 _QUOTED = r"""(?<!\w)(?:'(?:[^'\\]|\\.)*'|"(?:[^"\\]|\\.)*")(?!\w)"""
+#: A quoted value, or numpy's repr of a string around one (``np.str_('a')``, whose value is
+#: the quoted part)
+_QUOTED_OR_STR = rf"np\.str_\((?P<inner>{_QUOTED})\)|{_QUOTED}"
 
 
 def _plain(text: str) -> str:
-    """A message without Python internals: numpy scalar reprs as plain numbers, object reprs
-    as their type's name, one line. Quoted values -- the user's own text, such as a field
-    that reads ``np.float64(0.5)`` or two spaces -- are left exactly as they are."""
+    """A message without Python internals, on one line: numpy scalar reprs as plain numbers,
+    object reprs as their type's name. Quoted values -- the user's own text, such as a field
+    that reads ``np.float64(0.5)`` or two spaces -- are left as they are, but for a line
+    break or a tab in one, written as ``\\n`` or ``\\t`` (a name quoted without its repr)."""
     import re
 
     def internals(part: str) -> str:
@@ -59,9 +63,12 @@ def _plain(text: str) -> str:
         part = re.sub(r"<(?:[\w.]+\.)?(\w+) object at 0x[0-9a-fA-F]+>", r"\1", part)
         return re.sub(r"\s+", " ", part)
 
+    def quoted(value: str) -> str:
+        return value.replace("\r", "\\r").replace("\n", "\\n").replace("\t", "\\t")
+
     text, out, at = str(text), [], 0
-    for m in re.finditer(_QUOTED, text):
-        out += [internals(text[at:m.start()]), m.group(0)]
+    for m in re.finditer(_QUOTED_OR_STR, text):
+        out += [internals(text[at:m.start()]), quoted(m.group("inner") or m.group(0))]
         at = m.end()
     out.append(internals(text[at:]))
     return "".join(out).strip()

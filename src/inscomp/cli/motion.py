@@ -195,7 +195,7 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     import math
 
     from inscomp.cli.nav import parse_triple
-    from inscomp.errors import ConfigError
+    from inscomp.errors import ConfigError, about_file
     from inscomp.io import write_table
     from inscomp.motion import MotionOptions
     from inscomp.motion import motion as _motion
@@ -226,10 +226,11 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
                 if fault:
                     warn_line(f"{imu}: {fault}")
             return
-    t, time_out, f_b, omega_b, mag_b, dt = read_motion_imu(
-        imu, imu_cols=imu_cols, time_unit=time_unit, accel_unit=accel_unit,
-        gyro_unit=gyro_unit, imu_frame=imu_frame, mag_cols=mag_cols,
-        warn=None if quiet else warn_line)
+    with about_file(imu, "an IMU log"):
+        t, time_out, f_b, omega_b, mag_b, dt = read_motion_imu(
+            imu, imu_cols=imu_cols, time_unit=time_unit, accel_unit=accel_unit,
+            gyro_unit=gyro_unit, imu_frame=imu_frame, mag_cols=mag_cols,
+            warn=None if quiet else warn_line)
     ref = _reference(reference, t.size)
     res = _motion(f_b, omega_b, dt, opts, mag_b=mag_b)
     cols = res.columns(time_out)
@@ -285,6 +286,8 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
                                              quiet=quiet)) as pieces:
         for _, raw, cols in pieces:
             writer.write({"time": raw, **cols})
+    for text in run.warnings:               # once the output is in place
+        warn_line(text)
     return writer.rows, run.omega0, run.fault
 
 
@@ -297,11 +300,15 @@ class ChunkedRun:
         The sea's mean angular frequency the VRU found [rad/s].
     fault : str
         The :func:`fault_warning` of the faults the VRU saw, or "".
+    warnings : list of str
+        The unit, frame and rate warnings of the samples (none with ``quiet``), each naming
+        the file, for the caller to print.
     """
 
     def __init__(self):
         self.omega0 = float("nan")
         self.fault = ""
+        self.warnings: list = []
 
 
 def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, accel_unit,
@@ -319,8 +326,8 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     go at once): yields ``(t, time_raw, columns)`` per piece of at most :data:`WRITE_ROWS`
     rows, ``t`` the seconds (with ``seconds``, else None), ``time_raw`` the time column as the
     file wrote it (an Arrow array), ``columns`` :data:`~inscomp.motion.OUTPUT_COLUMNS` but
-    ``time``. The sanity warnings are printed at the end (unless ``quiet``); ``run`` holds
-    what the run found.
+    ``time``. ``run`` holds what the run found (the sanity warnings among it, unless
+    ``quiet``), once the generator has ended.
 
     Raises
     ------
@@ -424,8 +431,8 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
             run.omega0 = proc.omega0
         else:
             run.omega0 = proc.state.omega0
-    for text in sanity.warnings() if sanity is not None else ():
-        warn_line(f"{imu}: {text}")
+    run.warnings = [f"{imu}: {text}" for text in
+                    (sanity.warnings() if sanity is not None else ())]
     st = proc.state
     run.fault = fault_warning(st.faults, first_t) if st.faults else ""
 

@@ -165,6 +165,8 @@ def _imu_chunked(file: Path, opts, mo: dict, time_unit: str, accel_unit, quiet: 
                 parts.append((t, cols["heave_m"], cols["surge_m"], cols["sway_m"]))
     except WholeFileNeeded:
         return None
+    for text in run.warnings:
+        warn_line(text)
     if run.fault and not quiet:
         warn_line(f"{file}: {run.fault}")
     return tuple(np.concatenate([p[j] for p in parts]) for j in range(4))
