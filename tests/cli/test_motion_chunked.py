@@ -88,3 +88,50 @@ def test_the_chunked_run_holds_the_step_of_the_whole_record(cli, buoy, tmp_path)
     assert code != 0 and "expected a regular step" in err
     assert not (tmp_path / "out.csv").exists()
     assert np.isfinite(t).all()
+
+
+DEFECTS = ("nan_accel", "inf_gyro", "back", "step")
+
+
+def _with_defects(src, dst, defects) -> None:
+    """The buoy's IMU table with ``defects`` ((kind, row) pairs) written into it."""
+    import pyarrow as pa
+
+    tab = pacsv.read_csv(src)
+    cols = {c: tab.column(c).to_numpy().copy() for c in tab.column_names}
+    for kind, row in defects:
+        if kind == "nan_accel":
+            cols["ay"][row] = np.nan
+        elif kind == "inf_gyro":
+            cols["gz"][row] = -np.inf
+        elif kind == "back":
+            cols["time"][row] = cols["time"][row - 1] - 0.01
+        else:
+            cols["time"][row:] += 0.3 * (cols["time"][1] - cols["time"][0])
+    table = pa.table(cols)
+    if str(dst).endswith(".parquet"):
+        pq.write_table(table, dst)
+    else:
+        pacsv.write_csv(table, dst)
+
+
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(defects=st.lists(st.tuples(st.sampled_from(DEFECTS), st.integers(20, 3990)),
+                        min_size=1, max_size=3),
+       mode=st.sampled_from(["realtime", "delayed"]), fmt=st.sampled_from(["csv", "parquet"]))
+def test_a_bad_sample_is_the_whole_records_error_read_in_chunks(cli, buoy, tmp_path_factory,
+                                                              defects, mode, fmt):
+    """Defects anywhere, several of them in any order: the chunked run words the error the
+    whole-record path words (the first of the highest priority in the file), without falling
+    back to reading the whole file, and leaves no output."""
+    d = tmp_path_factory.mktemp("bad")
+    bad = d / f"bad.{fmt}"
+    _with_defects(buoy / "imu.csv", bad, defects)
+    _, _, whole_err = _run(cli, bad, d / "whole.csv", "--mode", mode, whole=True)
+    with mock.patch.object(cli_motion, "read_motion_imu",
+                           mock.Mock(side_effect=AssertionError("read whole"))), \
+            mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, bad, d / "out.csv", "--mode", mode)
+    assert code == 2 and err == whole_err and str(bad) in err
+    assert sorted(p.name for p in d.iterdir()) == [bad.name]

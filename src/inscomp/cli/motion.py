@@ -71,21 +71,13 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
     t = np.asarray(rec.time, dtype=np.float64)
     if t.size < 2:
         raise InputError(f"{imu}: expected at least 2 IMU samples, got {t.size}", path=str(imu))
-    d = np.diff(t)
-    if np.any(d <= 0):
-        i = int(np.argmax(d <= 0)) + 1
-        raise InputError(f"{imu}: column 'time': expected strictly increasing time, got "
-                         f"{t[i]!r} after {t[i - 1]!r} at {rec.where(i)}", column="time",
-                         time=float(t[i]))
+    exc = time_going_back(imu, t, rec.where)
+    if exc is not None:
+        raise exc
     dt = nominal_dt(t)
-    off = np.abs(d - dt) > STEP_TOLERANCE * dt
-    if off.any():
-        i = int(np.argmax(off)) + 1
-        raise InputError(f"{imu}: column 'time': expected a regular step of {dt:.6g} s (+/- "
-                         f"{100 * STEP_TOLERANCE:g} %), got {d[i - 1]:.6g} s at "
-                         f"{rec.where(i)}; motion needs gap-free samples (fill short gaps "
-                         f"with inscomp convert)", column="time",
-                         time=float(t[i]))
+    exc = time_off_step(imu, t, dt, rec.where)
+    if exc is not None:
+        raise exc
     sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
     f_b = np.asarray(rec.f_b, dtype=np.float64) * sign
     omega_b = np.asarray(rec.omega_ib_b, dtype=np.float64) * sign
@@ -112,6 +104,46 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
             warn(f"{imu}: {text}")
     time_out = rec.time_raw if rec.time_raw is not None else t
     return t, time_out, f_b, omega_b, mag_b, dt
+
+
+def time_going_back(imu: Path, t, where, *, before: float | None = None):
+    """The error of :func:`read_motion_imu` for the first sample of ``t`` [s] that is not
+    after the one before it (``before``: the time of the sample before ``t[0]``, for a chunk
+    of a record), or None. ``where(i)`` describes sample ``i`` of ``t`` for the message."""
+    import numpy as np
+
+    from inscomp.errors import InputError
+
+    tt = t if before is None else np.concatenate([[before], t])
+    k = 0 if before is None else 1                    # where t[0] is in tt
+    back = np.diff(tt) <= 0
+    if not back.any():
+        return None
+    i = int(np.argmax(back)) + 1
+    return InputError(f"{imu}: column 'time': expected strictly increasing time, got "
+                      f"{tt[i]!r} after {tt[i - 1]!r} at {where(i - k)}", column="time",
+                      time=float(tt[i]))
+
+
+def time_off_step(imu: Path, t, dt: float, where, *, before: float | None = None):
+    """The error of :func:`read_motion_imu` for the first step of ``t`` off the nominal
+    ``dt`` by more than :data:`STEP_TOLERANCE`, or None (``before``, ``where``: as for
+    :func:`time_going_back`)."""
+    import numpy as np
+
+    from inscomp.errors import InputError
+
+    tt = t if before is None else np.concatenate([[before], t])
+    k = 0 if before is None else 1
+    d = np.diff(tt)
+    off = np.abs(d - dt) > STEP_TOLERANCE * dt
+    if not off.any():
+        return None
+    i = int(np.argmax(off)) + 1
+    return InputError(f"{imu}: column 'time': expected a regular step of {dt:.6g} s (+/- "
+                      f"{100 * STEP_TOLERANCE:g} %), got {d[i - 1]:.6g} s at "
+                      f"{where(i - k)}; motion needs gap-free samples (fill short gaps "
+                      f"with inscomp convert)", column="time", time=float(tt[i]))
 
 
 def sanity_checks(fmt: str, imu_frame: str, time_unit: str, accel_unit: str | None,
@@ -332,9 +364,12 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     Raises
     ------
     WholeFileNeeded
-        For what the whole-file path must read, and for any problem of the samples (a value
-        not finite, time not increasing, a step off the nominal one): the whole-file path
-        then reports it as it always has. Realtime pieces may have been given before.
+        For what the whole-file path must read (it then reads or reports it as it always
+        has). Realtime pieces may have been given before.
+    InputError
+        A problem of the samples (a value not finite, time not increasing, a step off the
+        nominal one): the whole-file path's error, worded as it words it, found in memory
+        bounded by the chunk. Realtime pieces may have been given before.
     """
     import contextlib
     import itertools
@@ -343,7 +378,7 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
 
     from inscomp.cli.common import RunProgress, imu_table_chunks
     from inscomp.cli.nav import parse_mapping
-    from inscomp.errors import ConfigError
+    from inscomp.errors import ConfigError, about_file
     from inscomp.io import WholeFileNeeded
     from inscomp.io.chunked import ArraySpool, ReadAhead
     from inscomp.motion import OUTPUT_COLUMNS
@@ -373,20 +408,29 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
         secs = stack.enter_context(ArraySpool()) if delayed and seconds else None
         ahead = stack.enter_context(ReadAhead(reader, depth=2))   # parsed meanwhile
         # the step is that of the first DT_STEPS steps: the first chunk holds them
+        # a problem of the samples is the whole-record path's error: the first of the
+        # highest priority (read_motion_imu's order of checks) in the whole file, so after
+        # the first the file is read on (nothing computed) for any of a higher priority
+        found: dict = {}
+        dt = None
         for chunk in _first_at_least(ahead, DT_STEPS + 1):
             prog(0, chunk)
             t, f_b, omega_b = chunk.time, chunk.f_b, chunk.omega_ib_b
-            if not (np.isfinite(t).all() and np.isfinite(f_b).all()
-                    and np.isfinite(omega_b).all()):
-                raise WholeFileNeeded("a value that is not finite")
+            if not np.isfinite(t).all():
+                raise WholeFileNeeded("a time that is not finite")
+            _sample_errors(imu, chunk, reader.columns, last_t, dt, found)
+            if 0 in found:
+                break                      # nothing comes before the first of these
+            if dt is None and 2 not in found:
+                dt = nominal_dt(t)         # (of the first DT_STEPS steps: this chunk's)
+                if 3 not in found:
+                    _sample_errors(imu, chunk, (), last_t, dt, found, steps_only=True)
+            last_t = float(t[-1])
+            if found:
+                continue
             if proc is None:
-                dt = nominal_dt(t)
                 proc = _processor(dt, opts)
                 stack.callback(getattr(proc, "close", lambda: None))
-            d = np.diff(t if last_t is None else np.concatenate([[last_t], t]))
-            if np.any(d <= 0) or np.any(np.abs(d - dt) > STEP_TOLERANCE * dt):
-                raise WholeFileNeeded("a time step off the nominal one")
-            last_t = float(t[-1])
             f_b, omega_b = f_b * sign, omega_b * sign
             if sanity is not None:
                 sanity.push(t, f_b, omega_b)
@@ -404,6 +448,9 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                            {c: cols[c] for c in OUTPUT_COLUMNS[1:]})
             if first_t is None and proc.state.faults:
                 first_t = float(t[proc.state.first_fault - rows_before])
+        if found:
+            with about_file(imu, "an IMU log"):
+                raise found[min(found)]
         if proc is None:
             raise WholeFileNeeded("no samples")
         ahead.stop()
@@ -435,6 +482,40 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                     (sanity.warnings() if sanity is not None else ())]
     st = proc.state
     run.fault = fault_warning(st.faults, first_t) if st.faults else ""
+
+
+def _sample_errors(imu: Path, chunk, columns, before, dt, found: dict, *,
+                   steps_only: bool = False) -> None:
+    """Add to ``found`` (priority -> error, the first of each) the errors of
+    :func:`read_motion_imu`'s checks on a chunk's samples, in its order: 0 an acceleration
+    that is not finite, 1 a rate that is not, 2 time not increasing, 3 a step off ``dt`` (not
+    checked while ``dt`` is None). ``before``: the time of the sample before the chunk."""
+    from inscomp.errors import InputError
+    from inscomp.validate import check_finite
+
+    lines = chunk.line_numbers()
+    t = chunk.time
+
+    def where(j: int) -> str:
+        place = f"line {int(lines[j])}" if lines is not None else f"index {chunk.start + j}"
+        return f"{place} (t = {t[j]:.6g} s)"
+
+    if not steps_only:
+        for prio, values, names in ((0, chunk.f_b, columns),
+                                    (1, chunk.omega_ib_b, ("gx", "gy", "gz"))):
+            if prio not in found:
+                try:
+                    check_finite(values, names, t, lines=lines, index_offset=chunk.start)
+                except InputError as exc:
+                    found[prio] = exc
+        if 2 not in found:
+            exc = time_going_back(imu, t, where, before=before)
+            if exc is not None:
+                found[2] = exc
+    if dt is not None and 2 not in found and 3 not in found:
+        exc = time_off_step(imu, t, dt, where, before=before)
+        if exc is not None:
+            found[3] = exc
 
 
 def _processor(dt: float, opts):
