@@ -151,3 +151,27 @@ def test_a_delay_longer_than_the_record_is_one_backward_run(cli, buoy, tmp_path)
                               whole=True)
         assert code == 0 and code2 == 0, err + err2
         assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_a_temporary_folder_without_the_room_is_said_at_once(cli, buoy, tmp_path, monkeypatch,
+                                                            fmt):
+    """The delayed mode's temporary files need 144 bytes a sample: where TMPDIR has not the
+    room for the record (its rows, or its size over the bytes of the first rows), the run
+    stops before writing them, says how much and what to do, and leaves no output."""
+    import shutil
+
+    from inscomp.motion.spilled import BYTES_PER_SAMPLE
+
+    real = shutil.disk_usage
+
+    def little(path):
+        return real(path)._replace(free=3000 * BYTES_PER_SAMPLE)   # room for 3000 of 4000
+
+    monkeypatch.setattr(shutil, "disk_usage", little)
+    code, _, err = _run(cli, buoy / f"imu.{fmt}", tmp_path / "out.csv")
+    assert code != 0 and "set TMPDIR to a folder with the room" in err, err
+    assert "for 4000 samples" in err or fmt == "csv"       # a text's rows are estimated
+    assert not (tmp_path / "out.csv").exists()
+    code, _, err = _run(cli, buoy / f"imu.{fmt}", tmp_path / "out.csv", "--mode", "realtime")
+    assert code == 0, err                                  # (_run's mode is the last given)

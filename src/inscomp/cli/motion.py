@@ -429,7 +429,10 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
             if found:
                 continue
             if proc is None:
-                proc = _processor(dt, opts)
+                # the record's rows: a Parquet file's, or a text's size over the bytes of
+                # the rows of this first chunk (for the room of the delayed mode's files)
+                rows = reader.n_rows or (reader.size * chunk.n // max(chunk.position, 1))
+                proc = _processor(dt, opts, rows)
                 stack.callback(getattr(proc, "close", lambda: None))
             f_b, omega_b = f_b * sign, omega_b * sign
             if sanity is not None:
@@ -518,12 +521,13 @@ def _sample_errors(imu: Path, chunk, columns, before, dt, found: dict, *,
             found[3] = exc
 
 
-def _processor(dt: float, opts):
-    """The chunk processor of :func:`_motion_chunked` for ``opts.mode``."""
+def _processor(dt: float, opts, rows: int):
+    """The chunk processor of :func:`motion_pieces` for ``opts.mode`` (``rows``: the
+    record's length as far as it is known)."""
     if opts.mode == "delayed":
         from inscomp.motion.spilled import DelayedMotion
 
-        return DelayedMotion(dt, opts)
+        return DelayedMotion(dt, opts, expected_rows=rows)
     from inscomp.motion.online import MotionProcessor
 
     return MotionProcessor(dt, settings=opts.vru_settings(), lever_arm_m=opts.lever_arm_m)

@@ -31,11 +31,13 @@ from inscomp._kernels import motion as _k
 from inscomp._spill import TempRows, release_rows
 from inscomp.errors import ConfigError, InputError
 
-__all__ = ["DelayedMotion", "WINDOW_ROWS"]
+__all__ = ["DelayedMotion", "WINDOW_ROWS", "BYTES_PER_SAMPLE"]
 
 #: Rows of a window of :meth:`DelayedMotion.finish` (rounded up to whole blocks of the
 #: backward runs for their pass).
 WINDOW_ROWS = 1 << 18
+#: Bytes of temporary files per sample: the samples (6 values) and the forward rows (12).
+BYTES_PER_SAMPLE = 8 * (3 + 3 + _k.OUT_SIZE)
 
 
 class DelayedMotion:
@@ -50,15 +52,21 @@ class DelayedMotion:
         delay).
     folder : str or Path, optional
         Where the temporary files are made (default the system's, ``TMPDIR``).
+    expected_rows : int, optional
+        The record's length as far as it is known (a file's rows, or its size over the bytes
+        of a row): the folder must have room for its :data:`BYTES_PER_SAMPLE`.
 
     Raises
     ------
     ConfigError
         Options this class does not compute (the vqf attitudes and the FFT displacement
         need the whole record in memory: :func:`~inscomp.motion.motion`).
+    OSError
+        ``ENOSPC``, before anything is written, where the folder has not the room for
+        ``expected_rows`` (the message says how much and what to do).
     """
 
-    def __init__(self, dt: float, options, *, folder=None):
+    def __init__(self, dt: float, options, *, folder=None, expected_rows: int | None = None):
         from inscomp.motion.vru import VruState
 
         if (options.mode, options.attitude, options.displacement) != ("delayed", "vru", "vru"):
@@ -76,6 +84,8 @@ class DelayedMotion:
         self.count = 0
         self._out = None
         self._finished = False
+        if expected_rows:
+            _check_room(folder, int(expected_rows))
         self._files = []
         try:
             for width in (3, 3, _k.OUT_SIZE):
@@ -264,6 +274,26 @@ class DelayedMotion:
     def __exit__(self, *exc) -> bool:
         self.close()
         return False
+
+
+def _check_room(folder, rows: int) -> None:
+    """Raise ``OSError(ENOSPC)`` where ``folder`` (default the temporary one) has not the room
+    for ``rows`` samples of :class:`DelayedMotion`."""
+    import errno
+    import shutil
+    import tempfile
+
+    where = str(folder) if folder is not None else tempfile.gettempdir()
+    need = rows * BYTES_PER_SAMPLE
+    free = shutil.disk_usage(where).free
+    if need > free:
+        def size(b: int) -> str:
+            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.0f} MB"
+
+        raise OSError(errno.ENOSPC, f"motion --mode delayed keeps its record in temporary "
+                                    f"files here: about {size(need)} for {rows} samples, and "
+                                    f"{size(free)} are free; set TMPDIR to a folder with the "
+                                    f"room, or use --mode realtime", where)
 
 
 def _windows(n: int):
