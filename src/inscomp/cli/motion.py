@@ -418,13 +418,15 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
             t, f_b, omega_b = chunk.time, chunk.f_b, chunk.omega_ib_b
             if not np.isfinite(t).all():
                 raise WholeFileNeeded("a time that is not finite")
-            _sample_errors(imu, chunk, reader.columns, last_t, dt, found)
+            _sample_errors(imu, chunk, reader.columns, last_t, found)
             if 0 in found:
                 break                      # nothing comes before the first of these
             if dt is None and 2 not in found:
                 dt = nominal_dt(t)         # (of the first DT_STEPS steps: this chunk's)
-                if 3 not in found:
-                    _sample_errors(imu, chunk, (), last_t, dt, found, steps_only=True)
+            if dt is not None and not found.keys() & {2, 3}:
+                exc = time_off_step(imu, t, dt, chunk.where, before=last_t)
+                if exc is not None:
+                    found[3] = exc
             last_t = float(t[-1])
             if found:
                 continue
@@ -487,38 +489,27 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     run.fault = fault_warning(st.faults, first_t) if st.faults else ""
 
 
-def _sample_errors(imu: Path, chunk, columns, before, dt, found: dict, *,
-                   steps_only: bool = False) -> None:
-    """Add to ``found`` (priority -> error, the first of each) the errors of
-    :func:`read_motion_imu`'s checks on a chunk's samples, in its order: 0 an acceleration
-    that is not finite, 1 a rate that is not, 2 time not increasing, 3 a step off ``dt`` (not
-    checked while ``dt`` is None). ``before``: the time of the sample before the chunk."""
+def _sample_errors(imu: Path, chunk, columns, before, found: dict) -> None:
+    """Add to ``found`` (priority -> error, the first of each) the errors of the first
+    checks of :func:`read_motion_imu` on a chunk's samples, in its order: 0 an acceleration
+    that is not finite, 1 a rate that is not, 2 time not increasing (``before``: the time of
+    the sample before the chunk); 3, a step off the nominal one, is the caller's (the step
+    is known after the first chunk)."""
     from inscomp.errors import InputError
     from inscomp.validate import check_finite
 
     lines = chunk.line_numbers()
-    t = chunk.time
-
-    def where(j: int) -> str:
-        place = f"line {int(lines[j])}" if lines is not None else f"index {chunk.start + j}"
-        return f"{place} (t = {t[j]:.6g} s)"
-
-    if not steps_only:
-        for prio, values, names in ((0, chunk.f_b, columns),
-                                    (1, chunk.omega_ib_b, ("gx", "gy", "gz"))):
-            if prio not in found:
-                try:
-                    check_finite(values, names, t, lines=lines, index_offset=chunk.start)
-                except InputError as exc:
-                    found[prio] = exc
-        if 2 not in found:
-            exc = time_going_back(imu, t, where, before=before)
-            if exc is not None:
-                found[2] = exc
-    if dt is not None and 2 not in found and 3 not in found:
-        exc = time_off_step(imu, t, dt, where, before=before)
+    for prio, values, names in ((0, chunk.f_b, columns),
+                                (1, chunk.omega_ib_b, ("gx", "gy", "gz"))):
+        if prio not in found:
+            try:
+                check_finite(values, names, chunk.time, lines=lines, index_offset=chunk.start)
+            except InputError as exc:
+                found[prio] = exc
+    if 2 not in found:
+        exc = time_going_back(imu, chunk.time, chunk.where, before=before)
         if exc is not None:
-            found[3] = exc
+            found[2] = exc
 
 
 def _processor(dt: float, opts, rows: int):

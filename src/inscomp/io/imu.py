@@ -315,6 +315,16 @@ class ImuChunk:
             return None
         return self.line0 + np.arange(self.n, dtype=np.int64)
 
+    def where(self, j: int) -> str:
+        """Describe sample ``j`` of the chunk for a message, as
+        :meth:`inscomp.records.ImuFileRecord.where` describes it in the whole record: its
+        file line (or its index in the table) and its time."""
+        if self.lines is not None:
+            place = f"line {int(self.lines[j])}"
+        else:
+            place = f"line {self.line0 + j}" if self.line0 else f"index {self.start + j}"
+        return f"{place} (t = {self.time[j]:.6g} s)"
+
 
 class ImuChunks:
     """An IMU table read chunk by chunk: :func:`read_imu` in memory bounded by the chunk.

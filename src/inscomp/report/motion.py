@@ -89,11 +89,11 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
                             f"with the vertical gyro bias).")
     first = result.first_fault if result.faults and o.displacement == "vru" else -1
     if first >= 0:
-        what = "a fault" if result.faults == 1 else f"{result.faults} faults"
-        rep.add_text("Faults in the input", f"The VRU saw {what} in the vertical acceleration "
-                     f"(a knock, a jump or a seam of two records), the first detected at "
-                     f"{rel[first]:.1f} s from the first sample: the heave is off for up to a "
-                     f"few minutes after each (docs/motion.md, Limitations).")
+        from inscomp.motion.pipeline import fault_text
+
+        text = fault_text(result.faults, float(rel[first]), which="first")
+        rep.add_text("Faults in the input", f"{text[0].upper()}{text[1:]}. Times are from "
+                     f"the first sample, as in the figures.")
     if reference:
         rows = score_motion(cols, reference, time=t)
         hs = (4.0 * float(np.std(np.asarray(reference["heave_m"], float)[rel >= 60.0]))
