@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from inscomp.errors import InputError
-from inscomp.sensors.allan import allan, profile_values
+from inscomp.sensors.allan import AllanStream, allan, profile_values
 
 FS = 100.0  # Hz
 
@@ -90,3 +92,92 @@ def test_stated_sigmas_cover_white_and_flicker_noise(rng):
     assert abs(r.bias_instability - B) < 3 * r.bias_instability_sd
     d = r.as_dict()
     assert d["rate_random_walk"] is None and d["bias_instability_sd"] > 0   # JSON: no NaN
+
+
+# ---- inscomp's own overlapping Allan deviation (_kernels.allan) ---------------------------
+def _module():
+    """The module inscomp.sensors.allan (the package's ``allan`` is the function)."""
+    import importlib
+
+    return importlib.import_module("inscomp.sensors.allan")
+
+
+def _channels_at_rest(n, seed):
+    """White noise, gravity plus noise, white noise on a random-walk bias, a quantised
+    channel [m/s^2]: an offset of 9.8 m/s^2 leaves the noise in the last 14 of 16 digits."""
+    rng = np.random.default_rng(seed)
+    white = 1e-3 * rng.standard_normal(n)
+    gravity = 9.80665 + 2e-3 * rng.standard_normal(n)
+    walk = 1e-4 * rng.standard_normal(n) + np.cumsum(1e-6 * rng.standard_normal(n))
+    quantised = 0.0024 * np.round(rng.standard_normal(n) * 2.0)
+    return np.stack([white, gravity, walk, quantised], axis=1)
+
+
+@pytest.mark.parametrize("n", [100, 257, 123_457])
+def test_the_kernel_is_allantools_oadev(n):
+    """The same averaging times and deviations as ``allantools.oadev(data_type="freq")``,
+    within 1e-9 relative (the sums of 1e5 terms are added in another order: the difference
+    seen is below 1e-12), for records of lengths that are multiples of nothing."""
+    import allantools
+
+    from inscomp.sensors.allan import octave_factors
+
+    x = _channels_at_rest(n, 5)
+    res = allan(x, FS)
+    m = octave_factors(n)
+    for j, r in enumerate(res):
+        taus, ad, _, _ = allantools.oadev(x[:, j], rate=FS, data_type="freq", taus=m / FS)
+        np.testing.assert_array_equal(r.taus_s, taus)                             # s
+        np.testing.assert_allclose(r.adev, ad, rtol=1e-9, atol=0)                 # m/s^2
+
+
+def test_the_windows_of_the_passes_do_not_change_a_bit(monkeypatch):
+    """Windows of 1, 7, 4096 + 8 rows (not multiples of the kernels' blocks and lanes) give
+    the bits of the default windows."""
+    x = _channels_at_rest(20_011, 6)
+    want = [r.adev.tobytes() for r in allan(x, FS)]
+    for rows in (1, 7, 4104):
+        monkeypatch.setattr(_module(), "WINDOW_ROWS", rows)
+        assert [r.adev.tobytes() for r in allan(x, FS)] == want, rows
+
+
+@settings(max_examples=15, deadline=None)
+@given(cuts=st.lists(st.integers(0, 40_000), max_size=6),
+       window=st.sampled_from([64, 1000, 1 << 15]))
+def test_the_stream_gives_the_bits_of_the_whole_record(cuts, window):
+    """:class:`AllanStream` of the record pushed in any chunks, its passes in any windows
+    of its temporary file, equals :func:`allan` of the record at once, bit for bit."""
+    from unittest import mock
+
+    x = _channels_at_rest(40_003, 7)
+    names, kinds = ["w", "g", "k", "q"], ["accel", "accel", "gyro", "gyro"]
+    want = allan(x, FS, names=names, kinds=kinds)
+    with mock.patch.object(_module(), "WINDOW_ROWS", window), AllanStream(4) as st_:
+        edges = [0, *sorted(cuts), x.shape[0]]
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            st_.push(x[a:b])
+        got = st_.result(FS, names=names, kinds=kinds)
+    for g, w in zip(got, want, strict=True):
+        assert g.as_dict() == w.as_dict()
+        assert g.adev.tobytes() == w.adev.tobytes()
+
+
+@pytest.mark.parametrize("bad, match", [
+    ("short", "at least 100 samples for an Allan deviation, got 99"),
+    ("nan", "Expected finite samples"),
+    ("flat", r"channel\(s\) b: expected a sensor's noise, got the same value in all 500"),
+])
+def test_the_stream_refuses_what_the_whole_record_path_refuses(bad, match):
+    rng = np.random.default_rng(8)
+    x = rng.standard_normal((99 if bad == "short" else 500, 2))
+    if bad == "nan":
+        x[-1, 0] = np.nan
+    if bad == "flat":
+        x[:, 1] = 9.81
+    with pytest.raises(InputError, match=match):
+        allan(x, FS, names=["a", "b"])
+    st_ = AllanStream(2)
+    st_.push(x[:250])
+    st_.push(x[250:])
+    with pytest.raises(InputError, match=match):
+        st_.result(FS, names=["a", "b"])

@@ -1,8 +1,24 @@
 """Allan deviation of a stationary record, and the noise terms a sensor profile needs.
 
-For each accelerometer and gyro channel the overlapping Allan deviation (allantools,
-``data_type="freq"``: the samples are rates) is computed at octave-spaced averaging times,
-and the three classic terms are read off the log-log curve (IEEE Std 952 / 1293):
+For each accelerometer and gyro channel the overlapping Allan deviation of the rates ``y``
+(NIST SP 1065 eq. 11; the definition of ``allantools.oadev`` with ``data_type="freq"``) is
+computed at the averaging factors ``m = 1, 2, 4, ...`` samples up to a sixteenth of the
+record (``tau = m / fs``), from the phase ``x[0] = 0``, ``x[k] = x[k-1] + y[k] - mean(y)``::
+
+    sigma(m)^2 = sum_{i=0}^{n-2m} (x[i+2m] - 2 x[i+m] + x[i])^2 / (2 m^2 (n + 1 - 2m))
+
+(the sample interval cancels: ``x`` is left in samples times the unit of ``y``). The
+kernels of :mod:`inscomp._kernels.allan` compute it in three passes over the record, each in
+windows of rows: the channel sums (for the mean), the phase (in place) and, for all the
+averaging factors at once, the sums of the squared second differences. The order of every
+sum is fixed by the rows, not by the windows, so :func:`allan` (a record in memory) and
+:class:`AllanStream` (a record pushed in chunks to a temporary file, in memory bounded by
+the window) give the same bits. Against ``allantools.oadev`` on the same samples: within
+1e-12 relative (tests/sensors/test_allan.py holds it to 1e-9); allantools builds the
+record's phase and several full-size temporaries per averaging time, one channel at a time,
+and is the slower (figures: benchmarks/README.md, bench_allan.py).
+
+The three classic terms are read off the log-log curve (IEEE Std 952 / 1293):
 
 white noise density ``N`` [unit/sqrt(Hz)]
     on the slope -1/2 part, ``sigma(tau) = N / sqrt(tau)``: the line of slope -1/2 fitted
@@ -40,9 +56,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from inscomp._kernels import allan as _k
+from inscomp._spill import TempRows, release_rows
 from inscomp.errors import InputError
 
-__all__ = ["AllanResult", "allan", "profile_values"]
+__all__ = ["AllanResult", "AllanStream", "allan", "octave_factors", "profile_values",
+           "WINDOW_ROWS"]
+
+#: Rows of a window of the passes over a record (its pages given back after each, where the
+#: record is memory-mapped): about 1.5 MB of 6 channels a stream, and the last pass reads
+#: one stream a lag (2 + the averaging times).
+WINDOW_ROWS = 1 << 15
 
 _SLOPE_TOL = 0.15
 _B_FACTOR = float(np.sqrt(2.0 * np.log(2.0) / np.pi))   # 0.664
@@ -140,6 +164,10 @@ def _terms(taus: np.ndarray, adev: np.ndarray, m: np.ndarray, n: int):
 def allan(values: np.ndarray, fs: float, *, names=None, kinds=None) -> list[AllanResult]:
     """Allan deviation and noise terms of each column of a stationary record.
 
+    The record is copied once (into the array the phase is computed in, see the module
+    docstring); :class:`AllanStream` gives the same numbers, bit for bit, for a record given
+    in chunks and kept in a temporary file.
+
     Parameters
     ----------
     values : (n,) or (n, c) ndarray
@@ -158,39 +186,188 @@ def allan(values: np.ndarray, fs: float, *, names=None, kinds=None) -> list[Alla
     Raises
     ------
     InputError
-        If the record is shorter than 100 samples or holds non-finite values.
+        If the record is shorter than 100 samples, holds non-finite values or a channel
+        that never changes, or shows fewer than 3 averaging times.
     """
-    import allantools
-
     x = np.asarray(values, dtype=np.float64)
     x = x[:, None] if x.ndim == 1 else x
     n, c = x.shape
+    names = list(names) if names is not None else [f"ch{j}" for j in range(c)]
+    finite = n >= 100 and bool(np.all(np.isfinite(x)))
+    flat = [names[j] for j in range(c) if np.ptp(x[:, j]) == 0] if finite else []
+    _check(n, finite, flat)
+    P = np.empty((n + 1, c))
+    P[0] = 0.0
+    P[1:] = x
+    return _results(_deviations(P), n, fs, names, kinds)
+
+
+class AllanStream:
+    """:func:`allan` of a record given in chunks, in memory bounded by the chunk.
+
+    :meth:`push` appends the samples to an anonymous temporary file
+    (:class:`inscomp._spill.TempRows`, 8 bytes a value); :meth:`result` maps it and runs
+    the passes of the module docstring over it in windows of :data:`WINDOW_ROWS` rows, each
+    window's pages given back once done. The numbers are those of :func:`allan` of all the
+    samples at once, bit for bit (the same kernels over the same rows, whatever the chunks).
+    The file is removed by :meth:`result` or :meth:`close` (it has no name: nothing is left
+    behind whatever ends the process).
+
+    Parameters
+    ----------
+    c : int
+        Channels.
+    folder : str or Path, optional
+        Where the temporary file is made (default the system's, ``TMPDIR``).
+    """
+
+    def __init__(self, c: int, *, folder=None):
+        self.c = int(c)
+        self.n = 0
+        self._rows = TempRows(self.c, folder)
+        self._rows.append(np.zeros((1, self.c)))        # row 0: the phase's start
+        self._lo = np.full(self.c, np.inf)
+        self._hi = np.full(self.c, -np.inf)
+        self._finite = True
+
+    def push(self, values: np.ndarray) -> None:
+        """The next samples ``(k, c)`` [m/s^2 or rad/s]."""
+        x = np.asarray(values, dtype=np.float64)
+        x = x[:, None] if x.ndim == 1 else x
+        if x.ndim != 2 or x.shape[1] != self.c:
+            raise ValueError(f"Expected samples of {self.c} channels, got shape {x.shape}")
+        if not x.shape[0]:
+            return
+        self._rows.append(x)
+        self.n += x.shape[0]
+        if self._finite and not np.all(np.isfinite(x)):
+            self._finite = False
+        if self._finite:
+            np.minimum(self._lo, x.min(axis=0), out=self._lo)
+            np.maximum(self._hi, x.max(axis=0), out=self._hi)
+
+    def samples(self, window: int = WINDOW_ROWS):
+        """The samples pushed, ``(k, c)`` views of the file of at most ``window`` rows in
+        order, each window's pages given back once the next is asked for (for statistics
+        of the record before :meth:`result`; do not keep the views)."""
+        P = self._rows.map()
+        for lo in range(1, self.n + 1, window):
+            hi = min(self.n + 1, lo + window)
+            yield P[lo:hi]
+            release_rows(P, lo, hi)
+
+    def result(self, fs: float, *, names=None, kinds=None) -> list[AllanResult]:
+        """The :class:`AllanResult` of each channel, as :func:`allan` gives them (its
+        arguments, ``fs`` the sample rate [Hz], and its errors); the temporary file is
+        removed."""
+        try:
+            names = list(names) if names is not None else [f"ch{j}" for j in range(self.c)]
+            finite = self.n >= 100 and self._finite
+            flat = [names[j] for j in range(self.c) if self._hi[j] == self._lo[j]] \
+                if finite else []
+            _check(self.n, finite, flat)
+            return _results(_deviations(self._rows.map()), self.n, fs, names, kinds)
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Remove the temporary file (idempotent)."""
+        if self._rows is not None:
+            self._rows.close()
+            self._rows = None
+
+    def __enter__(self) -> AllanStream:
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        self.close()
+        return False
+
+
+def _check(n: int, finite: bool, flat: list) -> None:
+    """The errors of a record that has no Allan deviation (``finite``: at least 100
+    samples, all finite; ``flat``: the channels with one value)."""
     if n < 100:
         raise InputError(f"Expected at least 100 samples for an Allan deviation, got {n}")
-    if not np.all(np.isfinite(x)):
+    if not finite:
         raise InputError("Expected finite samples for an Allan deviation")
-    names = list(names) if names is not None else [f"ch{j}" for j in range(c)]
-    flat = [names[j] for j in range(c) if np.ptp(x[:, j]) == 0]
     if flat:
         raise InputError(f"channel(s) {', '.join(flat)}: expected a sensor's noise, got the same "
                          f"value in all {n} samples (a disconnected, saturated or simulated "
                          f"noise-free channel has no Allan deviation)", column=flat[0])
+
+
+def octave_factors(n: int) -> np.ndarray:
+    """Averaging factors [samples] of a record of ``n`` samples: ``1, 2, 4, ...`` up to a
+    sixteenth of the record (longer ones average too few periods: their scatter would pull
+    the floor down)."""
+    return 2 ** np.arange(0, int(np.log2(n / 16)) + 1, dtype=np.int64)
+
+
+def _windows(lo: int, hi: int, step: int):
+    for a in range(lo, hi, step):
+        yield a, min(hi, a + step)
+
+
+def _release_union(P, ranges) -> None:
+    """:func:`release_rows` of the union of the row ``ranges`` (merged, in order)."""
+    if getattr(P, "_mmap", None) is None:
+        return
+    ranges = sorted(ranges)
+    a, b = ranges[0]
+    for lo, hi in ranges[1:]:
+        if lo > b:
+            release_rows(P, a, b)
+            a, b = lo, hi
+        else:
+            b = max(b, hi)
+    release_rows(P, a, b)
+
+
+def _deviations(P) -> np.ndarray:
+    """Overlapping Allan deviations ``(K, c)`` [unit of the samples] at the averaging
+    factors :func:`octave_factors` of the samples in rows ``1..n`` of ``P`` ``(n + 1, c)``
+    (row 0 zero; the samples are overwritten by their phase). A memory-mapped ``P`` is read
+    in windows of :data:`WINDOW_ROWS` rows, each window's pages given back once done."""
+    N, c = P.shape
+    n = N - 1
+    a = np.asarray(P)                  # the kernels' view of the same rows (no copy)
+    total, part = np.zeros(c), np.zeros(c)
+    for lo, hi in _windows(1, N, WINDOW_ROWS):
+        _k.channel_sums(a, lo, hi, total, part)
+        release_rows(P, lo, hi)
+    _k.finish_sums(total, part)
+    mean = total / n
+    for lo, hi in _windows(1, N, WINDOW_ROWS):
+        _k.cumulate(a, lo, hi, mean)
+        release_rows(P, lo - 1, hi)
+    m = octave_factors(n)
+    stops = N - 2 * m
+    acc = _k.new_accumulators(m.size, c)
+    flat = a.reshape(-1)
+    lags = sorted({0, *m.tolist(), *(2 * m).tolist()})
+    for lo, hi in _windows(0, int(stops[0]), WINDOW_ROWS):
+        _k.second_differences(flat, c, lo, hi, m, stops, acc)
+        _release_union(P, [(lo + lag, min(N, hi + lag)) for lag in lags])
+    s = _k.lane_total(acc, c)
+    return np.sqrt(s / (2.0 * stops[:, None])) / m[:, None]
+
+
+def _results(adev: np.ndarray, n: int, fs: float, names, kinds) -> list[AllanResult]:
+    """The :class:`AllanResult` of each channel from its deviations ``adev`` ``(K, c)``."""
+    c = adev.shape[1]
     kinds = list(kinds) if kinds is not None else ["accel"] * c
-    # octave-spaced averaging times from one sample up to a sixteenth of the record (longer
-    # ones average too few periods: their scatter would pull the floor down)
-    m = 2.0 ** np.arange(0, int(np.log2(n / 16)) + 1)
+    m = octave_factors(n)
     taus = m / fs
     out = []
     for j in range(c):
-        t, ad, _, _ = allantools.oadev(x[:, j] - x[:, j].mean(), rate=fs, data_type="freq",
-                                       taus=taus)
-        ok = ad > 0
-        t, ad = np.asarray(t)[ok], np.asarray(ad)[ok]
+        ok = adev[:, j] > 0
+        t, ad = taus[ok], adev[ok, j]
         if t.size < 3:
             raise InputError(f"channel {names[j]}: expected an Allan deviation at 3 or more "
                              f"averaging times, got {t.size} (the record of {n} samples is too "
                              f"short or too coarsely quantised)", column=names[j])
-        N, B, tmin, K, N_sd, B_sd = _terms(t, ad, np.rint(t * fs).astype(np.int64), n)
+        N, B, tmin, K, N_sd, B_sd = _terms(t, ad, m[ok], n)
         out.append(AllanResult(names[j], kinds[j], t, ad, N, B, tmin, K,
                                noise_density_sd=N_sd, bias_instability_sd=B_sd))
     return out
