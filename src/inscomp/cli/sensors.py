@@ -36,7 +36,6 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     import numpy as np
 
     from inscomp.constants import G0
-    from inscomp.sensors.allan import allan as _allan
     from inscomp.sensors.allan import profile_values
 
     if profile_out is not None:
@@ -50,29 +49,17 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
         from inscomp.errors import ConfigError
 
         raise ConfigError(f"Expected --gyro-cols with 3 names X,Y,Z, got {gyro_cols!r}")
-    val = read_input(file, inp, quiet or as_json, gyro_cols=gcols, gyro_unit=gyro_unit)
-    with about_file(file):
-        rec = val.record
-    chans = [rec.f_b] + ([rec.omega_ib_b] if rec.omega_ib_b is not None else [])
-    names = [f"a{a}" for a in rec.axes] + (["gx", "gy", "gz"] if rec.omega_ib_b is not None else [])
-    kinds = ["accel"] * len(rec.axes) + (["gyro"] * 3 if rec.omega_ib_b is not None else [])
-    if not (quiet or as_json):
-        from inscomp.validate import rest_warnings
+    from inscomp.io.chunked import WholeFileNeeded
 
-        warnings = rest_warnings(rec.f_b, val.dt, rec.columns or names[:len(rec.axes)])
-        if rec.omega_ib_b is not None:
-            warnings += rest_warnings(rec.omega_ib_b, val.dt, gcols or names[len(rec.axes):],
-                                      kind="gyro")
-        for warning in warnings:
-            typer.echo(f"inscomp: warning: {warning} (an Allan deviation is defined at rest)",
-                       err=True)
-    with about_file(file):
-        results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
+    try:
+        results, fs, duration_s, n = _allan_chunked(file, inp, quiet or as_json, gcols, gyro_unit)
+    except WholeFileNeeded:
+        # a form only the whole-file reader reads: read it whole
+        results, fs, duration_s, n = _allan_whole(file, inp, quiet or as_json, gcols, gyro_unit)
     if as_json:
         # strict JSON: a term the record cannot show is null (json.dumps writes NaN, which
         # JSON does not have and strict parsers refuse)
-        typer.echo(json.dumps({"fs_hz": 1.0 / val.dt,
-                               "duration_s": float(rec.time[-1] - rec.time[0]),
+        typer.echo(json.dumps({"fs_hz": fs, "duration_s": duration_s,
                                "channels": [r.as_dict() for r in results]}, allow_nan=False))
     else:
         for r in results:
@@ -98,7 +85,103 @@ def allan(file: Path = typer.Argument(..., help="CSV/Parquet of the sensor at re
     if report is not None:
         from inscomp.report.allan import allan_report
 
-        allan_report(results, report, source=str(file), fs_hz=1.0 / val.dt, n=rec.n)
+        allan_report(results, report, source=str(file), fs_hz=fs, n=n)
+
+
+def _channels(axes, gyro: bool):
+    """Names and kinds of the channels: the accelerometer's axes, then the gyro's."""
+    names = [f"a{a}" for a in axes] + (["gx", "gy", "gz"] if gyro else [])
+    kinds = ["accel"] * len(axes) + (["gyro"] * 3 if gyro else [])
+    return names, kinds
+
+
+def _rest_warnings(streams, columns, quiet: bool) -> None:
+    """The warnings of :func:`inscomp.validate.rest_warnings` of the accelerometers' and the
+    gyros' streams (:class:`~inscomp.validate.stationary.RestStream`), on stderr."""
+    if quiet:
+        return
+    warnings = []
+    for stream, cols, kind in zip(streams, columns, ("accel", "gyro")[:len(streams)],
+                                  strict=True):
+        warnings += stream.warnings(cols, kind=kind)
+    for warning in warnings:
+        typer.echo(f"inscomp: warning: {warning} (an Allan deviation is defined at rest)",
+                   err=True)
+
+
+def _allan_chunked(file: Path, inp: dict, quiet: bool, gcols, gyro_unit: str):
+    """``allan`` through the file in chunks: the validated samples appended to a temporary
+    file (:class:`~inscomp.sensors.allan.AllanStream`), the rest test and the Allan deviation
+    computed from it in windows; (results, fs [Hz], duration [s], samples)."""
+    import numpy as np
+
+    from inscomp.cli.common import RunProgress, echo_notes, open_input
+    from inscomp.cli.thesis import _check_pass, _one_segment
+    from inscomp.sensors.allan import AllanStream
+    from inscomp.validate.stationary import RestStream
+
+    src = open_input(file, inp, gyro_cols=gcols, gyro_unit=gyro_unit)
+    r = src.reader
+    gyro = r.gyro_unit is not None
+    k = len(r.axes)
+    names, kinds = _channels(r.axes, gyro)
+    first = ["check"] if inp["on_jitter"] == "nominal" else []
+    t_first = t_last = 0.0              # the first and the last sample's time [s]
+    with RunProgress(r.size, first + ["read"], quiet) as prog, \
+            AllanStream(len(names)) as acc:
+        if first:
+            _check_pass(src, prog, 0)
+        for chunk in src:
+            prog(len(first), chunk)
+            if src.failed or chunk.segment:
+                continue
+            if not acc.n:
+                t_first = float(chunk.time[0])
+            t_last = float(chunk.time[-1])
+            acc.push(chunk.f_b if not gyro else np.concatenate([chunk.f_b, chunk.omega_ib_b],
+                                                               axis=1))
+        echo_notes(src.summary.notes, src.summary.warnings, quiet)
+        with about_file(file):
+            _one_segment(src.summary)
+        dt = src.summary.dt
+        if not quiet and acc.n:
+            streams = [RestStream(k, dt)] + ([RestStream(3, dt)] if gyro else [])
+            for x in acc.samples():
+                streams[0].push(x[:, :k])
+                if gyro:
+                    streams[1].push(x[:, k:])
+            _rest_warnings(streams, [r.columns or names[:k], gcols or names[k:]][:len(streams)],
+                           quiet)
+        with about_file(file):
+            results = acc.result(1.0 / dt, names=names, kinds=kinds)
+    return results, 1.0 / dt, t_last - t_first, acc.n
+
+
+def _allan_whole(file: Path, inp: dict, quiet: bool, gcols, gyro_unit: str):
+    """``allan`` of the record read whole (:func:`~inscomp.cli.common.read_input`); as
+    :func:`_allan_chunked`."""
+    import numpy as np
+
+    from inscomp.sensors.allan import allan as _allan
+    from inscomp.validate.stationary import RestStream
+
+    val = read_input(file, inp, quiet, gyro_cols=gcols, gyro_unit=gyro_unit)
+    with about_file(file):
+        rec = val.record
+    gyro = rec.omega_ib_b is not None
+    names, kinds = _channels(rec.axes, gyro)
+    k = len(rec.axes)
+    if not quiet:
+        streams = [RestStream(k, val.dt)] + ([RestStream(3, val.dt)] if gyro else [])
+        streams[0].push(rec.f_b)
+        if gyro:
+            streams[1].push(rec.omega_ib_b)
+        _rest_warnings(streams, [rec.columns or names[:k], gcols or names[k:]][:len(streams)],
+                       quiet)
+    chans = [rec.f_b] + ([rec.omega_ib_b] if gyro else [])
+    with about_file(file):
+        results = _allan(np.concatenate(chans, axis=1), 1.0 / val.dt, names=names, kinds=kinds)
+    return results, 1.0 / val.dt, float(rec.time[-1] - rec.time[0]), rec.n
 
 
 def register(app: typer.Typer) -> None:
