@@ -25,6 +25,12 @@ with each window's quality flag.
     python benchmarks/bench_waves.py               # the 24 h timings (about 5 min)
     python benchmarks/bench_waves.py --records /tmp/bw   # keep the records for next time
     python benchmarks/bench_waves.py --accuracy    # error against Hs (about 2 min)
+    python benchmarks/bench_waves.py --memory --records /tmp/bw  # peak RSS, 1 and 4 days
+
+``--memory`` measures the peak resident memory of each case (``getrusage`` of a launcher
+whose one child is the command) on the 24 h records and on the same records repeated to
+96 h (Parquet, time running on; the seams of the repeats only make ``motion`` report
+faults), to show which cases grow with the record.
 
 Target (issue 13): <= 5 s end to end for the 24 h log, including motion.
 """
@@ -164,6 +170,66 @@ def timings(hours: int, repeat: int, records: Path | None) -> None:
               f"flagged), SPEC.nc {t4 - t3:.2f} s")
 
 
+_LAUNCH = (
+    "import resource, subprocess, sys; "
+    "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, "
+    "stderr=subprocess.DEVNULL); "
+    "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+
+
+def _peak_mb(cmd) -> float:
+    """Peak RSS of ``cmd`` [MB] (a launcher with that one child)."""
+    out = subprocess.run([sys.executable, "-c", _LAUNCH, *cmd], check=True,
+                         capture_output=True, text=True).stdout
+    return int(out.split()[-1]) * 1024 / 1e6
+
+
+def _repeated(src: Path, dst: Path, times: int) -> int:
+    """``src`` (CSV) repeated ``times`` times as Parquet, the time running on; its rows."""
+    import pyarrow as pa
+    import pyarrow.csv as pc
+    import pyarrow.parquet as pq
+
+    tab = pc.read_csv(src)
+    t = tab.column("time").to_numpy()
+    span = float(t[-1] - t[0]) + float(t[1] - t[0])
+    with pq.ParquetWriter(dst, tab.schema) as w:
+        for k in range(times):
+            cols = {c: tab.column(c).to_numpy() for c in tab.column_names}
+            cols["time"] = t + k * span
+            w.write_table(pa.table(cols, schema=tab.schema))
+    return tab.num_rows * times
+
+
+def memory(records: Path | None) -> None:
+    with tempfile.TemporaryDirectory(prefix="bench-waves-mem-") as tmp:
+        d = Path(tmp)
+        rec = d if records is None else records
+        rec.mkdir(parents=True, exist_ok=True)
+        info = _records(rec, 24)
+        exe = [sys.executable, "-m", "inscomp.cli"]
+        rows = {}
+        for days in (1, 4):
+            for name in ("imu", "motion"):
+                rows[days] = _repeated(rec / f"{name}.csv", d / f"{name}_{days}d.parquet",
+                                       days)
+        _peak_mb(exe + ["waves", str(d / "motion_1d.parquet"), "-q"])   # warm numba caches
+        print(f"records: the 24 h simulation ({info['rows']} rows at 20 Hz) as Parquet, and "
+              f"repeated 4 times ({rows[4]} rows)")
+        print(f"{'case':<40} {'24 h [MB]':>10} {'96 h [MB]':>10} {'96 h / 24 h':>12}")
+        for label, name, extra in (
+                ("6-DOF log: motion (delayed) + waves", "imu", []),
+                ("MOTION.csv (directional)", "motion", []),
+                ("level accelerometer (az)", "imu", ["--accel-cols", "z=az"])):
+            peaks = []
+            for days in (1, 4):
+                out = d / f"w_{name}_{days}.csv"
+                out.unlink(missing_ok=True)
+                peaks.append(_peak_mb(exe + ["waves", str(d / f"{name}_{days}d.parquet"),
+                                             *extra, "--out", str(out), "-q"]))
+            print(f"{label:<40} {peaks[0]:10.0f} {peaks[1]:10.0f} {peaks[1] / peaks[0]:12.2f}")
+
+
 def accuracy() -> None:
     sys.path.insert(0, str(HERE.parent / "tests"))
     from inscomp.waves import sea_state
@@ -195,11 +261,14 @@ def main() -> None:
     ap.add_argument("--hours", type=int, default=24)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--accuracy", action="store_true")
+    ap.add_argument("--memory", action="store_true", help="peak RSS at 24 h and 96 h")
     ap.add_argument("--records", type=Path, default=None,
                     help="folder to keep the simulated records in (reused when there)")
     a = ap.parse_args()
     if a.accuracy:
         accuracy()
+    elif a.memory:
+        memory(a.records)
     else:
         timings(a.hours, a.repeat, a.records)
 

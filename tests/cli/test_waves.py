@@ -170,6 +170,58 @@ def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_output
     assert err.replace("a.csv", "b.csv").replace("a.nc", "b.nc") == err2
 
 
+@pytest.mark.parametrize("defect", [None, "gap", "nan"])
+def test_an_accelerometer_log_in_chunks_gives_the_whole_files_outputs(cli, files, tmp_path,
+                                                                       defect):
+    """A level accelerometer read and validated chunk by chunk (cli.common.open_input), its
+    windows analysed in groups as the chunks come (waves.SeaStateStream), gives the
+    whole-file path's WAVES.csv and SPEC.nc byte for byte, the same messages, or the same
+    error and no file; with a gap split into parts, and several groups of windows."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import pandas as pd
+    import xarray as xr
+
+    import inscomp.cli.common as common
+    import inscomp.waves.seastate as ss
+    from inscomp.waves import SeaStateStream
+    from inscomp_testing.chunked import counted_pushes, small_chunks, whole_path
+
+    src = files["accel"]
+    if defect is not None:
+        df = pd.read_csv(src)
+        if defect == "gap":
+            df = df.drop(index=range(2600, 2610))      # 5.5 s missing at t = 1300 s
+        else:
+            df.loc[4700, "az"] = np.nan                # in the last chunk
+        src = _write(tmp_path / f"{defect}.csv", {c: df[c].to_numpy() for c in df.columns})
+    args = ("waves", src, "--accel-cols", "z=az", "--window-s", "300", "--on-gap", "split")
+    outs = {k: (tmp_path / f"{k}.csv", tmp_path / f"{k}.nc") for k in ("a", "b")}
+    with ExitStack() as stack:
+        stack.enter_context(small_chunks(4096, 300))
+        stack.enter_context(mock.patch.object(ss, "GROUP_SAMPLES", 1200))   # 2 windows
+        pushes = counted_pushes(stack, SeaStateStream)
+        a = cli(*args, "--out", outs["a"][0], "--spectra", outs["a"][1])
+        with mock.patch.object(ss, "GROUP_SAMPLES", 1200):
+            b = whole_path(cli, common, "open_input", *args, "--out", outs["b"][0],
+                           "--spectra", outs["b"][1])
+    assert (a.code, a.err.replace("a.csv", "b.csv").replace("a.nc", "b.nc")) == (b.code, b.err)
+    if defect == "nan":
+        assert a.code == 2 and "expected a finite number" in a.err
+        assert not any(p.exists() for pair in outs.values() for p in pair)
+        return
+    assert a.code == 0, a.err
+    assert len(pushes) > 10                      # the chunked path ran, in pieces
+    assert outs["a"][0].read_bytes() == outs["b"][0].read_bytes()
+    with xr.open_dataset(outs["a"][1]) as x, xr.open_dataset(outs["b"][1]) as y:
+        x.attrs.pop("history"), y.attrs.pop("history")     # (the command lines differ)
+        xr.testing.assert_identical(x, y)
+    if defect == "gap":
+        assert "split at 1 gap(s) into 2 segments" in a.err
+        assert len(_waves_csv(outs["a"][0])) == 7    # 1300 s before the gap, 1195 s after
+
+
 @pytest.mark.parametrize("args,match", [
     (("short", "--accel-cols", "z=az"), "at least one window long"),
     (("accel", "--accel-cols", "x=ax"), "expected a vertical axis"),

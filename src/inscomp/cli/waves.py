@@ -41,18 +41,16 @@ def _span(text: str | None):
     return lo, hi
 
 
-def _cut(t, arrays, span, t0: float):
-    """The samples of one part within ``--segment`` (seconds from the record's first sample
-    ``t0``, whatever part they lie in), or None where it has fewer than two there."""
-    import numpy as np
-
+def _cut(t, z, hz, span, t0: float):
+    """The samples of one piece within ``--segment`` (seconds from the record's first sample
+    ``t0``, whatever part they lie in): ``(t, z, hz)``, maybe empty."""
     if span is None:
-        return t, arrays
+        return t, z, hz
     rel = t - t0
     keep = (rel >= span[0]) & (rel < span[1])
-    if np.count_nonzero(keep) < 2:
-        return None
-    return t[keep], [None if a is None else a[keep] for a in arrays]
+    if keep.all():
+        return t, z, hz
+    return t[keep], z[keep], None if hz is None else hz[keep]
 
 
 def _motion_available() -> bool:
@@ -79,22 +77,58 @@ def _detect(file: Path, kind: str, inp: dict) -> str:
     return "accel"
 
 
-def _parts_accel(file: Path, inp: dict, quiet: bool):
-    """Vertical acceleration (up) of a level accelerometer, one part per segment."""
-    val = read_input(file, inp, quiet)
-    parts = []
-    for seg in val.segments:
-        if "z" not in seg.axes:
-            raise InputError(f"{file}: expected a vertical axis (z, down in the body frame: "
-                             f"--accel-cols z=NAME, or -NAME for an up-positive sensor), got "
-                             f"axes {', '.join(seg.axes)} (columns {', '.join(seg.columns)})")
-        j = seg.axes.index("z")
-        parts.append((seg.time, -seg.f_b[:, j], None))
-    return parts, val.notes
+def _no_vertical(file: Path, axes, columns) -> InputError:
+    return InputError(f"{file}: expected a vertical axis (z, down in the body frame: "
+                      f"--accel-cols z=NAME, or -NAME for an up-positive sensor), got "
+                      f"axes {', '.join(axes)} (columns {', '.join(columns)})")
 
 
-def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = False):
-    """Heave (and surge/sway or north/east) of a raw 6-DOF log through ``inscomp.motion``."""
+def _pieces_accel(file: Path, inp: dict, quiet: bool, notes: list):
+    """Vertical acceleration (up) of a level accelerometer: ``(part, time, up, None)`` per
+    piece, read and validated chunk by chunk (:func:`~inscomp.cli.common.open_input`), one
+    part per segment of the gap policy; through the whole-file reader where the chunks
+    cannot serve. The reader's notes are printed and added to ``notes`` once read."""
+    from contextlib import closing
+
+    from inscomp.cli.common import echo_notes, open_input
+    from inscomp.io import WholeFileNeeded
+
+    try:
+        src = open_input(file, inp)
+    except WholeFileNeeded:
+        src = None
+    if src is None:
+        val = read_input(file, inp, quiet)
+        notes.extend(val.notes)
+        for i, seg in enumerate(val.segments):
+            if "z" not in seg.axes:
+                raise _no_vertical(file, seg.axes, seg.columns)
+            yield i, seg.time, -seg.f_b[:, seg.axes.index("z")], None
+        return
+    r = src.reader
+    if "z" not in r.axes:
+        src.close()
+        raise _no_vertical(file, r.axes, r.columns)
+    j = r.axes.index("z")
+    with closing(src), about_file(file, "a CSV or Parquet table"):
+        for chunk in src:
+            if not src.failed:          # else the pass ends in its error
+                yield chunk.segment, chunk.time, -chunk.f_b[:, j], None
+    notes.extend(src.summary.notes)
+    echo_notes(src.summary.notes, src.summary.warnings, quiet)
+
+
+class _Redo(Exception):  # noqa: N818 -- a signal: analyse again from the whole file
+    """The chunked reader of a 6-DOF log gave up after some pieces (the whole-file path
+    reads it instead)."""
+
+
+def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, notes: list,
+                whole: bool = False):
+    """Heave (and surge/sway or north/east) of a raw 6-DOF log through ``inscomp motion``:
+    ``(0, time, heave, horizontal)`` per piece, in chunks (:func:`_imu_chunked`) where the
+    VRU serves, else from the whole record (``whole``: at once). Raises :class:`_Redo`
+    where the chunks gave up after some pieces."""
     import numpy as np
 
     from inscomp.cli.motion import read_motion_imu
@@ -112,15 +146,22 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = Fa
                          delay_s=mo["delay_s"],
                          settings=vru_settings(inp["profile"] or "industrial-mems"))
     accel_unit = None if inp["accel_unit"] == "m/s2" else inp["accel_unit"]
-    note = (f"motion: {opts.mode}, attitude {opts.attitude}, displacement {opts.displacement}"
-            + (f", lever arm {opts.lever_arm_m} m" if any(opts.lever_arm_m) else ""))
-    ref = "true" if direction == "true" else "vessel"
-    if opts.attitude == "vru" and opts.displacement == "vru" and not mo["mag_cols"]:
-        got = _imu_chunked(file, opts, mo, inp["time_unit"], accel_unit, quiet)
-        if got is not None:
-            t, heave, surge, sway = got
-            hz = None if direction == "none" else np.column_stack([surge, sway])
-            return [(t, heave, hz)], [note], ref
+    notes.append(f"motion: {opts.mode}, attitude {opts.attitude}, displacement "
+                 f"{opts.displacement}"
+                 + (f", lever arm {opts.lever_arm_m} m" if any(opts.lever_arm_m) else ""))
+    if (not whole and opts.attitude == "vru" and opts.displacement == "vru"
+            and not mo["mag_cols"]):
+        given = False
+        try:
+            for t, heave, surge, sway in _imu_chunked(file, opts, mo, inp["time_unit"],
+                                                      accel_unit, quiet):
+                given = True
+                yield 0, t, heave, None if direction == "none" else \
+                    np.column_stack([surge, sway])
+            return
+        except _WholeFile:
+            if given:
+                raise _Redo() from None
     with about_file(file, "an IMU log"):
         t, _, f_b, omega_b, mag_b, dt = read_motion_imu(
             file, imu_cols=mo["imu_cols"], time_unit=inp["time_unit"], accel_unit=accel_unit,
@@ -138,44 +179,126 @@ def _parts_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool = Fa
         hz = res.r_n[:, :2]
     else:
         hz = np.column_stack([res.surge, res.sway])
-    return [(t, res.heave, hz)], [note], ref
+    yield 0, t, res.heave, hz
+
+
+class _WholeFile(Exception):  # noqa: N818 -- a signal, not an error of the user's
+    """:func:`_imu_chunked` cannot read the file in chunks."""
 
 
 def _imu_chunked(file: Path, opts, mo: dict, time_unit: str, accel_unit, quiet: bool):
     """Time, heave, surge and sway of ``inscomp motion`` (the VRU's) through a plain IMU
     table in chunks (:func:`inscomp.cli.motion.motion_pieces`: the numbers of the
-    whole-record path, bit for bit, in memory bounded by the chunk but for these four
-    columns), or None for what the whole-record path must read (which then reports any
-    problem of the file as it always has)."""
+    whole-record path, bit for bit, in memory bounded by the chunk), a piece at a time;
+    raises :class:`_WholeFile` for what the whole-record path must read (which then
+    reports any problem of the file as it always has)."""
     import contextlib
-
-    import numpy as np
 
     from inscomp.cli.motion import ChunkedRun, motion_pieces
     from inscomp.io import WholeFileNeeded
 
     run = ChunkedRun()
-    parts: list = []
     try:
         with about_file(file, "an IMU log"), contextlib.closing(motion_pieces(
                 file, opts, run, imu_cols=mo["imu_cols"], time_unit=time_unit,
                 accel_unit=accel_unit, gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"],
                 quiet=quiet, seconds=True)) as pieces:
             for t, _, cols in pieces:
-                parts.append((t, cols["heave_m"], cols["surge_m"], cols["sway_m"]))
+                yield t, cols["heave_m"], cols["surge_m"], cols["sway_m"]
     except WholeFileNeeded:
-        return None
+        raise _WholeFile() from None
     for text in run.warnings:
         warn_line(text)
     if run.fault and not quiet:
         warn_line(f"{file}: {run.fault}")
-    return tuple(np.concatenate([p[j] for p in parts]) for j in range(4))
+
+
+#: Samples of every window's heave kept for the report's line plot (longer records: its
+#: envelope, :class:`~inscomp.waves.HeavePreview`).
+_HEAVE_DRAWN = 200_000
+
+
+class _Part:
+    """One part of the record (between gaps) as its pieces come: the sea-state stream of
+    its samples within ``--segment``."""
+
+    def __init__(self):
+        self.stream = None
+        self.n = 0
+        self.t_first = self.t_second = self.t_last = None
+
+    def push(self, t, z, hz, quantity, reference, opts) -> None:
+        from inscomp.waves import SeaStateStream
+
+        if t.size == 0:
+            return
+        if self.stream is None:
+            self.stream = SeaStateStream(quantity=quantity, horizontal=hz is not None,
+                                         direction_reference=reference, options=opts,
+                                         heave_limit=_HEAVE_DRAWN)
+        if self.n == 0:
+            self.t_first = float(t[0])
+        if self.n < 2:
+            both = t[:2] if self.n == 0 else t[:1]
+            if self.n + both.size >= 2:
+                self.t_second = float(both[-1])
+        self.n += t.size
+        self.t_last = float(t[-1])
+        self.stream.push(t, z, hz)
+
+
+def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts):
+    """The sea state of the parts of ``pieces`` (``(part, time, vertical, horizontal)``):
+    a stream per part, its windows analysed as the samples come; where there are several
+    parts, those shorter than a window are skipped. Returns the results and the number of
+    parts skipped."""
+    results = []
+    skipped = 0
+    first_short = None          # a first part shorter than a window: its error, if alone
+    t0 = last = None
+    n_parts = 0
+    part = index = None
+
+    def close(p):
+        nonlocal skipped, first_short
+        if p is None or p.n < 2:
+            return                  # a part outside the segment
+        if (p.t_last - p.t_first) + (p.t_second - p.t_first) < opts.window_s - 1e-9:
+            if n_parts == 1:
+                first_short = p
+            else:
+                skipped += 1
+            return
+        results.append(p.stream.finish())
+
+    with about_file(file):
+        for i, t, z, hz in pieces:
+            if t.size == 0:
+                continue
+            if t0 is None:
+                t0 = float(t[0])    # --segment counts from the record's first sample
+            if part is None or i != index:
+                close(part)
+                part, index = _Part(), i
+                n_parts += 1
+            last = float(t[-1])
+            part.push(*_cut(t, z, hz, span, t0), quantity, reference, opts)
+        close(part)
+        if first_short is not None:
+            if n_parts == 1:
+                results.append(first_short.stream.finish())  # raises: shorter than a window
+            else:
+                skipped += 1
+        if not results and not skipped and span is not None and t0 is not None:
+            raise InputError(f"--segment {span[0]:g}:{span[1]:g}: expected samples in that "
+                             f"span, got none (the record lasts {last - t0:.6g} s)")
+    return results, skipped
 
 
 def _run(file, kind, inp, direction, span, opts, quiet, mo):
     """Parts -> one SeaStateResult (the windows of all parts); also the notes, the quantity
     analysed and how many of the first notes the reader printed already."""
-    from inscomp.waves import concatenate, sea_state
+    from inscomp.waves import concatenate
 
     notes: list = []
     said = 0
@@ -188,17 +311,21 @@ def _run(file, kind, inp, direction, span, opts, quiet, mo):
                              direction=direction, on_gap=inp["on_gap"],
                              max_fill_s=10.0 if inp["max_fill_s"] is None else inp["max_fill_s"],
                              on_bad_line=inp["on_bad_line"])
-        parts, notes, quantity = ms.parts, list(ms.notes), "displacement"
+        notes, quantity = list(ms.notes), "displacement"
         reference = ms.direction_reference or "true"
         if direction != "auto" and direction != "none" and ms.direction_reference is None:
             raise InputError(f"{file}: --direction {direction}: expected surge_m and sway_m")
+        pieces = ((i, t, z, hz) for i, (t, z, hz) in enumerate(ms.parts))
+        results, skipped = _analyse(pieces, file, quantity, reference, span, opts)
     elif kind == "accel":
         if direction in ("true", "vessel"):
             raise InputError(f"{file}: --direction {direction}: an accelerometer log taken as "
                              f"level has no heading and no horizontal displacement; give a "
                              f"MOTION.csv for directions")
-        parts, notes, quantity = *_parts_accel(file, inp, quiet), "acceleration"
-        said = len(notes)            # read_input has printed them
+        quantity = "acceleration"
+        results, skipped = _analyse(_pieces_accel(file, inp, quiet, notes), file, quantity,
+                                    reference, span, opts)
+        said = len(notes)            # the reader's: printed
     elif kind == "imu":
         if not _motion_available():
             raise InputError(
@@ -206,27 +333,18 @@ def _run(file, kind, inp, direction, span, opts, quiet, mo):
                 f"`inscomp motion` first, which this version of inscomp does not have; give "
                 f"a MOTION.csv (time, heave_m, surge_m, sway_m, yaw_deg), or take the "
                 f"accelerometer as level with --accel-cols z=NAME (--input accel)")
-        parts, notes, reference = _parts_imu(file, inp, direction, mo, quiet)
         quantity = "displacement"
+        reference = "true" if direction == "true" else "vessel"
+        try:
+            results, skipped = _analyse(_pieces_imu(file, inp, direction, mo, quiet, notes),
+                                        file, quantity, reference, span, opts)
+        except _Redo:
+            notes = []
+            results, skipped = _analyse(_pieces_imu(file, inp, direction, mo, quiet, notes,
+                                                    whole=True),
+                                        file, quantity, reference, span, opts)
     else:
         raise ConfigError(f"Expected --input in {', '.join(INPUT_KINDS)}, got {kind!r}")
-    results = []
-    skipped = 0
-    t0 = float(parts[0][0][0])      # --segment counts from the record's first sample
-    cuts = [_cut(t, [z, hz], span, t0) for t, z, hz in parts]
-    if all(c is None for c in cuts):
-        raise InputError(f"--segment {span[0]:g}:{span[1]:g}: expected samples in that span, "
-                         f"got none (the record lasts {float(parts[-1][0][-1]) - t0:.6g} s)")
-    for cut in cuts:
-        if cut is None:
-            continue                # a part outside the segment
-        t, (z, hz) = cut
-        if (t[-1] - t[0]) + (t[1] - t[0]) < opts.window_s - 1e-9 and len(parts) > 1:
-            skipped += 1
-            continue
-        with about_file(file):
-            results.append(sea_state(t, z, quantity=quantity, horizontal=hz,
-                                     direction_reference=reference, options=opts))
     if skipped:
         notes.append(f"{skipped} part(s) between gaps shorter than one window were skipped")
     if not results:

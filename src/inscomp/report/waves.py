@@ -212,31 +212,43 @@ def fig_parameters(res, *, truth: dict | None = None):
 
 
 def fig_heave(res, *, truth=None, max_points: int = 200_000):
-    """The band-limited heave of the windows (a min/max envelope when long).
+    """The band-limited heave of the windows (a min/max envelope when long, or when the
+    result kept only its :attr:`~inscomp.waves.SeaStateResult.heave_preview`), and the first
+    minutes of the window with the largest Hm0.
 
     Parameters
     ----------
     res : SeaStateResult
     truth : tuple (time_s, heave_m), optional
-        A reference heave, drawn in black for the first window.
+        A reference heave, drawn in black for the window shown sample by sample.
     max_points : int
         Samples drawn as a line; above that, the minimum and maximum of each group.
     """
     fig, ax = figure(2, 1, height_in=4.8, sharex=False)
     fs = res.fs_hz
-    n = res.heave_m.shape[1]
+    pv = res.heave_preview
     t0 = res.start_s[0]
     a = ax[0, 0]
-    t = (res.start_s[:, None] - t0 + np.arange(n)[None, :] / fs).ravel()
-    y = res.heave_m.ravel()
-    if y.size > max_points:
-        k = int(np.ceil(y.size / (max_points // 2)))
-        cut = (y.size // k) * k
-        tb = t[:cut].reshape(-1, k)[:, 0]
-        a.fill_between(tb / 3600.0, y[:cut].reshape(-1, k).min(axis=1),
-                       y[:cut].reshape(-1, k).max(axis=1), color="C0", lw=0.4, edgecolor="C0")
+    if res.heave_m is not None and res.heave_m.size <= max_points:
+        n = res.heave_m.shape[1]
+        t = (res.start_s[:, None] - t0 + np.arange(n)[None, :] / fs).ravel()
+        a.plot(t / 3600.0, res.heave_m.ravel(), lw=0.4, color="C0")
     else:
-        a.plot(t / 3600.0, y, lw=0.4, color="C0")
+        if pv is not None:
+            low, high, block = pv.low, pv.high, pv.block
+        else:       # a result made without a preview: its heave, in blocks
+            n = res.heave_m.shape[1]
+            block = max(1, -(-n // 500))
+            nb = n // block
+            r = res.heave_m[:, :nb * block].reshape(res.n_windows, nb, block)
+            low, high = r.min(axis=2), r.max(axis=2)
+        nb = low.shape[1]
+        t = (res.start_s[:, None] - t0 + (np.arange(nb) * block)[None, :] / fs).ravel()
+        lo, hi = low.ravel(), high.ravel()
+        k = max(1, int(np.ceil(lo.size / (max_points // 2))))
+        cut = (lo.size // k) * k if lo.size >= k else lo.size
+        a.fill_between(t[:cut].reshape(-1, k)[:, 0] / 3600.0, lo[:cut].reshape(-1, k).min(axis=1),
+                       hi[:cut].reshape(-1, k).max(axis=1), color="C0", lw=0.4, edgecolor="C0")
     _shade_flagged([a], res, t0, 3600.0)
     if (_qc(res) >= 3).any():
         a.legend(fontsize=8, loc="upper right")
@@ -245,11 +257,17 @@ def fig_heave(res, *, truth=None, max_points: int = 200_000):
     a.set_title("Band-limited heave of every window", fontsize=10)
     a = ax[1, 0]
     ok = _passed(res) & np.isfinite(res.hm0_m)
-    hm0 = np.where(ok, res.hm0_m, -np.inf) if ok.any() else res.hm0_m
-    i = int(np.nanargmax(hm0)) if np.isfinite(res.hm0_m).any() else 0
-    span = min(n, int(round(min(300.0, res.options.window_s) * fs)))
+    if pv is not None:
+        i = int(np.flatnonzero(res.start_s == pv.shown_start_s)[0])
+        shown = pv.samples
+    else:
+        hm0 = np.where(ok, res.hm0_m, -np.inf) if ok.any() else res.hm0_m
+        i = int(np.nanargmax(hm0)) if np.isfinite(res.hm0_m).any() else 0
+        n = res.heave_m.shape[1]
+        shown = res.heave_m[i, :min(n, int(round(min(300.0, res.options.window_s) * fs)))]
+    span = shown.size
     t = np.arange(span) / fs
-    a.plot(t, res.heave_m[i, :span], lw=0.9, color="C0", label="inscomp (band-limited)")
+    a.plot(t, shown, lw=0.9, color="C0", label="inscomp (band-limited)")
     if truth is not None:
         tt, hh = truth
         sel = (tt >= res.start_s[i]) & (tt < res.start_s[i] + span / fs)

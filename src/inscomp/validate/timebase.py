@@ -117,7 +117,8 @@ class TimeBase:
 
 def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
                max_gap_factor: float = 1.5, jitter_rtol: float = 0.25,
-               on_jitter: str = "error", lines: np.ndarray | None = None) -> TimeBase:
+               on_jitter: str = "error", lines: np.ndarray | None = None,
+               dt: float | None = None, index_offset: int = 0) -> TimeBase:
     """Check a time column: finite, strictly increasing, uniformly sampled but for gaps.
 
     Parameters
@@ -136,6 +137,12 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
         Irregular steps raise, or are counted and accepted (see the module docstring).
     lines : (n,) ndarray of int, optional
         File line of each sample (overrides ``row_offset``).
+    dt : float, optional
+        The nominal step [s], where it is known (a piece of a record checked against the
+        record's step); default :func:`inscomp.records.nominal_dt` of ``time``.
+    index_offset : int
+        Index of sample 0 in its record, for the message of samples reported by index (a
+        piece of a record).
 
     Returns
     -------
@@ -153,22 +160,24 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
     n = time.shape[0]
     if n < 2:
         raise InputError(f"column '{column}': expected at least 2 samples, got {n}", column=column)
-    check_finite(time, [column], None, row_offset=row_offset, lines=lines)
+    check_finite(time, [column], None, row_offset=row_offset, lines=lines,
+                 index_offset=index_offset)
     # order first: a decreasing or repeated time stamp is reported before anything else
     for start in range(0, n - 1, _CHUNK):
         d = np.diff(time[start: min(n, start + _CHUNK + 1)])
         bad = np.flatnonzero(d <= 0)
         if bad.size:
             g = start + int(bad[0])
-            where = _place(g + 1, row_offset, lines)
-            kw = dict(column=column, row=_row(g + 1, row_offset, lines), time=float(time[g + 1]))
+            where = _place(g + 1, row_offset, lines, index_offset)
+            kw = dict(column=column, row=_row(g + 1, row_offset, lines, index_offset),
+                      time=float(time[g + 1]))
             now, before = float(time[g + 1]), float(time[g])
             if now < before:
                 raise InputError(f"column '{column}': expected strictly increasing time, got "
                                  f"{shown(now)} at {where} after {shown(before)}", **kw)
             raise InputError(f"column '{column}': expected strictly increasing time, got a "
                              f"duplicate time stamp {shown(now)} at {where}", **kw)
-    dt = nominal_dt(time)
+    dt = nominal_dt(time) if dt is None else float(dt)
     gaps, irregular, worst = [], 0, 0.0
     total, steps = 0.0, 0
     for start in range(0, n - 1, _CHUNK):
@@ -192,9 +201,10 @@ def check_time(time: np.ndarray, *, column: str = "time", row_offset: int = 0,
                 raise InputError(
                     f"column '{column}': expected a time step of {dt:.6g} s (+/- "
                     f"{100 * jitter_rtol:.0f} %), got {d[i]:.6g} s at "
-                    f"{_place(g + 1, row_offset, lines)}; the sampling is irregular: resample "
-                    f"the data first (or on_jitter='nominal')", column=column,
-                    row=_row(g + 1, row_offset, lines), time=float(time[g + 1]))
+                    f"{_place(g + 1, row_offset, lines, index_offset)}; the sampling is "
+                    f"irregular: resample the data first (or on_jitter='nominal')",
+                    column=column, row=_row(g + 1, row_offset, lines, index_offset),
+                    time=float(time[g + 1]))
             irregular += int(np.count_nonzero(jitter))
         ok = ~is_gap
         if ok.any():

@@ -31,7 +31,8 @@ Modules
 ``waves.directional``       ``a1, b1, a2, b2``, Dp, Dm, spread, the MEM distribution
 ``waves.quality``           per-window quality control: QARTOD's flags (1 pass, 2 not
                             evaluated, 3 suspect, 4 fail) from eight tests
-``waves.seastate``          :func:`sea_state` -> :class:`SeaStateResult`
+``waves.seastate``          :func:`sea_state` -> :class:`SeaStateResult`; the same of a record
+                            pushed in pieces (:class:`SeaStateStream`), in groups of windows
 ``waves.netcdf``            :func:`write_spectra`: CF netCDF that wavespectra reads
 ==========================  ===============================================================
 
@@ -56,10 +57,18 @@ from inscomp.waves.quality import (
     QC_SUSPECT,
     QC_TESTS,
 )
-from inscomp.waves.seastate import DIRECTION_REFERENCES, SeaStateResult, concatenate, sea_state
+from inscomp.waves.seastate import (
+    DIRECTION_REFERENCES,
+    HeavePreview,
+    SeaStateResult,
+    SeaStateStream,
+    concatenate,
+    sea_state,
+)
 from inscomp.waves.spectra import QUANTITIES, WaveOptions, band_series, noise_cutoff
 
 __all__ = ["WaveOptions", "QUANTITIES", "DIRECTION_REFERENCES", "SeaStateResult", "sea_state",
+           "SeaStateStream", "HeavePreview",
            "concatenate", "spectral_moments", "peak_frequency", "spectral_parameters",
            "zero_crossing", "fourier_coefficients", "direction_parameters", "mem_distribution",
            "noise_cutoff", "band_series", "to_dataset", "write_spectra", "QC_TESTS",
