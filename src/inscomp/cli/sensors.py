@@ -113,6 +113,8 @@ def _allan_chunked(file: Path, inp: dict, quiet: bool, gcols, gyro_unit: str):
     """``allan`` through the file in chunks: the validated samples appended to a temporary
     file (:class:`~inscomp.sensors.allan.AllanStream`), the rest test and the Allan deviation
     computed from it in windows; (results, fs [Hz], duration [s], samples)."""
+    from contextlib import ExitStack
+
     import numpy as np
 
     from inscomp.cli.common import RunProgress, echo_notes, open_input
@@ -127,15 +129,19 @@ def _allan_chunked(file: Path, inp: dict, quiet: bool, gcols, gyro_unit: str):
     names, kinds = _channels(r.axes, gyro)
     first = ["check"] if inp["on_jitter"] == "nominal" else []
     t_first = t_last = 0.0              # the first and the last sample's time [s]
-    with RunProgress(r.size, first + ["read"], quiet) as prog, \
-            AllanStream(len(names)) as acc:
+    acc = None
+    with RunProgress(r.size, first + ["read"], quiet) as prog, ExitStack() as stack:
         if first:
             _check_pass(src, prog, 0)
         for chunk in src:
             prog(len(first), chunk)
             if src.failed or chunk.segment:
                 continue
-            if not acc.n:
+            if acc is None:
+                # the room of the temporary folder checked for the record's rows (Parquet's,
+                # or a text's size over the bytes of its first rows)
+                rows = r.n_rows or (r.size * chunk.n // max(chunk.position, 1))
+                acc = stack.enter_context(AllanStream(len(names), expected_rows=rows))
                 t_first = float(chunk.time[0])
             t_last = float(chunk.time[-1])
             acc.push(chunk.f_b if not gyro else np.concatenate([chunk.f_b, chunk.omega_ib_b],
@@ -144,8 +150,15 @@ def _allan_chunked(file: Path, inp: dict, quiet: bool, gcols, gyro_unit: str):
         with about_file(file):
             _one_segment(src.summary)
         dt = src.summary.dt
+        if acc is None:                 # no samples: the errors of an empty record
+            acc = stack.enter_context(AllanStream(len(names)))
         if not quiet and acc.n:
-            streams = [RestStream(k, dt)] + ([RestStream(3, dt)] if gyro else [])
+            # the window statistics in temporary files too: memory does not grow with the
+            # record (the warnings are those of the statistics in memory, bit for bit)
+            streams = [RestStream(k, dt, spill=True)] + \
+                ([RestStream(3, dt, spill=True)] if gyro else [])
+            for stream in streams:
+                stack.callback(stream.close)
             for x in acc.samples():
                 streams[0].push(x[:, :k])
                 if gyro:

@@ -373,7 +373,12 @@ class RestStream:
 
     Keeps the mean and the standard deviation of every 0.2 s window (two numbers per
     channel and window: 2.4 bytes per sample of 3 channels at 100 Hz) and the samples of an
-    unfinished window; :meth:`warnings` equals ``rest_warnings`` of all the samples.
+    unfinished window; :meth:`warnings` equals ``rest_warnings`` of all the samples. With
+    ``spill`` the window statistics go to an anonymous temporary file
+    (:class:`inscomp._spill.TempRows`) instead of memory, so that memory does not grow with
+    the record; the warnings are the same, bit for bit: :meth:`warnings` reads the
+    statistics in windows of :data:`_STATS_ROWS` rows either way (sums in the windows' order,
+    the median by an exact selection, :func:`_median`).
 
     Parameters
     ----------
@@ -381,13 +386,22 @@ class RestStream:
         Channels.
     dt : float
         Sample interval [s].
+    spill : bool
+        Keep the window statistics in a temporary file.
+    folder : str or Path, optional
+        Where (default the system's temporary folder, ``TMPDIR``).
     """
 
-    def __init__(self, c: int, dt: float):
+    def __init__(self, c: int, dt: float, *, spill: bool = False, folder=None):
         self.c = c
         self.w = max(4, int(round(_REST_WINDOW_S / dt)))
-        self._means: list = []
-        self._stds: list = []
+        self._stats: list = []                  # (k, 2c): means, then standard deviations
+        self._file = None
+        if spill:
+            from inscomp._spill import TempRows
+
+            self._file = TempRows(2 * c, folder)
+        self.m = 0
         self._tail = np.zeros((0, c))
 
     def push(self, x: np.ndarray) -> None:
@@ -399,25 +413,29 @@ class RestStream:
         m = x.shape[0] // self.w
         if m:
             blocks = x[: m * self.w].reshape(m, self.w, self.c)
-            self._means.append(blocks.mean(axis=1))
-            self._stds.append(blocks.std(axis=1))
+            stats = np.concatenate([blocks.mean(axis=1), blocks.std(axis=1)], axis=1)
+            if self._file is not None:
+                self._file.append(stats)
+            else:
+                self._stats.append(stats)
+            self.m += m
         self._tail = x[m * self.w:].copy()
 
+    def close(self) -> None:
+        """Remove the temporary file, if any (idempotent)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
     def warnings(self, columns, kind: str = "accel") -> list[str]:
-        """The warning of :func:`rest_warnings`, or none."""
-        w = self.w
-        means = np.concatenate(self._means) if self._means else np.zeros((0, self.c))
-        m = means.shape[0]
-        if m < 8:
+        """The warning of :func:`rest_warnings`, or none (the temporary file, if any, is
+        removed)."""
+        try:
+            spread, ratio = self._spread_ratio()
+        finally:
+            self.close()
+        if spread is None:
             return []
-        stds = np.concatenate(self._stds)
-        i = np.arange(m) - 0.5 * (m - 1)
-        centred = means - means.mean(axis=0)
-        resid = centred - np.outer(i, (i @ centred) / (i @ i))
-        spread = resid.std(axis=0)
-        noise = np.median(stds, axis=0) / np.sqrt(w)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(noise > 0, spread / noise, np.inf)
         moving = (ratio > _REST_RATIO) & (spread > _REST_FLOOR[kind])
         if not moving.any():
             return []
@@ -426,3 +444,89 @@ class RestStream:
                          for j in np.flatnonzero(moving))
         return [f"the record does not look at rest: its 0.2 s means wander more than noise in "
                 f"{what}; a stationary record is needed here (choose a still part with --segment)"]
+
+    def _spread_ratio(self):
+        """Per channel the spread of the window means about their straight line and its ratio
+        to white noise's (None, None under 8 windows)."""
+        m, c = self.m, self.c
+        if m < 8:
+            return None, None
+        if self._file is not None:
+            from inscomp._spill import release_rows
+
+            stats = self._file.map()
+        else:
+            stats = np.concatenate(self._stats) if len(self._stats) != 1 else self._stats[0]
+            self._stats = [stats]
+
+            def release_rows(a, lo, hi):
+                return None
+
+        def windows():
+            for lo in range(0, m, _STATS_ROWS):
+                hi = min(m, lo + _STATS_ROWS)
+                yield lo, hi, stats[lo:hi, :c]
+                release_rows(stats, lo, hi)
+
+        half = 0.5 * (m - 1)
+        total = np.zeros(c)
+        for _, _, means in windows():
+            total = total + means.sum(axis=0)
+        mu = total / m
+        # the slope of the window means against the window's index (centred)
+        ic, ii = np.zeros(c), 0.0
+        for lo, hi, means in windows():
+            i = np.arange(lo, hi) - half
+            ic = ic + (i[:, None] * (means - mu)).sum(axis=0)
+            ii = ii + float(np.sum(i * i))
+        slope = ic / ii
+        r_sum = np.zeros(c)
+        for lo, hi, means in windows():
+            i = np.arange(lo, hi) - half
+            r_sum = r_sum + ((means - mu) - i[:, None] * slope).sum(axis=0)
+        r_mean = r_sum / m
+        sq = np.zeros(c)
+        for lo, hi, means in windows():
+            i = np.arange(lo, hi) - half
+            sq = sq + ((((means - mu) - i[:, None] * slope) - r_mean) ** 2).sum(axis=0)
+        spread = np.sqrt(sq / m)
+        noise = np.array([_median(stats, c + j, m, release_rows) for j in range(c)]) \
+            / np.sqrt(self.w)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(noise > 0, spread / noise, np.inf)
+        return spread, ratio
+
+
+#: Rows of window statistics read at a time by :meth:`RestStream.warnings`.
+_STATS_ROWS = 1 << 16
+
+
+def _median(a, col: int, m: int, release_rows) -> float:
+    """``np.median`` of column ``col`` of the first ``m`` rows of ``a`` (values >= 0, not
+    NaN), read in windows of :data:`_STATS_ROWS` rows: the middle values selected exactly by
+    their bits, 16 at a time from the highest (the bits of a float >= 0 sort as it does), in
+    four passes; the mean of the two middle ones for even ``m``, as numpy takes it."""
+
+    def kth(k: int) -> float:
+        prefix = 0
+        for shift in (48, 32, 16, 0):
+            counts = np.zeros(1 << 16, np.int64)
+            for lo in range(0, m, _STATS_ROWS):
+                hi = min(m, lo + _STATS_ROWS)
+                bits = np.ascontiguousarray(a[lo:hi, col]).view(np.uint64)
+                release_rows(a, lo, hi)
+                if shift < 48:
+                    high = np.uint64(shift + 16)
+                    bits = bits[(bits >> high) == np.uint64(prefix >> (shift + 16))]
+                counts += np.bincount(((bits >> np.uint64(shift)) & np.uint64(0xFFFF))
+                                      .astype(np.int64), minlength=1 << 16)
+            below = np.cumsum(counts)
+            b = int(np.searchsorted(below, k, side="right"))
+            k -= int(below[b - 1]) if b else 0
+            prefix |= b << shift
+        return float(np.array([prefix], np.uint64).view(np.float64)[0])
+
+    if m % 2:
+        return kth(m // 2)
+    lo_v, hi_v = kth(m // 2 - 1), kth(m // 2)
+    return float(np.mean(np.array([lo_v, hi_v])))
