@@ -218,3 +218,25 @@ def _allan_module():
     import importlib
 
     return importlib.import_module("inscomp.sensors.allan")
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_temporary_folder_without_the_room_is_said_at_once(tmp_path, cli, monkeypatch,
+                                                            suffix):
+    """The samples go to a temporary file (48 bytes a sample of 6 channels): where TMPDIR
+    has not the room for the record (its rows, or its size over the bytes of its first
+    rows), the run stops before writing it, says how much and what to do, writes nothing."""
+    import shutil
+
+    src = tmp_path / f"rest{suffix}"
+    gyro = _rest_table(src, 6000, 6)
+    real = shutil.disk_usage
+
+    def little(path):
+        return real(path)._replace(free=48 * 3000)        # room for 3000 of 6000 samples
+
+    monkeypatch.setattr(shutil, "disk_usage", little)
+    r = cli("allan", src, *gyro, "--profile", "adis16405", "--profile-out", tmp_path / "p.toml")
+    assert r.code == 2 and "set TMPDIR to a folder with the room" in r.err, r.err
+    assert "for 6000 samples" in r.err or suffix == ".csv"    # a text's rows are estimated
+    assert not (tmp_path / "p.toml").exists()
