@@ -222,6 +222,82 @@ def test_an_accelerometer_log_in_chunks_gives_the_whole_files_outputs(cli, files
         assert len(_waves_csv(outs["a"][0])) == 7    # 1300 s before the gap, 1195 s after
 
 
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+@pytest.mark.parametrize("defect,policy", [
+    (None, "error"), ("gap", "error"), ("gap", "split"), ("gap", "interpolate"),
+    ("long_gap", "interpolate"), ("two_gaps", "split"), ("nan", "split"), ("back", "error"),
+    ("jitter", "error"), ("nan_and_back", "error"), ("gap_and_nan", "error")])
+def test_a_motion_table_in_chunks_gives_the_whole_files_outputs(cli, files, tmp_path, fmt,
+                                                                defect, policy):
+    """A MOTION.csv read in chunks (waves.inputs.MotionChunks; read again onto the grid where
+    gaps are filled) gives the whole-file reader's WAVES.csv and SPEC.nc byte for byte, the
+    same notes, or the same error (the one read_motion meets first, wherever in the file)
+    and no file."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import pandas as pd
+    import xarray as xr
+
+    import inscomp.waves.inputs as wi
+    import inscomp.waves.seastate as ss
+    from inscomp.io.chunked import WholeFileNeeded
+    from inscomp_testing.chunked import small_chunks
+
+    df = pd.read_csv(files["motion"])
+    t = df["time"].to_numpy().copy()
+    if defect in ("gap", "two_gaps", "gap_and_nan"):
+        t[2600:] += 3.0                                # 3 s missing at t = 1300 s
+    if defect == "two_gaps":
+        t[4000:] += 2.0
+    if defect == "long_gap":
+        t[2600:] += 30.0                               # longer than --max-fill-s 10 s
+    if defect in ("back", "nan_and_back"):
+        t[4500] = t[4498]
+    if defect == "jitter":
+        t[4200] += 0.2
+    df["time"] = t
+    if defect in ("nan", "nan_and_back", "gap_and_nan"):
+        df.loc[4900 if defect != "nan_and_back" else 4990, "heave_m"] = np.nan
+    src = tmp_path / f"m.{fmt}"
+    if fmt == "csv":
+        _write(src, {c: df[c].to_numpy() for c in df.columns})
+    else:
+        df.to_parquet(src, index=False)
+    args = ("waves", src, "--window-s", "300", "--on-gap", policy)
+    outs = {k: (tmp_path / f"{k}.csv", tmp_path / f"{k}.nc") for k in ("a", "b")}
+    runs = {}
+    for k in ("a", "b"):
+        with ExitStack() as stack:
+            stack.enter_context(small_chunks(4096, 300))
+            stack.enter_context(mock.patch.object(ss, "GROUP_SAMPLES", 1200))  # 2 windows
+            if k == "b":
+                stack.enter_context(mock.patch.object(
+                    wi.MotionChunks, "__init__",
+                    mock.Mock(side_effect=WholeFileNeeded("test: the whole file"))))
+            else:
+                seen = []
+                values = wi.MotionChunks._values
+
+                def counted(self, chunk, _values=values, seen=seen):
+                    seen.append(chunk.n)
+                    return _values(self, chunk)
+                stack.enter_context(mock.patch.object(wi.MotionChunks, "_values", counted))
+            runs[k] = cli(*args, "--out", outs[k][0], "--spectra", outs[k][1])
+    assert len(seen) > 10                       # the chunked path ran, in chunks
+    a, b = runs["a"], runs["b"]
+    assert (a.code, a.err.replace("a.csv", "b.csv").replace("a.nc", "b.nc")) == (b.code, b.err)
+    if b.code:
+        assert not any(p.exists() for pair in outs.values() for p in pair)
+        assert defect in ("gap", "long_gap", "nan", "back", "jitter", "nan_and_back",
+                          "gap_and_nan"), b.err
+        return
+    assert outs["a"][0].read_bytes() == outs["b"][0].read_bytes()
+    with xr.open_dataset(outs["a"][1]) as x, xr.open_dataset(outs["b"][1]) as y:
+        x.attrs.pop("history"), y.attrs.pop("history")     # (the command lines differ)
+        xr.testing.assert_identical(x, y)
+
+
 @pytest.mark.parametrize("args,match", [
     (("short", "--accel-cols", "z=az"), "at least one window long"),
     (("accel", "--accel-cols", "x=ax"), "expected a vertical axis"),

@@ -224,7 +224,8 @@ class _Part:
 
     def __init__(self):
         self.stream = None
-        self.n = 0
+        self.raw = 0                # samples of the part
+        self.n = 0                  # of them within --segment
         self.t_first = self.t_second = self.t_last = None
 
     def push(self, t, z, hz, quantity, reference, opts) -> None:
@@ -247,7 +248,40 @@ class _Part:
         self.stream.push(t, z, hz)
 
 
-def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts):
+def _motion_table(file: Path, inp: dict, direction: str, span, opts):
+    """A ``MOTION.csv``'s sea state, read in chunks (:class:`~inscomp.waves.inputs.
+    MotionChunks`; read again onto the nominal grid where gaps are filled), or whole
+    (:func:`~inscomp.waves.inputs.read_motion`) where the chunks cannot serve: the results,
+    the parts skipped, the notes and the horizontals' reference."""
+    from inscomp.io import WholeFileNeeded
+    from inscomp.waves.inputs import MotionChunks, Resample, read_motion
+
+    kw = dict(time_col=inp["time_col"], time_unit=inp["time_unit"], direction=direction,
+              on_gap=inp["on_gap"],
+              max_fill_s=10.0 if inp["max_fill_s"] is None else inp["max_fill_s"],
+              on_bad_line=inp["on_bad_line"])
+    what = "a CSV or Parquet table"
+    try:
+        with about_file(file, what):
+            mc = MotionChunks(file, **kw)
+        ref = mc.direction_reference
+        try:
+            got = _analyse(mc.pieces(), file, "displacement", ref or "true", span, opts, what)
+        except Resample:
+            got = _analyse(mc.pieces(), file, "displacement", ref or "true", span, opts, what)
+        return (*got, list(mc.notes), ref)
+    except WholeFileNeeded:
+        pass                        # the whole-file reader reads it, and words its errors
+    with about_file(file, what):
+        ms = read_motion(file, **kw)
+    ref = ms.direction_reference
+    pieces = ((i, t, z, hz) for i, (t, z, hz) in enumerate(ms.parts))
+    return (*_analyse(pieces, file, "displacement", ref or "true", span, opts), list(ms.notes),
+            ref)
+
+
+def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
+             what: str = "a readable file"):
     """The sea state of the parts of ``pieces`` (``(part, time, vertical, horizontal)``):
     a stream per part, its windows analysed as the samples come; where there are several
     parts, those shorter than a window are skipped. Returns the results and the number of
@@ -260,8 +294,11 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts):
     part = index = None
 
     def close(p):
-        nonlocal skipped, first_short
-        if p is None or p.n < 2:
+        nonlocal skipped, first_short, n_parts
+        if p is None or p.raw < 2:
+            return                  # not a part (a reader drops those of one sample)
+        n_parts += 1
+        if p.n < 2:
             return                  # a part outside the segment
         if (p.t_last - p.t_first) + (p.t_second - p.t_first) < opts.window_s - 1e-9:
             if n_parts == 1:
@@ -271,7 +308,7 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts):
             return
         results.append(p.stream.finish())
 
-    with about_file(file):
+    with about_file(file, what):
         for i, t, z, hz in pieces:
             if t.size == 0:
                 continue
@@ -280,7 +317,7 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts):
             if part is None or i != index:
                 close(part)
                 part, index = _Part(), i
-                n_parts += 1
+            part.raw += t.size
             last = float(t[-1])
             part.push(*_cut(t, z, hz, span, t0), quantity, reference, opts)
         close(part)
@@ -304,19 +341,11 @@ def _run(file, kind, inp, direction, span, opts, quiet, mo):
     said = 0
     reference = "true"
     if kind == "motion":
-        from inscomp.waves.inputs import read_motion
-
-        with about_file(file, "a CSV or Parquet table"):
-            ms = read_motion(file, time_col=inp["time_col"], time_unit=inp["time_unit"],
-                             direction=direction, on_gap=inp["on_gap"],
-                             max_fill_s=10.0 if inp["max_fill_s"] is None else inp["max_fill_s"],
-                             on_bad_line=inp["on_bad_line"])
-        notes, quantity = list(ms.notes), "displacement"
-        reference = ms.direction_reference or "true"
-        if direction != "auto" and direction != "none" and ms.direction_reference is None:
+        quantity = "displacement"
+        results, skipped, notes, reference = _motion_table(file, inp, direction, span, opts)
+        if direction != "auto" and direction != "none" and reference is None:
             raise InputError(f"{file}: --direction {direction}: expected surge_m and sway_m")
-        pieces = ((i, t, z, hz) for i, (t, z, hz) in enumerate(ms.parts))
-        results, skipped = _analyse(pieces, file, quantity, reference, span, opts)
+        reference = reference or "true"
     elif kind == "accel":
         if direction in ("true", "vessel"):
             raise InputError(f"{file}: --direction {direction}: an accelerometer log taken as "
