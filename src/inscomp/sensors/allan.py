@@ -14,9 +14,11 @@ averaging factors at once, the sums of the squared second differences. The order
 sum is fixed by the rows, not by the windows, so :func:`allan` (a record in memory) and
 :class:`AllanStream` (a record pushed in chunks to a temporary file, in memory bounded by
 the window) give the same bits. Against ``allantools.oadev`` on the same samples: within
-1e-12 relative (tests/sensors/test_allan.py holds it to 1e-9); allantools builds the
-record's phase and several full-size temporaries per averaging time, one channel at a time,
-and is the slower (figures: benchmarks/README.md, bench_allan.py).
+4.3e-13 relative on 8 h of 6 channels at 100 Hz (tests/sensors/test_allan.py holds it to
+1e-9); allantools builds the record's phase and several full-size temporaries per averaging
+time, one channel at a time, and is the slower: inscomp 61-65 M values/s, allantools 5.8-9.1 M
+(7-10x; benchmarks/bench_allan.py, figures in benchmarks/README.md). allantools stays for the
+equivalent degrees of freedom (``edf_greenhall``) and as the tests' and benchmark's reference.
 
 The three classic terms are read off the log-log curve (IEEE Std 952 / 1293):
 
@@ -219,10 +221,21 @@ class AllanStream:
         Channels.
     folder : str or Path, optional
         Where the temporary file is made (default the system's, ``TMPDIR``).
+    expected_rows : int, optional
+        The record's length as far as it is known (a file's rows, or its size over the bytes
+        of its first rows): the folder must have room for ``8 c`` bytes a row.
+
+    Raises
+    ------
+    OSError
+        ``ENOSPC``, before anything is written, where the folder has not the room for
+        ``expected_rows`` (the message says how much and what to do).
     """
 
-    def __init__(self, c: int, *, folder=None):
+    def __init__(self, c: int, *, folder=None, expected_rows: int | None = None):
         self.c = int(c)
+        if expected_rows:
+            _check_room(folder, int(expected_rows), self.c)
         self.n = 0
         self._rows = TempRows(self.c, folder)
         self._rows.append(np.zeros((1, self.c)))        # row 0: the phase's start
@@ -282,6 +295,26 @@ class AllanStream:
     def __exit__(self, *exc) -> bool:
         self.close()
         return False
+
+
+def _check_room(folder, rows: int, c: int) -> None:
+    """Raise ``OSError(ENOSPC)`` where ``folder`` (default the temporary one) has not the room
+    for ``rows`` samples of ``c`` channels."""
+    import errno
+    import shutil
+    import tempfile
+
+    where = str(folder) if folder is not None else tempfile.gettempdir()
+    need = 8 * c * (rows + 1)
+    free = shutil.disk_usage(where).free
+    if need > free:
+        def size(b: int) -> str:
+            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.0f} MB"
+
+        raise OSError(errno.ENOSPC, f"the Allan deviation keeps its record in a temporary file "
+                                    f"here: about {size(need)} for {rows} samples, and "
+                                    f"{size(free)} are free; set TMPDIR to a folder with the "
+                                    f"room", where)
 
 
 def _check(n: int, finite: bool, flat: list) -> None:
