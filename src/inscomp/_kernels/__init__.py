@@ -18,6 +18,7 @@ constructors; see each module's docstring), so that no caller indexes a state by
 
 The public wrappers in :mod:`inscomp.thesis.kalman`, :mod:`inscomp.thesis.integrate`,
 :mod:`inscomp.thesis.compensate`, :mod:`inscomp.thesis.harmonic`,
-:mod:`inscomp.thesis.spectrum`, :mod:`inscomp.nav.strapdown` and :mod:`inscomp.nav.fusion`
-allocate states and outputs and document units; call those, not these.
+:mod:`inscomp.thesis.spectrum`, :mod:`inscomp.nav.strapdown`, :mod:`inscomp.nav.fusion` and
+:mod:`inscomp.sensors.allan` allocate states and outputs and document units; call those, not
+these.
 """

@@ -102,8 +102,8 @@ def second_differences(F, c, lo, hi, factors, stops, acc):
     c : int
         Channels.
     lo, hi : int
-        Range of terms ``i``; ``lo`` a multiple of :data:`LANES` (except on the call that
-        ends a record).
+        Range of terms ``i`` (any: term ``i`` goes to the lane ``i % LANES`` whatever the
+        range's start).
     factors : (K,) int64 ndarray
         Averaging factors ``m``.
     stops : (K,) int64 ndarray

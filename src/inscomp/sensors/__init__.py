@@ -10,7 +10,7 @@ from inscomp.sensors.adc import (
     saturation_mask,
     spec_with_front_end,
 )
-from inscomp.sensors.allan import AllanResult, allan, profile_values
+from inscomp.sensors.allan import AllanResult, AllanStream, allan, profile_values
 from inscomp.sensors.profiles import (
     PROFILES,
     SensorProfile,
@@ -20,5 +20,6 @@ from inscomp.sensors.profiles import (
 )
 
 __all__ = ["AnalogFrontEnd", "counts_to_si", "counts_to_volts", "full_scale", "saturation_mask",
-           "spec_with_front_end", "AllanResult", "allan", "profile_values", "PROFILES",
+           "spec_with_front_end", "AllanResult", "AllanStream", "allan", "profile_values",
+           "PROFILES",
            "SensorProfile", "SensorSpec", "load_profile", "write_profile"]
