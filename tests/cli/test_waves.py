@@ -298,6 +298,100 @@ def test_a_motion_table_in_chunks_gives_the_whole_files_outputs(cli, files, tmp_
         xr.testing.assert_identical(x, y)
 
 
+def _whole_and_chunked(cli, src, tmp_path, *args):
+    """``inscomp waves SRC ARGS`` in chunks (small) and through the whole-file readers: both
+    runs (code, out, err) and their WAVES.csv paths."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import inscomp.cli.common as common
+    import inscomp.waves.inputs as wi
+    from inscomp.io.chunked import WholeFileNeeded
+    from inscomp_testing.chunked import small_chunks
+
+    runs = []
+    for k in ("a", "b"):
+        out = tmp_path / f"{k}.csv"
+        with ExitStack() as stack:
+            stack.enter_context(small_chunks(2048, 100))
+            if k == "b":
+                refuse = mock.Mock(side_effect=WholeFileNeeded("test: the whole file"))
+                stack.enter_context(mock.patch.object(wi.MotionChunks, "__init__", refuse))
+                stack.enter_context(mock.patch.object(common, "open_input", refuse))
+            r = cli("waves", src, *args, "--out", out)
+        runs.append((r, out))
+    return runs
+
+
+@pytest.mark.parametrize("kind", ["motion", "accel"])
+def test_the_readers_error_comes_before_the_analysis_errors(cli, tmp_path, kind):
+    """A 1 Hz record (its Nyquist frequency below the band) with a NaN near its end: the
+    whole-file path reads and checks the file before analysing it, so the NaN is the error,
+    on the chunked path too (the analysis's error is held until the file is read)."""
+    n = 3000
+    t = np.arange(n) * 1.0
+    z = 0.1 * np.sin(2 * np.pi * 0.1 * t)
+    if kind == "motion":
+        z[2900] = np.nan
+        src = _write(tmp_path / "mot.csv", {"time": t, "heave_m": z})
+        args = ()
+    else:
+        az = -G0 + 0.01 * z
+        az[2900] = np.nan
+        src = _write(tmp_path / "acc.csv", {"time": t, "ax": 0 * t, "ay": 0 * t, "az": az})
+        args = ("--accel-cols", "z=az")
+    (a, out_a), (b, out_b) = _whole_and_chunked(cli, src, tmp_path, *args)
+    assert a.code == b.code == 2
+    assert a.err == b.err and "expected a finite number" in a.err, a.err + b.err
+    assert not out_a.exists() and not out_b.exists()
+
+
+def test_a_short_part_is_skipped_unanalysed(cli, tmp_path):
+    """A middle part between gaps, shorter than a window, whose own steps are irregular
+    against its first ones (0.6 s, then 0.4 s: within the reader's 25 % of the record's
+    0.5 s): skipped as the whole-file path skips it, not analysed (and refused)."""
+    t = [0.0]
+    for step, k in ((0.5, 4999), (20.0, 1), (0.6, 101), (0.4, 200), (20.0, 1), (0.5, 4999)):
+        for _ in range(k):
+            t.append(t[-1] + step)
+    t = np.array(t)
+    src = _write(tmp_path / "p.csv", {"time": t, "heave_m": 0.3 * np.sin(2 * np.pi * 0.1 * t)})
+    (a, out_a), (b, out_b) = _whole_and_chunked(cli, src, tmp_path, "--on-gap", "split")
+    assert a.code == b.code == 0, a.err + b.err
+    assert "1 part(s) between gaps shorter than one window were skipped" in a.err
+    assert a.err.replace("a.csv", "b.csv") == b.err
+    assert out_a.read_bytes() == out_b.read_bytes()
+
+
+def test_a_one_sample_motion_table_gets_one_error_line(cli, tmp_path):
+    src = tmp_path / "one.csv"
+    src.write_text("time,heave_m\n0,0.27\n")
+    (a, _), (b, _) = _whole_and_chunked(cli, src, tmp_path)
+    assert a.code == b.code == 2 and a.err == b.err
+    assert a.err.strip().splitlines() == [
+        f"inscomp: error: {src}: column 'time': expected at least 2 samples, got 1"]
+
+
+def test_only_the_first_part_keeps_its_heave():
+    """The heave of every window is kept for the report's line plot in the first part
+    only (up to its limit): a record split into many parts holds the envelope, not each
+    part's heave."""
+    from inscomp.cli.waves import _analyse
+    from inscomp.waves import WaveOptions, concatenate
+
+    opts = WaveOptions(window_s=60.0, segment_s=20.0)
+    pieces = []
+    for i in range(4):
+        t = 1000.0 * i + np.arange(600) / 4.0
+        pieces.append((i, t, 0.2 * np.sin(2 * np.pi * 0.12 * t), None))
+    results, skipped = _analyse(iter(pieces), "x.csv", "displacement", "true", None, opts)
+    assert skipped == 0 and len(results) == 4
+    assert results[0].heave_m is not None
+    assert all(r.heave_m is None for r in results[1:])
+    res = concatenate(results)
+    assert res.heave_m is None and res.heave_preview.low.shape[0] == res.n_windows
+
+
 @pytest.mark.parametrize("args,match", [
     (("short", "--accel-cols", "z=az"), "at least one window long"),
     (("accel", "--accel-cols", "x=ax"), "expected a vertical axis"),

@@ -220,10 +220,16 @@ _HEAVE_DRAWN = 200_000
 
 class _Part:
     """One part of the record (between gaps) as its pieces come: the sea-state stream of
-    its samples within ``--segment``."""
+    its samples within ``--segment``. An error of the stream (a check of the analysis) is
+    held, not raised: the whole-file path analyses a part only after the reader has read
+    and checked the whole file, and skips a part shorter than a window without analysing
+    it; :func:`_analyse` raises it when the part turns out to count."""
 
-    def __init__(self):
+    def __init__(self, heave_limit: int, analyse: bool = True):
         self.stream = None
+        self.error = None           # the stream's InputError, held
+        self.analyse = analyse      # False once the run has an error: only counted
+        self.heave_limit = heave_limit
         self.raw = 0                # samples of the part
         self.n = 0                  # of them within --segment
         self.t_first = self.t_second = self.t_last = None
@@ -233,10 +239,6 @@ class _Part:
 
         if t.size == 0:
             return
-        if self.stream is None:
-            self.stream = SeaStateStream(quantity=quantity, horizontal=hz is not None,
-                                         direction_reference=reference, options=opts,
-                                         heave_limit=_HEAVE_DRAWN)
         if self.n == 0:
             self.t_first = float(t[0])
         if self.n < 2:
@@ -245,7 +247,22 @@ class _Part:
                 self.t_second = float(both[-1])
         self.n += t.size
         self.t_last = float(t[-1])
-        self.stream.push(t, z, hz)
+        if not self.analyse or self.error is not None:
+            return
+        try:
+            if self.stream is None:
+                self.stream = SeaStateStream(quantity=quantity, horizontal=hz is not None,
+                                             direction_reference=reference, options=opts,
+                                             heave_limit=self.heave_limit)
+            self.stream.push(t, z, hz)
+        except InputError as exc:
+            self.error, self.stream = exc, None
+
+    def finish(self):
+        """The part's result; raises its held error, or the stream's at its end."""
+        if self.error is not None:
+            raise self.error
+        return self.stream.finish()
 
 
 def _motion_table(file: Path, inp: dict, direction: str, span, opts):
@@ -285,16 +302,23 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
     """The sea state of the parts of ``pieces`` (``(part, time, vertical, horizontal)``):
     a stream per part, its windows analysed as the samples come; where there are several
     parts, those shorter than a window are skipped. Returns the results and the number of
-    parts skipped."""
+    parts skipped.
+
+    The errors are those of the whole-file path, in its order: the reader's (raised by
+    ``pieces`` while read, or at its end) before any of the analysis, which are held
+    (:class:`_Part`) until the pieces are all read; then the first part's that counts.
+    Only the first part keeps its windows' heave (for the report's line plot, up to
+    :data:`_HEAVE_DRAWN` samples): a record of several parts is drawn from the envelope."""
     results = []
     skipped = 0
     first_short = None          # a first part shorter than a window: its error, if alone
+    failed = None               # the first error of the analysis of a part that counts
     t0 = last = None
     n_parts = 0
     part = index = None
 
     def close(p):
-        nonlocal skipped, first_short, n_parts
+        nonlocal skipped, first_short, n_parts, failed
         if p is None or p.raw < 2:
             return                  # not a part (a reader drops those of one sample)
         n_parts += 1
@@ -306,7 +330,12 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
             else:
                 skipped += 1
             return
-        results.append(p.stream.finish())
+        if failed is not None:
+            return
+        try:
+            results.append(p.finish())
+        except InputError as exc:
+            failed = exc
 
     with about_file(file, what):
         for i, t, z, hz in pieces:
@@ -316,16 +345,19 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
                 t0 = float(t[0])    # --segment counts from the record's first sample
             if part is None or i != index:
                 close(part)
-                part, index = _Part(), i
+                part, index = _Part(_HEAVE_DRAWN if part is None else 0,
+                                    analyse=failed is None), i
             part.raw += t.size
             last = float(t[-1])
             part.push(*_cut(t, z, hz, span, t0), quantity, reference, opts)
         close(part)
         if first_short is not None:
             if n_parts == 1:
-                results.append(first_short.stream.finish())  # raises: shorter than a window
+                results.append(first_short.finish())  # raises: shorter than a window
             else:
                 skipped += 1
+        if failed is not None:
+            raise failed
         if not results and not skipped and span is not None and t0 is not None:
             raise InputError(f"--segment {span[0]:g}:{span[1]:g}: expected samples in that "
                              f"span, got none (the record lasts {last - t0:.6g} s)")

@@ -371,15 +371,16 @@ class MotionChunks:
                 held = []
                 continue
             yield from emit(checked(t, vals, lines, chunk.start))
-        if dt is None and held:
+        if dt is None and sum(h[0].size for h in held) >= 2:
             dt = nominal_dt(np.concatenate([h[0] for h in held])[:DT_STEPS + 1])
             for h in held:
                 yield from emit(checked(*h))
         if errors:
             raise errors[min(errors)]
-        if n < 2:
-            raise InputError(f"column '{self.time_col}': expected at least 2 samples, got {n}",
-                             column=self.time_col)
+        rows = n + sum(h[0].size for h in held)     # held: fewer than 2, never checked
+        if rows < 2:
+            raise InputError(f"column '{self.time_col}': expected at least 2 samples, got "
+                             f"{rows}", column=self.time_col)
         if gaps and self.on_gap == "split":
             self.notes.append(f"split at {gaps} gap(s) into "
                               f"{sum(1 for s in sizes if s >= 2)} parts")

@@ -374,7 +374,8 @@ def _preview(block: int, low, high, candidates) -> HeavePreview:
 
 
 def _merge_previews(previews) -> HeavePreview | None:
-    """The preview of parts' results taken together (each in time order)."""
+    """The preview of parts' results taken together (each in time order; the same window
+    length, as :func:`concatenate` requires)."""
     if any(p is None for p in previews):
         return None
     previews = sorted(previews, key=lambda p: p.candidates[2][1])
@@ -386,9 +387,6 @@ def _merge_previews(previews) -> HeavePreview | None:
             if c is not None and (best is None or (k < 2 and c[0] > best[0])):
                 best = c
         merged.append(best)
-    blocks = {p.block for p in previews}
-    if len(blocks) != 1:
-        return None
     return _preview(previews[0].block, np.concatenate([p.low for p in previews]),
                     np.concatenate([p.high for p in previews]), tuple(merged))
 
@@ -402,8 +400,10 @@ class SeaStateStream:
     :func:`sea_state`'s of the whole record to the last bit. The nominal step is the first
     samples' (:func:`inscomp.records.nominal_dt`), as for the whole record. Each piece is
     checked as it comes (``check``): finite values, time increasing at the nominal step,
-    no gap, with the index of the sample in the record; the first problem in the order of
-    the record is raised (:func:`sea_state` raises the first in the order of its checks).
+    no gap, with the index of the sample in the record; the first such problem in the
+    order of the record is raised. A band beyond the Nyquist frequency, a record shorter
+    than a window and Welch segments too short are raised by :meth:`finish`, in that order
+    (as :func:`sea_state` raises them, after the time base).
 
     Parameters
     ----------
@@ -440,6 +440,8 @@ class SeaStateStream:
         self._kept = 0              # heave samples kept
         self._preview = _Preview()
         self._done = False
+        self._band_error = self._segment_error = None   # found, raised by finish
+        self._refused = False       # one of them: no window is analysed
 
     # ---- samples in -----------------------------------------------------------------------
     def push(self, time, vertical, horizontal=None) -> None:
@@ -482,7 +484,8 @@ class SeaStateStream:
             self._start()
         if self._dt is not None:
             self._check_time()
-            self._analyse(final=False)
+            if not self._refused:
+                self._analyse(final=False)
 
     def finish(self) -> SeaStateResult:
         """Analyse the last windows; the result of all of them.
@@ -501,10 +504,15 @@ class SeaStateStream:
             self._start()
         self._check_time()
         n, n_win, dt = self.n, self._n_win, self._dt
+        # in sea_state's order: the time base, the band, the length, the Welch segments
+        if self._band_error is not None:
+            raise self._band_error
         if n < n_win:
             raise InputError(f"Expected a record at least one window long "
                              f"({self.opts.window_s:g} s), got {n * dt:.6g} s ({n} samples at "
                              f"{1.0 / dt:g} Hz); give a shorter window (--window-s)")
+        if self._segment_error is not None:
+            raise self._segment_error
         self._analyse(final=True)
         m = (n - n_win) // self._step + 1
         notes = []
@@ -525,9 +533,17 @@ class SeaStateStream:
         self._dt = dt = nominal_dt(head)
         fs = 1.0 / dt
         hi = self.opts.band_hz[1]
+        # held until the end (finish), after the checks of the time base of every sample
         if hi > 0.5 * fs:
-            raise InputError(f"Expected the band's upper limit {hi:g} Hz below the Nyquist "
-                             f"frequency {0.5 * fs:g} Hz of this record ({fs:g} Hz)")
+            self._band_error = InputError(
+                f"Expected the band's upper limit {hi:g} Hz below the Nyquist frequency "
+                f"{0.5 * fs:g} Hz of this record ({fs:g} Hz)")
+        nper = int(round(self.opts.segment_s * fs))
+        if nper < 8:
+            self._segment_error = InputError(
+                f"Expected Welch segments of at least 8 samples, got {nper} "
+                f"({self.opts.segment_s:g} s at {fs:g} Hz)")
+        self._refused = self._band_error is not None or self._segment_error is not None
         self._n_win = n_win = int(round(self.opts.window_s * fs))
         self._step = max(1, int(round(n_win * (1.0 - self.opts.overlap))))
         self._per_group = max(1, GROUP_SAMPLES // n_win)
@@ -602,10 +618,7 @@ def _windows(t0, z, hz, starts, n_win: int, fs: float, dt: float, quantity: str,
     """The analysis of the windows at ``starts`` of the samples ``z`` (and ``hz``): one
     group, with the margins of its heave series (mirrored only where ``z`` is the record's
     start or end). ``t0``: the windows' start times [s]."""
-    nper = int(round(opts.segment_s * fs))
-    if nper < 8:
-        raise InputError(f"Expected Welch segments of at least 8 samples, got {nper} "
-                         f"({opts.segment_s:g} s at {fs:g} Hz)")
+    nper = int(round(opts.segment_s * fs))      # >= 8 (SeaStateStream checks it)
     lo, hi = opts.band_hz
     idx = starts[:, None] + np.arange(n_win)[None, :]
     Z = z[idx]
