@@ -221,22 +221,39 @@ def _allan_module():
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
-def test_a_temporary_folder_without_the_room_is_said_at_once(tmp_path, cli, monkeypatch,
-                                                            suffix):
-    """The samples go to a temporary file (48 bytes a sample of 6 channels): where TMPDIR
-    has not the room for the record (its rows, or its size over the bytes of its first
-    rows), the run stops before writing it, says how much and what to do, writes nothing."""
+@pytest.mark.parametrize("bad", [None, "nan"])
+def test_a_temporary_folder_without_the_room_reads_the_record_into_memory(tmp_path, cli,
+                                                                         monkeypatch, suffix,
+                                                                         bad):
+    """The samples go to a temporary file (48 bytes a sample of 6 channels, and the rest
+    test's statistics): where TMPDIR has not the room for the record (its rows, or its size
+    over the bytes of its first rows), the run says so and reads the record into memory, as
+    the whole-record path does: the same numbers and profile, or the file's own error (a NaN
+    in its last row), not the room's."""
     import shutil
 
     src = tmp_path / f"rest{suffix}"
-    gyro = _rest_table(src, 6000, 6)
+    gyro = _rest_table(src, 6000, 6, bad=bad)
+    args = ("allan", src, *gyro, "--profile", "adis16405")
+    roomy = cli(*args, "--profile-out", tmp_path / "a.toml")
     real = shutil.disk_usage
 
     def little(path):
         return real(path)._replace(free=48 * 3000)        # room for 3000 of 6000 samples
 
     monkeypatch.setattr(shutil, "disk_usage", little)
-    r = cli("allan", src, *gyro, "--profile", "adis16405", "--profile-out", tmp_path / "p.toml")
-    assert r.code == 2 and "set TMPDIR to a folder with the room" in r.err, r.err
-    assert "for 6000 samples" in r.err or suffix == ".csv"    # a text's rows are estimated
-    assert not (tmp_path / "p.toml").exists()
+    from inscomp_testing.chunked import small_chunks
+
+    with small_chunks(20_000, 500):     # several chunks: the NaN comes after the room's check
+        tight = cli(*args, "--profile-out", tmp_path / "b.toml")
+    notes = [ln for ln in tight.err.splitlines() if "read into memory" in ln]
+    rest = [ln for ln in tight.err.splitlines() if "read into memory" not in ln]
+    assert tight.code == roomy.code and rest == roomy.err.splitlines()
+    assert len(notes) == 1 and "set TMPDIR to a folder with the room" in notes[0]
+    if bad:
+        assert tight.code == 2 and "expected a finite number" in tight.err
+        assert not (tmp_path / "b.toml").exists()
+    else:
+        assert "for 6000 samples" in notes[0] or suffix == ".csv"  # a text's rows: estimated
+        assert tight.code == 0 and tight.out == roomy.out
+        assert (tmp_path / "a.toml").read_bytes() == (tmp_path / "b.toml").read_bytes()

@@ -131,6 +131,25 @@ def test_the_kernel_is_allantools_oadev(n):
         np.testing.assert_allclose(r.adev, ad, rtol=1e-9, atol=0)                 # m/s^2
 
 
+def test_a_long_quantised_record_keeps_its_precision():
+    """A quantised accelerometer (ADIS16405-like, 3.33 mg steps, gravity on the axis) of
+    2 M samples: the squared differences repeat, and a sum straight through the record
+    drifts with its length (1.2e-12 relative at 3 M samples before the terms were summed in
+    blocks); within 3e-13 of allantools.oadev, whose sums are pairwise."""
+    import allantools
+
+    from inscomp.sensors.allan import octave_factors
+
+    n = 2_000_000
+    rng = np.random.default_rng(2)
+    q = 3.33e-3 * 9.80665
+    x = np.round((-1.0157 * 9.80665 + 4e-3 * 9.80665 * rng.standard_normal(n)) / q) * q
+    r = allan(x, FS)[0]
+    m = octave_factors(n)
+    ad = allantools.oadev(x - x.mean(), rate=FS, data_type="freq", taus=m / FS)[1]
+    np.testing.assert_allclose(r.adev, ad, rtol=3e-13, atol=0)                    # m/s^2
+
+
 def test_the_windows_of_the_passes_do_not_change_a_bit(monkeypatch):
     """Windows of 1, 7, 4096 + 8 rows (not multiples of the kernels' blocks and lanes) give
     the bits of the default windows."""

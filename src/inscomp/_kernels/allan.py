@@ -18,8 +18,12 @@ Summation orders (fixed by the rows, so that any windowing gives the same bits):
   ``total``;
 - :func:`cumulate`: row after row;
 - :func:`second_differences`: per averaging factor, term ``i`` into accumulator
-  ``(i % LANES) * c + j`` of channel ``j`` (each in the order of ``i``), the
-  ``LANES`` accumulators of a channel added in order at the end (:func:`lane_total`).
+  ``(i % LANES) * c + j`` of channel ``j`` (each in the order of ``i``); the accumulators
+  hold the sum of the current block of :data:`TERM_BLOCK` terms, which is added to the
+  lane's total when the next block starts (two levels, as :func:`channel_sums`: the
+  rounding grows with the block and the number of blocks, not with the record; a lane
+  summed straight through a quantised record of 3e7 samples drifted by 6e-12 relative);
+  the ``LANES`` totals of a channel added in order at the end (:func:`lane_total`).
   The lanes let the compiler add a block of ``LANES`` rows (contiguous in ``P``) as one
   vector, with no reordering of any one sum.
 """
@@ -34,20 +38,26 @@ from numba import njit
 SUM_BLOCK = 4096
 #: Accumulators per channel of :func:`second_differences` (rows of one block).
 LANES = 8
+#: Terms ``i`` summed together (per lane) before their sum is added to the lane's total
+#: (:func:`second_differences`; a multiple of ``LANES``).
+TERM_BLOCK = 4096
 #: Rows of ``i`` taken for all averaging factors before the next (cache blocking inside one
 #: call of :func:`second_differences`; the numbers do not depend on it).
 _TILE = 16384
 
 
 def new_accumulators(n_factors: int, c: int) -> np.ndarray:
-    """Zeroed accumulators of :func:`second_differences`: ``(n_factors, LANES * c)``."""
-    return np.zeros((n_factors, LANES * c))
+    """Zeroed accumulators of :func:`second_differences`: ``(n_factors, 2 LANES c)``, the
+    current block's sums then the totals of the blocks before it."""
+    return np.zeros((n_factors, 2 * LANES * c))
 
 
 def lane_total(acc: np.ndarray, c: int) -> np.ndarray:
     """The sums of :func:`second_differences` per factor and channel, ``(n_factors, c)``:
-    the ``LANES`` accumulators of each added in lane order."""
-    a = acc.reshape(acc.shape[0], LANES, c)
+    each lane's total and its last block's sum, then the ``LANES`` lanes of a channel added
+    in lane order."""
+    Lc = LANES * c
+    a = (acc[:, Lc:] + acc[:, :Lc]).reshape(acc.shape[0], LANES, c)
     out = a[:, 0, :].copy()
     for lane in range(1, LANES):
         out += a[:, lane, :]
@@ -108,11 +118,13 @@ def second_differences(F, c, lo, hi, factors, stops, acc):
         Averaging factors ``m``.
     stops : (K,) int64 ndarray
         Terms of each factor, ``N - 2m`` (``i`` beyond is not summed).
-    acc : (K, LANES * c) ndarray
+    acc : (K, 2 LANES c) ndarray
         Accumulators (:func:`new_accumulators`), updated.
     """
-    K, Lc = acc.shape
+    K = acc.shape[0]
+    Lc = acc.shape[1] // 2
     s = np.empty(Lc)
+    tot = np.empty(Lc)
     t0 = lo
     while t0 < hi:
         t1 = min(hi, t0 + _TILE)
@@ -123,16 +135,21 @@ def second_differences(F, c, lo, hi, factors, stops, acc):
                 continue
             for t in range(Lc):
                 s[t] = acc[k, t]
+                tot[t] = acc[k, Lc + t]
             i = t0
             # whole blocks of LANES rows from a multiple of LANES: the block's values in
             # order are accumulators 0 .. Lc - 1
-            while i % LANES != 0 and i < end:
+            while i % LANES != 0 and i < end:      # (no block starts here)
                 ln = (i % LANES) * c
                 for j in range(c):
                     v = F[(i + 2 * m) * c + j] - 2.0 * F[(i + m) * c + j] + F[i * c + j]
                     s[ln + j] += v * v
                 i += 1
             while i + LANES <= end:
+                if i % TERM_BLOCK == 0:
+                    for t in range(Lc):
+                        tot[t] += s[t]
+                        s[t] = 0.0
                 x0 = F[i * c:(i + LANES) * c]
                 x1 = F[(i + m) * c:(i + m + LANES) * c]
                 x2 = F[(i + 2 * m) * c:(i + 2 * m + LANES) * c]
@@ -141,6 +158,10 @@ def second_differences(F, c, lo, hi, factors, stops, acc):
                     s[t] += v * v
                 i += LANES
             while i < end:
+                if i % TERM_BLOCK == 0:
+                    for t in range(Lc):
+                        tot[t] += s[t]
+                        s[t] = 0.0
                 ln = (i % LANES) * c
                 for j in range(c):
                     v = F[(i + 2 * m) * c + j] - 2.0 * F[(i + m) * c + j] + F[i * c + j]
@@ -148,4 +169,5 @@ def second_differences(F, c, lo, hi, factors, stops, acc):
                 i += 1
             for t in range(Lc):
                 acc[k, t] = s[t]
+                acc[k, Lc + t] = tot[t]
         t0 = t1

@@ -139,9 +139,24 @@ def _allan_chunked(file: Path, inp: dict, quiet: bool, gcols, gyro_unit: str):
                 continue
             if acc is None:
                 # the room of the temporary folder checked for the record's rows (Parquet's,
-                # or a text's size over the bytes of its first rows)
+                # or a text's size over the bytes of its first rows); where it lacks it, the
+                # record is read into memory, as before the chunks (the whole-file path
+                # reports the file's own errors first, as always)
                 rows = r.n_rows or (r.size * chunk.n // max(chunk.position, 1))
-                acc = stack.enter_context(AllanStream(len(names), expected_rows=rows))
+                try:
+                    acc = stack.enter_context(AllanStream(len(names), expected_rows=rows))
+                except OSError as exc:
+                    import errno
+
+                    from inscomp.io.chunked import WholeFileNeeded
+
+                    if exc.errno != errno.ENOSPC:
+                        raise
+                    if not quiet:
+                        typer.echo(f"inscomp: note: {exc.filename}: {exc.strerror} to keep "
+                                   f"memory bounded: the record is read into memory instead",
+                                   err=True)
+                    raise WholeFileNeeded("no room for the temporary file") from None
                 t_first = float(chunk.time[0])
             t_last = float(chunk.time[-1])
             acc.push(chunk.f_b if not gyro else np.concatenate([chunk.f_b, chunk.omega_ib_b],

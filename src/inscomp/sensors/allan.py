@@ -7,18 +7,21 @@ record (``tau = m / fs``), from the phase ``x[0] = 0``, ``x[k] = x[k-1] + y[k] -
 
     sigma(m)^2 = sum_{i=0}^{n-2m} (x[i+2m] - 2 x[i+m] + x[i])^2 / (2 m^2 (n + 1 - 2m))
 
-(the sample interval cancels: ``x`` is left in samples times the unit of ``y``). The
-kernels of :mod:`inscomp._kernels.allan` compute it in three passes over the record, each in
-windows of rows: the channel sums (for the mean), the phase (in place) and, for all the
-averaging factors at once, the sums of the squared second differences. The order of every
-sum is fixed by the rows, not by the windows, so :func:`allan` (a record in memory) and
+(the sample interval cancels: ``x`` is left in samples times the unit of ``y``). The kernels
+of :mod:`inscomp._kernels.allan` compute it in three passes over the record, each in windows
+of rows: the channel sums (for the mean), the phase (in place) and, for all the averaging
+factors at once, the sums of the squared second differences. The order of every sum is fixed
+by the rows, not by the windows, so :func:`allan` (a record in memory) and
 :class:`AllanStream` (a record pushed in chunks to a temporary file, in memory bounded by
 the window) give the same bits. Against ``allantools.oadev`` on the same samples: within
-4.3e-13 relative on 8 h of 6 channels at 100 Hz (tests/sensors/test_allan.py holds it to
-1e-9); allantools builds the record's phase and several full-size temporaries per averaging
-time, one channel at a time, and is the slower: inscomp 61-65 M values/s, allantools 5.8-9.1 M
-(7-10x; benchmarks/bench_allan.py, figures in benchmarks/README.md). allantools stays for the
-equivalent degrees of freedom (``edf_greenhall``) and as the tests' and benchmark's reference.
+4.3e-13 relative on 8 h of 6 channels at 100 Hz, and 1.7e-13 on 3e7 samples of a quantised
+channel, whose repeated terms made a sum straight through the record drift by 6e-12 before
+the terms were summed in blocks (tests/sensors/test_allan.py holds the kernel to 1e-9, and a
+quantised 2 M-sample record to 3e-13); allantools builds the record's phase and several
+full-size temporaries per averaging time, one channel at a time, and is the slower: inscomp
+61-65 M values/s, allantools 5.8-9.1 M (7-10x; benchmarks/bench_allan.py, figures in
+benchmarks/README.md). allantools stays for the equivalent degrees of freedom
+(``edf_greenhall``) and as the tests' and benchmark's reference.
 
 The three classic terms are read off the log-log curve (IEEE Std 952 / 1293):
 
@@ -305,11 +308,13 @@ def _check_room(folder, rows: int, c: int) -> None:
     import tempfile
 
     where = str(folder) if folder is not None else tempfile.gettempdir()
-    need = 8 * c * (rows + 1)
+    # the record (8 B a value) and the rest test's window statistics (2 values a channel
+    # and window of at least 4 samples: at most 4 B a value)
+    need = 8 * c * (rows + 1) + 4 * c * rows
     free = shutil.disk_usage(where).free
     if need > free:
         def size(b: int) -> str:
-            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.0f} MB"
+            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.{0 if b >= 1e7 else 1}f} MB"
 
         raise OSError(errno.ENOSPC, f"the Allan deviation keeps its record in a temporary file "
                                     f"here: about {size(need)} for {rows} samples, and "
