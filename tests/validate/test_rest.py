@@ -79,3 +79,29 @@ def test_the_temporary_file_is_removed(tmp_path):
     fds = [str(p.readlink()) for p in Path("/proc/self/fd").iterdir() if p.exists()]
     assert not [f for f in fds if str(tmp_path) in f]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_long_record_moves_its_statistics_to_a_file_with_the_same_warnings(monkeypatch):
+    """``spill=None`` keeps the window statistics in memory for a short record (no file)
+    and moves them to a temporary file past ``_SPILL_WINDOWS`` windows: the spread and
+    ratio are the same bits as in memory, and the file is gone after the warnings."""
+    import inscomp.validate.stationary as st
+
+    monkeypatch.setattr(st, "_SPILL_WINDOWS", 50)
+    rng = np.random.default_rng(4)
+    x = 1e-3 * rng.standard_normal((4000, 3)) + np.linspace(0, 1e-3, 4000)[:, None]
+    x[:, 1] += 0.2 * np.sin(2 * np.pi * 0.5 * np.arange(4000) / 100.0)   # moving: warns
+    short = st.RestStream(3, 0.01, spill=None)
+    short.push(x[:400])                              # 20 windows: stays in memory
+    assert short._file is None
+    streams = [st.RestStream(3, 0.01, spill=False), st.RestStream(3, 0.01, spill=None)]
+    for s in streams:
+        for a in range(0, 4000, 333):
+            s.push(x[a:a + 333])
+    assert streams[0]._file is None and streams[1]._file is not None
+    mem, auto = (s._spread_ratio() for s in streams)
+    for u, v in zip(mem, auto, strict=True):
+        assert u.tobytes() == v.tobytes()
+    words = [s.warnings(["ax", "ay", "az"]) for s in streams]
+    assert words[0] == words[1] and "ay" in words[0][0]
+    assert streams[1]._file is None                  # removed

@@ -359,8 +359,9 @@ class Calibrator:
     ``d_v`` from the slope of its velocity; pass 2 integrates again with ``d_v`` fed back
     and takes ``d_p`` from the slope of the position. The sums are made over fixed blocks
     (:data:`SUM_BLOCK`), and the kernels keep their state between chunks, so the result is
-    the same for any chunks. Memory: a chunk, two numbers per channel and 0.2 s window (the
-    rest test), nothing else that grows with the record.
+    the same for any chunks. Memory: a chunk, and the rest test's two numbers per channel
+    and 0.2 s window, in memory up to 14.6 h of segment and in a temporary file beyond
+    (``RestStream(spill=None)``): nothing that grows with the record.
 
     Parameters
     ----------
@@ -445,7 +446,9 @@ class Calibrator:
         from inscomp.validate.stationary import RestStream
 
         self.dt = nominal_dt(np.concatenate(self._seg_head))
-        self.rest = RestStream(self.k, self.dt)
+        # the window statistics to a temporary file once the record is long (memory that
+        # does not grow with it; a short record makes no file)
+        self.rest = RestStream(self.k, self.dt, spill=None)
         for x in self._held:
             self.rest.push(x)
         self._held = []

@@ -386,17 +386,21 @@ class RestStream:
         Channels.
     dt : float
         Sample interval [s].
-    spill : bool
-        Keep the window statistics in a temporary file.
+    spill : bool or None
+        Keep the window statistics in a temporary file (True), in memory (False), or in
+        memory up to :data:`_SPILL_WINDOWS` windows and in a temporary file beyond, where one
+        can be made (None: a short record makes no file, a long one does not grow memory).
     folder : str or Path, optional
         Where (default the system's temporary folder, ``TMPDIR``).
     """
 
-    def __init__(self, c: int, dt: float, *, spill: bool = False, folder=None):
+    def __init__(self, c: int, dt: float, *, spill: bool | None = False, folder=None):
         self.c = c
         self.w = max(4, int(round(_REST_WINDOW_S / dt)))
         self._stats: list = []                  # (k, 2c): means, then standard deviations
         self._file = None
+        self._auto = spill is None
+        self._folder = folder
         if spill:
             from inscomp._spill import TempRows
 
@@ -419,7 +423,26 @@ class RestStream:
             else:
                 self._stats.append(stats)
             self.m += m
+            if self._auto and self._file is None and self.m > _SPILL_WINDOWS:
+                self._to_file()
         self._tail = x[m * self.w:].copy()
+
+    def _to_file(self) -> None:
+        """The statistics so far to a temporary file, and the next ones after them (kept in
+        memory where no file can be made: the warnings are the same either way)."""
+        from inscomp._spill import TempRows
+
+        self._auto = False
+        f = None
+        try:
+            f = TempRows(2 * self.c, self._folder)
+            for stats in self._stats:
+                f.append(stats)
+        except OSError:
+            if f is not None:
+                f.close()
+            return
+        self._file, self._stats = f, []
 
     def close(self) -> None:
         """Remove the temporary file, if any (idempotent)."""
@@ -499,6 +522,9 @@ class RestStream:
 
 #: Rows of window statistics read at a time by :meth:`RestStream.warnings`.
 _STATS_ROWS = 1 << 16
+#: Windows whose statistics ``RestStream(spill=None)`` keeps in memory before it moves them
+#: to a temporary file (14.6 h of 0.2 s windows: 12.6 MB for 3 channels).
+_SPILL_WINDOWS = 1 << 18
 
 
 def _median(a, col: int, m: int, release_rows) -> float:
