@@ -130,6 +130,19 @@ def test_chunks_validate_as_the_whole_record(n, defects, seed, lines, gyro, g_le
     _same(rec, policies, sizes)
 
 
+@pytest.mark.parametrize("defect,policy", [("dup", "on_duplicate"), ("repeat", "on_repeat")])
+@pytest.mark.parametrize("sizes", [[1], [2]])
+def test_a_record_a_drop_leaves_one_sample_gets_the_same_error(defect, policy, sizes):
+    """Two samples, the second dropped (a duplicate time stamp, or a repeat of the first):
+    the whole-record path and the chunks give the one error, worded as the time check words
+    it (the whole path's record constructor said 'Expected at least 2 samples')."""
+    rec = _record(2, [(defect, 1.0)], 0, lines=False, gyro=False, g_level=0.0)
+    policies = {"on_gap": "error", "on_duplicate": "drop" if policy == "on_duplicate" else
+                "error", "on_jitter": "error", "on_repeat": "drop", "on_saturation": "flag"}
+    _same(rec, policies, sizes)
+    assert _whole(rec, policies)[1] == "column 'time': expected at least 2 samples, got 1"
+
+
 @pytest.mark.parametrize("sizes", [[1], [7], [100], [101], [102], [5000]])
 def test_sanity_warnings_and_notes_on_a_long_record(sizes):
     """Minutes of a sensor read in g (a unit warning), with gaps interpolated and repeats:

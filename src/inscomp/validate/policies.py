@@ -144,6 +144,14 @@ def _reindex(record: ImuRecord, index: np.ndarray) -> ImuRecord:
         source=record.source, lines=None if lines is None else lines[index], **meta)
 
 
+def _enough(n: int, time_col: str) -> None:
+    """The error of a record left with fewer than 2 samples by a policy that drops some
+    (worded as the time check and the chunked validator word it)."""
+    if n < 2:
+        raise InputError(f"column '{time_col}': expected at least 2 samples, got {n}",
+                         column=time_col)
+
+
 def check_policies(*, on_gap, on_unsorted, on_duplicate, on_jitter, on_saturation, on_repeat,
                    max_gap_s) -> float:
     """The policies of :func:`validate_record` (and of its chunked form) checked; returns
@@ -257,6 +265,7 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
         dup = np.concatenate(([False], d == 0))
         if dup.any():
             kept = np.flatnonzero(~dup)
+            _enough(kept.size, time_col)
             differ = int(np.count_nonzero(np.any(record.f_b[1:][d == 0] !=
                                                  record.f_b[:-1][d == 0], axis=1)))
             record = _reindex(record, kept)
@@ -269,6 +278,7 @@ def validate_record(record: ImuRecord, *, on_gap: str = "error", max_gap_factor:
         rep = np.concatenate(([False], np.all(chans[1:] == chans[:-1], axis=1)))
         n_rep = int(np.count_nonzero(rep))
         if n_rep and on_repeat == "drop":
+            _enough(record.n - n_rep, time_col)
             record = _reindex(record, np.flatnonzero(~rep))
             notes.append(f"dropped {n_rep} sample(s) repeating the previous sample in every "
                          f"channel")
