@@ -211,6 +211,22 @@ def fig_parameters(res, *, truth: dict | None = None):
     return fig
 
 
+def _broken(res, t, *values):
+    """Per-window rows ``t`` and ``values`` ``(m, k)`` flattened, with a NaN after each
+    window that a gap separates from the next (parts split at gaps): the line or band stops
+    there instead of joining the parts."""
+    gap = np.zeros(res.n_windows, bool)
+    gap[:-1] = res.start_s[1:] > res.end_s[:-1] + 1.5 / res.fs_hz
+    if not gap.any():
+        return (t.ravel(), *(v.ravel() for v in values))
+    keep = np.ones((t.shape[0], t.shape[1] + 1), bool)
+    keep[:, -1] = gap
+    nan = np.full((t.shape[0], 1), np.nan)
+    end = (res.end_s - res.start_s[0])[:, None]
+    return (np.concatenate([t, end], axis=1)[keep],
+            *(np.concatenate([v, nan], axis=1)[keep] for v in values))
+
+
 def fig_heave(res, *, truth=None, max_points: int = 200_000):
     """The band-limited heave of the windows (a min/max envelope when long, or when the
     result kept only its :attr:`~inscomp.waves.SeaStateResult.heave_preview`), and the first
@@ -231,8 +247,9 @@ def fig_heave(res, *, truth=None, max_points: int = 200_000):
     a = ax[0, 0]
     if res.heave_m is not None and res.heave_m.size <= max_points:
         n = res.heave_m.shape[1]
-        t = (res.start_s[:, None] - t0 + np.arange(n)[None, :] / fs).ravel()
-        a.plot(t / 3600.0, res.heave_m.ravel(), lw=0.4, color="C0")
+        t, y = _broken(res, res.start_s[:, None] - t0 + np.arange(n)[None, :] / fs,
+                       res.heave_m)
+        a.plot(t / 3600.0, y, lw=0.4, color="C0")
     else:
         if pv is not None:
             low, high, block = pv.low, pv.high, pv.block
@@ -243,8 +260,8 @@ def fig_heave(res, *, truth=None, max_points: int = 200_000):
             r = res.heave_m[:, :nb * block].reshape(res.n_windows, nb, block)
             low, high = r.min(axis=2), r.max(axis=2)
         nb = low.shape[1]
-        t = (res.start_s[:, None] - t0 + (np.arange(nb) * block)[None, :] / fs).ravel()
-        lo, hi = low.ravel(), high.ravel()
+        t, lo, hi = _broken(res, res.start_s[:, None] - t0
+                            + (np.arange(nb) * block)[None, :] / fs, low, high)
         k = max(1, int(np.ceil(lo.size / (max_points // 2))))
         cut = (lo.size // k) * k if lo.size >= k else lo.size
         a.fill_between(t[:cut].reshape(-1, k)[:, 0] / 3600.0, lo[:cut].reshape(-1, k).min(axis=1),
