@@ -363,6 +363,21 @@ def test_a_short_part_is_skipped_unanalysed(cli, tmp_path):
     assert out_a.read_bytes() == out_b.read_bytes()
 
 
+def test_segment_counts_from_a_first_sample_a_gap_leaves_alone(cli, tmp_path):
+    """A first sample, then a gap: the split drops its part of one sample, and --segment
+    still counts from it (the record's first sample), on the chunked path and the
+    whole-file path alike."""
+    t = np.r_[0.0, 100.0 + np.arange(5000) * 0.5]
+    src = _write(tmp_path / "lone.csv", {"time": t,
+                                         "heave_m": 0.3 * np.sin(2 * np.pi * 0.1 * t)})
+    (a, out_a), (b, out_b) = _whole_and_chunked(cli, src, tmp_path, "--on-gap", "split",
+                                                "--window-s", "300", "--segment", "400:1700")
+    assert a.code == b.code == 0, a.err + b.err
+    assert out_a.read_bytes() == out_b.read_bytes()
+    w = _waves_csv(out_a)
+    assert w["start_time"].iloc[0] == 400.0 and len(w) == 4   # s: from t = 0, not 100
+
+
 def test_a_one_sample_motion_table_gets_one_error_line(cli, tmp_path):
     src = tmp_path / "one.csv"
     src.write_text("time,heave_m\n0,0.27\n")

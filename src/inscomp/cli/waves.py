@@ -293,16 +293,17 @@ def _motion_table(file: Path, inp: dict, direction: str, span, opts):
         ms = read_motion(file, **kw)
     ref = ms.direction_reference
     pieces = ((i, t, z, hz) for i, (t, z, hz) in enumerate(ms.parts))
-    return (*_analyse(pieces, file, "displacement", ref or "true", span, opts), list(ms.notes),
-            ref)
+    return (*_analyse(pieces, file, "displacement", ref or "true", span, opts,
+                      t0=ms.start_s), list(ms.notes), ref)
 
 
 def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
-             what: str = "a readable file"):
+             what: str = "a readable file", t0: float | None = None):
     """The sea state of the parts of ``pieces`` (``(part, time, vertical, horizontal)``):
     a stream per part, its windows analysed as the samples come; where there are several
     parts, those shorter than a window are skipped. Returns the results and the number of
-    parts skipped.
+    parts skipped. ``--segment`` counts from ``t0``, the record's first sample (default: the
+    first piece's).
 
     The errors are those of the whole-file path, in its order: the reader's (raised by
     ``pieces`` while read, or at its end) before any of the analysis, which are held
@@ -313,7 +314,7 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
     skipped = 0
     first_short = None          # a first part shorter than a window: its error, if alone
     failed = None               # the first error of the analysis of a part that counts
-    t0 = last = None
+    last = None
     n_parts = 0
     part = index = None
 

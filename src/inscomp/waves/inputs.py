@@ -38,11 +38,15 @@ class MotionSeries:
         ``"true"`` (north/east), ``"vessel"`` (surge/sway) or None (no horizontals).
     notes : list of str
         Repairs made (filled gaps), in words.
+    start_s : float or None
+        Time of the record's first sample [s] (that of the first part, unless a gap left
+        the first sample alone: ``split`` drops a part of one sample).
     """
 
     parts: list
     direction_reference: str | None
     notes: list = field(default_factory=list)
+    start_s: float | None = None
 
 
 def is_motion_table(columns) -> bool:
@@ -155,7 +159,8 @@ def read_motion(path, *, time_col: str = "time", time_unit: str = "s",
         parts = [(time[a:b], heave[a:b], None if hz is None else hz[a:b])
                  for a, b in zip(cuts[:-1], cuts[1:], strict=True) if b - a >= 2]
         notes.append(f"split at {tb.gaps.size} gap(s) into {len(parts)} parts")
-        return MotionSeries(parts=parts, direction_reference=ref, notes=notes)
+        return MotionSeries(parts=parts, direction_reference=ref, notes=notes,
+                            start_s=float(time[0]))
     steps = np.diff(time)[tb.gaps]
     if np.any(steps > max_fill_s):
         k = int(np.argmax(steps > max_fill_s))
