@@ -362,6 +362,11 @@ def _analyse(pieces, file: Path, quantity: str, reference: str, span, opts,
         if not results and not skipped and span is not None and t0 is not None:
             raise InputError(f"--segment {span[0]:g}:{span[1]:g}: expected samples in that "
                              f"span, got none (the record lasts {last - t0:.6g} s)")
+    if len(results) > 1:        # say which part a note is of
+        from dataclasses import replace
+
+        results = [replace(r, notes=[f"the part from t = {r.start_s[0]:.6g} s: {n}"
+                                     for n in r.notes]) for r in results]
     return results, skipped
 
 
