@@ -15,7 +15,7 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["TempRows", "release", "release_rows"]
+__all__ = ["TempRows", "check_room", "release", "release_rows"]
 
 
 class TempRows:
@@ -97,3 +97,23 @@ def release_rows(a, start: int, stop: int) -> None:
             m.madvise(advice, lo, hi - lo)
         except (OSError, ValueError):  # pragma: no cover - closed or not supported
             pass
+
+
+def check_room(folder, need: int, rows: int, keeper: str, advice: str = "") -> None:
+    """Raise ``OSError(ENOSPC)`` where ``folder`` (default the temporary one, ``TMPDIR``)
+    has fewer than ``need`` bytes free: the message says who keeps what there (``keeper``:
+    "the Allan deviation keeps its record in a temporary file"), how much for ``rows``
+    samples, how much is free and what to do (TMPDIR, and ``advice``)."""
+    import errno
+    import shutil
+    import tempfile
+
+    where = str(folder) if folder is not None else tempfile.gettempdir()
+    free = shutil.disk_usage(where).free
+    if need > free:
+        def size(b: int) -> str:
+            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.{0 if b >= 1e7 else 1}f} MB"
+
+        raise OSError(errno.ENOSPC, f"{keeper} here: about {size(need)} for {rows} samples, and "
+                                    f"{size(free)} are free; set TMPDIR to a folder with the "
+                                    f"room{advice}", where)

@@ -279,21 +279,11 @@ class DelayedMotion:
 def _check_room(folder, rows: int) -> None:
     """Raise ``OSError(ENOSPC)`` where ``folder`` (default the temporary one) has not the room
     for ``rows`` samples of :class:`DelayedMotion`."""
-    import errno
-    import shutil
-    import tempfile
+    from inscomp._spill import check_room
 
-    where = str(folder) if folder is not None else tempfile.gettempdir()
-    need = rows * BYTES_PER_SAMPLE
-    free = shutil.disk_usage(where).free
-    if need > free:
-        def size(b: int) -> str:
-            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.0f} MB"
-
-        raise OSError(errno.ENOSPC, f"motion --mode delayed keeps its record in temporary "
-                                    f"files here: about {size(need)} for {rows} samples, and "
-                                    f"{size(free)} are free; set TMPDIR to a folder with the "
-                                    f"room, or use --mode realtime", where)
+    check_room(folder, rows * BYTES_PER_SAMPLE, rows,
+               "motion --mode delayed keeps its record in temporary files",
+               ", or use --mode realtime")
 
 
 def _windows(n: int):

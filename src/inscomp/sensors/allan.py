@@ -302,24 +302,13 @@ class AllanStream:
 
 def _check_room(folder, rows: int, c: int) -> None:
     """Raise ``OSError(ENOSPC)`` where ``folder`` (default the temporary one) has not the room
-    for ``rows`` samples of ``c`` channels."""
-    import errno
-    import shutil
-    import tempfile
+    for ``rows`` samples of ``c`` channels: the record (8 B a value) and the rest test's
+    window statistics (2 values a channel and window of at least 4 samples: at most 4 B a
+    value)."""
+    from inscomp._spill import check_room
 
-    where = str(folder) if folder is not None else tempfile.gettempdir()
-    # the record (8 B a value) and the rest test's window statistics (2 values a channel
-    # and window of at least 4 samples: at most 4 B a value)
-    need = 8 * c * (rows + 1) + 4 * c * rows
-    free = shutil.disk_usage(where).free
-    if need > free:
-        def size(b: int) -> str:
-            return f"{b / 1e9:.1f} GB" if b >= 1e9 else f"{b / 1e6:.{0 if b >= 1e7 else 1}f} MB"
-
-        raise OSError(errno.ENOSPC, f"the Allan deviation keeps its record in a temporary file "
-                                    f"here: about {size(need)} for {rows} samples, and "
-                                    f"{size(free)} are free; set TMPDIR to a folder with the "
-                                    f"room", where)
+    check_room(folder, 8 * c * (rows + 1) + 4 * c * rows, rows,
+               "the Allan deviation keeps its record in a temporary file")
 
 
 def _check(n: int, finite: bool, flat: list) -> None:
