@@ -254,11 +254,9 @@ def fig_heave(res, *, truth=None, max_points: int = 200_000):
         if pv is not None:
             low, high, block = pv.low, pv.high, pv.block
         else:       # a result made without a preview: its heave, in blocks
-            n = res.heave_m.shape[1]
-            block = max(1, -(-n // 500))
-            nb = n // block
-            r = res.heave_m[:, :nb * block].reshape(res.n_windows, nb, block)
-            low, high = r.min(axis=2), r.max(axis=2)
+            from inscomp.waves.seastate import heave_envelope
+
+            block, low, high = heave_envelope(res.heave_m)
         nb = low.shape[1]
         t, lo, hi = _broken(res, res.start_s[:, None] - t0
                             + (np.arange(nb) * block)[None, :] / fs, low, high)

@@ -326,6 +326,17 @@ class HeavePreview:
     candidates: tuple
 
 
+def heave_envelope(heave: np.ndarray):
+    """The envelope of each window's heave ``(m, n)``: ``(block, low, high)``, the minimum
+    and maximum of each block of ``block`` samples (:data:`PREVIEW_BLOCKS` blocks a window;
+    the last one may be shorter), ``(m, b)`` each [m]."""
+    m, n = heave.shape
+    block = -(-n // PREVIEW_BLOCKS)
+    nb = -(-n // block)
+    r = np.pad(heave, ((0, 0), (0, nb * block - n)), mode="edge").reshape(m, nb, block)
+    return block, r.min(axis=2), r.max(axis=2)
+
+
 class _Preview:
     """Builds a :class:`HeavePreview` from the groups of windows, in time order."""
 
@@ -340,11 +351,9 @@ class _Preview:
     def add(self, res: SeaStateResult) -> None:
         h = res.heave_m
         g, n = h.shape
-        self.block = block = -(-n // PREVIEW_BLOCKS)
-        nb = -(-n // block)
-        r = np.pad(h, ((0, 0), (0, nb * block - n)), mode="edge").reshape(g, nb, block)
-        self.low.append(r.min(axis=2))
-        self.high.append(r.max(axis=2))
+        self.block, low, high = heave_envelope(h)
+        self.low.append(low)
+        self.high.append(high)
         span = min(n, int(round(min(PREVIEW_S, res.options.window_s) * res.fs_hz)))
         passed = np.ones(g, bool) if res.qc_flag is None else res.qc_flag <= 2
         for j in range(g):
