@@ -23,6 +23,11 @@ cached).
     python benchmarks/bench_cli.py --memory --days7 # + 48 h and 7 days (RSS)
     python benchmarks/bench_cli.py --hours 2 --csv-rows 200000 --repeat 1   # quick
 
+``--inspect`` runs ``inscomp inspect FILE --json`` on the Parquet and CSV records (and the
+48 h one with ``--memory``): the chunked path large tables take, against the whole-table
+path (forced, as small tables take it), wall time and peak RSS, and whether the two print
+the same findings.
+
 Targets (issue 10): ratio <= 1.25 on Parquet and CSV; peak RSS <= 100 B/sample above the
 baseline's at 24 h; 48 h peak <= 1.25 x the 24 h peak.
 """
@@ -86,13 +91,14 @@ else:
 '''
 
 LAUNCH = r'''
-import json, resource, subprocess, sys, time
+import hashlib, json, resource, subprocess, sys, time
 t0 = time.perf_counter()
-r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+r = subprocess.run(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 wall = time.perf_counter() - t0
 use = resource.getrusage(resource.RUSAGE_CHILDREN)
 rss, cpu = use.ru_maxrss * 1024, use.ru_utime + use.ru_stime
 print(json.dumps({"wall": wall, "cpu": cpu, "rss": rss, "rc": r.returncode,
+                  "out_sha256": hashlib.sha256(r.stdout).hexdigest(),
                   "err": r.stderr.decode(errors="replace")[-2000:]}))
 '''
 
@@ -189,6 +195,35 @@ def compare(name: str, src: Path, n: int, cal: Path, work: Path, repeat: int) ->
     return res
 
 
+WHOLE_INSPECT = r'''
+import sys
+import inscomp.validate.inspect as I
+from inscomp.cli import main
+
+I.STREAM_BYTES = I.STREAM_ROWS = 1 << 62     # every table read whole, as small ones are
+main(sys.argv[1:])
+'''
+
+
+def inspect_runs(files: list[tuple[str, Path, int]]) -> list[dict]:
+    """``inscomp inspect --json`` in chunks and whole: time, peak RSS, same findings."""
+    out = []
+    print("inscomp inspect --json, chunked (large tables) against whole (small ones):",
+          flush=True)
+    for name, src, n in files:
+        args = ["inspect", str(src), "--json", "-q"]
+        chunked = launch([sys.executable, "-m", "inscomp.cli", *args])
+        whole = launch([sys.executable, "-c", WHOLE_INSPECT, *args])
+        same = chunked["out_sha256"] == whole["out_sha256"]
+        print(f"  {name:<28} chunked {chunked['wall']:6.2f} s, {chunked['rss'] / 1e6:7.1f} MB; "
+              f"whole {whole['wall']:6.2f} s, {whole['rss'] / 1e6:7.1f} MB; same findings: "
+              f"{'yes' if same else 'NO'}", flush=True)
+        out.append({"name": name, "n": n, "chunked_s": chunked["wall"],
+                    "chunked_rss": chunked["rss"], "whole_s": whole["wall"],
+                    "whole_rss": whole["rss"], "same": same})
+    return out
+
+
 def rss_only(name: str, src: Path, n: int, cal: Path, work: Path) -> dict:
     dst = work / f"inscomp_out{''.join(src.suffixes)}"
     r = launch(inscomp_cmd(src, dst, cal))
@@ -212,6 +247,10 @@ def main(argv=None) -> int:
     ap.add_argument("--days7", "--long", action="store_true",
                     help="also a 7-day Parquet (RSS; slow)")
     ap.add_argument("--no-gz", action="store_true", help="skip the .csv.gz comparison")
+    ap.add_argument("--inspect", action="store_true",
+                    help="also inscomp inspect, chunked against whole")
+    ap.add_argument("--only-inspect", action="store_true",
+                    help="only inscomp inspect (with --memory: also at 48 h)")
     ap.add_argument("--workdir", type=Path, default=None, help="keep the files here")
     ap.add_argument("--json", type=Path, default=None, help="write the figures as JSON")
     args = ap.parse_args(argv)
@@ -242,6 +281,16 @@ def main(argv=None) -> int:
                 write_csv(path, n)
             else:
                 write_parquet(path, n)
+        if args.only_inspect or args.inspect:
+            runs = [(f"Parquet {args.hours:g} h", files["pq"][0], n24),
+                    (f"CSV ({args.csv_rows / 1e6:g} M rows)", files["csv"][0], args.csv_rows)]
+            if args.memory:
+                runs.append((f"Parquet {2 * args.hours:g} h", files["pq48"][0], 2 * n24))
+            figures["inspect"] = inspect_runs(runs)
+            if args.only_inspect:
+                if args.json:
+                    args.json.write_text(json.dumps(figures, indent=1) + "\n")
+                return 0
         cal = work / "cal.json"
         subprocess.run([sys.executable, "-m", "inscomp.cli", "calibrate",
                         str(files["still"][0]), "--out", str(cal), "-q"], check=True)

@@ -15,7 +15,7 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["TempRows", "check_room", "release", "release_rows"]
+__all__ = ["TempRows", "check_room", "median_of_blocks", "release", "release_rows"]
 
 
 class TempRows:
@@ -117,3 +117,65 @@ def check_room(folder, need: int, rows: int, keeper: str, advice: str = "") -> N
         raise OSError(errno.ENOSPC, f"{keeper} here: about {size(need)} for {rows} samples, and "
                                     f"{size(free)} are free; set TMPDIR to a folder with the "
                                     f"room{advice}", where)
+
+
+_SIGN = np.uint64(1 << 63)
+
+
+def _keys(x: np.ndarray) -> np.ndarray:
+    """The bits of float64 values as unsigned integers that sort as the values do (-0.0
+    just below 0.0): a value >= 0 with its sign bit set, a negative one inverted."""
+    bits = np.ascontiguousarray(x, np.float64).view(np.uint64)
+    return np.where(bits & _SIGN, ~bits, bits | _SIGN)
+
+
+def median_of_blocks(blocks, m: int) -> float:
+    """``np.median`` of ``m`` values (none NaN) that ``blocks()`` yields, afresh on each call,
+    as float64 arrays in pieces of any size: the middle values selected exactly by their
+    bits, 16 at a time from the highest, in four passes over the pieces, so memory is that of
+    a piece; for even ``m`` the mean of the two middle ones, as numpy takes it. NaN for
+    ``m`` = 0.
+
+    Parameters
+    ----------
+    blocks : callable
+        Returns an iterable of (k,) float64 arrays; together they hold the ``m`` values.
+    m : int
+        How many values there are.
+    """
+    if m <= 0:
+        return float("nan")
+
+    def kth(k: int) -> float:
+        prefix = 0
+        for shift in (48, 32, 16, 0):
+            counts = np.zeros(1 << 16, np.int64)
+            for x in blocks():
+                keys = _keys(x)
+                if shift < 48:
+                    keys = keys[(keys >> np.uint64(shift + 16)) ==
+                                np.uint64(prefix >> (shift + 16))]
+                counts += np.bincount(((keys >> np.uint64(shift)) & np.uint64(0xFFFF))
+                                      .astype(np.int64), minlength=1 << 16)
+            below = np.cumsum(counts)
+            b = int(np.searchsorted(below, k, side="right"))
+            k -= int(below[b - 1]) if b else 0
+            prefix |= b << shift
+        key = np.array([prefix], np.uint64)
+        bits = np.where(key & _SIGN, key ^ _SIGN, ~key)
+        return float(bits.view(np.float64)[0])
+
+    if m % 2:
+        return kth(m // 2)
+    lo = kth(m // 2 - 1)
+    # the next value up: lo itself if more than m // 2 values are at most lo, else the least
+    # value above it (one pass instead of four)
+    at_most, above = 0, np.inf
+    for x in blocks():
+        x = np.asarray(x, np.float64)
+        at_most += int(np.count_nonzero(x <= lo))
+        up = x[x > lo]
+        if up.size:
+            above = min(above, float(up.min()))
+    hi = lo if at_most > m // 2 else above
+    return float(np.mean(np.array([lo, hi])))

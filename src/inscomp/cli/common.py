@@ -112,7 +112,7 @@ class RunProgress:
         label = f"{name} ({index + 1}/{len(self.passes)})" if len(self.passes) > 1 else name
         done = index * self.size + min(chunk.position, self.size)
         self._progress.update(self._task, completed=done, description=label,
-                              rate=rate)
+                              rate=rate, total=self.size * len(self.passes))
 
     def _start(self) -> None:
         from rich.console import Console

@@ -62,14 +62,24 @@ def inspect_command(
                                                    "saturation is counted against its full scale."),
         topic: str | None = typer.Option(None, "--topic", help="Only this topic of a bag."),
         date: str | None = typer.Option(None, "--date",
-                                           help="UTC date YYYY-MM-DD of an NMEA log without RMC.")):
-    """What a file holds: rate, duration, gaps, saturation, stationary segments, units."""
+                                           help="UTC date YYYY-MM-DD of an NMEA log without RMC."),
+        quiet: bool = typer.Option(False, "--quiet", "-q",
+                                   help="No progress bar for a large table.")):
+    """What a file holds: rate, duration, gaps, saturation, stationary segments, units.
+
+    A large table (from 256 MB of text or 4 M rows of Parquet) is read in chunks, two to
+    five times over, in memory that does not grow with it; a smaller one is read whole.
+    Either way the findings are the same."""
+    from contextlib import ExitStack
+
     from inscomp.validate import inspect_file
 
-    result = inspect_file(file, fmt=fmt, time_col=time_col, accel_cols=accel_cols,
-                          gyro_cols=_split(gyro_cols), accel_unit=accel_unit, gyro_unit=gyro_unit,
-                          time_unit=time_unit, names=_split(columns), profile=profile,
-                          topic=topic, date=date)
+    with ExitStack() as stack:
+        result = inspect_file(file, fmt=fmt, time_col=time_col, accel_cols=accel_cols,
+                              gyro_cols=_split(gyro_cols), accel_unit=accel_unit,
+                              gyro_unit=gyro_unit, time_unit=time_unit, names=_split(columns),
+                              profile=profile, topic=topic, date=date,
+                              progress=_Passes(file, quiet, stack))
     if as_json:
         typer.echo(json.dumps(result.as_dict(), indent=1))
         return
@@ -85,6 +95,25 @@ def inspect_command(
     console.print(table)
     for w in result.warnings:
         typer.echo(f"warning: {w}")
+
+
+class _Passes:
+    """``inspect``'s progress over the passes of a large table: a
+    :class:`~inscomp.cli.common.RunProgress`, made at the first chunk, whose list of passes
+    follows the one the inspection grows."""
+
+    def __init__(self, file: Path, quiet: bool, stack):
+        self.file, self.quiet, self.stack = file, quiet, stack
+        self.bar = None
+
+    def __call__(self, passes, index, chunk) -> None:
+        if self.bar is None:
+            from inscomp.cli.common import RunProgress
+
+            self.bar = self.stack.enter_context(RunProgress(self.file.stat().st_size, passes,
+                                                            self.quiet))
+        self.bar.passes = passes
+        self.bar(index, chunk)
 
 
 def convert_command(

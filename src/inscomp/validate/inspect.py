@@ -69,6 +69,7 @@ from inscomp.validate.sanity import (
     _GYRO_REST_RAD_S,
     _GYRO_SPIN_RAD_S,
     _GYRO_SPIN_S,
+    SanityStream,
     _longest_spin,
     _unit_for,
     sanity_warnings,
@@ -259,10 +260,9 @@ def guess_gyro_unit(names, rest_file: float | None, peak_file: float, *,
 
 # ---- tables: reading ------------------------------------------------------------------------
 
-def _load_table(name, path: Path, names, time_col):
-    """The columns of a table, numbers as float and the rest as text, malformed lines
-    skipped (Parquet columns of other types -- booleans, nested values -- are listed, not
-    read): ``(TableContents, kinds, container info)``."""
+def _table_kinds(name, path: Path, names):
+    """What each column holds (:func:`inscomp.io.column_kinds`), the container's facts for
+    the summary, and the columns a Parquet table is read with (None: all of a text table)."""
     info = {}
     columns = None
     if is_parquet(path):
@@ -276,6 +276,14 @@ def _load_table(name, path: Path, names, time_col):
         kinds = column_kinds(name, layout=layout)
         info.update(delimiter=_DELIMITER_NAMES[layout.delimiter], header=layout.has_header,
                     fields=layout.n_fields, container="csv.gz" if is_gz(path) else "text")
+    return kinds, info, columns
+
+
+def _load_table(name, path: Path, names, time_col):
+    """The columns of a table, numbers as float and the rest as text, malformed lines
+    skipped (Parquet columns of other types -- booleans, nested values -- are listed, not
+    read): ``(TableContents, kinds, container info)``."""
+    kinds, info, columns = _table_kinds(name, path, names)
     text = [c for c, k in kinds.items() if k != "number"]
     if time_col is not None and time_col in kinds and time_col not in text:
         text.append(time_col)
@@ -322,6 +330,30 @@ def _quiet():
         yield
 
 
+class _Lines:
+    """The file line of each row of a text table read in chunks, from the lines the reader
+    skipped (``skipped``, sorted): row ``i`` is line ``first + i`` plus the skipped lines
+    before it."""
+
+    def __init__(self, first: int, skipped: np.ndarray):
+        self.first = first
+        self.rows_before = np.asarray(skipped, np.int64) - first - np.arange(len(skipped))
+
+    def __getitem__(self, i: int) -> int:
+        return self.first + i + int(np.searchsorted(self.rows_before, i, side="right"))
+
+
+class _Where:
+    """What :func:`_line_of` and :func:`_malformed_lines` read of a table (``attrs``) for a
+    table read in chunks."""
+
+    def __init__(self, reader):
+        skipped = np.asarray(reader.skipped, np.int64)
+        self.attrs = {"first_line": reader.first_line, "skipped_lines": skipped,
+                      "n_fields": reader.n_fields,
+                      "lines": _Lines(reader.first_line, skipped) if skipped.size else None}
+
+
 def _line_of(df, i) -> str:
     if i is None:
         return "-"
@@ -345,26 +377,44 @@ def _malformed_lines(df, s: dict, warnings: list) -> None:
                         f": read with on_bad_line='skip' to drop them")
 
 
-def _time_column(df, kinds, numeric, time_col, guessed: dict) -> str:
+def _rising_share(df):
+    """``share(c)``: the share of the steps between a column's finite values that go up (None
+    without a step)."""
+    def share(c):
+        v = df[c].to_numpy(np.float64)
+        d = np.diff(v[np.isfinite(v)])
+        return float((d > 0).mean()) if d.size else None
+
+    return share
+
+
+def _named_time(cols, time_col):
+    """The time column given or named like time (None: it must be found from the data)."""
+    if time_col is not None:
+        return time_col
+    named = [c for c in cols if _TIME_NAME.match(c.strip())]
+    return named[0] if named else None
+
+
+def _time_column(cols, kinds, numeric, time_col, guessed: dict, share) -> str:
     """The time column: given, else the one named like time, else ISO date-times, else the
-    number column that increases in more than 95 % of its steps."""
-    cols = list(df.columns)
+    number column that increases in more than 95 % of its steps (``share(c)``, see
+    :func:`_rising_share`)."""
     if time_col is None:
         named = [c for c in cols if _TIME_NAME.match(c.strip())]
         if named:
             time_col, guessed["time_column"] = named[0], "by name"
         else:
-            best, share = None, 0.0
+            best, best_share = None, 0.0
             for c in numeric:
-                v = df[c].to_numpy(np.float64)
-                d = np.diff(v[np.isfinite(v)])
-                if d.size and (d > 0).mean() > max(share, 0.95):
-                    best, share = c, float((d > 0).mean())
+                up = share(c)
+                if up is not None and up > max(best_share, 0.95):
+                    best, best_share = c, up
             iso = [c for c in cols if kinds.get(c) == "iso"]
             time_col = iso[0] if iso else best
             if time_col is not None:
                 guessed["time_column"] = "ISO date-times" if iso else \
-                    f"increasing in {100 * share:.4g} % of the steps"
+                    f"increasing in {100 * best_share:.4g} % of the steps"
     if time_col is None or time_col not in cols:
         raise InputError("expected a time column (--time-col), got columns "
                          + listed_columns(cols) if time_col is None else
@@ -404,12 +454,12 @@ def _time_seconds(tab, kinds, time_col, time_unit):
     return time, tu, tu_guess, tu_reason, zone_note
 
 
-def _time_summary(df, time, time_col, tu, tu_guess, tu_reason, zone_note, *, is_iso,
+def _time_summary(df, ts, start, time_col, tu, tu_guess, tu_reason, zone_note, *, is_iso,
                   time_unit, warnings: list) -> dict:
-    """Rate, duration and the time-base problems, counted (:func:`summarize_time`)."""
-    ts = summarize_time(time)
+    """Rate, duration and the time-base problems, counted (``ts``, a :func:`summarize_time`;
+    ``start``, the first finite time)."""
     out = {"column": time_col, "unit": tu, "unit_guessed": f"{tu_guess} ({tu_reason})",
-           "start": float(time[np.isfinite(time)][0]) if np.isfinite(time).any() else None,
+           "start": start,
            "rate_hz": ts.rate_hz, "dt_s": ts.dt, "duration_s": ts.duration_s,
            "non_finite": ts.non_finite, "non_monotonic": ts.non_monotonic,
            "duplicates": ts.duplicates, "gaps": ts.gaps,
@@ -433,11 +483,10 @@ def _time_summary(df, time, time_col, tu, tu_guess, tu_reason, zone_note, *, is_
     return out
 
 
-def _accel_columns(df, others, time, time_col, accel_cols, has_header, guessed: dict):
+def _accel_columns(cols, others, time_col, accel_cols, has_header, guessed: dict, level_of):
     """The acceleration columns as given (``-NAME`` kept) and their axes: given, ``ax ay
-    az``, named like accelerations, or (without a header) the triple reading gravity at
-    rest."""
-    cols = list(df.columns)
+    az``, named like accelerations, or (without a header) the triple of ``others`` reading
+    gravity at rest (``level_of(triple)``: the rest level of :func:`_stationary_level`)."""
     if accel_cols is not None:
         mapping = parse_accel_cols(accel_cols, cols, time_col=time_col)
         return list(mapping.values()), tuple(mapping)
@@ -451,19 +500,17 @@ def _accel_columns(df, others, time, time_col, accel_cols, has_header, guessed: 
     if not has_header:
         for i in range(len(others) - 2):
             trip = others[i:i + 3]
-            f = np.stack([df[c].to_numpy(np.float64) for c in trip], axis=1)
-            lvl = _stationary_level(time, f)
+            lvl = level_of(trip)
             if lvl is not None and guess_accel_unit((), lvl)[0] is not None:
                 guessed["accel_columns"] = "the triple reading gravity at rest"
                 return trip, ("x", "y", "z")
     return [], None
 
 
-def _gyro_columns(df, others, time_col, gyro_cols, acc, acc_bases, has_header,
+def _gyro_columns(cols, others, time_col, gyro_cols, acc, acc_bases, has_header,
                   guessed: dict):
     """The angular-rate columns as given: given, ``gx gy gz``, named like rates, or
     (without a header) the triple after the accelerometers; None when there are none."""
-    cols = list(df.columns)
     if gyro_cols is not None:
         return parse_gyro_cols(gyro_cols, cols, time_col=time_col, accel_cols=acc_bases)
     if all(f"g{a}" in cols for a in AXES):
@@ -500,12 +547,13 @@ def _rest_rate(w_file, st_file, n) -> float | None:
         return float(np.linalg.norm(np.nanmedian(w_file[mask], axis=0)))
 
 
-def _stationary_summary(time, finite_t, st, a_axes) -> dict:
-    """The stationary segments [s from the start], the gravity level and the frame."""
-    t0 = float(time[finite_t][0]) if finite_t.any() else 0.0
-    n = time.size
-    segs = [[round(float(time[a] - t0), 3), round(float(time[min(b, n) - 1] - t0), 3)]
-            for a, b in st.segments]
+def _stationary_summary(time_at, t0, n, st, a_axes) -> dict:
+    """The stationary segments [s from the start ``t0``, the first finite time, or 0], the
+    gravity level and the frame; ``time_at(rows)``: the times of rows of the ``n``."""
+    ends = np.stack([st.segments[:, 0], np.minimum(st.segments[:, 1], n) - 1], axis=1) \
+        if len(st.segments) else np.zeros((0, 2), np.int64)
+    at = time_at(ends.ravel()).reshape(-1, 2)
+    segs = [[round(float(a - t0), 3), round(float(b - t0), 3)] for a, b in at]
     frame = None
     if st.found and a_axes and "z" in a_axes and st.level_fraction > 0.5:
         frame = "FRD (z down: f_z = -g at rest)" if st.z_sign < 0 else \
@@ -516,32 +564,40 @@ def _stationary_summary(time, finite_t, st, a_axes) -> dict:
                                "unknown (axes not known)")}
 
 
-def _saturation(s: dict, profile, f_si, w_si, acc, g_cols, a_axes, warnings: list) -> None:
-    """Samples at the profile's full scale per column, and values beyond it."""
-    prof = load_profile(profile)
+def _saturation_counts(prof, f_si, w_si, a_axes) -> tuple:
+    """Per accelerometer and gyro column the samples at the profile's full scale, and how
+    many accelerometer values lie beyond it: ``(accel counts, gyro counts or None, beyond)``
+    (counts of rows add up over chunks)."""
     lo, hi, lsb = full_scale(prof.accel, a_axes or AXES[: f_si.shape[1]])
-    sat = saturation_mask(np.nan_to_num(f_si), lo, hi, lsb)
-    s["saturation"] = {c: int(sat[:, j].sum()) for j, c in enumerate(acc)}
+    acc = saturation_mask(np.nan_to_num(f_si), lo, hi, lsb).sum(axis=0)
     tol = np.where(lsb > 0, 2 * lsb, 0.01 * (hi - lo) / 2)
-    beyond = (f_si > hi + tol) | (f_si < lo - tol)
-    if beyond.any():
-        warnings.append(f"{int(beyond.sum())} accelerometer value(s) beyond the full scale "
-                        f"of profile {prof.name}: wrong unit or profile")
+    beyond = int(((f_si > hi + tol) | (f_si < lo - tol)).sum())
+    gyro = None
     if w_si is not None and prof.gyro is not None:
         lo, hi, lsb = full_scale(prof.gyro, AXES)
-        sat = saturation_mask(np.nan_to_num(w_si), lo, hi, lsb)
-        s["saturation"].update({c: int(sat[:, j].sum()) for j, c in enumerate(g_cols)})
+        gyro = saturation_mask(np.nan_to_num(w_si), lo, hi, lsb).sum(axis=0)
+    return acc, gyro, beyond
+
+
+def _saturation(s: dict, prof, counts, acc, g_cols, warnings: list) -> None:
+    """Samples at the profile's full scale per column, and values beyond it (``counts``,
+    :func:`_saturation_counts` of the record)."""
+    sat_acc, sat_gyro, beyond = counts
+    s["saturation"] = {c: int(sat_acc[j]) for j, c in enumerate(acc)}
+    if beyond:
+        warnings.append(f"{beyond} accelerometer value(s) beyond the full scale "
+                        f"of profile {prof.name}: wrong unit or profile")
+    if sat_gyro is not None:
+        s["saturation"].update({c: int(sat_gyro[j]) for j, c in enumerate(g_cols)})
     for c, k in s["saturation"].items():
         if k:
             warnings.append(f"column '{c}': {k} sample(s) at full scale (profile "
                             f"{prof.name}): the sensor saturated")
 
 
-def _possible_clipping(s: dict, cols, acc, g_cols, num, warnings: list) -> None:
-    """Without a profile: plateaus at a column's extremes, counted as possible clipping."""
-    clip = {c: _clipping(num(signed_column(c, cols)[0])) for c in acc}
-    if g_cols:
-        clip.update({c: _clipping(num(signed_column(c, cols)[0])) for c in g_cols})
+def _possible_clipping(s: dict, clip: dict, warnings: list) -> None:
+    """Without a profile: plateaus at a column's extremes (``clip``, per column as given,
+    :func:`_clipping` of its values), counted as possible clipping."""
     s["saturation"] = "unknown without a profile (--profile)"
     s["possible_clipping"] = {c: k for c, k in clip.items() if k}
     for c, k in clip.items():
@@ -609,28 +665,52 @@ def _clipping(values: np.ndarray) -> int:
 # ---- tables -----------------------------------------------------------------------------------
 
 def _inspect_table(name, path: Path, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
-                   time_unit, names, profile):
-    """What an IMU table holds: read it, find the time, the accelerometer and gyro columns
+                   time_unit, names, profile, progress=None):
+    """What an IMU table holds: read it (whole, or in chunks when it is large and the chunked
+    reader serves it: :func:`_streamed`), find the time, the accelerometer and gyro columns
     and their units, count the time-base problems, the rests, saturation and the sanity
     warnings."""
+    opts = dict(time_col=time_col, accel_cols=accel_cols, gyro_cols=gyro_cols,
+                accel_unit=accel_unit, gyro_unit=gyro_unit, time_unit=time_unit,
+                profile=profile)
+    if _streamed(name, path):
+        from inscomp.io import WholeFileNeeded
+
+        try:
+            data = _ChunkedData(name, path, names, time_col, progress)
+        except WholeFileNeeded:
+            data = None
+        if data is not None:
+            try:
+                return _table_summary(data, **opts)
+            except WholeFileNeeded:
+                pass          # a form the chunked reader leaves to the whole-file one
+            finally:
+                data.close()
     tab, kinds, info = _load_table(name, path, names, time_col)
-    df = tab.df
-    cols = list(df.columns)
+    return _table_summary(_WholeData(tab, kinds, info), **opts)
+
+
+def _table_summary(data, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit, time_unit,
+                   profile):
+    """:func:`_inspect_table`'s findings from ``data`` (:class:`_WholeData` or
+    :class:`_ChunkedData`, which give the same numbers)."""
+    cols, kinds = data.cols, data.kinds
     numeric = [c for c in cols if kinds.get(c) == "number"]
-    has_header = info.get("header", True)
+    has_header = data.info.get("header", True)
     warnings, guessed = [], {}
-    s: dict = {"rows": int(len(df)), "columns": cols, **info}
-    _malformed_lines(df, s, warnings)
+    s: dict = {"rows": data.n, "columns": cols, **data.info}
+    _malformed_lines(data.where, s, warnings)
     # time
-    time_col = _time_column(df, kinds, numeric, time_col, guessed)
+    time_col = _time_column(cols, kinds, numeric, time_col, guessed, data.share)
     is_iso = kinds.get(time_col) == "iso"
-    time, tu, tu_guess, tu_reason, zone_note = _time_seconds(tab, kinds, time_col, time_unit)
-    s["time"] = _time_summary(df, time, time_col, tu, tu_guess, tu_reason, zone_note,
-                              is_iso=is_iso, time_unit=time_unit, warnings=warnings)
+    tu, tu_guess, tu_reason, zone_note, ts, start = data.time(time_col, time_unit)
+    s["time"] = _time_summary(data.where, ts, start, time_col, tu, tu_guess, tu_reason,
+                              zone_note, is_iso=is_iso, time_unit=time_unit, warnings=warnings)
     # columns
     others = [c for c in numeric if c != time_col]
-    acc, a_axes = _accel_columns(df, others, time, time_col, accel_cols, has_header, guessed)
-    num = _Numbers(df, kinds, warnings)
+    acc, a_axes = _accel_columns(cols, others, time_col, accel_cols, has_header, guessed,
+                                 data.level_of)
     acc_bases = []
     for c in acc:
         base = signed_column(c, cols)[0]
@@ -638,28 +718,31 @@ def _inspect_table(name, path: Path, *, time_col, accel_cols, gyro_cols, accel_u
             raise InputError(f"expected acceleration column {shown(c)}, got columns "
                              f"{listed_columns(cols)}", column=c)
         acc_bases.append(base)
-    f_file = _signed(acc, cols, num)
-    g_cols = _gyro_columns(df, others, time_col, gyro_cols, acc, acc_bases, has_header,
+    g_cols = _gyro_columns(cols, others, time_col, gyro_cols, acc, acc_bases, has_header,
                            guessed)
-    w_file = _signed(g_cols, cols, num)
-    # units
-    finite_t = np.isfinite(time)
-    st_file = None
-    if f_file is not None:
-        st_file = find_stationary(np.where(finite_t, time, 0.0), f_file, axes=a_axes or (),
-                                  omega=None)
+    data.read_columns(acc, g_cols, warnings)
+    # units: from the names, else from the data (the rest level, the rates)
+    named_au = guess_accel_unit(acc, None)
+    named_gu = guess_gyro_unit(g_cols or (), None, float("nan"))
+    need_au = bool(acc) and "column name" not in named_au[1]
+    need_gu = g_cols is not None and "column name" not in named_gu[1]
+    st_file, peak, sustained = data.file_units(acc, a_axes, g_cols, accel=need_au,
+                                               gyro=need_gu)
     au_guess, au_reason = guess_accel_unit(acc, st_file.magnitude if st_file is not None
-                                           and st_file.found else None)
+                                           and st_file.found else None) if need_au \
+        else named_au
     au = accel_unit or au_guess or "m/s2"
     gu_guess, gu_reason = None, ""
-    if w_file is not None:
-        finite_w = np.isfinite(w_file)
-        peak = float(np.max(np.abs(w_file[finite_w]))) if finite_w.any() else 0.0
-        gu_guess, gu_reason = guess_gyro_unit(
-            g_cols, _rest_rate(w_file, st_file, len(df)), peak,
-            sustained_s=_longest_spin(np.where(finite_t, time, np.nan), w_file)[0])
+    if g_cols is not None:
+        if need_gu:
+            # the rest rate only where the peak and the longest spin leave the unit open
+            rest = None if (np.isfinite(peak) and peak > _GYRO_MAX_RAD_S) or \
+                sustained >= _GYRO_SPIN_S else data.rest_rate(st_file)
+            gu_guess, gu_reason = guess_gyro_unit(g_cols, rest, peak, sustained_s=sustained)
+        else:
+            gu_guess, gu_reason = named_gu
     gu = gyro_unit or gu_guess or "rad/s"
-    counts = au == "counts" or (w_file is not None and gu == "counts")
+    counts = au == "counts" or (g_cols is not None and gu == "counts")
     prof = require_profile(profile) if counts else None
     s["accel"] = {"columns": acc, "axes": list(a_axes) if a_axes else None, "unit": au,
                   "unit_guessed": f"{au_guess} ({au_reason})" if acc else None}
@@ -673,16 +756,106 @@ def _inspect_table(name, path: Path, *, time_col, accel_cols, gyro_cols, accel_u
         s["time"]["column_guessed"] = guessed["time_column"]
     used = [time_col] + acc_bases + ([signed_column(c, cols)[0] for c in g_cols]
                                      if g_cols else [])
-    s["nan_or_inf"] = {c: int(np.count_nonzero(~np.isfinite(df[c].to_numpy(np.float64))))
-                       for c in used if kinds.get(c) == "number"}
+    s["nan_or_inf"] = data.non_finite([c for c in used if kinds.get(c) == "number"])
     for c, k in s["nan_or_inf"].items():
         if k:
             warnings.append(f"column '{c}': {k} NaN/Inf value(s)")
-    if f_file is None:
+    if not acc:
         s["stationary"] = None
         warnings.append("no accelerometer columns found (give --accel-cols)")
         return s, warnings
-    # SI samples for the physics
+    # the physics, in SI
+    if profile is not None:
+        prof = load_profile(profile)
+    sanity = dict(au=au, gu=gu, tu=tu)
+    st, sat, clip, sanity_w = data.physics(acc, a_axes, g_cols, au, gu, prof,
+                                           saturation=profile is not None, sanity=sanity)
+    s["stationary"] = _stationary_summary(data.time_at, start if start is not None else 0.0,
+                                          data.n, st, a_axes)
+    if profile is not None:
+        _saturation(s, prof, sat, acc, g_cols, warnings)
+    else:
+        _possible_clipping(s, clip, warnings)
+    warnings.extend(sanity_w)
+    return s, warnings
+
+
+def _sanity_applies(acc, a_axes, k) -> bool:
+    """Whether the sanity checks' record can be made of these columns (else none run)."""
+    try:
+        ImuRecord(time=np.arange(2.0), f_b=np.zeros((2, k)), axes=a_axes or AXES[:k],
+                  columns=tuple(acc))
+    except InputError:
+        return False
+    return True
+
+
+class _WholeData:
+    """A table read whole, for :func:`_table_summary`."""
+
+    def __init__(self, tab, kinds, info):
+        self.tab, self.df = tab, tab.df
+        self.cols = list(self.df.columns)
+        self.kinds, self.info = kinds, info
+        self.where = self.df
+        self.n = int(len(self.df))
+        self.share = _rising_share(self.df)
+
+    def time(self, time_col, time_unit):
+        time, tu, tu_guess, tu_reason, zone_note = _time_seconds(self.tab, self.kinds, time_col,
+                                                                 time_unit)
+        self.t, self.finite_t = time, np.isfinite(time)
+        start = float(time[self.finite_t][0]) if self.finite_t.any() else None
+        return tu, tu_guess, tu_reason, zone_note, summarize_time(time), start
+
+    def time_at(self, rows):
+        return self.t[rows]
+
+    def level_of(self, trip):
+        f = np.stack([self.df[c].to_numpy(np.float64) for c in trip], axis=1)
+        return _stationary_level(self.t, f)
+
+    def read_columns(self, acc, g_cols, warnings):
+        self.num = _Numbers(self.df, self.kinds, warnings)
+        self.f_file = _signed(acc, self.cols, self.num)
+        self.w_file = _signed(g_cols, self.cols, self.num)
+
+    def file_units(self, acc, a_axes, g_cols, *, accel, gyro):
+        st_file = peak = sustained = None
+        if self.f_file is not None:
+            st_file = find_stationary(np.where(self.finite_t, self.t, 0.0), self.f_file,
+                                      axes=a_axes or (), omega=None)
+        self.st_file = st_file
+        if self.w_file is not None:
+            finite_w = np.isfinite(self.w_file)
+            peak = float(np.max(np.abs(self.w_file[finite_w]))) if finite_w.any() else 0.0
+            sustained = _longest_spin(np.where(self.finite_t, self.t, np.nan), self.w_file)[0]
+        return st_file, peak, sustained
+
+    def rest_rate(self, st_file):
+        return _rest_rate(self.w_file, st_file, self.n)
+
+    def non_finite(self, columns):
+        return {c: int(np.count_nonzero(~np.isfinite(self.df[c].to_numpy(np.float64))))
+                for c in columns}
+
+    def physics(self, acc, a_axes, g_cols, au, gu, prof, *, saturation, sanity):
+        f_si, w_si = _si(self.f_file, self.w_file, au, gu, prof, a_axes)
+        st = find_stationary(np.where(self.finite_t, self.t, 0.0), f_si, axes=a_axes or (),
+                             omega=w_si)
+        sat = _saturation_counts(prof, f_si, w_si, a_axes) if saturation else None
+        sw = _sanity(self.t, self.finite_t, f_si, w_si, st, acc, a_axes, sanity["au"],
+                     sanity["gu"], sanity["tu"])
+        clip = None if saturation else {c: _clipping(self.num(signed_column(c, self.cols)[0]))
+                                        for c in acc + (g_cols or [])}
+        return st, sat, clip, sw
+
+    def close(self):
+        pass
+
+
+def _si(f_file, w_file, au, gu, prof, a_axes):
+    """The accelerometer and gyro values in SI (a profile converts counts)."""
     if au == "counts":
         f_si = counts_to_si(f_file, prof.accel, axes=a_axes or AXES[: f_file.shape[1]])
     else:
@@ -692,14 +865,301 @@ def _inspect_table(name, path: Path, *, time_col, accel_cols, gyro_cols, accel_u
     if w_file is not None:
         w_si = w_file * GYRO_UNITS.get(gu, 1.0) if gu != "counts" else \
             counts_to_si(w_file, prof.require_gyro(), axes=AXES)
-    st = find_stationary(np.where(finite_t, time, 0.0), f_si, axes=a_axes or (), omega=w_si)
-    s["stationary"] = _stationary_summary(time, finite_t, st, a_axes)
-    if profile is not None:
-        _saturation(s, profile, f_si, w_si, acc, g_cols, a_axes, warnings)
-    else:
-        _possible_clipping(s, cols, acc, g_cols, num, warnings)
-    warnings.extend(_sanity(time, finite_t, f_si, w_si, st, acc, a_axes, au, gu, tu))
-    return s, warnings
+    return f_si, w_si
+
+
+#: A table is read in chunks by ``inspect`` from this size of a text table (a ``.gz`` counts
+#: four times its size) or this many rows of a Parquet one; smaller ones are read whole,
+#: which is quicker (the chunked path passes over the file two to five times).
+STREAM_BYTES = 256 << 20
+STREAM_ROWS = 1 << 22
+#: Options of :class:`inscomp.io.ChunkedTable` for the chunked path (tests make chunks small).
+_CHUNK_OPTIONS: dict = {}
+
+
+def _streamed(name, path: Path) -> bool:
+    """Whether the table is large enough to read in chunks."""
+    try:
+        if is_parquet(path):
+            import pyarrow.parquet as pq
+
+            return pq.ParquetFile(path).metadata.num_rows >= STREAM_ROWS
+        return path.stat().st_size * (4 if is_gz(path) else 1) >= STREAM_BYTES
+    except Exception:   # noqa: BLE001 -- unreadable: the whole-file reader says why
+        return False
+
+
+class _ChunkedData:
+    """A table read in chunks, several passes over it, for :func:`_table_summary`: the same
+    numbers as :class:`_WholeData` in memory bounded by a chunk (the time column is kept in a
+    temporary file, 8 bytes a row). Raises :class:`inscomp.io.WholeFileNeeded` for what only
+    the whole-file path reads: columns that are not numbers among those used, ISO time."""
+
+    def __init__(self, name, path: Path, names, time_col, progress=None):
+        from inscomp.io import ChunkedTable, WholeFileNeeded
+        from inscomp.validate.survey import ColumnStats, TimeSpill
+
+        kinds, info, parquet_columns = _table_kinds(name, path, names)
+        self.kinds, self.info = kinds, info
+        if parquet_columns is not None:
+            self.cols = parquet_columns
+        else:
+            self.cols = table_columns(name, names=names)
+        self.numeric = [c for c in self.cols if kinds.get(c) == "number"]
+        if not self.numeric:
+            raise WholeFileNeeded("no number columns")
+        self.table = ChunkedTable(name, columns=self.numeric, names=names,
+                                  on_bad_line="error" if is_parquet(path) else "skip",
+                                  **_CHUNK_OPTIONS)
+        self.where = _Where(self.table)
+        self.stats = {c: ColumnStats() for c in self.numeric}
+        self.spill = TimeSpill()
+        self.time_col = _named_time(self.cols, time_col)
+        if self.time_col is not None and kinds.get(self.time_col) != "number":
+            raise WholeFileNeeded("a time column that is not numbers")
+        if self.time_col is None and any(k == "iso" for k in kinds.values()):
+            raise WholeFileNeeded("ISO date-times")
+        spill = self.time_col if self.time_col in self.stats else None
+        self.progress = progress
+        # the passes foreseen (more may come: "windows", "rest"; "units" may not be needed)
+        self.passes = ["columns"] + (["time"] if spill is None else []) + ["units", "checks"]
+        for chunk in self._pass("columns"):
+            for c, st in self.stats.items():
+                st.push(chunk.numbers[c])
+            if spill is not None:
+                self.spill.push(chunk.numbers[spill])
+        self.n = self.stats[self.numeric[0]].n
+        self._spilled = spill
+
+    def close(self):
+        self.spill.close()
+
+    def _pass(self, name, before=None):
+        """The chunks of the pass ``name`` (one of :attr:`passes`, or added there before
+        ``before``), each reported to ``progress(passes, index, chunk)``."""
+        if name not in self.passes:
+            self.passes.insert(self.passes.index(before) if before in self.passes else
+                               len(self.passes), name)
+        for chunk in self.table:
+            if self.progress is not None:
+                self.progress(self.passes, self.passes.index(name), chunk)
+            yield chunk
+
+    def share(self, c):
+        return self.stats[c].rising_share()
+
+    def _chunks(self, name, before=None):
+        """The chunks of a pass after the time is known: (row of the first, numbers, its
+        time [s])."""
+        for chunk in self._pass(name, before):
+            yield chunk.start, chunk.numbers, chunk.numbers[self.time_col] * self.factor
+
+    def time(self, time_col, time_unit):
+        from inscomp.io import WholeFileNeeded
+        from inscomp.validate.survey import TimeSpill
+
+        if self.kinds.get(time_col) != "number" or time_col not in self.stats:
+            raise WholeFileNeeded("a time column that is not numbers")
+        if self._spilled != time_col:   # found from the data: kept in a second pass
+            self.spill.close()
+            self.spill = TimeSpill()
+            for chunk in self._pass("time"):
+                self.spill.push(chunk.numbers[time_col])
+        self.time_col = time_col
+        by_name = guess_time_unit(time_col, float("nan"))
+        if "column name" in by_name[1]:
+            tu_guess, tu_reason = by_name
+        else:
+            tu_guess, tu_reason = guess_time_unit(time_col, self.spill.step(1.0))
+        tu = time_unit or tu_guess
+        self.factor = _TIME_FACTORS.get(tu if tu != "\u00b5s" else "us", 1.0)
+        start = self.spill.first_finite(self.factor)
+        return tu, tu_guess, tu_reason, None, self.spill.summary(self.factor), start
+
+    def time_at(self, rows):
+        return self.spill.at(rows, self.factor)
+
+    def _head_dt(self) -> float:
+        """The step the stationary windows take: of the first steps (see find_stationary)."""
+        from inscomp.validate.stationary import _DT_STEPS, _step
+
+        return _step(self.spill.at(np.arange(min(self.n, _DT_STEPS + 1)), self.factor))
+
+    def level_of(self, trip):
+        if not hasattr(self, "_levels"):
+            self._levels = self._triple_levels()
+        return self._levels.get(tuple(trip))
+
+    def _triple_levels(self) -> dict:
+        """:func:`_stationary_level` of every triple of number columns after the time (a file
+        without a header), from 4096 windows spread over the record gathered in one pass."""
+        from inscomp.validate.stationary import _empty, _stationary, _window, _window_stats
+        from inscomp.validate.survey import RowGather
+
+        others = [c for c in self.numeric if c != self.time_col]
+        trips = [tuple(others[i:i + 3]) for i in range(len(others) - 2)]
+        if not trips:
+            return {}
+        n, dt = self.n, self._head_dt()
+        w = _window(dt, 1.0)
+        n_win = n // w
+        if n < 4 or n_win < 1:
+            return {t: None for t in trips}
+        max_windows = 4096
+        if n_win > max_windows:
+            starts = np.linspace(0, n - w, max_windows).astype(np.int64)
+        else:
+            starts = np.arange(n_win, dtype=np.int64) * w
+        rows = (starts[:, None] + np.arange(w)).ravel()
+        gather = RowGather(rows, others)
+        for chunk in self._pass("windows", before="units"):
+            gather.push(chunk.numbers, chunk.n)
+        out = {}
+        for t in trips:
+            blocks = np.stack([gather[c] for c in t], axis=1).reshape(starts.size, w, 3)
+            mean, std, _ = _window_stats(blocks, None)
+            st = _stationary(mean, std, None, w=w, n=n, dt=dt, axes=(), rel_std=0.02,
+                             min_duration_s=2.0, checked=starts.size,
+                             segments=n_win <= max_windows) if starts.size else _empty(3)
+            out[t] = st.magnitude if st.found else None
+        return out
+
+    def read_columns(self, acc, g_cols, warnings):
+        from inscomp.io import WholeFileNeeded
+
+        bases = [signed_column(c, self.cols)[0] for c in acc + (g_cols or [])]
+        if any(b not in self.stats for b in bases):
+            raise WholeFileNeeded("columns that are not numbers")
+        self.acc, self.g_cols = acc, g_cols
+
+    def _signed(self, names, numbers):
+        if not names:
+            return None
+        return np.stack([numbers[b] * sign for b, sign in
+                         (signed_column(c, self.cols) for c in names)], axis=1)
+
+    def file_units(self, acc, a_axes, g_cols, *, accel, gyro):
+        """The rest in the file's numbers and the rates' peak and longest spin: one pass, only
+        where a unit is guessed from the data."""
+        from inscomp.validate.stationary import StationaryStream
+
+        self.st_file = None
+        if not (accel or gyro):
+            self.passes.remove("units")
+            return None, None, None
+        st = StationaryStream(len(acc), axes=a_axes or ()) if acc else None
+        spin = SanityStream(axes=("x", "y", "z"), columns=("ax", "ay", "az"), omega=True,
+                            stationary=False) if g_cols is not None else None
+        peak = 0.0
+        for _, numbers, t in self._chunks("units"):
+            finite_t = np.isfinite(t)
+            if st is not None:
+                st.push(np.where(finite_t, t, 0.0), self._signed(acc, numbers))
+            if spin is not None:
+                w = self._signed(g_cols, numbers)
+                fw = np.isfinite(w)
+                if fw.any():
+                    peak = max(peak, float(np.max(np.abs(w[fw]))))
+                spin._spin(np.where(finite_t, t, np.nan), w)
+        self.st_file = st.result() if st is not None else None
+        sustained = None
+        if spin is not None:
+            if spin._run_start is not None:
+                spin._close()
+            sustained = spin.spin
+        return self.st_file, peak if g_cols is not None else None, sustained
+
+    def rest_rate(self, st_file):
+        """``|omega|`` at rest in the file's numbers (:func:`_rest_rate`): the rows of the
+        stationary segments, kept in a temporary file in one more pass, then their medians."""
+        from inscomp._spill import TempRows
+
+        if st_file is None or not st_file.found or not st_file.segments.size:
+            return None
+        segs = st_file.segments
+        kept = TempRows(3)
+        try:
+            for start, numbers, _ in self._chunks("rest", before="checks"):
+                m = next(iter(numbers.values())).size
+                mask = np.zeros(m, bool)
+                for a, b in segs:
+                    lo, hi = max(a - start, 0), min(b - start, m)
+                    if hi > lo:
+                        mask[lo:hi] = True
+                if mask.any():
+                    kept.append(self._signed(self.g_cols, numbers)[mask])
+            med = [_column_median(kept, j) for j in range(3)]
+        finally:
+            kept.close()
+        with np.errstate(invalid="ignore"):
+            return float(np.linalg.norm(np.array(med)))
+
+    def non_finite(self, columns):
+        return {c: int(self.stats[c].non_finite) for c in columns}
+
+    def physics(self, acc, a_axes, g_cols, au, gu, prof, *, saturation, sanity):
+        """The rest in SI, saturation or possible clipping, and the sanity checks: one pass."""
+        from inscomp.validate.stationary import StationaryStream
+        from inscomp.validate.survey import ClipStream
+
+        k = len(acc)
+        st = StationaryStream(k, axes=a_axes or (), omega=g_cols is not None)
+        clips = None
+        if not saturation:
+            clips = {c: ClipStream(self.stats[b].finite, self.stats[b].lo, self.stats[b].hi)
+                     for c in acc + (g_cols or []) for b in [signed_column(c, self.cols)[0]]}
+        sat = None
+        au_s = sanity["au"] if sanity["au"] in ACCEL_UNITS or sanity["au"] == "counts" else None
+        checks = SanityStream(axes=a_axes or AXES[:k], columns=tuple(acc), accel_unit=au_s,
+                              gyro_unit=sanity["gu"], time_unit=sanity["tu"],
+                              omega=g_cols is not None, stationary=False) \
+            if _sanity_applies(acc, a_axes, k) else None
+        ok_rows = 0
+        for _, numbers, t in self._chunks("checks"):
+            finite_t = np.isfinite(t)
+            f_si, w_si = _si(self._signed(acc, numbers), self._signed(g_cols, numbers), au, gu,
+                             prof, a_axes)
+            st.push(np.where(finite_t, t, 0.0), f_si, w_si)
+            if saturation:
+                got = _saturation_counts(prof, f_si, w_si, a_axes)
+                sat = got if sat is None else (sat[0] + got[0], None if got[1] is None else
+                                               sat[1] + got[1], sat[2] + got[2])
+            else:
+                for c, clip in clips.items():
+                    clip.push(numbers[signed_column(c, self.cols)[0]])
+            if checks is not None:
+                ok = finite_t & np.all(np.isfinite(f_si), axis=1)
+                if w_si is not None:
+                    ok &= np.all(np.isfinite(w_si), axis=1)
+                ok_rows += int(ok.sum())
+                checks.push(t[ok], f_si[ok], None if w_si is None else w_si[ok])
+        st = st.result()
+        sw = []
+        if checks is not None and st.found and ok_rows >= 2:
+            sw = checks.warnings(stationary=st)
+            if not a_axes:
+                sw = [w for w in sw if "z axis" not in w]
+        return st, sat, None if saturation else {c: v.result() for c, v in clips.items()}, sw
+
+
+def _column_median(rows, j: int) -> float:
+    """``np.nanmedian`` of column ``j`` of a :class:`inscomp._spill.TempRows` (NaN when it
+    holds no number)."""
+    from inscomp._spill import median_of_blocks, release_rows
+
+    n = rows.n
+    if not n:
+        return float("nan")
+    a = rows.map()
+
+    def blocks():
+        for lo in range(0, n, 1 << 20):
+            hi = min(n, lo + (1 << 20))
+            x = np.array(a[lo:hi, j])
+            release_rows(a, lo, hi)
+            yield x[~np.isnan(x)]
+
+    return median_of_blocks(blocks, sum(b.size for b in blocks()))
 
 
 # ---- GNSS and bags --------------------------------------------------------------------------
@@ -770,7 +1230,7 @@ def _inspect_bag(path: Path, topic):
 def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_cols=None,
                  gyro_cols=None, accel_unit: str | None = None, gyro_unit: str | None = None,
                  time_unit: str | None = None, names=None, profile=None,
-                 topic: str | None = None, date=None) -> Inspection:
+                 topic: str | None = None, date=None, progress=None) -> Inspection:
     """Describe a file: what it holds and what looks wrong (see the module docstring).
 
     Parameters
@@ -792,6 +1252,10 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
         Only this topic of a bag.
     date : str, optional
         UTC date of an NMEA log without RMC sentences.
+    progress : callable, optional
+        ``progress(passes, index, chunk)`` after each chunk of a large table read in chunks
+        (``passes``: the names of the passes foreseen, which may grow; ``index``: the one
+        running; ``chunk``: a :class:`inscomp.io.TableChunk`, its ``n`` and ``position``).
 
     Returns
     -------
@@ -808,12 +1272,12 @@ def inspect_file(path, *, fmt: str = "auto", time_col: str | None = None, accel_
         fmt, s, w = _inspect(path, Path(path), fmt=fmt, time_col=time_col,
                              accel_cols=accel_cols, gyro_cols=gyro_cols, accel_unit=accel_unit,
                              gyro_unit=gyro_unit, time_unit=time_unit, names=names,
-                             profile=profile, topic=topic, date=date)
+                             profile=profile, topic=topic, date=date, progress=progress)
     return Inspection(path=str(path), format=fmt, summary=_jsonable(s), warnings=tuple(w))
 
 
 def _inspect(name, path: Path, *, fmt, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit,
-             time_unit, names, profile, topic, date):
+             time_unit, names, profile, topic, date, progress=None):
     """:func:`inspect_file`'s work; ``name`` is the file as the user gave it (the readers
     called here name it so, once)."""
     if not path.exists():
@@ -828,7 +1292,8 @@ def _inspect(name, path: Path, *, fmt, time_col, accel_cols, gyro_cols, accel_un
     elif fmt == "table":
         s, w = _inspect_table(name, path, time_col=time_col, accel_cols=accel_cols,
                               gyro_cols=gyro_cols, accel_unit=accel_unit, gyro_unit=gyro_unit,
-                              time_unit=time_unit, names=names, profile=profile)
+                              time_unit=time_unit, names=names, profile=profile,
+                              progress=progress)
     elif fmt == "nmea":
         log = read_nmea_log(name, date=date, on_error="skip")
         s, w = _gnss_summary(log.record, {"notes": log.notes})

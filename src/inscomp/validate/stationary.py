@@ -528,31 +528,15 @@ _SPILL_WINDOWS = 1 << 18
 
 
 def _median(a, col: int, m: int, release_rows) -> float:
-    """``np.median`` of column ``col`` of the first ``m`` rows of ``a`` (values >= 0, not
-    NaN), read in windows of :data:`_STATS_ROWS` rows: the middle values selected exactly by
-    their bits, 16 at a time from the highest (the bits of a float >= 0 sort as it does), in
-    four passes; the mean of the two middle ones for even ``m``, as numpy takes it."""
+    """``np.median`` of column ``col`` of the first ``m`` rows of ``a`` (not NaN), read in
+    windows of :data:`_STATS_ROWS` rows (:func:`inscomp._spill.median_of_blocks`)."""
+    from inscomp._spill import median_of_blocks
 
-    def kth(k: int) -> float:
-        prefix = 0
-        for shift in (48, 32, 16, 0):
-            counts = np.zeros(1 << 16, np.int64)
-            for lo in range(0, m, _STATS_ROWS):
-                hi = min(m, lo + _STATS_ROWS)
-                bits = np.ascontiguousarray(a[lo:hi, col]).view(np.uint64)
-                release_rows(a, lo, hi)
-                if shift < 48:
-                    high = np.uint64(shift + 16)
-                    bits = bits[(bits >> high) == np.uint64(prefix >> (shift + 16))]
-                counts += np.bincount(((bits >> np.uint64(shift)) & np.uint64(0xFFFF))
-                                      .astype(np.int64), minlength=1 << 16)
-            below = np.cumsum(counts)
-            b = int(np.searchsorted(below, k, side="right"))
-            k -= int(below[b - 1]) if b else 0
-            prefix |= b << shift
-        return float(np.array([prefix], np.uint64).view(np.float64)[0])
+    def blocks():
+        for lo in range(0, m, _STATS_ROWS):
+            hi = min(m, lo + _STATS_ROWS)
+            x = np.array(a[lo:hi, col])
+            release_rows(a, lo, hi)
+            yield x
 
-    if m % 2:
-        return kth(m // 2)
-    lo_v, hi_v = kth(m // 2 - 1), kth(m // 2)
-    return float(np.mean(np.array([lo_v, hi_v])))
+    return median_of_blocks(blocks, m)

@@ -1,0 +1,189 @@
+"""inscomp inspect of a large table, read in chunks, says what the whole-table path says."""
+
+import gzip
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import inscomp.validate.inspect as insp
+import inscomp.validate.survey as survey
+from inscomp._spill import median_of_blocks
+from inscomp.errors import InputError
+from inscomp.validate import inspect_file
+from inscomp.validate.survey import ClipStream, TimeSpill
+from inscomp.validate.timebase import summarize_time
+
+DEG = np.pi / 180.0
+
+
+def _record(rng, n, *, g_unit, deg_s, z, clip, rest):
+    """f (n, 3) and w (n, 3): at rest for the first ``rest`` samples, then moving."""
+    f = rng.normal(0, 0.002, (n, 3)) * (9.80665 if not g_unit else 1.0)
+    f[:, 2] += z * (1.0 if g_unit else 9.80665)
+    w = rng.normal(0, 0.001, (n, 3)) + [0.004, -0.004, 0.003]
+    move = np.arange(n) >= rest
+    f[move, 0] += 0.5 * np.sin(np.arange(move.sum()) / 7.0)
+    w[move, 2] += 1.0 * np.sin(np.arange(move.sum()) / 11.0)
+    if deg_s:
+        w = w / DEG
+    if clip:
+        lim = 0.3 if g_unit else 3.0
+        f[:, 0] = np.clip(f[:, 0], -lim, lim)
+    return f, w
+
+
+@st.composite
+def _tables(draw):
+    n = draw(st.integers(30, 2500))
+    seed = draw(st.integers(0, 2**16))
+    rng = np.random.default_rng(seed)
+    ms = draw(st.booleans())
+    t = np.arange(n) * 0.01 + draw(st.sampled_from([0.0, 1000.0, 1.7e9]))
+    if draw(st.booleans()):
+        t = t + rng.normal(0, draw(st.sampled_from([1e-5, 4e-3])), n)    # jitter
+    for _ in range(draw(st.integers(0, 3))):                             # gaps, repeats, backs
+        i = int(rng.integers(1, n))
+        kind = draw(st.sampled_from(["gap", "dup", "back"]))
+        if kind == "gap":
+            t[i:] += 0.01 * int(rng.integers(1, 40))
+        elif kind == "dup":
+            t[i] = t[i - 1]
+        else:
+            t[i] = t[i - 1] - 0.005
+    if ms:
+        t = t * 1000.0
+    f, w = _record(rng, n, g_unit=draw(st.booleans()), deg_s=draw(st.booleans()),
+                   z=draw(st.sampled_from([-1.0, 1.0])), clip=draw(st.booleans()),
+                   rest=draw(st.integers(0, n)))
+    values = np.column_stack([t, f, w])
+    for _ in range(draw(st.integers(0, 4))):                             # NaN anywhere
+        values[int(rng.integers(0, n)), int(rng.integers(0, 7))] = np.nan
+    layout = draw(st.sampled_from(["named", "plain", "headerless", "parquet", "gz"]))
+    decimals = draw(st.sampled_from([4, 6, 9]))
+    return values, layout, ms, decimals, draw(st.booleans())
+
+
+def _write(path, values, layout, ms, decimals, bad_line):
+    names = ["t_ms" if ms else "time", "acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z"]
+    if layout == "plain":
+        names = ["time", "ax", "ay", "az", "gx", "gy", "gz"]
+    if layout == "parquet":
+        path = path.with_suffix(".parquet")
+        pq.write_table(pa.table({c: values[:, j] for j, c in enumerate(names)}), path,
+                       row_group_size=97)
+        return path
+    lines = [",".join("" if np.isnan(v) else f"{v:.{decimals}f}" for v in row) for row in values]
+    if layout == "headerless":
+        lines = [",".join(row.split(",")[1:] + row.split(",")[:1]) for row in lines]
+    if bad_line and len(lines) > 10:
+        lines[len(lines) // 2] = lines[len(lines) // 2].rsplit(",", 1)[0]
+    text = ("" if layout == "headerless" else ",".join(names) + "\n") + "\n".join(lines) + "\n"
+    if layout == "gz":
+        path = path.with_suffix(".csv.gz")
+        path.write_bytes(gzip.compress(text.encode()))
+    else:
+        path.write_text(text)
+    return path
+
+
+def _run(path, **kw):
+    try:
+        return inspect_file(path, **kw).as_dict()
+    except InputError as exc:
+        return f"error: {exc}"
+
+
+def _both(monkeypatch, path, chunk, **kw):
+    """(whole-table result, chunked result: the dict, or the error); fails where the chunked
+    path fell back."""
+    monkeypatch.setattr(insp, "STREAM_BYTES", 1 << 62)
+    monkeypatch.setattr(insp, "STREAM_ROWS", 1 << 62)
+    whole = _run(path, **kw)
+    monkeypatch.setattr(insp, "STREAM_BYTES", 0)
+    monkeypatch.setattr(insp, "STREAM_ROWS", 0)
+    monkeypatch.setattr(insp, "_CHUNK_OPTIONS", {"block_bytes": chunk, "batch_rows": chunk})
+    monkeypatch.setattr(survey, "_IN_MEMORY", 0)          # medians selected by their bits
+
+    def no_whole(*a, **k):
+        raise AssertionError("the chunked path fell back to the whole table")
+
+    with monkeypatch.context() as m:
+        m.setattr(insp, "_load_table", no_whole)
+        chunked = _run(path, **kw)
+    return whole, chunked
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                  HealthCheck.function_scoped_fixture])
+@given(table=_tables(), chunk=st.sampled_from([7, 64, 300, 1024, 5000]))
+def test_chunked_inspection_equals_the_whole_table(tmp_path, monkeypatch, table, chunk):
+    values, layout, ms, decimals, bad_line = table
+    path = _write(tmp_path / "imu.csv", values, layout, ms, decimals, bad_line)
+    whole, chunked = _both(monkeypatch, path, chunk * (60 if layout != "parquet" else 1))
+    assert chunked == whole
+
+
+@pytest.mark.parametrize("opts", [
+    dict(time_col="time", accel_cols=["ax,ay,-az"], accel_unit="g"),
+    dict(gyro_cols=["gx", "gy", "gz"], gyro_unit="deg/s", time_unit="ms"),
+    dict(profile="adis16405"),
+])
+def test_given_columns_units_and_profile(tmp_path, monkeypatch, opts):
+    rng = np.random.default_rng(3)
+    f, w = _record(rng, 3000, g_unit=False, deg_s=False, z=-1.0, clip=True, rest=1200)
+    values = np.column_stack([np.arange(3000) * 0.01, f, w])
+    path = _write(tmp_path / "imu.csv", values, "plain", False, 6, False)
+    whole, chunked = _both(monkeypatch, path, 2000, **opts)
+    assert chunked == whole
+
+
+def test_text_in_a_used_column_is_read_whole(tmp_path, monkeypatch):
+    """A column holding text among the used ones goes to the whole-table path, whose
+    warning names it."""
+    lines = [f"{i * 0.01:.2f},0.0,0.0,{'oops' if i == 40 else '-9.81'}" for i in range(400)]
+    (tmp_path / "a.csv").write_text("time,ax,ay,az\n" + "\n".join(lines) + "\n")
+    monkeypatch.setattr(insp, "STREAM_BYTES", 0)
+    got = inspect_file(tmp_path / "a.csv")
+    assert any("not numbers" in w and "'az'" in w for w in got.warnings)
+
+
+def test_time_spill_summary_equals_summarize_time(tmp_path):
+    rng = np.random.default_rng(0)
+    for trial in range(40):
+        n = int(rng.integers(0, 3000))
+        t = np.cumsum(rng.choice([0.01, 0.01, 0.01, 0.0, -0.02, 0.05, 0.0101], n))
+        t[rng.random(n) < 0.02] = np.nan
+        factor = [1.0, 1e-3][trial % 2]
+        spill = TimeSpill(folder=tmp_path)
+        for part in np.array_split(t, int(rng.integers(1, 9))):
+            spill.push(part)
+        assert spill.summary(factor) == summarize_time(t * factor)
+        spill.close()
+
+
+def test_median_of_blocks_is_numpys_median():
+    rng = np.random.default_rng(1)
+    for trial in range(200):
+        n = int(rng.integers(1, 2000))
+        x = [rng.normal(size=n), np.round(rng.normal(size=n), 2),
+             rng.choice([-0.0, 0.0, 1e-300, -1e-300, 5.0, -7.5], size=n)][trial % 3]
+        parts = np.array_split(x, int(rng.integers(1, 6)))
+        assert median_of_blocks(lambda parts=parts: iter(parts), n) == np.median(x)
+
+
+def test_clip_stream_counts_plateaus_across_chunks():
+    from inscomp.validate.inspect import _clipping
+
+    rng = np.random.default_rng(2)
+    for _ in range(100):
+        v = np.clip(rng.normal(0, 1, int(rng.integers(5, 400))), -1.2, 1.2)
+        v[rng.random(v.size) < 0.05] = np.nan
+        finite = v[np.isfinite(v)]
+        clip = ClipStream(finite.size, float(finite.min()), float(finite.max()))
+        for part in np.array_split(v, int(rng.integers(1, 12))):
+            clip.push(part)
+        assert clip.result() == _clipping(v)
