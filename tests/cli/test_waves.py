@@ -233,6 +233,21 @@ def test_a_motion_table_in_chunks_gives_the_whole_files_outputs(cli, files, tmp_
     gaps are filled) gives the whole-file reader's WAVES.csv and SPEC.nc byte for byte, the
     same notes, or the same error (the one read_motion meets first, wherever in the file)
     and no file."""
+    _motion_chunked_and_whole(cli, files, tmp_path, fmt, defect, policy)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+@pytest.mark.parametrize("defect,policy", [
+    (None, "error"), ("gap", "split"), ("gap", "interpolate"), ("nan", "split"),
+    ("back", "error")])
+def test_a_motion_table_with_date_times_in_chunks_gives_the_whole_files_outputs(
+        cli, files, tmp_path, fmt, defect, policy):
+    """The same with the time as ISO 8601 date-times: text in a CSV, a timestamp column in
+    Parquet."""
+    _motion_chunked_and_whole(cli, files, tmp_path, fmt, defect, policy, iso=True)
+
+
+def _motion_chunked_and_whole(cli, files, tmp_path, fmt, defect, policy, iso=False):
     from contextlib import ExitStack
     from unittest import mock
 
@@ -260,7 +275,14 @@ def test_a_motion_table_in_chunks_gives_the_whole_files_outputs(cli, files, tmp_
     if defect in ("nan", "nan_and_back", "gap_and_nan"):
         df.loc[4900 if defect != "nan_and_back" else 4990, "heave_m"] = np.nan
     src = tmp_path / f"m.{fmt}"
-    if fmt == "csv":
+    if iso:        # 2026-03-01T06:00:00Z + t, to the microsecond
+        stamps = pd.Timestamp("2026-03-01T06:00:00Z") + pd.to_timedelta(np.round(t * 1e6),
+                                                                         unit="us")
+        df["time"] = stamps if fmt == "parquet" else \
+            stamps.strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+    if fmt == "csv" and iso:
+        df.to_csv(src, index=False)
+    elif fmt == "csv":
         _write(src, {c: df[c].to_numpy() for c in df.columns})
     else:
         df.to_parquet(src, index=False)

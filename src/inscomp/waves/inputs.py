@@ -204,11 +204,15 @@ class MotionChunks:
     ----------
     As :func:`read_motion`.
 
+    A time column of ISO 8601 date-times (text, or a Parquet timestamp) is converted chunk by
+    chunk as :func:`inscomp.io.parse_time` converts the whole column
+    (:func:`inscomp.io.chunked.chunk_seconds`).
+
     Raises
     ------
     WholeFileNeeded
-        A file the chunks cannot read (:class:`~inscomp.io.ChunkedTable`), or a time column
-        of text: :func:`read_motion` reads it.
+        A file the chunks cannot read (:class:`~inscomp.io.ChunkedTable`), or a time that
+        does not convert: :func:`read_motion` reads it, and words its error.
     InputError
         As :func:`read_motion`.
     """
@@ -219,11 +223,15 @@ class MotionChunks:
         from inscomp.io import ChunkedTable, WholeFileNeeded, column_kinds
 
         self.want, self.ref = _motion_columns(path, time_col, direction, on_gap)
-        if column_kinds(path).get(time_col) != "number":
-            raise WholeFileNeeded("a time column of text")
+        kind = column_kinds(path).get(time_col)
+        if kind is None:
+            raise WholeFileNeeded("a time column of another type")
+        self.text_time = kind != "number"     # date-times (or text) kept as the file has them
+        self._iso = None                      # whether they are ISO (from the first value)
         self.path, self.time_col, self.time_unit = path, time_col, time_unit
         self.on_gap, self.max_fill_s = on_gap, float(max_fill_s)
-        self.table = ChunkedTable(path, columns=self.want, on_bad_line=on_bad_line)
+        self.table = ChunkedTable(path, columns=self.want, on_bad_line=on_bad_line,
+                                  text_columns=[time_col] if self.text_time else [])
         self.notes: list = []
         self._grid = None           # (t0, dt, n_new) once a pass found gaps to fill
 
@@ -239,6 +247,15 @@ class MotionChunks:
         lines = chunk.line_numbers()
         vals = np.column_stack([np.asarray(chunk.numbers[c], np.float64)
                                 for c in self.want[1:]])
+        if self.text_time:
+            from inscomp.io.chunked import chunk_seconds, iso_first
+
+            if self.time_col in chunk.seconds:          # a Parquet timestamp
+                return chunk.seconds[self.time_col], vals, lines, None
+            raw = chunk.raw[self.time_col]
+            if self._iso is None and len(raw):
+                self._iso = iso_first(raw, self.time_unit)
+            return chunk_seconds(raw, self.time_unit, iso=bool(self._iso)), vals, lines, None
         try:
             t = parse_time(chunk.numbers[self.time_col], self.time_unit, column=self.time_col,
                            lines=lines)
