@@ -19,12 +19,29 @@
 Each reference runs in the same process on a shorter record; the script checks that it
 gives the kernel's numbers before it prints samples per second and the ratio. No timing is
 asserted anywhere in the tests.
+
+4. ``--memory``: peak RSS and time of ``inscomp navigate`` (through the IMU file in chunks)
+   on a vehicle parked for 24 h and 48 h (``--hours``): IMU at 100 Hz as Parquet (time, ax..gz;
+   the P and the nodes at every sample), GNSS at 1 Hz as CSV, ``--heading-deg 0``, a
+   minute's outage every 10 minutes, NAV as Parquet; with ``--report`` and without, each in
+   a fresh interpreter (peak RSS from ``getrusage(RUSAGE_CHILDREN)`` in a launcher), after a
+   warm-up run on a short log. Without ``--smooth``: its store takes 5.4 kB a node of the
+   temporary folder (47 GB a day at 100 Hz). Set ``PYTHONPATH`` to another checkout's
+   ``src`` to measure that one.
+
+    python benchmarks/bench_nav.py --memory [--hours 24 48]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -339,12 +356,124 @@ def bench_constraints(repeat: int, laps: int) -> None:
               f"   ratio to the baseline {rate / base:5.2f}")
 
 
+# ---------------------------------------------------------------------------------------
+# peak memory of inscomp navigate on long records
+# ---------------------------------------------------------------------------------------
+
+LAUNCH = r'''
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+wall = time.perf_counter() - t0
+use = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"wall": wall, "cpu": use.ru_utime + use.ru_stime,
+                  "rss": use.ru_maxrss * 1024, "rc": r.returncode,
+                  "err": r.stderr.decode(errors="replace")[-2000:]}))
+'''
+
+#: IMU rate of the parked-vehicle logs [Hz]
+PARKED_HZ = 100.0
+
+
+def write_parked(folder: Path, hours: float, *, seed: int = 0) -> tuple[Path, Path]:
+    """A vehicle parked for ``hours``: ``imu.parquet`` (level, heading north, gravity and the
+    Earth's rate with white noise, row groups of 2^20 rows) and ``gnss.csv`` (1 Hz, 2 cm
+    noise, with its sigmas)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    rng = np.random.default_rng(seed)
+    n = int(round(hours * 3600 * PARKED_HZ))
+    lat = np.deg2rad(59.9)
+    g = earth.normal_gravity(lat, 50.0)
+    w_n = earth.omega_ie_n(lat)
+    names = ("time", "ax", "ay", "az", "gx", "gy", "gz")
+    imu = folder / "imu.parquet"
+    with pq.ParquetWriter(imu, pa.schema([(c, pa.float64()) for c in names])) as wr:
+        for a in range(0, n, 1 << 20):
+            k = min(n, a + (1 << 20)) - a
+            f = rng.normal(0.0, 0.02, (k, 3)) + [0.0, 0.0, -g]
+            w = rng.normal(0.0, 0.002, (k, 3)) + w_n
+            wr.write_table(pa.table(dict(zip(names, [(a + np.arange(k)) / PARKED_HZ, *f.T,
+                                                     *w.T], strict=True))),
+                           row_group_size=1 << 20)
+    m = int(hours * 3600)
+    R_M, R_N = earth.principal_radii(lat)
+    gnss = folder / "gnss.csv"
+    pacsv.write_csv(pa.table({
+        "time": np.arange(m, dtype=np.float64),
+        "lat_deg": np.rad2deg(lat + rng.normal(0.0, 0.02, m) / R_M),
+        "lon_deg": 10.7 + np.rad2deg(rng.normal(0.0, 0.02, m) / (R_N * np.cos(lat))),
+        "height_m": 50.0 + rng.normal(0.0, 0.03, m),
+        "sd_n": np.full(m, 0.02), "sd_e": np.full(m, 0.02), "sd_d": np.full(m, 0.03)}), gnss)
+    return imu, gnss
+
+
+def navigate_rss(imu: Path, gnss: Path, out: Path, report: Path | None) -> dict:
+    """``inscomp navigate`` in a fresh interpreter: wall and CPU time [s], peak RSS [B]."""
+    import shutil
+
+    cmd = [sys.executable, "-m", "inscomp.cli", "navigate", "--imu", str(imu), "--gnss",
+           str(gnss), "--out", str(out), "--heading-deg", "0", "--outage-every", "600:60",
+           "-q"] + (["--report", str(report)] if report is not None else [])
+    r = json.loads(subprocess.run([sys.executable, "-c", LAUNCH, *cmd], check=True,
+                                  capture_output=True, text=True).stdout)
+    if r["rc"] != 0:
+        raise SystemExit(f"inscomp navigate failed: {r['err']}")
+    out.unlink(missing_ok=True)
+    if report is not None:
+        shutil.rmtree(report, ignore_errors=True)
+    return r
+
+
+def memory(hours_list) -> None:
+    """The ``--memory`` table (see the module docstring)."""
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+    load0 = f"{os.getloadavg()[0]:.2f}"
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        imu, gnss = write_parked(d, 0.25)
+        navigate_rss(imu, gnss, d / "nav.parquet", d / "rep")        # warm-up: numba's caches
+        for hours in hours_list:
+            imu, gnss = write_parked(d, hours)
+            n = int(round(hours * 3600 * PARKED_HZ))
+            for report in (True, False):
+                r = navigate_rss(imu, gnss, d / "nav.parquet", d / "rep" if report else None)
+                rows.append((hours, n, report, r))
+                print(f"{hours:g} h, --report {report}: {r['wall']:.1f} s, "
+                      f"{r['rss'] / 2**20:.0f} MB", file=sys.stderr, flush=True)
+    src = os.environ.get("PYTHONPATH") or "this checkout"
+    print(f"\ninscomp navigate, a parked vehicle, IMU {PARKED_HZ:g} Hz Parquet, GNSS 1 Hz CSV "
+          f"({src}); load average before / after: {load0} / {os.getloadavg()[0]:.2f} on "
+          f"{os.cpu_count()} cores\n")
+    print("| record | --report | wall clock | CPU time | peak RSS |")
+    print("|---|---|---|---|---|")
+    for hours, n, report, r in rows:
+        print(f"| {hours:g} h ({n / 1e6:.2f} M rows) | {'yes' if report else 'no'} | "
+              f"{r['wall']:.1f} s | {r['cpu']:.1f} s | {r['rss'] / 2**20:.0f} MB |")
+    peak = {(h, rep): r["rss"] for h, _, rep, r in rows}
+    hs = sorted({h for h, _, _, _ in rows})
+    if len(hs) >= 2:
+        for rep in (True, False):
+            print(f"\n{hs[-1]:g} h / {hs[0]:g} h peak, --report {'yes' if rep else 'no'}: "
+                  f"{peak[(hs[-1], rep)] / peak[(hs[0], rep)]:.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="Shorter runs.")
     ap.add_argument("--only", choices=("strapdown", "eskf", "constraints"),
                     help="Run one part only.")
+    ap.add_argument("--memory", action="store_true",
+                    help="Only the peak RSS of inscomp navigate (with and without --report).")
+    ap.add_argument("--hours", type=float, nargs="+", default=[24.0, 48.0],
+                    help="With --memory: the records' lengths [h].")
     args = ap.parse_args()
+    if args.memory:
+        memory(args.hours)
+        return
     q = args.quick
     if args.only in (None, "strapdown"):
         bench_strapdown(n=1_000_000 if q else 5_000_000, n_ref=10_000 if q else 50_000,

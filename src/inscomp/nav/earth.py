@@ -47,7 +47,7 @@ __all__ = [
     "A", "F", "B", "E2", "OMEGA_IE", "GM", "GAMMA_E", "K_SOMIGLIANA", "M_RATIO",
     "principal_radii", "normal_gravity", "normal_gravity_gradient", "gravity_n", "omega_ie_n",
     "omega_en_n", "geodetic2ecef", "ecef2geodetic", "geodetic2ned", "ned2geodetic", "C_en",
-    "ned_to_dlla", "dlla_to_ned",
+    "ned_to_dlla", "dlla_to_ned", "Unwrap",
 ]
 
 # WGS84 under the names of this module (the numbers live in inscomp.constants)
@@ -344,3 +344,35 @@ def ned_to_dlla(dr_n, lat, height):
     R_M, R_N = principal_radii(lat)
     return (dr_n[..., 0] / (R_M + height), dr_n[..., 1] / ((R_N + height) * np.cos(lat)),
             -dr_n[..., 2])
+
+
+class Unwrap:
+    """:func:`numpy.unwrap` (period 2 pi) of a series of angles given in consecutive pieces:
+    each call returns its piece of the whole series' unwrapped values, the same bits (the
+    correction is summed on from the piece before, in the order ``np.unwrap`` sums it).
+
+    ``unwrap = Unwrap(); np.concatenate([unwrap(p) for p in pieces])`` equals
+    ``np.unwrap(np.concatenate(pieces))``.
+    """
+
+    def __init__(self):
+        self._last = None        # the last angle of the piece before [rad]
+        self._sum = 0.0          # the correction summed so far [rad]
+
+    def __call__(self, p) -> np.ndarray:
+        """The unwrapped values of the next piece ``p`` (k,) [rad]."""
+        p = np.asarray(p, dtype=np.float64)
+        if p.size == 0:
+            return p.copy()
+        head = p[:1] if self._last is None else np.array([self._last])
+        dd = np.diff(np.concatenate([head, p]))
+        ddmod = np.mod(dd + np.pi, 2 * np.pi) - np.pi
+        np.copyto(ddmod, np.pi, where=(ddmod == -np.pi) & (dd > 0))
+        correct = ddmod - dd
+        np.copyto(correct, 0, where=np.abs(dd) < np.pi)
+        total = np.cumsum(np.concatenate([[self._sum], correct]))[1:]
+        up = p + total
+        if self._last is None:
+            up[0] = p[0]
+        self._last, self._sum = float(p[-1]), float(total[-1])
+        return up

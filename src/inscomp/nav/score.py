@@ -45,18 +45,59 @@ class Score:
                 "max_m": self.max_m}
 
 
-def antenna_positions(sol, lever_arm_b, times):
-    """Antenna latitude, longitude, height of a solution at ``times`` (linear interpolation)."""
+#: Epochs of a solution read at a time by :func:`antenna_positions` (a spilled solution's
+#: pages given back after each).
+ROWS = 1 << 16
+
+
+def antenna_positions(sol, lever_arm_b, times, *, rows: int | None = None):
+    """Antenna latitude, longitude, height of a solution at ``times`` (linear interpolation).
+
+    Parameters
+    ----------
+    sol : FusionResult
+        A solution (in RAM or spilled: read ``rows`` epochs at a time, default
+        :data:`ROWS`, its pages given back after each, so memory does not grow with it; the
+        values do not depend on ``rows``).
+    lever_arm_b : (3,) array_like
+        The antenna from the IMU, body frame [m].
+    times : (m,) array_like
+        [s]; before the solution's first epoch its first position, after its last the last.
+
+    Returns
+    -------
+    lat, lon, height : (m,) ndarray
+        [rad, rad (unwrapped along the solution), m].
+    """
     from inscomp.nav import earth
     from inscomp.nav.rotations import quat_to_dcm
 
-    C = quat_to_dcm(sol.q_nb)
-    arm = C @ np.asarray(lever_arm_b, float)
-    dlat, dlon, dh = earth.ned_to_dlla(arm, sol.lat, sol.height)
-    la, lo, hh = sol.lat + dlat, sol.lon + dlon, sol.height + dh
-    lo = np.unwrap(lo)
-    return (np.interp(times, sol.time, la), np.interp(times, sol.time, lo),
-            np.interp(times, sol.time, hh))
+    rows = rows or ROWS
+    times = np.asarray(times, dtype=np.float64)
+    lever = np.asarray(lever_arm_b, float)
+    out = np.full((3, times.size), np.nan)
+    n = sol.time.size
+    unwrap = earth.Unwrap()
+    prev = None          # the epoch before the piece: time, lat, lon, height of the antenna
+    for a in range(0, n, rows):
+        s = sol.rows(slice(a, min(n, a + rows)))
+        arm = quat_to_dcm(s.q_nb) @ lever
+        dlat, dlon, dh = earth.ned_to_dlla(arm, s.lat, s.height)
+        x = np.stack([np.asarray(s.time, np.float64), s.lat + dlat, unwrap(s.lon + dlon),
+                      s.height + dh])
+        sol.release()
+        if prev is not None:
+            x = np.concatenate([prev, x], axis=1)
+        prev = x[:, -1:]
+        # the times this piece brackets: from its first epoch (the one before it) up to its
+        # last, the first piece all before it and the last all after it
+        sel = np.ones(times.size, bool) if n <= rows else \
+            ((times >= x[0, 0]) if a else np.ones(times.size, bool)) & \
+            ((times < x[0, -1]) if a + rows < n else True)
+        if sel.any():
+            for j in range(3):
+                out[j, sel] = np.interp(times[sel], x[0], x[j + 1])
+    return out[0], out[1], out[2]
 
 
 def score_withheld(result, *, quality: int | None = 1, smoothed: bool = False) -> Score:

@@ -30,7 +30,7 @@ from inscomp.errors import InputError
 from inscomp.outputs import output_folder
 
 __all__ = ["Report", "figure", "set_command_line", "sig", "fixed", "column", "percent",
-           "legend_outside", "plain_log_ticks"]
+           "legend_outside", "plain_log_ticks", "draw_band"]
 
 _COMMAND_LINE: list = []
 
@@ -84,6 +84,37 @@ def plain_log_ticks(axis) -> None:
     else:
         axis.set_major_formatter(LogFormatterSciNotation())
     axis.set_minor_formatter(NullFormatter())
+
+
+def draw_band(ax, band, column: int = 0, *, t0: float = 0.0, scale: float = 1.0,
+              style: str = "line", symmetric: bool = False, color=None, label=None,
+              lw: float = 0.8, ms: float = 2.0, marker: str = ".", alpha: float | None = None):
+    """Draw column ``column`` of an envelope (:class:`inscomp._envelope.Band`) against time
+    from ``t0`` [s], times ``scale``.
+
+    While each bin is one sample (:attr:`~inscomp._envelope.Band.exact`) the samples are
+    drawn as they are: a line of width ``lw`` (``style="line"``) or markers ``marker`` of
+    size ``ms`` (``"dots"``, NaN left out); beyond, the band between each bin's minimum and
+    maximum over the bin's span (NaN bins leave a gap). ``symmetric`` draws ``-high`` to
+    ``high`` filled (a +/- sigma band, ``alpha`` 0.15 unless given) in either case.
+    """
+    import numpy as np
+
+    x, lo, hi = band.steps(column)
+    x = x - t0
+    lo, hi = scale * lo, scale * hi
+    if symmetric:
+        lo = -hi
+    if symmetric or not band.exact:
+        if alpha is None:
+            alpha = 0.15 if symmetric else (0.9 if style == "line" else 0.6)
+        return ax.fill_between(x, lo, hi, where=np.isfinite(lo) & np.isfinite(hi),
+                               color=color, alpha=alpha, lw=0.0 if symmetric else 0.4,
+                               label=label)
+    if style == "dots":
+        ok = np.isfinite(lo)
+        return ax.plot(x[ok], lo[ok], marker, ms=ms, color=color, label=label, alpha=alpha)
+    return ax.plot(x, lo, lw=lw, color=color, label=label, alpha=alpha)
 
 
 def _finite(v) -> bool:

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from inscomp._envelope import block_minmax
 from inscomp.errors import InputError
 from inscomp.records import DT_STEPS, nominal_dt
 from inscomp.waves import directional as _dir
@@ -329,12 +330,11 @@ class HeavePreview:
 def heave_envelope(heave: np.ndarray):
     """The envelope of each window's heave ``(m, n)``: ``(block, low, high)``, the minimum
     and maximum of each block of ``block`` samples (:data:`PREVIEW_BLOCKS` blocks a window;
-    the last one may be shorter), ``(m, b)`` each [m]."""
-    m, n = heave.shape
-    block = -(-n // PREVIEW_BLOCKS)
-    nb = -(-n // block)
-    r = np.pad(heave, ((0, 0), (0, nb * block - n)), mode="edge").reshape(m, nb, block)
-    return block, r.min(axis=2), r.max(axis=2)
+    the last one may be shorter), ``(m, b)`` each [m] (:func:`inscomp._envelope.block_minmax`,
+    which the other reports' envelopes use too)."""
+    block = -(-heave.shape[1] // PREVIEW_BLOCKS)
+    low, high = block_minmax(heave, block, axis=1)
+    return block, low, high
 
 
 class _Preview:
