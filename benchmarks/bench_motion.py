@@ -14,6 +14,7 @@
    log of 24 h and 48 h (``--long``: and 7 days), through the file in chunks with its record
    in temporary files, against the whole-record path (forced) at 24 h and 48 h; one fresh
    interpreter per run, its peak RSS from ``getrusage(RUSAGE_CHILDREN)`` in a launcher.
+   ``--report``: each run with ``--report DIR`` too (``--mode`` picks realtime or delayed).
 
 Each figure is the best of ``--repeat`` runs after a warm-up (the JIT compiled once). The
 ratios to vqf are the robust figures on a shared machine. No timing is asserted in the tests.
@@ -124,9 +125,12 @@ def write_vessel_parquet(path: Path, m: int, f, w, dt: float) -> None:
                            row_group_size=1 << 20)
 
 
-def memory(d: Path, f, w, dt: float, long: bool) -> list:
-    """Peak RSS and time of ``inscomp motion --mode delayed``, chunked and whole-record."""
+def memory(d: Path, f, w, dt: float, long: bool, *, mode: str = "delayed",
+           report: bool = False) -> list:
+    """Peak RSS and time of ``inscomp motion --mode MODE`` (with ``--report``), chunked and
+    whole-record."""
     import json
+    import shutil
 
     rows = []
     days = (1, 2, 7) if long else (1, 2)
@@ -136,7 +140,9 @@ def memory(d: Path, f, w, dt: float, long: bool) -> list:
         write_vessel_parquet(imu, m, f, w, dt)
         for path in ("chunked", "whole") if days_ <= 2 else ("chunked",):
             out.unlink(missing_ok=True)
-            cli = ["motion", "--imu", str(imu), "--out", str(out), "--mode", "delayed", "-q"]
+            shutil.rmtree(d / "rep", ignore_errors=True)
+            cli = ["motion", "--imu", str(imu), "--out", str(out), "--mode", mode, "-q"] + \
+                (["--report", str(d / "rep")] if report else [])
             cmd = ([sys.executable, "-m", "inscomp.cli", *cli] if path == "chunked"
                    else [sys.executable, "-c", WHOLE, *cli])
             r = json.loads(subprocess.run([sys.executable, "-c", LAUNCH, *cmd], check=True,
@@ -161,6 +167,9 @@ def main(argv=None):
     ap.add_argument("--memory", action="store_true",
                     help="only the peak RSS of motion --mode delayed at 24 h and 48 h")
     ap.add_argument("--long", action="store_true", help="with --memory: and 7 days")
+    ap.add_argument("--report", action="store_true", help="with --memory: with --report DIR")
+    ap.add_argument("--mode", choices=("realtime", "delayed"), default="delayed",
+                    help="with --memory: the mode (default delayed)")
     args = ap.parse_args(argv)
     from vqf import VQF, offlineVQF
 
@@ -180,9 +189,11 @@ def main(argv=None):
     run_vru(f[:1000], w[:1000], dt, st)                                   # compile
     if args.memory:
         with tempfile.TemporaryDirectory() as d:
-            mem = memory(Path(d), sim.f_b, sim.omega_ib_b, dt, args.long)
-        print(f"inscomp motion --mode delayed, 50 Hz Parquet (6 columns + time); load average "
-              f"before / after: {load0} / {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
+            mem = memory(Path(d), sim.f_b, sim.omega_ib_b, dt, args.long, mode=args.mode,
+                         report=args.report)
+        print(f"inscomp motion --mode {args.mode}{' --report' if args.report else ''}, 50 Hz "
+              f"Parquet (6 columns + time); load average before / after: {load0} / "
+              f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores\n")
         print("| record | path | wall clock | CPU time | peak RSS |")
         print("|---|---|---|---|---|")
         for rec, path, wall, cpu, rss in mem:

@@ -132,13 +132,27 @@ def test_the_fault_time_is_the_samples_own_on_both_paths(cli, vessel, tmp_path):
     k = int(np.searchsorted(imu["time"], 1150.0))
     imu.loc[k:k + 2, "az"] += 20.0
     imu.to_csv(tmp_path / "drift.csv", index=False)
-    said = []
-    for extra in ([], ["--report", str(tmp_path / "rep")]):            # chunked, whole
-        code, _, err = cli("motion", "--imu", str(tmp_path / "drift.csv"), "--out",
-                           str(tmp_path / "o.csv"), *extra)
+    import contextlib
+    from unittest import mock
+
+    import inscomp.cli.motion as cli_motion
+    from inscomp.io import WholeFileNeeded
+
+    def refuse(*a, **k):
+        raise WholeFileNeeded("test: the whole-record path")
+
+    said, faults = [], []
+    for whole in (False, True):                                       # chunked, whole
+        with mock.patch.object(cli_motion, "_motion_chunked", refuse) if whole else \
+                contextlib.nullcontext():
+            code, _, err = cli("motion", "--imu", str(tmp_path / "drift.csv"), "--out",
+                               str(tmp_path / "o.csv"), "--report", str(tmp_path / "rep"))
         assert code == 0, err
         said.append(float(re.search(r"detected at t = ([0-9.]+) s", err).group(1)))
+        html = (tmp_path / "rep" / "index.html").read_text()    # the report's, from the start
+        faults.append(float(re.search(r"detected at t = ([0-9.]+) s", html).group(1)))
     assert said[0] == said[1] and 1150.0 <= said[0] <= 1151.0, said   # s
+    assert faults[0] == faults[1] == round(said[0] - 1000.0, 1), faults
 
 
 def test_delayed_mode_and_the_vqf_attitudes_run(cli, vessel, tmp_path):

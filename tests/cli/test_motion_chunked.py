@@ -135,3 +135,77 @@ def test_a_bad_sample_is_the_whole_records_error_read_in_chunks(cli, buoy, tmp_p
         code, _, err = _run(cli, bad, d / "out.csv", "--mode", mode)
     assert code == 2 and err == whole_err and str(bad) in err
     assert sorted(p.name for p in d.iterdir()) == [bad.name]
+
+
+def _page(folder):
+    """The report's page without its command line (which names the run's files)."""
+    import re
+
+    html = (folder / "index.html").read_text()
+    return re.sub(r"&quot;command_line&quot;: &quot;[^\n]*\n", "", html)
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+@pytest.mark.parametrize("long", [False, True])
+def test_the_report_through_the_chunks_is_the_whole_record_paths(cli, buoy, tmp_path, mode,
+                                                                 long):
+    """``--report`` no longer sends the run down the whole-record path: the chunked run writes
+    the same output bytes as without it, and the page the whole-record path writes. ``long``:
+    the window drawn sample by sample cut to 3000 samples and the envelopes to 256 bins, so
+    that this record of 4000 samples is drawn as a long one (a window from the middle, the
+    whole record as bands)."""
+    import inscomp.report.motion as report_motion
+
+    with ExitStack() as stack:
+        if long:
+            stack.enter_context(mock.patch.object(report_motion, "WINDOW_SAMPLES", 3000))
+            stack.enter_context(mock.patch.object(report_motion, "BINS", 256))
+        stack.enter_context(mock.patch.object(ch, "BATCH_ROWS", 700))
+        pushes = counted_pushes(stack, MotionProcessor)
+        r = _run(cli, buoy / "imu.parquet", tmp_path / "c.csv", "--mode", mode, "--report",
+                 tmp_path / "c")
+        assert r.code == 0, r.err
+        assert mode == "delayed" or sum(pushes) == 4000   # through the chunks, every sample
+        assert _run(cli, buoy / "imu.parquet", tmp_path / "p.csv", "--mode", mode).code == 0
+        r = _run(cli, buoy / "imu.parquet", tmp_path / "w.csv", "--mode", mode, "--report",
+                 tmp_path / "w", whole=True)
+        assert r.code == 0, r.err
+    out = (tmp_path / "c.csv").read_bytes()
+    assert out == (tmp_path / "p.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+    assert _page(tmp_path / "c") == _page(tmp_path / "w")
+    figures = {"attitude.png", "displacement.png", "spectra.png"} | ({"record.png"} if long
+                                                                     else set())
+    assert {p.name for p in (tmp_path / "c").glob("*.png")} == figures
+    html = _page(tmp_path / "c")
+    assert ("100 s from the middle of the record" in html) == long
+    if long:
+        assert "the minimum and maximum of each run of 8 samples (0.400 s); shaded, the " \
+               "window drawn above (50–150 s)" in html
+
+
+def test_a_bad_row_leaves_neither_output_nor_report(cli, buoy, tmp_path):
+    lines = (buoy / "imu.csv").read_text().splitlines()
+    lines[-3] = lines[-3].split(",")[0] + ",nan" + "," + ",".join(lines[-3].split(",")[2:])
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    with mock.patch.object(ch, "BATCH_ROWS", 500), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, bad, tmp_path / "out.csv", "--report", tmp_path / "rep")
+    assert code == 2 and "line" in err and str(bad) in err
+    assert list(tmp_path.iterdir()) == [bad]
+
+
+def test_a_form_only_the_whole_file_reader_reads_still_gets_its_report(cli, buoy, tmp_path):
+    """A quoted value late in the file: the chunked reader gives up there, after pieces of
+    the output and of the report's rows, and the whole-record path writes both."""
+    lines = (buoy / "imu.csv").read_text().splitlines()
+    row = lines[-5].split(",")
+    row[1] = f'"{row[1]}"'
+    src = tmp_path / "quoted.csv"
+    src.write_text("\n".join(lines[:-5] + [",".join(row)] + lines[-4:]) + "\n")
+    with mock.patch.object(ch, "BATCH_ROWS", 500), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        r = _run(cli, src, tmp_path / "out.csv", "--report", tmp_path / "rep")
+    assert r.code == 0, r.err
+    w = _run(cli, src, tmp_path / "w.csv", "--report", tmp_path / "w", whole=True)
+    assert w.code == 0, w.err
+    assert (tmp_path / "out.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+    assert _page(tmp_path / "rep") == _page(tmp_path / "w")

@@ -54,3 +54,41 @@ def test_the_yaw_drift_is_explained_and_the_errors_are_drawn(page):
     assert "from the middle of the record" in html          # 400 s drawn whole is ink only
     for fig in ("attitude", "displacement", "errors", "spectra"):
         assert (folder / f"{fig}.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("n", [300, 5000, 23_456])
+def test_the_spectra_of_rows_in_pieces_are_welchs_of_the_whole(n):
+    """The Welch spectra summed segment by segment as the pieces come are scipy's of the
+    whole columns (to 1e-12), a record shorter than a segment getting one of its own length;
+    the window is the rows of its span, from the temporary files as from memory."""
+    from scipy.signal import welch
+
+    from inscomp.report.motion import MotionSeries
+
+    rng = np.random.default_rng(n)
+    fs = 10.0
+    t = 50.0 + np.arange(n) / fs
+    cols = {c: rng.normal(0.0, 1.0, n).cumsum() * 0.01 + np.sin(0.7 * t + k)
+            for k, c in enumerate(MotionSeries.COLUMNS)}
+    nper = int(min(n, 1024))                  # 2^10 <= 200 s at 10 Hz, as the report takes it
+    kept = MotionSeries(fs, rows=(t, cols))
+    spilled = MotionSeries(fs, expected_rows=n)
+    cuts = np.sort(rng.integers(0, n, 9))
+    for series in (kept, spilled):
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, n], strict=True):
+            series.push(t[a:b], {c: v[a:b] for c, v in cols.items()})
+        f, P, used = series.spectra()
+        assert used == nper
+        for j, c in enumerate(("heave_m", "surge_m", "sway_m")):
+            fr, Pr = welch(cols[c], fs=fs, nperseg=nper)
+            np.testing.assert_array_equal(f, fr)
+            np.testing.assert_allclose(P[:, j], Pr, rtol=1e-12, atol=1e-15 * Pr.max())
+        rel, win, (a, b) = series.window(10.0, 20.0)
+        inside = np.flatnonzero(((t - t[0]) >= 10.0) & ((t - t[0]) <= 20.0))
+        assert (a, b) == (inside[0], inside[-1] + 1)
+        np.testing.assert_array_equal(rel, (t - t[0])[a:b])
+        for c in series.COLUMNS:
+            np.testing.assert_array_equal(win[c], cols[c][a:b])
+        band = series.envelope.band()
+        assert band.n == n and band.low.shape[1] == 6
+    spilled.close()

@@ -241,15 +241,15 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     if mag_cols and attitude == "vru" and not quiet:
         typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
                    "magnetometer is used by --attitude vqf", err=True)
-    if opts.attitude == "vru" and opts.displacement == "vru" and report is None and \
-            reference is None and not mag_cols:
+    if opts.attitude == "vru" and opts.displacement == "vru" and reference is None and \
+            not mag_cols:
         from inscomp.io import WholeFileNeeded
 
         try:
             rows, omega0, fault = _motion_chunked(imu, out, opts, imu_cols=imu_cols,
                                            time_unit=time_unit, accel_unit=accel_unit,
                                            gyro_unit=gyro_unit, imu_frame=imu_frame,
-                                           quiet=quiet)
+                                           quiet=quiet, report=report)
         except WholeFileNeeded:
             pass    # read whole, below (which also says what is wrong with the file)
         else:
@@ -295,10 +295,11 @@ def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
 
 
 def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_unit, gyro_unit,
-                    imu_frame, quiet) -> tuple[int, float, str]:
+                    imu_frame, quiet, report: Path | None = None) -> tuple[int, float, str]:
     """``motion`` (VRU attitude and displacement) through a plain IMU table in chunks
-    (:func:`motion_pieces`), the pieces written as they come. Returns (rows, omega0, the
-    :func:`fault_warning` or "").
+    (:func:`motion_pieces`), the pieces written as they come, and with ``report`` its page
+    from what :class:`~inscomp.report.motion.MotionSeries` keeps of them. Returns (rows,
+    omega0, the :func:`fault_warning` or "").
 
     Raises
     ------
@@ -311,13 +312,31 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
     from inscomp.motion import OUTPUT_COLUMNS
 
     run = ChunkedRun()
-    with TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
-            contextlib.closing(motion_pieces(imu, opts, run, imu_cols=imu_cols,
-                                             time_unit=time_unit, accel_unit=accel_unit,
-                                             gyro_unit=gyro_unit, imu_frame=imu_frame,
-                                             quiet=quiet)) as pieces:
-        for _, raw, cols in pieces:
-            writer.write({"time": raw, **cols})
+    series = None
+    try:
+        with TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
+                contextlib.closing(motion_pieces(
+                    imu, opts, run, imu_cols=imu_cols, time_unit=time_unit,
+                    accel_unit=accel_unit, gyro_unit=gyro_unit, imu_frame=imu_frame,
+                    quiet=quiet, seconds=report is not None)) as pieces:
+            for t, raw, cols in pieces:
+                writer.write({"time": raw, **cols})
+                if report is not None:
+                    if series is None:
+                        from inscomp.report.motion import MotionSeries
+
+                        series = MotionSeries(1.0 / run.dt, expected_rows=run.rows)
+                    series.push(t, cols)
+        if report is not None:
+            from inscomp.report.motion import motion_report_of
+
+            motion_report_of(report, series, options=opts, omega0=run.omega0,
+                             faults=run.faults, first_fault_s=(
+                                 run.first_t - series.t0 if run.faults else None),
+                             source=str(imu))
+    finally:
+        if series is not None:
+            series.close()
     for text in run.warnings:               # once the output is in place
         warn_line(text)
     return writer.rows, run.omega0, run.fault
@@ -332,15 +351,28 @@ class ChunkedRun:
         The sea's mean angular frequency the VRU found [rad/s].
     fault : str
         The :func:`fault_warning` of the faults the VRU saw, or "".
+    faults : int
+        How many (:attr:`inscomp.motion.MotionResult.faults`).
+    first_t : float
+        The time of the sample at which the first was detected [s] (NaN: none).
     warnings : list of str
         The unit, frame and rate warnings of the samples (none with ``quiet``), each naming
         the file, for the caller to print.
+    dt : float
+        The nominal sample interval [s] (known from the first piece on).
+    rows : int
+        The record's rows as far as they are known (a Parquet file's, or a text's size over
+        the bytes of its first rows; known from the first piece on).
     """
 
     def __init__(self):
         self.omega0 = float("nan")
         self.fault = ""
+        self.faults = 0
+        self.first_t = float("nan")
         self.warnings: list = []
+        self.dt = float("nan")
+        self.rows = 0
 
 
 def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, accel_unit,
@@ -434,6 +466,7 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                 # the record's rows: a Parquet file's, or a text's size over the bytes of
                 # the rows of this first chunk (for the room of the delayed mode's files)
                 rows = reader.n_rows or (reader.size * chunk.n // max(chunk.position, 1))
+                run.dt, run.rows = dt, rows
                 proc = _processor(dt, opts, rows)
                 stack.callback(getattr(proc, "close", lambda: None))
             f_b, omega_b = f_b * sign, omega_b * sign
@@ -487,6 +520,8 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                     (sanity.warnings() if sanity is not None else ())]
     st = proc.state
     run.fault = fault_warning(st.faults, first_t) if st.faults else ""
+    run.faults = st.faults
+    run.first_t = first_t if st.faults else float("nan")
 
 
 def _sample_errors(imu: Path, chunk, columns, before, found: dict) -> None:

@@ -88,9 +88,10 @@ def plain_log_ticks(axis) -> None:
 
 def draw_band(ax, band, column: int = 0, *, t0: float = 0.0, scale: float = 1.0,
               style: str = "line", symmetric: bool = False, color=None, label=None,
-              lw: float = 0.8, ms: float = 2.0, marker: str = ".", alpha: float | None = None):
+              lw: float = 0.8, ms: float = 2.0, marker: str = ".", alpha: float | None = None,
+              t_unit_s: float = 1.0):
     """Draw column ``column`` of an envelope (:class:`inscomp._envelope.Band`) against time
-    from ``t0`` [s], times ``scale``.
+    from ``t0`` [s] in units of ``t_unit_s`` seconds (3600: hours), times ``scale``.
 
     While each bin is one sample (:attr:`~inscomp._envelope.Band.exact`) the samples are
     drawn as they are: a line of width ``lw`` (``style="line"``) or markers ``marker`` of
@@ -101,7 +102,7 @@ def draw_band(ax, band, column: int = 0, *, t0: float = 0.0, scale: float = 1.0,
     import numpy as np
 
     x, lo, hi = band.steps(column)
-    x = x - t0
+    x = (x - t0) / t_unit_s
     lo, hi = scale * lo, scale * hi
     if symmetric:
         lo = -hi
