@@ -187,3 +187,53 @@ def test_clip_stream_counts_plateaus_across_chunks():
         for part in np.array_split(v, int(rng.integers(1, 12))):
             clip.push(part)
         assert clip.result() == _clipping(v)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_empty_time_and_empty_unused_text_are_counted_alike(tmp_path, monkeypatch, fmt):
+    """An empty time (the column given or not) is counted, and an empty field of a text
+    column that is not used is no reason to refuse the file, on both paths."""
+    n = 400
+    t = np.arange(n) * 0.01
+    f = np.tile([0.0, 0.0, -9.81], (n, 1)) + np.random.default_rng(0).normal(0, 1e-3, (n, 3))
+    status = np.array(["ok"] * n, dtype=object)
+    status[30] = None
+    tt = t.copy()
+    tt[20] = np.nan
+    path = tmp_path / f"a.{fmt}"
+    if fmt == "parquet":
+        pq.write_table(pa.table({"time": tt, "ax": f[:, 0], "ay": f[:, 1], "az": f[:, 2],
+                                 "status": pa.array(list(status), pa.string())}), path)
+    else:
+        rows = [f"{'' if np.isnan(a) else f'{a:.2f}'},{x:.5f},{y:.5f},{z:.5f},{s or ''}"
+                for a, (x, y, z), s in zip(tt, f, status, strict=True)]
+        path.write_text("time,ax,ay,az,status\n" + "\n".join(rows) + "\n")
+    for kw in ({}, {"time_col": "time"}):
+        whole, chunked = _both(monkeypatch, path, 1000, **kw)
+        assert chunked == whole
+        assert whole["time"]["non_finite"] == 1
+        assert whole["columns"] == ["time", "ax", "ay", "az", "status"]
+
+
+def test_spread_windows_equal_the_windows_gathered_whole():
+    from inscomp.validate.stationary import _window_stats
+    from inscomp.validate.survey import SpreadWindows
+
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        n, w = int(rng.integers(50, 3000)), int(rng.integers(8, 40))
+        x = {c: rng.normal(size=n) for c in "abcd"}
+        m = min(n // w, int(rng.integers(1, 60)))
+        starts = np.linspace(0, n - w, m).astype(np.int64) if m > 1 else np.zeros(1, np.int64)
+        starts = np.unique(starts)
+        starts = starts[np.r_[True, np.diff(starts) >= w]]      # not overlapping
+        groups = [("a", "b", "c"), ("b", "c", "d")]
+        win = SpreadWindows(starts, w, groups)
+        cuts = np.sort(rng.integers(0, n, int(rng.integers(0, 8))))
+        for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, n], strict=True):
+            win.push(int(lo), {c: v[lo:hi] for c, v in x.items()}, int(hi - lo))
+        for g in groups:
+            blocks = np.stack([x[c] for c in g], axis=1)[starts[:, None] + np.arange(w)]
+            mean, std, _ = _window_stats(blocks, None)
+            got_mean, got_std = win.stats(g)
+            assert np.array_equal(got_mean, mean) and np.array_equal(got_std, std)

@@ -279,19 +279,45 @@ def _table_kinds(name, path: Path, names):
     return kinds, info, columns
 
 
-def _load_table(name, path: Path, names, time_col):
-    """The columns of a table, numbers as float and the rest as text, malformed lines
-    skipped (Parquet columns of other types -- booleans, nested values -- are listed, not
-    read): ``(TableContents, kinds, container info)``."""
+def _maybe_used(cols, kinds, time_col, accel_cols, gyro_cols) -> set:
+    """The columns :func:`_table_summary` may read: the time (given, named like time, else
+    the first of ISO date-times), the acceleration and rate columns given or named ``ax
+    ay az``, ``gx gy gz``, and every number column (from which the others are guessed)."""
+    used = {c for c in cols if kinds.get(c) == "number"}
+    t = _named_time(cols, time_col)
+    if t is None:
+        t = next((c for c in cols if kinds.get(c) == "iso"), None)
+    used.add(t)
+    used.update(f"{k}{a}" for k in "ag" for a in AXES)
+    if accel_cols is not None:
+        try:
+            used.update(signed_column(c, cols)[0] for c in
+                        parse_accel_cols(accel_cols, cols, time_col=t).values())
+        except InputError:
+            pass          # said again when the columns are chosen
+    if gyro_cols is not None:
+        used.update(signed_column(c, cols)[0] for c in gyro_cols)
+    return {c for c in used if c in cols}
+
+
+def _load_table(name, path: Path, names, time_col, accel_cols=None, gyro_cols=None):
+    """The columns of a table, numbers as float and the text ones that may be used
+    (:func:`_maybe_used`) as text, malformed lines skipped (Parquet columns of other types
+    -- booleans, nested values -- are listed, not read): ``(TableContents, kinds, container
+    info, the table's columns)``."""
     kinds, info, columns = _table_kinds(name, path, names)
-    text = [c for c, k in kinds.items() if k != "number"]
-    if time_col is not None and time_col in kinds and time_col not in text:
-        text.append(time_col)
-    tab = read_table_contents(name, columns=columns, text_columns=text, names=names,
+    order = columns if columns is not None else list(kinds)
+    # the columns of text read only where they may be used: an empty field of another one
+    # is no reason to refuse the file (nor is one in a time column of numbers: it counts)
+    maybe_used = _maybe_used(order, kinds, time_col, accel_cols, gyro_cols)
+    text = [c for c in order if kinds[c] != "number" and c in maybe_used]
+    tab = read_table_contents(name, columns=[c for c in order if kinds[c] == "number"
+                                             or c in text],
+                              text_columns=text, names=names,
                               on_bad_line="error" if is_parquet(path) else "skip", what=_WHAT)
     tab.df.attrs.update(first_line=tab.first_line, skipped_lines=tab.skipped, lines=tab.lines,
                         n_fields=tab.n_fields)
-    return tab, kinds, info
+    return tab, kinds, info, order
 
 
 class _Numbers:
@@ -687,8 +713,8 @@ def _inspect_table(name, path: Path, *, time_col, accel_cols, gyro_cols, accel_u
                 pass          # a form the chunked reader leaves to the whole-file one
             finally:
                 data.close()
-    tab, kinds, info = _load_table(name, path, names, time_col)
-    return _table_summary(_WholeData(tab, kinds, info), **opts)
+    tab, kinds, info, order = _load_table(name, path, names, time_col, accel_cols, gyro_cols)
+    return _table_summary(_WholeData(tab, kinds, info, order), **opts)
 
 
 def _table_summary(data, *, time_col, accel_cols, gyro_cols, accel_unit, gyro_unit, time_unit,
@@ -793,9 +819,9 @@ def _sanity_applies(acc, a_axes, k) -> bool:
 class _WholeData:
     """A table read whole, for :func:`_table_summary`."""
 
-    def __init__(self, tab, kinds, info):
+    def __init__(self, tab, kinds, info, cols):
         self.tab, self.df = tab, tab.df
-        self.cols = list(self.df.columns)
+        self.cols = list(cols)
         self.kinds, self.info = kinds, info
         self.where = self.df
         self.n = int(len(self.df))
@@ -992,9 +1018,9 @@ class _ChunkedData:
 
     def _triple_levels(self) -> dict:
         """:func:`_stationary_level` of every triple of number columns after the time (a file
-        without a header), from 4096 windows spread over the record gathered in one pass."""
-        from inscomp.validate.stationary import _empty, _stationary, _window, _window_stats
-        from inscomp.validate.survey import RowGather
+        without a header), from 4096 windows spread over the record, in one pass."""
+        from inscomp.validate.stationary import _empty, _stationary, _window
+        from inscomp.validate.survey import SpreadWindows
 
         others = [c for c in self.numeric if c != self.time_col]
         trips = [tuple(others[i:i + 3]) for i in range(len(others) - 2)]
@@ -1010,14 +1036,12 @@ class _ChunkedData:
             starts = np.linspace(0, n - w, max_windows).astype(np.int64)
         else:
             starts = np.arange(n_win, dtype=np.int64) * w
-        rows = (starts[:, None] + np.arange(w)).ravel()
-        gather = RowGather(rows, others)
+        windows = SpreadWindows(starts, w, trips)
         for chunk in self._pass("windows", before="units"):
-            gather.push(chunk.numbers, chunk.n)
+            windows.push(chunk.start, chunk.numbers, chunk.n)
         out = {}
         for t in trips:
-            blocks = np.stack([gather[c] for c in t], axis=1).reshape(starts.size, w, 3)
-            mean, std, _ = _window_stats(blocks, None)
+            mean, std = windows.stats(t)
             st = _stationary(mean, std, None, w=w, n=n, dt=dt, axes=(), rel_std=0.02,
                              min_duration_s=2.0, checked=starts.size,
                              segments=n_win <= max_windows) if starts.size else _empty(3)

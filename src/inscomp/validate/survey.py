@@ -10,8 +10,8 @@ pieces carrying what each pass needs to the next:
   exact median step, the time-base counts of :func:`inscomp.validate.summarize_time` and
   the times at given rows come without reading the table again;
 - :class:`ClipStream`: the plateaus at a column's extremes (possible clipping);
-- :class:`RowGather`: the rows at given indices (the windows spread over the record that
-  find the accelerometer of a file without a header).
+- :class:`SpreadWindows`: the statistics of windows spread over the record, which find the
+  accelerometer of a file without a header.
 
 Each gives what the whole-table computation gives, to the bit; the tests compare them.
 """
@@ -23,7 +23,7 @@ import numpy as np
 from inscomp._spill import TempRows, median_of_blocks, release_rows
 from inscomp.validate.timebase import TimeSummary
 
-__all__ = ["ColumnStats", "TimeSpill", "ClipStream", "RowGather"]
+__all__ = ["ColumnStats", "TimeSpill", "ClipStream", "SpreadWindows"]
 
 #: Rows of a temporary file read at a time.
 _ROWS = 1 << 20
@@ -256,23 +256,61 @@ class ClipStream:
         return self.total
 
 
-class RowGather:
-    """The rows at given indices (sorted, may repeat) of columns read chunk by chunk."""
+class SpreadWindows:
+    """The statistics (:func:`inscomp.validate.stationary._window_stats`) of given windows of
+    rows of groups of columns, computed as the chunks pass: the windows lying in a chunk at
+    once, the one it cuts carried into the next, so memory is that of a chunk. Each window's
+    numbers depend on its own rows only, so they equal those of the windows gathered whole.
 
-    def __init__(self, rows: np.ndarray, columns):
-        self.rows = np.asarray(rows, np.int64)
-        self.unique, self.inverse = np.unique(self.rows, return_inverse=True)
-        self.columns = list(columns)
-        self.values = {c: np.full(self.unique.size, np.nan) for c in self.columns}
-        self.start = 0
+    Parameters
+    ----------
+    starts : (m,) ndarray of int
+        First row of each window, increasing, windows not overlapping.
+    w : int
+        Rows per window.
+    groups : list of tuple of str
+        The columns of each group (a triple of accelerometer candidates).
+    """
 
-    def push(self, numbers: dict, n: int) -> None:
-        lo, hi = np.searchsorted(self.unique, [self.start, self.start + n])
-        if hi > lo:
-            at = self.unique[lo:hi] - self.start
-            for c in self.columns:
-                self.values[c][lo:hi] = numbers[c][at]
-        self.start += n
+    def __init__(self, starts, w: int, groups):
+        self.starts = np.asarray(starts, np.int64)
+        self.w = int(w)
+        self.groups = [tuple(g) for g in groups]
+        self.columns = sorted({c for g in self.groups for c in g})
+        self.next = 0                   # the first window not yet computed
+        self.carry = None               # (row of its first, columns) of a cut window
+        self.mean = {g: [] for g in self.groups}
+        self.std = {g: [] for g in self.groups}
 
-    def __getitem__(self, c) -> np.ndarray:
-        return self.values[c][self.inverse]
+    def push(self, start: int, numbers: dict, n: int) -> None:
+        from inscomp.validate.stationary import _window_stats
+
+        if self.next >= self.starts.size or not n:
+            return
+        if self.carry is not None:
+            b0, held = self.carry
+            cols = {c: np.concatenate([held[c], numbers[c]]) for c in self.columns}
+        else:
+            b0, cols = start, {c: numbers[c] for c in self.columns}
+        end = start + n
+        rest = self.starts[self.next:]
+        done = rest[rest + self.w <= end]
+        if done.size:
+            idx = (done - b0)[:, None] + np.arange(self.w)
+            for g in self.groups:
+                blocks = np.stack([cols[c] for c in g], axis=1)[idx]
+                mean, std, _ = _window_stats(blocks, None)
+                self.mean[g].append(mean)
+                self.std[g].append(std)
+            self.next += done.size
+        self.carry = None
+        if self.next < self.starts.size and self.starts[self.next] < end:
+            k = int(self.starts[self.next] - b0)
+            self.carry = (int(self.starts[self.next]),
+                          {c: cols[c][k:].copy() for c in self.columns})
+
+    def stats(self, group):
+        """(mean (m, 3), std (m,)) of the windows of ``group``."""
+        mean, std = self.mean[tuple(group)], self.std[tuple(group)]
+        return (np.concatenate(mean) if mean else np.zeros((0, 3)),
+                np.concatenate(std) if std else np.zeros(0))
