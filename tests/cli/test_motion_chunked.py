@@ -7,6 +7,7 @@ from contextlib import ExitStack
 from unittest import mock
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
@@ -181,6 +182,26 @@ def test_the_report_through_the_chunks_is_the_whole_record_paths(cli, buoy, tmp_
     if long:
         assert "the minimum and maximum of each run of 8 samples (0.400 s); shaded, the " \
                "window drawn above (50–150 s)" in html
+
+
+def test_a_clock_off_its_first_step_draws_the_same_page_on_both_paths(cli, buoy, tmp_path):
+    """The rate of the report's spectra is the record's nominal step (records.nominal_dt, of
+    its first steps) on both paths: a clock 1.2 % slower after its first 100 steps, within
+    the reader's tolerance, draws the same page and figures through the chunks as whole."""
+    tab = pacsv.read_csv(buoy / "imu.csv")
+    t = tab.column("time").to_numpy()
+    step = np.where(np.arange(t.size) < 101, t[1] - t[0], 1.012 * (t[1] - t[0]))
+    drift = tmp_path / "drift.csv"
+    pacsv.write_csv(tab.set_column(0, "time", pa.array(t[0] + np.r_[0.0, np.cumsum(step[1:])])),
+                    drift)
+    with mock.patch.object(ch, "BATCH_ROWS", 700):
+        assert _run(cli, drift, tmp_path / "c.csv", "--report", tmp_path / "c").code == 0
+        assert _run(cli, drift, tmp_path / "w.csv", "--report", tmp_path / "w",
+                    whole=True).code == 0
+    assert (tmp_path / "c.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+    assert _page(tmp_path / "c") == _page(tmp_path / "w")
+    for png in (tmp_path / "c").glob("*.png"):
+        assert png.read_bytes() == (tmp_path / "w" / png.name).read_bytes(), png.name
 
 
 def test_a_bad_row_leaves_neither_output_nor_report(cli, buoy, tmp_path):

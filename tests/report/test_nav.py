@@ -131,6 +131,38 @@ def test_a_long_solution_is_drawn_as_bands_and_its_tables_stay_exact(sim, page, 
     assert page_tables(tmp_path / "rep" / "index.html") == page_tables(page / "index.html")
 
 
+def test_the_track_keeps_the_outage_ends_at_a_piece_boundary(tmp_path):
+    """The track, drawn every k-th epoch, keeps the epochs either side of an outage's start
+    and end, also where the solution's pieces are cut right there (the epoch before the
+    change is then the previous piece's last)."""
+    from inscomp.nav import NavOptions, earth, navigate
+    from inscomp.nav.outages import withheld_mask
+    from inscomp.records import GnssRecord, ImuRecord
+    from inscomp.sim import navsim
+
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(_SHORT)
+    sim = navsim.simulate("agv-terminal", seed=4, config=cfg)
+    g = sim.gnss
+    res = navigate(ImuRecord(time=sim.imu.time, f_b=sim.imu.f_b, omega_ib_b=sim.imu.omega_ib_b),
+                   GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                              sd_pos=g.sd_pos, sd_vel=g.sd_vel),
+                   NavOptions(lever_arm_m=tuple(sim.lever_arm_b), outages=((35.0, 45.0),)))
+    out = withheld_mask(np.asarray(res.forward.time), res.windows, res.t0)
+    change = np.flatnonzero(np.diff(out.astype(int))) + 1       # first epoch after a change
+    ends = {int(c) for c in change} | {int(c) - 1 for c in change}
+    origin = (float(res.gnss.lat[0]), float(res.gnss.lon[0]), float(res.gnss.height[0]))
+    sol = res.solution
+    r_ne = earth.dlla_to_ned(sol.lat - origin[0], sol.lon - origin[1], sol.height - origin[2],
+                             origin[0], origin[2])[:, :2]
+    for rows in (1 << 16, int(change[0]), int(change[1])):
+        with mock.patch.object(report_nav, "ROWS", rows), \
+                mock.patch.object(report_nav, "TRACK_POINTS", 50):
+            series = report_nav._Series(res, origin, None, bins=1 << 14)
+        kept = {int(np.flatnonzero(np.all(r_ne == p, axis=1))[0]) for p in series.track}
+        assert ends <= kept, (rows, sorted(ends - kept))
+
+
 def test_a_bad_imu_row_leaves_neither_output_nor_report(sim, tmp_path, cli):
     lines = (sim / "imu.csv").read_text().splitlines()
     last = lines[-1].split(",")

@@ -16,6 +16,7 @@ import bisect
 import numpy as np
 
 from inscomp._envelope import BINS, Envelope
+from inscomp.records import nominal_dt
 
 __all__ = ["motion_report", "motion_report_of", "score_motion", "MotionSeries",
            "WINDOW_SAMPLES"]
@@ -233,7 +234,8 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
     """
     t = np.asarray(time, dtype=np.float64)
     cols = result.columns(t)
-    fs = 1.0 / float(np.median(np.diff(t)))
+    # the step every stage takes (records.nominal_dt), as the chunked path's MotionSeries has
+    fs = 1.0 / nominal_dt(t)
     series = MotionSeries(fs, rows=(t, cols))
     for a in range(0, t.size, 1 << 18):
         series.push(t[a:a + (1 << 18)], {c: cols[c][a:a + (1 << 18)] for c in series.COLUMNS})
@@ -370,7 +372,9 @@ def motion_report_of(folder, series, *, options, omega0: float, faults: int = 0,
             ax_ = ax[j, 0]
             draw_band(ax_, band, j, t0=series.t0, color="C0", lw=0.6, t_unit_s=unit,
                       label="inscomp" + (" (min–max)" if not band.exact else ""))
-            ax_.axvspan(rel[0] / unit, rel[-1] / unit, color="tab:orange", alpha=0.3, lw=0,
+            # at least 0.5 % of the axis wide, to be seen beside a day of band
+            ax_.axvspan(rel[0] / unit, max(rel[-1], rel[0] + 0.005 * duration) / unit,
+                        color="tab:orange", alpha=0.5, lw=0,
                         label="drawn sample by sample" if j == 0 else None)
             ax_.set_ylabel(labels[c])
             ax_.grid(True, alpha=0.3)

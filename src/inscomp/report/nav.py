@@ -89,6 +89,7 @@ class _Series:
             t_lon = np.unwrap(np.deg2rad(truth["lon_deg"]))
             t_h = np.asarray(truth["height_m"], float)
         before = None            # whether the epoch before the piece coasted
+        last = None              # the previous piece's last point, and whether it is kept
         for a in range(0, n, rows):
             sl = slice(a, min(n, a + rows))
             s = sol.rows(sl)
@@ -103,7 +104,11 @@ class _Series:
             keep[np.maximum(change - 1, 0)] = True   # and the last before it
             if sl.stop == n:
                 keep[-1] = True
+            if last is not None and change.size and change[0] == 0 and not last[2]:
+                track.append(last[0][None, :])       # the change is at the piece's start:
+                coast.append(np.array([last[1]]))    # the last epoch before it, kept late
             before = bool(out[-1])
+            last = (r[-1, :2].copy(), before, bool(keep[-1]))
             track.append(r[keep, :2])
             coast.append(out[keep])
             if truth is not None:
