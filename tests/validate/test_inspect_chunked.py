@@ -62,21 +62,37 @@ def _tables(draw):
     values = np.column_stack([t, f, w])
     for _ in range(draw(st.integers(0, 4))):                             # NaN anywhere
         values[int(rng.integers(0, n)), int(rng.integers(0, 7))] = np.nan
-    layout = draw(st.sampled_from(["named", "plain", "headerless", "parquet", "gz"]))
+    layout = draw(st.sampled_from(["named", "plain", "headerless", "parquet", "gz", "iso",
+                                   "iso_naive", "iso_parquet"]))
+    if layout.startswith("iso"):
+        values[~np.isfinite(values[:, 0]), 0] = 0.0     # an empty date-time: refused alike
     decimals = draw(st.sampled_from([4, 6, 9]))
     return values, layout, ms, decimals, draw(st.booleans())
 
 
 def _write(path, values, layout, ms, decimals, bad_line):
+    import pandas as pd
+
     names = ["t_ms" if ms else "time", "acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z"]
     if layout == "plain":
         names = ["time", "ax", "ay", "az", "gx", "gy", "gz"]
-    if layout == "parquet":
+    stamps = None
+    if layout.startswith("iso"):
+        names[0] = "stamp"
+        stamps = pd.to_datetime(np.round(values[:, 0] * (1e3 if not ms else 1.0) * 1e3),
+                                unit="us", utc=layout != "iso_naive")
+    if layout in ("parquet", "iso_parquet"):
         path = path.with_suffix(".parquet")
-        pq.write_table(pa.table({c: values[:, j] for j, c in enumerate(names)}), path,
-                       row_group_size=97)
+        cols = {c: values[:, j] for j, c in enumerate(names)}
+        if stamps is not None:
+            cols["stamp"] = pa.array(stamps)
+        pq.write_table(pa.table(cols), path, row_group_size=97)
         return path
     lines = [",".join("" if np.isnan(v) else f"{v:.{decimals}f}" for v in row) for row in values]
+    if stamps is not None:
+        text = stamps.strftime("%Y-%m-%dT%H:%M:%S.%f") + ("" if layout == "iso_naive" else "Z")
+        lines = [",".join([stamp, *row.split(",")[1:]]) for stamp, row in zip(text, lines,
+                                                                             strict=True)]
     if layout == "headerless":
         lines = [",".join(row.split(",")[1:] + row.split(",")[:1]) for row in lines]
     if bad_line and len(lines) > 10:

@@ -918,8 +918,9 @@ def _streamed(name, path: Path) -> bool:
 class _ChunkedData:
     """A table read in chunks, several passes over it, for :func:`_table_summary`: the same
     numbers as :class:`_WholeData` in memory bounded by a chunk (the time column is kept in a
-    temporary file, 8 bytes a row). Raises :class:`inscomp.io.WholeFileNeeded` for what only
-    the whole-file path reads: columns that are not numbers among those used, ISO time."""
+    temporary file, 8 bytes a row; ISO date-times as their seconds). Raises
+    :class:`inscomp.io.WholeFileNeeded` for what only the whole-file path reads: columns of
+    text among those used, date-times that do not convert chunk by chunk."""
 
     def __init__(self, name, path: Path, names, time_col, progress=None):
         from inscomp.io import ChunkedTable, WholeFileNeeded
@@ -934,25 +935,31 @@ class _ChunkedData:
         self.numeric = [c for c in self.cols if kinds.get(c) == "number"]
         if not self.numeric:
             raise WholeFileNeeded("no number columns")
-        self.table = ChunkedTable(name, columns=self.numeric, names=names,
-                                  on_bad_line="error" if is_parquet(path) else "skip",
-                                  **_CHUNK_OPTIONS)
+        self.time_col = _named_time(self.cols, time_col)
+        if self.time_col is None:           # the first column of date-times, if any
+            self.time_col = next((c for c in self.cols if kinds.get(c) == "iso"), None)
+        if self.time_col is not None and kinds.get(self.time_col) not in ("number", "iso"):
+            raise WholeFileNeeded("a time column of text")
+        self.iso = self.time_col is not None and kinds[self.time_col] == "iso"
+        self._raw_ends = [None, None]       # the first and last date-time as written
+        self.table = ChunkedTable(name, columns=self.numeric + ([self.time_col] if self.iso
+                                                                else []),
+                                  text_columns=[self.time_col] if self.iso else [],
+                                  names=names, on_bad_line="error" if is_parquet(path)
+                                  else "skip", **_CHUNK_OPTIONS)
         self.where = _Where(self.table)
         self.stats = {c: ColumnStats() for c in self.numeric}
         self.spill = TimeSpill()
-        self.time_col = _named_time(self.cols, time_col)
-        if self.time_col is not None and kinds.get(self.time_col) != "number":
-            raise WholeFileNeeded("a time column that is not numbers")
-        if self.time_col is None and any(k == "iso" for k in kinds.values()):
-            raise WholeFileNeeded("ISO date-times")
-        spill = self.time_col if self.time_col in self.stats else None
+        spill = self.time_col if self.time_col in self.stats or self.iso else None
         self.progress = progress
         # the passes foreseen (more may come: "windows", "rest"; "units" may not be needed)
         self.passes = ["columns"] + (["time"] if spill is None else []) + ["units", "checks"]
         for chunk in self._pass("columns"):
             for c, st in self.stats.items():
                 st.push(chunk.numbers[c])
-            if spill is not None:
+            if self.iso:
+                self.spill.push(self._seconds(chunk))
+            elif spill is not None:
                 self.spill.push(chunk.numbers[spill])
         self.n = self.stats[self.numeric[0]].n
         self._spilled = spill
@@ -974,16 +981,52 @@ class _ChunkedData:
     def share(self, c):
         return self.stats[c].rising_share()
 
+    def _seconds(self, chunk) -> np.ndarray:
+        """A chunk's date-times as UTC seconds, as parse_time converts the whole column
+        (:func:`inscomp.io.chunked.chunk_seconds`); keeps the first and last as written."""
+        from inscomp.io.chunked import chunk_seconds
+
+        if self.time_col in chunk.seconds:           # a Parquet timestamp
+            return chunk.seconds[self.time_col]
+        raw = chunk.raw[self.time_col]
+        if len(raw):
+            if self._raw_ends[0] is None:
+                self._raw_ends[0] = raw[0].as_py()
+            self._raw_ends[1] = raw[len(raw) - 1].as_py()
+        return chunk_seconds(raw, "iso", iso=True)
+
+    def _zone_note(self) -> str | None:
+        """:func:`inscomp.io.parse_time_and_note`'s note on date-times without a zone."""
+        from inscomp.io.table import _ZONE_RE
+
+        if self.time_col in self.table.notes:
+            return self.table.notes[self.time_col]
+        if self._raw_ends[0] is None:
+            return None
+        if all(_ZONE_RE.search(str(v)[10:]) for v in self._raw_ends):
+            return None
+        return (f"column {shown(self.time_col)} holds date-times without a time zone: taken "
+                f"as UTC (write them with an offset such as +02:00 or Z to say otherwise)")
+
     def _chunks(self, name, before=None):
         """The chunks of a pass after the time is known: (row of the first, numbers, its
-        time [s])."""
+        time [s]; date-times from the temporary file)."""
         for chunk in self._pass(name, before):
-            yield chunk.start, chunk.numbers, chunk.numbers[self.time_col] * self.factor
+            t = self.spill.rows(chunk.start, chunk.start + chunk.n) if self.iso \
+                else chunk.numbers[self.time_col] * self.factor
+            yield chunk.start, chunk.numbers, t
 
     def time(self, time_col, time_unit):
         from inscomp.io import WholeFileNeeded
         from inscomp.validate.survey import TimeSpill
 
+        if time_col != self.time_col and self.kinds.get(time_col) == "iso":
+            raise WholeFileNeeded("another column of date-times")
+        if self.iso:
+            self.factor = 1.0
+            tu_guess, tu_reason = guess_time_unit(time_col, float("nan"), iso=True)
+            return (time_unit or tu_guess, tu_guess, tu_reason, self._zone_note(),
+                    self.spill.summary(1.0), self.spill.first_finite(1.0))
         if self.kinds.get(time_col) != "number" or time_col not in self.stats:
             raise WholeFileNeeded("a time column that is not numbers")
         if self._spilled != time_col:   # found from the data: kept in a second pass

@@ -120,6 +120,13 @@ class TimeSpill:
             return np.zeros(0)
         return np.asarray(self._rows.map()[rows, 0]) * factor
 
+    def rows(self, lo: int, hi: int) -> np.ndarray:
+        """``values[lo:hi]``, a copy (the file's pages given back)."""
+        a = self._rows.map()
+        x = np.array(a[lo:hi, 0])
+        release_rows(a, lo, hi)
+        return x
+
     def first_finite(self, factor: float) -> float | None:
         for _, x in self._blocks(factor):
             f = x[np.isfinite(x)]
