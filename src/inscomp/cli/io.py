@@ -69,8 +69,8 @@ def inspect_command(
 
     A large table (from 256 MB of text or 4 M rows of Parquet) is read in chunks, two to
     five times over, in memory that does not grow with it; a smaller one is read whole, and
-    so are a time of date-times, a white-space delimiter, quoted fields and text in the
-    columns used. Either way the findings are the same."""
+    so are a white-space delimiter, quoted fields and text in the columns used. Either way
+    the findings are the same."""
     from contextlib import ExitStack
 
     from inscomp.validate import inspect_file
