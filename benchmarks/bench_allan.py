@@ -30,29 +30,16 @@ largest relative difference of the deviations.
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from _launch import launch
 
 FS = 100.0  # Hz
 COLS = ("time", "ax", "ay", "az", "gx", "gy", "gz")
-
-LAUNCH = r'''
-import json, resource, subprocess, sys, time
-t0 = time.perf_counter()
-r = subprocess.run(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-wall = time.perf_counter() - t0
-use = resource.getrusage(resource.RUSAGE_CHILDREN)
-rss, cpu = use.ru_maxrss * 1024, use.ru_utime + use.ru_stime
-print(json.dumps({"wall": wall, "cpu": cpu, "rss": rss, "rc": r.returncode,
-                  "out": r.stdout.decode(errors="replace")[-4000:],
-                  "err": r.stderr.decode(errors="replace")[-2000:]}))
-'''
 
 WHOLE = r'''
 import sys
@@ -125,15 +112,6 @@ def write_record(path: Path, n: int, seed: int = 1) -> None:
             cols = {"time": (n0 + np.arange(m)) / FS}
             cols.update({c: x[:, j] for j, c in enumerate(COLS[1:])})
             w.write_table(pa.table(cols), row_group_size=1 << 20)
-
-
-def launch(cmd: list[str]) -> dict:
-    out = subprocess.run([sys.executable, "-c", LAUNCH, *cmd], capture_output=True, text=True,
-                         check=True)
-    res = json.loads(out.stdout)
-    if res["rc"] != 0:
-        raise SystemExit(f"failed ({res['rc']}): {' '.join(cmd)}\n{res['err']}")
-    return res
 
 
 def commands(src: Path) -> dict:

@@ -24,9 +24,9 @@ cached).
     python benchmarks/bench_cli.py --hours 2 --csv-rows 200000 --repeat 1   # quick
 
 ``--inspect`` runs ``inscomp inspect FILE --json`` on the Parquet and CSV records (and the
-48 h one with ``--memory``): the chunked path large tables take, against the whole-table
-path (forced, as small tables take it), wall time and peak RSS, and whether the two print
-the same findings.
+48 h one with ``--memory``): the chunked path large tables take against the whole-table path
+small ones take (each forced, whatever the size), wall time and peak RSS, and whether the
+two print the same findings.
 
 Targets (issue 10): ratio <= 1.25 on Parquet and CSV; peak RSS <= 100 B/sample above the
 baseline's at 24 h; 48 h peak <= 1.25 x the 24 h peak.
@@ -45,6 +45,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from _launch import launch
 
 FS = 100.0
 
@@ -88,18 +89,6 @@ else:
     with sink:
         sink.write(head)
         pacsv.write_csv(out, sink, write_options=opts)
-'''
-
-LAUNCH = r'''
-import hashlib, json, resource, subprocess, sys, time
-t0 = time.perf_counter()
-r = subprocess.run(sys.argv[1:], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-wall = time.perf_counter() - t0
-use = resource.getrusage(resource.RUSAGE_CHILDREN)
-rss, cpu = use.ru_maxrss * 1024, use.ru_utime + use.ru_stime
-print(json.dumps({"wall": wall, "cpu": cpu, "rss": rss, "rc": r.returncode,
-                  "out_sha256": hashlib.sha256(r.stdout).hexdigest(),
-                  "err": r.stderr.decode(errors="replace")[-2000:]}))
 '''
 
 
@@ -148,15 +137,6 @@ def write_csv(path: Path, n: int, *, seed: int = 2) -> None:
                             sink, write_options=opts)
 
 
-def launch(cmd: list[str]) -> dict:
-    out = subprocess.run([sys.executable, "-c", LAUNCH, *cmd], capture_output=True, text=True,
-                         check=True)
-    res = json.loads(out.stdout)
-    if res["rc"] != 0:
-        raise SystemExit(f"failed ({res['rc']}): {' '.join(cmd)}\n{res['err']}")
-    return res
-
-
 def inscomp_cmd(src: Path, dst: Path, cal: Path) -> list[str]:
     return [sys.executable, "-m", "inscomp.cli", "process", str(src), "--method", "periodic",
             "--calibration", str(cal), "--out", str(dst), "-q"]
@@ -195,12 +175,13 @@ def compare(name: str, src: Path, n: int, cal: Path, work: Path, repeat: int) ->
     return res
 
 
-WHOLE_INSPECT = r'''
+INSPECT = r'''
 import sys
 import inscomp.validate.inspect as I
 from inscomp.cli import main
 
-I.STREAM_BYTES = I.STREAM_ROWS = 1 << 62     # every table read whole, as small ones are
+# every table read in chunks (as large ones are), or every one whole (as small ones are)
+I.STREAM_BYTES = I.STREAM_ROWS = 0 if sys.argv.pop(1) == "chunked" else 1 << 62
 main(sys.argv[1:])
 '''
 
@@ -208,12 +189,12 @@ main(sys.argv[1:])
 def inspect_runs(files: list[tuple[str, Path, int]]) -> list[dict]:
     """``inscomp inspect --json`` in chunks and whole: time, peak RSS, same findings."""
     out = []
-    print("inscomp inspect --json, chunked (large tables) against whole (small ones):",
-          flush=True)
+    print("inscomp inspect --json, chunked (as large tables are read) against whole (as small "
+          "ones are), each forced:", flush=True)
     for name, src, n in files:
         args = ["inspect", str(src), "--json", "-q"]
-        chunked = launch([sys.executable, "-m", "inscomp.cli", *args])
-        whole = launch([sys.executable, "-c", WHOLE_INSPECT, *args])
+        chunked = launch([sys.executable, "-c", INSPECT, "chunked", *args])
+        whole = launch([sys.executable, "-c", INSPECT, "whole", *args])
         same = chunked["out_sha256"] == whole["out_sha256"]
         print(f"  {name:<28} chunked {chunked['wall']:6.2f} s, {chunked['rss'] / 1e6:7.1f} MB; "
               f"whole {whole['wall']:6.2f} s, {whole['rss'] / 1e6:7.1f} MB; same findings: "

@@ -35,15 +35,14 @@ asserted anywhere in the tests.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from _launch import launch
 
 from inscomp._kernels import eskf as ke
 from inscomp._kernels import strapdown as ks
@@ -360,17 +359,6 @@ def bench_constraints(repeat: int, laps: int) -> None:
 # peak memory of inscomp navigate on long records
 # ---------------------------------------------------------------------------------------
 
-LAUNCH = r'''
-import json, resource, subprocess, sys, time
-t0 = time.perf_counter()
-r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-wall = time.perf_counter() - t0
-use = resource.getrusage(resource.RUSAGE_CHILDREN)
-print(json.dumps({"wall": wall, "cpu": use.ru_utime + use.ru_stime,
-                  "rss": use.ru_maxrss * 1024, "rc": r.returncode,
-                  "err": r.stderr.decode(errors="replace")[-2000:]}))
-'''
-
 #: IMU rate of the parked-vehicle logs [Hz]
 PARKED_HZ = 100.0
 
@@ -417,10 +405,7 @@ def navigate_rss(imu: Path, gnss: Path, out: Path, report: Path | None) -> dict:
     cmd = [sys.executable, "-m", "inscomp.cli", "navigate", "--imu", str(imu), "--gnss",
            str(gnss), "--out", str(out), "--heading-deg", "0", "--outage-every", "600:60",
            "-q"] + (["--report", str(report)] if report is not None else [])
-    r = json.loads(subprocess.run([sys.executable, "-c", LAUNCH, *cmd], check=True,
-                                  capture_output=True, text=True).stdout)
-    if r["rc"] != 0:
-        raise SystemExit(f"inscomp navigate failed: {r['err']}")
+    r = launch(cmd, what="inscomp navigate")
     out.unlink(missing_ok=True)
     if report is not None:
         shutil.rmtree(report, ignore_errors=True)

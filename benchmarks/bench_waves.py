@@ -47,6 +47,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _launch import launch
 
 HERE = Path(__file__).resolve().parent
 
@@ -170,18 +171,9 @@ def timings(hours: int, repeat: int, records: Path | None) -> None:
               f"flagged), SPEC.nc {t4 - t3:.2f} s")
 
 
-_LAUNCH = (
-    "import resource, subprocess, sys; "
-    "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, "
-    "stderr=subprocess.DEVNULL); "
-    "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
-
-
 def _peak_mb(cmd) -> float:
-    """Peak RSS of ``cmd`` [MB] (a launcher with that one child)."""
-    out = subprocess.run([sys.executable, "-c", _LAUNCH, *cmd], check=True,
-                         capture_output=True, text=True).stdout
-    return int(out.split()[-1]) * 1024 / 1e6
+    """Peak RSS of ``cmd`` [MB] (:func:`_launch.launch`)."""
+    return launch(cmd)["rss"] / 1e6
 
 
 def _repeated(src: Path, dst: Path, times: int) -> int:
