@@ -230,3 +230,170 @@ def test_a_form_only_the_whole_file_reader_reads_still_gets_its_report(cli, buoy
     assert w.code == 0, w.err
     assert (tmp_path / "out.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
     assert _page(tmp_path / "rep") == _page(tmp_path / "w")
+
+
+def _same_pages(a, b) -> None:
+    """The same page text and figures, byte for byte."""
+    assert _page(a) == _page(b)
+    names = sorted(p.name for p in a.glob("*.png"))
+    assert names == sorted(p.name for p in b.glob("*.png"))
+    for name in names:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+@pytest.mark.parametrize("long", [False, True])
+@pytest.mark.parametrize("ref_fmt", ["csv", "parquet"])
+def test_a_reference_is_read_and_scored_through_the_chunks(cli, buoy, tmp_path, mode, long,
+                                                           ref_fmt):
+    """``--reference`` (the simulation's truth) no longer sends the run down the whole-record
+    path: the reference is read in chunks of other sizes than the IMU's (about 60 rows of
+    text, 500 of Parquet, against 700 rows of IMU and pieces of 300), row by row with the
+    output; the same output bytes as without it, and the whole-record path's page, text and
+    figures byte for byte: the scores, the errors (as samples, and as an envelope of 256
+    bins for ``long``), the reference in the window and its heave spectrum."""
+    import inscomp.report.motion as report_motion
+
+    truth = buoy / "truth.csv"
+    if ref_fmt == "parquet":
+        truth = tmp_path / "truth.parquet"
+        pq.write_table(pacsv.read_csv(buoy / "truth.csv"), truth, row_group_size=500)
+    with ExitStack() as stack:
+        if long:
+            stack.enter_context(mock.patch.object(report_motion, "WINDOW_SAMPLES", 3000))
+            stack.enter_context(mock.patch.object(report_motion, "BINS", 256))
+        stack.enter_context(mock.patch.object(ch, "BATCH_ROWS", 700))
+        stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", 20_000))
+        stack.enter_context(mock.patch.object(cli_motion, "WRITE_ROWS", 300))
+        pushes = counted_pushes(stack, MotionProcessor)
+        whole = mock.patch.object(cli_motion, "_reference",
+                                  mock.Mock(side_effect=AssertionError("read whole")))
+        with whole:
+            r = _run(cli, buoy / "imu.parquet", tmp_path / "c.csv", "--mode", mode,
+                     "--report", tmp_path / "c", "--reference", truth)
+        assert r.code == 0, r.err
+        assert mode == "delayed" or sum(pushes) == 4000   # through the chunks, every sample
+        with whole:
+            r = _run(cli, buoy / "imu.parquet", tmp_path / "q.csv", "--mode", mode,
+                     "--reference", truth)                # checked, without a report
+        assert r.code == 0, r.err
+        assert _run(cli, buoy / "imu.parquet", tmp_path / "p.csv", "--mode", mode).code == 0
+        r = _run(cli, buoy / "imu.parquet", tmp_path / "w.csv", "--mode", mode, "--report",
+                 tmp_path / "w", "--reference", truth, whole=True)
+        assert r.code == 0, r.err
+    out = (tmp_path / "c.csv").read_bytes()
+    assert out == (tmp_path / "p.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+    assert out == (tmp_path / "q.csv").read_bytes()
+    _same_pages(tmp_path / "c", tmp_path / "w")
+    html = _page(tmp_path / "c")
+    assert "Errors against the reference: displacement" in html and "Hs = 4 std" in html
+    assert (tmp_path / "c" / "errors.png").exists()
+    assert ("the minimum and maximum of each run of 8 samples (0.400 s)." in html) == long
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+@pytest.mark.parametrize("rows", [3999, 4001, 1])
+@pytest.mark.parametrize("ref_fmt", ["csv", "parquet"])
+def test_a_reference_of_other_rows_is_the_whole_paths_error_and_leaves_nothing(
+        cli, buoy, tmp_path, mode, rows, ref_fmt):
+    """A reference a row short, a row long (the first row twice) or of one row: the error of
+    the whole-record path, word for word, found at the end of the chunked run, which leaves
+    neither output nor report."""
+    ref = tmp_path / f"ref.{ref_fmt}"
+    tab = pacsv.read_csv(buoy / "truth.csv")
+    tab = pa.concat_tables([tab.slice(0, 1), tab]) if rows > 4000 else tab.slice(0, rows)
+    (pq.write_table if ref_fmt == "parquet" else pacsv.write_csv)(tab, ref)
+    (tmp_path / "w").mkdir()
+    _, _, whole_err = _run(cli, buoy / "imu.csv", tmp_path / "w" / "out.csv", "--mode", mode,
+                           "--reference", ref, "--report", tmp_path / "w" / "rep", whole=True)
+    with mock.patch.object(cli_motion, "read_motion_imu",
+                           mock.Mock(side_effect=AssertionError("read whole"))), \
+            mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, buoy / "imu.csv", tmp_path / "out.csv", "--mode", mode,
+                            "--reference", ref, "--report", tmp_path / "rep")
+    assert code == 2 and err == whole_err, err
+    assert f"{ref}: expected one reference row per IMU sample (4000), got {rows}\n" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [ref.name, "w"]
+    assert list((tmp_path / "w").iterdir()) == []
+
+
+def test_the_reference_errors_come_in_the_whole_paths_order(cli, buoy, tmp_path):
+    """A reference without an output column, or missing, is the whole-record path's error;
+    an IMU sample that is not finite comes first, as on that path (it reads the IMU before
+    the reference)."""
+    tab = pacsv.read_csv(buoy / "truth.csv")
+    none = tmp_path / "none.csv"
+    pacsv.write_csv(tab.select(["time", "eta_m"]), none)
+    short = tmp_path / "short.csv"
+    pacsv.write_csv(tab.slice(0, 3000), short)
+    lines = (buoy / "imu.csv").read_text().splitlines()
+    lines[-3] = lines[-3].split(",")[0] + ",nan," + ",".join(lines[-3].split(",")[2:])
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    cases = [(buoy / "imu.csv", none, "expected reference columns among"),
+             (buoy / "imu.csv", tmp_path / "missing.csv", "missing.csv"),
+             (bad, short, "column 'ax': expected a finite number")]
+    for imu, ref, expected in cases:
+        _, _, whole_err = _run(cli, imu, tmp_path / "w.csv", "--reference", ref, whole=True)
+        with mock.patch.object(cli_motion, "read_motion_imu",
+                               mock.Mock(side_effect=AssertionError("read whole"))), \
+                mock.patch.object(ch, "BATCH_ROWS", 700):
+            code, _, err = _run(cli, imu, tmp_path / "c.csv", "--reference", ref,
+                                "--report", tmp_path / "rep")
+        assert code != 0 and err == whole_err and expected in err, (ref, err)
+        assert not (tmp_path / "c.csv").exists() and not (tmp_path / "rep").exists()
+
+
+def _with_mag(src, dst, *, nan_row=None) -> None:
+    tab = pacsv.read_csv(src)
+    rng = np.random.default_rng(3)
+    mag = rng.normal(0.0, 30e-6, (tab.num_rows, 3))          # [T]
+    if nan_row is not None:
+        mag[nan_row, 1] = np.nan
+    for j, c in enumerate(("mx", "my", "mz")):
+        tab = tab.append_column(c, pa.array(mag[:, j]))
+    (pq.write_table if str(dst).endswith(".parquet") else pacsv.write_csv)(tab, dst)
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_mag_cols_with_the_vru_go_through_the_chunks(cli, buoy, tmp_path, mode, fmt):
+    """``--mag-cols`` with ``--attitude vru`` (the VRU does not use the magnetometer) no
+    longer sends the run down the whole-record path: the columns are read and checked in
+    chunks beside the samples, the output the same bytes as without them."""
+    imu = tmp_path / f"mag.{fmt}"
+    _with_mag(buoy / "imu.csv", imu)
+    assert _run(cli, buoy / "imu.csv", tmp_path / "p.csv", "--mode", mode).code == 0
+    with mock.patch.object(cli_motion, "read_motion_imu",
+                           mock.Mock(side_effect=AssertionError("read whole"))), \
+            mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        r = _run(cli, imu, tmp_path / "c.csv", "--mode", mode, "--mag-cols", "mx,my,mz")
+    assert r.code == 0, r.err
+    r = _run(cli, imu, tmp_path / "w.csv", "--mode", mode, "--mag-cols", "mx,my,mz",
+             whole=True)
+    assert r.code == 0, r.err
+    out = (tmp_path / "c.csv").read_bytes()
+    assert out == (tmp_path / "p.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+
+
+@pytest.mark.parametrize("case", ["nan", "form", "missing", "nan_and_step"])
+def test_mag_cols_errors_are_the_whole_paths(cli, buoy, tmp_path, case):
+    """A magnetometer value that is not finite in a late chunk, an option of two names, a
+    column the file lacks, and a NaN with a step off the nominal one before it: the
+    whole-record path's error word for word (the samples' own first), no output left."""
+    imu = tmp_path / "mag.csv"
+    _with_mag(buoy / "imu.csv", imu, nan_row=3700 if case != "form" else None)
+    if case == "nan_and_step":
+        tab = pacsv.read_csv(imu)
+        t = tab.column("time").to_numpy().copy()
+        t[3800:] += 0.3 * (t[1] - t[0])
+        pacsv.write_csv(tab.set_column(0, "time", pa.array(t)), imu)
+    cols = {"form": "mx,my", "missing": "mx,my,mq"}.get(case, "mx,my,mz")
+    _, _, whole_err = _run(cli, imu, tmp_path / "w.csv", "--mag-cols", cols, whole=True)
+    with mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, imu, tmp_path / "c.csv", "--mag-cols", cols)
+    assert code != 0 and err == whole_err, err
+    expected = {"nan": "column 'my': expected a finite number", "form": "three column names",
+                "missing": "mq", "nan_and_step": "expected a regular step"}[case]
+    assert expected in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [imu.name]

@@ -83,7 +83,8 @@ def test_the_spectra_of_rows_in_pieces_are_welchs_of_the_whole(n):
             fr, Pr = welch(cols[c], fs=fs, nperseg=nper)
             np.testing.assert_array_equal(f, fr)
             np.testing.assert_allclose(P[:, j], Pr, rtol=1e-12, atol=1e-15 * Pr.max())
-        rel, win, (a, b) = series.window(10.0, 20.0)
+        rel, win, ref, (a, b) = series.window(10.0, 20.0)
+        assert ref == {}
         inside = np.flatnonzero(((t - t[0]) >= 10.0) & ((t - t[0]) <= 20.0))
         assert (a, b) == (inside[0], inside[-1] + 1)
         np.testing.assert_array_equal(rel, (t - t[0])[a:b])
@@ -92,3 +93,47 @@ def test_the_spectra_of_rows_in_pieces_are_welchs_of_the_whole(n):
         band = series.envelope.band()
         assert band.n == n and band.low.shape[1] == 6
     spilled.close()
+
+
+@pytest.mark.parametrize("n", [1500, 70_001])
+def test_the_streamed_scores_are_score_motions(n, monkeypatch):
+    """The scores the page takes from rows pushed in pieces (sums over blocks of 4096 rows
+    here, merged pairwise) are :func:`score_motion`'s of the whole arrays to a relative
+    1e-12 (RMS errors, correlations, % of Hs and Hs), with a yaw that wraps at +/-180 deg and
+    columns far from zero mean; and the same bits whatever the pieces."""
+    import inscomp.report.motion as report_motion
+    from inscomp.motion import OUTPUT_COLUMNS
+    from inscomp.report.motion import MotionSeries
+
+    monkeypatch.setattr(report_motion, "_SCORE_ROWS", 4096)
+    rng = np.random.default_rng(n)
+    fs = 10.0
+    t = 1.0e5 + np.arange(n) / fs
+    ref = {c: np.sin(0.6 * t + k) * (k + 1) + (1.0e3 if c == "surge_m" else 0.0)
+           for k, c in enumerate(OUTPUT_COLUMNS[1:])}
+    ref["yaw_deg"] = (179.0 + 3.0 * np.sin(0.05 * t) + 180.0) % 360.0 - 180.0
+    cols = {c: v + rng.normal(0.0, 0.05, n) for c, v in ref.items()}
+    cols["yaw_deg"] = (cols["yaw_deg"] + 180.0) % 360.0 - 180.0
+    ref.pop("v_sway")                               # a column the reference lacks
+    whole = {r[0]: r for r in score_motion(cols, ref, time=t)}
+    got = []
+    for cuts in (np.sort(rng.integers(0, n, 7)), np.sort(rng.integers(0, n, 30))):
+        series = MotionSeries(fs, rows=(t, cols, ref), reference=list(ref))
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, n], strict=True):
+            series.push(t[a:b], {c: v[a:b] for c, v in cols.items()},
+                        {c: v[a:b] for c, v in ref.items()})
+        rows = series.scores.rows()
+        got.append(rows)
+        assert [r[0] for r in rows] == list(whole)
+        for c, rms, corr, pct, unit in rows:
+            assert unit == whole[c][4]
+            np.testing.assert_allclose(rms, whole[c][1], rtol=1e-12)
+            np.testing.assert_allclose(corr, whole[c][2], rtol=1e-12)
+            if pct == "":
+                assert whole[c][3] == ""
+            else:
+                np.testing.assert_allclose(pct, whole[c][3], rtol=1e-12)
+        keep = t >= t[0] + 60.0
+        np.testing.assert_allclose(series.scores.hs_m(), 4.0 * np.std(ref["heave_m"][keep]),
+                                   rtol=1e-12)
+    assert got[0] == got[1]                          # the same bits, whatever the pieces

@@ -241,15 +241,15 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     if mag_cols and attitude == "vru" and not quiet:
         typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
                    "magnetometer is used by --attitude vqf", err=True)
-    if opts.attitude == "vru" and opts.displacement == "vru" and reference is None and \
-            not mag_cols:
+    if opts.attitude == "vru" and opts.displacement == "vru":
         from inscomp.io import WholeFileNeeded
 
         try:
             rows, omega0, fault = _motion_chunked(imu, out, opts, imu_cols=imu_cols,
-                                           time_unit=time_unit, accel_unit=accel_unit,
-                                           gyro_unit=gyro_unit, imu_frame=imu_frame,
-                                           quiet=quiet, report=report)
+                                                  time_unit=time_unit, accel_unit=accel_unit,
+                                                  gyro_unit=gyro_unit, imu_frame=imu_frame,
+                                                  quiet=quiet, report=report,
+                                                  reference=reference, mag_cols=mag_cols)
         except WholeFileNeeded:
             pass    # read whole, below (which also says what is wrong with the file)
         else:
@@ -295,16 +295,23 @@ def _summary(out: Path, rows: int, mode: str, omega0: float) -> None:
 
 
 def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_unit, gyro_unit,
-                    imu_frame, quiet, report: Path | None = None) -> tuple[int, float, str]:
+                    imu_frame, quiet, report: Path | None = None, reference: Path | None = None,
+                    mag_cols: str | None = None) -> tuple[int, float, str]:
     """``motion`` (VRU attitude and displacement) through a plain IMU table in chunks
     (:func:`motion_pieces`), the pieces written as they come, and with ``report`` its page
-    from what :class:`~inscomp.report.motion.MotionSeries` keeps of them. Returns (rows,
-    omega0, the :func:`fault_warning` or "").
+    from what :class:`~inscomp.report.motion.MotionSeries` keeps of them; a ``reference``
+    read in chunks beside them, row by row (:class:`_ReferenceRows`: what :func:`_reference`
+    checks, in its order, after the IMU's own errors). Returns (rows, omega0, the
+    :func:`fault_warning` or "").
 
     Raises
     ------
     WholeFileNeeded
-        As :func:`motion_pieces`: nothing is left of the output.
+        As :func:`motion_pieces`, or for a reference the chunked reader leaves to the
+        whole-file one: nothing is left of the output.
+    InputError
+        As :func:`motion_pieces`, then the reference's errors (:func:`_reference`'s words);
+        the outputs are discarded (``writes(together=True)``).
     """
     import contextlib
 
@@ -313,20 +320,30 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
 
     run = ChunkedRun()
     series = None
+    rows = 0
     try:
-        with TableWriter(out, list(OUTPUT_COLUMNS), background=True) as writer, \
-                contextlib.closing(motion_pieces(
-                    imu, opts, run, imu_cols=imu_cols, time_unit=time_unit,
-                    accel_unit=accel_unit, gyro_unit=gyro_unit, imu_frame=imu_frame,
-                    quiet=quiet, seconds=report is not None)) as pieces:
+        with contextlib.ExitStack() as stack:
+            ref = (stack.enter_context(_ReferenceRows(reference)) if reference is not None
+                   else None)
+            writer = stack.enter_context(TableWriter(out, list(OUTPUT_COLUMNS),
+                                                     background=True))
+            pieces = stack.enter_context(contextlib.closing(motion_pieces(
+                imu, opts, run, imu_cols=imu_cols, time_unit=time_unit,
+                accel_unit=accel_unit, gyro_unit=gyro_unit, imu_frame=imu_frame,
+                quiet=quiet, seconds=report is not None, mag_cols=mag_cols)))
             for t, raw, cols in pieces:
                 writer.write({"time": raw, **cols})
-                if report is not None:
+                rows += len(raw)
+                r = None if ref is None else ref.take(len(raw), keep=report is not None)
+                if report is not None and (ref is None or r is not None):
                     if series is None:
                         from inscomp.report.motion import MotionSeries
 
-                        series = MotionSeries(1.0 / run.dt, expected_rows=run.rows)
-                    series.push(t, cols)
+                        series = MotionSeries(1.0 / run.dt, expected_rows=run.rows,
+                                              reference=None if ref is None else ref.columns)
+                    series.push(t, cols, r)
+            if ref is not None:
+                ref.finish(rows)             # its errors: the output goes (all or nothing)
         if report is not None:
             from inscomp.report.motion import motion_report_of
 
@@ -340,6 +357,154 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
     for text in run.warnings:               # once the output is in place
         warn_line(text)
     return writer.rows, run.omega0, run.fault
+
+
+def _read_errors():
+    """What reading a reference may raise that the whole-record path raises after the IMU's
+    errors (:func:`_reference` reads it after the IMU): kept for then."""
+    from inscomp.errors import InputError
+
+    return (InputError, FileNotFoundError, IsADirectoryError, PermissionError)
+
+
+class _TableRows:
+    """The rows of a table read in chunks (:class:`~inscomp.io.ChunkedTable`'s
+    :class:`~inscomp.io.TableChunk` objects, or a :class:`~inscomp.io.chunked.ReadAhead` of
+    them), handed out ``k`` at a time whatever the chunks: another file row by row with the
+    IMU's pieces (a reference), or other columns of the IMU file (the magnetometer). Holds
+    at most a chunk and a piece."""
+
+    def __init__(self, chunks, columns):
+        self._chunks = iter(chunks)
+        self.columns = tuple(columns)
+        self._held: list = []          # (rows, dict of columns) in order
+        self._held_n = 0
+        self.taken = 0
+        self.ended = False
+
+    def _pull(self) -> bool:
+        for tc in self._chunks:
+            if tc.n:
+                self._held.append((tc.n, {c: tc.numbers[c] for c in self.columns}))
+                self._held_n += tc.n
+                return True
+        self.ended = True
+        return False
+
+    def take(self, k: int, *, keep: bool = True):
+        """The next ``k`` rows, fewer where the table ends first: ``(m, dict of (m,)
+        ndarray)`` (with ``keep=False`` the rows are counted, the dict left empty)."""
+        import numpy as np
+
+        while self._held_n < k and not self.ended:
+            self._pull()
+        parts, m = [], 0
+        while self._held and m < k:
+            n, cols = self._held[0]
+            use = min(n, k - m)
+            parts.append({c: v[:use] for c, v in cols.items()} if keep else {})
+            if use < n:
+                self._held[0] = (n - use, {c: v[use:] for c, v in cols.items()})
+            else:
+                self._held.pop(0)
+            m += use
+        self._held_n -= m
+        self.taken += m
+        if not keep:
+            return m, {}
+        if len(parts) == 1:
+            return m, parts[0]
+        return m, {c: np.concatenate([p[c] for p in parts]) if parts else np.zeros(0)
+                   for c in self.columns}
+
+    def count(self) -> int:
+        """The table's rows: those taken, held and left (read on to its end)."""
+        n = self._held_n
+        self._held, self._held_n = [], 0
+        if not self.ended:
+            for tc in self._chunks:
+                n += tc.n
+            self.ended = True
+        return self.taken + n
+
+
+class _ReferenceRows:
+    """``--reference`` read in chunks beside the output's pieces, in memory bounded by the
+    chunk: its columns among :data:`~inscomp.motion.OUTPUT_COLUMNS`, row by row.
+
+    It checks what :func:`_reference` checks and in its order, words each error as it does
+    and raises it, in :meth:`finish`, after the IMU's own errors (the whole-record path reads
+    the reference after the IMU): a file that cannot be read (every column is read as
+    numbers, as :func:`~inscomp.io.read_table` reads them), then no column of the output,
+    then a number of rows other than the IMU's. A form the chunked reader leaves to the
+    whole-file one (:class:`~inscomp.io.WholeFileNeeded`) is raised where it is found: the
+    run then goes the whole-record path. A context manager (the reading thread stops on
+    leaving it).
+    """
+
+    def __init__(self, path: Path):
+        from inscomp.io import ChunkedTable, table_columns
+        from inscomp.io.chunked import ReadAhead
+
+        self.path = path
+        self.error = None
+        self.short = False
+        self.names: list = []
+        self.columns: list = []
+        self._rows = self._ahead = None
+        try:
+            names = table_columns(path)
+            table = ChunkedTable(path, columns=names)
+        except _read_errors() as exc:
+            self.error = exc
+            return
+        from inscomp.motion import OUTPUT_COLUMNS
+
+        self.names = list(names)
+        self.columns = [c for c in OUTPUT_COLUMNS[1:] if c in names]
+        self._ahead = ReadAhead(table, depth=2)         # parsed meanwhile
+        self._rows = _TableRows(self._ahead, self.columns)
+
+    def take(self, k: int, *, keep: bool = True):
+        """The next ``k`` rows (a dict of (k,) arrays of :attr:`columns`), or None once the
+        reference has failed or ended before them (:meth:`finish` then raises)."""
+        if self.error is not None or self.short:
+            return None
+        try:
+            m, cols = self._rows.take(k, keep=keep)
+        except _read_errors() as exc:
+            self.error = exc
+            return None
+        if m < k:
+            self.short = True
+            return None
+        return cols
+
+    def finish(self, n: int) -> None:
+        """Raise what :func:`_reference` raises of this reference for ``n`` IMU samples."""
+        from inscomp.errors import InputError
+        from inscomp.io import WholeFileNeeded
+        from inscomp.motion import OUTPUT_COLUMNS
+
+        if self.error is not None:
+            raise self.error
+        rows = self._rows.count()
+        if rows == 0:
+            raise WholeFileNeeded("a reference without rows")     # its reader's words
+        if not self.columns:
+            raise InputError(f"{self.path}: expected reference columns among "
+                             f"{list(OUTPUT_COLUMNS[1:])}, got {self.names}",
+                             path=str(self.path))
+        if rows != n:
+            raise InputError(f"{self.path}: expected one reference row per IMU sample ({n}), "
+                             f"got {rows}", path=str(self.path))
+
+    def __enter__(self) -> _ReferenceRows:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._ahead is not None:
+            self._ahead.stop()
 
 
 class ChunkedRun:
@@ -376,7 +541,8 @@ class ChunkedRun:
 
 
 def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, accel_unit,
-                  gyro_unit, imu_frame, quiet, seconds: bool = False):
+                  gyro_unit, imu_frame, quiet, seconds: bool = False,
+                  mag_cols: str | None = None):
     """``motion``'s output (VRU attitude and displacement) through a plain IMU table in
     chunks, in memory bounded by the chunk, the numbers of the whole-record path bit for bit:
 
@@ -391,7 +557,10 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     rows, ``t`` the seconds (with ``seconds``, else None), ``time_raw`` the time column as the
     file wrote it (an Arrow array), ``columns`` :data:`~inscomp.motion.OUTPUT_COLUMNS` but
     ``time``. ``run`` holds what the run found (the sanity warnings among it, unless
-    ``quiet``), once the generator has ended.
+    ``quiet``), once the generator has ended. ``mag_cols`` (which the VRU does not use) are
+    read beside the samples and checked as :func:`read_motion_imu` checks them, after the
+    samples' own checks: the option's form, the columns (a file the chunked reader cannot
+    read them from goes to the whole-file path), the values finite.
 
     Raises
     ------
@@ -410,11 +579,12 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
 
     from inscomp.cli.common import RunProgress, imu_table_chunks
     from inscomp.cli.nav import parse_mapping
-    from inscomp.errors import ConfigError, about_file
-    from inscomp.io import WholeFileNeeded
+    from inscomp.errors import ConfigError, InputError, about_file
+    from inscomp.io import ChunkedTable, WholeFileNeeded
     from inscomp.io.chunked import ArraySpool, ReadAhead
     from inscomp.motion import OUTPUT_COLUMNS
     from inscomp.records import DT_STEPS, nominal_dt
+    from inscomp.validate import check_finite
     from inscomp.validate.sanity import SanityStream
 
     if imu_frame not in ("frd", "flu"):
@@ -442,12 +612,27 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
         # the step is that of the first DT_STEPS steps: the first chunk holds them
         # a problem of the samples is the whole-record path's error: the first of the
         # highest priority (read_motion_imu's order of checks) in the whole file, so after
-        # the first the file is read on (nothing computed) for any of a higher priority
+        # the first the file is read on (nothing computed) for any of a higher priority;
+        # those of the magnetometer come after them: 4 the option's form, 5 a value that is
+        # not finite (a column missing or that does not read as numbers: the whole path's)
         found: dict = {}
+        mag = mag_names = None
+        if mag_cols:
+            mag_names = [c.strip() for c in mag_cols.split(",")]
+            if len(mag_names) != 3 or not all(mag_names):
+                found[4] = ConfigError(f"Expected --mag-cols as three column names mx,my,mz, "
+                                       f"got {mag_cols!r}")
+            elif len(set(mag_names)) != 3:
+                raise WholeFileNeeded("a magnetometer column named twice")
+            else:
+                mag = _TableRows(stack.enter_context(ReadAhead(
+                    ChunkedTable(imu, columns=mag_names), depth=2)), mag_names)
         dt = None
+        n_read = 0
         for chunk in _first_at_least(ahead, DT_STEPS + 1):
             prog(0, chunk)
             t, f_b, omega_b = chunk.time, chunk.f_b, chunk.omega_ib_b
+            n_read += chunk.n
             if not np.isfinite(t).all():
                 raise WholeFileNeeded("a time that is not finite")
             _sample_errors(imu, chunk, reader.columns, last_t, found)
@@ -460,6 +645,17 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                 if exc is not None:
                     found[3] = exc
             last_t = float(t[-1])
+            if mag is not None:
+                m, cols = mag.take(chunk.n, keep=5 not in found)
+                if m != chunk.n:
+                    raise WholeFileNeeded("magnetometer rows other than the IMU's")
+                if 5 not in found:
+                    try:
+                        check_finite(np.column_stack([cols[c] for c in mag_names]),
+                                     tuple(mag_names), t, lines=chunk.line_numbers(),
+                                     index_offset=chunk.start)
+                    except InputError as exc:
+                        found[5] = exc
             if found:
                 continue
             if proc is None:
@@ -486,6 +682,8 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                            {c: cols[c] for c in OUTPUT_COLUMNS[1:]})
             if first_t is None and proc.state.faults:
                 first_t = float(t[proc.state.first_fault - rows_before])
+        if mag is not None and 0 not in found and mag.count() != n_read:
+            raise WholeFileNeeded("magnetometer rows other than the IMU's")
         if found:
             with about_file(imu, "an IMU log"):
                 raise found[min(found)]
