@@ -20,6 +20,10 @@ STEP_TOLERANCE = 0.25
 #: Rows of a piece of ``motion``'s output through the file in chunks (computed and written
 #: at a time: the writer's backlog of pieces in memory is bounded by it).
 WRITE_ROWS = 1 << 18
+#: ``--reference`` is read in chunks of this share of the IMU's (:data:`inscomp.io.chunked.
+#: BATCH_ROWS` rows, ``BLOCK_BYTES`` of text), one read ahead: at 2 M rows of Parquet the run
+#: peaked 100 MB lower than with the IMU's chunks two ahead, in the same time.
+REFERENCE_SHARE = 4
 
 
 def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
@@ -443,7 +447,7 @@ class _ReferenceRows:
     """
 
     def __init__(self, path: Path):
-        from inscomp.io import ChunkedTable, table_columns
+        from inscomp.io import ChunkedTable, chunked, table_columns
         from inscomp.io.chunked import ReadAhead
 
         self.path = path
@@ -454,7 +458,9 @@ class _ReferenceRows:
         self._rows = self._ahead = None
         try:
             names = table_columns(path)
-            table = ChunkedTable(path, columns=names)
+            table = ChunkedTable(path, columns=names,
+                                 batch_rows=max(1, chunked.BATCH_ROWS // REFERENCE_SHARE),
+                                 block_bytes=max(1, chunked.BLOCK_BYTES // REFERENCE_SHARE))
         except _read_errors() as exc:
             self.error = exc
             return
@@ -462,7 +468,7 @@ class _ReferenceRows:
 
         self.names = list(names)
         self.columns = [c for c in OUTPUT_COLUMNS[1:] if c in names]
-        self._ahead = ReadAhead(table, depth=2)         # parsed meanwhile
+        self._ahead = ReadAhead(table, depth=1)         # parsed meanwhile
         self._rows = _TableRows(self._ahead, self.columns)
 
     def take(self, k: int, *, keep: bool = True):
