@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _launch import launch
 
 #: CPU seconds of the best run of each in-process figure, by name (beside the wall clock:
 #: on a shared machine the wall clock counts the other processes' time too)
@@ -83,17 +84,6 @@ def end_to_end(d: Path, fmt: str, m: int, f, w, dt: float, repeat: int) -> list:
             ("  of which reading and writing the tables alone", m / t_io)]
 
 
-LAUNCH = r'''
-import json, resource, subprocess, sys, time
-t0 = time.perf_counter()
-r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-wall = time.perf_counter() - t0
-use = resource.getrusage(resource.RUSAGE_CHILDREN)
-print(json.dumps({"wall": wall, "cpu": use.ru_utime + use.ru_stime,
-                  "rss": use.ru_maxrss * 1024, "rc": r.returncode,
-                  "err": r.stderr.decode(errors="replace")[-2000:]}))
-'''
-
 #: ``inscomp motion`` with the chunked path refused: the whole-record path, for the memory
 #: figures' reference
 WHOLE = r'''
@@ -129,7 +119,6 @@ def memory(d: Path, f, w, dt: float, long: bool, *, mode: str = "delayed",
            report: bool = False) -> list:
     """Peak RSS and time of ``inscomp motion --mode MODE`` (with ``--report``), chunked and
     whole-record."""
-    import json
     import shutil
 
     rows = []
@@ -145,10 +134,7 @@ def memory(d: Path, f, w, dt: float, long: bool, *, mode: str = "delayed",
                 (["--report", str(d / "rep")] if report else [])
             cmd = ([sys.executable, "-m", "inscomp.cli", *cli] if path == "chunked"
                    else [sys.executable, "-c", WHOLE, *cli])
-            r = json.loads(subprocess.run([sys.executable, "-c", LAUNCH, *cmd], check=True,
-                                          capture_output=True, text=True).stdout)
-            if r["rc"] != 0:
-                raise SystemExit(f"inscomp motion failed: {r['err']}")
+            r = launch(cmd, what="inscomp motion")
             rows.append((f"{days_ * 24} h ({m / 1e6:.2f} M rows)", path, r["wall"], r["cpu"],
                          r["rss"]))
         imu.unlink()
