@@ -253,3 +253,45 @@ def test_spread_windows_equal_the_windows_gathered_whole():
             mean, std, _ = _window_stats(blocks, None)
             got_mean, got_std = win.stats(g)
             assert np.array_equal(got_mean, mean) and np.array_equal(got_std, std)
+
+
+def test_a_zone_aware_timestamp_read_in_chunks_in_a_fresh_interpreter(tmp_path):
+    """A Parquet time column with a zone goes through the chunked reader's zone check, which
+    needs pyarrow.compute: a fresh interpreter (where nothing else has loaded it) inspects
+    the file in chunks as it does whole."""
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    n = 3000
+    stamps = pd.date_range("2026-03-29T00:00:00", periods=n, freq="10ms", tz="Europe/Oslo")
+    rng = np.random.default_rng(1)
+    pq.write_table(pa.table({"stamp": pa.array(stamps), "ax": rng.normal(0, 1e-3, n),
+                             "ay": rng.normal(0, 1e-3, n), "az": -9.81 + rng.normal(0, 1e-3, n)}),
+                   tmp_path / "z.parquet")
+    script = ("import json, sys\n"
+              "import inscomp.validate.inspect as I\n"
+              "from inscomp.validate import inspect_file\n"
+              "I.STREAM_BYTES = I.STREAM_ROWS = 0 if sys.argv[2] == 'chunked' else 1 << 62\n"
+              "def whole(*a, **k):\n"
+              "    raise SystemExit('fell back to the whole table')\n"
+              "if sys.argv[2] == 'chunked':\n"
+              "    I._load_table = whole\n"
+              "print(json.dumps(inspect_file(sys.argv[1]).as_dict()))\n")
+    got = {}
+    for path in ("chunked", "whole"):
+        r = subprocess.run([sys.executable, "-c", script, str(tmp_path / "z.parquet"), path],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr[-2000:]
+        got[path] = r.stdout
+    assert got["chunked"] == got["whole"]
+
+
+def test_a_table_whose_every_row_is_malformed_is_refused_alike(tmp_path, monkeypatch):
+    (tmp_path / "a.csv").write_text("time,ax,ay,az\n0.0,1\n0.01,2\n")
+    monkeypatch.setattr(insp, "STREAM_BYTES", 1 << 62)
+    whole = _run(tmp_path / "a.csv")
+    monkeypatch.setattr(insp, "STREAM_BYTES", 0)
+    assert _run(tmp_path / "a.csv") == whole
+    assert whole.startswith("error:") and "expected data rows" in whole

@@ -391,8 +391,10 @@ class ChunkedTable:
                 ok = numeric or pa.types.is_timestamp(v) or pa.types.is_date(v) or \
                     pa.types.is_string(v) or pa.types.is_large_string(v)
                 if pa.types.is_timestamp(v) and v.tz is not None:
+                    import pyarrow.compute as pc  # not loaded by "import pyarrow"
+
                     try:
-                        pa.compute.local_timestamp(pa.array([0], pa.timestamp(v.unit, v.tz)))
+                        pc.local_timestamp(pa.array([0], pa.timestamp(v.unit, v.tz)))
                     except pa.ArrowException:
                         raise WholeFileNeeded("an unknown time zone") from None
             else:

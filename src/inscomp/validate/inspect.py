@@ -962,6 +962,13 @@ class _ChunkedData:
             elif spill is not None:
                 self.spill.push(chunk.numbers[spill])
         self.n = self.stats[self.numeric[0]].n
+        if not self.n:        # every line malformed: the whole-file reader words it
+            raise WholeFileNeeded("no data rows")
+        self._notes = dict(self.table.notes)   # Parquet's note on naive timestamps
+        if self.iso:          # the later passes take the seconds from the temporary file
+            self.table = ChunkedTable(name, columns=self.numeric, names=names,
+                                      on_bad_line="error" if is_parquet(path) else "skip",
+                                      **_CHUNK_OPTIONS)
         self._spilled = spill
 
     def close(self):
@@ -999,8 +1006,8 @@ class _ChunkedData:
         """:func:`inscomp.io.parse_time_and_note`'s note on date-times without a zone."""
         from inscomp.io.table import _ZONE_RE
 
-        if self.time_col in self.table.notes:
-            return self.table.notes[self.time_col]
+        if self.time_col in self._notes:
+            return self._notes[self.time_col]
         if self._raw_ends[0] is None:
             return None
         if all(_ZONE_RE.search(str(v)[10:]) for v in self._raw_ends):
