@@ -376,24 +376,25 @@ def test_mag_cols_with_the_vru_go_through_the_chunks(cli, buoy, tmp_path, mode, 
     assert out == (tmp_path / "p.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
 
 
-@pytest.mark.parametrize("case", ["nan", "form", "missing", "nan_and_step"])
+@pytest.mark.parametrize("case", ["nan", "form", "twice", "missing", "nan_and_step"])
 def test_mag_cols_errors_are_the_whole_paths(cli, buoy, tmp_path, case):
     """A magnetometer value that is not finite in a late chunk, an option of two names, a
     column the file lacks, and a NaN with a step off the nominal one before it: the
     whole-record path's error word for word (the samples' own first), no output left."""
     imu = tmp_path / "mag.csv"
-    _with_mag(buoy / "imu.csv", imu, nan_row=3700 if case != "form" else None)
+    _with_mag(buoy / "imu.csv", imu, nan_row=3700 if case not in ("form", "twice") else None)
     if case == "nan_and_step":
         tab = pacsv.read_csv(imu)
         t = tab.column("time").to_numpy().copy()
         t[3800:] += 0.3 * (t[1] - t[0])
         pacsv.write_csv(tab.set_column(0, "time", pa.array(t)), imu)
-    cols = {"form": "mx,my", "missing": "mx,my,mq"}.get(case, "mx,my,mz")
+    cols = {"form": "mx,my", "twice": "mx,mx,my", "missing": "mx,my,mq"}.get(case, "mx,my,mz")
     _, _, whole_err = _run(cli, imu, tmp_path / "w.csv", "--mag-cols", cols, whole=True)
     with mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
         code, _, err = _run(cli, imu, tmp_path / "c.csv", "--mag-cols", cols)
     assert code != 0 and err == whole_err, err
     expected = {"nan": "column 'my': expected a finite number", "form": "three column names",
-                "missing": "mq", "nan_and_step": "expected a regular step"}[case]
+                "twice": "three column names", "missing": "mq",
+                "nan_and_step": "expected a regular step"}[case]
     assert expected in err
     assert sorted(p.name for p in tmp_path.iterdir()) == [imu.name]

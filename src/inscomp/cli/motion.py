@@ -88,7 +88,7 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
     mag_b = None
     if mag_cols:
         names = [c.strip() for c in mag_cols.split(",")]
-        if len(names) != 3 or not all(names):
+        if len(names) != 3 or not all(names) or len(set(names)) != 3:
             raise ConfigError(f"Expected --mag-cols as three column names mx,my,mz, got "
                               f"{mag_cols!r}")
         tab = read_table(imu, columns=names)
@@ -625,11 +625,9 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
         mag = mag_names = None
         if mag_cols:
             mag_names = [c.strip() for c in mag_cols.split(",")]
-            if len(mag_names) != 3 or not all(mag_names):
+            if len(mag_names) != 3 or not all(mag_names) or len(set(mag_names)) != 3:
                 found[4] = ConfigError(f"Expected --mag-cols as three column names mx,my,mz, "
                                        f"got {mag_cols!r}")
-            elif len(set(mag_names)) != 3:
-                raise WholeFileNeeded("a magnetometer column named twice")
             else:
                 mag = _TableRows(stack.enter_context(ReadAhead(
                     ChunkedTable(imu, columns=mag_names), depth=2)), mag_names)
