@@ -15,7 +15,8 @@ import tempfile
 
 import numpy as np
 
-__all__ = ["TempRows", "check_room", "median_of_blocks", "release", "release_rows"]
+__all__ = ["TempRows", "check_room", "column_median", "median_of_blocks", "release",
+           "release_rows"]
 
 
 class TempRows:
@@ -179,3 +180,18 @@ def median_of_blocks(blocks, m: int) -> float:
             above = min(above, float(up.min()))
     hi = lo if at_most > m // 2 else above
     return float(np.mean(np.array([lo, hi])))
+
+
+def column_median(a, col: int, m: int, *, rows: int = 1 << 16, release=release_rows) -> float:
+    """``np.nanmedian`` of column ``col`` of the first ``m`` rows of a 2-D array (in memory, or
+    mapped from a file: :meth:`TempRows.map`), read ``rows`` at a time and their pages given
+    back (``release``) as they are read (:func:`median_of_blocks`); NaN when it holds no
+    number."""
+    def blocks():
+        for lo in range(0, m, rows):
+            hi = min(m, lo + rows)
+            x = np.array(a[lo:hi, col])
+            release(a, lo, hi)
+            yield x[~np.isnan(x)]
+
+    return median_of_blocks(blocks, sum(b.size for b in blocks()))

@@ -427,9 +427,9 @@ def _time_column(cols, kinds, numeric, time_col, guessed: dict, share) -> str:
     number column that increases in more than 95 % of its steps (``share(c)``, see
     :func:`_rising_share`)."""
     if time_col is None:
-        named = [c for c in cols if _TIME_NAME.match(c.strip())]
-        if named:
-            time_col, guessed["time_column"] = named[0], "by name"
+        named = _named_time(cols, None)
+        if named is not None:
+            time_col, guessed["time_column"] = named, "by name"
         else:
             best, best_share = None, 0.0
             for c in numeric:
@@ -847,12 +847,13 @@ class _WholeData:
         self.w_file = _signed(g_cols, self.cols, self.num)
 
     def file_units(self, acc, a_axes, g_cols, *, accel, gyro):
+        """The rest in the file's numbers (where a unit is guessed from the data) and the
+        rates' peak and longest spin (where the gyro's is)."""
         st_file = peak = sustained = None
-        if self.f_file is not None:
+        if self.f_file is not None and (accel or gyro):    # the rest: both guesses use it
             st_file = find_stationary(np.where(self.finite_t, self.t, 0.0), self.f_file,
                                       axes=a_axes or (), omega=None)
-        self.st_file = st_file
-        if self.w_file is not None:
+        if self.w_file is not None and gyro:
             finite_w = np.isfinite(self.w_file)
             peak = float(np.max(np.abs(self.w_file[finite_w]))) if finite_w.any() else 0.0
             sustained = _longest_spin(np.where(self.finite_t, self.t, np.nan), self.w_file)[0]
@@ -1107,23 +1108,19 @@ class _ChunkedData:
         self.acc, self.g_cols = acc, g_cols
 
     def _signed(self, names, numbers):
-        if not names:
-            return None
-        return np.stack([numbers[b] * sign for b, sign in
-                         (signed_column(c, self.cols) for c in names)], axis=1)
+        return _signed(names, self.cols, numbers.__getitem__)
 
     def file_units(self, acc, a_axes, g_cols, *, accel, gyro):
         """The rest in the file's numbers and the rates' peak and longest spin: one pass, only
         where a unit is guessed from the data."""
         from inscomp.validate.stationary import StationaryStream
 
-        self.st_file = None
         if not (accel or gyro):
             self.passes.remove("units")
             return None, None, None
         st = StationaryStream(len(acc), axes=a_axes or ()) if acc else None
         spin = SanityStream(axes=("x", "y", "z"), columns=("ax", "ay", "az"), omega=True,
-                            stationary=False) if g_cols is not None else None
+                            stationary=False) if gyro else None
         peak = 0.0
         for _, numbers, t in self._chunks("units"):
             finite_t = np.isfinite(t)
@@ -1135,18 +1132,18 @@ class _ChunkedData:
                 if fw.any():
                     peak = max(peak, float(np.max(np.abs(w[fw]))))
                 spin._spin(np.where(finite_t, t, np.nan), w)
-        self.st_file = st.result() if st is not None else None
+        st_file = st.result() if st is not None else None
         sustained = None
         if spin is not None:
             if spin._run_start is not None:
                 spin._close()
             sustained = spin.spin
-        return self.st_file, peak if g_cols is not None else None, sustained
+        return st_file, peak if gyro else None, sustained
 
     def rest_rate(self, st_file):
         """``|omega|`` at rest in the file's numbers (:func:`_rest_rate`): the rows of the
         stationary segments, kept in a temporary file in one more pass, then their medians."""
-        from inscomp._spill import TempRows
+        from inscomp._spill import TempRows, column_median
 
         if st_file is None or not st_file.found or not st_file.segments.size:
             return None
@@ -1162,7 +1159,8 @@ class _ChunkedData:
                         mask[lo:hi] = True
                 if mask.any():
                     kept.append(self._signed(self.g_cols, numbers)[mask])
-            med = [_column_median(kept, j) for j in range(3)]
+            med = [column_median(kept.map(), j, kept.n, rows=1 << 20) if kept.n else
+                   float("nan") for j in range(3)]
         finally:
             kept.close()
         with np.errstate(invalid="ignore"):
@@ -1214,26 +1212,6 @@ class _ChunkedData:
             if not a_axes:
                 sw = [w for w in sw if "z axis" not in w]
         return st, sat, None if saturation else {c: v.result() for c, v in clips.items()}, sw
-
-
-def _column_median(rows, j: int) -> float:
-    """``np.nanmedian`` of column ``j`` of a :class:`inscomp._spill.TempRows` (NaN when it
-    holds no number)."""
-    from inscomp._spill import median_of_blocks, release_rows
-
-    n = rows.n
-    if not n:
-        return float("nan")
-    a = rows.map()
-
-    def blocks():
-        for lo in range(0, n, 1 << 20):
-            hi = min(n, lo + (1 << 20))
-            x = np.array(a[lo:hi, j])
-            release_rows(a, lo, hi)
-            yield x[~np.isnan(x)]
-
-    return median_of_blocks(blocks, sum(b.size for b in blocks()))
 
 
 # ---- GNSS and bags --------------------------------------------------------------------------

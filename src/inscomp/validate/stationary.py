@@ -529,14 +529,7 @@ _SPILL_WINDOWS = 1 << 18
 
 def _median(a, col: int, m: int, release_rows) -> float:
     """``np.median`` of column ``col`` of the first ``m`` rows of ``a`` (not NaN), read in
-    windows of :data:`_STATS_ROWS` rows (:func:`inscomp._spill.median_of_blocks`)."""
-    from inscomp._spill import median_of_blocks
+    windows of :data:`_STATS_ROWS` rows (:func:`inscomp._spill.column_median`)."""
+    from inscomp._spill import column_median
 
-    def blocks():
-        for lo in range(0, m, _STATS_ROWS):
-            hi = min(m, lo + _STATS_ROWS)
-            x = np.array(a[lo:hi, col])
-            release_rows(a, lo, hi)
-            yield x
-
-    return median_of_blocks(blocks, m)
+    return column_median(a, col, m, rows=_STATS_ROWS, release=release_rows)
