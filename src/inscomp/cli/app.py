@@ -91,27 +91,49 @@ def _click_exceptions():
 
 @contextlib.contextmanager
 def _noting_interrupts():
-    """Yield a list that gets an item when Ctrl-C (SIGINT) arrives; the interrupt itself is
-    raised as always (``KeyboardInterrupt``). Recent typer turns it into a plain exit code
-    130 inside the app, so the list is how ``main`` knows to say why it stopped."""
+    """Yield a list that gets the signal's number when Ctrl-C (SIGINT), SIGTERM (``kill``, a
+    scheduler's stop) or SIGHUP (the terminal closed) arrives. Each is raised as
+    ``KeyboardInterrupt``, so the run unwinds as from Ctrl-C: every temporary file and
+    half-written output is removed (by default SIGTERM and SIGHUP would end the process at
+    once and leave them). Recent typer turns the interrupt into a plain exit code 130 inside
+    the app, so the list is how ``main`` knows to say why it stopped. A signal whose handler
+    is not the default (someone else's, or ignored, as under ``nohup``) is left alone, and so
+    is every signal off the main thread."""
     import signal
     import threading
 
     seen: list = []
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield seen           # someone else's handler (or not the main thread): left alone
+    if threading.current_thread() is not threading.main_thread():
+        yield seen
         return
+    defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
+    if hasattr(signal, "SIGHUP"):
+        defaults[signal.SIGHUP] = signal.SIG_DFL
+    ours = [s for s, default in defaults.items() if signal.getsignal(s) is default]
 
-    def on_sigint(signum, frame):
+    def on_signal(signum, frame):
         seen.append(signum)
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGINT, on_sigint)
+    for s in ours:
+        signal.signal(s, on_signal)
     try:
         yield seen
     finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        for s in ours:
+            signal.signal(s, defaults[s])
+
+
+def _stopped(seen: list) -> tuple[str, int]:
+    """The line and the exit code of a run stopped by a signal: ``interrupted`` and 130 for
+    Ctrl-C (or an interrupt without a signal), ``terminated (SIGTERM)`` and 128 + its number
+    for the others, as a shell reports a process they end."""
+    import signal
+
+    last = seen[-1] if seen else signal.SIGINT
+    if last == signal.SIGINT:
+        return "inscomp: interrupted", EXIT_INTERRUPTED
+    return f"inscomp: terminated ({signal.Signals(last).name})", 128 + int(last)
 
 
 def main(argv=None) -> None:
@@ -119,9 +141,11 @@ def main(argv=None) -> None:
     one line on stderr.
 
     Exit codes: 0 success; 2 bad usage or bad input (``inscomp: error: ...``, naming the
-    file, the column, the line or time, and what was expected); 130 interrupted; 1 an
-    internal error (a bug: one line asking to report it; ``--debug`` anywhere on the command
-    line, or ``INSCOMP_DEBUG=1``, shows the traceback instead). Python warnings that reach
+    file, the column, the line or time, and what was expected); 130 interrupted (Ctrl-C),
+    143 terminated (SIGTERM), 129 hung up (SIGHUP), each after removing its temporary files
+    and partial outputs; 1 an internal error (a bug: one line asking to report it;
+    ``--debug`` anywhere on the command line, or ``INSCOMP_DEBUG=1``, shows the traceback
+    instead). Python warnings that reach
     the boundary are printed as ``inscomp: warning: ...`` lines.
     """
     import os
@@ -146,7 +170,8 @@ def main(argv=None) -> None:
             rv = app(args=args, standalone_mode=False, prog_name="inscomp")
             code = rv if isinstance(rv, int) else 0
             if interrupted and code == EXIT_INTERRUPTED:   # typer turned Ctrl-C into 130
-                typer.echo("inscomp: interrupted", err=True)
+                line, code = _stopped(interrupted)
+                typer.echo(line, err=True)
         except InscompError as exc:
             typer.echo(f"inscomp: error: {_plain(exc)}", err=True)
             code = EXIT_BAD_INPUT
@@ -165,11 +190,11 @@ def main(argv=None) -> None:
             elif debug and cause is not None and not isinstance(cause, KeyboardInterrupt):
                 raise
             else:
-                typer.echo("inscomp: interrupted", err=True)
-                code = EXIT_INTERRUPTED
+                line, code = _stopped(interrupted)
+                typer.echo(line, err=True)
         except KeyboardInterrupt:
-            typer.echo("inscomp: interrupted", err=True)
-            code = EXIT_INTERRUPTED
+            line, code = _stopped(interrupted)
+            typer.echo(line, err=True)
         except BrokenPipeError:
             # the reader of our standard output went away (``inscomp ... | head``)
             sys.stderr.close()

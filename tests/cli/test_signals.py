@@ -1,0 +1,114 @@
+"""SIGTERM and SIGHUP end a command as Ctrl-C does: every temporary file and partial output
+removed, one line on stderr, the exit code a shell gives (128 + the signal's number).
+
+By default these signals end a Python process at once, which left the output's ``.part``
+draft and the temporary files behind. A signal the caller set to be ignored (``nohup``) stays
+ignored. The stream command's own stop between batches is tested in ``test_stream.py``.
+"""
+
+import os
+import signal
+import time
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+pytestmark = [pytest.mark.posix, pytest.mark.slow]
+
+SIGNALS = [pytest.param(signal.SIGTERM, "SIGTERM", id="SIGTERM"),
+           pytest.param(getattr(signal, "SIGHUP", None), "SIGHUP", id="SIGHUP")]
+
+
+def _record(path, n):
+    t = np.arange(n) * 0.01
+    f = np.sin(2 * np.pi * 0.2 * t)
+    pq.write_table(pa.table({"time": t, "ax": f, "ay": 0.5 * f, "az": -f}), path)
+
+
+def _start(cli_process, tmp_path, *args, disposition=signal.SIG_DFL, signum=signal.SIGTERM):
+    """The command in a fresh interpreter with its own temporary folder, and that folder;
+    ``signum``'s disposition in the child set to ``disposition`` whatever it inherits."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    p = cli_process.start(*args, env=env, stderr=-1,
+                          preexec_fn=lambda: signal.signal(signum, disposition))
+    return p, tmp
+
+
+def _wait_for(p, found, what):
+    deadline = time.monotonic() + 60
+    while not found():
+        assert p.poll() is None, f"the run ended before {what}"
+        assert time.monotonic() < deadline, f"no {what} within 60 s"
+        time.sleep(0.005)
+
+
+def _drafts(folder):
+    return [f for f in folder.iterdir() if f.name.endswith(".part")]
+
+
+@pytest.mark.parametrize("signum,name", SIGNALS)
+def test_a_signal_while_the_output_is_written_leaves_no_draft(tmp_path, cli_process,
+                                                              signum, name):
+    src, out = tmp_path / "in.parquet", tmp_path / "out.csv"
+    _record(src, 3_000_000)
+    p, tmp = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
+                    "--f0-hz", "0.2", "--out", out, signum=signum)
+    try:
+        _wait_for(p, lambda: _drafts(tmp_path), "draft of the output")
+        p.send_signal(signum)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    text = err.decode() if isinstance(err, bytes) else err
+    assert p.returncode == 128 + signum, text
+    assert text.strip().splitlines()[-1] == f"inscomp: terminated ({name})", text
+    assert "Traceback" not in text
+    assert not out.exists()
+    assert _drafts(tmp_path) == []
+    assert list(tmp.iterdir()) == []
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["in.parquet", "tmp"]
+
+
+def test_sigterm_in_the_smoother_removes_its_temporary_files(tmp_path, cli_process):
+    """``--delayed`` spills the record to a temporary folder first: SIGTERM there."""
+    src, out = tmp_path / "in.parquet", tmp_path / "out.csv"
+    _record(src, 3_000_000)
+    p, tmp = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
+                    "--delayed", "--f0-hz", "0.2", "--out", out)
+    try:
+        _wait_for(p, lambda: any(d.name.startswith("inscomp-smooth-") for d in tmp.iterdir()),
+                  "smoother's folder")
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    text = err.decode() if isinstance(err, bytes) else err
+    assert p.returncode == 143, text
+    assert text.strip().splitlines()[-1] == "inscomp: terminated (SIGTERM)", text
+    assert not out.exists()
+    assert list(tmp.iterdir()) == []
+    assert _drafts(tmp_path) == []
+
+
+def test_sighup_ignored_by_the_caller_stays_ignored(tmp_path, cli_process):
+    """Under ``nohup`` (SIGHUP ignored) a hang-up does not stop the run: it finishes."""
+    src, out = tmp_path / "in.parquet", tmp_path / "out.csv"
+    _record(src, 1_000_000)
+    p, _ = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
+                  "--f0-hz", "0.2", "--out", out, "-q",
+                  disposition=signal.SIG_IGN, signum=signal.SIGHUP)
+    try:
+        _wait_for(p, lambda: _drafts(tmp_path), "draft of the output")
+        p.send_signal(signal.SIGHUP)
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, err
+    assert out.exists() and len(out.read_text().splitlines()) == 1_000_001   # header + rows
