@@ -63,7 +63,7 @@ def _tables(draw):
     for _ in range(draw(st.integers(0, 4))):                             # NaN anywhere
         values[int(rng.integers(0, n)), int(rng.integers(0, 7))] = np.nan
     layout = draw(st.sampled_from(["named", "plain", "headerless", "parquet", "gz", "iso",
-                                   "iso_naive", "iso_parquet"]))
+                                   "iso_naive", "iso_parquet", "iso_text_parquet"]))
     if layout.startswith("iso"):
         values[~np.isfinite(values[:, 0]), 0] = 0.0     # an empty date-time: refused alike
     decimals = draw(st.sampled_from([4, 6, 9]))
@@ -81,10 +81,12 @@ def _write(path, values, layout, ms, decimals, bad_line):
         names[0] = "stamp"
         stamps = pd.to_datetime(np.round(values[:, 0] * (1e3 if not ms else 1.0) * 1e3),
                                 unit="us", utc=layout != "iso_naive")
-    if layout in ("parquet", "iso_parquet"):
+    if layout in ("parquet", "iso_parquet", "iso_text_parquet"):
         path = path.with_suffix(".parquet")
         cols = {c: values[:, j] for j, c in enumerate(names)}
-        if stamps is not None:
+        if layout == "iso_text_parquet":      # ISO text in a string column, with a zone
+            cols["stamp"] = pa.array(stamps.strftime("%Y-%m-%dT%H:%M:%S.%f") + "Z")
+        elif stamps is not None:
             cols["stamp"] = pa.array(stamps)
         pq.write_table(pa.table(cols), path, row_group_size=97)
         return path
@@ -295,3 +297,30 @@ def test_a_table_whose_every_row_is_malformed_is_refused_alike(tmp_path, monkeyp
     monkeypatch.setattr(insp, "STREAM_BYTES", 0)
     assert _run(tmp_path / "a.csv") == whole
     assert whole.startswith("error:") and "expected data rows" in whole
+
+
+@pytest.mark.parametrize("zone", ["Z", "+02:00", ""])
+def test_iso_text_in_a_parquet_string_column_is_read_as_date_times(tmp_path, monkeypatch,
+                                                                   zone):
+    """ISO date-times stored as text in Parquet are read as the same text in a CSV file is
+    (and as ``process`` reads them: by the first value), on both paths; they were counted
+    as 3000 non-finite times."""
+    import pandas as pd
+
+    rng = np.random.default_rng(5)
+    f, w = _record(rng, 3000, g_unit=False, deg_s=False, z=-1.0, clip=False, rest=1000)
+    stamps = pd.to_datetime(1_767_225_600_000_000 + np.arange(3000) * 10_000, unit="us")
+    text = list(stamps.strftime("%Y-%m-%dT%H:%M:%S.%f") + zone)
+    cols = {"stamp": pa.array(text)} | {c: f[:, j] for j, c in enumerate(["ax", "ay", "az"])}
+    pq.write_table(pa.table(cols), tmp_path / "s.parquet", row_group_size=500)
+    csv = tmp_path / "s.csv"
+    csv.write_text("stamp,ax,ay,az\n" + "\n".join(
+        f"{s},{a:.17g},{b:.17g},{c:.17g}" for s, (a, b, c) in zip(text, f, strict=True)) + "\n")
+    whole, chunked = _both(monkeypatch, tmp_path / "s.parquet", 700)
+    assert chunked == whole
+    assert whole["time"]["non_finite"] == 0
+    assert whole["time"]["unit"] == "iso"
+    # seconds since 1970 as float64 step by 2.4e-7 s: a 10 ms step reads to 1e-5 of itself
+    assert abs(whole["time"]["rate_hz"] - 100.0) < 1e-3           # Hz
+    from_csv, _ = _both(monkeypatch, csv, 50_000)
+    assert whole["time"] == from_csv["time"]

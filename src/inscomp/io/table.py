@@ -1194,6 +1194,15 @@ def _parquet_kinds(path: Path) -> dict[str, str]:
             kinds[f.name] = "number"
         elif pa.types.is_string(t) or pa.types.is_large_string(t):
             kinds[f.name] = "text"
+    # text whose first value is an ISO date-time is date-times, by the rule parse_time reads
+    # it with (its first value), as in a CSV file
+    text = [n for n, k in kinds.items() if k == "text"]
+    if text:
+        first = next(pq.ParquetFile(path).iter_batches(batch_size=1, columns=text), None)
+        for n in text if first is not None and first.num_rows else ():
+            value = first.column(n)[0].as_py()
+            if isinstance(value, str) and _ISO_RE.match(value) and not _is_value_number(value):
+                kinds[n] = "iso"
     return kinds
 
 
