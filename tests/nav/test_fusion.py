@@ -288,7 +288,7 @@ def _motion_setup(**config):
     return cfg, cfg.params(), L @ L.T + np.eye(15), rot.euler_to_dcm([0.1, -0.2, 0.7])
 
 
-def test_motion_noise_is_zero_without_motion_and_off_by_default():
+def test_motion_noise_is_zero_without_motion_and_on_by_default():
     cfg, prm, P0, C = _motion_setup()
     P = P0.copy()
     ke.motion_noise(P, 0.01, C, np.zeros(3), np.zeros(3), prm, False)
@@ -297,9 +297,11 @@ def test_motion_noise_is_zero_without_motion_and_off_by_default():
     ke.motion_noise(P, 0.01, C, np.array([0.0, 0.0, -9.81]), np.zeros(3), prm, False)
     assert np.array_equal(P[6:9], P0[6:9])  # no rotation: the attitude block untouched
     assert not np.array_equal(P[3:6, 3:6], P0[3:6, 3:6])
-    default = fusion.FusionConfig(profile="icm45686").params()
-    assert default[ke.PRM_MOTION] == 0.0
-    assert np.all(default[ke.PRM_MOTION:ke.PRM_SIZE] == 0.0)
+    default = fusion.FusionConfig(profile="icm45686")
+    assert default.motion_noise and default.noise_scale == 2.0
+    assert default.params()[ke.PRM_MOTION] == 1.0
+    off = fusion.FusionConfig(profile="icm45686", motion_noise=False).params()
+    assert np.all(off[ke.PRM_MOTION:ke.PRM_SIZE] == 0.0)
     with pytest.raises(ConfigError, match="motion_noise_corr_s"):
         fusion.FusionConfig(profile="icm45686", motion_noise=True, motion_noise_corr_s=-1.0)
 

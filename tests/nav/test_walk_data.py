@@ -53,34 +53,28 @@ def test_fifteen_second_outages_against_withheld_rtk_fixes(walk):
     filt = np.concatenate(err[False])
     smooth = np.concatenate(err[True])
     assert filt.size == 188  # withheld RTK-fixed epochs (the second half is mostly float)
-    # measured: filter RMS 1.06 m, 95 % 2.24 m, max 2.96 m; smoother 0.15 / 0.26 / 0.28 m
+    # measured: filter RMS 1.17 m, 95 % 2.66 m, max 3.71 m; smoother 0.15 / 0.25 / 0.27 m
+    # (without the motion noise, the default before: 1.06 / 2.24 / 2.96, 0.15 / 0.26 / 0.28;
+    # over 15 placements of the outages, though, the defaults are the more accurate: below)
     assert np.sqrt(np.mean(filt ** 2)) < 1.5  # m
     assert np.percentile(filt, 95) < 3.2  # m
-    assert np.max(filt) < 4.0  # m
+    assert np.max(filt) < 4.5  # m
     assert np.sqrt(np.mean(smooth ** 2)) < 0.25  # m
     assert np.max(smooth) < 0.45  # m
 
 
-
-def test_motion_noise_option_on_the_walk(walk):
-    """``noise_scale=1, motion_noise=True`` (the profile's white noise plus the noise of its
-    unestimated scale factors and misalignments; not the default): the position NIS median
-    in the 95 % band of the median of its 820 updates, but the forward filter 0.12 m less
-    accurate than the defaults and the velocity NIS still out of band (docs/navigation.md,
-    section 11)."""
-    from scipy.stats import chi2
-
-    from inscomp.nav.consistency import median_band
-
+def _runs(walk, patterns, fusion):
+    """Forward and smoothed errors [m] at the withheld fixes of one run per pattern, and
+    the position and velocity NIS with their status, over the runs' GNSS updates."""
     rec, notes, _, g = walk
     dur = float(rec.time[-1] - rec.time[0])
     err = {False: [], True: []}
     nis, status = [], []
-    for pattern in PATTERNS:
+    for pattern in patterns:
         opts = nv.NavOptions(profile="icm45686", imu_rpy_deg=(180.0, 0.0, -90.0),
                              lever_arm_m=(0.0, 0.05, 0.0), sampling="point", smooth=True,
                              outages=tuple(nv.outage_windows((), [pattern], duration_s=dur)),
-                             fusion={"noise_scale": 1.0, "motion_noise": True})
+                             fusion=fusion)
         res = nv.navigate(rec, g, opts, imu_notes=notes)
         for smoothed in (False, True):
             err[smoothed].append(nv.score_withheld(res, quality=1, smoothed=smoothed).errors_m)
@@ -88,15 +82,55 @@ def test_motion_noise_option_on_the_walk(walk):
         status.append(res.forward.gnss_status[:, :2])
     nis, status = np.concatenate(nis), np.concatenate(status)
     tried = np.isin(status, (1, 2, 3, 5)) & np.isfinite(nis)
-    assert np.all(tried.sum(axis=0) == 820)
     med = [float(np.median(nis[tried[:, c], c])) for c in (0, 1)]
     gated = 100.0 * np.sum(tried & (status == 2), axis=0) / tried.sum(axis=0)
+    rms = [float(np.sqrt(np.mean(np.concatenate(err[s]) ** 2))) for s in (False, True)]
+    return rms, med, gated, tried.sum(axis=0)
+
+
+OLD = {"motion_noise": False}   # the defaults before: a factor 2 on the profile's noise alone
+
+
+def test_the_defaults_position_nis_is_nearly_consistent_on_the_walk(walk):
+    """The defaults' process noise adds that of the unestimated scale factors and
+    misalignments (``motion_noise``) to twice the profile's white noise: the position NIS
+    median just below the 95 % band of the median of its 820 updates (slightly
+    conservative), few gated, where without it the filter was overconfident; the velocity
+    NIS still out of band (RTKLIB's velocities lag in the turns of a hand:
+    docs/navigation.md, section 11)."""
+    from scipy.stats import chi2
+
+    from inscomp.nav.consistency import median_band
+
+    _, med, gated, n = _runs(walk, PATTERNS, {})
+    assert np.all(n == 820)
     lo, hi = median_band(3, 820)  # 2.19-2.55 around chi2(3)'s median 2.37
     assert chi2.ppf(0.5, 3) == pytest.approx(2.366, abs=1e-3)
-    # measured: position NIS median 2.34, 3.0 % gated (25 of 820); velocity 1.75, 8.0 %
-    assert lo <= med[0] <= hi
+    # measured: position NIS median 2.11, 3.0 % gated (25 of 820); velocity 1.75, 8.0 %
+    assert lo - 0.2 <= med[0] <= hi
     assert gated[0] < 4.0  # %
     assert 1.5 < med[1] < lo and gated[1] > 5.0  # velocity: still not consistent
-    # measured: filter RMS 1.183 m, smoother 0.159 m (defaults: 1.061 m, 0.150 m)
-    assert np.sqrt(np.mean(np.concatenate(err[False]) ** 2)) < 1.3  # m
-    assert np.sqrt(np.mean(np.concatenate(err[True]) ** 2)) < 0.2  # m
+    _, old_med, old_gated, _ = _runs(walk, PATTERNS, OLD)
+    # measured without the motion noise: position NIS median 6.29, 21.6 % gated
+    assert old_med[0] > 5.0 and old_gated[0] > 15.0  # %
+
+
+SWEEP = tuple(f"30:15:{s:g}:-30" for s in np.arange(25.0, 60.01, 2.5))
+
+
+def test_the_defaults_are_more_accurate_over_fifteen_placements_of_the_outages(walk):
+    """The two complementary runs above score 4 outage windows, and any small change of the
+    filter moves them by 0.2-0.4 m (the defaults before, without the motion noise, score
+    1.06 m there, the present ones 1.17 m). Over 15 placements (one run from each start 25,
+    27.5 ... 60 s: 30 windows) the present defaults beat those before, forwards and
+    smoothed, and their position NIS median is near the chi-square median
+    (studies/nav_walk_consistency.py --sweep)."""
+    new, new_med, new_gated, _ = _runs(walk, SWEEP, {})
+    old, old_med, _, _ = _runs(walk, SWEEP, OLD)
+    # measured: filter RMS 1.225 m against 1.560 m; smoother 0.101 m against 0.136 m;
+    # position NIS median 2.15 against 6.04, 3.6 % gated against 22.6 %
+    assert new[0] < 0.85 * old[0]
+    assert new[1] < 0.9 * old[1]
+    assert new[0] < 1.4 and new[1] < 0.13  # m
+    assert 1.95 <= new_med[0] <= 2.55 and old_med[0] > 5.0
+    assert new_gated[0] < 5.0  # %

@@ -140,9 +140,11 @@ class FusionConfig:
     course_yaw_sd_deg : float
         1-sigma of the heading set from a course over ground [deg].
     noise_scale : float
-        Factor on the white-noise densities of the profile (>= 1; 1: the profile's; the
-        default 2 covers what the 15 states do not model: scale factors, misalignment,
-        vibration; ``motion_noise`` models the first two from the profile instead).
+        Factor on the white-noise densities of the profile (>= 1; 1: the profile's own;
+        default 2). What the 15 states do not model is, since ``motion_noise`` became the
+        default, mostly the motion noise's: the scale factors and misalignments, from the
+        profile. The factor 2 is kept: with 1 the simulated ship's 60 s outage errs by
+        4 times its sigma (2.3 with 2) and 13 % more (``docs/navigation.md``, section 11).
     coning, sculling : bool
         Corrections of the mechanization.
     states : {15, 21}
@@ -190,8 +192,9 @@ class FusionConfig:
         x_i^2 + sigma_m^2 (|x|^2 - x_i^2)`` per axis, for the mean specific force (gravity
         included) and the mean rate of each covariance interval; with ``states=21`` the
         scale factors are states, and only the misalignments count
-        (:func:`inscomp._kernels.eskf.motion_noise`). Default off; see
-        ``docs/navigation.md`` (section 11) for what it does on the walk.
+        (:func:`inscomp._kernels.eskf.motion_noise`). Default on; see
+        ``docs/navigation.md`` (section 11) for what it does on the walk and in the
+        simulated drives.
     motion_noise_corr_s : float
         Correlation time of that error as a white noise [s] (>= 0; 0, the default: the
         covariance interval, each interval an independent draw: ``(sigma |dtheta|)^2`` per
@@ -239,7 +242,7 @@ class FusionConfig:
     adaptive_r_tau_s: float = 0.0
     adaptive_r_max: float = 100.0
     adaptive_r_min: float = 0.1
-    motion_noise: bool = False
+    motion_noise: bool = True
     motion_noise_corr_s: float = 0.0
 
     def __post_init__(self):

@@ -145,10 +145,11 @@ class VehicleModel:
 #: covariance propagated at 20 Hz (and at every measurement; a land vehicle's dynamics are
 #: slow against it: the same outage errors as at 100 Hz, 0.95 against 0.94 m on car-urban),
 #: and 21 states (accelerometer and gyro scale factors, as KF-GINS): they lower the mean
-#: error of every measured row (60 s outages, mean of the maximum horizontal error: car-urban
-#: NHC + ZUPT 8.25 -> 7.16 m, with the odometer 1.57 -> 0.95 m; agv-terminal NHC + ZUPT
-#: 11.1 -> 10.6 m, with the odometer 0.75 -> 0.60 m): a land vehicle's turns show the gyro
-#: scale factor before an outage. An explicit ``--states`` / ``NavOptions(states=...)`` /
+#: error of the rows with the wheel speed and the smoother's of every row (60 s outages, mean
+#: of the maximum horizontal error: car-urban with the odometer 1.50 -> 0.94 m, NHC + ZUPT
+#: alone 7.35 -> 7.49 m; agv-terminal with the odometer 0.74 -> 0.60 m, NHC + ZUPT 10.9 ->
+#: 10.9 m; docs/navigation.md section 11): a land vehicle's turns show the gyro scale factor
+#: before an outage. An explicit ``--states`` / ``NavOptions(states=...)`` /
 #: ``fusion={"states": ...}`` wins. ``ship`` and ``pedestrian`` take none of these settings,
 #: so they stay at 15 states: nothing was measured for them (on the handheld walk of
 #: docs/navigation.md section 8, without a preset, 21 states cost the forward filter 0.47 m).
