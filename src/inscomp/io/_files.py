@@ -10,6 +10,7 @@ file is one error naming the file and saying what was expected, never a tracebac
 from __future__ import annotations
 
 import gzip
+import os
 import zlib
 from contextlib import contextmanager
 from pathlib import Path
@@ -84,6 +85,27 @@ def read_bytes(path) -> bytes:
         return fh.read()
 
 
+def _check_not_a_pipe(path) -> None:
+    """Refuse a pipe, a FIFO, a socket or a device (``<(cat log.csv)``, ``/dev/stdin``) before
+    it is opened: every reader reads a file more than once (its layout or format, then its
+    rows), so a pipe gave a misleading error on the second read ("an empty file", "no
+    header", columns ``col1 ...``), and opening a FIFO with no writer hung. A path that
+    cannot be examined is left to the reader's own error."""
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, TypeError, ValueError):
+        return
+    kinds = ((stat.S_ISFIFO, "a pipe or FIFO"), (stat.S_ISSOCK, "a socket"),
+             (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"))
+    for test, kind in kinds:
+        if test(mode):
+            raise InputError(f"expected a file, got {kind}: inscomp reads its input files "
+                             "more than once (their layout, then their rows); save the data "
+                             "to a file first (live data: inscomp stream)")
+
+
 @contextmanager
 def reading(path, what: str = "a readable file"):
     """Read ``path`` inside this block: its errors become one :class:`InputError` naming it.
@@ -106,6 +128,7 @@ def reading(path, what: str = "a readable file"):
         Naming the file, for any of the errors above.
     """
     with about_file(path, what):
+        _check_not_a_pipe(path)
         try:
             yield
         except (InscompError, FileNotFoundError, IsADirectoryError, PermissionError):
