@@ -137,3 +137,44 @@ def test_the_streamed_scores_are_score_motions(n, monkeypatch):
         np.testing.assert_allclose(series.scores.hs_m(), 4.0 * np.std(ref["heave_m"][keep]),
                                    rtol=1e-12)
     assert got[0] == got[1]                          # the same bits, whatever the pieces
+
+
+@pytest.mark.parametrize("columns,panels", [
+    (("yaw_deg",), None),                              # yaw is scored in the table only
+    (("heave_m",), ["displacement error [cm]"]),
+    (("roll_deg", "yaw_deg"), ["attitude error [deg]"]),
+    (("pitch_deg", "sway_m"), ["attitude error [deg]", "displacement error [cm]"]),
+])
+def test_the_errors_figure_has_a_panel_per_kind_the_reference_has(tmp_path, monkeypatch,
+                                                                   columns, panels):
+    """A reference of yaw alone drew an empty errors figure; one kind alone drew an empty
+    panel for the other."""
+    import inscomp.report.html as html
+
+    cfg = sea.load_scenario("vessel-jonswap")
+    state = sea.SeaState(**cfg["sea"])
+    vessel = sea.Vessel(**{k: tuple(v) if k == "imu_lever_arm_m" else v
+                           for k, v in cfg["vessel"].items()})
+    sim = sea.simulate_sea(state, vessel, duration_s=200.0, rate_hz=10.0,
+                           profile=cfg["profile"], rng=np.random.default_rng(3),
+                           latitude_deg=cfg["latitude_deg"])
+    res = motion(sim.f_b, sim.omega_ib_b, 0.1, MotionOptions(mode="realtime",
+                                                             profile=cfg["profile"]))
+    seen = {}
+    add = html.Report.add_figure
+
+    def spy(self, name, fig, caption, *a, **k):
+        seen[name] = [ax.get_ylabel() for ax in fig.axes if ax.get_ylabel()]
+        return add(self, name, fig, caption, *a, **k)
+
+    monkeypatch.setattr(html.Report, "add_figure", spy)
+    folder = tmp_path / "rep"
+    motion_report(folder, sim.time, res, source="vessel.csv",
+                  reference={c: sim.truth[c] for c in columns})
+    html_text = (folder / "index.html").read_text()
+    if panels is None:
+        assert "errors" not in seen and not (folder / "errors.png").exists()
+        assert "yaw_deg" in html_text                                # scored in the table
+    else:
+        assert seen["errors"] == panels
+        assert (folder / "errors.png").stat().st_size > 10_000

@@ -551,7 +551,7 @@ def motion_report_of(folder, series, *, options, omega0: float, faults: int = 0,
             f": the minimum and maximum of each run of {band.block} samples "
             f"({sig(band.block / series.fs)} s)" if not band.exact else "")
             + f"; shaded, the window drawn above ({rel[0]:.0f}–{rel[-1]:.0f} s).")
-    if series.scores is not None and any(c in series.reference for c in _ANGLES + _DISPL):
+    if series.scores is not None and series.errors_drawn:    # yaw alone: in the table only
         _errors_figure(rep, series, duration)
     fs = series.fs
     f, P, nper = series.spectra()
@@ -587,19 +587,24 @@ def _errors_figure(rep, series, duration: float) -> None:
     (:attr:`MotionSeries.errors`); yaw's drift is in the table only."""
     from inscomp.report.html import draw_band, legend_outside, sig
 
-    fig, ax = rep.figure(2, 1, width_in=9.0, height_in=5.6, layout="constrained")
+    # one axes per kind of error the reference has: attitude [deg], displacement [cm]
+    kinds = sorted({0 if c.endswith("_deg") else 1 for c in series.errors_drawn})
+    row = {k: i for i, k in enumerate(kinds)}
+    fig, ax = rep.figure(len(kinds), 1, width_in=9.0, height_in=2.8 * len(kinds),
+                         layout="constrained")
     band = series.errors.band() if series.errors is not None else None
     unit, name = (3600.0, "h") if duration > 3 * 3600.0 else (1.0, "s")
     drawn = {0: 0, 1: 0}                          # lines on each axes, for their colours
     for j, c in enumerate(series.errors_drawn):
         k = 0 if c.endswith("_deg") else 1
-        draw_band(ax[k, 0], band, j, t0=series.t0, scale=100.0 if k else 1.0, lw=0.6,
+        draw_band(ax[row[k], 0], band, j, t0=series.t0, scale=100.0 if k else 1.0, lw=0.6,
                   t_unit_s=unit, label=c, color=f"C{drawn[k]}",
                   alpha=None if band.exact else 0.5)
         drawn[k] += 1
-    ax[0, 0].set_ylabel("attitude error [deg]")
-    ax[1, 0].set_ylabel("displacement error [cm]")
-    ax[1, 0].set_xlabel(f"time from the first sample [{name}]")
+    for k, label in ((0, "attitude error [deg]"), (1, "displacement error [cm]")):
+        if k in row:
+            ax[row[k], 0].set_ylabel(label)
+    ax[-1, 0].set_xlabel(f"time from the first sample [{name}]")
     for ax_ in ax[:, 0]:
         ax_.axhline(0.0, color="k", lw=0.5)
         ax_.grid(True, alpha=0.3)
