@@ -3,7 +3,8 @@ removed, one line on stderr, the exit code a shell gives (128 + the signal's num
 
 By default these signals end a Python process at once, which left the output's ``.part``
 draft and the temporary files behind. A signal the caller set to be ignored (``nohup``) stays
-ignored. The stream command's own stop between batches is tested in ``test_stream.py``.
+ignored. The stream command stops between batches instead, its output kept (exit 0):
+``test_stream.py``.
 """
 
 import os
@@ -112,3 +113,55 @@ def test_sighup_ignored_by_the_caller_stays_ignored(tmp_path, cli_process):
             p.kill()
     assert p.returncode == 0, err
     assert out.exists() and len(out.read_text().splitlines()) == 1_000_001   # header + rows
+
+
+def test_a_second_signal_while_cleaning_up_is_only_noted(tmp_path, cli_process):
+    """Two SIGTERMs a moment apart (a supervisor that repeats): the second came during the
+    clean-up of the first and printed a traceback from it; now it is noted, and the clean-up
+    runs to its end."""
+    src, out = tmp_path / "in.parquet", tmp_path / "out.csv"
+    _record(src, 3_000_000)
+    p, tmp = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
+                    "--delayed", "--f0-hz", "0.2", "--out", out)
+    try:
+        _wait_for(p, lambda: any(d.name.startswith("inscomp-smooth-") for d in tmp.iterdir()),
+                  "smoother's folder")
+        time.sleep(0.3)
+        p.send_signal(signal.SIGTERM)
+        time.sleep(0.001)
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    text = err.decode() if isinstance(err, bytes) else err
+    assert p.returncode == 143, text
+    assert "Traceback" not in text and "Exception ignored" not in text, text
+    assert text.strip().splitlines()[-1] == "inscomp: terminated (SIGTERM)", text
+    assert not out.exists() and list(tmp.iterdir()) == [] and _drafts(tmp_path) == []
+
+
+def test_a_terminal_hang_up_exits_129_and_leaves_nothing(tmp_path):
+    """The command in the foreground of a pseudo terminal that closes while the output is
+    written: SIGHUP, and stderr gone with the terminal (its writes fail with EIO, which
+    made the last line an error of its own: exit 1)."""
+    import pty
+    import sys
+
+    src, out = tmp_path / "in.parquet", tmp_path / "out.csv"
+    _record(src, 3_000_000)
+    pid, master = pty.fork()
+    if pid == 0:                                              # the child: inscomp
+        os.execv(sys.executable, [sys.executable, "-m", "inscomp.cli", "process", str(src),
+                                  "--method", "periodic", "--f0-hz", "0.2", "--out", str(out)])
+    try:
+        deadline = time.monotonic() + 60
+        while not _drafts(tmp_path):
+            assert time.monotonic() < deadline, "no draft of the output within 60 s"
+            time.sleep(0.005)
+    finally:
+        os.close(master)                   # the terminal goes: SIGHUP to its foreground
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 129
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["in.parquet"]

@@ -130,6 +130,56 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path, cli, c
     np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
+@pytest.mark.posix
+@pytest.mark.parametrize("signum,why", [(signal.SIGTERM, "terminated"),
+                                        (getattr(signal, "SIGHUP", None), "hung up")],
+                         ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_and_sighup_stop_between_batches_and_resume(files, tmp_path, cli, cli_process,
+                                                           signum, why):
+    """SIGTERM and SIGHUP stop the stream as Ctrl-C does: between batches, exit 0, the rows
+    so far whole and the state saved, so ``--resume`` ends with the uninterrupted output
+    (SIGHUP reached the command line's own handler, which stopped a batch half-way)."""
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    out = tmp_path / "s.csv"
+    lines = (files / "in.csv").read_text().splitlines(keepends=True)
+    p = cli_process.start("stream", "--input", fifo, "--method", "periodic", "--calibration",
+                          files / "cal.json", "--out", out, stderr=subprocess.PIPE, text=True,
+                          preexec_fn=lambda: signal.signal(signum, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    fd = None
+    while fd is None and time.monotonic() < deadline and p.poll() is None:
+        try:
+            fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        except OSError:
+            time.sleep(0.05)
+    assert fd is not None, \
+        p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
+    data = "".join(lines[:3000]).encode()
+    while data and time.monotonic() < deadline and p.poll() is None:
+        try:
+            data = data[os.write(fd, data):]
+        except BlockingIOError:
+            time.sleep(0.01)
+    while time.monotonic() < deadline and p.poll() is None and not (
+            out.exists() and out.stat().st_size > 50_000):
+        time.sleep(0.02)
+    p.send_signal(signum)                          # the writer's end still open: mid-stream
+    _, err = p.communicate(timeout=60)
+    os.close(fd)
+    assert p.returncode == 0, err
+    assert f"inscomp stream: {why};" in err, err
+    rows = out.read_text().splitlines()
+    assert all(r.count(",") == 6 for r in rows) and 1 < len(rows) <= 3001
+    r = cli("stream", "--input", files / "in.csv", "--method", "periodic", "--calibration",
+            files / "cal.json", "--out", out, "--resume")
+    assert r.code == 0, r.err
+    a, b = pd.read_csv(out), _batch(cli, files, "periodic", tmp_path / "b.csv")
+    assert a.shape == b.shape
+    np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
+
+
 def test_bad_line_stops_with_exit_2_and_a_valid_prefix(files, tmp_path, cli):
     lines = (files / "in.csv").read_text().splitlines(keepends=True)
     lines[400] = "3.99,0.1,oops,0.2\n"

@@ -120,9 +120,18 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
         # starts, which its worker processes inherit for their whole life (a Ctrl-C in that
         # second or two is lost; the next one stops the batch). A worker restarted later
         # ignores SIGINT through the preload (dask_setup).
+        # SIGTERM and SIGHUP are held while the cluster starts and delivered once it is up,
+        # so that the stop closes a whole cluster (one interrupted half-way left processes
+        # that Dask's own exit handler trips on); a held handler is not inherited by the
+        # spawned workers (an exec resets it), unlike an ignored signal
         main = threading.current_thread() is threading.main_thread()
         try:
             handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+            held: list = []
+            kept = {}
+            for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)) if main else ():
+                if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
+                    kept[sig] = signal.signal(sig, lambda signum, frame: held.append(signum))
             try:
                 cluster = distributed.LocalCluster(n_workers=workers or cores(),
                                                    threads_per_worker=1, processes=True,
@@ -132,6 +141,10 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
             finally:
                 if main:
                     signal.signal(signal.SIGINT, handler)
+                    for sig, old in kept.items():
+                        signal.signal(sig, old)
+                    if held:
+                        os.kill(os.getpid(), held[0])     # now, to its own handler
             client = distributed.Client(cluster, set_as_default=False)
         except BaseException:
             if cluster is not None:

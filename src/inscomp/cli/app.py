@@ -95,8 +95,10 @@ def _noting_interrupts():
     scheduler's stop) or SIGHUP (the terminal closed) arrives. Each is raised as
     ``KeyboardInterrupt``, so the run unwinds as from Ctrl-C: every temporary file and
     half-written output is removed (by default SIGTERM and SIGHUP would end the process at
-    once and leave them). Recent typer turns the interrupt into a plain exit code 130 inside
-    the app, so the list is how ``main`` knows to say why it stopped. A signal whose handler
+    once and leave them). Only the first signal raises: those that come while the run cleans
+    up are noted, so the clean-up runs to its end. Recent typer turns the interrupt into a
+    plain exit code 130 inside the app, so the list is how ``main`` knows to say why it
+    stopped. A signal whose handler
     is not the default (someone else's, or ignored, as under ``nohup``) is left alone, and so
     is every signal off the main thread."""
     import signal
@@ -113,7 +115,8 @@ def _noting_interrupts():
 
     def on_signal(signum, frame):
         seen.append(signum)
-        raise KeyboardInterrupt
+        if len(seen) == 1:     # the others are noted only: the clean-up runs to its end
+            raise KeyboardInterrupt
 
     for s in ours:
         signal.signal(s, on_signal)
@@ -124,13 +127,22 @@ def _noting_interrupts():
             signal.signal(s, defaults[s])
 
 
+def _say(line: str) -> None:
+    """A line on stderr, if there is still a stderr: after a hang-up the terminal is gone and
+    writing raises (EIO), which must not turn a clean stop into a traceback."""
+    try:
+        typer.echo(line, err=True)
+    except (OSError, ValueError):
+        pass
+
+
 def _stopped(seen: list) -> tuple[str, int]:
     """The line and the exit code of a run stopped by a signal: ``interrupted`` and 130 for
     Ctrl-C (or an interrupt without a signal), ``terminated (SIGTERM)`` and 128 + its number
     for the others, as a shell reports a process they end."""
     import signal
 
-    last = seen[-1] if seen else signal.SIGINT
+    last = seen[0] if seen else signal.SIGINT
     if last == signal.SIGINT:
         return "inscomp: interrupted", EXIT_INTERRUPTED
     return f"inscomp: terminated ({signal.Signals(last).name})", 128 + int(last)
@@ -171,9 +183,9 @@ def main(argv=None) -> None:
             code = rv if isinstance(rv, int) else 0
             if interrupted and code == EXIT_INTERRUPTED:   # typer turned Ctrl-C into 130
                 line, code = _stopped(interrupted)
-                typer.echo(line, err=True)
+                _say(line)
         except InscompError as exc:
-            typer.echo(f"inscomp: error: {_plain(exc)}", err=True)
+            _say(f"inscomp: error: {_plain(exc)}")
             code = EXIT_BAD_INPUT
         except UsageError as exc:
             exc.show()
@@ -184,17 +196,16 @@ def main(argv=None) -> None:
         except Abort as exc:
             cause = exc.__cause__ or exc.__context__
             if isinstance(cause, EOFError) and not debug:
-                typer.echo(f"inscomp: error: an input ended early (truncated file?): {cause}",
-                           err=True)
+                _say(f"inscomp: error: an input ended early (truncated file?): {cause}")
                 code = EXIT_BAD_INPUT
             elif debug and cause is not None and not isinstance(cause, KeyboardInterrupt):
                 raise
             else:
                 line, code = _stopped(interrupted)
-                typer.echo(line, err=True)
+                _say(line)
         except KeyboardInterrupt:
             line, code = _stopped(interrupted)
-            typer.echo(line, err=True)
+            _say(line)
         except BrokenPipeError:
             # the reader of our standard output went away (``inscomp ... | head``)
             sys.stderr.close()
@@ -203,19 +214,22 @@ def main(argv=None) -> None:
             if debug:
                 raise
             if isinstance(exc, MemoryError):
-                typer.echo("inscomp: error: out of memory (a record too long for this machine, "
-                           "or a setting that asks for too many samples)", err=True)
+                _say("inscomp: error: out of memory (a record too long for this machine, "
+                     "or a setting that asks for too many samples)")
                 code = EXIT_INTERNAL
+            elif interrupted:    # e.g. the terminal gone after a hang-up: stderr's EIO
+                line, code = _stopped(interrupted)
+                _say(line)
             else:
-                typer.echo(f"inscomp: error: {_os_error_text(exc)}", err=True)
+                _say(f"inscomp: error: {_os_error_text(exc)}")
                 code = EXIT_BAD_INPUT
         except Exception as exc:  # a bug: say so in one line, keep the traceback for --debug
             if debug:
                 raise
             text = _plain(str(exc).splitlines()[0]) if str(exc).strip() else ""
-            typer.echo(f"inscomp: internal error: {type(exc).__name__}"
-                       + (f": {text}" if text else "")
-                       + ". This is a bug in inscomp; please report it with the command line "
-                         "(run again with --debug for the traceback)", err=True)
+            _say(f"inscomp: internal error: {type(exc).__name__}"
+                 + (f": {text}" if text else "")
+                 + ". This is a bug in inscomp; please report it with the command line "
+                   "(run again with --debug for the traceback)")
             code = EXIT_INTERNAL
     raise SystemExit(code)

@@ -491,8 +491,9 @@ class _Output:
 
 
 class _Signals:
-    """Ctrl-C and SIGTERM stop the stream between batches (never in the middle of one, so
-    that the output and the state stay consistent); while the stream waits for input they
+    """Ctrl-C, SIGTERM and SIGHUP (the terminal closed; left alone where it is ignored, as
+    under ``nohup``) stop the stream between batches (never in the middle of one, so that
+    the output and the state stay consistent); while the stream waits for input they
     interrupt the wait."""
 
     def __init__(self):
@@ -501,13 +502,17 @@ class _Signals:
         self._old = {}
 
     def _handler(self, signum, frame):
-        self.why = "terminated" if signum == signal.SIGTERM else "interrupted"
+        self.why = ("terminated" if signum == signal.SIGTERM else
+                    "hung up" if signum == getattr(signal, "SIGHUP", None) else "interrupted")
         if self.reading:
             raise KeyboardInterrupt
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            sigs = [signal.SIGINT, signal.SIGTERM]
+            if hasattr(signal, "SIGHUP") and signal.getsignal(signal.SIGHUP) is not signal.SIG_IGN:
+                sigs.append(signal.SIGHUP)
+            for sig in sigs:
                 self._old[sig] = signal.signal(sig, self._handler)
         return self
 
