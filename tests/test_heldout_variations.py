@@ -327,24 +327,31 @@ def _navigate(cli, walk, imu, *extra, gnss="gnss", outages=("--outage-every", "3
 
 @pytest.mark.slow
 def test_walk_navigates_through_the_variations(cli, walk):
-    """docs/navigation.md's command (withheld 15 s windows from 40 s; filter RMS 1.07 m, max
-    2.96 m; smoother 0.17 m): the converted table (``--sampling point``, the raw log's
-    samples) gives the raw log's numbers; the IMU cut by 20 s at both ends (windows from
-    20 s; measured filter 1.24 m, max 3.09 m, smoother 0.20 m) and ``--vehicle pedestrian``
-    (1.07 m, 0.18 m) hold the bounds of tests/nav/test_walk_data.py (1.5 m, 4 m, 0.25 m); GNSS
-    at 1 Hz is coarser (1.43 m, smoother 0.21 m: within 2 m and 0.4 m); the IMU 50 ms late
-    and told so (``--imu-time-offset-s -0.05``) gives the same numbers to the millimetre."""
+    """docs/navigation.md's command (withheld 15 s windows from 40 s, one run; measured filter
+    RMS 1.33 m, max 3.71 m; smoother 0.16 m): the converted table (``--sampling point``, the
+    raw log's samples) gives the raw log's numbers; ``--vehicle pedestrian`` (1.33 m, 0.16 m)
+    holds the bounds of tests/nav/test_walk_data.py (1.5 m, 4.5 m, 0.25 m); the IMU cut by
+    20 s at both ends (windows from 20 s; measured filter 1.63 m, max 5.04 m, smoother 0.17
+    m) within 1.8 m, 5.5 m and 0.25 m; GNSS at 1 Hz is coarser (1.27 m, smoother 0.13 m:
+    within 2 m and 0.4 m); the IMU 50 ms late and told so (``--imu-time-offset-s -0.05``)
+    gives the same numbers to the millimetre. One placement of the outages moves these by
+    tenths of a metre with any change of the filter: before the motion noise became the
+    default the raw run read 1.07 m and the cut one 1.24 m, yet over 15 placements on the
+    cut record (windows from 5-40 s) the defaults read 4.46 m forwards and 0.11 m smoothed
+    against 4.66 m and 0.17 m before (an outage at the start, before the heading is known,
+    dominates both)."""
     raw = _navigate(cli, walk, "raw")
     assert raw["filter"][0] < 1.5 and raw["smoother"][0] < 0.25                      # m
     assert _navigate(cli, walk, "table", "--sampling", "point") == raw
     late = _navigate(cli, walk, "late", "--sampling", "point", "--imu-time-offset-s", "-0.05")
     np.testing.assert_allclose(late["filter"], raw["filter"], atol=1e-3)              # m
     np.testing.assert_allclose(late["smoother"], raw["smoother"], atol=1e-3)          # m
-    for case in (_navigate(cli, walk, "cut", "--sampling", "point",
-                           outages=("--outage-every", "30:15:20:-10")),
-                 _navigate(cli, walk, "raw", "--vehicle", "pedestrian")):
+    cut = _navigate(cli, walk, "cut", "--sampling", "point",
+                    outages=("--outage-every", "30:15:20:-10"))
+    pedestrian = _navigate(cli, walk, "raw", "--vehicle", "pedestrian")
+    for case, (rms_max, worst_max) in ((cut, (1.8, 5.5)), (pedestrian, (1.5, 4.5))):
         rms, _, worst = case["filter"]
-        assert rms < 1.5 and worst < 4.0 and case["smoother"][0] < 0.25               # m
+        assert rms < rms_max and worst < worst_max and case["smoother"][0] < 0.25     # m
     coarse = _navigate(cli, walk, "raw", gnss="gnss_1hz")
     assert coarse["filter"][0] < 2.0 and coarse["smoother"][0] < 0.4                  # m
 

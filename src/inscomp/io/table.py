@@ -1195,7 +1195,7 @@ def _parquet_kinds(path: Path) -> dict[str, str]:
         elif pa.types.is_string(t) or pa.types.is_large_string(t):
             kinds[f.name] = "text"
     # text whose first value is an ISO date-time is date-times, by the rule parse_time reads
-    # it with (its first value), as in a CSV file
+    # it with (its first value); a CSV column is date-times when its first 200 values are
     text = [n for n, k in kinds.items() if k == "text"]
     if text:
         first = next(pq.ParquetFile(path).iter_batches(batch_size=1, columns=text), None)

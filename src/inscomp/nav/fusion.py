@@ -16,7 +16,7 @@ prediction
     ``cov_interval_s`` (and at every GNSS and odometer epoch), with the white-noise
     densities, bias and scale-factor models (first-order Gauss-Markov with the profile's
     figures, or random walks) of a :class:`~inscomp.sensors.profiles.SensorProfile`, the
-    white noise times ``noise_scale`` (2 by default), and optionally (``motion_noise``)
+    white noise times ``noise_scale`` (2 by default), and (``motion_noise``, on by default)
     the noise of the unestimated scale factors and misalignments, which grows with the
     body's rate and specific force.
 updates
