@@ -243,10 +243,10 @@ def atomic_path(path):
         fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=parent)
     except OSError as exc:
         raise InputError(f"{path}: cannot write here: {exc.strerror}", path=path) from None
-    os.close(fd)
     tmp = Path(name)
-    os.chmod(tmp, 0o666 & ~_umask())    # the mode of any new file, not mkstemp's 0600
     try:
+        os.close(fd)
+        os.chmod(tmp, 0o666 & ~_umask())    # the mode of any new file, not mkstemp's 0600
         try:
             yield tmp
         except InscompError as exc:        # a writer's check names the file, not its draft

@@ -165,3 +165,60 @@ def test_a_terminal_hang_up_exits_129_and_leaves_nothing(tmp_path):
     _, status = os.waitpid(pid, 0)
     assert os.waitstatus_to_exitcode(status) == 129
     assert sorted(f.name for f in tmp_path.iterdir()) == ["in.parquet"]
+
+
+def _frame_in(path):
+    """A frame whose code reads as if it lived in ``path``."""
+    import sys
+
+    ns = {"sys": sys}
+    exec(compile("def f():\n    return sys._getframe()\n", str(path), "exec"), ns)
+    return ns["f"]()
+
+
+def test_a_signal_in_llvmlites_callbacks_is_sent_again_not_raised_there():
+    """numba loading a kernel runs Python as ctypes callbacks of LLVM: a KeyboardInterrupt
+    raised there was swallowed (the stop lost, the run went on to write its output) or
+    corrupted LLVM's state (abort: "double free detected"). The handler sends the signal
+    again 20 ms later instead, and raises it then, outside."""
+    import importlib
+    import sys
+
+    import llvmlite
+
+    app = importlib.import_module("inscomp.cli.app")       # the module, not the Typer app
+
+    inside = _frame_in(os.path.join(os.path.dirname(llvmlite.__file__), "binding", "x.py"))
+    assert app._in_llvm_callback(inside)
+    assert not app._in_llvm_callback(sys._getframe())
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        pytest.skip("SIGTERM has a handler here already")
+    with app._noting_interrupts() as seen:
+        handler = signal.getsignal(signal.SIGTERM)
+        assert handler is not signal.SIG_DFL
+        handler(signal.SIGTERM, inside)                     # not raised inside LLVM
+        assert seen == []
+        with pytest.raises(KeyboardInterrupt):
+            time.sleep(5.0)                                 # raised when sent again
+        assert seen == [signal.SIGTERM]
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_repeat_is_noted_and_a_later_one_raises_again(monkeypatch):
+    """A repeat during the clean-up is noted only; one after ``REPEAT_S`` raises again, in
+    case the first was swallowed (a library that catches everything)."""
+    import importlib
+    import sys
+
+    app = importlib.import_module("inscomp.cli.app")
+    with app._noting_interrupts() as seen:
+        handler = signal.getsignal(signal.SIGINT)
+        here = sys._getframe()
+        with pytest.raises(KeyboardInterrupt):
+            handler(signal.SIGINT, here)
+        handler(signal.SIGINT, here)                        # within 1 s: noted
+        monkeypatch.setattr(app, "REPEAT_S", 0.0)
+        time.sleep(0.01)
+        with pytest.raises(KeyboardInterrupt):
+            handler(signal.SIGINT, here)
+        assert seen == [signal.SIGINT] * 3

@@ -11,6 +11,7 @@ modules are imported inside the commands so that ``inscomp --help`` answers at o
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 
 import typer
@@ -89,22 +90,51 @@ def _click_exceptions():
     return ce.ClickException, ce.UsageError, typer.Abort
 
 
+#: Repeats of a signal within this many seconds of the one raised are noted only, so that
+#: the clean-up of the first runs to its end; a later one raises again (the first may have
+#: been swallowed by a library that catches everything).
+REPEAT_S = 1.0
+
+
+def _in_llvm_callback(frame) -> bool:
+    """Whether ``frame`` runs inside numba's or llvmlite's Python code (numba compiling or
+    loading a kernel, which a jitted call's first dispatch does). There Python is called
+    back from LLVM through ctypes, where a raised exception is swallowed (the stop is lost)
+    or unwinds LLVM's state (a crash: "double free detected"), and numba runs generated
+    source through ``exec``, where an interrupt marks the interpreter to end by SIGINT
+    whatever the exit code. Compiled kernels run no Python code, so no handler runs in
+    them: only the compiling and loading are deferred, briefly."""
+    roots = [os.path.dirname(m.__file__) + os.sep for m in
+             (sys.modules.get("llvmlite"), sys.modules.get("numba"))
+             if m is not None and getattr(m, "__file__", None)]
+    if not roots:
+        return False
+    while frame is not None:
+        if frame.f_code.co_filename.startswith(tuple(roots)):
+            return True
+        frame = frame.f_back
+    return False
+
+
 @contextlib.contextmanager
-def _noting_interrupts():
-    """Yield a list that gets the signal's number when Ctrl-C (SIGINT), SIGTERM (``kill``, a
+def _noting_interrupts(seen: list | None = None):
+    """Yield a list (``seen``, or a new one) that gets the signal's number when Ctrl-C
+    (SIGINT), SIGTERM (``kill``, a
     scheduler's stop) or SIGHUP (the terminal closed) arrives. Each is raised as
     ``KeyboardInterrupt``, so the run unwinds as from Ctrl-C: every temporary file and
     half-written output is removed (by default SIGTERM and SIGHUP would end the process at
-    once and leave them). Only the first signal raises: those that come while the run cleans
-    up are noted, so the clean-up runs to its end. Recent typer turns the interrupt into a
-    plain exit code 130 inside the app, so the list is how ``main`` knows to say why it
-    stopped. A signal whose handler
-    is not the default (someone else's, or ignored, as under ``nohup``) is left alone, and so
-    is every signal off the main thread."""
+    once and leave them). A repeat within :data:`REPEAT_S` of the one raised is noted only,
+    so the clean-up runs to its end. A signal that lands in numba's or llvmlite's code
+    (numba loading a kernel) is sent again 20 ms later instead of raised there. Recent typer turns
+    the interrupt into a plain exit code 130 inside the app, so the list is how ``main``
+    knows to say why it stopped. A signal whose handler is not the default (someone
+    else's, or ignored, as under ``nohup``) is left alone, and so is every signal off the
+    main thread."""
     import signal
     import threading
+    import time
 
-    seen: list = []
+    seen = [] if seen is None else seen
     if threading.current_thread() is not threading.main_thread():
         yield seen
         return
@@ -112,10 +142,24 @@ def _noting_interrupts():
     if hasattr(signal, "SIGHUP"):
         defaults[signal.SIGHUP] = signal.SIG_DFL
     ours = [s for s, default in defaults.items() if signal.getsignal(s) is default]
+    raised = [None]              # when the last KeyboardInterrupt was raised
+    closing = [False]            # the block has ended: signals are noted only
+    timers: list = []            # signals to send again (see _in_llvm_callback)
 
     def on_signal(signum, frame):
+        if closing[0]:
+            seen.append(signum)
+            return
+        if _in_llvm_callback(frame):
+            timer = threading.Timer(0.02, os.kill, (os.getpid(), signum))
+            timer.daemon = True
+            timers.append(timer)
+            timer.start()
+            return
         seen.append(signum)
-        if len(seen) == 1:     # the others are noted only: the clean-up runs to its end
+        now = time.monotonic()
+        if raised[0] is None or now - raised[0] > REPEAT_S:
+            raised[0] = now
             raise KeyboardInterrupt
 
     for s in ours:
@@ -123,6 +167,9 @@ def _noting_interrupts():
     try:
         yield seen
     finally:
+        closing[0] = True
+        for timer in timers:
+            timer.cancel()
         for s in ours:
             signal.signal(s, defaults[s])
 
@@ -175,61 +222,65 @@ def main(argv=None) -> None:
     ClickException, UsageError, Abort = _click_exceptions()
 
     code = 0
-    with warnings.catch_warnings(), _noting_interrupts() as interrupted:
-        if not debug:
-            warnings.showwarning = _warning_line
-        try:
-            rv = app(args=args, standalone_mode=False, prog_name="inscomp")
-            code = rv if isinstance(rv, int) else 0
-            if interrupted and code == EXIT_INTERRUPTED:   # typer turned Ctrl-C into 130
-                line, code = _stopped(interrupted)
-                _say(line)
-        except InscompError as exc:
-            _say(f"inscomp: error: {_plain(exc)}")
-            code = EXIT_BAD_INPUT
-        except UsageError as exc:
-            exc.show()
-            code = EXIT_BAD_INPUT
-        except ClickException as exc:
-            exc.show()
-            code = exc.exit_code
-        except Abort as exc:
-            cause = exc.__cause__ or exc.__context__
-            if isinstance(cause, EOFError) and not debug:
-                _say(f"inscomp: error: an input ended early (truncated file?): {cause}")
+    interrupted: list = []
+    try:
+        with warnings.catch_warnings(), _noting_interrupts(interrupted):
+            if not debug:
+                warnings.showwarning = _warning_line
+            try:
+                rv = app(args=args, standalone_mode=False, prog_name="inscomp")
+                code = rv if isinstance(rv, int) else 0
+                if interrupted and code == EXIT_INTERRUPTED:   # typer turned Ctrl-C into 130
+                    line, code = _stopped(interrupted)
+                    _say(line)
+            except InscompError as exc:
+                _say(f"inscomp: error: {_plain(exc)}")
                 code = EXIT_BAD_INPUT
-            elif debug and cause is not None and not isinstance(cause, KeyboardInterrupt):
-                raise
-            else:
+            except UsageError as exc:
+                exc.show()
+                code = EXIT_BAD_INPUT
+            except ClickException as exc:
+                exc.show()
+                code = exc.exit_code
+            except Abort as exc:
+                cause = exc.__cause__ or exc.__context__
+                if isinstance(cause, EOFError) and not debug:
+                    _say(f"inscomp: error: an input ended early (truncated file?): {cause}")
+                    code = EXIT_BAD_INPUT
+                elif debug and cause is not None and not isinstance(cause, KeyboardInterrupt):
+                    raise
+                else:
+                    line, code = _stopped(interrupted)
+                    _say(line)
+            except KeyboardInterrupt:
                 line, code = _stopped(interrupted)
                 _say(line)
-        except KeyboardInterrupt:
-            line, code = _stopped(interrupted)
-            _say(line)
-        except BrokenPipeError:
-            # the reader of our standard output went away (``inscomp ... | head``)
-            sys.stderr.close()
-            code = EXIT_INTERNAL
-        except (OSError, MemoryError) as exc:
-            if debug:
-                raise
-            if isinstance(exc, MemoryError):
-                _say("inscomp: error: out of memory (a record too long for this machine, "
-                     "or a setting that asks for too many samples)")
+            except BrokenPipeError:
+                # the reader of our standard output went away (``inscomp ... | head``)
+                sys.stderr.close()
                 code = EXIT_INTERNAL
-            elif interrupted:    # e.g. the terminal gone after a hang-up: stderr's EIO
-                line, code = _stopped(interrupted)
-                _say(line)
-            else:
-                _say(f"inscomp: error: {_os_error_text(exc)}")
-                code = EXIT_BAD_INPUT
-        except Exception as exc:  # a bug: say so in one line, keep the traceback for --debug
-            if debug:
-                raise
-            text = _plain(str(exc).splitlines()[0]) if str(exc).strip() else ""
-            _say(f"inscomp: internal error: {type(exc).__name__}"
-                 + (f": {text}" if text else "")
-                 + ". This is a bug in inscomp; please report it with the command line "
-                   "(run again with --debug for the traceback)")
-            code = EXIT_INTERNAL
+            except (OSError, MemoryError) as exc:
+                if debug:
+                    raise
+                if isinstance(exc, MemoryError):
+                    _say("inscomp: error: out of memory (a record too long for this machine, "
+                         "or a setting that asks for too many samples)")
+                    code = EXIT_INTERNAL
+                elif interrupted:    # e.g. the terminal gone after a hang-up: stderr's EIO
+                    line, code = _stopped(interrupted)
+                    _say(line)
+                else:
+                    _say(f"inscomp: error: {_os_error_text(exc)}")
+                    code = EXIT_BAD_INPUT
+            except Exception as exc:  # a bug: say so in one line, keep the traceback for --debug
+                if debug:
+                    raise
+                text = _plain(str(exc).splitlines()[0]) if str(exc).strip() else ""
+                _say(f"inscomp: internal error: {type(exc).__name__}"
+                     + (f": {text}" if text else "")
+                     + ". This is a bug in inscomp; please report it with the command line "
+                       "(run again with --debug for the traceback)")
+                code = EXIT_INTERNAL
+    except KeyboardInterrupt:    # a signal that came while the stop was being reported
+        code = _stopped(interrupted)[1]
     raise SystemExit(code)

@@ -1359,14 +1359,19 @@ class TableWriter:
     def __enter__(self) -> TableWriter:
         self._atomic = atomic_path(self.path)
         self.tmp = self._atomic.__enter__()
-        if self.background:
-            import queue
-            import threading
+        try:
+            if self.background:
+                import queue
+                import threading
 
-            self._queue = queue.Queue(maxsize=2)
-            self._thread = threading.Thread(target=self._work, name="inscomp-writer",
-                                            daemon=True)
-            self._thread.start()
+                self._queue = queue.Queue(maxsize=2)
+                self._thread = threading.Thread(target=self._work, name="inscomp-writer",
+                                                daemon=True)
+                self._thread.start()
+        except BaseException as exc:   # (an interrupt): no __exit__ follows, the draft goes
+            self._stop()
+            self._atomic.__exit__(type(exc), exc, exc.__traceback__)
+            raise
         return self
 
     def _open(self, schema) -> None:
@@ -1447,8 +1452,9 @@ class TableWriter:
 
     def _stop(self) -> None:
         if self._thread is not None:
-            self._queue.put(None)
-            self._thread.join()
+            if self._thread.ident is not None:       # started
+                self._queue.put(None)
+                self._thread.join()
             self._thread = None
 
     def __exit__(self, exc_type, exc, tb):
