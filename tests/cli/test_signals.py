@@ -188,9 +188,21 @@ def test_a_signal_in_llvmlites_callbacks_is_sent_again_not_raised_there():
 
     app = importlib.import_module("inscomp.cli.app")       # the module, not the Typer app
 
+    import numba
+
     inside = _frame_in(os.path.join(os.path.dirname(llvmlite.__file__), "binding", "x.py"))
     assert app._in_llvm_callback(inside)
     assert not app._in_llvm_callback(sys._getframe())
+    # numba's own Python code (a cold compile spends seconds there) is no such place, but
+    # source it runs with exec is
+    in_numba = os.path.join(os.path.dirname(numba.__file__), "core", "x.py")
+    ns = {"sys": sys}
+    exec(compile("def f():\n    return sys._getframe()\n"
+                 "def g():\n    exec(compile('h = sys._getframe()', '<string>', 'exec'),"
+                 " globals())\n    return h\n", in_numba, "exec"), ns)
+    assert not app._in_llvm_callback(ns["f"]())
+    assert app._in_llvm_callback(ns["g"]())
+    assert not app._in_llvm_callback(_frame_in("<frozen importlib._bootstrap>"))
     if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
         pytest.skip("SIGTERM has a handler here already")
     with app._noting_interrupts() as seen:
@@ -222,3 +234,43 @@ def test_a_repeat_is_noted_and_a_later_one_raises_again(monkeypatch):
         with pytest.raises(KeyboardInterrupt):
             handler(signal.SIGINT, here)
         assert seen == [signal.SIGINT] * 3
+
+
+def test_a_deferred_signal_is_raised_after_max_deferrals():
+    """Sent again at most ``MAX_DEFERRALS`` times: a stop is never held for long."""
+    import importlib
+
+    import llvmlite
+
+    app = importlib.import_module("inscomp.cli.app")
+    inside = _frame_in(os.path.join(os.path.dirname(llvmlite.__file__), "binding", "x.py"))
+    with app._noting_interrupts() as seen:
+        handler = signal.getsignal(signal.SIGINT)
+        timers = []
+        import threading
+
+        class NoTimer:                       # count the re-sends without sending them
+            def __init__(self, *a, **k):
+                timers.append(self)
+                self.daemon = True
+
+            def start(self):
+                pass
+
+            def cancel(self):
+                pass
+
+            def join(self, *a):
+                pass
+
+        saved = threading.Timer
+        threading.Timer = NoTimer
+        try:
+            for _ in range(app.MAX_DEFERRALS):
+                handler(signal.SIGINT, inside)
+            assert seen == [] and len(timers) == app.MAX_DEFERRALS
+            with pytest.raises(KeyboardInterrupt):
+                handler(signal.SIGINT, inside)
+        finally:
+            threading.Timer = saved
+        assert seen == [signal.SIGINT]

@@ -94,24 +94,34 @@ def _click_exceptions():
 #: the clean-up of the first runs to its end; a later one raises again (the first may have
 #: been swallowed by a library that catches everything).
 REPEAT_S = 1.0
+#: A signal is sent again at most this many times (20 ms apart) while it lands where it
+#: must not be raised (:func:`_in_llvm_callback`); then it is raised wherever it lands.
+MAX_DEFERRALS = 25
 
 
 def _in_llvm_callback(frame) -> bool:
-    """Whether ``frame`` runs inside numba's or llvmlite's Python code (numba compiling or
-    loading a kernel, which a jitted call's first dispatch does). There Python is called
-    back from LLVM through ctypes, where a raised exception is swallowed (the stop is lost)
-    or unwinds LLVM's state (a crash: "double free detected"), and numba runs generated
-    source through ``exec``, where an interrupt marks the interpreter to end by SIGINT
-    whatever the exit code. Compiled kernels run no Python code, so no handler runs in
-    them: only the compiling and loading are deferred, briefly."""
-    roots = [os.path.dirname(m.__file__) + os.sep for m in
-             (sys.modules.get("llvmlite"), sys.modules.get("numba"))
-             if m is not None and getattr(m, "__file__", None)]
-    if not roots:
+    """Whether ``frame`` runs where an exception must not be raised: inside llvmlite's code
+    (numba compiling or loading a kernel calls Python back from LLVM through ctypes, where a
+    raised exception is swallowed, so the stop is lost, or unwinds LLVM's state: a crash,
+    "double free detected"), or inside source that numba generated and runs with ``exec``
+    (an interrupt leaving it marks the interpreter to end by SIGINT whatever the exit code).
+    numba's own Python code around them is not such a place: a cold compile spends seconds
+    there, and the stop must not wait for it."""
+    def root(module):
+        mod = sys.modules.get(module)
+        where = getattr(mod, "__file__", None)
+        return os.path.dirname(where) + os.sep if where else None
+
+    llvm, numba = root("llvmlite"), root("numba")
+    if llvm is None:
         return False
     while frame is not None:
-        if frame.f_code.co_filename.startswith(tuple(roots)):
+        name = frame.f_code.co_filename
+        if name.startswith(llvm):
             return True
+        if numba and name.startswith("<") and not name.startswith("<frozen") and \
+                frame.f_back is not None and frame.f_back.f_code.co_filename.startswith(numba):
+            return True                                   # source numba runs with exec
         frame = frame.f_back
     return False
 
@@ -124,8 +134,9 @@ def _noting_interrupts(seen: list | None = None):
     ``KeyboardInterrupt``, so the run unwinds as from Ctrl-C: every temporary file and
     half-written output is removed (by default SIGTERM and SIGHUP would end the process at
     once and leave them). A repeat within :data:`REPEAT_S` of the one raised is noted only,
-    so the clean-up runs to its end. A signal that lands in numba's or llvmlite's code
-    (numba loading a kernel) is sent again 20 ms later instead of raised there. Recent typer turns
+    so the clean-up runs to its end. A signal that lands in llvmlite's code or in source
+    that numba runs with ``exec`` is sent again 20 ms later instead of raised there, at most
+    :data:`MAX_DEFERRALS` times. Recent typer turns
     the interrupt into a plain exit code 130 inside the app, so the list is how ``main``
     knows to say why it stopped. A signal whose handler is not the default (someone
     else's, or ignored, as under ``nohup``) is left alone, and so is every signal off the
@@ -150,12 +161,13 @@ def _noting_interrupts(seen: list | None = None):
         if closing[0]:
             seen.append(signum)
             return
-        if _in_llvm_callback(frame):
+        if _in_llvm_callback(frame) and len(timers) < MAX_DEFERRALS:
             timer = threading.Timer(0.02, os.kill, (os.getpid(), signum))
             timer.daemon = True
             timers.append(timer)
             timer.start()
             return
+        timers.clear()
         seen.append(signum)
         now = time.monotonic()
         if raised[0] is None or now - raised[0] > REPEAT_S:
@@ -168,8 +180,9 @@ def _noting_interrupts(seen: list | None = None):
         yield seen
     finally:
         closing[0] = True
-        for timer in timers:
+        for timer in list(timers):
             timer.cancel()
+            timer.join(1.0)      # one that was sending: its signal is noted, not the default's
         for s in ours:
             signal.signal(s, defaults[s])
 
