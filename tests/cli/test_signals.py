@@ -51,6 +51,30 @@ def _drafts(folder):
     return [f for f in folder.iterdir() if f.name.endswith(".part")]
 
 
+def _signal_when(p, found, what, *signals, pause=0.0, timeout=60) -> str:
+    """Once ``found()`` holds (and ``pause`` s later), send ``signals`` to ``p`` (a repeat
+    1 ms after the one before, if ``p`` still runs); its stderr once it has ended (killed if
+    it did not)."""
+    try:
+        _wait_for(p, found, what)
+        time.sleep(pause)
+        for k, signum in enumerate(signals):
+            if k:
+                time.sleep(0.001)
+                if p.poll() is not None:
+                    break
+            p.send_signal(signum)
+        _, err = p.communicate(timeout=timeout)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    return err.decode() if isinstance(err, bytes) else err
+
+
+def _smoothing(tmp):
+    return lambda: any(d.name.startswith("inscomp-smooth-") for d in tmp.iterdir())
+
+
 @pytest.mark.parametrize("signum,name", SIGNALS)
 def test_a_signal_while_the_output_is_written_leaves_no_draft(tmp_path, cli_process,
                                                               signum, name):
@@ -58,14 +82,7 @@ def test_a_signal_while_the_output_is_written_leaves_no_draft(tmp_path, cli_proc
     _record(src, 3_000_000)
     p, tmp = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
                     "--f0-hz", "0.2", "--out", out, signum=signum)
-    try:
-        _wait_for(p, lambda: _drafts(tmp_path), "draft of the output")
-        p.send_signal(signum)
-        _, err = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    text = err.decode() if isinstance(err, bytes) else err
+    text = _signal_when(p, lambda: _drafts(tmp_path), "draft of the output", signum)
     assert p.returncode == 128 + signum, text
     assert text.strip().splitlines()[-1] == f"inscomp: terminated ({name})", text
     assert "Traceback" not in text
@@ -81,15 +98,7 @@ def test_sigterm_in_the_smoother_removes_its_temporary_files(tmp_path, cli_proce
     _record(src, 3_000_000)
     p, tmp = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
                     "--delayed", "--f0-hz", "0.2", "--out", out)
-    try:
-        _wait_for(p, lambda: any(d.name.startswith("inscomp-smooth-") for d in tmp.iterdir()),
-                  "smoother's folder")
-        p.send_signal(signal.SIGTERM)
-        _, err = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    text = err.decode() if isinstance(err, bytes) else err
+    text = _signal_when(p, _smoothing(tmp), "smoother's folder", signal.SIGTERM)
     assert p.returncode == 143, text
     assert text.strip().splitlines()[-1] == "inscomp: terminated (SIGTERM)", text
     assert not out.exists()
@@ -104,13 +113,8 @@ def test_sighup_ignored_by_the_caller_stays_ignored(tmp_path, cli_process):
     p, _ = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
                   "--f0-hz", "0.2", "--out", out, "-q",
                   disposition=signal.SIG_IGN, signum=signal.SIGHUP)
-    try:
-        _wait_for(p, lambda: _drafts(tmp_path), "draft of the output")
-        p.send_signal(signal.SIGHUP)
-        _, err = p.communicate(timeout=120)
-    finally:
-        if p.poll() is None:
-            p.kill()
+    err = _signal_when(p, lambda: _drafts(tmp_path), "draft of the output", signal.SIGHUP,
+                       timeout=120)
     assert p.returncode == 0, err
     assert out.exists() and len(out.read_text().splitlines()) == 1_000_001   # header + rows
 
@@ -123,19 +127,8 @@ def test_a_second_signal_while_cleaning_up_is_only_noted(tmp_path, cli_process):
     _record(src, 3_000_000)
     p, tmp = _start(cli_process, tmp_path, "process", src, "--method", "periodic",
                     "--delayed", "--f0-hz", "0.2", "--out", out)
-    try:
-        _wait_for(p, lambda: any(d.name.startswith("inscomp-smooth-") for d in tmp.iterdir()),
-                  "smoother's folder")
-        time.sleep(0.3)
-        p.send_signal(signal.SIGTERM)
-        time.sleep(0.001)
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-        _, err = p.communicate(timeout=60)
-    finally:
-        if p.poll() is None:
-            p.kill()
-    text = err.decode() if isinstance(err, bytes) else err
+    text = _signal_when(p, _smoothing(tmp), "smoother's folder", signal.SIGTERM,
+                        signal.SIGTERM, pause=0.3)
     assert p.returncode == 143, text
     assert "Traceback" not in text and "Exception ignored" not in text, text
     assert text.strip().splitlines()[-1] == "inscomp: terminated (SIGTERM)", text

@@ -85,6 +85,25 @@ def test_serial_port_through_a_pseudo_terminal(files, tmp_path, cli, cli_process
     np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
 
 
+def _fed_fifo(p, fifo, data: bytes, deadline: float) -> int:
+    """The write end of ``fifo`` once the stream ``p`` has opened its own, with ``data``
+    written to it (the end is left open: the stream waits for more)."""
+    fd = None
+    while fd is None and time.monotonic() < deadline and p.poll() is None:
+        try:                                      # waits for the stream to open its end
+            fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
+        except OSError:
+            time.sleep(0.05)
+    assert fd is not None, \
+        p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
+    while data and time.monotonic() < deadline and p.poll() is None:
+        try:
+            data = data[os.write(fd, data):]
+        except BlockingIOError:
+            time.sleep(0.01)
+    return fd
+
+
 @pytest.mark.slow
 @pytest.mark.posix
 def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path, cli, cli_process):
@@ -96,20 +115,7 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path, cli, c
                           files / "cal.json", "--out", out, "--state-every-s", "5",
                           stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    fd = None
-    while fd is None and time.monotonic() < deadline and p.poll() is None:
-        try:                                      # waits for the stream to open its end
-            fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
-        except OSError:
-            time.sleep(0.05)
-    assert fd is not None, \
-        p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
-    data = "".join(lines[:3700]).encode()         # 37 s of data
-    while data and time.monotonic() < deadline and p.poll() is None:
-        try:
-            data = data[os.write(fd, data):]
-        except BlockingIOError:
-            time.sleep(0.01)
+    fd = _fed_fifo(p, fifo, "".join(lines[:3700]).encode(), deadline)   # 37 s of data
     state = tmp_path / "k.csv.state"
     while time.monotonic() < deadline and p.poll() is None and not (
             state.exists() and out.exists() and out.stat().st_size > 100_000):
@@ -148,20 +154,7 @@ def test_sigterm_and_sighup_stop_between_batches_and_resume(files, tmp_path, cli
                           files / "cal.json", "--out", out, stderr=subprocess.PIPE, text=True,
                           preexec_fn=lambda: signal.signal(signum, signal.SIG_DFL))
     deadline = time.monotonic() + 120
-    fd = None
-    while fd is None and time.monotonic() < deadline and p.poll() is None:
-        try:
-            fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)
-        except OSError:
-            time.sleep(0.05)
-    assert fd is not None, \
-        p.stderr.read() if p.poll() is not None else "stream never opened the fifo"
-    data = "".join(lines[:3000]).encode()
-    while data and time.monotonic() < deadline and p.poll() is None:
-        try:
-            data = data[os.write(fd, data):]
-        except BlockingIOError:
-            time.sleep(0.01)
+    fd = _fed_fifo(p, fifo, "".join(lines[:3000]).encode(), deadline)
     while time.monotonic() < deadline and p.poll() is None and not (
             out.exists() and out.stat().st_size > 50_000):
         time.sleep(0.02)

@@ -10,17 +10,22 @@ from inscomp.report.motion import motion_report, score_motion
 from inscomp.sim import sea
 
 
-@pytest.fixture(scope="module")
-def page(tmp_path_factory):
+def _vessel(duration_s, seed):
+    """The built-in vessel at 10 Hz and inscomp's realtime motion of it: (sim, result)."""
     cfg = sea.load_scenario("vessel-jonswap")
     state = sea.SeaState(**cfg["sea"])
     vessel = sea.Vessel(**{k: tuple(v) if k == "imu_lever_arm_m" else v
                            for k, v in cfg["vessel"].items()})
-    sim = sea.simulate_sea(state, vessel, duration_s=400.0, rate_hz=10.0,
-                           profile=cfg["profile"], rng=np.random.default_rng(2),
+    sim = sea.simulate_sea(state, vessel, duration_s=duration_s, rate_hz=10.0,
+                           profile=cfg["profile"], rng=np.random.default_rng(seed),
                            latitude_deg=cfg["latitude_deg"])
-    res = motion(sim.f_b, sim.omega_ib_b, 0.1, MotionOptions(mode="realtime",
-                                                             profile=cfg["profile"]))
+    return sim, motion(sim.f_b, sim.omega_ib_b, 0.1,
+                       MotionOptions(mode="realtime", profile=cfg["profile"]))
+
+
+@pytest.fixture(scope="module")
+def page(tmp_path_factory):
+    sim, res = _vessel(400.0, 2)
     ref = {k: v for k, v in sim.truth.items() if k != "time"}
     folder = tmp_path_factory.mktemp("motion") / "rep"
     motion_report(folder, sim.time, res, source="vessel.csv", reference=ref)
@@ -151,15 +156,7 @@ def test_the_errors_figure_has_a_panel_per_kind_the_reference_has(tmp_path, monk
     panel for the other."""
     import inscomp.report.html as html
 
-    cfg = sea.load_scenario("vessel-jonswap")
-    state = sea.SeaState(**cfg["sea"])
-    vessel = sea.Vessel(**{k: tuple(v) if k == "imu_lever_arm_m" else v
-                           for k, v in cfg["vessel"].items()})
-    sim = sea.simulate_sea(state, vessel, duration_s=200.0, rate_hz=10.0,
-                           profile=cfg["profile"], rng=np.random.default_rng(3),
-                           latitude_deg=cfg["latitude_deg"])
-    res = motion(sim.f_b, sim.omega_ib_b, 0.1, MotionOptions(mode="realtime",
-                                                             profile=cfg["profile"]))
+    sim, res = _vessel(200.0, 3)
     seen = {}
     add = html.Report.add_figure
 
