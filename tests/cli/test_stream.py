@@ -85,6 +85,16 @@ def test_serial_port_through_a_pseudo_terminal(files, tmp_path, cli, cli_process
     np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
 
 
+def _resume_equals_the_batch(cli, files, out, tmp_path):
+    """``--resume`` on the whole input ends with what the uninterrupted batch writes."""
+    r = cli("stream", "--input", files / "in.csv", "--method", "periodic", "--calibration",
+            files / "cal.json", "--out", out, "--resume")
+    assert r.code == 0, r.err
+    a, b = pd.read_csv(out), _batch(cli, files, "periodic", tmp_path / "b.csv")
+    assert a.shape == b.shape
+    np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
+
+
 def _fed_fifo(p, fifo, data: bytes, deadline: float) -> int:
     """The write end of ``fifo`` once the stream ``p`` has opened its own, with ``data``
     written to it (the end is left open: the stream waits for more)."""
@@ -128,12 +138,7 @@ def test_kill_then_resume_gives_the_uninterrupted_output(files, tmp_path, cli, c
     rows = text.splitlines()
     assert text.endswith("\n") and all(r.count(",") == 6 for r in rows)
     assert 1 < len(rows) <= 3700
-    r = cli("stream", "--input", files / "in.csv", "--method", "periodic", "--calibration",
-            files / "cal.json", "--out", out, "--resume")
-    assert r.code == 0, r.err
-    a, b = pd.read_csv(out), _batch(cli, files, "periodic", tmp_path / "b.csv")
-    assert a.shape == b.shape
-    np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
+    _resume_equals_the_batch(cli, files, out, tmp_path)
 
 
 @pytest.mark.slow
@@ -165,12 +170,7 @@ def test_sigterm_and_sighup_stop_between_batches_and_resume(files, tmp_path, cli
     assert f"inscomp stream: {why};" in err, err
     rows = out.read_text().splitlines()
     assert all(r.count(",") == 6 for r in rows) and 1 < len(rows) <= 3001
-    r = cli("stream", "--input", files / "in.csv", "--method", "periodic", "--calibration",
-            files / "cal.json", "--out", out, "--resume")
-    assert r.code == 0, r.err
-    a, b = pd.read_csv(out), _batch(cli, files, "periodic", tmp_path / "b.csv")
-    assert a.shape == b.shape
-    np.testing.assert_allclose(a.to_numpy(), b.to_numpy(), rtol=0, atol=1e-12)
+    _resume_equals_the_batch(cli, files, out, tmp_path)
 
 
 def test_bad_line_stops_with_exit_2_and_a_valid_prefix(files, tmp_path, cli):
