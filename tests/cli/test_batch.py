@@ -345,3 +345,34 @@ def test_navigate_finds_gnss_beside_each_imu_log(tmp_path, cli):
         assert 0 < float(row["filter_rms_m"]) <= float(row["filter_max_m"])
         assert 0 < float(row["smoother_rms_m"]) <= float(row["smoother_max_m"])
         assert float(row["sd_h_final_m"]) > 0
+
+
+def test_a_stop_while_a_log_is_put_in_place_keeps_it_in_the_summary(fleet, tmp_path, cli,
+                                                                    monkeypatch):
+    """Ctrl-C (or SIGTERM) landing while the folder puts a finished log's outputs in place:
+    the stop waits for that step, so the log is in the summary with its output (it was in
+    place and in the ledger, but missing from the summary, which was not written at all
+    when it was the first)."""
+    from inscomp.batch.folder import BatchFolder
+
+    _root, logs, _bad, _refs = fleet
+    moved = []
+    real_move = BatchFolder._move
+
+    def move_then_stop(self, src, dst):
+        real_move(self, src, dst)
+        moved.append(dst)
+        if len(moved) == 1:
+            os.kill(os.getpid(), signal.SIGINT)      # held until the log is counted
+
+    monkeypatch.setattr(BatchFolder, "_move", move_then_stop)
+    out = tmp_path / "res"
+    r = cli("batch", "process", *logs[:3], "--method", "periodic", "--out", out,
+            "--workers", "1", "-q")
+    assert r.code == 130, r.err
+    assert moved, "no log was put in place"
+    rows = _summary(out)
+    ok = {row["output"] for row in rows if row["status"] == "ok"}
+    present = {p.name for p in out.glob("*.csv") if p.name != "summary.csv"}
+    assert ok and ok == present and moved[0].name in ok
+    _no_drafts(out)

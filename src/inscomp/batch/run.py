@@ -122,29 +122,14 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
         # ignores SIGINT through the preload (dask_setup).
         # SIGTERM and SIGHUP are held while the cluster starts and delivered once it is up,
         # so that the stop closes a whole cluster (one interrupted half-way left processes
-        # that Dask's own exit handler trips on); a held handler is not inherited by the
-        # spawned workers (an exec resets it), unlike an ignored signal
-        main = threading.current_thread() is threading.main_thread()
+        # that Dask's own exit handler trips on)
         try:
-            handler = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-            held: list = []
-            kept = {}
-            for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None)) if main else ():
-                if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
-                    kept[sig] = signal.signal(sig, lambda signum, frame: held.append(signum))
-            try:
+            with _held_signals(ignore_sigint=True):
                 cluster = distributed.LocalCluster(n_workers=workers or cores(),
                                                    threads_per_worker=1, processes=True,
                                                    host="127.0.0.1", dashboard_address=":0",
                                                    silence_logs=logging.ERROR,
                                                    preload=["inscomp.batch.task"])
-            finally:
-                if main:
-                    signal.signal(signal.SIGINT, handler)
-                    for sig, old in kept.items():
-                        signal.signal(sig, old)
-                    if held:
-                        os.kill(os.getpid(), held[0])     # now, to its own handler
             client = distributed.Client(cluster, set_as_default=False)
         except BaseException:
             if cluster is not None:
@@ -157,6 +142,34 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+@contextmanager
+def _held_signals(*, ignore_sigint: bool = False):
+    """Hold SIGTERM, SIGHUP and SIGINT (or ignore SIGINT: the worker processes spawned in
+    the block inherit an ignored signal for their whole life) while the block runs, and
+    deliver the first one held to its own handler when it ends: a stop then comes between
+    the steps that must not be split (a cluster started whole; a log's outputs put in place
+    and counted in the summary). A held handler is not inherited by spawned processes (an
+    exec resets it). Only in the main thread, where signals are handled."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list = []
+    kept = {}
+    if ignore_sigint:
+        kept[signal.SIGINT] = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None),
+                None if ignore_sigint else signal.SIGINT):
+        if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
+            kept[sig] = signal.signal(sig, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        for sig, old in kept.items():
+            signal.signal(sig, old)
+        if held:
+            os.kill(os.getpid(), held[0])          # now, to its own handler
 
 
 def _probe(work_root: str, cwd: str) -> dict:
@@ -291,8 +304,9 @@ def run_batch(tasks: list[Task], *, folder: BatchFolder, runner, digest: str, fi
                 print(f"inscomp: Dask dashboard: {dashboard}", file=sys.stderr)
             _preflight(client, str(folder.work), cwd)
             with _Progress(len(tasks), quiet) as bar:
-                folder.commit(pre)
-                results.update({r["index"]: r for r in pre})
+                with _held_signals():         # a log put in place is in the summary
+                    folder.commit(pre)
+                    results.update({r["index"]: r for r in pre})
                 bar.done(pre)
                 distributed = _dask()
                 keys = [f"inscomp-batch-{t.index}-{t.name}" for t in to_run]
@@ -308,8 +322,9 @@ def run_batch(tasks: list[Task], *, folder: BatchFolder, runner, digest: str, fi
                             except Exception as exc:  # the worker died, or Dask failed
                                 got.append(_died(task_of[fut.key], exc))
                             fut.release()
-                        folder.commit(got)
-                        results.update({r["index"]: r for r in got})
+                        with _held_signals():
+                            folder.commit(got)
+                            results.update({r["index"]: r for r in got})
                         bar.done(got)
                 except BaseException:
                     client.cancel(futures)
