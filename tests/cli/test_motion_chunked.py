@@ -1,7 +1,8 @@
-"""``inscomp motion`` (realtime, the VRU's attitude and displacement) through the IMU file in
-chunks: the same MOTION.csv, byte for byte, as the whole-record path, whatever the chunks;
-a bad row in the last chunk leaves no output and the whole-record path's error (realtime
-and delayed: the delayed mode's own tests are in test_motion_delayed_chunked.py)."""
+"""``inscomp motion`` (realtime, the VRU's attitude and displacement, or vqf's causal
+attitude) through the IMU file in chunks: the same MOTION.csv, byte for byte, as the
+whole-record path, whatever the chunks; a bad row in the last chunk leaves no output and the
+whole-record path's error (realtime and delayed: the delayed mode's own tests are in
+test_motion_delayed_chunked.py)."""
 
 from contextlib import ExitStack
 from unittest import mock
@@ -398,3 +399,37 @@ def test_mag_cols_errors_are_the_whole_paths(cli, buoy, tmp_path, case):
                 "nan_and_step": "expected a regular step"}[case]
     assert expected in err
     assert sorted(p.name for p in tmp_path.iterdir()) == [imu.name]
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+@pytest.mark.parametrize("extra", [(), ("--mag-cols", "mx,my,mz"),
+                                   ("--lever-arm-m", "0.4,-0.2,1.5"),
+                                   ("--imu-frame", "flu", "--mag-cols", "mx,my,mz")],
+                         ids=["6D", "9D", "lever-arm", "flu-9D"])
+def test_vqf_realtime_goes_through_the_chunks(cli, buoy, tmp_path, fmt, extra):
+    """``--attitude vqf`` in realtime: vqf's causal VQF on each chunk (its state in its own
+    object) beside the VRU's displacement, the bytes of the whole-record path (one
+    ``updateBatch`` over the record), with and without the magnetometer, which it uses."""
+    imu = tmp_path / f"mag.{fmt}"
+    _with_mag(buoy / "imu.csv", imu)
+    args = ("--attitude", "vqf", *extra)
+    r = _run(cli, imu, tmp_path / "w.csv", *args, whole=True)
+    assert r.code == 0, r.err
+    with ExitStack() as stack:
+        pushes = counted_pushes(stack, MotionProcessor)
+        stack.enter_context(mock.patch.object(ch, "BATCH_ROWS", 333))
+        stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", 20_000))
+        stack.enter_context(mock.patch.object(cli_motion, "WRITE_ROWS", 97))
+        stack.enter_context(mock.patch.object(cli_motion, "read_motion_imu", mock.Mock(
+            side_effect=AssertionError("read whole"))))
+        r = _run(cli, imu, tmp_path / "c.csv", *args)
+    assert r.code == 0, r.err
+    assert sum(pushes) == 4000 and len(pushes) > 1
+    assert (tmp_path / "c.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+    vru = _run(cli, imu, tmp_path / "v.csv", *extra)
+    assert vru.code == 0
+    assert (tmp_path / "v.csv").read_bytes() != (tmp_path / "c.csv").read_bytes()
+    if "--mag-cols" in extra:                  # the heading from the field: 9D, not 6D
+        six = [a for a in args if a not in ("--mag-cols", "mx,my,mz")]
+        assert _run(cli, imu, tmp_path / "6.csv", *six).code == 0
+        assert (tmp_path / "6.csv").read_bytes() != (tmp_path / "c.csv").read_bytes()

@@ -245,7 +245,10 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     if mag_cols and attitude == "vru" and not quiet:
         typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
                    "magnetometer is used by --attitude vqf", err=True)
-    if opts.attitude == "vru" and opts.displacement == "vru":
+    # through the file in chunks: the VRU's attitude and displacement, and in realtime vqf's
+    # causal attitude beside the VRU's displacement (offlineVQF takes the whole record)
+    if opts.displacement == "vru" and (opts.attitude == "vru" or (
+            opts.attitude == "vqf" and opts.mode == "realtime")):
         from inscomp.io import WholeFileNeeded
 
         try:
@@ -549,8 +552,9 @@ class ChunkedRun:
 def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, accel_unit,
                   gyro_unit, imu_frame, quiet, seconds: bool = False,
                   mag_cols: str | None = None):
-    """``motion``'s output (VRU attitude and displacement) through a plain IMU table in
-    chunks, in memory bounded by the chunk, the numbers of the whole-record path bit for bit:
+    """``motion``'s output (the VRU's displacement and its attitude, or in realtime vqf's
+    causal attitude) through a plain IMU table in chunks, in memory bounded by the chunk,
+    the numbers of the whole-record path bit for bit:
 
     - realtime: :class:`~inscomp.motion.online.MotionProcessor` (the bits of
       :func:`~inscomp.motion.motion`, for any chunking) on each piece as it is read;
@@ -563,10 +567,10 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     rows, ``t`` the seconds (with ``seconds``, else None), ``time_raw`` the time column as the
     file wrote it (an Arrow array), ``columns`` :data:`~inscomp.motion.OUTPUT_COLUMNS` but
     ``time``. ``run`` holds what the run found (the sanity warnings among it, unless
-    ``quiet``), once the generator has ended. ``mag_cols`` (which the VRU does not use) are
-    read beside the samples and checked as :func:`read_motion_imu` checks them, after the
-    samples' own checks: the option's form, the columns (a file the chunked reader cannot
-    read them from goes to the whole-file path), the values finite.
+    ``quiet``), once the generator has ended. ``mag_cols`` (which the VRU does not use, and
+    vqf's attitude does) are read beside the samples and checked as :func:`read_motion_imu`
+    checks them, after the samples' own checks: the option's form, the columns (a file the
+    chunked reader cannot read them from goes to the whole-file path), the values finite.
 
     Raises
     ------
@@ -649,10 +653,14 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                 if exc is not None:
                     found[3] = exc
             last_t = float(t[-1])
+            mag_b = None
             if mag is not None:
                 m, cols = mag.take(chunk.n, keep=5 not in found)
                 if m != chunk.n:
                     raise WholeFileNeeded("magnetometer rows other than the IMU's")
+                if 5 not in found and opts.attitude == "vqf":     # vqf's heading uses it
+                    mag_b = np.column_stack([np.asarray(cols[c], np.float64)
+                                             for c in mag_names]) * sign
                 if 5 not in found:
                     try:
                         check_finite(np.column_stack([cols[c] for c in mag_names]),
@@ -681,7 +689,8 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
             else:
                 for a in range(0, f_b.shape[0], WRITE_ROWS):  # the writer's backlog bounded
                     b = a + WRITE_ROWS
-                    cols = proc.push(f_b[a:b], omega_b[a:b], a_n=False)
+                    cols = proc.push(f_b[a:b], omega_b[a:b], a_n=False,
+                                     mag_b=None if mag_b is None else mag_b[a:b])
                     yield (t[a:b] if seconds else None, chunk.time_raw.slice(a, WRITE_ROWS),
                            {c: cols[c] for c in OUTPUT_COLUMNS[1:]})
             if first_t is None and proc.state.faults:
@@ -758,7 +767,8 @@ def _processor(dt: float, opts, rows: int):
         return DelayedMotion(dt, opts, expected_rows=rows)
     from inscomp.motion.online import MotionProcessor
 
-    return MotionProcessor(dt, settings=opts.vru_settings(), lever_arm_m=opts.lever_arm_m)
+    return MotionProcessor(dt, settings=opts.vru_settings(), lever_arm_m=opts.lever_arm_m,
+                           attitude=opts.attitude)
 
 
 class _Done:

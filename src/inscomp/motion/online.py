@@ -53,29 +53,56 @@ class MotionProcessor:
     settings : VruSettings, optional
     lever_arm_m : (3,) tuple
         From the IMU to the point, body FRD [m].
+    attitude : {"vru", "vqf"}
+        The attitude of the columns: the VRU's, or vqf's causal ``VQF`` (its state carried
+        between chunks in its own object: the bits of one ``updateBatch`` over the whole
+        record). The displacement is the VRU's either way, as in ``motion``.
     """
 
-    def __init__(self, dt: float, *, settings=None, lever_arm_m=(0.0, 0.0, 0.0)):
+    def __init__(self, dt: float, *, settings=None, lever_arm_m=(0.0, 0.0, 0.0),
+                 attitude: str = "vru"):
         from inscomp.motion.vru import VruState, vru_settings
 
+        if attitude not in ("vru", "vqf"):
+            raise ValueError(f"Expected attitude 'vru' or 'vqf', got {attitude!r}")
         self.dt = float(dt)
         self.settings = vru_settings() if settings is None else settings
         self.lever = np.asarray(lever_arm_m, dtype=np.float64)
         self.state = VruState()
+        self.attitude = attitude
+        self._vqf = None             # vqf's VQF, made at the first samples
+        self._mag = None             # whether it is given a magnetometer (fixed then)
         self.arm_zi = None           # the lever arm's running mean (lfilter state)
         self.count = 0
 
-    def push(self, f_b, omega_b, *, a_n: bool = True) -> dict:
+    def _vqf_q(self, f_b, omega_b, mag_b):
+        """vqf's causal attitude of the next samples as ``q_nb``: ``vqf_orientation``'s,
+        chunk by chunk."""
+        from vqf import VQF
+
+        from inscomp.motion.orientation import frd_to_flu, q_vqf_to_nb
+
+        if self._vqf is None:
+            self._vqf, self._mag = VQF(self.dt), mag_b is not None
+        elif self._mag != (mag_b is not None):
+            raise ValueError("Expected a magnetometer with every chunk or with none")
+        acc, gyr = frd_to_flu(f_b), frd_to_flu(omega_b)
+        if mag_b is None:
+            return q_vqf_to_nb(self._vqf.updateBatch(gyr, acc)["quat6D"])
+        return q_vqf_to_nb(self._vqf.updateBatch(gyr, acc, frd_to_flu(mag_b))["quat9D"])
+
+    def push(self, f_b, omega_b, *, a_n: bool = True, mag_b=None) -> dict:
         """Process the next samples; returns the output columns (``OUTPUT_COLUMNS`` but
         ``time``) and, with ``a_n``, ``a_n`` (the level-frame acceleration [m/s^2], for
-        TSS1; its rotation matrices are a third of the work without a lever arm)."""
+        TSS1; its rotation matrices are a third of the work without a lever arm).
+        ``mag_b`` (body FRD, any unit) is used by the ``vqf`` attitude only."""
         from inscomp.motion.pipeline import _dcm, lever_arm_terms, vessel_columns
         from inscomp.motion.vru import run_vru
 
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
         omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
-        q = out.q_nb
+        q = out.q_nb if self.attitude == "vru" else self._vqf_q(f_b, omega_b, mag_b)
         r_n, v_n = out.p_n, out.v_n
         if np.any(self.lever):
             from scipy.signal import lfilter  # (half a second of imports: only for an arm)
