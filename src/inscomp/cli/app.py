@@ -129,18 +129,19 @@ def _in_llvm_callback(frame) -> bool:
 @contextlib.contextmanager
 def _noting_interrupts(seen: list | None = None):
     """Yield a list (``seen``, or a new one) that gets the signal's number when Ctrl-C
-    (SIGINT), SIGTERM (``kill``, a
-    scheduler's stop) or SIGHUP (the terminal closed) arrives. Each is raised as
-    ``KeyboardInterrupt``, so the run unwinds as from Ctrl-C: every temporary file and
-    half-written output is removed (by default SIGTERM and SIGHUP would end the process at
-    once and leave them). A repeat within :data:`REPEAT_S` of the one raised is noted only,
-    so the clean-up runs to its end. A signal that lands in llvmlite's code or in source
-    that numba runs with ``exec`` is sent again 20 ms later instead of raised there, at most
-    :data:`MAX_DEFERRALS` times. Recent typer turns
-    the interrupt into a plain exit code 130 inside the app, so the list is how ``main``
-    knows to say why it stopped. A signal whose handler is not the default (someone
-    else's, or ignored, as under ``nohup``) is left alone, and so is every signal off the
-    main thread."""
+    (SIGINT), SIGTERM (``kill``, a scheduler's stop) or SIGHUP (the terminal closed)
+    arrives.
+
+    Each is raised as ``KeyboardInterrupt``, so the run unwinds as from Ctrl-C: every
+    temporary file and half-written output is removed (by default SIGTERM and SIGHUP would
+    end the process at once and leave them). A repeat within :data:`REPEAT_S` of the one
+    raised is noted only, so the clean-up runs to its end. A signal that lands in
+    llvmlite's code or in source that numba runs with ``exec`` is sent again 20 ms later
+    instead of raised there, at most :data:`MAX_DEFERRALS` times. Recent typer turns the
+    interrupt into a plain exit code 130 inside the app, so the list is how ``main`` knows
+    to say why it stopped. A signal whose handler is not the default (someone else's, or
+    ignored, as under ``nohup``) is left alone, and so is every signal off the main
+    thread."""
     import signal
     import threading
     import time
@@ -217,8 +218,8 @@ def main(argv=None) -> None:
     143 terminated (SIGTERM), 129 hung up (SIGHUP), each after removing its temporary files
     and partial outputs; 1 an internal error (a bug: one line asking to report it;
     ``--debug`` anywhere on the command line, or ``INSCOMP_DEBUG=1``, shows the traceback
-    instead). Python warnings that reach
-    the boundary are printed as ``inscomp: warning: ...`` lines.
+    instead). Python warnings that reach the boundary are printed as ``inscomp: warning:
+    ...`` lines.
     """
     import os
     import warnings

@@ -1198,7 +1198,8 @@ def _parquet_kinds(path: Path) -> dict[str, str]:
     # it with (its first value); a CSV column is date-times when its first 200 values are
     text = [n for n, k in kinds.items() if k == "text"]
     if text:
-        first = next(pq.ParquetFile(path).iter_batches(batch_size=1, columns=text), None)
+        with pq.ParquetFile(path) as pf:
+            first = next(pf.iter_batches(batch_size=1, columns=text), None)
         for n in text if first is not None and first.num_rows else ():
             value = first.column(n)[0].as_py()
             if isinstance(value, str) and _ISO_RE.match(value) and not _is_value_number(value):
