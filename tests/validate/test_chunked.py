@@ -130,6 +130,20 @@ def test_chunks_validate_as_the_whole_record(n, defects, seed, lines, gyro, g_le
     _same(rec, policies, sizes)
 
 
+@pytest.mark.parametrize("sizes", [[1], [2], [100]])
+def test_gaps_filled_at_the_mean_step_in_chunks_as_whole(sizes):
+    """Three samples left (0, 0.01, 0.05 s after a dropped duplicate) and on_jitter
+    'nominal': the kernels' step is the mean in-tolerance step (0.01 s), not the start's
+    median (0.025 s); the chunks fill the gap at it, as the whole record does (3 samples,
+    not 1), reading the chunks a second time as ValidatedChunks does (found by hypothesis
+    in CI, present before)."""
+    rec = _record(4, [("dup", 1.0), ("gap", 0.75)], 0, lines=False, gyro=False, g_level=0.0)
+    policies = {"on_gap": "interpolate", "on_duplicate": "drop", "on_jitter": "nominal"}
+    _same(rec, policies, sizes)
+    val, _ = _whole(rec, policies)
+    assert "interpolated 3 missing sample(s) in 1 gap(s)" in val.notes
+
+
 @pytest.mark.parametrize("defect,policy", [("dup", "on_duplicate"), ("repeat", "on_repeat")])
 @pytest.mark.parametrize("sizes", [[1], [2]])
 def test_a_record_a_drop_leaves_one_sample_gets_the_same_error(defect, policy, sizes):

@@ -27,6 +27,7 @@ the whole record in memory: :func:`~inscomp.validate.load_imu`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -915,12 +916,22 @@ def validate_chunks(chunks, **policies):
     Parameters
     ----------
     chunks : ImuChunks or RecordChunks
+        Read once, or twice where ``on_jitter="nominal"`` moves the step.
     **policies
         As for :class:`ChunkValidator`.
     """
-    v = ChunkValidator(chunks, **policies)
-    out = []
-    for c in chunks:
-        out += v.push(c)
-    out += v.finish()
-    return out, v.summary()
+    def one_pass(**kw):
+        v = ChunkValidator(chunks, **policies, **kw)
+        out = []
+        for c in chunks:
+            out += v.push(c)
+        out += v.finish()
+        return v, out, v.summary()
+
+    v, out, summary = one_pass()
+    # as ValidatedChunks does: where on_jitter="nominal" puts the kernels' step elsewhere
+    # than the record's start (the mean step), the gaps are filled again at that step
+    if "dt" not in policies and math.isfinite(summary.dt) and math.isfinite(v.dt) and \
+            summary.dt != v.dt:
+        v, out, summary = one_pass(dt=summary.dt)
+    return out, summary
