@@ -17,9 +17,9 @@ import json
 import sys
 
 import numpy as np
+from nav_vehicle_outages import max_horizontal_errors
 
 from inscomp.nav import chain as nv
-from inscomp.nav import earth
 from inscomp.records import GnssRecord, ImuRecord
 from inscomp.sim import navsim
 
@@ -42,12 +42,8 @@ def outage_rows(name: str, fusion: dict, seeds=range(5)) -> list[str]:
         sdh = np.hypot(res.forward.sd[:, 0], res.forward.sd[:, 1])
         sig.append([float(np.max(sdh[(res.forward.time >= a) & (res.forward.time < b)]))
                     for a, b in wins])
-        for sol, store in ((res.forward, errs), (res.smoothed, sm)):
-            k = np.clip(np.searchsorted(tr.time, sol.time - 1e-9), 0, tr.time.size - 1)
-            e = earth.dlla_to_ned(sol.lat - tr.lat[k], sol.lon - tr.lon[k],
-                                  sol.height - tr.height[k], tr.lat[k], tr.height[k])
-            store.append([float(np.max(np.hypot(*e[(sol.time >= a) & (sol.time < b), :2].T)))
-                          for a, b in wins])
+        errs.append(max_horizontal_errors(res.forward, tr, wins))
+        sm.append(max_horizontal_errors(res.smoothed, tr, wins))
     E, S, G = np.array(errs), np.array(sm), np.array(sig)
     return [f"{name} outage of {b - a:.0f} s: filter {E[:, j].mean():.1f} / {E[:, j].max():.1f} "
             f"m, 1-sigma up to {G[:, j].max():.1f} m, error up to {np.max(E[:, j] / G[:, j]):.2f}"

@@ -49,15 +49,20 @@ def outage_errors(name: str, vehicle: str, seed: int, *, odometer: bool, fusion:
                          lever_arm_m=tuple(sim.lever_arm_b), axle_m=tuple(sim.axle_b),
                          vehicle=vehicle, fusion=dict(fusion))
     res = nv.navigate(rec, gr, opts, odometer=odo)
-    out = []
-    for sol in (res.forward, res.smoothed):
-        k = np.clip(np.searchsorted(tr.time, sol.time - 1e-9), 0, tr.time.size - 1)
-        e = earth.dlla_to_ned(sol.lat - tr.lat[k], sol.lon - tr.lon[k],
-                              sol.height - tr.height[k], tr.lat[k], tr.height[k])
-        t = sol.time - res.t0
-        out.append([float(np.max(np.hypot(e[(t >= a) & (t < b), 0], e[(t >= a) & (t < b), 1])))
-                    for a, b in wins])
+    out = [max_horizontal_errors(sol, tr, wins, sol.time - res.t0)
+           for sol in (res.forward, res.smoothed)]
     return out[0], out[1], nis_summary(res.forward)
+
+
+def max_horizontal_errors(sol, truth, wins, t=None) -> list[float]:
+    """The largest horizontal error [m] of a solution against the truth in each window
+    ``(a, b)`` of the times ``t`` (default the solution's own)."""
+    k = np.clip(np.searchsorted(truth.time, sol.time - 1e-9), 0, truth.time.size - 1)
+    e = earth.dlla_to_ned(sol.lat - truth.lat[k], sol.lon - truth.lon[k],
+                          sol.height - truth.height[k], truth.lat[k], truth.height[k])
+    t = sol.time if t is None else t
+    return [float(np.max(np.hypot(e[(t >= a) & (t < b), 0], e[(t >= a) & (t < b), 1])))
+            for a, b in wins]
 
 
 def main() -> None:

@@ -658,16 +658,16 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                 m, cols = mag.take(chunk.n, keep=5 not in found)
                 if m != chunk.n:
                     raise WholeFileNeeded("magnetometer rows other than the IMU's")
-                if 5 not in found and opts.attitude == "vqf":     # vqf's heading uses it
-                    mag_b = np.column_stack([np.asarray(cols[c], np.float64)
-                                             for c in mag_names]) * sign
                 if 5 not in found:
+                    m_file = np.column_stack([np.asarray(cols[c], np.float64)
+                                              for c in mag_names])
                     try:
-                        check_finite(np.column_stack([cols[c] for c in mag_names]),
-                                     tuple(mag_names), t, lines=chunk.line_numbers(),
+                        check_finite(m_file, tuple(mag_names), t, lines=chunk.line_numbers(),
                                      index_offset=chunk.start)
                     except InputError as exc:
                         found[5] = exc
+                    if opts.attitude == "vqf":             # vqf's heading uses it
+                        mag_b = m_file * sign
             if found:
                 continue
             if proc is None:

@@ -80,16 +80,13 @@ class MotionProcessor:
         chunk by chunk."""
         from vqf import VQF
 
-        from inscomp.motion.orientation import frd_to_flu, q_vqf_to_nb
+        from inscomp.motion.orientation import vqf_update
 
         if self._vqf is None:
             self._vqf, self._mag = VQF(self.dt), mag_b is not None
         elif self._mag != (mag_b is not None):
             raise ValueError("Expected a magnetometer with every chunk or with none")
-        acc, gyr = frd_to_flu(f_b), frd_to_flu(omega_b)
-        if mag_b is None:
-            return q_vqf_to_nb(self._vqf.updateBatch(gyr, acc)["quat6D"])
-        return q_vqf_to_nb(self._vqf.updateBatch(gyr, acc, frd_to_flu(mag_b))["quat9D"])
+        return vqf_update(self._vqf, f_b, omega_b, mag_b)
 
     def push(self, f_b, omega_b, *, a_n: bool = True, mag_b=None) -> dict:
         """Process the next samples; returns the output columns (``OUTPUT_COLUMNS`` but

@@ -30,7 +30,8 @@ import numpy as np
 
 from inscomp.errors import ConfigError
 
-__all__ = ["ORIENTATION_METHODS", "MODES", "orientation", "vqf_orientation", "frd_to_flu",
+__all__ = ["ORIENTATION_METHODS", "MODES", "orientation", "vqf_orientation", "vqf_update",
+           "frd_to_flu",
            "q_vqf_to_nb", "q_nb_to_enu_flu"]
 
 ORIENTATION_METHODS = ("vru", "vqf", "vqf-smoothed")
@@ -86,16 +87,20 @@ def vqf_orientation(f_b, omega_b, dt: float, *, offline: bool = False, mag_b=Non
     """
     from vqf import VQF, offlineVQF
 
-    acc = frd_to_flu(f_b)
-    gyr = frd_to_flu(omega_b)
+    if not offline:
+        return vqf_update(VQF(float(dt)), f_b, omega_b, mag_b)
     mag = None if mag_b is None else frd_to_flu(mag_b)
-    key = "quat6D" if mag is None else "quat9D"
-    if offline:
-        res = offlineVQF(gyr, acc, mag, float(dt))
-    else:
-        v = VQF(float(dt))
-        res = v.updateBatch(gyr, acc) if mag is None else v.updateBatch(gyr, acc, mag)
-    return q_vqf_to_nb(res[key])
+    res = offlineVQF(frd_to_flu(omega_b), frd_to_flu(f_b), mag, float(dt))
+    return q_vqf_to_nb(res["quat6D" if mag is None else "quat9D"])
+
+
+def vqf_update(v, f_b, omega_b, mag_b=None):
+    """The next FRD samples through vqf's causal ``VQF`` object ``v`` (its state carried
+    from call to call: chunks give the bits of one call on the whole), as ``q_nb``."""
+    acc, gyr = frd_to_flu(f_b), frd_to_flu(omega_b)
+    if mag_b is None:
+        return q_vqf_to_nb(v.updateBatch(gyr, acc)["quat6D"])
+    return q_vqf_to_nb(v.updateBatch(gyr, acc, frd_to_flu(mag_b))["quat9D"])
 
 
 def orientation(f_b, omega_b, dt: float, *, method: str = "vru", mode: str = "realtime",
