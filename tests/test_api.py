@@ -36,3 +36,15 @@ def test_importing_the_package_stays_light(cli_process):
     r = cli_process.python(code)
     assert r.code == 0, r.err
     assert r.out.strip() == ""
+
+
+def test_reading_and_validating_load_no_kernels(cli_process):
+    """The readers and the chunked validation load neither numba nor scipy: a command opens
+    its file and starts reading while the kernels load, and a bad path is refused before
+    them."""
+    code = ("import sys, inscomp.io, inscomp.validate.chunked, inscomp.sensors; "
+            "heavy = [m for m in ('numba', 'scipy', 'pandas', 'matplotlib') if m in sys.modules]; "
+            "print(','.join(heavy))")
+    r = cli_process.python(code)
+    assert r.code == 0, r.err
+    assert r.out.strip() == ""

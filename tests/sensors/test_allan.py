@@ -96,7 +96,7 @@ def test_stated_sigmas_cover_white_and_flicker_noise(rng):
 
 # ---- inscomp's own overlapping Allan deviation (_kernels.allan) ---------------------------
 def _module():
-    """The module inscomp.sensors.allan (the package's ``allan`` is the function)."""
+    """The module inscomp.sensors.allan."""
     import importlib
 
     return importlib.import_module("inscomp.sensors.allan")

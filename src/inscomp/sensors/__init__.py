@@ -1,6 +1,11 @@
 """Sensor models: profiles (range, ADC, noise terms; built-in ones in ``sensors/data``), raw
 converter counts (:mod:`~inscomp.sensors.adc`) and the Allan deviation of a record at rest
-(:mod:`~inscomp.sensors.allan`), which measures the noise terms a profile holds."""
+(:mod:`~inscomp.sensors.allan`), which measures the noise terms a profile holds.
+
+The Allan deviation is imported from its module (``from inscomp.sensors.allan import
+allan``), not from this package: it loads numba (0.3 s), which the readers and the
+validation of every command do not need, so that a command starts reading its file while
+the kernels load."""
 
 from inscomp.sensors.adc import (
     AnalogFrontEnd,
@@ -10,7 +15,6 @@ from inscomp.sensors.adc import (
     saturation_mask,
     spec_with_front_end,
 )
-from inscomp.sensors.allan import AllanResult, AllanStream, allan, profile_values
 from inscomp.sensors.profiles import (
     PROFILES,
     SensorProfile,
@@ -20,6 +24,5 @@ from inscomp.sensors.profiles import (
 )
 
 __all__ = ["AnalogFrontEnd", "counts_to_si", "counts_to_volts", "full_scale", "saturation_mask",
-           "spec_with_front_end", "AllanResult", "AllanStream", "allan", "profile_values",
-           "PROFILES",
+           "spec_with_front_end", "PROFILES",
            "SensorProfile", "SensorSpec", "load_profile", "write_profile"]
