@@ -134,6 +134,32 @@ def test_a_six_dof_log_goes_through_motion(cli, tmp_path):
     assert code == 2 and "--mag-cols" in err
 
 
+@pytest.mark.slow
+def test_a_six_dof_log_with_a_magnetometer_gives_directions_true(cli, tmp_path):
+    """A buoy heading 60 deg with a magnetometer: ``--direction true --attitude vqf
+    --mag-cols`` (delayed) reads the truth table's mean direction (waves on truth.csv,
+    north/east from its yaw) within 2 deg in each window; before, the VRU's own frame was
+    read as north (233 and 308 deg against 256 and 257 on a record of this kind). (In
+    realtime the direction is as good as vqf's causal heading, which on this buoy errs by
+    25 deg for the first 1500 s: docs/motion.md.)"""
+    mode = "delayed"
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("duration_s = 2500.0\nimu_rate_hz = 10.0\nmagnetometer = true\n"
+                   "[buoy]\nheading_deg = 60.0\n")
+    sim = tmp_path / "sim"
+    assert cli("simulate", "buoy-jonswap", "--config", cfg, "--seed", "2", "--out", sim,
+               "-q").code == 0
+    out, ref = tmp_path / "w.csv", tmp_path / "t.csv"
+    code, _, err = cli("waves", sim / "imu.csv", "--direction", "true", "--attitude", "vqf",
+                       "--mag-cols", "mx,my,mz", "--mode", mode, "--out", out, "-q")
+    assert code == 0, err
+    assert cli("waves", sim / "truth.csv", "--out", ref, "-q").code == 0
+    w, t = _waves_csv(out), _waves_csv(ref)
+    assert len(w) == len(t) == 2
+    off = (w["dm_deg"] - t["dm_deg"] + 180.0) % 360.0 - 180.0
+    assert np.all(np.abs(off) < 2.0), list(off)                                     # deg
+
+
 @pytest.mark.parametrize("extra", [(), ("--mode", "realtime"),
                                    ("--lever-arm-m", "0.3,0,-1", "--delay-s", "60")])
 def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_outputs(

@@ -124,3 +124,31 @@ def test_the_delayed_heave_holds_to_the_ends_of_the_record(seed):
         assert rms(dl[part]) < 0.08                                      # m
     assert rms(dl[-750:]) < 2.0 * rms(rt[-750:]) + 0.01                  # m
     assert rms(dl[3000:-3000]) < 0.02                                    # m: inside
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+def test_vqf_attitude_turns_the_vrus_displacement_into_its_own_north(mode):
+    """With ``attitude="vqf"`` and a magnetometer the displacement is still the VRU's, but in
+    vqf's level frame (magnetic north): surge and sway are the VRU's own (to rounding), and
+    north/east are the truth's. Before, the VRU-frame displacement was taken as vqf-frame:
+    on this buoy, heading 60 deg, surge and sway erred by about 0.3 m RMS."""
+    sim = sea.simulate_sea(sea.SeaState(hs_m=2.0, tp_s=9.0, direction_deg=250.0),
+                           sea.Buoy(heading_deg=60.0), duration_s=400.0, rate_hz=10.0,
+                           profile="industrial-mems", rng=np.random.default_rng(3),
+                           magnetometer=True)
+    vru = motion(sim.f_b, sim.omega_ib_b, 0.1, MotionOptions(mode=mode))
+    vqf = motion(sim.f_b, sim.omega_ib_b, 0.1, MotionOptions(mode=mode, attitude="vqf"),
+                 mag_b=sim.mag_b)
+    # delayed, the zero-phase high-pass runs after the turn, whose angle drifts slowly
+    tol = 1e-9 if mode == "realtime" else 1e-3                             # m
+    np.testing.assert_allclose(vqf.surge, vru.surge, atol=tol)
+    np.testing.assert_allclose(vqf.sway, vru.sway, atol=tol)
+    np.testing.assert_array_equal(vqf.heave, vru.heave)                    # m
+    keep = (sim.time > 120) & (sim.time < sim.time[-1] - 60)
+    yaw = np.deg2rad(np.asarray(sim.truth["yaw_deg"]))
+    s, w = np.asarray(sim.truth["surge_m"]), np.asarray(sim.truth["sway_m"])
+    north, east = s * np.cos(yaw) - w * np.sin(yaw), s * np.sin(yaw) + w * np.cos(yaw)
+    spread = np.sqrt(np.mean(north[keep] ** 2 + east[keep] ** 2))
+    err = np.sqrt(np.mean((vqf.r_n[keep, 0] - north[keep]) ** 2
+                          + (vqf.r_n[keep, 1] - east[keep]) ** 2))
+    assert err < 0.35 * spread                  # [m] (the VRU's surge/sway error; ~1.2 before)

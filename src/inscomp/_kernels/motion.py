@@ -933,6 +933,26 @@ def lever_arm_terms(q, omega_b, l_b, arm, dv):
 
 
 @njit(cache=True)
+def turn_heading(q_from, q_to, r_n, v_n):
+    """Turn the level-frame vectors ``r_n``, ``v_n`` (n, 3) in place about the down axis by
+    each sample's yaw of ``q_to`` less that of ``q_from`` (z-y-x, both ``q_nb`` [w, x, y,
+    z]): from the level frame of one attitude (its north the heading origin it keeps) into
+    that of the other. A vector held in the body keeps its forward and starboard components
+    (surge, sway); down is unchanged. Elementwise: a record in pieces gives the numbers of
+    one call, bit for bit."""
+    for k in range(q_from.shape[0]):
+        w, x, y, z = q_from[k, 0], q_from[k, 1], q_from[k, 2], q_from[k, 3]
+        yaw_from = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        w, x, y, z = q_to[k, 0], q_to[k, 1], q_to[k, 2], q_to[k, 3]
+        d = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)) - yaw_from
+        c, s = math.cos(d), math.sin(d)
+        n, e = r_n[k, 0], r_n[k, 1]
+        r_n[k, 0], r_n[k, 1] = c * n - s * e, s * n + c * e
+        n, e = v_n[k, 0], v_n[k, 1]
+        v_n[k, 0], v_n[k, 1] = c * n - s * e, s * n + c * e
+
+
+@njit(cache=True)
 def column_sums(x, sums):
     """Add the rows of ``x`` (n, m) to ``sums`` (m,), one after the other: consecutive
     pieces of a record give the sums of the whole, bit for bit."""

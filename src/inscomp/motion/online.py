@@ -101,6 +101,10 @@ class MotionProcessor:
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
         q = out.q_nb if self.attitude == "vru" else self._vqf_q(f_b, omega_b, mag_b)
         r_n, v_n = out.p_n, out.v_n
+        if self.attitude != "vru":
+            from inscomp.motion.pipeline import to_attitude_frame
+
+            to_attitude_frame(r_n, v_n, out.q_nb, q)
         if np.any(self.lever):
             from scipy.signal import lfilter  # (half a second of imports: only for an arm)
 

@@ -195,6 +195,19 @@ def _dcm(q):
     return C
 
 
+def to_attitude_frame(r_n, v_n, q_vru, q_nb) -> None:
+    """The VRU's displacement and velocity (in place) from its own level frame into that of
+    the attitude ``q_nb`` of the output (vqf's). The VRU's north is its own heading origin
+    (its heading is the gyros' alone, from the start); vqf's with a magnetometer is magnetic
+    north. Each sample is turned about the down axis by the two attitudes' yaw difference
+    (:func:`inscomp._kernels.motion.turn_heading`), so that north and east are the output
+    attitude's, and surge and sway (along that attitude's heading) are the VRU's own."""
+    from inscomp._kernels.motion import turn_heading
+
+    turn_heading(np.ascontiguousarray(q_vru, dtype=np.float64),
+                 np.ascontiguousarray(q_nb, dtype=np.float64), r_n, v_n)
+
+
 def lever_arm_motion(q_nb, omega_b, lever_b, *, mean=None, tau_samples: float | None = None):
     """The lever-arm terms of a point: ``C_nb l_b`` about its mean and ``C_nb (omega x l_b)``.
 
@@ -451,6 +464,8 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
     omega0 = vru_out.omega0
     if opts.displacement == "vru":
         r_n, v_n = vru_out.p_n, vru_out.v_n            # views of the kernel's own output
+        if opts.attitude != "vru":
+            to_attitude_frame(r_n, v_n, vru_out.q_nb, q)
     else:
         C = _dcm(q)
         a_n = np.einsum("kij,kj->ki", C, f_b)
