@@ -356,25 +356,28 @@ def _with_mag(src, dst, *, nan_row=None) -> None:
     (pq.write_table if str(dst).endswith(".parquet") else pacsv.write_csv)(tab, dst)
 
 
-@pytest.mark.parametrize("mode", ["realtime", "delayed"])
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])
-def test_mag_cols_with_the_vru_go_through_the_chunks(cli, buoy, tmp_path, mode, fmt):
-    """``--mag-cols`` with ``--attitude vru`` (the VRU does not use the magnetometer) no
-    longer sends the run down the whole-record path: the columns are read and checked in
-    chunks beside the samples, the output the same bytes as without them."""
+def test_mag_cols_with_the_vru_go_through_the_chunks(cli, buoy, tmp_path, fmt):
+    """``--mag-cols`` with the VRU in realtime: the columns are read and checked in chunks
+    beside the samples and set the VRU's heading (``mag_heading``, its filter carried from
+    chunk to chunk): the bytes of the whole-record path, which differ from the gyro-only
+    heading's. Delayed (a forward and a backward run) reads the whole record."""
     imu = tmp_path / f"mag.{fmt}"
     _with_mag(buoy / "imu.csv", imu)
-    assert _run(cli, buoy / "imu.csv", tmp_path / "p.csv", "--mode", mode).code == 0
+    assert _run(cli, buoy / "imu.csv", tmp_path / "p.csv").code == 0
     with mock.patch.object(cli_motion, "read_motion_imu",
                            mock.Mock(side_effect=AssertionError("read whole"))), \
             mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
-        r = _run(cli, imu, tmp_path / "c.csv", "--mode", mode, "--mag-cols", "mx,my,mz")
+        r = _run(cli, imu, tmp_path / "c.csv", "--mag-cols", "mx,my,mz")
     assert r.code == 0, r.err
-    r = _run(cli, imu, tmp_path / "w.csv", "--mode", mode, "--mag-cols", "mx,my,mz",
-             whole=True)
+    r = _run(cli, imu, tmp_path / "w.csv", "--mag-cols", "mx,my,mz", whole=True)
     assert r.code == 0, r.err
     out = (tmp_path / "c.csv").read_bytes()
-    assert out == (tmp_path / "p.csv").read_bytes() == (tmp_path / "w.csv").read_bytes()
+    assert out == (tmp_path / "w.csv").read_bytes() != (tmp_path / "p.csv").read_bytes()
+    whole = mock.Mock(side_effect=cli_motion.read_motion_imu)
+    with mock.patch.object(cli_motion, "read_motion_imu", whole):
+        r = _run(cli, imu, tmp_path / "d.csv", "--mode", "delayed", "--mag-cols", "mx,my,mz")
+    assert r.code == 0 and whole.call_count == 1, r.err
 
 
 @pytest.mark.parametrize("case", ["nan", "form", "twice", "missing", "nan_and_step"])

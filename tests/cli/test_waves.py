@@ -135,14 +135,15 @@ def test_a_six_dof_log_goes_through_motion(cli, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_six_dof_log_with_a_magnetometer_gives_directions_true(cli, tmp_path):
-    """A buoy heading 60 deg with a magnetometer: ``--direction true --attitude vqf
-    --mag-cols`` (delayed) reads the truth table's mean direction (waves on truth.csv,
-    north/east from its yaw) within 2 deg in each window; before, the VRU's own frame was
-    read as north (233 and 308 deg against 256 and 257 on a record of this kind). (In
-    realtime the direction is as good as vqf's causal heading, which on this buoy errs by
-    25 deg for the first 1500 s: docs/motion.md.)"""
-    mode = "delayed"
+@pytest.mark.parametrize("extra", [("--mode", "realtime"), ("--mode", "delayed"),
+                                   ("--mode", "delayed", "--attitude", "vqf")])
+def test_a_six_dof_log_with_a_magnetometer_gives_directions_true(cli, tmp_path, extra):
+    """A buoy heading 60 deg with a magnetometer: ``--direction true --mag-cols`` (the VRU's
+    heading from the field, both modes; offlineVQF's) reads the truth table's mean direction
+    (waves on truth.csv, north/east from its yaw) within 2 deg in each window. Before, the
+    VRU did not use the magnetometer, and with ``--attitude vqf`` its own frame was read as
+    north (233 and 308 deg against 256 and 257 on a record of this kind). (vqf's causal
+    heading errs by 25 deg for the first 1500 s of this buoy: docs/motion.md.)"""
     cfg = tmp_path / "c.toml"
     cfg.write_text("duration_s = 2500.0\nimu_rate_hz = 10.0\nmagnetometer = true\n"
                    "[buoy]\nheading_deg = 60.0\n")
@@ -150,8 +151,8 @@ def test_a_six_dof_log_with_a_magnetometer_gives_directions_true(cli, tmp_path):
     assert cli("simulate", "buoy-jonswap", "--config", cfg, "--seed", "2", "--out", sim,
                "-q").code == 0
     out, ref = tmp_path / "w.csv", tmp_path / "t.csv"
-    code, _, err = cli("waves", sim / "imu.csv", "--direction", "true", "--attitude", "vqf",
-                       "--mag-cols", "mx,my,mz", "--mode", mode, "--out", out, "-q")
+    code, _, err = cli("waves", sim / "imu.csv", "--direction", "true", "--mag-cols",
+                       "mx,my,mz", *extra, "--out", out, "-q")
     assert code == 0, err
     assert cli("waves", sim / "truth.csv", "--out", ref, "-q").code == 0
     w, t = _waves_csv(out), _waves_csv(ref)

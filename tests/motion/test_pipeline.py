@@ -8,6 +8,7 @@ from inscomp.errors import ConfigError, InputError
 from inscomp.motion import MotionOptions, motion
 from inscomp.motion.orientation import q_vqf_to_nb, vqf_orientation
 from inscomp.motion.pipeline import fft_displacement, rpy_from_q
+from inscomp.motion.vru import vru_settings
 from inscomp.sim import sea
 
 
@@ -152,3 +153,24 @@ def test_vqf_attitude_turns_the_vrus_displacement_into_its_own_north(mode):
     err = np.sqrt(np.mean((vqf.r_n[keep, 0] - north[keep]) ** 2
                           + (vqf.r_n[keep, 1] - east[keep]) ** 2))
     assert err < 0.35 * spread                  # [m] (the VRU's surge/sway error; ~1.2 before)
+
+
+@pytest.mark.parametrize("profile,limit", [("industrial-mems", 0.3), ("consumer-mems", 0.6)])
+def test_the_vrus_heading_from_a_magnetometer(profile, limit):
+    """With a magnetometer the VRU's heading is magnetic north's (``mag_heading``: its
+    gyro heading's offset and drift tracked through the level field): a buoy heading 60 deg,
+    after 200 s, within ``limit`` deg RMS in both modes (measured 0.11 / 0.08 deg industrial,
+    0.20 / 0.18 consumer, mean of 4 seeds; vqf's 2.5 / 0.9 and 3.6 / 3.3 on the same
+    records, docs/motion.md); roll and pitch are the VRU's own."""
+    sim = sea.simulate_sea(sea.SeaState(hs_m=2.0, tp_s=9.0, direction_deg=250.0),
+                           sea.Buoy(heading_deg=60.0), duration_s=800.0, rate_hz=10.0,
+                           profile=profile, rng=np.random.default_rng(1), magnetometer=True)
+    keep = sim.time > 200
+    for mode in ("realtime", "delayed"):
+        opts = MotionOptions(mode=mode, settings=vru_settings(profile))
+        gyro = motion(sim.f_b, sim.omega_ib_b, 0.1, opts)
+        mag = motion(sim.f_b, sim.omega_ib_b, 0.1, opts, mag_b=sim.mag_b)
+        err = (np.rad2deg(mag.rpy[:, 2]) - sim.truth["yaw_deg"] + 180.0) % 360.0 - 180.0
+        assert np.sqrt(np.mean(err[keep] ** 2)) < limit, mode                  # deg
+        np.testing.assert_allclose(mag.rpy[:, :2], gyro.rpy[:, :2], atol=1e-12)  # rad
+        np.testing.assert_array_equal(mag.heave, gyro.heave)                     # m

@@ -933,6 +933,64 @@ def lever_arm_terms(q, omega_b, l_b, arm, dv):
 
 
 @njit(cache=True)
+def level_field(q, mag_b, h):
+    """The magnetometer's horizontal field in the level frame of ``q`` (``q_nb`` [w, x, y,
+    z]), turned so that its angle is the heading of magnetic north's frame in that one:
+    ``h[k] = (N, -E)`` of ``C_nb mag_b[k]``. Its angle ``atan2(h[k, 1], h[k, 0])`` is what
+    turns ``q``'s heading into the magnetic heading (0 where ``q``'s north is magnetic
+    north)."""
+    C = np.empty((3, 3))
+    for k in range(q.shape[0]):
+        _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
+        mx, my, mz = mag_b[k, 0], mag_b[k, 1], mag_b[k, 2]
+        h[k, 0] = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
+        h[k, 1] = -(C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz)
+
+
+@njit(cache=True)
+def track_heading(h, alpha, beta, n_full, st, out):
+    """A heading offset and its drift tracked through the angles of ``h`` (n, 2) (the
+    level field of :func:`level_field`): an alpha-beta filter, the least-squares line of
+    all samples so far until its gains fall to ``alpha``, ``beta``, a fading-memory one after
+    that; each sample's innovation wrapped to +/- pi. ``out`` (n, 2): the offset's unit
+    vector times ``min(count, n_full) / n_full`` (the weight of two such runs averaged, the
+    record's ends where one has seen few samples). ``st`` (3,): the offset [rad], its drift
+    [rad per sample] and the count, carried from call to call (zeros to start):
+    consecutive calls give the bits of one."""
+    two_pi = 2.0 * math.pi
+    for k in range(h.shape[0]):
+        z = math.atan2(h[k, 1], h[k, 0])
+        st[2] += 1.0
+        n = st[2]
+        if n == 1.0:
+            st[0], st[1] = z, 0.0
+        else:
+            x = st[0] + st[1]
+            e = z - x
+            e -= two_pi * math.floor((e + math.pi) / two_pi)
+            st[0] = x + max(2.0 * (2.0 * n - 1.0) / (n * (n + 1.0)), alpha) * e
+            st[1] += max(6.0 / (n * (n + 1.0)), beta) * e
+            st[0] -= two_pi * math.floor((st[0] + math.pi) / two_pi)
+        w = min(n, n_full) / n_full
+        out[k, 0] = w * math.cos(st[0])
+        out[k, 1] = w * math.sin(st[0])
+
+
+@njit(cache=True)
+def turn_quaternion(q, h, q_out):
+    """``q_out[k] = R_z(d) q[k]`` with ``d = atan2(h[k, 1], h[k, 0])``: the attitude's heading
+    turned by ``d`` about the down axis (its roll and pitch unchanged)."""
+    for k in range(q.shape[0]):
+        half = 0.5 * math.atan2(h[k, 1], h[k, 0])
+        c, s = math.cos(half), math.sin(half)
+        w, x, y, z = q[k, 0], q[k, 1], q[k, 2], q[k, 3]
+        q_out[k, 0] = c * w - s * z
+        q_out[k, 1] = c * x - s * y
+        q_out[k, 2] = c * y + s * x
+        q_out[k, 3] = c * z + s * w
+
+
+@njit(cache=True)
 def turn_heading(q_from, q_to, r_n, v_n):
     """Turn the level-frame vectors ``r_n``, ``v_n`` (n, 3) in place about the down axis by
     each sample's yaw of ``q_to`` less that of ``q_from`` (z-y-x, both ``q_nb`` [w, x, y,

@@ -213,8 +213,9 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
                                          help="frd (z down) or flu (z up, converted at the "
                                               "edge)."),
            mag_cols: str | None = typer.Option(None, "--mag-cols",
-                                                  help="Magnetometer columns mx,my,mz (heading "
-                                                       "for --attitude vqf)."),
+                                                  help="Magnetometer columns mx,my,mz: the "
+                                                       "heading from magnetic north (the "
+                                                       "VRU's or vqf's)."),
            imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
                                                         help="Column mapping NAME=COLUMN for "
                                                              "time, ax, ay, az, gx, gy, gz."),
@@ -242,13 +243,12 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     opts = MotionOptions(mode=mode, attitude=attitude, displacement=displacement,
                          lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
                          delay_s=delay_s, settings=vru_settings(profile))
-    if mag_cols and attitude == "vru" and not quiet:
-        typer.echo("inscomp: warning: --mag-cols: the VRU's heading is gyro-only; the "
-                   "magnetometer is used by --attitude vqf", err=True)
-    # through the file in chunks: the VRU's attitude and displacement, and in realtime vqf's
-    # causal attitude beside the VRU's displacement (offlineVQF takes the whole record)
-    if opts.displacement == "vru" and (opts.attitude == "vru" or (
-            opts.attitude == "vqf" and opts.mode == "realtime")):
+    # through the file in chunks: the VRU's attitude and displacement (delayed: without a
+    # magnetometer), and in realtime vqf's causal attitude beside the VRU's displacement
+    # (offlineVQF and the delayed magnetic heading take the whole record)
+    if opts.displacement == "vru" and (
+            (opts.attitude == "vru" and not (mag_cols and opts.mode == "delayed"))
+            or (opts.attitude == "vqf" and opts.mode == "realtime")):
         from inscomp.io import WholeFileNeeded
 
         try:
@@ -567,8 +567,9 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     rows, ``t`` the seconds (with ``seconds``, else None), ``time_raw`` the time column as the
     file wrote it (an Arrow array), ``columns`` :data:`~inscomp.motion.OUTPUT_COLUMNS` but
     ``time``. ``run`` holds what the run found (the sanity warnings among it, unless
-    ``quiet``), once the generator has ended. ``mag_cols`` (which the VRU does not use, and
-    vqf's attitude does) are read beside the samples and checked as :func:`read_motion_imu`
+    ``quiet``), once the generator has ended. ``mag_cols`` (the heading's: vqf's or the
+    VRU's through :func:`~inscomp.motion.pipeline.mag_heading`; realtime only) are read
+    beside the samples and checked as :func:`read_motion_imu`
     checks them, after the samples' own checks: the option's form, the columns (a file the
     chunked reader cannot read them from goes to the whole-file path), the values finite.
 
@@ -604,6 +605,9 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
     if reader is None:
         raise WholeFileNeeded("not a plain IMU table")
     delayed = opts.mode == "delayed"
+    if delayed and mag_cols:
+        # the VRU's magnetic heading, delayed: a forward and a backward run over the record
+        raise WholeFileNeeded("the delayed magnetic heading")
     sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
     sanity = None if quiet else SanityStream(
         axes=reader.axes, columns=reader.columns, omega=True,
@@ -666,8 +670,7 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                                      index_offset=chunk.start)
                     except InputError as exc:
                         found[5] = exc
-                    if opts.attitude == "vqf":             # vqf's heading uses it
-                        mag_b = m_file * sign
+                    mag_b = m_file * sign                  # the heading uses it
             if found:
                 continue
             if proc is None:

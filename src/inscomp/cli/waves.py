@@ -136,10 +136,10 @@ def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, no
     from inscomp.motion import MotionOptions, motion
     from inscomp.motion.vru import vru_settings
 
-    if direction == "true" and not (mo["mag_cols"] and mo["attitude"] == "vqf"):
+    if direction == "true" and not mo["mag_cols"]:
         raise InputError(f"{file}: --direction true: expected a heading, from a magnetometer "
-                         f"(--mag-cols mx,my,mz with --attitude vqf); the VRU's heading is "
-                         f"gyro-only (its north is where it started): use --direction vessel")
+                         f"(--mag-cols mx,my,mz); without one the heading is the gyros' (its "
+                         f"north is where it started): use --direction vessel")
     opts = MotionOptions(mode=mo["mode"], attitude=mo["attitude"],
                          displacement=mo["displacement"],
                          lever_arm_m=parse_triple(mo["lever_arm_m"], "--lever-arm-m"),
@@ -522,7 +522,8 @@ def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer lo
                                         help="6-DOF logs: frd (z down) or flu (z up)."),
           mag_cols: str | None = typer.Option(None, "--mag-cols",
                                                  help="6-DOF logs: magnetometer columns "
-                                                      "mx,my,mz (heading for --attitude vqf)."),
+                                                      "mx,my,mz: the heading from magnetic "
+                                                      "north (--direction true)."),
           imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
                                                        help="6-DOF logs: column mapping "
                                                             "NAME=COLUMN for time, ax .. gz."),

@@ -56,7 +56,8 @@ class MotionProcessor:
     attitude : {"vru", "vqf"}
         The attitude of the columns: the VRU's, or vqf's causal ``VQF`` (its state carried
         between chunks in its own object: the bits of one ``updateBatch`` over the whole
-        record). The displacement is the VRU's either way, as in ``motion``.
+        record). The displacement is the VRU's either way, as in ``motion``; the VRU's
+        heading is the magnetometer's where :meth:`push` is given one.
     """
 
     def __init__(self, dt: float, *, settings=None, lever_arm_m=(0.0, 0.0, 0.0),
@@ -72,6 +73,7 @@ class MotionProcessor:
         self.attitude = attitude
         self._vqf = None             # vqf's VQF, made at the first samples
         self._mag = None             # whether it is given a magnetometer (fixed then)
+        self._mag_state = None       # the VRU's magnetic heading mean (mag_heading)
         self.arm_zi = None           # the lever arm's running mean (lfilter state)
         self.count = 0
 
@@ -88,20 +90,39 @@ class MotionProcessor:
             raise ValueError("Expected a magnetometer with every chunk or with none")
         return vqf_update(self._vqf, f_b, omega_b, mag_b)
 
+    def _mag_first(self, mag_b) -> bool:
+        """Whether the VRU's chunk has a magnetometer (fixed at the first chunk)."""
+        if self._mag is None:
+            self._mag = mag_b is not None
+            self._mag_state = np.zeros(3)
+        elif self._mag != (mag_b is not None):
+            raise ValueError("Expected a magnetometer with every chunk or with none")
+        return self._mag
+
     def push(self, f_b, omega_b, *, a_n: bool = True, mag_b=None) -> dict:
         """Process the next samples; returns the output columns (``OUTPUT_COLUMNS`` but
         ``time``) and, with ``a_n``, ``a_n`` (the level-frame acceleration [m/s^2], for
         TSS1; its rotation matrices are a third of the work without a lever arm).
-        ``mag_b`` (body FRD, any unit) is used by the ``vqf`` attitude only."""
+        ``mag_b`` (body FRD, any unit; with every chunk or with none) sets the heading:
+        vqf's own, or the VRU's through :func:`~inscomp.motion.pipeline.mag_heading`
+        (realtime, its mean carried from chunk to chunk)."""
         from inscomp.motion.pipeline import _dcm, lever_arm_terms, vessel_columns
         from inscomp.motion.vru import run_vru
 
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
         omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
-        q = out.q_nb if self.attitude == "vru" else self._vqf_q(f_b, omega_b, mag_b)
+        if self.attitude == "vqf":
+            q = self._vqf_q(f_b, omega_b, mag_b)
+        elif self._mag_first(mag_b):               # the VRU's heading from the magnetometer
+            from inscomp.motion.pipeline import mag_heading
+
+            q = mag_heading(out.q_nb, mag_b, self.dt, self.settings.mag_tau_s,
+                            state=self._mag_state)
+        else:
+            q = out.q_nb
         r_n, v_n = out.p_n, out.v_n
-        if self.attitude != "vru":
+        if q is not out.q_nb:
             from inscomp.motion.pipeline import to_attitude_frame
 
             to_attitude_frame(r_n, v_n, out.q_nb, q)

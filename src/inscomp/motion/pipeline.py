@@ -195,6 +195,43 @@ def _dcm(q):
     return C
 
 
+def mag_heading(q_nb, mag_b, dt: float, tau_s: float, *, delayed: bool = False,
+                state=None) -> np.ndarray:
+    """The attitude ``q_nb`` (n, 4) (the VRU's: its heading the gyros' alone, from the start)
+    with its heading set from the magnetometer: magnetic north.
+
+    Each sample's magnetometer ``mag_b`` (n, 3) (body FRD, any unit) is turned into the level
+    frame of ``q_nb``; its horizontal part points to magnetic north there, so its angle is
+    the heading offset of that frame (:func:`inscomp._kernels.motion.level_field`). The
+    offset and its drift (the gyro heading's, from the vertical gyro's bias) are tracked by
+    an alpha-beta filter of memory ``tau_s`` [s] (a fading-memory line fit; the line of all
+    samples until there are ``tau_s`` of them: :func:`~inscomp._kernels.motion.track_heading`):
+    the magnetometer's noise and the tilt's errors (times the tangent of the field's
+    inclination) average out, and the drift leaves no lag. Causal (realtime; ``state`` (3,),
+    zeros to start, carries the filter from chunk to chunk: the bits of one call), or
+    ``delayed``: the mean of a forward and a backward run (whole record), each weighted by the
+    samples it has seen, up to ``tau_s``. Roll and pitch are unchanged (only the heading
+    turns). A magnetometer near steel or motors reads a disturbed field: calibrate it first.
+    """
+    from inscomp._kernels import motion as _k
+
+    q = np.ascontiguousarray(q_nb, dtype=np.float64)
+    h = np.empty((q.shape[0], 2))
+    _k.level_field(q, np.ascontiguousarray(mag_b, dtype=np.float64), h)
+    n_full = max(1.0, float(tau_s) / float(dt))
+    theta = 1.0 - 1.0 / n_full                     # the fading memory's factor per sample
+    alpha, beta = 1.0 - theta * theta, (1.0 - theta) ** 2
+    fwd = np.empty_like(h)
+    _k.track_heading(h, alpha, beta, n_full, np.zeros(3) if state is None else state, fwd)
+    if delayed:
+        bwd = np.empty_like(h)
+        _k.track_heading(h[::-1].copy(), alpha, beta, n_full, np.zeros(3), bwd)
+        fwd += bwd[::-1]
+    out = np.empty_like(q)
+    _k.turn_quaternion(q, fwd, out)
+    return out
+
+
 def to_attitude_frame(r_n, v_n, q_vru, q_nb) -> None:
     """The VRU's displacement and velocity (in place) from its own level frame into that of
     the attitude ``q_nb`` of the output (vqf's). The VRU's north is its own heading origin
@@ -420,7 +457,9 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
         Sample interval [s] (> 0).
     options : MotionOptions, optional
     mag_b : (n, 3) array_like, optional
-        Magnetometer, body FRD (the vqf attitudes use it for the heading).
+        Magnetometer, body FRD, any unit: the heading then is magnetic north's (the VRU's
+        through :func:`mag_heading`, over ``settings.mag_tau_s``; the vqf attitudes' their
+        own).
 
     Returns
     -------
@@ -459,12 +498,14 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
         vru_out = run_vru(f_b, omega_b, dt, st)
     if opts.attitude == "vru":
         q = vru_out.q_nb
+        if mag_b is not None:                  # the heading from the magnetometer
+            q = mag_heading(q, mag_b, dt, st.mag_tau_s, delayed=delayed)
     else:
         q = orientation(f_b, omega_b, dt, method=opts.attitude, mode=opts.mode, mag_b=mag_b)
     omega0 = vru_out.omega0
     if opts.displacement == "vru":
         r_n, v_n = vru_out.p_n, vru_out.v_n            # views of the kernel's own output
-        if opts.attitude != "vru":
+        if q is not vru_out.q_nb:
             to_attitude_frame(r_n, v_n, vru_out.q_nb, q)
     else:
         C = _dcm(q)

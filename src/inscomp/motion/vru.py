@@ -57,6 +57,9 @@ class VruSettings:
         Random-walk PSD of the mean horizontal velocity [(m/s)^2/s] (a vessel under way).
     rest : bool
         Zero-velocity updates when at rest (handheld sensors; off for bodies in waves).
+    mag_tau_s : float
+        Averaging time of the heading offset from a magnetometer, where one is given [s]
+        (:func:`inscomp.motion.pipeline.mag_heading`).
 
     Raises
     ------
@@ -76,6 +79,7 @@ class VruSettings:
     r_scale: float = 0.1
     vbar_psd: float = 1e-6
     rest: bool = False
+    mag_tau_s: float = 30.0
 
     def __post_init__(self):
         for name in ("gyro_psd", "accel_psd", "gyro_bias_psd", "accel_bias_psd", "gyro_bias_sd",
@@ -83,7 +87,7 @@ class VruSettings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"VRU {name}: expected a number >= 0, got {v!r}")
-        for name in ("update_s", "stats_tau_s", "zeta", "r_scale"):
+        for name in ("update_s", "stats_tau_s", "zeta", "r_scale", "mag_tau_s"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"VRU {name}: expected a number > 0, got {v!r}")
