@@ -235,6 +235,12 @@ def test_vehicle_options_are_checked_before_reading(sim_dir, tmp_path, cli):
         code, _, err = cli(*base, *extra)
         lines = err.strip().splitlines()
         assert code == 2 and len(lines) == 1 and text in lines[0], err
+    # the mounting and the lever arm too: said before the (absent) IMU file is opened
+    absent = ["navigate", "--imu", tmp_path / "absent_imu.csv", "--gnss", sim_dir / "gnss.csv",
+              "--out", out]
+    for extra in (["--imu-rpy-deg", "180,0"], ["--lever-arm-m", "0.1,y,0"]):
+        code, _, err = cli(*absent, *extra)
+        assert code == 2 and f"Expected {extra[0]} as three numbers" in err, err
     assert not out.exists()
 
 

@@ -178,6 +178,8 @@ def navigate_command(
     if not all(abs(v) < 1e3 for v in axle) or not all(v == v for v in axle):
         raise ConfigError(f"Expected --axle-m as three finite numbers (m), got {axle_m!r}")
 
+    rpy = parse_triple(imu_rpy_deg, "--imu-rpy-deg")
+    arm = parse_triple(lever_arm_m, "--lever-arm-m")
     imu_map = parse_mapping(imu_cols, "--imu-cols")
     from inscomp.io import WholeFileNeeded
 
@@ -205,7 +207,7 @@ def navigate_command(
                      gyro_unit=gyro_unit or ("deg/s" if fmt == "rtklib" else "rad/s"),
                      time_unit=imu_time_unit if fmt == "table" else "s")
         checked, frame_fix = _body_frame(rec.first() if chunked is not None else rec,
-                                         imu_rpy_deg)
+                                         imu_rpy_deg, rpy)
         for warning in sanity_warnings(checked, frame_fix=frame_fix, **units):
             typer.echo(f"inscomp: warning: {imu}: {warning}", err=True)
     g = read_gnss(gnss, fmt=gnss_format, columns=parse_mapping(gnss_cols, "--gnss-cols"),
@@ -224,8 +226,7 @@ def navigate_command(
     fus = {"huber_probability": 0.99 if robust in ("huber", "both") else 0.0}
     if robust in ("scaled", "both"):
         fus["adaptive_r_tau_s"] = 30.0
-    opts = NavOptions(profile=profile, imu_rpy_deg=parse_triple(imu_rpy_deg, "--imu-rpy-deg"),
-                      lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
+    opts = NavOptions(profile=profile, imu_rpy_deg=rpy, lever_arm_m=arm,
                       sampling=sampling or ("point" if fmt == "rtklib" else "mean"),
                       outages=tuple(windows), smooth=smooth, heading_deg=heading_deg,
                       min_quality=min_quality, outage_compensation=outage_compensation,
@@ -461,9 +462,10 @@ def _say_unscored(res) -> None:
                    err=True)
 
 
-def _body_frame(rec, imu_rpy_deg: str | None):
-    """The samples of ``rec`` (sensor frame) turned into the body frame by ``--imu-rpy-deg``,
-    as navigation turns them, for the frame check, and what fixes a z axis that points up."""
+def _body_frame(rec, imu_rpy_deg: str | None, rpy):
+    """The samples of ``rec`` (sensor frame) turned into the body frame by ``--imu-rpy-deg``
+    (its text, and ``rpy`` the angles parsed from it [deg]), as navigation turns them, for
+    the frame check, and what fixes a z axis that points up."""
     if imu_rpy_deg is None:
         return rec, "turn the axes with --imu-rpy-deg 180,0,0 (y and z negated)"
     import numpy as np
@@ -471,7 +473,7 @@ def _body_frame(rec, imu_rpy_deg: str | None):
     from inscomp.nav.rotations import euler_to_dcm
     from inscomp.records import ImuRecord
 
-    C_bs = euler_to_dcm(np.deg2rad(parse_triple(imu_rpy_deg, "--imu-rpy-deg")))
+    C_bs = euler_to_dcm(np.deg2rad(rpy))
     turned = ImuRecord(time=rec.time, f_b=np.asarray(rec.f_b) @ C_bs.T, columns=rec.columns,
                        omega_ib_b=None if rec.omega_ib_b is None else
                        np.asarray(rec.omega_ib_b) @ C_bs.T)
