@@ -48,3 +48,17 @@ def test_reading_and_validating_load_no_kernels(cli_process):
     r = cli_process.python(code)
     assert r.code == 0, r.err
     assert r.out.strip() == ""
+
+
+def test_the_sensors_package_still_gives_the_allan_names():
+    """``AllanResult``, ``AllanStream`` and ``profile_values`` from ``inscomp.sensors`` (imported
+    at their first use); ``inscomp.sensors.allan`` is the module."""
+    import importlib
+
+    import inscomp.sensors as sensors
+    from inscomp.sensors import AllanResult, AllanStream, profile_values
+
+    module = importlib.import_module("inscomp.sensors.allan")
+    assert (AllanResult, AllanStream, profile_values) == (
+        module.AllanResult, module.AllanStream, module.profile_values)
+    assert sensors.allan is module and callable(module.allan)

@@ -345,10 +345,12 @@ def test_the_reference_errors_come_in_the_whole_paths_order(cli, buoy, tmp_path)
         assert not (tmp_path / "c.csv").exists() and not (tmp_path / "rep").exists()
 
 
-def _with_mag(src, dst, *, nan_row=None) -> None:
+def _with_mag(src, dst, *, nan_row=None, dead=False) -> None:
     tab = pacsv.read_csv(src)
     rng = np.random.default_rng(3)
     mag = rng.normal(0.0, 30e-6, (tab.num_rows, 3))          # [T]
+    if dead:
+        mag[:] = 0.0
     if nan_row is not None:
         mag[nan_row, 1] = np.nan
     for j, c in enumerate(("mx", "my", "mz")):
@@ -378,6 +380,29 @@ def test_mag_cols_with_the_vru_go_through_the_chunks(cli, buoy, tmp_path, fmt):
     with mock.patch.object(cli_motion, "read_motion_imu", whole):
         r = _run(cli, imu, tmp_path / "d.csv", "--mode", "delayed", "--mag-cols", "mx,my,mz")
     assert r.code == 0 and whole.call_count == 1, r.err
+
+
+@pytest.mark.parametrize("mode", ["realtime", "delayed"])
+def test_a_dead_magnetometer_is_refused_and_the_report_says_magnetic_north(cli, buoy,
+                                                                          tmp_path, mode):
+    """A magnetometer reading zero throughout gives no heading: one line naming the file,
+    exit 2, nothing written (realtime: found at the end of the chunks); a live one is named
+    in the report's text as the heading's source."""
+    imu = tmp_path / "dead.csv"
+    _with_mag(buoy / "imu.csv", imu, dead=True)
+    with mock.patch.object(ch, "BATCH_ROWS", 700), mock.patch.object(ch, "BLOCK_BYTES", 20_000):
+        code, _, err = _run(cli, imu, tmp_path / "o.csv", "--mode", mode, "--mag-cols",
+                            "mx,my,mz")
+    assert code == 2 and "horizontal field" in err and str(imu) in err, err
+    assert len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == [imu.name]
+    live = tmp_path / "live.csv"
+    _with_mag(buoy / "imu.csv", live)
+    r = _run(cli, live, tmp_path / "l.csv", "--mode", mode, "--mag-cols", "mx,my,mz",
+             "--report", tmp_path / "rep")
+    assert r.code == 0, r.err
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "yaw from magnetic north" in page and "gyros'" not in page
 
 
 @pytest.mark.parametrize("case", ["nan", "form", "twice", "missing", "nan_and_step"])

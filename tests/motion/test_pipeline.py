@@ -174,3 +174,49 @@ def test_the_vrus_heading_from_a_magnetometer(profile, limit):
         assert np.sqrt(np.mean(err[keep] ** 2)) < limit, mode                  # deg
         np.testing.assert_allclose(mag.rpy[:, :2], gyro.rpy[:, :2], atol=1e-12)  # rad
         np.testing.assert_array_equal(mag.heave, gyro.heave)                     # m
+
+
+def test_a_bad_or_dead_magnetometer_is_refused():
+    """``mag_b`` of the wrong shape or not finite is refused naming the sample (the kernel
+    would read past its end, a NaN would stick in the heading filter); a field that is zero
+    (or vertical) throughout gives no heading and is refused; zero samples among good ones
+    are skipped (the heading goes on with its drift)."""
+    from inscomp.motion.online import MotionProcessor
+
+    sim = sea.simulate_sea(sea.SeaState(hs_m=1.0, tp_s=7.0), sea.Buoy(heading_deg=60.0),
+                           duration_s=300.0, rate_hz=10.0, profile="industrial-mems",
+                           rng=np.random.default_rng(2), magnetometer=True)
+    f, w, m = sim.f_b, sim.omega_ib_b, sim.mag_b
+    for mode in ("realtime", "delayed"):
+        opts = MotionOptions(mode=mode)
+        with pytest.raises(InputError, match=r"shape \(3000, 3\)"):
+            motion(f, w, 0.1, opts, mag_b=m[:10])
+        with pytest.raises(InputError, match=r"shape \(3000, 3\)"):
+            motion(f, w, 0.1, opts, mag_b=m[:, :2])
+        bad = m.copy()
+        bad[100, 1] = np.nan
+        with pytest.raises(InputError, match="sample 100"):
+            motion(f, w, 0.1, opts, mag_b=bad)
+        with pytest.raises(InputError, match="horizontal field"):
+            motion(f, w, 0.1, opts, mag_b=np.zeros_like(m))
+        vertical = np.zeros_like(m)
+        vertical[:, 2] = 40.0                          # the body level, the field straight down
+        with pytest.raises(InputError, match="horizontal field"):
+            motion(np.tile([0.0, 0.0, -G0], (3000, 1)), np.zeros_like(w), 0.1, opts,
+                   mag_b=vertical)
+        gaps = m.copy()
+        gaps[1000:1100] = 0.0                                       # 10 s of a dead sensor
+        yaw = motion(f, w, 0.1, opts, mag_b=gaps).rpy[:, 2]
+        err = (np.rad2deg(yaw) - sim.truth["yaw_deg"] + 180.0) % 360.0 - 180.0
+        assert np.all(np.isfinite(yaw))
+        assert np.sqrt(np.mean(err[1000:1100] ** 2)) < 1.0, mode                   # deg
+    proc = MotionProcessor(0.1)
+    with pytest.raises(InputError, match="sample 7"):
+        bad = m[:50].copy()
+        bad[7, 0] = np.inf
+        proc.push(f[:50], w[:50], mag_b=bad)
+    proc = MotionProcessor(0.1)
+    for a in range(0, 3000, 700):
+        proc.push(f[a:a + 700], w[a:a + 700], mag_b=np.zeros((len(f[a:a + 700]), 3)))
+    with pytest.raises(InputError, match="horizontal field"):
+        proc.check_mag()

@@ -938,13 +938,18 @@ def level_field(q, mag_b, h):
     z]), turned so that its angle is the heading of magnetic north's frame in that one:
     ``h[k] = (N, -E)`` of ``C_nb mag_b[k]``. Its angle ``atan2(h[k, 1], h[k, 0])`` is what
     turns ``q``'s heading into the magnetic heading (0 where ``q``'s north is magnetic
-    north)."""
+    north). A sample whose horizontal field is below ``1e-3`` of the whole (zero, or
+    vertical) gives ``(0, 0)``: no heading (:func:`track_heading` skips it)."""
     C = np.empty((3, 3))
     for k in range(q.shape[0]):
         _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
         mx, my, mz = mag_b[k, 0], mag_b[k, 1], mag_b[k, 2]
-        h[k, 0] = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
-        h[k, 1] = -(C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz)
+        n = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
+        e = C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz
+        if n * n + e * e <= 1e-6 * (mx * mx + my * my + mz * mz) or n * n + e * e == 0.0:
+            h[k, 0] = h[k, 1] = 0.0
+        else:
+            h[k, 0], h[k, 1] = n, -e
 
 
 @njit(cache=True)
@@ -954,14 +959,24 @@ def track_heading(h, alpha, beta, n_full, st, out):
     all samples so far until its gains fall to ``alpha``, ``beta``, a fading-memory one after
     that; each sample's innovation wrapped to +/- pi. ``out`` (n, 2): the offset's unit
     vector times ``min(count, n_full) / n_full`` (the weight of two such runs averaged, the
-    record's ends where one has seen few samples). ``st`` (3,): the offset [rad], its drift
-    [rad per sample] and the count, carried from call to call (zeros to start):
-    consecutive calls give the bits of one."""
+    record's ends where one has seen few samples). A row ``(0, 0)`` (no heading) is skipped:
+    the offset goes on with its drift, the count stays. ``st`` (4,): the offset [rad], its
+    drift [rad per sample], the count of samples seen, of those used; carried from call to
+    call (zeros to start): consecutive calls give the bits of one."""
     two_pi = 2.0 * math.pi
     for k in range(h.shape[0]):
-        z = math.atan2(h[k, 1], h[k, 0])
         st[2] += 1.0
-        n = st[2]
+        if h[k, 0] == 0.0 and h[k, 1] == 0.0:
+            if st[3] > 0.0:
+                st[0] += st[1]
+                st[0] -= two_pi * math.floor((st[0] + math.pi) / two_pi)
+            w = min(st[3], n_full) / n_full
+            out[k, 0] = w * math.cos(st[0])
+            out[k, 1] = w * math.sin(st[0])
+            continue
+        z = math.atan2(h[k, 1], h[k, 0])
+        st[3] += 1.0
+        n = st[3]
         if n == 1.0:
             st[0], st[1] = z, 0.0
         else:

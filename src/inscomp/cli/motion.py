@@ -271,13 +271,15 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
             gyro_unit=gyro_unit, imu_frame=imu_frame, mag_cols=mag_cols,
             warn=None if quiet else warn_line)
     ref = _reference(reference, t.size)
-    res = _motion(f_b, omega_b, dt, opts, mag_b=mag_b)
+    with about_file(imu, "an IMU log"):
+        res = _motion(f_b, omega_b, dt, opts, mag_b=mag_b)
     cols = res.columns(time_out)
     write_table(out, cols)
     if report is not None:
         from inscomp.report.motion import motion_report
 
-        motion_report(report, t, res, source=str(imu), reference=ref)
+        motion_report(report, t, res, source=str(imu), reference=ref,
+                      magnetometer=mag_b is not None)
     if not quiet:
         _summary(out, t.size, opts.mode, res.omega0)
         if res.faults and opts.displacement == "vru":
@@ -357,7 +359,7 @@ def _motion_chunked(imu: Path, out: Path, opts, *, imu_cols, time_unit, accel_un
             motion_report_of(report, series, options=opts, omega0=run.omega0,
                              faults=run.faults, first_fault_s=(
                                  run.first_t - series.t0 if run.faults else None),
-                             source=str(imu))
+                             source=str(imu), magnetometer=bool(mag_cols))
     finally:
         if series is not None:
             series.close()
@@ -600,14 +602,14 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
 
     if imu_frame not in ("frd", "flu"):
         raise ConfigError(f"Expected --imu-frame frd or flu, got {imu_frame!r}")
+    if opts.mode == "delayed" and mag_cols:
+        # the VRU's magnetic heading, delayed: a forward and a backward run over the record
+        raise WholeFileNeeded("the delayed magnetic heading")
     reader = imu_table_chunks(imu, "auto", None, parse_mapping(imu_cols, "--imu-cols"),
                               time_unit, accel_unit, gyro_unit)
     if reader is None:
         raise WholeFileNeeded("not a plain IMU table")
     delayed = opts.mode == "delayed"
-    if delayed and mag_cols:
-        # the VRU's magnetic heading, delayed: a forward and a backward run over the record
-        raise WholeFileNeeded("the delayed magnetic heading")
     sign = np.array([1.0, -1.0, -1.0]) if imu_frame == "flu" else np.ones(3)
     sanity = None if quiet else SanityStream(
         axes=reader.axes, columns=reader.columns, omega=True,
@@ -705,6 +707,9 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                 raise found[min(found)]
         if proc is None:
             raise WholeFileNeeded("no samples")
+        if not delayed:
+            with about_file(imu, "an IMU log"):
+                proc.check_mag()
         ahead.stop()
         if delayed:
             if proc.count < 2:

@@ -93,11 +93,22 @@ class MotionProcessor:
     def _mag_first(self, mag_b) -> bool:
         """Whether the VRU's chunk has a magnetometer (fixed at the first chunk)."""
         if self._mag is None:
+            from inscomp.motion.pipeline import MAG_STATE
+
             self._mag = mag_b is not None
-            self._mag_state = np.zeros(3)
+            self._mag_state = np.zeros(MAG_STATE)
         elif self._mag != (mag_b is not None):
             raise ValueError("Expected a magnetometer with every chunk or with none")
         return self._mag
+
+    def check_mag(self) -> None:
+        """At the record's end: raise :class:`~inscomp.errors.InputError` where the VRU was
+        given a magnetometer that never read a horizontal field (zero or vertical
+        throughout: :func:`~inscomp.motion.pipeline.check_mag_used`)."""
+        if self.attitude == "vru" and self._mag:
+            from inscomp.motion.pipeline import check_mag_used
+
+            check_mag_used(self._mag_state)
 
     def push(self, f_b, omega_b, *, a_n: bool = True, mag_b=None) -> dict:
         """Process the next samples; returns the output columns (``OUTPUT_COLUMNS`` but
@@ -111,6 +122,10 @@ class MotionProcessor:
 
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
         omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
+        if mag_b is not None:
+            from inscomp.motion.pipeline import checked_mag
+
+            mag_b = checked_mag(mag_b, f_b.shape[0])
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
         if self.attitude == "vqf":
             q = self._vqf_q(f_b, omega_b, mag_b)

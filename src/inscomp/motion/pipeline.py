@@ -195,23 +195,56 @@ def _dcm(q):
     return C
 
 
+#: Length of :func:`mag_heading`'s ``state``.
+MAG_STATE = 4
+
+
+def checked_mag(mag_b, n: int) -> np.ndarray:
+    """``mag_b`` as a contiguous float array of shape ``(n, 3)``, finite; raises
+    :class:`~inscomp.errors.InputError` naming the sample otherwise."""
+    mag_b = np.ascontiguousarray(mag_b, dtype=np.float64)
+    if mag_b.ndim != 2 or mag_b.shape != (n, 3):
+        raise InputError(f"Expected mag_b of shape ({n}, 3) (one row per sample), got "
+                         f"{mag_b.shape}")
+    bad = ~np.isfinite(mag_b).all(axis=1)
+    if bad.any():
+        raise InputError(f"Expected finite mag_b, got NaN or inf at sample "
+                         f"{int(np.argmax(bad))}")
+    return mag_b
+
+
+def check_mag_used(state) -> None:
+    """Raise :class:`~inscomp.errors.InputError` where :func:`mag_heading`'s ``state`` has
+    used no sample: the magnetometer read zero, or a vertical field, throughout (a dead or
+    unplugged sensor), so that no heading came from it."""
+    if state[3] == 0:
+        raise InputError("Expected a magnetometer reading a horizontal field, got none: every "
+                         "sample is zero or vertical (a dead or unplugged sensor?); without "
+                         "--mag-cols the heading is the gyros'")
+
+
 def mag_heading(q_nb, mag_b, dt: float, tau_s: float, *, delayed: bool = False,
                 state=None) -> np.ndarray:
     """The attitude ``q_nb`` (n, 4) (the VRU's: its heading the gyros' alone, from the start)
     with its heading set from the magnetometer: magnetic north.
 
-    Each sample's magnetometer ``mag_b`` (n, 3) (body FRD, any unit) is turned into the level
-    frame of ``q_nb``; its horizontal part points to magnetic north there, so its angle is
-    the heading offset of that frame (:func:`inscomp._kernels.motion.level_field`). The
-    offset and its drift (the gyro heading's, from the vertical gyro's bias) are tracked by
-    an alpha-beta filter of memory ``tau_s`` [s] (a fading-memory line fit; the line of all
-    samples until there are ``tau_s`` of them: :func:`~inscomp._kernels.motion.track_heading`):
-    the magnetometer's noise and the tilt's errors (times the tangent of the field's
-    inclination) average out, and the drift leaves no lag. Causal (realtime; ``state`` (3,),
-    zeros to start, carries the filter from chunk to chunk: the bits of one call), or
-    ``delayed``: the mean of a forward and a backward run (whole record), each weighted by the
-    samples it has seen, up to ``tau_s``. Roll and pitch are unchanged (only the heading
-    turns). A magnetometer near steel or motors reads a disturbed field: calibrate it first.
+    Each sample's magnetometer ``mag_b`` (n, 3) (body FRD, any unit; finite:
+    :func:`checked_mag`) is turned into the level frame of ``q_nb``; its horizontal part
+    points to magnetic north there, so its angle is the heading offset of that frame
+    (:func:`inscomp._kernels.motion.level_field`; a sample whose horizontal field is below
+    1e-3 of the whole, zero or vertical, is skipped). The offset and its drift (the gyro
+    heading's, from the vertical gyro's bias) are tracked by an alpha-beta filter
+    (:func:`~inscomp._kernels.motion.track_heading`) whose memory is ``tau_s`` [s]: the
+    least-squares line of all samples so far while its gains exceed those of the
+    fading-memory filter of that memory (for about the first 2 ``tau_s``), that filter after.
+    The magnetometer's noise and the tilt's errors (times the tangent of the field's
+    inclination) average out, and the drift leaves no lag. Causal (realtime; ``state``
+    (:data:`MAG_STATE`,), zeros to start, carries the filter from chunk to chunk: the bits
+    of one call; its last element counts the samples used: :func:`check_mag_used`), or
+    ``delayed``: the mean of a forward and a backward run (whole record), each weighted by
+    the samples it has seen, up to ``tau_s``. Roll and pitch are unchanged (only the
+    heading turns). A magnetometer near steel or motors reads a disturbed field: calibrate
+    it first.
     """
     from inscomp._kernels import motion as _k
 
@@ -222,10 +255,11 @@ def mag_heading(q_nb, mag_b, dt: float, tau_s: float, *, delayed: bool = False,
     theta = 1.0 - 1.0 / n_full                     # the fading memory's factor per sample
     alpha, beta = 1.0 - theta * theta, (1.0 - theta) ** 2
     fwd = np.empty_like(h)
-    _k.track_heading(h, alpha, beta, n_full, np.zeros(3) if state is None else state, fwd)
+    _k.track_heading(h, alpha, beta, n_full, np.zeros(MAG_STATE) if state is None else state,
+                     fwd)
     if delayed:
         bwd = np.empty_like(h)
-        _k.track_heading(h[::-1].copy(), alpha, beta, n_full, np.zeros(3), bwd)
+        _k.track_heading(h[::-1].copy(), alpha, beta, n_full, np.zeros(MAG_STATE), bwd)
         fwd += bwd[::-1]
     out = np.empty_like(q)
     _k.turn_quaternion(q, fwd, out)
@@ -490,6 +524,8 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
                          f"{f_b.shape} and {omega_b.shape}")
     if not (math.isfinite(dt) and dt > 0):
         raise InputError(f"Expected a sample interval > 0 s, got {dt!r}")
+    if mag_b is not None:
+        mag_b = checked_mag(mag_b, f_b.shape[0])
     st = opts.vru_settings()
     delayed = opts.mode == "delayed"
     if delayed and (opts.attitude == "vru" or opts.displacement == "vru"):
@@ -499,7 +535,9 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
     if opts.attitude == "vru":
         q = vru_out.q_nb
         if mag_b is not None:                  # the heading from the magnetometer
-            q = mag_heading(q, mag_b, dt, st.mag_tau_s, delayed=delayed)
+            state = np.zeros(MAG_STATE)
+            q = mag_heading(q, mag_b, dt, st.mag_tau_s, delayed=delayed, state=state)
+            check_mag_used(state)
     else:
         q = orientation(f_b, omega_b, dt, method=opts.attitude, mode=opts.mode, mag_b=mag_b)
     omega0 = vru_out.omega0

@@ -386,7 +386,8 @@ class MotionSeries:
             self._files = None
 
 
-def motion_report(folder, time, result, *, source: str = "", reference: dict | None = None):
+def motion_report(folder, time, result, *, source: str = "", reference: dict | None = None,
+                  magnetometer: bool = False):
     """Write the HTML report of a motion run held in memory (the whole-record path).
 
     Parameters
@@ -400,6 +401,8 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
         The input, for the summary.
     reference : dict of (n,) ndarray, optional
         Reference columns (a simulation's truth) to plot and score.
+    magnetometer : bool
+        Whether the heading came from a magnetometer (for the text).
 
     Returns
     -------
@@ -418,11 +421,13 @@ def motion_report(folder, time, result, *, source: str = "", reference: dict | N
     first = (float(t[result.first_fault] - t[0])
              if result.faults and result.options.displacement == "vru" else None)
     return motion_report_of(folder, series, options=result.options, omega0=result.omega0,
-                            faults=result.faults, first_fault_s=first, source=source)
+                            faults=result.faults, first_fault_s=first, source=source,
+                            magnetometer=magnetometer)
 
 
 def motion_report_of(folder, series, *, options, omega0: float, faults: int = 0,
-                     first_fault_s: float | None = None, source: str = ""):
+                     first_fault_s: float | None = None, source: str = "",
+                     magnetometer: bool = False):
     """Write the HTML report of a motion run from what :class:`MotionSeries` gathered of its
     rows (the chunked path; :func:`motion_report` for a run in memory), its reference (if
     the series was given one) scored and drawn.
@@ -442,6 +447,8 @@ def motion_report_of(folder, series, *, options, omega0: float, faults: int = 0,
         displacement).
     source : str
         The input, for the summary.
+    magnetometer : bool
+        Whether the heading came from a magnetometer (for the text).
 
     Returns
     -------
@@ -467,9 +474,11 @@ def motion_report_of(folder, series, *, options, omega0: float, faults: int = 0,
                             f"period of the sea found by the VRU: "
                             f"{1.0 / f0 if f0 > 0 else float('nan'):.2f} s. Heave up, surge "
                             f"forward, sway to starboard, about the mean position; roll "
-                            f"positive starboard down, pitch bow up, yaw from the heading at "
-                            f"the first sample (gyro-only without a magnetometer: it drifts "
-                            f"with the vertical gyro bias).")
+                            f"positive starboard down, pitch bow up, "
+                            + ("yaw from magnetic north (the magnetometer's heading)."
+                               if magnetometer else
+                               "yaw from the heading at the first sample (the gyros', without "
+                               "a magnetometer: it drifts with the vertical gyro bias)."))
     if first_fault_s is not None:
         from inscomp.motion.pipeline import fault_text
 
@@ -484,9 +493,12 @@ def motion_report_of(folder, series, *, options, omega0: float, faults: int = 0,
         if att:
             rep.add_table("Errors against the reference: attitude (after the first 60 s)",
                           ["column", "RMS error [deg]", "correlation [-]"], att,
-                          note="yaw_deg is scored as it comes: without a magnetometer the "
-                               "heading is the gyros' from the first sample, and its error "
-                               "grows with the vertical gyro bias" if "yaw_deg" in by else "")
+                          note=("" if "yaw_deg" not in by else
+                                "yaw_deg is scored as it comes, from magnetic north (the "
+                                "magnetometer's heading)" if magnetometer else
+                                "yaw_deg is scored as it comes: without a magnetometer the "
+                                "heading is the gyros' from the first sample, and its error "
+                                "grows with the vertical gyro bias"))
         dis = [[c, fixed(100.0 * by[c][1], 1), fixed(by[c][3], 2) if by[c][3] != "" else "—",
                 fixed(by[c][2], 4)] for c in _DISPL if c in by]
         if dis:
