@@ -197,6 +197,47 @@ def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_output
     assert err.replace("a.csv", "b.csv").replace("a.nc", "b.nc") == err2
 
 
+@pytest.mark.parametrize("extra", [("--direction", "true"),
+                                   ("--direction", "true", "--attitude", "vqf"),
+                                   ("--direction", "vessel", "--lever-arm-m", "0.3,0,-1")])
+def test_a_six_dof_log_with_a_magnetometer_in_chunks_gives_the_whole_records_outputs(
+        cli, tmp_path, extra):
+    """Realtime with ``--mag-cols`` (the VRU's magnetic heading, or vqf's): the chunks of
+    cli.motion.motion_pieces give the whole-record path's WAVES.csv and spectra byte for
+    byte (north and east from surge, sway and yaw on both), in several chunks."""
+    from contextlib import ExitStack
+    from unittest import mock
+
+    import xarray as xr
+
+    import inscomp.cli.motion as cli_motion
+    import inscomp.io.chunked as ch
+    from inscomp.motion.online import MotionProcessor
+    from inscomp_testing.chunked import counted_pushes
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("duration_s = 400.0\nimu_rate_hz = 10.0\nmagnetometer = true\n"
+                   "[buoy]\nheading_deg = 60.0\n")
+    assert cli("simulate", "buoy-jonswap", "--config", cfg, "--out", tmp_path / "sim",
+               "-q").code == 0
+    args = ("waves", tmp_path / "sim" / "imu.csv", "--window-s", "150", "--welch-segment-s",
+            "30", "--mode", "realtime", "--mag-cols", "mx,my,mz", *extra)
+    with ExitStack() as stack:
+        pushes = counted_pushes(stack, MotionProcessor)
+        stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", 20_000))
+        code, _, err = cli(*args, "--out", tmp_path / "a.csv", "--spectra", tmp_path / "a.nc")
+    with mock.patch.object(cli_motion, "motion_pieces",
+                           mock.Mock(side_effect=ch.WholeFileNeeded("test"))):
+        code2, _, err2 = cli(*args, "--out", tmp_path / "b.csv", "--spectra", tmp_path / "b.nc")
+    assert code == 0 and code2 == 0, err + err2
+    assert sum(pushes) == 4000 and len(pushes) > 1
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        a.attrs.pop("history"), b.attrs.pop("history")     # (the command lines differ)
+        xr.testing.assert_identical(a, b)
+    assert err.replace("a.csv", "b.csv").replace("a.nc", "b.nc") == err2
+
+
 @pytest.mark.parametrize("defect", [None, "gap", "nan"])
 def test_an_accelerometer_log_in_chunks_gives_the_whole_files_outputs(cli, files, tmp_path,
                                                                        defect):

@@ -933,6 +933,19 @@ def lever_arm_terms(q, omega_b, l_b, arm, dv):
 
 
 @njit(cache=True)
+def vessel_to_level(surge, sway, yaw_deg, out):
+    """North and east ``out`` (n, 2) of horizontal vectors given as surge (forward along the
+    yaw) and sway (to starboard), the yaw in degrees (``MOTION.csv``'s columns): the inverse
+    of :func:`vessel_columns`' turn. Elementwise: a record in pieces gives the numbers of one
+    call, bit for bit."""
+    for k in range(surge.shape[0]):
+        yaw = math.radians(yaw_deg[k])
+        c, s = math.cos(yaw), math.sin(yaw)
+        out[k, 0] = surge[k] * c - sway[k] * s
+        out[k, 1] = surge[k] * s + sway[k] * c
+
+
+@njit(cache=True)
 def level_field(q, mag_b, h):
     """The magnetometer's horizontal field in the level frame of ``q`` (``q_nb`` [w, x, y,
     z]), turned so that its angle is the heading of magnetic north's frame in that one:

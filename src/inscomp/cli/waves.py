@@ -126,9 +126,10 @@ class _Redo(Exception):  # noqa: N818 -- a signal: analyse again from the whole 
 def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, notes: list,
                 whole: bool = False):
     """Heave (and surge/sway or north/east) of a raw 6-DOF log through ``inscomp motion``:
-    ``(0, time, heave, horizontal)`` per piece, in chunks (:func:`_imu_chunked`) where the
-    VRU serves, else from the whole record (``whole``: at once). Raises :class:`_Redo`
-    where the chunks gave up after some pieces."""
+    ``(0, time, heave, horizontal)`` per piece, in chunks (:func:`_imu_chunked`) where
+    ``inscomp motion`` reads in chunks, else from the whole record (``whole``: at once);
+    north and east from surge, sway and yaw on both paths (the same bits). Raises
+    :class:`_Redo` where the chunks gave up after some pieces."""
     import numpy as np
 
     from inscomp.cli.motion import read_motion_imu
@@ -149,15 +150,30 @@ def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, no
     notes.append(f"motion: {opts.mode}, attitude {opts.attitude}, displacement "
                  f"{opts.displacement}"
                  + (f", lever arm {opts.lever_arm_m} m" if any(opts.lever_arm_m) else ""))
-    if (not whole and opts.attitude == "vru" and opts.displacement == "vru"
-            and not mo["mag_cols"]):
+    def horizontal(surge, sway, yaw_deg):
+        if direction == "none":
+            return None
+        if direction == "true":       # north, east: from the columns, as the chunks have them
+            from inscomp._kernels.motion import vessel_to_level
+
+            ne = np.empty((surge.shape[0], 2))
+            vessel_to_level(np.ascontiguousarray(surge), np.ascontiguousarray(sway),
+                            np.ascontiguousarray(yaw_deg), ne)
+            return ne
+        return np.column_stack([surge, sway])
+
+    # the chunks of inscomp motion: the VRU's attitude and displacement (delayed: without a
+    # magnetometer), vqf's causal attitude beside the VRU's displacement (cli.motion.motion)
+    chunked = opts.displacement == "vru" and (
+        (opts.attitude == "vru" and not (mo["mag_cols"] and opts.mode == "delayed"))
+        or (opts.attitude == "vqf" and opts.mode == "realtime"))
+    if not whole and chunked:
         given = False
         try:
-            for t, heave, surge, sway in _imu_chunked(file, opts, mo, inp["time_unit"],
-                                                      accel_unit, quiet):
+            for t, heave, surge, sway, yaw in _imu_chunked(file, opts, mo, inp["time_unit"],
+                                                           accel_unit, quiet):
                 given = True
-                yield 0, t, heave, None if direction == "none" else \
-                    np.column_stack([surge, sway])
+                yield 0, t, heave, horizontal(surge, sway, yaw)
             return
         except _WholeFile:
             if given:
@@ -173,13 +189,7 @@ def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, no
         from inscomp.cli.motion import fault_warning
 
         warn_line(f"{file}: {fault_warning(res.faults, float(t[res.first_fault]))}")
-    if direction == "none":
-        hz = None
-    elif direction == "true":
-        hz = res.r_n[:, :2]
-    else:
-        hz = np.column_stack([res.surge, res.sway])
-    yield 0, t, res.heave, hz
+    yield 0, t, res.heave, horizontal(res.surge, res.sway, np.rad2deg(res.rpy[:, 2]))
 
 
 class _WholeFile(Exception):  # noqa: N818 -- a signal, not an error of the user's
@@ -187,9 +197,10 @@ class _WholeFile(Exception):  # noqa: N818 -- a signal, not an error of the user
 
 
 def _imu_chunked(file: Path, opts, mo: dict, time_unit: str, accel_unit, quiet: bool):
-    """Time, heave, surge and sway of ``inscomp motion`` (the VRU's) through a plain IMU
-    table in chunks (:func:`inscomp.cli.motion.motion_pieces`: the numbers of the
-    whole-record path, bit for bit, in memory bounded by the chunk), a piece at a time;
+    """Time, heave, surge, sway and yaw [deg] of ``inscomp motion`` through a plain IMU
+    table in chunks (:func:`inscomp.cli.motion.motion_pieces`, with the magnetometer of
+    ``--mag-cols``: the numbers of the whole-record path, bit for bit, in memory bounded by
+    the chunk), a piece at a time;
     raises :class:`_WholeFile` for what the whole-record path must read (which then
     reports any problem of the file as it always has)."""
     import contextlib
@@ -202,9 +213,9 @@ def _imu_chunked(file: Path, opts, mo: dict, time_unit: str, accel_unit, quiet: 
         with about_file(file, "an IMU log"), contextlib.closing(motion_pieces(
                 file, opts, run, imu_cols=mo["imu_cols"], time_unit=time_unit,
                 accel_unit=accel_unit, gyro_unit=mo["gyro_unit"], imu_frame=mo["imu_frame"],
-                quiet=quiet, seconds=True)) as pieces:
+                quiet=quiet, seconds=True, mag_cols=mo["mag_cols"])) as pieces:
             for t, _, cols in pieces:
-                yield t, cols["heave_m"], cols["surge_m"], cols["sway_m"]
+                yield t, cols["heave_m"], cols["surge_m"], cols["sway_m"], cols["yaw_deg"]
     except WholeFileNeeded:
         raise _WholeFile() from None
     for text in run.warnings:
