@@ -108,3 +108,29 @@ def test_a_report_never_replaces_a_simulated_data_set(tmp_path):
     assert (report / "index.html").read_text() == "2"
     with pytest.raises(InputError, match="is a report inscomp made .* not a data set"):
         check_outputs(folders=[report], kind="data set")
+
+
+def test_the_boundary_removes_the_drafts_a_stop_left(tmp_path):
+    """A draft whose cleanup never got in place (a stop between its creation and the with
+    block that owns it: simulated by entering and never leaving) is removed when
+    ``tracking_drafts`` ends; what was put in place stays, together or alone."""
+    from inscomp.outputs import output_folder, tracking_drafts
+
+    with tracking_drafts() as live:
+        held = [atomic_path(tmp_path / "a.csv"), output_folder(tmp_path / "rep")]
+        orphan, orphan_dir = (cm.__enter__() for cm in held)              # never left
+        (orphan_dir / "index.html").write_text("x")
+        with atomic_path(tmp_path / "b.csv") as tmp:
+            tmp.write_text("b")
+        with all_or_nothing():
+            with atomic_path(tmp_path / "c.csv") as tmp:
+                tmp.write_text("c")
+            with output_folder(tmp_path / "rep2") as folder:
+                (folder / "index.html").write_text("r")
+        assert orphan.exists() and orphan_dir.is_dir()
+        assert live == {orphan, orphan_dir}               # the put-in-place ones forgotten
+    assert not orphan.exists() and not orphan_dir.exists()
+    del held
+    assert (tmp_path / "b.csv").read_text() == "b" and (tmp_path / "c.csv").read_text() == "c"
+    assert (tmp_path / "rep2" / "index.html").read_text() == "r"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "c.csv", "rep2"]

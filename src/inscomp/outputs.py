@@ -48,6 +48,63 @@ KINDS = ("report", "data set", "batch")
 # is being written (whose files need no deferral: the folder's rename protects them)
 _PENDING: ContextVar[list | None] = ContextVar("inscomp_pending_outputs", default=None)
 _STAGING: ContextVar[bool] = ContextVar("inscomp_staging_folder", default=False)
+#: The drafts (``.part`` files and folders) a command has made and not yet removed or put in
+#: place: :func:`tracking_drafts` (the command line's boundary) removes what is left of them
+#: however the command ended, so that a stop in a window no ``finally`` covers (between a
+#: draft's creation and its writer's cleanup being in place) leaves nothing behind.
+_DRAFTS: ContextVar[set | None] = ContextVar("inscomp_live_drafts", default=None)
+
+
+@contextmanager
+def _signals_held():
+    """Hold SIGINT, SIGTERM and SIGHUP at the operating system's level in the block (the
+    main thread, where POSIX allows): a draft is made and registered with no stop between
+    the two; a signal that came meanwhile is delivered as the block ends."""
+    import signal
+    import threading
+
+    held = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    if not hasattr(signal, "pthread_sigmask") or \
+            threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _made(tmp: Path) -> None:
+    live = _DRAFTS.get()
+    if live is not None:
+        live.add(tmp)
+
+
+def _gone(tmp: Path) -> None:
+    live = _DRAFTS.get()
+    if live is not None:
+        live.discard(tmp)
+
+
+@contextmanager
+def tracking_drafts():
+    """Remove, when the block ends (however), every draft :func:`atomic_path` and
+    :func:`output_folder` made inside it that is still there: the command line's boundary
+    (:func:`inscomp.cli.app.main`), for the stops no ``finally`` covers. Each thread (each
+    command run in one) has its own."""
+    live: set = set()
+    token = _DRAFTS.set(live)
+    try:
+        yield live
+    finally:
+        _DRAFTS.reset(token)
+        for tmp in list(live):
+            if tmp.is_dir() and not tmp.is_symlink():
+                shutil.rmtree(tmp, ignore_errors=True)
+            else:
+                tmp.unlink(missing_ok=True)
+        live.clear()
 
 
 def _real(path) -> Path:
@@ -239,13 +296,18 @@ def atomic_path(path):
     parent = _parent(path)
     if not parent.is_dir():
         raise InputError(f"{path}: the folder {path.parent} does not exist", path=path)
+    tmp = None
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=parent)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write here: {exc.strerror}", path=path) from None
-    tmp = Path(name)
-    try:
-        os.close(fd)
+        with _signals_held():       # made and registered with no stop between
+            try:
+                fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part",
+                                            dir=parent)
+            except OSError as exc:
+                raise InputError(f"{path}: cannot write here: {exc.strerror}",
+                                 path=path) from None
+            tmp = Path(name)
+            _made(tmp)
+            os.close(fd)
         os.chmod(tmp, 0o666 & ~_umask())    # the mode of any new file, not mkstemp's 0600
         try:
             yield tmp
@@ -261,6 +323,8 @@ def atomic_path(path):
     finally:
         if tmp is not None and tmp.exists():
             tmp.unlink()
+        if tmp is not None:
+            _gone(tmp)
 
 
 def _commit_file(tmp: Path, path: Path) -> None:
@@ -268,6 +332,7 @@ def _commit_file(tmp: Path, path: Path) -> None:
         os.replace(tmp, path)
     except OSError as exc:
         raise InputError(f"{path}: cannot write: {exc.strerror}", path=path) from None
+    _gone(tmp)
 
 
 @contextmanager
@@ -288,12 +353,17 @@ def output_folder(folder, *, command: str | None = None, kind: str = "report"):
     folder = Path(folder)
     _check_folder(folder, kind)
     parent = _parent(folder)
+    tmp = token = None
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part", dir=parent))
-    except OSError as exc:
-        raise InputError(f"{folder}: cannot write here: {exc.strerror}", path=folder) from None
-    token = _STAGING.set(True)     # files written inside are protected by the folder's rename
-    try:
+        with _signals_held():       # made and registered with no stop between
+            try:
+                tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part",
+                                            dir=parent))
+            except OSError as exc:
+                raise InputError(f"{folder}: cannot write here: {exc.strerror}",
+                                 path=folder) from None
+            _made(tmp)
+        token = _STAGING.set(True)     # files written inside are protected by the rename
         yield tmp
         _STAGING.reset(token)
         token = None
@@ -312,6 +382,8 @@ def output_folder(folder, *, command: str | None = None, kind: str = "report"):
             _STAGING.reset(token)
         if tmp is not None and tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            _gone(tmp)
 
 
 def _commit_folder(tmp: Path, folder: Path, kind: str) -> None:
@@ -324,6 +396,7 @@ def _commit_folder(tmp: Path, folder: Path, kind: str) -> None:
         shutil.rmtree(old, ignore_errors=True)
     else:
         os.replace(tmp, folder)
+    _gone(tmp)
 
 
 @contextmanager
@@ -355,6 +428,7 @@ def all_or_nothing():
                 shutil.rmtree(tmp, ignore_errors=True)
             elif tmp.exists():
                 tmp.unlink()
+            _gone(tmp)
 
 
 def _umask() -> int:

@@ -225,6 +225,7 @@ def main(argv=None) -> None:
     import warnings
 
     from inscomp.errors import InscompError
+    from inscomp.outputs import tracking_drafts
     from inscomp.report.html import set_command_line
 
     args = list(sys.argv[1:] if argv is None else argv)
@@ -238,7 +239,8 @@ def main(argv=None) -> None:
     code = 0
     interrupted: list = []
     try:
-        with warnings.catch_warnings(), _noting_interrupts(interrupted):
+        # (the drafts any stop left: removed once the run has ended, however it ended)
+        with warnings.catch_warnings(), _noting_interrupts(interrupted), tracking_drafts():
             if not debug:
                 warnings.showwarning = _warning_line
             try:
