@@ -298,7 +298,8 @@ def test_motion_noise_is_zero_without_motion_and_on_by_default():
     assert np.array_equal(P[6:9], P0[6:9])  # no rotation: the attitude block untouched
     assert not np.array_equal(P[3:6, 3:6], P0[3:6, 3:6])
     default = fusion.FusionConfig(profile="icm45686")
-    assert default.motion_noise and default.noise_scale == 2.0
+    assert default.motion_noise and default.noise_scale == 1.0   # the profile's own noise
+    assert default.bias_model == "random-walk"   # keeps the turn-on bias's uncertainty
     assert default.params()[ke.PRM_MOTION] == 1.0
     off = fusion.FusionConfig(profile="icm45686", motion_noise=False).params()
     assert np.all(off[ke.PRM_MOTION:ke.PRM_SIZE] == 0.0)

@@ -53,9 +53,11 @@ def test_fifteen_second_outages_against_withheld_rtk_fixes(walk):
     filt = np.concatenate(err[False])
     smooth = np.concatenate(err[True])
     assert filt.size == 188  # withheld RTK-fixed epochs (the second half is mostly float)
-    # measured: filter RMS 1.17 m, 95 % 2.66 m, max 3.71 m; smoother 0.15 / 0.25 / 0.27 m
-    # (without the motion noise, the default before: 1.06 / 2.24 / 2.96, 0.15 / 0.26 / 0.28;
-    # over 15 placements of the outages, though, the defaults are the more accurate: below)
+    # measured: filter RMS 1.20 m, 95 % 2.87 m, max 4.05 m; smoother 0.16 / 0.25 / 0.27 m
+    # (with twice the profile's noise and Gauss-Markov biases, the defaults until 2026-12-17:
+    # 1.17 / 2.66 / 3.71, 0.15 / 0.25 / 0.27; without the motion noise as well, the defaults
+    # before issue 11: 1.06 / 2.24 / 2.96, 0.15 / 0.26 / 0.28; over 15 placements of the
+    # outages, though, the present defaults are the more accurate: below)
     assert np.sqrt(np.mean(filt ** 2)) < 1.5  # m
     assert np.percentile(filt, 95) < 3.2  # m
     assert np.max(filt) < 4.5  # m
@@ -88,16 +90,18 @@ def _runs(walk, patterns, fusion):
     return rms, med, gated, tried.sum(axis=0)
 
 
-OLD = {"motion_noise": False}   # the defaults before: a factor 2 on the profile's noise alone
+# the defaults before issue 11: no motion noise, a factor 2 on the profile's white noise,
+# Gauss-Markov biases
+OLD = {"motion_noise": False, "noise_scale": 2.0, "bias_model": "gauss-markov"}
 
 
 def test_the_defaults_position_nis_is_nearly_consistent_on_the_walk(walk):
-    """The defaults' process noise adds that of the unestimated scale factors and
-    misalignments (``motion_noise``) to twice the profile's white noise: the position NIS
-    median just below the 95 % band of the median of its 820 updates (slightly
-    conservative), few gated, where without it the filter was overconfident; the velocity
-    NIS still out of band (RTKLIB's velocities lag in the turns of a hand:
-    docs/navigation.md, section 11)."""
+    """The defaults' process noise is the profile's own: its white noise, random-walk
+    biases, and the noise of the unestimated scale factors and misalignments
+    (``motion_noise``): the position NIS median just below the 95 % band of the median of
+    its 820 updates (slightly conservative), few gated, where before issue 11 the filter
+    was overconfident; the velocity NIS still out of band (RTKLIB's velocities lag in the
+    turns of a hand: docs/navigation.md, section 11)."""
     from scipy.stats import chi2
 
     from inscomp.nav.consistency import median_band
@@ -106,7 +110,7 @@ def test_the_defaults_position_nis_is_nearly_consistent_on_the_walk(walk):
     assert np.all(n == 820)
     lo, hi = median_band(3, 820)  # 2.19-2.55 around chi2(3)'s median 2.37
     assert chi2.ppf(0.5, 3) == pytest.approx(2.366, abs=1e-3)
-    # measured: position NIS median 2.11, 3.0 % gated (25 of 820); velocity 1.75, 8.0 %
+    # measured: position NIS median 2.12, 3.0 % gated (25 of 820); velocity 1.75, 8.0 %
     assert lo - 0.2 <= med[0] <= hi
     assert gated[0] < 4.0  # %
     assert 1.5 < med[1] < lo and gated[1] > 5.0  # velocity: still not consistent
@@ -120,15 +124,17 @@ SWEEP = tuple(f"30:15:{s:g}:-30" for s in np.arange(25.0, 60.01, 2.5))
 
 def test_the_defaults_are_more_accurate_over_fifteen_placements_of_the_outages(walk):
     """The two complementary runs above score 4 outage windows, and any small change of the
-    filter moves them by 0.2-0.4 m (the defaults before, without the motion noise, score
-    1.06 m there, the present ones 1.17 m). Over 15 placements (one run from each start 25,
+    filter moves them by 0.2-0.4 m (the defaults before issue 11 score 1.06 m there, the
+    present ones 1.20 m). Over 15 placements (one run from each start 25,
     27.5 ... 60 s: 30 windows) the present defaults beat those before, forwards and
     smoothed, and their position NIS median is near the chi-square median
     (studies/nav_walk_consistency.py --sweep)."""
     new, new_med, new_gated, _ = _runs(walk, SWEEP, {})
     old, old_med, _, _ = _runs(walk, SWEEP, OLD)
-    # measured: filter RMS 1.225 m against 1.560 m; smoother 0.101 m against 0.136 m;
-    # position NIS median 2.15 against 6.04, 3.6 % gated against 22.6 %
+    # measured: filter RMS 1.215 m against 1.560 m; smoother 0.108 m against 0.136 m;
+    # position NIS median 2.18 against 6.04, 3.6 % gated against 22.6 % (the defaults
+    # until 2026-12-17, twice the white noise and Gauss-Markov biases: 1.225 m, 0.101 m,
+    # 2.15, 3.6 %)
     assert new[0] < 0.85 * old[0]
     assert new[1] < 0.9 * old[1]
     assert new[0] < 1.4 and new[1] < 0.13  # m

@@ -16,7 +16,8 @@ prediction
     ``cov_interval_s`` (and at every GNSS and odometer epoch), with the white-noise
     densities, bias and scale-factor models (first-order Gauss-Markov with the profile's
     figures, or random walks) of a :class:`~inscomp.sensors.profiles.SensorProfile`, the
-    white noise times ``noise_scale`` (2 by default), and (``motion_noise``, on by default)
+    white noise times ``noise_scale`` (1 by default: the profile's own), and
+    (``motion_noise``, on by default)
     the noise of the unestimated scale factors and misalignments, which grows with the
     body's rate and specific force.
 updates
@@ -101,11 +102,14 @@ class FusionConfig:
         Covariance propagation interval [s] (> 0); also at every GNSS and odometer epoch.
     bias_model : {"gauss-markov", "random-walk"}
         First-order Gauss-Markov biases (and scale factors) with ``F = -1/tau`` and the PSD
-        ``2 sigma^2 / tau`` of the profile's in-run instability (default), or random walks
-        with the same PSD. The Gauss-Markov state's variance decays to the
-        in-run ``sigma^2``: it forgets the turn-on part of its initial uncertainty (a
-        constant), so a filter started from the turn-on 1-sigma becomes overconfident
-        within ``tau``; the random walk keeps it.
+        ``2 sigma^2 / tau`` of the profile's in-run instability, or random walks with the
+        same PSD (default). The Gauss-Markov state's variance decays to the in-run
+        ``sigma^2``: it forgets the turn-on part of its initial uncertainty (a constant),
+        so a filter started from the turn-on 1-sigma becomes overconfident within ``tau``
+        (on the simulated ship, with the profile's own noise, a 60 s outage erred by 2.1
+        times its sigma on the mean of 12 seeds); the random walk keeps it (1.6, the rest
+        being the heading's start from the course over ground: docs/navigation.md,
+        section 11).
     gate_probability : float
         NIS gate as a chi-square probability in [0, 1) (0: no gating).
     gate_reset_s : float
@@ -140,11 +144,12 @@ class FusionConfig:
     course_yaw_sd_deg : float
         1-sigma of the heading set from a course over ground [deg].
     noise_scale : float
-        Factor on the white-noise densities of the profile (>= 1; 1: the profile's own;
-        default 2). What the 15 states do not model is, since ``motion_noise`` became the
-        default, mostly the motion noise's: the scale factors and misalignments, from the
-        profile. The factor 2 is kept: with 1 the simulated ship's 60 s outage errs by
-        4 times its sigma (2.3 with 2) and 13 % more (``docs/navigation.md``, section 11).
+        Factor on the white-noise densities of the profile (>= 1; default 1: the profile's
+        own). The factor 2 of the defaults until 2026-12-17 stood in for the Gauss-Markov
+        biases' forgotten turn-on uncertainty and the heading's start from the course over
+        ground; with random-walk biases and the profile's own noise every simulated outage
+        is as accurate or more (the ship's 60 s: 47.5 m against 60.6 m) and the walk's the
+        same (``docs/navigation.md``, section 11).
     coning, sculling : bool
         Corrections of the mechanization.
     states : {15, 21}
@@ -209,7 +214,7 @@ class FusionConfig:
     profile: SensorProfile
     lever_arm_b: np.ndarray = field(default_factory=lambda: np.zeros(3))
     cov_interval_s: float = 0.01
-    bias_model: str = "gauss-markov"
+    bias_model: str = "random-walk"
     gate_probability: float = 0.9999
     gate_reset_s: float = 2.0
     use_velocity: bool = True
@@ -223,7 +228,7 @@ class FusionConfig:
     turn_tilt: bool = False
     reacquire_reset: bool = False
     course_yaw_sd_deg: float = 10.0
-    noise_scale: float = 2.0
+    noise_scale: float = 1.0
     coning: bool = True
     sculling: bool = True
     states: int = 15

@@ -139,7 +139,8 @@ class VehicleModel:
 
 
 #: Filter settings of the constrained presets (measured on ``agv-terminal`` and ``car-urban``,
-#: ``docs/navigation.md``): the profile's own white noise, random-walk biases, the tilt
+#: ``docs/navigation.md``): the profile's own white noise and random-walk biases (the
+#: defaults of every preset since 2026-12-17, kept here explicitly), the tilt
 #: covariance turned with a heading reset, a course sets the heading only below 10 deg/s
 #: of turn, re-acquisition by consistency, decimetre/metre floors of float/code fixes, the
 #: covariance propagated at 20 Hz (and at every measurement; a land vehicle's dynamics are
