@@ -392,9 +392,14 @@ duration_s = 100.0
 
 
 def test_periodic_compensation_bridges_a_ship_outage(tmp_path):
-    none = _navigate_sim("ship-waves", _SHIP, tmp_path, "none", seed=2)
-    periodic = _navigate_sim("ship-waves", _SHIP, tmp_path, "periodic", seed=2)
-    assert periodic < 0.6 * none  # m: the waves' period holds the mean velocity
+    """A 30 s outage of a ship in waves: the periodic compensation (the waves' period holds
+    the mean velocity) lowers the maximum horizontal error in every seed of five, and on
+    their mean by half (measured 3.11 m against 6.28 m; with the antenna's course taken as
+    the heading, before 2026-12-17, 3.91 against 9.40 m)."""
+    none, periodic = (np.array([_navigate_sim("ship-waves", _SHIP, tmp_path, comp, seed=s)
+                                for s in range(5)]) for comp in ("none", "periodic"))
+    assert np.all(periodic < none), (periodic, none)                             # m
+    assert periodic.mean() < 0.6 * none.mean()                                   # m
 
 
 def test_periodic_compensation_leaves_a_platform_without_waves_alone(tmp_path):
@@ -455,3 +460,30 @@ def test_kernel_in_chunks_equals_one_call(truth):
             for name in ("lat", "lon", "height", "v_n", "q_nb", "sd", "nom", "cov"):
                 assert np.array_equal(np.asarray(getattr(s_got, name)),
                                       np.asarray(getattr(s_one, name))), (chunk, name)
+
+
+def test_the_heading_from_the_course_takes_the_antennas_lever_arm_out():
+    """The antenna 12.7 m up a rolling ship's mast moves across the track at up to 0.9 m/s:
+    the heading set from the course over ground is the course of the antenna's velocity less
+    ``C_nb (w x l)`` (the IMU's), and the IMU's velocity is set to that, not to the antenna's.
+    The heading's RMS error 5-30 s after the start, mean of seeds 0-2: 2.26 deg (4.34 when
+    the antenna's course and velocity were taken as the IMU's)."""
+    from inscomp.nav import chain as nv
+    from inscomp.records import GnssRecord, ImuRecord
+    from inscomp.sim import navsim
+
+    errs = []
+    for seed in range(3):
+        sim = navsim.simulate("ship-waves", seed=seed)
+        g = sim.gnss
+        rec = ImuRecord(time=sim.imu.time, f_b=sim.imu.f_b, omega_ib_b=sim.imu.omega_ib_b)
+        gr = GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
+                        sd_pos=g.sd_pos, sd_vel=g.sd_vel)
+        cols = nv.nav_columns(nv.navigate(rec, gr, nv.NavOptions(
+            profile=sim.profile, lever_arm_m=tuple(sim.lever_arm_b))))
+        t = np.asarray(cols["time"])
+        true_yaw = np.interp(t, sim.truth.time, np.unwrap(sim.truth.rpy[:, 2]))
+        e = (np.asarray(cols["yaw_deg"]) - np.rad2deg(true_yaw) + 180.0) % 360.0 - 180.0
+        keep = (t > t[0] + 5.0) & (t < t[0] + 30.0)
+        errs.append(np.sqrt(np.mean(e[keep] ** 2)))
+    assert np.mean(errs) < 3.2, errs                                             # deg
