@@ -55,24 +55,30 @@ _STAGING: ContextVar[bool] = ContextVar("inscomp_staging_folder", default=False)
 _DRAFTS: ContextVar[set | None] = ContextVar("inscomp_live_drafts", default=None)
 
 
-@contextmanager
-def _signals_held():
-    """Hold SIGINT, SIGTERM and SIGHUP at the operating system's level in the block (the
-    main thread, where POSIX allows): a draft is made and registered with no stop between
-    the two; a signal that came meanwhile is delivered as the block ends."""
-    import signal
-    import threading
+def _new_draft(parent: Path, name: str, *, folder: bool) -> Path:
+    """Make a draft ``.NAME.XXXXXXXX.part`` (a file, or a folder with ``folder``) in
+    ``parent``, registered (:func:`tracking_drafts`) before it exists: a stop anywhere in
+    between leaves at most a name registered and no file, where ``tempfile.mkstemp`` would
+    return a file not yet known to anyone (a signal goes to any thread of the process, so
+    no mask of this one closes that window). Raises ``OSError`` as ``mkstemp`` does."""
+    import secrets
 
-    held = [getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n)]
-    if not hasattr(signal, "pthread_sigmask") or \
-            threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+    for _ in range(100):
+        tmp = parent / f".{name}.{secrets.token_hex(4)}.part"
+        _made(tmp)
+        try:
+            if folder:
+                os.mkdir(tmp, 0o700)
+            else:
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+        except FileExistsError:
+            _gone(tmp)
+            continue
+        except BaseException:
+            _gone(tmp)
+            raise
+        return tmp
+    raise FileExistsError(f"no free name for a draft of {name} in {parent}")
 
 
 def _made(tmp: Path) -> None:
@@ -298,17 +304,11 @@ def atomic_path(path):
         raise InputError(f"{path}: the folder {path.parent} does not exist", path=path)
     tmp = None
     try:
-        with _signals_held():       # made and registered with no stop between
-            try:
-                fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part",
-                                            dir=parent)
-            except OSError as exc:
-                raise InputError(f"{path}: cannot write here: {exc.strerror}",
-                                 path=path) from None
-            tmp = Path(name)
-            _made(tmp)
-            os.close(fd)
-        os.chmod(tmp, 0o666 & ~_umask())    # the mode of any new file, not mkstemp's 0600
+        try:
+            tmp = _new_draft(parent, path.name, folder=False)   # registered: see there
+        except OSError as exc:
+            raise InputError(f"{path}: cannot write here: {exc.strerror}", path=path) from None
+        os.chmod(tmp, 0o666 & ~_umask())    # the mode of any new file, not the draft's 0600
         try:
             yield tmp
         except InscompError as exc:        # a writer's check names the file, not its draft
@@ -355,14 +355,11 @@ def output_folder(folder, *, command: str | None = None, kind: str = "report"):
     parent = _parent(folder)
     tmp = token = None
     try:
-        with _signals_held():       # made and registered with no stop between
-            try:
-                tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part",
-                                            dir=parent))
-            except OSError as exc:
-                raise InputError(f"{folder}: cannot write here: {exc.strerror}",
-                                 path=folder) from None
-            _made(tmp)
+        try:
+            tmp = _new_draft(parent, folder.name, folder=True)   # registered: see there
+        except OSError as exc:
+            raise InputError(f"{folder}: cannot write here: {exc.strerror}",
+                             path=folder) from None
         token = _STAGING.set(True)     # files written inside are protected by the rename
         yield tmp
         _STAGING.reset(token)

@@ -462,19 +462,27 @@ def test_kernel_in_chunks_equals_one_call(truth):
                                       np.asarray(getattr(s_one, name))), (chunk, name)
 
 
-def test_the_heading_from_the_course_takes_the_antennas_lever_arm_out():
+@pytest.mark.parametrize("slow", [False, True])
+def test_the_heading_from_the_course_takes_the_antennas_lever_arm_out(tmp_path, slow):
     """The antenna 12.7 m up a rolling ship's mast moves across the track at up to 0.9 m/s:
     the heading set from the course over ground is the course of the antenna's velocity less
-    ``C_nb (w x l)`` (the IMU's), and the IMU's velocity is set to that, not to the antenna's.
-    The heading's RMS error 5-30 s after the start, mean of seeds 0-2: 2.26 deg (4.34 when
-    the antenna's course and velocity were taken as the IMU's)."""
+    ``C_nb (w x l)`` (the IMU's; in closed form, waiting for an epoch where the IMU's speed
+    is at least twice the lever arm's), and the IMU's velocity is set to that, not to the
+    antenna's. The heading's RMS error after the start, mean of seeds 0-2: at 8 m/s 2.26 deg
+    5-30 s after it (4.34 when the antenna's course and velocity were taken as the IMU's);
+    at 1.5 m/s 1.25 deg 30-60 s after it (2.89 before)."""
     from inscomp.nav import chain as nv
     from inscomp.records import GnssRecord, ImuRecord
     from inscomp.sim import navsim
 
+    cfg = None
+    if slow:
+        cfg = tmp_path / "slow.toml"
+        cfg.write_text('speed0_m_s = 1.5\n[gnss]\noutages_s = []\n[[route]]\nkind = "straight"\n'
+                       'duration_s = 120.0\n')
     errs = []
     for seed in range(3):
-        sim = navsim.simulate("ship-waves", seed=seed)
+        sim = navsim.simulate("ship-waves", seed=seed, config=cfg)
         g = sim.gnss
         rec = ImuRecord(time=sim.imu.time, f_b=sim.imu.f_b, omega_ib_b=sim.imu.omega_ib_b)
         gr = GnssRecord(time=g.time, lat=g.lat, lon=g.lon, height=g.height, v_n=g.v_n,
@@ -484,6 +492,7 @@ def test_the_heading_from_the_course_takes_the_antennas_lever_arm_out():
         t = np.asarray(cols["time"])
         true_yaw = np.interp(t, sim.truth.time, np.unwrap(sim.truth.rpy[:, 2]))
         e = (np.asarray(cols["yaw_deg"]) - np.rad2deg(true_yaw) + 180.0) % 360.0 - 180.0
-        keep = (t > t[0] + 5.0) & (t < t[0] + 30.0)
+        keep = (t > t[0] + 30.0) & (t < t[0] + 60.0) if slow else \
+            (t > t[0] + 5.0) & (t < t[0] + 30.0)
         errs.append(np.sqrt(np.mean(e[keep] ** 2)))
-    assert np.mean(errs) < 3.2, errs                                             # deg
+    assert np.mean(errs) < (2.0 if slow else 3.2), errs                          # deg

@@ -1553,22 +1553,33 @@ def run(time, dt, dtheta_b, dv_b, g_time, g_lla, g_vel, g_rpos, g_rvel, g_use, g
                                      1.0 - 2.0 * (q[2] * q[2] + q[3] * q[3]))
                 # the antenna moves by w x l about the IMU (a mast rolling with a ship: up to
                 # 0.9 m/s across the track): the IMU's velocity is the antenna's less C (w x l),
-                # and its course the heading; C holds the heading, so a few fixed-point turns
+                # and its course the heading. In the heading's axes (forward, starboard) the
+                # lever arm's part u does not turn with the yaw, so the heading psi solves
+                # |V| sin(crs - psi) = u_starboard in closed form; the IMU's forward speed
+                # |V| cos(crs - psi) - u_forward must be at least twice |u|, else a later
+                # epoch sets the heading (the course says too little of it here)
                 wb0, wb1, wb2 = fst[FST_RATE], fst[FST_RATE + 1], fst[FST_RATE + 2]
                 x0, x1, x2 = wb1 * l2 - wb2 * l1, wb2 * l0 - wb0 * l2, wb0 * l1 - wb1 * l0
                 yaw_new = crs
-                for _ in range(4 if math.isnan(g_head[g]) and not math.isnan(g_vel[g, 0])
-                               else 1):
-                    _set_yaw(nav, yaw_new)
-                    quat_dcm(nav[6:10], C)
-                    lv0 = C[0, 0] * x0 + C[0, 1] * x1 + C[0, 2] * x2
-                    lv1 = C[1, 0] * x0 + C[1, 1] * x1 + C[1, 2] * x2
-                    if math.isnan(g_head[g]) and not math.isnan(g_vel[g, 0]):
-                        yaw_new = math.atan2(g_vel[g, 1] - lv1, g_vel[g, 0] - lv0)
-                _set_yaw(nav, yaw_new)
-                quat_dcm(nav[6:10], C)
+                if math.isnan(g_head[g]) and not math.isnan(g_vel[g, 0]):
+                    u0 = C[0, 0] * x0 + C[0, 1] * x1 + C[0, 2] * x2
+                    u1 = C[1, 0] * x0 + C[1, 1] * x1 + C[1, 2] * x2
+                    cy, sy = math.cos(yaw_old), math.sin(yaw_old)
+                    u_fwd, u_stb = cy * u0 + sy * u1, -sy * u0 + cy * u1
+                    speed = math.hypot(g_vel[g, 0], g_vel[g, 1])
+                    ratio = u_stb / speed if speed > 0.0 else 2.0
+                    if abs(ratio) >= 1.0 or (speed * math.sqrt(1.0 - ratio * ratio) - u_fwd
+                                             < 2.0 * math.hypot(u_fwd, u_stb)):
+                        yaw_new = math.nan           # no heading yet: the updates below
+                    else:
+                        yaw_new = crs - math.asin(ratio)
+            else:
+                yaw_new = math.nan
+            if not math.isnan(yaw_new):
                 if prm[PRM_TURN_TILT] != 0.0:
                     _turn_tilt(P, yaw_new - yaw_old)
+                _set_yaw(nav, yaw_new)
+                quat_dcm(nav[6:10], C)
                 if not math.isnan(g_vel[g, 0]):
                     for j in range(3):
                         nav[3 + j] = g_vel[g, j] - (C[j, 0] * x0 + C[j, 1] * x1 + C[j, 2] * x2)

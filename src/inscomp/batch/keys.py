@@ -3,7 +3,7 @@
 ``key = SHA-256(settings digest, then the SHA-256 of the content of every file the command
 reads for this log)``. The settings digest covers the command, every option that applies to
 the log (a file option by its content, not its name), the batch's output format and report
-choice, and the inscomp version; renaming or moving a log keeps its key, editing one byte of
+choice, the inscomp version and the digest of inscomp's own files (:func:`code_sha256`); renaming or moving a log keeps its key, editing one byte of
 it or of its GNSS file or calibration changes it.
 """
 
@@ -13,10 +13,37 @@ import hashlib
 import json
 import os
 
-__all__ = ["KEY_VERSION", "file_sha256", "settings_digest", "task_key", "file_values"]
+__all__ = ["KEY_VERSION", "code_sha256", "file_sha256", "settings_digest", "task_key",
+           "file_values"]
 
 #: Changed whenever the recipe below changes, so that no earlier key can match by accident.
 KEY_VERSION = "inscomp-batch-key-1"
+
+
+def code_sha256() -> str:
+    """The SHA-256 of inscomp's own files (its modules, sensor profiles and scenarios: every
+    file of the installed package but compiled caches), once per process: a change of the
+    program that may change its outputs (a default, a fix) changes every key, so that
+    ``--resume`` redoes what an earlier program wrote; the version number alone stays the
+    same across such changes while the package is in development."""
+    global _CODE
+    if _CODE is None:
+        from pathlib import Path
+
+        import inscomp
+
+        root = Path(inscomp.__file__).parent
+        h = hashlib.sha256()
+        for f in sorted(p for p in root.rglob("*")
+                        if p.is_file() and "__pycache__" not in p.parts
+                        and p.suffix not in (".pyc", ".nbi", ".nbc")):
+            h.update(f.relative_to(root).as_posix().encode() + b"\0")
+            h.update(hashlib.sha256(f.read_bytes()).digest())
+        _CODE = h.hexdigest()
+    return _CODE
+
+
+_CODE: str | None = None
 
 
 def file_sha256(path) -> str:

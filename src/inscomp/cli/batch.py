@@ -444,8 +444,10 @@ _FIGURES = {"process": _process_figures, "calibrate": _calibrate_figures,
 # ---- the command ------------------------------------------------------------------------
 def _settings(spec: _Spec, params: dict, fmt: str, report: bool) -> dict:
     """What the key covers besides file contents: the command, its options (a file option
-    as ``<file>``: its content enters the key by itself), the format, --report, inscomp."""
+    as ``<file>``: its content enters the key by itself), the format, --report, inscomp (its
+    version and the digest of its files)."""
     import inscomp
+    from inscomp.batch.keys import code_sha256
 
     def plain(v):
         if isinstance(v, (list, tuple)):
@@ -455,7 +457,8 @@ def _settings(spec: _Spec, params: dict, fmt: str, report: bool) -> dict:
         return str(v) if isinstance(v, os.PathLike) else v
 
     return {"command": spec.name, "options": {k: plain(v) for k, v in sorted(params.items())},
-            "format": fmt, "report": report, "inscomp": inscomp.__version__}
+            "format": fmt, "report": report, "inscomp": inscomp.__version__,
+            "code": code_sha256()}
 
 
 def _run(spec: _Spec, kw: dict, command_line: list[str]) -> int:
