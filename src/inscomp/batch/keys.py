@@ -3,8 +3,9 @@
 ``key = SHA-256(settings digest, then the SHA-256 of the content of every file the command
 reads for this log)``. The settings digest covers the command, every option that applies to
 the log (a file option by its content, not its name), the batch's output format and report
-choice, the inscomp version and the digest of inscomp's own files (:func:`code_sha256`); renaming or moving a log keeps its key, editing one byte of
-it or of its GNSS file or calibration changes it.
+choice, the inscomp version and the digest of inscomp's own files (:func:`code_sha256`);
+renaming or moving a log keeps its key, editing one byte of it or of its GNSS file or
+calibration changes it.
 """
 
 from __future__ import annotations
