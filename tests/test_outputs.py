@@ -134,3 +134,35 @@ def test_the_boundary_removes_the_drafts_a_stop_left(tmp_path):
     assert (tmp_path / "b.csv").read_text() == "b" and (tmp_path / "c.csv").read_text() == "c"
     assert (tmp_path / "rep2" / "index.html").read_text() == "r"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "c.csv", "rep2"]
+
+
+def test_a_stop_while_a_report_folder_is_replaced_leaves_one_of_them(tmp_path):
+    """A signal that comes while a report folder replaces the one before is held until
+    both renames are done (before, between them the folder did not exist and, on a stop,
+    stayed missing, the old one hidden in a draft); the folder it replaced goes at the
+    boundary whatever comes after."""
+    import os
+    import signal
+
+    from inscomp.outputs import output_folder, tracking_drafts
+
+    with output_folder(tmp_path / "rep") as f:
+        (f / "index.html").write_text("old")
+    real_replace = os.replace
+    calls = []
+
+    def replace(a, b):
+        calls.append(b)
+        if len(calls) == 1:                        # between the two renames
+            os.kill(os.getpid(), signal.SIGINT)
+        real_replace(a, b)
+
+    import unittest.mock as mock
+
+    with pytest.raises(KeyboardInterrupt), tracking_drafts():
+        with mock.patch("inscomp.outputs.os.replace", replace), \
+                output_folder(tmp_path / "rep") as f:
+            (f / "index.html").write_text("new")
+    assert len(calls) == 2
+    assert (tmp_path / "rep" / "index.html").read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]

@@ -25,7 +25,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import tempfile
 from collections.abc import Iterable
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -79,6 +78,38 @@ def _new_draft(parent: Path, name: str, *, folder: bool) -> Path:
             raise
         return tmp
     raise FileExistsError(f"no free name for a draft of {name} in {parent}")
+
+
+@contextmanager
+def held_signals(*, ignore_sigint: bool = False):
+    """Hold SIGTERM, SIGHUP and SIGINT (or ignore SIGINT: the worker processes spawned in
+    the block inherit an ignored signal for their whole life) while the block runs, and
+    deliver the first one held to its own handler when it ends: a stop then comes between
+    the steps that must not be split (a cluster started whole; a log's outputs put in place
+    and counted in the summary). A held handler is not inherited by spawned processes (an
+    exec resets it). Only in the main thread, where signals are handled (elsewhere a plain
+    block)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list = []
+    kept = {}
+    if ignore_sigint:
+        kept[signal.SIGINT] = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None),
+                None if ignore_sigint else signal.SIGINT):
+        if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
+            kept[sig] = signal.signal(sig, lambda signum, frame: held.append(signum))
+    try:
+        yield
+    finally:
+        for sig, old in kept.items():
+            signal.signal(sig, old)
+        if held:
+            os.kill(os.getpid(), held[0])          # now, to its own handler
 
 
 def _made(tmp: Path) -> None:
@@ -387,10 +418,15 @@ def _commit_folder(tmp: Path, folder: Path, kind: str) -> None:
     parent = _parent(folder)
     if folder.exists() or folder.is_symlink():
         _check_folder(folder, kind)    # again: nothing may have changed in the meantime
-        old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".old", dir=parent))
-        os.replace(folder, old / folder.name)
-        os.replace(tmp, folder)
+        # the folder it replaces goes to a draft of its own (registered: a stop before its
+        # removal leaves nothing at the boundary); a stop between the renames left no
+        # folder at all, the old one hidden in its draft
+        old = _new_draft(parent, folder.name, folder=True)
+        with held_signals():
+            os.replace(folder, old / folder.name)
+            os.replace(tmp, folder)
         shutil.rmtree(old, ignore_errors=True)
+        _gone(old)
     else:
         os.replace(tmp, folder)
     _gone(tmp)

@@ -16,9 +16,7 @@ from __future__ import annotations
 import importlib.util
 import logging
 import os
-import signal
 import sys
-import threading
 import time
 from contextlib import contextmanager
 
@@ -26,6 +24,7 @@ from inscomp.batch.folder import INDEX, SUMMARY_CSV, SUMMARY_PARQUET, BatchFolde
 from inscomp.batch.summary import write_csv, write_index, write_parquet
 from inscomp.batch.task import Task, execute
 from inscomp.errors import ConfigError
+from inscomp.outputs import held_signals as _held_signals
 
 __all__ = ["cores", "dask_client", "run_batch"]
 
@@ -142,34 +141,6 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None,
         client.close()
         if cluster is not None:
             cluster.close()
-
-
-@contextmanager
-def _held_signals(*, ignore_sigint: bool = False):
-    """Hold SIGTERM, SIGHUP and SIGINT (or ignore SIGINT: the worker processes spawned in
-    the block inherit an ignored signal for their whole life) while the block runs, and
-    deliver the first one held to its own handler when it ends: a stop then comes between
-    the steps that must not be split (a cluster started whole; a log's outputs put in place
-    and counted in the summary). A held handler is not inherited by spawned processes (an
-    exec resets it). Only in the main thread, where signals are handled."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    held: list = []
-    kept = {}
-    if ignore_sigint:
-        kept[signal.SIGINT] = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for sig in (signal.SIGTERM, getattr(signal, "SIGHUP", None),
-                None if ignore_sigint else signal.SIGINT):
-        if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
-            kept[sig] = signal.signal(sig, lambda signum, frame: held.append(signum))
-    try:
-        yield
-    finally:
-        for sig, old in kept.items():
-            signal.signal(sig, old)
-        if held:
-            os.kill(os.getpid(), held[0])          # now, to its own handler
 
 
 def _probe(work_root: str, cwd: str) -> dict:
