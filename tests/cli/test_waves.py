@@ -159,6 +159,10 @@ def test_a_six_dof_log_with_a_magnetometer_gives_directions_true(cli, tmp_path, 
     assert len(w) == len(t) == 2
     off = (w["dm_deg"] - t["dm_deg"] + 180.0) % 360.0 - 180.0
     assert np.all(np.abs(off) < 2.0), list(off)                                     # deg
+    auto = tmp_path / "auto.csv"                 # --direction auto: true with a magnetometer
+    assert cli("waves", sim / "imu.csv", "--mag-cols", "mx,my,mz", *extra, "--out", auto,
+               "-q").code == 0
+    assert auto.read_bytes() == out.read_bytes()
 
 
 @pytest.mark.parametrize("extra", [(), ("--mode", "realtime"),

@@ -412,6 +412,8 @@ def _run(file, kind, inp, direction, span, opts, quiet, mo):
                 f"a MOTION.csv (time, heave_m, surge_m, sway_m, yaw_deg), or take the "
                 f"accelerometer as level with --accel-cols z=NAME (--input accel)")
         quantity = "displacement"
+        if direction == "auto" and mo["mag_cols"]:
+            direction = "true"       # a magnetometer's heading: north and east, as yaw_deg
         reference = "true" if direction == "true" else "vessel"
         try:
             results, skipped = _analyse(_pieces_imu(file, inp, direction, mo, quiet, notes),
@@ -513,8 +515,9 @@ def waves(file: Path = typer.Argument(..., help="MOTION.csv, an accelerometer lo
                                               "an IMU log; else accelerometers), motion, accel "
                                               "or imu."),
           direction: str = typer.Option("auto", "--direction",
-                                        help="Directions of a MOTION.csv: auto (degrees true "
-                                             "with yaw_deg, else relative to the vessel), true, "
+                                        help="Directions: auto (degrees true with a "
+                                             "MOTION.csv's yaw_deg or a 6-DOF log's "
+                                             "--mag-cols, else relative to the vessel), true, "
                                              "vessel or none."),
           mode: str = typer.Option("delayed", "--mode",
                                    help="6-DOF logs: motion's mode, delayed (default: sea "
