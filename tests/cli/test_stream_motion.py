@@ -25,6 +25,37 @@ def test_stream_equals_the_batch_realtime_run(cli, buoy, tmp_path):
     pd.testing.assert_frame_equal(pd.read_csv(live), pd.read_csv(batch), atol=0, rtol=0)
 
 
+def test_a_stream_with_a_magnetometer_equals_the_batch_realtime_run(cli, tmp_path):
+    """``--mag-cols``: the VRU's heading from the field, live, the batch numbers bit for bit;
+    a magnetometer that reads zero throughout is refused at the end (the rows stay), a
+    column the stream lacks at its header."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("duration_s = 120.0\nimu_rate_hz = 10.0\nmagnetometer = true\n"
+                   "[buoy]\nheading_deg = 60.0\n")
+    assert cli("simulate", "buoy-jonswap", "--config", cfg, "--out", tmp_path / "sim",
+               "-q").code == 0
+    imu = tmp_path / "sim" / "imu.csv"
+    batch, live = tmp_path / "batch.csv", tmp_path / "live.csv"
+    assert cli("motion", "--imu", imu, "--out", batch, "--mag-cols", "mx,my,mz", "-q").code == 0
+    code, _, err = cli("stream", "--method", "motion", "--input", imu, "--out", live,
+                       "--mag-cols", "mx,my,mz", "-q")
+    assert code == 0, err
+    pd.testing.assert_frame_equal(pd.read_csv(live), pd.read_csv(batch), atol=0, rtol=0)
+    gyro = tmp_path / "gyro.csv"
+    assert cli("stream", "--method", "motion", "--input", imu, "--out", gyro, "-q").code == 0
+    assert not np.allclose(pd.read_csv(gyro)["yaw_deg"], pd.read_csv(live)["yaw_deg"])
+    dead = pd.read_csv(imu)
+    dead[["mx", "my", "mz"]] = 0.0
+    dead.to_csv(tmp_path / "dead.csv", index=False)
+    code, _, err = cli("stream", "--method", "motion", "--input", tmp_path / "dead.csv",
+                       "--out", tmp_path / "d.csv", "--mag-cols", "mx,my,mz")
+    assert code == 2 and "horizontal field" in err, err
+    assert len(pd.read_csv(tmp_path / "d.csv")) == len(dead)
+    code, _, err = cli("stream", "--method", "motion", "--input", imu, "--out",
+                       tmp_path / "x.csv", "--mag-cols", "mx,my,mq")
+    assert code == 2 and "mq" in err, err
+
+
 def test_any_chunking_gives_the_same_bits(buoy):
     imu = pd.read_csv(buoy)
     f = imu[["ax", "ay", "az"]].to_numpy()

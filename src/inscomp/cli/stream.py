@@ -20,7 +20,8 @@ def _state_of(params) -> list:
 
 
 def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_arm_m, imu_frame,
-                   gyro_unit, imu_cols, accel_unit, time_unit, profile, quiet) -> None:
+                   gyro_unit, imu_cols, accel_unit, time_unit, profile, quiet,
+                   mag_cols=None) -> None:
     """``stream --method motion``: :func:`inscomp.motion.online.run_motion_stream`."""
     import sys
 
@@ -36,6 +37,12 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
                           "file); start again without --resume")
     settings = vru_settings(profile)
     arm = parse_triple(lever_arm_m, "--lever-arm-m")
+    mag = None
+    if mag_cols:
+        mag = tuple(c.strip() for c in mag_cols.split(","))
+        if len(mag) != 3 or not all(mag) or len(set(mag)) != 3:
+            raise ConfigError(f"Expected --mag-cols as three column names mx,my,mz, got "
+                              f"{mag_cols!r}")
     source = open_source(input, baud)
     fh = sys.stdout if out is None else open(out, "w", newline="")  # noqa: SIM115
     try:
@@ -44,7 +51,7 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
             columns=tuple(c.strip() for c in columns.split(",")) if columns else None,
             imu_cols=parse_mapping(imu_cols, "--imu-cols"), time_unit=time_unit,
             accel_unit=accel_unit, gyro_unit=gyro_unit, imu_frame=imu_frame,
-            delimiter=delimiter, settings=settings, lever_arm_m=arm,
+            delimiter=delimiter, settings=settings, lever_arm_m=arm, mag_cols=mag,
             warn=None if quiet else warn_line)
     finally:
         if out is not None:
@@ -80,6 +87,10 @@ def register(app: typer.Typer) -> None:
         imu_cols: list[str] | None = typer.Option(None, "--imu-cols",
                                                      help="motion: NAME=COLUMN for time, ax, "
                                                           "ay, az, gx, gy, gz."),
+        mag_cols: str | None = typer.Option(None, "--mag-cols",
+                                               help="motion: magnetometer columns mx,my,mz "
+                                                    "(any unit): the VRU's heading from "
+                                                    "magnetic north."),
         calibration: Path | None = typer.Option(None, "--calibration",
                                                    help="Calibration JSON from inscomp calibrate."),
         out: Path | None = typer.Option(None, "--out",
@@ -142,7 +153,7 @@ def register(app: typer.Typer) -> None:
                            delimiter=delimiter, emit=emit, lever_arm_m=lever_arm_m,
                            imu_frame=imu_frame, gyro_unit=gyro_unit, imu_cols=imu_cols,
                            accel_unit=accel_unit, time_unit=time_unit, profile=profile,
-                           quiet=quiet)
+                           quiet=quiet, mag_cols=mag_cols)
             return
         if emit != "csv":
             raise ConfigError("--emit tss1 needs --method motion (heave, roll and pitch)")

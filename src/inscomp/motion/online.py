@@ -210,7 +210,7 @@ def _rows_tss1(times, t0, cols, unsettled=()) -> str:
 def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_cols=None,
                       time_unit: str = "s", accel_unit: str = "m/s2", gyro_unit: str = "rad/s",
                       imu_frame: str = "frd", delimiter: str = ",", settings=None,
-                      lever_arm_m=(0.0, 0.0, 0.0), warn=None) -> dict:
+                      lever_arm_m=(0.0, 0.0, 0.0), mag_cols=None, warn=None) -> dict:
     """Process a live stream of 6-DOF samples until its end; returns a summary dict.
 
     Parameters
@@ -229,6 +229,11 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
     imu_frame : {"frd", "flu"}
     settings : VruSettings, optional
     lever_arm_m : (3,) tuple
+    mag_cols : (3,) tuple of str, optional
+        The stream's magnetometer columns (body axes as the IMU's, any unit): the VRU's
+        heading from magnetic north (:func:`~inscomp.motion.pipeline.mag_heading`, causal);
+        at the end of a stream whose magnetometer never read a horizontal field, an
+        :class:`~inscomp.errors.InputError` (the rows stay written).
     warn : callable, optional
         ``warn(text)`` as soon as the VRU sees a fault in the vertical acceleration (a knock,
         a jump, a seam: :attr:`inscomp.motion.vru.VruOutput.faults`), naming its time.
@@ -272,13 +277,20 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
     unsettled = []       # the span after the latest fault, TSS1 status "settling"
     wall0 = _time.perf_counter()
 
+    mags = tuple(mag_cols) if mag_cols else ()
+
     def setup(cols):
         missing = [mapping[c] for c in STREAM_COLUMNS if mapping[c] not in cols]
         if missing:
             raise InputError(f"{name}: expected the columns {[mapping[c] for c in STREAM_COLUMNS]}"
                              f" (or --imu-cols NAME=COLUMN), got {cols}; missing {missing}",
                              path=name, column=missing[0])
-        return [cols.index(mapping[c]) for c in STREAM_COLUMNS]
+        missing = [c for c in mags if c not in cols]
+        if missing:
+            raise InputError(f"{name}: expected the magnetometer columns {list(mags)} "
+                             f"(--mag-cols), got {cols}; missing {missing}", path=name,
+                             column=missing[0])
+        return [cols.index(mapping[c]) for c in STREAM_COLUMNS] + [cols.index(c) for c in mags]
 
     if names is not None:
         idx = setup(names)
@@ -289,8 +301,9 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
             return
         f = np.array([s[2] for s in samples])
         w = np.array([s[3] for s in samples])
+        m = np.array([s[5] for s in samples]) if mags else None
         before = n_out
-        cols = proc.push(f, w)
+        cols = proc.push(f, w, mag_b=m)
         if proc.state.faults > faults:
             new, faults = proc.state.faults - faults, proc.state.faults
             at = samples[proc.state.last_fault - before][1]         # the sample's own time
@@ -373,7 +386,8 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
                                        f"{line_no}", path=name, row=line_no, time=t)
                     break
                 s = (fields[idx[0]], t, np.array(vals[1:4]) * scale_a * sign,
-                     np.array(vals[4:7]) * scale_g * sign, line_no)
+                     np.array(vals[4:7]) * scale_g * sign, line_no,
+                     np.array(vals[7:10]) * sign if mags else None)
                 if proc is not None and abs((t - last_t) - dt) > 0.25 * dt:
                     error = _step_error(s, last_t)
                     break
@@ -403,6 +417,11 @@ def run_motion_stream(source, *, out_fh, emit: str = "csv", columns=None, imu_co
         source.close()
     if error is not None:
         raise error
+    if proc is not None:
+        try:
+            proc.check_mag()         # a magnetometer that never read a horizontal field
+        except InputError as exc:
+            raise InputError(f"{name}: {exc}", path=name) from None
     return {"samples": n_out, "wall_s": _time.perf_counter() - wall0, "dt": dt, "faults": faults}
 
 
