@@ -166,3 +166,31 @@ def test_a_stop_while_a_report_folder_is_replaced_leaves_one_of_them(tmp_path):
     assert len(calls) == 2
     assert (tmp_path / "rep" / "index.html").read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+def test_a_failed_swap_of_report_folders_keeps_the_one_before(tmp_path):
+    """Where the new folder cannot be renamed into place once the old one has been moved
+    aside (a writer that made the folder meanwhile, a locked file), the old one is put back,
+    and the error is raised: neither folder was lost before, nor is now."""
+    import os
+    import unittest.mock as mock
+
+    from inscomp.outputs import output_folder, tracking_drafts
+
+    with output_folder(tmp_path / "rep") as f:
+        (f / "index.html").write_text("old")
+    real_replace = os.replace
+    calls = []
+
+    def replace(a, b):
+        calls.append(b)
+        if len(calls) == 2:
+            raise PermissionError(13, "locked", str(b))
+        real_replace(a, b)
+
+    with pytest.raises(PermissionError), tracking_drafts(), \
+            mock.patch("inscomp.outputs.os.replace", replace), \
+            output_folder(tmp_path / "rep") as f:
+        (f / "index.html").write_text("new")
+    assert (tmp_path / "rep" / "index.html").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]

@@ -77,7 +77,9 @@ def _new_draft(parent: Path, name: str, *, folder: bool) -> Path:
             _gone(tmp)
             raise
         return tmp
-    raise FileExistsError(f"no free name for a draft of {name} in {parent}")
+    import errno
+
+    raise FileExistsError(errno.EEXIST, f"no free name for a draft of {name}", str(parent))
 
 
 @contextmanager
@@ -109,7 +111,7 @@ def held_signals(*, ignore_sigint: bool = False):
         for sig, old in kept.items():
             signal.signal(sig, old)
         if held:
-            os.kill(os.getpid(), held[0])          # now, to its own handler
+            signal.raise_signal(held[0])           # now, to its own handler
 
 
 def _made(tmp: Path) -> None:
@@ -424,9 +426,13 @@ def _commit_folder(tmp: Path, folder: Path, kind: str) -> None:
         old = _new_draft(parent, folder.name, folder=True)
         with held_signals():
             os.replace(folder, old / folder.name)
-            os.replace(tmp, folder)
-        shutil.rmtree(old, ignore_errors=True)
-        _gone(old)
+            try:
+                os.replace(tmp, folder)
+            except OSError:
+                os.replace(old / folder.name, folder)   # the folder before, as it was
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+            _gone(old)
     else:
         os.replace(tmp, folder)
     _gone(tmp)
