@@ -166,10 +166,12 @@ def main(argv=None):
     n = 500_000 if args.quick else 2_000_000
     load0 = f"{os.getloadavg()[0]:.2f}"
     sim = sea.simulate_sea(sea.SeaState(hs_m=2.5, tp_s=9.0), sea.Vessel(), duration_s=400.0,
-                           rate_hz=50.0, profile="industrial-mems", rng=np.random.default_rng(0))
+                           rate_hz=50.0, profile="industrial-mems", rng=np.random.default_rng(0),
+                           magnetometer=True)
     reps = -(-n // sim.time.size)
     f = np.ascontiguousarray(np.tile(sim.f_b, (reps, 1))[:n])
     w = np.ascontiguousarray(np.tile(sim.omega_ib_b, (reps, 1))[:n])
+    mag = np.ascontiguousarray(np.tile(sim.mag_b, (reps, 1))[:n])
     dt = 0.02
     st = vru_settings()
     run_vru(f[:1000], w[:1000], dt, st)                                   # compile
@@ -185,7 +187,7 @@ def main(argv=None):
         for rec, path, wall, cpu, rss in mem:
             print(f"| {rec} | {path} | {wall:.1f} s | {cpu:.1f} s | {rss / 2**20:.0f} MB |")
         return
-    acc, gyr = frd_to_flu(f), frd_to_flu(w)
+    acc, gyr, mg = frd_to_flu(f), frd_to_flu(w), frd_to_flu(mag)
     rows = []
 
     t_vru = best(lambda: run_vru(f, w, dt, st), args.repeat, "orientation: inscomp VRU kernel")
@@ -196,6 +198,17 @@ def main(argv=None):
     rows.append(("orientation: inscomp VRU kernel", n / t_vru))
     rows.append(("orientation: vqf VQF.updateBatch (6D)", n / t_vqf))
     rows.append(("orientation: vqf offlineVQF (6D)", n / t_off))
+    # with a magnetometer: the VRU's heading from the field (mag_heading) after the VRU,
+    # against vqf's 9D filter
+    from inscomp.motion.pipeline import mag_heading
+
+    mag_heading(np.tile([1.0, 0.0, 0.0, 0.0], (100, 1)), mag[:100], dt, st.mag_tau_s)  # compile
+    t_mag = best(lambda: mag_heading(run_vru(f, w, dt, st).q_nb, mag, dt, st.mag_tau_s),
+                 args.repeat, "orientation: inscomp VRU + magnetometer heading")
+    t_vqf9 = best(lambda: VQF(dt).updateBatch(gyr, acc, mg), args.repeat,
+                  "orientation: vqf VQF.updateBatch (9D)")
+    rows.append(("orientation: inscomp VRU + magnetometer heading", n / t_mag))
+    rows.append(("orientation: vqf VQF.updateBatch (9D)", n / t_vqf9))
     t_rt = best(lambda: motion(f, w, dt), args.repeat, "motion(), realtime")
     t_dl = best(lambda: motion(f, w, dt, MotionOptions(mode="delayed")), max(1, args.repeat - 1),
                 "motion(), delayed")
