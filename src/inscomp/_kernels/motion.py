@@ -1005,6 +1005,34 @@ def track_heading(h, alpha, beta, n_full, st, out):
 
 
 @njit(cache=True)
+def mag_heading_causal(q, mag_b, alpha, beta, n_full, st, q_out):
+    """:func:`level_field`, :func:`track_heading` and :func:`turn_quaternion` in one pass
+    (realtime: no arrays between them): ``q_out[k]`` is ``q[k]`` with its heading turned
+    by the tracked offset (none before the first sample with a horizontal field). ``st``
+    (4,) as :func:`track_heading`'s, carried from call to call."""
+    C = np.empty((3, 3))
+    h = np.empty((1, 2))
+    o = np.empty((1, 2))
+    for k in range(q.shape[0]):
+        _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
+        mx, my, mz = mag_b[k, 0], mag_b[k, 1], mag_b[k, 2]
+        n = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
+        e = C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz
+        if n * n + e * e <= 1e-6 * (mx * mx + my * my + mz * mz) or n * n + e * e == 0.0:
+            h[0, 0] = h[0, 1] = 0.0
+        else:
+            h[0, 0], h[0, 1] = n, -e
+        track_heading(h, alpha, beta, n_full, st, o)
+        half = 0.5 * st[0] if st[3] > 0.0 else 0.0
+        c, s = math.cos(half), math.sin(half)
+        w, x, y, z = q[k, 0], q[k, 1], q[k, 2], q[k, 3]
+        q_out[k, 0] = c * w - s * z
+        q_out[k, 1] = c * x - s * y
+        q_out[k, 2] = c * y + s * x
+        q_out[k, 3] = c * z + s * w
+
+
+@njit(cache=True)
 def turn_quaternion(q, h, q_out):
     """``q_out[k] = R_z(d) q[k]`` with ``d = atan2(h[k, 1], h[k, 0])``: the attitude's heading
     turned by ``d`` about the down axis (its roll and pitch unchanged)."""

@@ -249,19 +249,22 @@ def mag_heading(q_nb, mag_b, dt: float, tau_s: float, *, delayed: bool = False,
     from inscomp._kernels import motion as _k
 
     q = np.ascontiguousarray(q_nb, dtype=np.float64)
-    h = np.empty((q.shape[0], 2))
-    _k.level_field(q, np.ascontiguousarray(mag_b, dtype=np.float64), h)
+    mag_b = np.ascontiguousarray(mag_b, dtype=np.float64)
     n_full = max(1.0, float(tau_s) / float(dt))
     theta = 1.0 - 1.0 / n_full                     # the fading memory's factor per sample
     alpha, beta = 1.0 - theta * theta, (1.0 - theta) ** 2
-    fwd = np.empty_like(h)
-    _k.track_heading(h, alpha, beta, n_full, np.zeros(MAG_STATE) if state is None else state,
-                     fwd)
-    if delayed:
-        bwd = np.empty_like(h)
-        _k.track_heading(h[::-1].copy(), alpha, beta, n_full, np.zeros(MAG_STATE), bwd)
-        fwd += bwd[::-1]
+    st = np.zeros(MAG_STATE) if state is None else state
     out = np.empty_like(q)
+    if not delayed:                                # one pass, no arrays between the steps
+        _k.mag_heading_causal(q, mag_b, alpha, beta, n_full, st, out)
+        return out
+    h = np.empty((q.shape[0], 2))
+    _k.level_field(q, mag_b, h)
+    fwd = np.empty_like(h)
+    _k.track_heading(h, alpha, beta, n_full, st, fwd)
+    bwd = np.empty_like(h)
+    _k.track_heading(h[::-1].copy(), alpha, beta, n_full, np.zeros(MAG_STATE), bwd)
+    fwd += bwd[::-1]
     _k.turn_quaternion(q, fwd, out)
     return out
 
