@@ -945,6 +945,20 @@ def vessel_to_level(surge, sway, yaw_deg, out):
         out[k, 1] = surge[k] * s + sway[k] * c
 
 
+@njit(cache=True, inline="always")
+def _field_row(q, mag_b, k, C, h, j):
+    """Row ``j`` of ``h`` from sample ``k``: :func:`level_field`'s ``(N, -E)``, or ``(0, 0)``
+    where the horizontal field is below ``1e-3`` of the whole (``C`` scratch)."""
+    _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
+    mx, my, mz = mag_b[k, 0], mag_b[k, 1], mag_b[k, 2]
+    n = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
+    e = C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz
+    if n * n + e * e <= 1e-6 * (mx * mx + my * my + mz * mz) or n * n + e * e == 0.0:
+        h[j, 0] = h[j, 1] = 0.0
+    else:
+        h[j, 0], h[j, 1] = n, -e
+
+
 @njit(cache=True)
 def level_field(q, mag_b, h):
     """The magnetometer's horizontal field in the level frame of ``q`` (``q_nb`` [w, x, y,
@@ -955,14 +969,7 @@ def level_field(q, mag_b, h):
     vertical) gives ``(0, 0)``: no heading (:func:`track_heading` skips it)."""
     C = np.empty((3, 3))
     for k in range(q.shape[0]):
-        _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
-        mx, my, mz = mag_b[k, 0], mag_b[k, 1], mag_b[k, 2]
-        n = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
-        e = C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz
-        if n * n + e * e <= 1e-6 * (mx * mx + my * my + mz * mz) or n * n + e * e == 0.0:
-            h[k, 0] = h[k, 1] = 0.0
-        else:
-            h[k, 0], h[k, 1] = n, -e
+        _field_row(q, mag_b, k, C, h, k)
 
 
 @njit(cache=True)
@@ -1014,14 +1021,7 @@ def mag_heading_causal(q, mag_b, alpha, beta, n_full, st, q_out):
     h = np.empty((1, 2))
     o = np.empty((1, 2))
     for k in range(q.shape[0]):
-        _dcm(q[k, 0], q[k, 1], q[k, 2], q[k, 3], C)
-        mx, my, mz = mag_b[k, 0], mag_b[k, 1], mag_b[k, 2]
-        n = C[0, 0] * mx + C[0, 1] * my + C[0, 2] * mz
-        e = C[1, 0] * mx + C[1, 1] * my + C[1, 2] * mz
-        if n * n + e * e <= 1e-6 * (mx * mx + my * my + mz * mz) or n * n + e * e == 0.0:
-            h[0, 0] = h[0, 1] = 0.0
-        else:
-            h[0, 0], h[0, 1] = n, -e
+        _field_row(q, mag_b, k, C, h, 0)
         track_heading(h, alpha, beta, n_full, st, o)
         half = 0.5 * st[0] if st[3] > 0.0 else 0.0
         c, s = math.cos(half), math.sin(half)
