@@ -136,13 +136,12 @@ def test_the_boundary_removes_the_drafts_a_stop_left(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "c.csv", "rep2"]
 
 
-def test_a_stop_while_a_report_folder_is_replaced_leaves_one_of_them(tmp_path):
-    """A signal that comes while a report folder replaces the one before is held until
-    both renames are done (before, between them the folder did not exist and, on a stop,
-    stayed missing, the old one hidden in a draft); the folder it replaced goes at the
-    boundary whatever comes after."""
+def _replace_report(tmp_path, at: int, action, expected):
+    """Write report ``rep`` ("old"), then replace it ("new") with the ``at``-th rename of
+    the swap calling ``action()`` first, inside ``tracking_drafts``, expecting the exception
+    ``expected``; returns the renames' targets."""
     import os
-    import signal
+    import unittest.mock as mock
 
     from inscomp.outputs import output_folder, tracking_drafts
 
@@ -153,16 +152,27 @@ def test_a_stop_while_a_report_folder_is_replaced_leaves_one_of_them(tmp_path):
 
     def replace(a, b):
         calls.append(b)
-        if len(calls) == 1:                        # between the two renames
-            os.kill(os.getpid(), signal.SIGINT)
+        if len(calls) == at:
+            action()
         real_replace(a, b)
 
-    import unittest.mock as mock
+    with pytest.raises(expected), tracking_drafts(), \
+            mock.patch("inscomp.outputs.os.replace", replace), \
+            output_folder(tmp_path / "rep") as f:
+        (f / "index.html").write_text("new")
+    return calls
 
-    with pytest.raises(KeyboardInterrupt), tracking_drafts():
-        with mock.patch("inscomp.outputs.os.replace", replace), \
-                output_folder(tmp_path / "rep") as f:
-            (f / "index.html").write_text("new")
+
+def test_a_stop_while_a_report_folder_is_replaced_leaves_one_of_them(tmp_path):
+    """A signal that comes while a report folder replaces the one before is held until
+    both renames are done (before, between them the folder did not exist and, on a stop,
+    stayed missing, the old one hidden in a draft); the folder it replaced goes at the
+    boundary whatever comes after."""
+    import os
+    import signal
+
+    calls = _replace_report(tmp_path, 1, lambda: os.kill(os.getpid(), signal.SIGINT),
+                            KeyboardInterrupt)
     assert len(calls) == 2
     assert (tmp_path / "rep" / "index.html").read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
@@ -172,25 +182,9 @@ def test_a_failed_swap_of_report_folders_keeps_the_one_before(tmp_path):
     """Where the new folder cannot be renamed into place once the old one has been moved
     aside (a writer that made the folder meanwhile, a locked file), the old one is put back,
     and the error is raised: neither folder was lost before, nor is now."""
-    import os
-    import unittest.mock as mock
+    def locked():
+        raise PermissionError(13, "locked")
 
-    from inscomp.outputs import output_folder, tracking_drafts
-
-    with output_folder(tmp_path / "rep") as f:
-        (f / "index.html").write_text("old")
-    real_replace = os.replace
-    calls = []
-
-    def replace(a, b):
-        calls.append(b)
-        if len(calls) == 2:
-            raise PermissionError(13, "locked", str(b))
-        real_replace(a, b)
-
-    with pytest.raises(PermissionError), tracking_drafts(), \
-            mock.patch("inscomp.outputs.os.replace", replace), \
-            output_folder(tmp_path / "rep") as f:
-        (f / "index.html").write_text("new")
+    _replace_report(tmp_path, 2, locked, PermissionError)
     assert (tmp_path / "rep" / "index.html").read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]

@@ -165,13 +165,10 @@ def test_a_six_dof_log_with_a_magnetometer_gives_directions_true(cli, tmp_path, 
     assert auto.read_bytes() == out.read_bytes()
 
 
-@pytest.mark.parametrize("extra", [(), ("--mode", "realtime"),
-                                   ("--lever-arm-m", "0.3,0,-1", "--delay-s", "60")])
-def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_outputs(
-        cli, buoy_sim, tmp_path, extra):
-    """The raw IMU's motion through the file in chunks (cli.motion.motion_pieces) and through
-    the whole-record path (forced) give the same WAVES.csv and spectra, byte for byte, and the
-    same warnings; the chunked path ran, in several chunks."""
+def _chunks_give_the_whole_records_outputs(cli, tmp_path, args, *processors):
+    """``waves ARGS`` through motion's chunks (counted: 4000 samples in several pushes of
+    ``processors``) and through the whole-record path (forced): the same WAVES.csv and
+    spectra, byte for byte, and the same messages."""
     from contextlib import ExitStack
     from unittest import mock
 
@@ -179,14 +176,10 @@ def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_output
 
     import inscomp.cli.motion as cli_motion
     import inscomp.io.chunked as ch
-    from inscomp.motion.online import MotionProcessor
-    from inscomp.motion.spilled import DelayedMotion
     from inscomp_testing.chunked import counted_pushes
 
-    imu = buoy_sim / "imu.csv"
-    args = ("waves", imu, "--window-s", "100", "--welch-segment-s", "25", *extra)
     with ExitStack() as stack:
-        pushes = counted_pushes(stack, DelayedMotion, MotionProcessor)
+        pushes = counted_pushes(stack, *processors)
         stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", 20_000))
         code, _, err = cli(*args, "--out", tmp_path / "a.csv", "--spectra", tmp_path / "a.nc")
     with mock.patch.object(cli_motion, "motion_pieces",
@@ -199,6 +192,23 @@ def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_output
         a.attrs.pop("history"), b.attrs.pop("history")     # (the command lines differ)
         xr.testing.assert_identical(a, b)
     assert err.replace("a.csv", "b.csv").replace("a.nc", "b.nc") == err2
+
+
+@pytest.mark.parametrize("extra", [(), ("--mode", "realtime"),
+                                   ("--lever-arm-m", "0.3,0,-1", "--delay-s", "60")])
+def test_a_six_dof_log_through_the_file_in_chunks_gives_the_whole_records_outputs(
+        cli, buoy_sim, tmp_path, extra):
+    """The raw IMU's motion through the file in chunks (cli.motion.motion_pieces) and through
+    the whole-record path (forced) give the same WAVES.csv and spectra, byte for byte, and the
+    same warnings; the chunked path ran, in several chunks."""
+
+
+    from inscomp.motion.online import MotionProcessor
+    from inscomp.motion.spilled import DelayedMotion
+
+    imu = buoy_sim / "imu.csv"
+    args = ("waves", imu, "--window-s", "100", "--welch-segment-s", "25", *extra)
+    _chunks_give_the_whole_records_outputs(cli, tmp_path, args, DelayedMotion, MotionProcessor)
 
 
 @pytest.mark.parametrize("extra", [("--direction", "true"),
@@ -209,15 +219,9 @@ def test_a_six_dof_log_with_a_magnetometer_in_chunks_gives_the_whole_records_out
     """Realtime with ``--mag-cols`` (the VRU's magnetic heading, or vqf's): the chunks of
     cli.motion.motion_pieces give the whole-record path's WAVES.csv and spectra byte for
     byte (north and east from surge, sway and yaw on both), in several chunks."""
-    from contextlib import ExitStack
-    from unittest import mock
 
-    import xarray as xr
 
-    import inscomp.cli.motion as cli_motion
-    import inscomp.io.chunked as ch
     from inscomp.motion.online import MotionProcessor
-    from inscomp_testing.chunked import counted_pushes
 
     cfg = tmp_path / "c.toml"
     cfg.write_text("duration_s = 400.0\nimu_rate_hz = 10.0\nmagnetometer = true\n"
@@ -226,20 +230,7 @@ def test_a_six_dof_log_with_a_magnetometer_in_chunks_gives_the_whole_records_out
                "-q").code == 0
     args = ("waves", tmp_path / "sim" / "imu.csv", "--window-s", "150", "--welch-segment-s",
             "30", "--mode", "realtime", "--mag-cols", "mx,my,mz", *extra)
-    with ExitStack() as stack:
-        pushes = counted_pushes(stack, MotionProcessor)
-        stack.enter_context(mock.patch.object(ch, "BLOCK_BYTES", 20_000))
-        code, _, err = cli(*args, "--out", tmp_path / "a.csv", "--spectra", tmp_path / "a.nc")
-    with mock.patch.object(cli_motion, "motion_pieces",
-                           mock.Mock(side_effect=ch.WholeFileNeeded("test"))):
-        code2, _, err2 = cli(*args, "--out", tmp_path / "b.csv", "--spectra", tmp_path / "b.nc")
-    assert code == 0 and code2 == 0, err + err2
-    assert sum(pushes) == 4000 and len(pushes) > 1
-    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
-    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
-        a.attrs.pop("history"), b.attrs.pop("history")     # (the command lines differ)
-        xr.testing.assert_identical(a, b)
-    assert err.replace("a.csv", "b.csv").replace("a.nc", "b.nc") == err2
+    _chunks_give_the_whole_records_outputs(cli, tmp_path, args, MotionProcessor)
 
 
 @pytest.mark.parametrize("defect", [None, "gap", "nan"])

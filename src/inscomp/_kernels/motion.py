@@ -1011,6 +1011,18 @@ def track_heading(h, alpha, beta, n_full, st, out):
         out[k, 1] = w * math.sin(st[0])
 
 
+@njit(cache=True, inline="always")
+def _turn_row(q, k, d, q_out):
+    """``q_out[k] = R_z(d) q[k]`` (``d`` [rad], a left product with ``(cos d/2, 0, 0,
+    sin d/2)``)."""
+    c, s = math.cos(0.5 * d), math.sin(0.5 * d)
+    w, x, y, z = q[k, 0], q[k, 1], q[k, 2], q[k, 3]
+    q_out[k, 0] = c * w - s * z
+    q_out[k, 1] = c * x - s * y
+    q_out[k, 2] = c * y + s * x
+    q_out[k, 3] = c * z + s * w
+
+
 @njit(cache=True)
 def mag_heading_causal(q, mag_b, alpha, beta, n_full, st, q_out):
     """:func:`level_field`, :func:`track_heading` and :func:`turn_quaternion` in one pass
@@ -1023,13 +1035,7 @@ def mag_heading_causal(q, mag_b, alpha, beta, n_full, st, q_out):
     for k in range(q.shape[0]):
         _field_row(q, mag_b, k, C, h, 0)
         track_heading(h, alpha, beta, n_full, st, o)
-        half = 0.5 * st[0] if st[3] > 0.0 else 0.0
-        c, s = math.cos(half), math.sin(half)
-        w, x, y, z = q[k, 0], q[k, 1], q[k, 2], q[k, 3]
-        q_out[k, 0] = c * w - s * z
-        q_out[k, 1] = c * x - s * y
-        q_out[k, 2] = c * y + s * x
-        q_out[k, 3] = c * z + s * w
+        _turn_row(q, k, st[0] if st[3] > 0.0 else 0.0, q_out)
 
 
 @njit(cache=True)
@@ -1037,13 +1043,7 @@ def turn_quaternion(q, h, q_out):
     """``q_out[k] = R_z(d) q[k]`` with ``d = atan2(h[k, 1], h[k, 0])``: the attitude's heading
     turned by ``d`` about the down axis (its roll and pitch unchanged)."""
     for k in range(q.shape[0]):
-        half = 0.5 * math.atan2(h[k, 1], h[k, 0])
-        c, s = math.cos(half), math.sin(half)
-        w, x, y, z = q[k, 0], q[k, 1], q[k, 2], q[k, 3]
-        q_out[k, 0] = c * w - s * z
-        q_out[k, 1] = c * x - s * y
-        q_out[k, 2] = c * y + s * x
-        q_out[k, 3] = c * z + s * w
+        _turn_row(q, k, math.atan2(h[k, 1], h[k, 0]), q_out)
 
 
 @njit(cache=True)
