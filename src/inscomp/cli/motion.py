@@ -87,10 +87,7 @@ def read_motion_imu(imu: Path, *, imu_cols=None, time_unit: str = "s",
     omega_b = np.asarray(rec.omega_ib_b, dtype=np.float64) * sign
     mag_b = None
     if mag_cols:
-        names = [c.strip() for c in mag_cols.split(",")]
-        if len(names) != 3 or not all(names) or len(set(names)) != 3:
-            raise ConfigError(f"Expected --mag-cols as three column names mx,my,mz, got "
-                              f"{mag_cols!r}")
+        names = mag_names(mag_cols)
         tab = read_table(imu, columns=names)
         mag_b = np.column_stack([tab[c].to_numpy(np.float64) for c in names])
         if mag_b.shape[0] != t.size:
@@ -243,12 +240,7 @@ def motion(imu: Path = typer.Option(..., "--imu", help="IMU log: CSV/Parquet (ti
     opts = MotionOptions(mode=mode, attitude=attitude, displacement=displacement,
                          lever_arm_m=parse_triple(lever_arm_m, "--lever-arm-m"),
                          delay_s=delay_s, settings=vru_settings(profile))
-    # through the file in chunks: the VRU's attitude and displacement (delayed: without a
-    # magnetometer), and in realtime vqf's causal attitude beside the VRU's displacement
-    # (offlineVQF and the delayed magnetic heading take the whole record)
-    if opts.displacement == "vru" and (
-            (opts.attitude == "vru" and not (mag_cols and opts.mode == "delayed"))
-            or (opts.attitude == "vqf" and opts.mode == "realtime")):
+    if chunkable(opts, mag_cols):                  # through the file in chunks
         from inscomp.io import WholeFileNeeded
 
         try:
@@ -551,6 +543,27 @@ class ChunkedRun:
         self.rows = 0
 
 
+def mag_names(text: str) -> list[str]:
+    """The three magnetometer columns of ``--mag-cols mx,my,mz``; raises
+    :class:`~inscomp.errors.ConfigError` for another form."""
+    from inscomp.errors import ConfigError
+
+    names = [c.strip() for c in text.split(",")]
+    if len(names) != 3 or not all(names) or len(set(names)) != 3:
+        raise ConfigError(f"Expected --mag-cols as three column names mx,my,mz, got {text!r}")
+    return names
+
+
+def chunkable(opts, mag_cols) -> bool:
+    """Whether :func:`motion_pieces` computes ``opts`` through the file in chunks: the
+    VRU's attitude and displacement (delayed: without a magnetometer), and in realtime vqf's
+    causal attitude beside the VRU's displacement (offlineVQF and the delayed magnetic
+    heading take the whole record)."""
+    return opts.displacement == "vru" and (
+        (opts.attitude == "vru" and not (mag_cols and opts.mode == "delayed"))
+        or (opts.attitude == "vqf" and opts.mode == "realtime"))
+
+
 def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, accel_unit,
                   gyro_unit, imu_frame, quiet, seconds: bool = False,
                   mag_cols: str | None = None):
@@ -632,15 +645,15 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
         # those of the magnetometer come after them: 4 the option's form, 5 a value that is
         # not finite (a column missing or that does not read as numbers: the whole path's)
         found: dict = {}
-        mag = mag_names = None
+        mag = names = None
         if mag_cols:
-            mag_names = [c.strip() for c in mag_cols.split(",")]
-            if len(mag_names) != 3 or not all(mag_names) or len(set(mag_names)) != 3:
-                found[4] = ConfigError(f"Expected --mag-cols as three column names mx,my,mz, "
-                                       f"got {mag_cols!r}")
+            try:
+                names = mag_names(mag_cols)
+            except ConfigError as exc:
+                found[4] = exc
             else:
                 mag = _TableRows(stack.enter_context(ReadAhead(
-                    ChunkedTable(imu, columns=mag_names), depth=2)), mag_names)
+                    ChunkedTable(imu, columns=names), depth=2)), names)
         dt = None
         n_read = 0
         for chunk in _first_at_least(ahead, DT_STEPS + 1):
@@ -666,9 +679,9 @@ def motion_pieces(imu: Path, opts, run: ChunkedRun, *, imu_cols, time_unit, acce
                     raise WholeFileNeeded("magnetometer rows other than the IMU's")
                 if 5 not in found:
                     m_file = np.column_stack([np.asarray(cols[c], np.float64)
-                                              for c in mag_names])
+                                              for c in names])
                     try:
-                        check_finite(m_file, tuple(mag_names), t, lines=chunk.line_numbers(),
+                        check_finite(m_file, tuple(names), t, lines=chunk.line_numbers(),
                                      index_offset=chunk.start)
                     except InputError as exc:
                         found[5] = exc

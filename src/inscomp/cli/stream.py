@@ -26,6 +26,7 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
     import sys
 
     from inscomp.cli.common import warn_line
+    from inscomp.cli.motion import mag_names
     from inscomp.cli.nav import parse_mapping, parse_triple
     from inscomp.errors import ConfigError
     from inscomp.motion.online import run_motion_stream
@@ -37,12 +38,7 @@ def _motion_stream(*, input, baud, out, resume, columns, delimiter, emit, lever_
                           "file); start again without --resume")
     settings = vru_settings(profile)
     arm = parse_triple(lever_arm_m, "--lever-arm-m")
-    mag = None
-    if mag_cols:
-        mag = tuple(c.strip() for c in mag_cols.split(","))
-        if len(mag) != 3 or not all(mag) or len(set(mag)) != 3:
-            raise ConfigError(f"Expected --mag-cols as three column names mx,my,mz, got "
-                              f"{mag_cols!r}")
+    mag = tuple(mag_names(mag_cols)) if mag_cols else None
     source = open_source(input, baud)
     fh = sys.stdout if out is None else open(out, "w", newline="")  # noqa: SIM115
     try:

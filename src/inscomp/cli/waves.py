@@ -132,7 +132,7 @@ def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, no
     :class:`_Redo` where the chunks gave up after some pieces."""
     import numpy as np
 
-    from inscomp.cli.motion import read_motion_imu
+    from inscomp.cli.motion import chunkable, read_motion_imu
     from inscomp.cli.nav import parse_triple
     from inscomp.motion import MotionOptions, motion
     from inscomp.motion.vru import vru_settings
@@ -162,12 +162,7 @@ def _pieces_imu(file: Path, inp: dict, direction: str, mo: dict, quiet: bool, no
             return ne
         return np.column_stack([surge, sway])
 
-    # the chunks of inscomp motion: the VRU's attitude and displacement (delayed: without a
-    # magnetometer), vqf's causal attitude beside the VRU's displacement (cli.motion.motion)
-    chunked = opts.displacement == "vru" and (
-        (opts.attitude == "vru" and not (mo["mag_cols"] and opts.mode == "delayed"))
-        or (opts.attitude == "vqf" and opts.mode == "realtime"))
-    if not whole and chunked:
+    if not whole and chunkable(opts, mo["mag_cols"]):
         given = False
         try:
             for t, heave, surge, sway, yaw in _imu_chunked(file, opts, mo, inp["time_unit"],

@@ -73,7 +73,7 @@ class MotionProcessor:
         self.attitude = attitude
         self._vqf = None             # vqf's VQF, made at the first samples
         self._mag = None             # whether it is given a magnetometer (fixed then)
-        self._mag_state = None       # the VRU's magnetic heading mean (mag_heading)
+        self._mag_state = None       # the VRU's magnetic heading filter (mag_heading)
         self.arm_zi = None           # the lever arm's running mean (lfilter state)
         self.count = 0
 
@@ -85,13 +85,12 @@ class MotionProcessor:
         from inscomp.motion.orientation import vqf_update
 
         if self._vqf is None:
-            self._vqf, self._mag = VQF(self.dt), mag_b is not None
-        elif self._mag != (mag_b is not None):
-            raise ValueError("Expected a magnetometer with every chunk or with none")
+            self._vqf = VQF(self.dt)
         return vqf_update(self._vqf, f_b, omega_b, mag_b)
 
-    def _mag_first(self, mag_b) -> bool:
-        """Whether the VRU's chunk has a magnetometer (fixed at the first chunk)."""
+    def _mag_given(self, mag_b) -> bool:
+        """Whether the chunk has a magnetometer: fixed at the first chunk, as is the VRU's
+        magnetic heading filter's state."""
         if self._mag is None:
             from inscomp.motion.pipeline import MAG_STATE
 
@@ -127,9 +126,10 @@ class MotionProcessor:
 
             mag_b = checked_mag(mag_b, f_b.shape[0])
         out = run_vru(f_b, omega_b, self.dt, self.settings, self.state)
+        mag = self._mag_given(mag_b)
         if self.attitude == "vqf":
             q = self._vqf_q(f_b, omega_b, mag_b)
-        elif self._mag_first(mag_b):               # the VRU's heading from the magnetometer
+        elif mag:                                  # the VRU's heading from the magnetometer
             from inscomp.motion.pipeline import mag_heading
 
             q = mag_heading(out.q_nb, mag_b, self.dt, self.settings.mag_tau_s,

@@ -199,6 +199,15 @@ def _dcm(q):
 MAG_STATE = 4
 
 
+def check_finite_rows(name: str, a, offset: int = 0) -> None:
+    """Raise :class:`~inscomp.errors.InputError` naming the first row of ``a`` (n, m) that
+    holds a NaN or an infinity (its sample number: ``offset`` plus its row)."""
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        raise InputError(f"Expected finite {name}, got NaN or inf at sample "
+                         f"{offset + int(np.argmax(bad))}")
+
+
 def checked_mag(mag_b, n: int) -> np.ndarray:
     """``mag_b`` as a contiguous float array of shape ``(n, 3)``, finite; raises
     :class:`~inscomp.errors.InputError` naming the sample otherwise."""
@@ -206,10 +215,7 @@ def checked_mag(mag_b, n: int) -> np.ndarray:
     if mag_b.ndim != 2 or mag_b.shape != (n, 3):
         raise InputError(f"Expected mag_b of shape ({n}, 3) (one row per sample), got "
                          f"{mag_b.shape}")
-    bad = ~np.isfinite(mag_b).all(axis=1)
-    if bad.any():
-        raise InputError(f"Expected finite mag_b, got NaN or inf at sample "
-                         f"{int(np.argmax(bad))}")
+    check_finite_rows("mag_b", mag_b)
     return mag_b
 
 
@@ -518,10 +524,7 @@ def motion(f_b, omega_b, dt: float, options: MotionOptions | None = None, *, mag
     for name, a in (("f_b", f_b), ("omega_b", omega_b)):
         if a.ndim != 2 or a.shape[1] != 3:
             raise InputError(f"Expected {name} of shape (n, 3), got {a.shape}")
-        bad = ~np.isfinite(a).all(axis=1)
-        if bad.any():
-            raise InputError(f"Expected finite {name}, got NaN or inf at sample "
-                             f"{int(np.argmax(bad))}")
+        check_finite_rows(name, a)
     if f_b.shape != omega_b.shape or f_b.shape[0] < 2:
         raise InputError(f"Expected f_b and omega_b of the same shape (n >= 2, 3), got "
                          f"{f_b.shape} and {omega_b.shape}")

@@ -110,16 +110,15 @@ class DelayedMotion:
         """
         if self._finished:
             raise ValueError("DelayedMotion: push after finish (the record is closed)")
+        from inscomp.motion.pipeline import check_finite_rows
+
         f_b = np.ascontiguousarray(f_b, dtype=np.float64)
         omega_b = np.ascontiguousarray(omega_b, dtype=np.float64)
         for name, a in (("f_b", f_b), ("omega_b", omega_b)):
             if a.ndim != 2 or a.shape[1] != 3 or a.shape != f_b.shape:
                 raise InputError(f"Expected f_b and omega_b of the same shape (k, 3), got "
                                  f"{f_b.shape} and {omega_b.shape}")
-            bad = ~np.isfinite(a).all(axis=1)
-            if bad.any():
-                raise InputError(f"Expected finite {name}, got NaN or inf at sample "
-                                 f"{self.count + int(np.argmax(bad))}")
+            check_finite_rows(name, a, self.count)
         st = self.state
         for a in range(0, f_b.shape[0], WINDOW_ROWS):     # the forward rows a window at a time
             f, w = f_b[a:a + WINDOW_ROWS], omega_b[a:a + WINDOW_ROWS]
